@@ -1,0 +1,251 @@
+// The shading equation of SHADING.md on the GPU, term by term.
+//
+// Twin of src/shading.rs: the same functions in the same order, with the same names and the
+// same operations. Change one, change both.
+//
+//   I = k_e + k_a * I_La + sum_j s_j * I_L,j * B_j * [ k_d (N.L_j) + k_s * spec_j ]
+//
+// B_j = 1 where N.L_j > 0. Every power is taken only of a positive base (positive_pow): WGSL's
+// pow is undefined for a base <= 0, and lavapipe returns NaN there.
+//
+// Struct layouts are mirrored field for field by the #[repr(C)] *Raw types of
+// src/gpu/uniforms.rs; a test reflects this module with naga and compares sizes and offsets.
+
+// Per view: written once before each render.
+struct Frame {
+    clip_from_world: mat4x4<f32>,
+    eye: vec3<f32>,
+    // 1 for an orthographic camera: then V = -view_forward everywhere.
+    orthographic: u32,
+    view_forward: vec3<f32>,
+    light_count: u32,
+    // I_La, the scene's ambient intensity.
+    ambient: vec3<f32>,
+    _pad0: u32,
+}
+
+struct Instance {
+    world_from_model: mat4x4<f32>,
+    // Inverse-transpose of the upper 3x3 of world_from_model.
+    normal_from_model: mat3x3<f32>,
+    material: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+struct Material {
+    k_e: vec3<f32>,
+    n_s: f32,
+    k_a: vec3<f32>,
+    // SPECULAR_BLINN_PHONG or SPECULAR_PHONG.
+    model: u32,
+    k_d: vec3<f32>,
+    _pad0: u32,
+    k_s: vec3<f32>,
+    _pad1: u32,
+}
+
+struct Light {
+    position: vec3<f32>,
+    // glTF's range; 0 means none.
+    range: f32,
+    // Directional: where the light travels. Spot: the axis S.
+    direction: vec3<f32>,
+    exponent: f32,
+    // I_L.
+    intensity: vec3<f32>,
+    // Spot: cos of the lecture's cutoff beta, or of glTF's outer cone.
+    cos_outer: f32,
+    // (a, b, c) of 1 / (a + b r + c r^2).
+    attenuation: vec3<f32>,
+    cos_inner: f32,
+    // LIGHT_DIRECTIONAL, LIGHT_POINT or LIGHT_SPOT.
+    kind: u32,
+    // CONE_LECTURE or CONE_SMOOTH.
+    cone: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+const SPECULAR_BLINN_PHONG: u32 = 0u;
+const SPECULAR_PHONG: u32 = 1u;
+const LIGHT_DIRECTIONAL: u32 = 0u;
+const LIGHT_POINT: u32 = 1u;
+const LIGHT_SPOT: u32 = 2u;
+const CONE_LECTURE: u32 = 0u;
+const CONE_SMOOTH: u32 = 1u;
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> instances: array<Instance>;
+@group(0) @binding(2) var<storage, read> materials: array<Material>;
+@group(0) @binding(3) var<storage, read> lights: array<Light>;
+
+struct VertexInput {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) tex_coord: vec2<f32>,
+}
+
+struct VertexOutput {
+    @builtin(position) clip_position: vec4<f32>,
+    @location(0) position_world: vec3<f32>,
+    @location(1) normal_world: vec3<f32>,
+    @location(2) @interpolate(flat) material: u32,
+}
+
+@vertex
+fn vs_main(vertex: VertexInput, @builtin(instance_index) instance_index: u32) -> VertexOutput {
+    let instance = instances[instance_index];
+    let position_world = (instance.world_from_model * vec4<f32>(vertex.position, 1.0)).xyz;
+    var out: VertexOutput;
+    out.clip_position = frame.clip_from_world * vec4<f32>(position_world, 1.0);
+    out.position_world = position_world;
+    out.normal_world = instance.normal_from_model * vertex.normal;
+    out.material = instance.material;
+    return out;
+}
+
+// k_e
+fn emissive(k_e: vec3<f32>) -> vec3<f32> {
+    return k_e;
+}
+
+// k_a * I_La
+fn ambient(k_a: vec3<f32>, i_la: vec3<f32>) -> vec3<f32> {
+    return k_a * i_la;
+}
+
+// k_d (N.L), for N.L > 0 (the caller applies B)
+fn diffuse(k_d: vec3<f32>, n_dot_l: f32) -> vec3<f32> {
+    return k_d * n_dot_l;
+}
+
+// (x)_+^e: x^e for x > 0, else 0; defined for e = 0 too.
+fn positive_pow(x: f32, e: f32) -> f32 {
+    if x > 0.0 {
+        return pow(x, e);
+    }
+    return 0.0;
+}
+
+// H = normalize(L + V); zero if they cancel.
+fn halfway(l: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    let sum = l + v;
+    let len = length(sum);
+    if len > 0.0 {
+        return sum / len;
+    }
+    return vec3<f32>(0.0);
+}
+
+// spec = (N.H)_+^n_s (Blinn 1977)
+fn blinn_phong_specular(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, n_s: f32) -> f32 {
+    let h = halfway(l, v);
+    return positive_pow(dot(n, h), n_s);
+}
+
+// spec = (R.V)_+^n_s, R = 2 (N.L) N - L (Phong 1975)
+fn phong_specular(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, n_s: f32) -> f32 {
+    let r = 2.0 * dot(n, l) * n - l;
+    return positive_pow(dot(r, v), n_s);
+}
+
+fn specular(model: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, n_s: f32) -> f32 {
+    if model == SPECULAR_PHONG {
+        return phong_specular(n, l, v, n_s);
+    }
+    return blinn_phong_specular(n, l, v, n_s);
+}
+
+// 1 / (a + b r + c r^2)
+fn attenuation(abc: vec3<f32>, r: f32) -> f32 {
+    return 1.0 / (abc.x + abc.y * r + abc.z * r * r);
+}
+
+// clamp(1 - (r / range)^4, 0, 1)^2; 1 without a range (range = 0).
+fn range_window(r: f32, range: f32) -> f32 {
+    if range > 0.0 {
+        let q = r / range;
+        let w = clamp(1.0 - q * q * q * q, 0.0, 1.0);
+        return w * w;
+    }
+    return 1.0;
+}
+
+// (cos alpha)_+^e if cos alpha >= cos beta, else 0
+fn spot_lecture(cos_alpha: f32, cos_cutoff: f32, exponent: f32) -> f32 {
+    if cos_alpha >= cos_cutoff {
+        return positive_pow(cos_alpha, exponent);
+    }
+    return 0.0;
+}
+
+// t = clamp((cos alpha - cos outer) / max(cos inner - cos outer, 0.001), 0, 1); t^2
+fn spot_smooth(cos_alpha: f32, cos_inner: f32, cos_outer: f32) -> f32 {
+    let scale = 1.0 / max(cos_inner - cos_outer, 0.001);
+    let t = clamp((cos_alpha - cos_outer) * scale, 0.0, 1.0);
+    return t * t;
+}
+
+struct LightSample {
+    // L_j, unit, towards the light.
+    l: vec3<f32>,
+    // s_j
+    s: f32,
+}
+
+fn light_sample(light: Light, p: vec3<f32>) -> LightSample {
+    if light.kind == LIGHT_DIRECTIONAL {
+        return LightSample(-light.direction, 1.0);
+    }
+    let to_light = light.position - p;
+    let r = length(to_light);
+    let l = to_light / r;
+    if light.kind == LIGHT_POINT {
+        return LightSample(l, attenuation(light.attenuation, r) * range_window(r, light.range));
+    }
+    let cos_alpha = dot(-l, light.direction);
+    var spot: f32;
+    if light.cone == CONE_LECTURE {
+        spot = spot_lecture(cos_alpha, light.cos_outer, light.exponent);
+    } else {
+        spot = spot_smooth(cos_alpha, light.cos_inner, light.cos_outer);
+    }
+    return LightSample(l, spot * attenuation(light.attenuation, r) * range_window(r, light.range));
+}
+
+fn shade(material: Material, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>, i_la: vec3<f32>) -> vec3<f32> {
+    var colour = emissive(material.k_e) + ambient(material.k_a, i_la);
+    for (var j = 0u; j < frame.light_count; j++) {
+        let light = lights[j];
+        let sample = light_sample(light, p);
+        let n_dot_l = dot(n, sample.l);
+        // B_j: no light from below the surface, on both terms.
+        if n_dot_l > 0.0 {
+            let spec = specular(material.model, n, sample.l, v, material.n_s);
+            colour += sample.s * light.intensity * (diffuse(material.k_d, n_dot_l) + material.k_s * spec);
+        }
+    }
+    return colour;
+}
+
+// V: towards the eye, or against the view direction for an orthographic camera.
+fn view_direction(p: vec3<f32>) -> vec3<f32> {
+    if frame.orthographic == 1u {
+        return -frame.view_forward;
+    }
+    return normalize(frame.eye - p);
+}
+
+@fragment
+fn fs_main(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    var n = normalize(in.normal_world);
+    // Only double-sided materials reach the fragment stage with a back face: turn N to the viewer.
+    if !front_facing {
+        n = -n;
+    }
+    let v = view_direction(in.position_world);
+    let colour = shade(materials[in.material], n, v, in.position_world, frame.ambient);
+    return vec4<f32>(colour, 1.0);
+}

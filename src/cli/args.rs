@@ -1,0 +1,135 @@
+//! The command line, as clap sees it. Raw options only: `render.rs` turns them into a job.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use glam::Vec3;
+use halfway::{Api, Preset};
+
+use super::values::{self, LightArg};
+
+/// halfway: render glTF 2.0 scenes with the Blinn-Phong model, headless, on any GPU or on lavapipe.
+#[derive(Debug, Parser)]
+#[command(name = "halfway", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a glTF scene (.gltf or .glb) to a PNG.
+    Render(Box<RenderArgs>),
+    /// List the graphics adapters, best first (the first is the default choice).
+    Adapters(AdapterArgs),
+}
+
+/// Which adapter to use.
+#[derive(Debug, Args)]
+pub struct AdapterChoice {
+    /// Use the adapter whose name contains NAME (case-insensitive); see `halfway adapters`.
+    #[arg(long, value_name = "NAME")]
+    pub adapter: Option<String>,
+    /// Only consider adapters of this graphics API.
+    #[arg(long, value_enum)]
+    pub api: Option<ApiArg>,
+}
+
+#[derive(Debug, Args)]
+pub struct AdapterArgs {
+    /// Only list adapters of this graphics API.
+    #[arg(long, value_enum)]
+    pub api: Option<ApiArg>,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum ApiArg {
+    Vulkan,
+    Gl,
+    Metal,
+    Dx12,
+}
+
+impl From<ApiArg> for Api {
+    fn from(a: ApiArg) -> Api {
+        match a {
+            ApiArg::Vulkan => Api::Vulkan,
+            ApiArg::Gl => Api::Gl,
+            ApiArg::Metal => Api::Metal,
+            ApiArg::Dx12 => Api::Dx12,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SpecularArg {
+    /// Blinn-Phong: (N·H)^n_s.
+    Blinn,
+    /// Phong: (R·V)^n_s.
+    Phong,
+}
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// The glTF file (.gltf with its buffers beside it, or .glb).
+    #[arg(value_name = "SCENE")]
+    pub file: PathBuf,
+
+    /// The PNG to write. Written to a temporary file first and renamed, so a failed render never
+    /// leaves a half-written or clobbered file.
+    #[arg(short, long, value_name = "OUT.png")]
+    pub output: PathBuf,
+
+    /// Image size in pixels [default: 1024x1024, or 1024 on the longer side in the camera's aspect].
+    #[arg(long, value_name = "WxH", value_parser = values::size)]
+    pub size: Option<(u32, u32)>,
+
+    /// The camera: an index into the file's cameras or a camera's name [default: the file's first
+    /// camera; with none, one that frames the scene from +Z].
+    #[arg(long, value_name = "N|NAME")]
+    pub camera: Option<String>,
+
+    /// The glTF scene to render, by index or name [default: the file's default scene].
+    #[arg(long, value_name = "N|NAME")]
+    pub scene: Option<String>,
+
+    /// The ambient intensity I_La, linear [default: the file's extras.blinn_phong.ambient, else 0.1,0.1,0.1].
+    #[arg(long, value_name = "R,G,B", value_parser = values::rgb)]
+    pub ambient: Option<Vec3>,
+
+    /// Use this specular model for every material [default: each material's own, Blinn-Phong unless stated].
+    #[arg(long, value_enum)]
+    pub specular: Option<SpecularArg>,
+
+    /// Replace every material by one of the lecture's presets (metal, plastic, planet), in the given
+    /// colour or else in the material's own diffuse colour (its specular colour where that is black).
+    #[arg(long, value_name = "PRESET[:R,G,B]", value_parser = values::material)]
+    pub material: Option<(Preset, Option<Vec3>)>,
+
+    /// Add a light (repeatable). With no light at all, a headlight is used.
+    #[arg(long = "light", value_name = "SPEC", value_parser = values::light, long_help = values::LIGHT_SYNTAX)]
+    pub lights: Vec<LightArg>,
+
+    /// Drop the file's own lights, keeping only those given with --light (or the headlight).
+    #[arg(long)]
+    pub replace_lights: bool,
+
+    /// Background colour, linear, each component in [0, 1] [default: 0,0,0,0, transparent].
+    #[arg(long, value_name = "R,G,B[,A]", value_parser = values::rgba)]
+    pub background: Option<[f32; 4]>,
+
+    /// Store linear values instead of sRGB-encoded ones.
+    #[arg(long)]
+    pub linear: bool,
+
+    /// Let the file's URIs reach files outside its own folder.
+    #[arg(long)]
+    pub allow_outside: bool,
+
+    #[command(flatten)]
+    pub adapter: AdapterChoice,
+
+    /// Print nothing but errors (no software-adapter note, no import warnings).
+    #[arg(short, long)]
+    pub quiet: bool,
+}

@@ -1,0 +1,117 @@
+//! `halfway render`: raw options → a resolved job → the library → a PNG.
+//!
+//! Settings resolve in one place ([`RenderJob::resolve`]): an option given on the command line
+//! wins over the file, and the file over halfway's defaults.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use halfway::{
+    ColorFormat, GpuOptions, GpuRenderer, ImportOptions, Scene, SpecularModel, View, defaults, load_gltf, write_png,
+};
+
+use super::args::{RenderArgs, SpecularArg};
+use super::values::LightArg;
+
+/// Everything a render needs, resolved from the options and the file.
+pub struct RenderJob {
+    pub scene: Scene,
+    pub view: View,
+    pub output: PathBuf,
+    pub gpu: GpuOptions,
+    pub quiet: bool,
+}
+
+impl RenderJob {
+    pub fn resolve(args: RenderArgs) -> Result<Self> {
+        let import = ImportOptions { scene: args.scene.clone(), allow_outside: args.allow_outside };
+        let imported = load_gltf(&args.file, &import)?;
+        if !args.quiet {
+            for w in &imported.warnings {
+                eprintln!("halfway: warning: {}: {w}", args.file.display());
+            }
+        }
+        let mut scene = imported.scene;
+
+        if let Some(ambient) = args.ambient {
+            scene.ambient = ambient;
+        }
+        if let Some(model) = args.specular {
+            let model = match model {
+                SpecularArg::Blinn => SpecularModel::BlinnPhong,
+                SpecularArg::Phong => SpecularModel::Phong,
+            };
+            scene.materials.iter_mut().for_each(|m| m.model = model);
+        }
+        if let Some((preset, colour)) = args.material {
+            for m in &mut scene.materials {
+                let own = if m.k_d.max_element() > 0.0 { m.k_d } else { m.k_s };
+                let mut replaced = preset.material(colour.unwrap_or(own)).named(m.name.clone().unwrap_or_default());
+                replaced.double_sided = m.double_sided;
+                *m = replaced;
+            }
+        }
+
+        let camera = match &args.camera {
+            Some(key) => scene.find_camera(key).cloned().with_context(|| {
+                let names: Vec<String> = scene
+                    .cameras
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| format!("{i} \"{}\"", c.name.as_deref().unwrap_or("")))
+                    .collect();
+                format!(
+                    "--camera {key}: {} has no such camera (it has {})",
+                    args.file.display(),
+                    if names.is_empty() { "none".into() } else { names.join(", ") }
+                )
+            })?,
+            None => match scene.cameras.first() {
+                Some(c) => c.clone(),
+                None => {
+                    let aspect = args.size.map_or(1.0, |(w, h)| w as f32 / h as f32);
+                    defaults::framing_camera(&scene, aspect)
+                }
+            },
+        };
+        let (width, height) = args.size.unwrap_or_else(|| camera.default_size());
+
+        if args.replace_lights {
+            scene.lights.clear();
+        }
+        for light in &args.lights {
+            scene.lights.push(match light {
+                LightArg::Light(l) => l.clone(),
+                LightArg::Headlight => defaults::headlight(&camera),
+            });
+        }
+        if scene.lights.is_empty() {
+            scene.lights.push(defaults::headlight(&camera));
+        }
+
+        let mut view = View::new(camera, width, height);
+        view.background = args.background.unwrap_or([0.0; 4]);
+        view.format = if args.linear { ColorFormat::Linear8 } else { ColorFormat::Srgb8 };
+        Ok(RenderJob {
+            scene,
+            view,
+            output: args.output,
+            gpu: GpuOptions { adapter: args.adapter.adapter, api: args.adapter.api.map(Into::into) },
+            quiet: args.quiet,
+        })
+    }
+
+    pub fn run(self) -> Result<()> {
+        let renderer = GpuRenderer::new(&self.gpu)?;
+        if !self.quiet
+            && renderer.context().is_software()
+            && let Some(adapter) = renderer.context().adapter_summary()
+        {
+            eprintln!("halfway: rendering on {adapter}: a software rasterizer on the CPU, not a GPU");
+        }
+        let uploaded = renderer.upload(&self.scene)?;
+        let frame = renderer.render(&uploaded, &self.view)?;
+        write_png(&frame, &self.output, self.view.format)?;
+        Ok(())
+    }
+}

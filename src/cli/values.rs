@@ -1,0 +1,216 @@
+//! Parsers for the CLI's option values, each with its tests beside it.
+
+use glam::Vec3;
+use halfway::{Attenuation, Light, LightKind, Preset, SpotCone};
+
+/// `WxH`, e.g. `1024x768`; both sides at least 1.
+pub fn size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("'{s}' is not WIDTHxHEIGHT (e.g. 1024x768)"))?;
+    let side = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("'{s}': '{v}' is not a whole number of pixels"));
+    let (w, h) = (side(w)?, side(h)?);
+    if w == 0 || h == 0 {
+        return Err(format!("'{s}': both sides must be at least 1 pixel"));
+    }
+    Ok((w, h))
+}
+
+fn numbers(s: &str, counts: &[usize]) -> Result<Vec<f32>, String> {
+    let values: Vec<f32> = s
+        .split(',')
+        .map(|v| v.trim().parse::<f32>().map_err(|_| format!("'{s}': '{v}' is not a number")))
+        .collect::<Result<_, _>>()?;
+    if !counts.contains(&values.len()) {
+        let want = counts.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(" or ");
+        return Err(format!("'{s}' has {} numbers; expected {want}", values.len()));
+    }
+    if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+        return Err(format!("'{s}': {v} is not finite"));
+    }
+    Ok(values)
+}
+
+/// `R,G,B`, linear, each >= 0.
+pub fn rgb(s: &str) -> Result<Vec3, String> {
+    let v = numbers(s, &[3])?;
+    if v.iter().any(|&x| x < 0.0) {
+        return Err(format!("'{s}': colour components must be >= 0"));
+    }
+    Ok(Vec3::new(v[0], v[1], v[2]))
+}
+
+/// `R,G,B[,A]`, linear, each in [0, 1]; alpha defaults to 1.
+pub fn rgba(s: &str) -> Result<[f32; 4], String> {
+    let v = numbers(s, &[3, 4])?;
+    if v.iter().any(|&x| !(0.0..=1.0).contains(&x)) {
+        return Err(format!("'{s}': background components must be in [0, 1]"));
+    }
+    Ok([v[0], v[1], v[2], v.get(3).copied().unwrap_or(1.0)])
+}
+
+fn vec3(key: &str, s: &str) -> Result<Vec3, String> {
+    let v = numbers(s, &[3]).map_err(|e| format!("{key}: {e}"))?;
+    Ok(Vec3::new(v[0], v[1], v[2]))
+}
+
+fn number(key: &str, s: &str) -> Result<f32, String> {
+    s.parse::<f32>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("{key}: '{s}' is not a finite number"))
+}
+
+/// A light stated on the command line, or the keyword for the default headlight.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LightArg {
+    /// A light in world space.
+    Light(Light),
+    /// [`halfway::defaults::headlight`] for the chosen camera.
+    Headlight,
+}
+
+/// The syntax of `--light`, for `--help` and error messages.
+pub const LIGHT_SYNTAX: &str = "\
+KIND:KEY=VALUE:…  Kinds and keys (angles in degrees, vectors as x,y,z):
+  directional:dir=X,Y,Z
+  point:at=X,Y,Z[:attenuation=A,B,C][:range=R]
+  spot:at=X,Y,Z:dir=X,Y,Z:cutoff=DEG[:exponent=E]     (the lecture's spot)
+  spot:at=X,Y,Z:dir=X,Y,Z:inner=DEG:outer=DEG         (glTF's smooth spot)
+  headlight                                           (the default light for the camera)
+Every light also takes color=R,G,B (default 1,1,1) and intensity=I (default 1); I_L is
+color × intensity. Point and spot attenuation defaults to 0,0,1 (inverse square), as for glTF.";
+
+/// Parses one `--light` value (see [`LIGHT_SYNTAX`]).
+pub fn light(s: &str) -> Result<LightArg, String> {
+    let mut parts = s.split(':');
+    let kind = parts.next().unwrap_or_default().trim().to_ascii_lowercase();
+    if kind == "headlight" {
+        return match parts.next() {
+            None => Ok(LightArg::Headlight),
+            Some(_) => Err("'headlight' takes no keys".into()),
+        };
+    }
+    let mut keys = std::collections::BTreeMap::new();
+    for part in parts {
+        let (k, v) = part.split_once('=').ok_or_else(|| format!("'{part}' is not KEY=VALUE"))?;
+        if keys.insert(k.trim().to_ascii_lowercase(), v.trim().to_string()).is_some() {
+            return Err(format!("key '{k}' is given twice"));
+        }
+    }
+    let mut take = |key: &str| keys.remove(key);
+    let colour =
+        take("color").or_else(|| take("colour")).map(|v| rgb(&v).map_err(|e| format!("color: {e}"))).transpose()?;
+    let intensity = take("intensity").map(|v| number("intensity", &v)).transpose()?;
+    let attenuation = take("attenuation")
+        .map(|v| vec3("attenuation", &v).map(|a| Attenuation::new(a.x, a.y, a.z)))
+        .transpose()?
+        .unwrap_or(Attenuation::INVERSE_SQUARE);
+    let range = take("range").map(|v| number("range", &v)).transpose()?;
+    let required = |value: Option<String>, key: &str| value.ok_or_else(|| format!("a {kind} light needs {key}="));
+    let kind = match kind.as_str() {
+        "directional" => {
+            LightKind::Directional { direction: vec3("dir", &required(take("dir"), "dir")?)?.normalize_or_zero() }
+        }
+        "point" => LightKind::Point { position: vec3("at", &required(take("at"), "at")?)?, attenuation, range },
+        "spot" => {
+            let position = vec3("at", &required(take("at"), "at")?)?;
+            let direction = vec3("dir", &required(take("dir"), "dir")?)?.normalize_or_zero();
+            let degrees = |key: &str, v: String| number(key, &v).map(f32::to_radians);
+            let cone = match (take("cutoff"), take("inner"), take("outer")) {
+                (Some(cutoff), None, None) => SpotCone::Lecture {
+                    cutoff: degrees("cutoff", cutoff)?,
+                    exponent: take("exponent").map(|v| number("exponent", &v)).transpose()?.unwrap_or(1.0),
+                },
+                (None, Some(inner), Some(outer)) => {
+                    SpotCone::Smooth { inner: degrees("inner", inner)?, outer: degrees("outer", outer)? }
+                }
+                _ => {
+                    return Err(
+                        "a spot light needs either cutoff= (and optionally exponent=) or both inner= and outer=".into(),
+                    );
+                }
+            };
+            LightKind::Spot { position, direction, attenuation, range, cone }
+        }
+        other => return Err(format!("unknown light kind '{other}' (directional, point, spot or headlight)")),
+    };
+    if let Some(key) = keys.keys().next() {
+        return Err(format!("unknown or misplaced key '{key}'"));
+    }
+    let intensity = colour.unwrap_or(Vec3::ONE) * intensity.unwrap_or(1.0);
+    Ok(LightArg::Light(Light { name: Some(format!("--light {s}")), intensity, kind }))
+}
+
+/// `PRESET[:R,G,B]` for `--material`.
+pub fn material(s: &str) -> Result<(Preset, Option<Vec3>), String> {
+    let (name, colour) = match s.split_once(':') {
+        Some((n, c)) => (n, Some(rgb(c)?)),
+        None => (s, None),
+    };
+    let preset = match name.trim().to_ascii_lowercase().as_str() {
+        "metal" => Preset::Metal,
+        "plastic" => Preset::Plastic,
+        "planet" => Preset::Planet,
+        other => return Err(format!("unknown preset '{other}' (metal, plastic or planet)")),
+    };
+    Ok((preset, colour))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes() {
+        assert_eq!(size("1024x768"), Ok((1024, 768)));
+        assert_eq!(size("7X5"), Ok((7, 5)));
+        assert!(size("0x10").unwrap_err().contains("at least 1"));
+        assert!(size("10").is_err());
+        assert!(size("-1x5").is_err());
+        assert!(size("99999999999x5").is_err());
+    }
+
+    #[test]
+    fn colours() {
+        assert_eq!(rgb("0.1,0.2,0.3"), Ok(Vec3::new(0.1, 0.2, 0.3)));
+        assert!(rgb("1,2").is_err());
+        assert!(rgb("1,nan,2").is_err());
+        assert!(rgb("1,-1,2").is_err());
+        assert_eq!(rgba("0,0,0"), Ok([0.0, 0.0, 0.0, 1.0]));
+        assert_eq!(rgba("1,1,1,0.5"), Ok([1.0, 1.0, 1.0, 0.5]));
+        assert!(rgba("2,0,0").is_err());
+    }
+
+    #[test]
+    fn lights() {
+        let LightArg::Light(l) = light("point:at=0,2,3:attenuation=1,0,0.5:color=1,0,0:intensity=2").unwrap() else {
+            panic!()
+        };
+        assert_eq!(l.intensity, Vec3::new(2.0, 0.0, 0.0));
+        assert_eq!(
+            l.kind,
+            LightKind::Point {
+                position: Vec3::new(0.0, 2.0, 3.0),
+                attenuation: Attenuation::new(1.0, 0.0, 0.5),
+                range: None
+            }
+        );
+        let LightArg::Light(l) = light("spot:at=0,3,0:dir=0,-2,0:cutoff=30:exponent=8").unwrap() else { panic!() };
+        let LightKind::Spot { direction, cone: SpotCone::Lecture { cutoff, exponent }, .. } = l.kind else { panic!() };
+        assert_eq!(direction, Vec3::NEG_Y);
+        assert!((cutoff - 30f32.to_radians()).abs() < 1e-7 && exponent == 8.0);
+        assert!(matches!(
+            light("spot:at=0,3,0:dir=0,-1,0:inner=10:outer=20"),
+            Ok(LightArg::Light(Light { kind: LightKind::Spot { cone: SpotCone::Smooth { .. }, .. }, .. }))
+        ));
+        assert_eq!(light("headlight"), Ok(LightArg::Headlight));
+        assert!(light("spot:at=0,3,0:dir=0,-1,0").unwrap_err().contains("cutoff"));
+        assert!(light("point").unwrap_err().contains("at="));
+        assert!(light("point:at=1,2,3:colr=1,1,1").unwrap_err().contains("colr"));
+        assert!(light("laser:at=1,2,3").unwrap_err().contains("laser"));
+        assert!(light("directional:dir=0,0,-1:dir=0,0,1").unwrap_err().contains("twice"));
+    }
+
+    #[test]
+    fn materials() {
+        assert_eq!(material("metal"), Ok((Preset::Metal, None)));
+        assert_eq!(material("planet:0.2,0.4,0.8"), Ok((Preset::Planet, Some(Vec3::new(0.2, 0.4, 0.8)))));
+        assert!(material("wood").is_err());
+    }
+}

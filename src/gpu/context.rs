@@ -1,0 +1,231 @@
+//! The headless wgpu context: an instance with no window or surface, an adapter, a device.
+//!
+//! Adapter choice, in order: the `--adapter` substring if given (case-insensitive, over the
+//! adapter's name), otherwise the best by kind — discrete, integrated, virtual, other, then
+//! software (CPU) — and, between equals, by API: Vulkan, Metal, DX12, GL. On a machine with no GPU
+//! that picks lavapipe on Vulkan. The device asks for the adapter's own limits, so large images
+//! and buffers work wherever the hardware allows.
+
+use std::fmt;
+use std::sync::Arc;
+
+use wgpu::{AdapterInfo, Backend, Backends, DeviceType};
+
+use super::GpuError;
+
+/// A graphics API, to restrict which adapters are considered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Api {
+    /// Vulkan (lavapipe on a machine with no GPU).
+    Vulkan,
+    /// OpenGL / GLES (through EGL on Linux).
+    Gl,
+    /// Metal (macOS).
+    Metal,
+    /// Direct3D 12 (Windows).
+    Dx12,
+}
+
+impl Api {
+    /// Every API, in the order of preference between otherwise equal adapters.
+    pub const ALL: [Api; 4] = [Api::Vulkan, Api::Metal, Api::Dx12, Api::Gl];
+
+    fn backends(self) -> Backends {
+        match self {
+            Api::Vulkan => Backends::VULKAN,
+            Api::Gl => Backends::GL,
+            Api::Metal => Backends::METAL,
+            Api::Dx12 => Backends::DX12,
+        }
+    }
+
+    fn of(backend: Backend) -> Option<Api> {
+        match backend {
+            Backend::Vulkan => Some(Api::Vulkan),
+            Backend::Gl => Some(Api::Gl),
+            Backend::Metal => Some(Api::Metal),
+            Backend::Dx12 => Some(Api::Dx12),
+            _ => None,
+        }
+    }
+}
+
+impl std::str::FromStr for Api {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "vulkan" | "vk" => Ok(Api::Vulkan),
+            "gl" | "gles" | "opengl" => Ok(Api::Gl),
+            "metal" => Ok(Api::Metal),
+            "dx12" | "d3d12" => Ok(Api::Dx12),
+            _ => Err(format!("unknown API '{s}' (expected vulkan, gl, metal or dx12)")),
+        }
+    }
+}
+
+impl fmt::Display for Api {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Api::Vulkan => "vulkan",
+            Api::Gl => "gl",
+            Api::Metal => "metal",
+            Api::Dx12 => "dx12",
+        })
+    }
+}
+
+/// How to pick the adapter.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct GpuOptions {
+    /// A case-insensitive substring of the adapter's name; `None` takes the best one.
+    pub adapter: Option<String>,
+    /// Only adapters of this API; `None` considers all.
+    pub api: Option<Api>,
+}
+
+/// What `halfway adapters` prints about one adapter.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct AdapterSummary {
+    /// The adapter's name, e.g. `llvmpipe (LLVM 15.0.6, 256 bits)`.
+    pub name: String,
+    /// Its API.
+    pub api: Option<Api>,
+    /// Discrete, integrated, CPU, …
+    pub device_type: DeviceType,
+    /// Driver name and version.
+    pub driver: String,
+    /// A software rasterizer (lavapipe, SwiftShader, WARP), not a GPU.
+    pub is_software: bool,
+}
+
+impl AdapterSummary {
+    fn of(info: &AdapterInfo) -> Self {
+        let driver = format!("{} {}", info.driver, info.driver_info).trim().to_string();
+        AdapterSummary {
+            name: info.name.clone(),
+            api: Api::of(info.backend),
+            device_type: info.device_type,
+            driver,
+            is_software: is_software(info),
+        }
+    }
+}
+
+impl fmt::Display for AdapterSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let api = self.api.map_or("other".to_string(), |a| a.to_string());
+        write!(f, "{} ({api}, {:?}", self.name, self.device_type)?;
+        if !self.driver.is_empty() {
+            write!(f, ", {}", self.driver)?;
+        }
+        if self.is_software {
+            write!(f, ", software")?;
+        }
+        write!(f, ")")
+    }
+}
+
+/// Whether an adapter rasterizes on the CPU.
+pub fn is_software(info: &AdapterInfo) -> bool {
+    let name = info.name.to_ascii_lowercase();
+    info.device_type == DeviceType::Cpu
+        || ["llvmpipe", "lavapipe", "swiftshader", "softpipe", "microsoft basic render"]
+            .iter()
+            .any(|s| name.contains(s))
+}
+
+fn instance(api: Option<Api>) -> wgpu::Instance {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+    desc.backends = api.map_or(Backends::all(), Api::backends);
+    wgpu::Instance::new(desc)
+}
+
+fn rank(info: &AdapterInfo) -> (u8, usize) {
+    let kind = match info.device_type {
+        DeviceType::DiscreteGpu => 0,
+        DeviceType::IntegratedGpu => 1,
+        DeviceType::VirtualGpu => 2,
+        DeviceType::Other => 3,
+        DeviceType::Cpu => 4,
+    };
+    let kind = if is_software(info) { 4 } else { kind };
+    let api = Api::of(info.backend).and_then(|a| Api::ALL.iter().position(|&b| b == a)).unwrap_or(9);
+    (kind, api)
+}
+
+/// Every adapter the instance sees, best first (the first is the default choice).
+pub fn list_adapters(api: Option<Api>) -> Vec<AdapterSummary> {
+    let mut infos: Vec<AdapterInfo> = pollster::block_on(instance(api).enumerate_adapters(Backends::all()))
+        .iter()
+        .map(wgpu::Adapter::get_info)
+        .collect();
+    infos.sort_by_key(rank);
+    infos.iter().map(AdapterSummary::of).collect()
+}
+
+/// A device and queue, owned or borrowed from an embedder, with what is known of the adapter.
+#[derive(Clone, Debug)]
+pub struct GpuContext {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// The adapter's description (`None` for a borrowed device whose adapter was not given).
+    pub adapter: Option<AdapterInfo>,
+}
+
+impl GpuContext {
+    /// Picks an adapter as `options` say and creates a device on it.
+    pub fn new(options: &GpuOptions) -> Result<Self, GpuError> {
+        let mut adapters = pollster::block_on(instance(options.api).enumerate_adapters(Backends::all()));
+        if adapters.is_empty() {
+            return Err(GpuError::NoAdapter { api: options.api });
+        }
+        adapters.sort_by_key(|a| rank(&a.get_info()));
+        let adapter = match &options.adapter {
+            None => adapters.swap_remove(0),
+            Some(wanted) => {
+                let needle = wanted.to_ascii_lowercase();
+                let found = adapters.iter().position(|a| a.get_info().name.to_ascii_lowercase().contains(&needle));
+                match found {
+                    Some(i) => adapters.swap_remove(i),
+                    None => {
+                        return Err(GpuError::NoMatchingAdapter {
+                            wanted: wanted.clone(),
+                            available: adapters.iter().map(|a| AdapterSummary::of(&a.get_info()).to_string()).collect(),
+                        });
+                    }
+                }
+            }
+        };
+        let info = adapter.get_info();
+        let desc = wgpu::DeviceDescriptor {
+            label: Some("halfway"),
+            required_features: wgpu::Features::empty(),
+            required_limits: adapter.limits(),
+            ..Default::default()
+        };
+        let (device, queue) = pollster::block_on(adapter.request_device(&desc))
+            .map_err(|e| GpuError::RequestDevice { adapter: info.name.clone(), reason: e.to_string() })?;
+        Ok(GpuContext::from_device(device, queue, Some(info)))
+    }
+
+    /// Wraps an embedder's device and queue. halfway renders into its own textures on it, or into
+    /// the embedder's ([`crate::GpuRenderer::render_into`]).
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, adapter: Option<AdapterInfo>) -> Self {
+        // Errors are captured by error scopes around each operation; anything that escapes them
+        // is a halfway bug, reported rather than turned into a panic inside the embedder.
+        device.on_uncaptured_error(Arc::new(|e| eprintln!("halfway: uncaptured wgpu error: {e}")));
+        GpuContext { device, queue, adapter }
+    }
+
+    /// The adapter in use, as `halfway adapters` would print it.
+    pub fn adapter_summary(&self) -> Option<AdapterSummary> {
+        self.adapter.as_ref().map(AdapterSummary::of)
+    }
+
+    /// Whether the adapter is a software rasterizer.
+    pub fn is_software(&self) -> bool {
+        self.adapter.as_ref().is_some_and(is_software)
+    }
+}

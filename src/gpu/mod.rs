@@ -1,0 +1,285 @@
+//! The GPU renderer: wgpu, headless, on any adapter (lavapipe where there is no GPU).
+//!
+//! [`GpuRenderer`] owns (or borrows) a device and the pipelines; [`GpuRenderer::upload`] turns a
+//! [`Scene`] into a [`GpuScene`] once; [`GpuRenderer::render`] draws a [`View`] of it and reads
+//! the frame back, or [`GpuRenderer::render_into`] draws into an embedder's texture.
+
+mod context;
+mod pipeline;
+mod scene;
+mod target;
+pub mod uniforms;
+
+pub use context::{AdapterSummary, Api, GpuContext, GpuOptions, is_software, list_adapters};
+pub use pipeline::{DEPTH_FORMAT, SHADER_SOURCE, VertexRaw};
+pub use scene::GpuScene;
+pub use target::texture_format;
+
+use std::sync::Mutex;
+
+use crate::Error;
+use crate::frame::{Color, ColorFormat, Frame};
+use crate::render::{Renderer, View};
+use crate::scene::{Light, Scene};
+use pipeline::Pipelines;
+use target::{ColorTarget, DepthTarget};
+
+/// What can go wrong on the GPU side.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    /// No adapter at all.
+    #[error(
+        "no graphics adapter found{}; install a Vulkan driver (on Debian: apt-get install mesa-vulkan-drivers, which provides lavapipe)",
+        api.map(|a| format!(" for API {a}")).unwrap_or_default()
+    )]
+    NoAdapter {
+        /// The API the search was restricted to.
+        api: Option<Api>,
+    },
+    /// `--adapter NAME` matched none.
+    #[error("no adapter matches '{wanted}'; available: {}", if available.is_empty() { "none".to_string() } else { available.join("; ") })]
+    NoMatchingAdapter {
+        /// The substring asked for.
+        wanted: String,
+        /// What there is.
+        available: Vec<String>,
+    },
+    /// The adapter refused to create a device.
+    #[error("could not create a device on {adapter}: {reason}")]
+    RequestDevice {
+        /// The adapter's name.
+        adapter: String,
+        /// wgpu's reason.
+        reason: String,
+    },
+    /// An image size of zero.
+    #[error("image size {width}x{height} is empty; both sides must be at least 1")]
+    EmptySize {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+    },
+    /// An image larger than the adapter allows.
+    #[error("image size {width}x{height} exceeds the adapter's limit of {limit} pixels per side")]
+    SizeOverLimit {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+        /// `max_texture_dimension_2d`.
+        limit: u32,
+    },
+    /// A buffer larger than the adapter allows.
+    #[error("{0}")]
+    TooLarge(String),
+    /// wgpu reported an error (validation, out of memory, internal).
+    #[error("GPU error: {0}")]
+    Wgpu(String),
+    /// Mapping the readback buffer failed.
+    #[error("reading the frame back failed: {0}")]
+    Readback(String),
+}
+
+/// The wgpu renderer.
+pub struct GpuRenderer {
+    context: GpuContext,
+    pipelines: Pipelines,
+    color: Mutex<Option<ColorTarget>>,
+    depth: Mutex<Option<DepthTarget>>,
+}
+
+impl GpuRenderer {
+    /// Creates a device on the adapter `options` choose.
+    pub fn new(options: &GpuOptions) -> Result<Self, GpuError> {
+        Ok(GpuRenderer::from_context(GpuContext::new(options)?))
+    }
+
+    /// Uses an existing device (owned or an embedder's).
+    pub fn from_context(context: GpuContext) -> Self {
+        let pipelines = Pipelines::new(&context.device);
+        GpuRenderer { context, pipelines, color: Mutex::new(None), depth: Mutex::new(None) }
+    }
+
+    /// The device, queue and adapter in use.
+    pub fn context(&self) -> &GpuContext {
+        &self.context
+    }
+
+    /// Validates `scene` and uploads it.
+    pub fn upload(&self, scene: &Scene) -> Result<GpuScene, Error> {
+        scene.validate()?;
+        let scope = self.scopes();
+        let uploaded = GpuScene::upload(&self.context, &self.pipelines, scene);
+        self.check(scope)?;
+        Ok(uploaded?)
+    }
+
+    /// Replaces an uploaded scene's lights, after validating them.
+    pub fn set_lights(&self, scene: &mut GpuScene, lights: &[Light]) -> Result<(), Error> {
+        crate::scene::validate_lights(lights)?;
+        let scope = self.scopes();
+        let result = scene.replace_lights(&self.context, &self.pipelines, lights);
+        self.check(scope)?;
+        Ok(result?)
+    }
+
+    fn check_size(&self, width: u32, height: u32) -> Result<(), GpuError> {
+        if width == 0 || height == 0 {
+            return Err(GpuError::EmptySize { width, height });
+        }
+        let limit = self.context.device.limits().max_texture_dimension_2d;
+        if width > limit || height > limit {
+            return Err(GpuError::SizeOverLimit { width, height, limit });
+        }
+        Ok(())
+    }
+
+    /// Renders `view` of `scene` and reads the frame back.
+    pub fn render(&self, scene: &GpuScene, view: &View) -> Result<Frame, Error> {
+        self.check_size(view.width, view.height)?;
+        crate::scene::validate_camera(&view.camera)?;
+        let device = &self.context.device;
+        let mut color_slot = self.color.lock().unwrap_or_else(|e| e.into_inner());
+        let mut depth_slot = self.depth.lock().unwrap_or_else(|e| e.into_inner());
+        let scope = self.scopes();
+        let fits = |t: &ColorTarget| t.width == view.width && t.height == view.height && t.format == view.format;
+        if !color_slot.as_ref().is_some_and(fits) {
+            *color_slot = None; // free the old one before allocating
+            *color_slot = Some(ColorTarget::new(device, view.width, view.height, view.format)?);
+        }
+        if !depth_slot.as_ref().is_some_and(|t| t.width == view.width && t.height == view.height) {
+            *depth_slot = None;
+            *depth_slot = Some(DepthTarget::new(device, view.width, view.height)?);
+        }
+        let (color, depth) = (color_slot.as_ref().expect("set above"), depth_slot.as_ref().expect("set above"));
+
+        let mut encoder = device.create_command_encoder(&Default::default());
+        let guard = scene.in_flight.lock().unwrap_or_else(|e| e.into_inner());
+        self.encode_pass(&mut encoder, scene, view, &color.view, texture_format(view.format), &depth.view);
+        color.readback.copy_from(&mut encoder, &color.texture, wgpu::TextureAspect::All);
+        if view.depth {
+            depth.readback.copy_from(&mut encoder, &depth.texture, wgpu::TextureAspect::DepthOnly);
+        }
+        self.context.queue.submit([encoder.finish()]);
+        drop(guard);
+        self.check(scope)?;
+
+        let bytes = color.readback.read(device)?;
+        let color_data = match view.format {
+            ColorFormat::Srgb8 => Color::Srgb8(bytes),
+            ColorFormat::Linear8 => Color::Linear8(bytes),
+            ColorFormat::LinearF32 => Color::LinearF32(bytemuck::pod_collect_to_vec(&bytes)),
+        };
+        let depth_data =
+            if view.depth { Some(bytemuck::pod_collect_to_vec(&depth.readback.read(device)?)) } else { None };
+        Ok(Frame { width: view.width, height: view.height, color: color_data, depth: depth_data })
+    }
+
+    /// Renders `view` of `scene` into `target`, a texture view of this renderer's device of
+    /// `format` (any renderable colour format) and of the view's size. Nothing is read back;
+    /// `view.format` and `view.depth` are ignored.
+    pub fn render_into(
+        &self,
+        scene: &GpuScene,
+        view: &View,
+        target: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+    ) -> Result<(), Error> {
+        self.check_size(view.width, view.height)?;
+        crate::scene::validate_camera(&view.camera)?;
+        let device = &self.context.device;
+        let mut depth_slot = self.depth.lock().unwrap_or_else(|e| e.into_inner());
+        let scope = self.scopes();
+        if !depth_slot.as_ref().is_some_and(|t| t.width == view.width && t.height == view.height) {
+            *depth_slot = None;
+            *depth_slot = Some(DepthTarget::new(device, view.width, view.height)?);
+        }
+        let depth = depth_slot.as_ref().expect("set above");
+        let mut encoder = device.create_command_encoder(&Default::default());
+        let guard = scene.in_flight.lock().unwrap_or_else(|e| e.into_inner());
+        self.encode_pass(&mut encoder, scene, view, target, format, &depth.view);
+        self.context.queue.submit([encoder.finish()]);
+        drop(guard);
+        self.check(scope)?;
+        Ok(())
+    }
+
+    fn encode_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &GpuScene,
+        view: &View,
+        color: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+        depth: &wgpu::TextureView,
+    ) {
+        let frame = scene.frame_raw(&view.camera, view.aspect());
+        self.context.queue.write_buffer(&scene.frame_uniform, 0, bytemuck::bytes_of(&frame));
+        let [r, g, b, a] = view.background.map(f64::from);
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("halfway"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: color,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: depth,
+                // Reversed Z: clear to the far value, 0.
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &scene.bind_group, &[]);
+        let mut current = None;
+        for draw in &scene.draws {
+            if current != Some(draw.variant) {
+                pass.set_pipeline(&self.pipelines.get(&self.context.device, format, draw.variant));
+                current = Some(draw.variant);
+            }
+            let Some(mesh) = &scene.meshes[draw.mesh] else { continue };
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..mesh.index_count, 0, draw.instance..draw.instance + 1);
+        }
+    }
+
+    /// Opens validation and out-of-memory scopes; [`GpuRenderer::check`] closes them.
+    fn scopes(&self) -> [wgpu::ErrorScopeGuard; 2] {
+        let device = &self.context.device;
+        [
+            device.push_error_scope(wgpu::ErrorFilter::OutOfMemory),
+            device.push_error_scope(wgpu::ErrorFilter::Validation),
+        ]
+    }
+
+    fn check(&self, scopes: [wgpu::ErrorScopeGuard; 2]) -> Result<(), GpuError> {
+        let [oom, validation] = scopes;
+        let validation = pollster::block_on(validation.pop());
+        let oom = pollster::block_on(oom.pop());
+        match validation.or(oom) {
+            Some(e) => Err(GpuError::Wgpu(e.to_string())),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Renderer for GpuRenderer {
+    type Prepared = GpuScene;
+
+    fn prepare(&self, scene: &Scene) -> Result<GpuScene, Error> {
+        self.upload(scene)
+    }
+
+    fn render(&self, prepared: &GpuScene, view: &View) -> Result<Frame, Error> {
+        GpuRenderer::render(self, prepared, view)
+    }
+}

@@ -1,0 +1,139 @@
+//! The render pipelines: one shader, a few fixed-function variants.
+//!
+//! A variant is (colour format, culling, front face). Culling is per material (single-sided
+//! culls back faces); the front face is per instance (a mirroring transform turns
+//! counter-clockwise into clockwise). Variants are built on first use and kept, so a view never
+//! rebuilds a pipeline and a process that renders one format pays for one.
+
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+use wgpu::{FrontFace, TextureFormat};
+
+/// The WGSL source, validated by naga in the tests.
+pub const SHADER_SOURCE: &str = include_str!("../../shaders/blinn_phong.wgsl");
+
+/// Depth buffer format: 32-bit float, reversed Z (cleared to 0, `Greater` passes).
+pub const DEPTH_FORMAT: TextureFormat = TextureFormat::Depth32Float;
+
+/// The vertex layout: position, normal, texture coordinate, interleaved.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct VertexRaw {
+    /// Model-space position.
+    pub position: [f32; 3],
+    /// Model-space unit normal.
+    pub normal: [f32; 3],
+    /// TEXCOORD_0 (zero when the mesh has none).
+    pub tex_coord: [f32; 2],
+}
+
+const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
+    wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+
+/// Which fixed-function state a draw needs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Variant {
+    /// Cull back faces (single-sided material).
+    pub cull_back: bool,
+    /// The instance mirrors, so clockwise is the front face.
+    pub mirrored: bool,
+}
+
+/// The shader module, layouts and the variants built so far.
+pub struct Pipelines {
+    module: wgpu::ShaderModule,
+    /// The one bind group layout: frame uniform, instances, materials, lights.
+    pub bind_group_layout: wgpu::BindGroupLayout,
+    layout: wgpu::PipelineLayout,
+    built: Mutex<HashMap<(TextureFormat, Variant), wgpu::RenderPipeline>>,
+}
+
+impl Pipelines {
+    /// Compiles the shader and makes the layouts.
+    pub fn new(device: &wgpu::Device) -> Self {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("blinn_phong.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
+        });
+        let storage = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("halfway scene"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage(1),
+                storage(2),
+                storage(3),
+            ],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("halfway"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        Pipelines { module, bind_group_layout, layout, built: Mutex::new(HashMap::new()) }
+    }
+
+    /// The pipeline for `format` and `variant`, built on first use.
+    pub fn get(&self, device: &wgpu::Device, format: TextureFormat, variant: Variant) -> wgpu::RenderPipeline {
+        let mut built = self.built.lock().unwrap_or_else(|e| e.into_inner());
+        built.entry((format, variant)).or_insert_with(|| self.build(device, format, variant)).clone()
+    }
+
+    fn build(&self, device: &wgpu::Device, format: TextureFormat, variant: Variant) -> wgpu::RenderPipeline {
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("halfway blinn-phong"),
+            layout: Some(&self.layout),
+            vertex: wgpu::VertexState {
+                module: &self.module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<VertexRaw>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &VERTEX_ATTRIBUTES,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: if variant.mirrored { FrontFace::Cw } else { FrontFace::Ccw },
+                cull_mode: variant.cull_back.then_some(wgpu::Face::Back),
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Greater),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &self.module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
+    }
+}

@@ -1,0 +1,148 @@
+//! Render targets and their readback to host memory.
+//!
+//! wgpu copies textures to buffers in rows padded to 256 bytes; [`Readback::read`] strips the
+//! padding. The last-used targets are kept, so rendering many views of one size allocates
+//! nothing per frame.
+
+use super::GpuError;
+use super::pipeline::DEPTH_FORMAT;
+use crate::frame::ColorFormat;
+
+/// The texture format that stores a [`ColorFormat`].
+pub fn texture_format(format: ColorFormat) -> wgpu::TextureFormat {
+    match format {
+        ColorFormat::Srgb8 => wgpu::TextureFormat::Rgba8UnormSrgb,
+        ColorFormat::Linear8 => wgpu::TextureFormat::Rgba8Unorm,
+        ColorFormat::LinearF32 => wgpu::TextureFormat::Rgba32Float,
+    }
+}
+
+fn bytes_per_pixel(format: ColorFormat) -> u32 {
+    match format {
+        ColorFormat::Srgb8 | ColorFormat::Linear8 => 4,
+        ColorFormat::LinearF32 => 16,
+    }
+}
+
+/// A host-readable copy of one texture.
+pub struct Readback {
+    pub buffer: wgpu::Buffer,
+    /// Unpadded bytes per row.
+    pub row_bytes: u32,
+    /// Padded to `COPY_BYTES_PER_ROW_ALIGNMENT`.
+    pub padded_row_bytes: u32,
+    pub height: u32,
+}
+
+impl Readback {
+    fn new(device: &wgpu::Device, width: u32, height: u32, pixel_bytes: u32, label: &str) -> Result<Self, GpuError> {
+        let row_bytes = width * pixel_bytes;
+        let padded_row_bytes =
+            row_bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let size = padded_row_bytes as u64 * height as u64;
+        let limit = device.limits().max_buffer_size;
+        if size > limit {
+            return Err(GpuError::TooLarge(format!(
+                "reading back a {width}x{height} {label} needs {size} bytes, more than the adapter's buffer limit of {limit} bytes"
+            )));
+        }
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Ok(Readback { buffer, row_bytes, padded_row_bytes, height })
+    }
+
+    /// Records the copy of `texture` into this buffer.
+    pub fn copy_from(&self, encoder: &mut wgpu::CommandEncoder, texture: &wgpu::Texture, aspect: wgpu::TextureAspect) {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row_bytes),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            texture.size(),
+        );
+    }
+
+    /// Maps the buffer (after the copy was submitted), waits, and returns the unpadded rows.
+    pub fn read(&self, device: &wgpu::Device) -> Result<Vec<u8>, GpuError> {
+        let slice = self.buffer.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Readback(e.to_string()))?;
+        rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
+        let mut out = Vec::with_capacity(self.row_bytes as usize * self.height as usize);
+        {
+            let mapped = slice.get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?;
+            for row in mapped.chunks(self.padded_row_bytes as usize) {
+                out.extend_from_slice(&row[..self.row_bytes as usize]);
+            }
+        }
+        self.buffer.unmap();
+        Ok(out)
+    }
+}
+
+/// A depth buffer of one size.
+pub struct DepthTarget {
+    pub width: u32,
+    pub height: u32,
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub readback: Readback,
+}
+
+impl DepthTarget {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Result<Self, GpuError> {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("halfway depth"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        let readback = Readback::new(device, width, height, 4, "depth")?;
+        Ok(DepthTarget { width, height, texture, view, readback })
+    }
+}
+
+/// A colour target of one size and format, with its readback buffer.
+pub struct ColorTarget {
+    pub width: u32,
+    pub height: u32,
+    pub format: ColorFormat,
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub readback: Readback,
+}
+
+impl ColorTarget {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32, format: ColorFormat) -> Result<Self, GpuError> {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("halfway colour"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: texture_format(format),
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        let readback = Readback::new(device, width, height, bytes_per_pixel(format), "colour")?;
+        Ok(ColorTarget { width, height, format, texture, view, readback })
+    }
+}

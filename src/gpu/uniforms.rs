@@ -1,0 +1,198 @@
+//! The `#[repr(C)]` twins of the WGSL structs, and their conversion from the scene's types.
+//!
+//! Each `*Raw` type is field for field its struct in `shaders/blinn_phong.wgsl`, padding
+//! included; `tests/shader_layout.rs` compares sizes and offsets against naga's reflection of the
+//! shader, so a drift fails a test instead of shading garbage.
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat3, Vec3};
+
+use crate::scene::{Camera, Instance, Light, LightKind, Material, SpecularModel, SpotCone};
+
+/// WGSL `Frame`: the per-view uniform.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct FrameRaw {
+    /// `clip_from_world`, column-major.
+    pub clip_from_world: [[f32; 4]; 4],
+    /// The eye point.
+    pub eye: [f32; 3],
+    /// 1 for an orthographic camera.
+    pub orthographic: u32,
+    /// The camera's forward axis.
+    pub view_forward: [f32; 3],
+    /// How many entries of the light buffer are live.
+    pub light_count: u32,
+    /// I_La.
+    pub ambient: [f32; 3],
+    /// Padding.
+    pub _pad0: u32,
+}
+
+impl FrameRaw {
+    /// The uniform for `camera` on an image of `aspect`, with `light_count` lights and I_La.
+    pub fn new(camera: &Camera, aspect: f32, light_count: u32, ambient: Vec3) -> Self {
+        FrameRaw {
+            clip_from_world: camera.clip_from_world(aspect).to_cols_array_2d(),
+            eye: camera.eye().into(),
+            orthographic: camera.is_orthographic() as u32,
+            view_forward: camera.forward().into(),
+            light_count,
+            ambient: ambient.into(),
+            _pad0: 0,
+        }
+    }
+}
+
+/// WGSL `Instance`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct InstanceRaw {
+    /// `world_from_model`, column-major.
+    pub world_from_model: [[f32; 4]; 4],
+    /// `normal_from_model` as WGSL's mat3x3 (three columns padded to 16 bytes).
+    pub normal_from_model: [[f32; 4]; 3],
+    /// Index into the material buffer.
+    pub material: u32,
+    /// Padding.
+    pub _pad: [u32; 3],
+}
+
+impl InstanceRaw {
+    /// The instance's transforms and its mesh's material.
+    pub fn new(instance: &Instance, material: u32) -> Self {
+        let n = instance.normal_from_model();
+        let col = |c: Vec3| [c.x, c.y, c.z, 0.0];
+        InstanceRaw {
+            world_from_model: instance.world_from_model.to_cols_array_2d(),
+            normal_from_model: [col(n.x_axis), col(n.y_axis), col(n.z_axis)],
+            material,
+            _pad: [0; 3],
+        }
+    }
+
+    /// The normal matrix back as a `Mat3` (for tests).
+    pub fn normal_matrix(&self) -> Mat3 {
+        let c = |i: usize| Vec3::from_slice(&self.normal_from_model[i][..3]);
+        Mat3::from_cols(c(0), c(1), c(2))
+    }
+}
+
+/// WGSL `SPECULAR_*`.
+const SPECULAR_BLINN_PHONG: u32 = 0;
+const SPECULAR_PHONG: u32 = 1;
+
+/// WGSL `Material`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct MaterialRaw {
+    /// k_e.
+    pub k_e: [f32; 3],
+    /// n_s.
+    pub n_s: f32,
+    /// k_a.
+    pub k_a: [f32; 3],
+    /// `SPECULAR_*`.
+    pub model: u32,
+    /// k_d.
+    pub k_d: [f32; 3],
+    /// Padding.
+    pub _pad0: u32,
+    /// k_s.
+    pub k_s: [f32; 3],
+    /// Padding.
+    pub _pad1: u32,
+}
+
+impl From<&Material> for MaterialRaw {
+    fn from(m: &Material) -> Self {
+        MaterialRaw {
+            k_e: m.k_e.into(),
+            n_s: m.n_s,
+            k_a: m.k_a.into(),
+            model: match m.model {
+                SpecularModel::BlinnPhong => SPECULAR_BLINN_PHONG,
+                SpecularModel::Phong => SPECULAR_PHONG,
+            },
+            k_d: m.k_d.into(),
+            _pad0: 0,
+            k_s: m.k_s.into(),
+            _pad1: 0,
+        }
+    }
+}
+
+/// WGSL `LIGHT_*` and `CONE_*`.
+const LIGHT_DIRECTIONAL: u32 = 0;
+const LIGHT_POINT: u32 = 1;
+const LIGHT_SPOT: u32 = 2;
+const CONE_LECTURE: u32 = 0;
+const CONE_SMOOTH: u32 = 1;
+
+/// WGSL `Light`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct LightRaw {
+    /// Q.
+    pub position: [f32; 3],
+    /// glTF's range; 0 for none.
+    pub range: f32,
+    /// Travel direction (directional) or axis S (spot).
+    pub direction: [f32; 3],
+    /// The lecture's spot exponent e.
+    pub exponent: f32,
+    /// I_L.
+    pub intensity: [f32; 3],
+    /// cos β (lecture) or cos of the outer cone (smooth).
+    pub cos_outer: f32,
+    /// (a, b, c).
+    pub attenuation: [f32; 3],
+    /// cos of the inner cone (smooth).
+    pub cos_inner: f32,
+    /// `LIGHT_*`.
+    pub kind: u32,
+    /// `CONE_*`.
+    pub cone: u32,
+    /// Padding.
+    pub _pad: [u32; 2],
+}
+
+impl From<&Light> for LightRaw {
+    fn from(light: &Light) -> Self {
+        let mut raw = LightRaw::zeroed();
+        raw.intensity = light.intensity.into();
+        let point = |raw: &mut LightRaw, position: Vec3, att: crate::Attenuation, range: Option<f32>| {
+            raw.position = position.into();
+            raw.attenuation = [att.a, att.b, att.c];
+            raw.range = range.unwrap_or(0.0);
+        };
+        match &light.kind {
+            LightKind::Directional { direction } => {
+                raw.kind = LIGHT_DIRECTIONAL;
+                raw.direction = direction.normalize().into();
+            }
+            LightKind::Point { position, attenuation, range } => {
+                raw.kind = LIGHT_POINT;
+                point(&mut raw, *position, *attenuation, *range);
+            }
+            LightKind::Spot { position, direction, attenuation, range, cone } => {
+                raw.kind = LIGHT_SPOT;
+                point(&mut raw, *position, *attenuation, *range);
+                raw.direction = direction.normalize().into();
+                match *cone {
+                    SpotCone::Lecture { cutoff, exponent } => {
+                        raw.cone = CONE_LECTURE;
+                        raw.cos_outer = cutoff.cos();
+                        raw.exponent = exponent;
+                    }
+                    SpotCone::Smooth { inner, outer } => {
+                        raw.cone = CONE_SMOOTH;
+                        raw.cos_inner = inner.cos();
+                        raw.cos_outer = outer.cos();
+                    }
+                }
+            }
+        }
+        raw
+    }
+}

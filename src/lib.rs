@@ -1,0 +1,107 @@
+//! # halfway
+//!
+//! A headless renderer for glTF 2.0 scenes: a wgpu pipeline rasterizes the meshes with a depth
+//! buffer and evaluates the full Blinn-Phong illumination model per fragment in WGSL. It runs on
+//! any wgpu adapter, including Mesa's lavapipe on machines with no GPU. The name is Blinn's
+//! halfway vector H.
+//!
+//! Data flows one way: file → [`Scene`] → renderer ([`GpuRenderer`]) → [`Frame`] → PNG.
+//!
+//! ```no_run
+//! # fn main() -> Result<(), halfway::Error> {
+//! use halfway::{GpuOptions, GpuRenderer, ImportOptions, View, defaults, load_gltf};
+//!
+//! let imported = load_gltf("assets/spheres.gltf", &ImportOptions::default())?;
+//! let renderer = GpuRenderer::new(&GpuOptions::default())?;   // device and pipelines, once
+//! let scene = renderer.upload(&imported.scene)?;               // buffers, once
+//! let camera = imported.scene.cameras[0].clone();
+//! for size in [256, 512] {
+//!     let frame = renderer.render(&scene, &View::new(camera.clone(), size, size))?;
+//!     halfway::write_png(&frame, format!("spheres-{size}.png").as_ref(), frame.color.format())?;
+//! }
+//! # Ok(()) }
+//! ```
+//!
+//! A scene can as well be built in code; this example runs as a doctest:
+//!
+//! ```
+//! # fn main() -> Result<(), halfway::Error> {
+//! use glam::{Mat4, Vec3};
+//! use halfway::{Camera, ColorFormat, GpuOptions, GpuRenderer, Light, Material, Scene, View, shapes};
+//!
+//! // SHADING.md's worked check: a unit sphere, a camera 5 units away on +Z, one directional
+//! // light along −Z, k_d = 0.5, no ambient: the centre pixel is 0.5 linear.
+//! let mut scene = Scene::new();
+//! let grey = scene.add_material(Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0));
+//! let sphere = scene.add_mesh(shapes::uv_sphere(1.0, 64, 32, grey));
+//! scene.add_instance(sphere, Mat4::IDENTITY);
+//! scene.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE));
+//!
+//! let renderer = GpuRenderer::new(&GpuOptions::default())?;
+//! let uploaded = renderer.upload(&scene)?;
+//! let eye = Vec3::new(0.0, 0.0, 5.0);
+//! let camera = Camera::look_at(eye, Vec3::ZERO, Vec3::Y, Camera::perspective(0.6, 0.1));
+//! let mut view = View::new(camera, 33, 33);
+//! view.format = ColorFormat::LinearF32;
+//! let frame = renderer.render(&uploaded, &view)?;
+//! let [r, g, b, a] = frame.linear(16, 16);
+//! assert!((r - 0.5).abs() < 1e-3 && (g - 0.5).abs() < 1e-3 && (b - 0.5).abs() < 1e-3);
+//! assert_eq!(a, 1.0);
+//! # Ok(()) }
+//! ```
+//!
+//! ## Conventions (both renderers)
+//!
+//! - glTF's: right-handed, +Y up, cameras look down their −Z, metres, linear colour.
+//! - wgpu's clip space, z in [0, 1], with **reversed depth**: the near plane is 1, the far plane
+//!   (or infinity) 0; a 32-bit float depth buffer cleared to 0, and `Greater` passes.
+//! - Image rows run top to bottom; pixel centres are at half-integers.
+//! - Counter-clockwise is the front face. Normals go through the inverse-transpose of the world
+//!   matrix; an instance with a negative determinant flips the winding. Missing normals mean
+//!   flat shading (glTF's rule). Single-sided materials cull back faces; double-sided ones turn
+//!   the normal of a back face towards the viewer.
+//! - Colour: the equation is evaluated in linear RGB, 32-bit floats. 8-bit outputs store
+//!   clamp(I, 0, 1), sRGB-encoded by default ([`ColorFormat`]); float outputs store I.
+//!
+//! ## Lights and their falloff (one place for both spot models)
+//!
+//! `s_j` of SHADING.md is, per light ([`LightKind`]):
+//!
+//! ```text
+//! directional:  s = 1
+//! point:        s = window(r) / (a + b r + c r²)
+//! spot:         s = spot(cos α) · window(r) / (a + b r + c r²),   cos α = (−L)·S
+//!   lecture:    spot = (cos α)^e  if cos α ≥ cos β, else 0           SpotCone::Lecture
+//!   glTF:       spot = t², t = clamp((cos α − cos outer) / (cos inner − cos outer), 0, 1)
+//!                                                                    SpotCone::Smooth
+//! window(r) = clamp(1 − (r / range)⁴, 0, 1)²  with glTF's `range`, else 1
+//! ```
+//!
+//! glTF lights import with (a, b, c) = (0, 0, 1) and glTF's smooth cone; `extras.blinn_phong`
+//! states the lecture's attenuation and exponent (see [`scene::gltf`]).
+//!
+//! ## Defaults
+//!
+//! When a file has no camera, [`defaults::framing_camera`] frames the scene's bounds from +Z;
+//! when it has no light, [`defaults::headlight`] lights it from over the viewer's left
+//! shoulder; I_La is [`defaults::AMBIENT`] unless the file states one.
+
+#![warn(missing_docs)]
+
+mod error;
+pub mod frame;
+pub mod gpu;
+pub mod output;
+mod render;
+pub mod scene;
+pub mod shading;
+
+pub use error::Error;
+pub use frame::{Color, ColorFormat, Frame, write_png};
+pub use gpu::{AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, list_adapters};
+pub use render::{Renderer, View};
+pub use scene::gltf::{ImportError, ImportOptions, Imported, load_gltf, write_gltf};
+pub use scene::{
+    Attenuation, Bounds, Camera, Instance, Light, LightKind, Material, Mesh, Preset, Projection, Scene, SceneError,
+    SpecularModel, SpotCone, defaults, shapes,
+};

@@ -1,0 +1,54 @@
+//! The `halfway` command: a thin client of the library.
+//!
+//! Exit codes: 0 success, 2 error (with one line on stderr saying what is wrong).
+
+mod cli;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use cli::args::{Cli, Command};
+
+fn main() -> ExitCode {
+    quiet_vulkan_loader();
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("halfway: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Render(args) => cli::render::RenderJob::resolve(*args)?.run(),
+        Command::Adapters(args) => {
+            let adapters = halfway::list_adapters(args.api.map(Into::into));
+            if adapters.is_empty() {
+                anyhow::bail!(halfway::GpuError::NoAdapter { api: args.api.map(Into::into) });
+            }
+            for (i, a) in adapters.iter().enumerate() {
+                println!("{} {a}", if i == 0 { "*" } else { " " });
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Mesa's Vulkan loader prints "XDG_RUNTIME_DIR is invalid or not set" when it is unset; give it
+/// a private folder so the only lines on stderr are ours.
+fn quiet_vulkan_loader() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("halfway-runtime-{}", std::process::id()));
+    let made = {
+        use std::os::unix::fs::DirBuilderExt;
+        std::fs::DirBuilder::new().mode(0o700).create(&dir).is_ok()
+    };
+    if made {
+        // SAFETY: called first thing in main, before any thread exists.
+        unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
+    }
+}

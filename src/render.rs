@@ -1,0 +1,49 @@
+//! The renderer interface both back ends implement, and what a view of a scene is.
+
+use crate::Error;
+use crate::frame::{ColorFormat, Frame};
+use crate::scene::{Camera, Scene};
+
+/// One picture to take of a prepared scene: the camera, the image size and the output.
+#[derive(Clone, Debug, PartialEq)]
+pub struct View {
+    /// The camera (from the scene, [`crate::scene::defaults::framing_camera`], or built in code).
+    pub camera: Camera,
+    /// Image width in pixels (`>= 1`).
+    pub width: u32,
+    /// Image height in pixels (`>= 1`).
+    pub height: u32,
+    /// The background, linear RGBA (stored through the same encoding as the surfaces).
+    pub background: [f32; 4],
+    /// How colour is stored.
+    pub format: ColorFormat,
+    /// Read back the depth buffer too.
+    pub depth: bool,
+}
+
+impl View {
+    /// A view with a transparent black background, sRGB 8-bit colour and no depth readback.
+    pub fn new(camera: Camera, width: u32, height: u32) -> Self {
+        View { camera, width, height, background: [0.0; 4], format: ColorFormat::Srgb8, depth: false }
+    }
+
+    /// The image's aspect, width / height.
+    pub fn aspect(&self) -> f32 {
+        self.width as f32 / self.height as f32
+    }
+}
+
+/// A renderer: takes a scene once ([`Renderer::prepare`]), then renders views of it.
+///
+/// The GPU renderer's prepared scene lives in GPU buffers; rendering many views of it re-creates
+/// neither the device, nor the pipelines, nor the scene's buffers.
+pub trait Renderer {
+    /// The renderer's own form of a scene.
+    type Prepared;
+
+    /// Validates `scene` and converts it into the renderer's own form.
+    fn prepare(&self, scene: &Scene) -> Result<Self::Prepared, Error>;
+
+    /// Renders one view of a prepared scene.
+    fn render(&self, prepared: &Self::Prepared, view: &View) -> Result<Frame, Error>;
+}

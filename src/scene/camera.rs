@@ -1,0 +1,207 @@
+//! Cameras: a rigid placement in the world and a projection.
+//!
+//! Conventions (glTF's, then wgpu's): a camera looks down its own −Z with +Y up; clip space has
+//! z in [0, 1]. Depth is **reversed**: the near plane maps to 1 and the far plane (or infinity) to
+//! 0, and the depth test keeps the greater value. Reversed Z puts the float's precision where
+//! perspective divides it away, and makes glTF's infinite far plane an ordinary case.
+//!
+//! Aspect rule: the image's aspect always shapes the projection, keeping `yfov` (perspective) or
+//! `ymag` (orthographic), so nothing is ever stretched. The camera's own aspect (glTF's
+//! `aspectRatio`, or `xmag / ymag`) only chooses the default image size
+//! ([`Camera::default_size`]).
+
+use glam::{Mat4, Vec3, Vec4};
+
+/// A camera: where it is and how it projects.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    /// A name for messages and `--camera NAME`.
+    pub name: Option<String>,
+    /// The projection.
+    pub projection: Projection,
+    /// The camera's rigid placement (rotation and translation only).
+    pub world_from_view: Mat4,
+}
+
+/// A camera's projection. Distances are positive, along the view direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// A pinhole camera.
+    Perspective {
+        /// The vertical field of view, radians.
+        yfov: f32,
+        /// glTF's `aspectRatio` (width / height), if the file states one.
+        aspect_ratio: Option<f32>,
+        /// Distance to the near plane (`> 0`).
+        znear: f32,
+        /// Distance to the far plane; `None` is infinite.
+        zfar: Option<f32>,
+    },
+    /// A parallel projection.
+    Orthographic {
+        /// Half the width of the view volume (used only for the default image size).
+        xmag: f32,
+        /// Half the height of the view volume.
+        ymag: f32,
+        /// Distance to the near plane (`>= 0`).
+        znear: f32,
+        /// Distance to the far plane (`> znear`).
+        zfar: f32,
+    },
+}
+
+/// The longer side of the default image, in pixels.
+pub const DEFAULT_IMAGE_SIDE: u32 = 1024;
+
+impl Camera {
+    /// A camera at `eye` looking at `target`, with `up` as the image's up direction.
+    ///
+    /// ```text
+    /// forward = normalize(target − eye),  right = normalize(forward × up),  up' = right × forward
+    /// world_from_view = [right | up' | −forward | eye]   (columns)
+    /// ```
+    pub fn look_at(eye: Vec3, target: Vec3, up: Vec3, projection: Projection) -> Self {
+        let forward = (target - eye).normalize();
+        let right = forward.cross(up).normalize();
+        let up = right.cross(forward);
+        Camera {
+            name: None,
+            projection,
+            world_from_view: Mat4::from_cols(
+                right.extend(0.0),
+                up.extend(0.0),
+                (-forward).extend(0.0),
+                eye.extend(1.0),
+            ),
+        }
+    }
+
+    /// A perspective projection with an infinite far plane.
+    pub fn perspective(yfov: f32, znear: f32) -> Projection {
+        Projection::Perspective { yfov, aspect_ratio: None, znear, zfar: None }
+    }
+
+    /// The world-to-view transform, the inverse of [`Camera::world_from_view`].
+    pub fn view_from_world(&self) -> Mat4 {
+        self.world_from_view.inverse()
+    }
+
+    /// The view-to-clip transform for an image of the given aspect (width / height), with
+    /// reversed depth (near → 1, far → 0).
+    ///
+    /// ```text
+    /// perspective, f = 1 / tan(yfov / 2), d = −z_view (distance in front):
+    ///   x_clip = f / aspect · x,  y_clip = f · y,  w_clip = d
+    ///   depth  = z_clip / w_clip = n (F − d) / (d (F − n))     finite far F
+    ///          = n / d                                          infinite far
+    /// orthographic:
+    ///   x_ndc = x / (ymag · aspect),  y_ndc = y / ymag,  depth = (F − d) / (F − n)
+    /// ```
+    pub fn clip_from_view(&self, aspect: f32) -> Mat4 {
+        match self.projection {
+            Projection::Perspective { yfov, znear: n, zfar, .. } => {
+                let f = 1.0 / (0.5 * yfov).tan();
+                // Columns; z_clip = A z + B, w_clip = −z, so depth = (A z + B) / −z.
+                let (a, b) = match zfar {
+                    Some(far) => (n / (far - n), n * far / (far - n)),
+                    None => (0.0, n),
+                };
+                Mat4::from_cols(
+                    Vec4::new(f / aspect, 0.0, 0.0, 0.0),
+                    Vec4::new(0.0, f, 0.0, 0.0),
+                    Vec4::new(0.0, 0.0, a, -1.0),
+                    Vec4::new(0.0, 0.0, b, 0.0),
+                )
+            }
+            Projection::Orthographic { ymag, znear: n, zfar: far, .. } => {
+                let xmag = ymag * aspect;
+                // depth = (F − d) / (F − n) with d = −z: depth = z / (F − n) + F / (F − n).
+                Mat4::from_cols(
+                    Vec4::new(1.0 / xmag, 0.0, 0.0, 0.0),
+                    Vec4::new(0.0, 1.0 / ymag, 0.0, 0.0),
+                    Vec4::new(0.0, 0.0, 1.0 / (far - n), 0.0),
+                    Vec4::new(0.0, 0.0, far / (far - n), 1.0),
+                )
+            }
+        }
+    }
+
+    /// `clip_from_view · view_from_world`.
+    pub fn clip_from_world(&self, aspect: f32) -> Mat4 {
+        self.clip_from_view(aspect) * self.view_from_world()
+    }
+
+    /// The eye point, in world space.
+    pub fn eye(&self) -> Vec3 {
+        self.world_from_view.w_axis.truncate()
+    }
+
+    /// The unit direction the camera looks in (its −Z), in world space.
+    pub fn forward(&self) -> Vec3 {
+        (-self.world_from_view.z_axis.truncate()).normalize()
+    }
+
+    /// Whether the projection is orthographic (then V = −forward everywhere).
+    pub fn is_orthographic(&self) -> bool {
+        matches!(self.projection, Projection::Orthographic { .. })
+    }
+
+    /// The camera's own aspect (width / height), if it has one.
+    pub fn aspect(&self) -> Option<f32> {
+        match self.projection {
+            Projection::Perspective { aspect_ratio, .. } => aspect_ratio,
+            Projection::Orthographic { xmag, ymag, .. } => Some(xmag / ymag),
+        }
+    }
+
+    /// The default image size: [`DEFAULT_IMAGE_SIDE`] on the longer side, in the camera's aspect
+    /// (square when it has none).
+    pub fn default_size(&self) -> (u32, u32) {
+        let side = DEFAULT_IMAGE_SIDE as f32;
+        match self.aspect() {
+            Some(a) if a.is_finite() && a > 1.0 => (DEFAULT_IMAGE_SIDE, (side / a).round().max(1.0) as u32),
+            Some(a) if a.is_finite() && a > 0.0 && a < 1.0 => ((side * a).round().max(1.0) as u32, DEFAULT_IMAGE_SIDE),
+            _ => (DEFAULT_IMAGE_SIDE, DEFAULT_IMAGE_SIDE),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn depth(m: Mat4, p: Vec3) -> f32 {
+        let c = m * p.extend(1.0);
+        c.z / c.w
+    }
+
+    #[test]
+    fn reversed_depth_perspective() {
+        let cam = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, Camera::perspective(1.0, 0.5));
+        let m = cam.clip_from_world(1.0);
+        // Infinite far: depth = n / d.
+        assert!((depth(m, Vec3::new(0.0, 0.0, 4.5)) - 1.0).abs() < 1e-6);
+        assert!((depth(m, Vec3::new(0.0, 0.0, 0.0)) - 0.1).abs() < 1e-6);
+        let finite = Camera {
+            projection: Projection::Perspective { yfov: 1.0, aspect_ratio: None, znear: 1.0, zfar: Some(9.0) },
+            ..cam
+        };
+        let m = finite.clip_from_world(1.0);
+        assert!((depth(m, Vec3::new(0.0, 0.0, 4.0)) - 1.0).abs() < 1e-6);
+        assert!(depth(m, Vec3::new(0.0, 0.0, -4.0)).abs() < 1e-6);
+        // d = 5: 1·(9 − 5) / (5 · 8) = 0.1.
+        assert!((depth(m, Vec3::ZERO) - 0.1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn orthographic_maps_ymag_and_depth() {
+        let proj = Projection::Orthographic { xmag: 2.0, ymag: 1.0, znear: 1.0, zfar: 9.0 };
+        let cam = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, proj);
+        let m = cam.clip_from_world(2.0);
+        let c = m * Vec4::new(2.0, 1.0, 0.0, 1.0);
+        assert!((c.x - 1.0).abs() < 1e-6 && (c.y - 1.0).abs() < 1e-6);
+        assert!((c.z - 0.5).abs() < 1e-6);
+        assert_eq!(cam.default_size(), (1024, 512));
+        assert!((cam.forward() - Vec3::NEG_Z).length() < 1e-6);
+    }
+}

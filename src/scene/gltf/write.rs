@@ -1,0 +1,238 @@
+//! Writing a [`Scene`] as a self-contained `.gltf` (one file, buffers in a `data:` URI).
+//!
+//! The lecture's parameters go in `extras.blinn_phong` (materials, lights, scene), so importing
+//! the file gives the same scene back; a metallic-roughness approximation is written beside them
+//! for other viewers. Used by the asset generator and by tests that need files of their own.
+
+use std::path::Path;
+
+use base64::Engine;
+use glam::{Mat4, Quat, Vec3};
+use serde_json::{Value, json};
+
+use crate::output::{OutputError, write_atomic};
+use crate::scene::{LightKind, Projection, Scene, SpecularModel, SpotCone};
+
+/// A scene that glTF cannot represent, or a file that could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    /// The scene holds something glTF cannot say.
+    #[error("{0}")]
+    Unrepresentable(String),
+    /// Writing failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// Writes `scene` to `path` as glTF 2.0 JSON with embedded buffers, atomically.
+pub fn write_gltf(scene: &Scene, path: &Path) -> Result<(), WriteError> {
+    let doc = to_json(scene)?;
+    let mut text = serde_json::to_string_pretty(&doc).expect("JSON values serialize");
+    text.push('\n');
+    write_atomic(path, text.as_bytes())?;
+    Ok(())
+}
+
+/// An f32 as the shortest decimal that reads back as the same f32 (`0.1`, not
+/// `0.10000000149011612`), so the files stay readable.
+fn num(x: f32) -> Value {
+    let shortest: f64 = x.to_string().parse().expect("a float's decimal form parses");
+    json!(shortest)
+}
+
+fn f32s(v: &[f32]) -> Value {
+    Value::Array(v.iter().map(|&x| num(x)).collect())
+}
+
+fn rgb(v: Vec3) -> Value {
+    f32s(&v.to_array())
+}
+
+fn matrix(m: Mat4) -> Value {
+    f32s(&m.to_cols_array())
+}
+
+/// The scene as a glTF JSON document.
+pub fn to_json(scene: &Scene) -> Result<Value, WriteError> {
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let mut accessors = Vec::new();
+    let mut push_view = |bytes: &[u8], target: u32, bin: &mut Vec<u8>| -> usize {
+        let offset = bin.len();
+        bin.extend_from_slice(bytes);
+        views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len(), "target": target}));
+        views.len() - 1
+    };
+    const ARRAY_BUFFER: u32 = 34962;
+    const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+    const FLOAT: u32 = 5126;
+    const UNSIGNED_INT: u32 = 5125;
+
+    let mut meshes = Vec::new();
+    for mesh in &scene.meshes {
+        let count = mesh.positions.len();
+        let bounds = mesh.bounds();
+        let view = push_view(bytemuck::cast_slice(&mesh.positions), ARRAY_BUFFER, &mut bin);
+        let mut position = json!({"bufferView": view, "componentType": FLOAT, "count": count, "type": "VEC3"});
+        if let Some(b) = bounds {
+            position["min"] = rgb(b.min);
+            position["max"] = rgb(b.max);
+        }
+        accessors.push(position);
+        let mut attributes = json!({"POSITION": accessors.len() - 1});
+        let view = push_view(bytemuck::cast_slice(&mesh.normals), ARRAY_BUFFER, &mut bin);
+        accessors.push(json!({"bufferView": view, "componentType": FLOAT, "count": count, "type": "VEC3"}));
+        attributes["NORMAL"] = json!(accessors.len() - 1);
+        if !mesh.tex_coords.is_empty() {
+            let view = push_view(bytemuck::cast_slice(&mesh.tex_coords), ARRAY_BUFFER, &mut bin);
+            accessors.push(json!({"bufferView": view, "componentType": FLOAT, "count": count, "type": "VEC2"}));
+            attributes["TEXCOORD_0"] = json!(accessors.len() - 1);
+        }
+        let view = push_view(bytemuck::cast_slice(&mesh.indices), ELEMENT_ARRAY_BUFFER, &mut bin);
+        accessors.push(
+            json!({"bufferView": view, "componentType": UNSIGNED_INT, "count": mesh.indices.len(), "type": "SCALAR"}),
+        );
+        let mut m = json!({"primitives": [{"attributes": attributes, "indices": accessors.len() - 1, "material": mesh.material}]});
+        if let Some(name) = &mesh.name {
+            m["name"] = json!(name);
+        }
+        meshes.push(m);
+    }
+
+    let materials: Vec<Value> = scene
+        .materials
+        .iter()
+        .map(|m| {
+            // For other viewers: base colour from k_d, roughness inverted from n_s = 2/r⁴ − 2.
+            let base = m.k_d.min(Vec3::ONE);
+            let roughness = (2.0 / (m.n_s + 2.0)).powf(0.25).clamp(0.0, 1.0);
+            let model = match m.model {
+                SpecularModel::BlinnPhong => "blinn",
+                SpecularModel::Phong => "phong",
+            };
+            let mut v = json!({
+                "pbrMetallicRoughness": {"baseColorFactor": f32s(&[base.x, base.y, base.z, 1.0]), "metallicFactor": 0.0, "roughnessFactor": num(roughness)},
+                "extras": {"blinn_phong": {"ke": rgb(m.k_e), "ka": rgb(m.k_a), "kd": rgb(m.k_d), "ks": rgb(m.k_s), "ns": num(m.n_s), "model": model}},
+            });
+            if m.k_e != Vec3::ZERO {
+                v["emissiveFactor"] = rgb(m.k_e.min(Vec3::ONE));
+            }
+            if m.double_sided {
+                v["doubleSided"] = json!(true);
+            }
+            if let Some(name) = &m.name {
+                v["name"] = json!(name);
+            }
+            v
+        })
+        .collect();
+
+    let mut nodes = Vec::new();
+    for inst in &scene.instances {
+        let mut node = json!({"mesh": inst.mesh});
+        if inst.world_from_model != Mat4::IDENTITY {
+            node["matrix"] = matrix(inst.world_from_model);
+        }
+        nodes.push(node);
+    }
+    let mut cameras = Vec::new();
+    for (i, cam) in scene.cameras.iter().enumerate() {
+        let mut c = match cam.projection {
+            Projection::Perspective { yfov, aspect_ratio, znear, zfar } => {
+                let mut p = json!({"yfov": num(yfov), "znear": num(znear)});
+                if let Some(a) = aspect_ratio {
+                    p["aspectRatio"] = num(a);
+                }
+                if let Some(f) = zfar {
+                    p["zfar"] = num(f);
+                }
+                json!({"type": "perspective", "perspective": p})
+            }
+            Projection::Orthographic { xmag, ymag, znear, zfar } => {
+                json!({"type": "orthographic", "orthographic": {"xmag": num(xmag), "ymag": num(ymag), "znear": num(znear), "zfar": num(zfar)}})
+            }
+        };
+        if let Some(name) = &cam.name {
+            c["name"] = json!(name);
+        }
+        cameras.push(c);
+        nodes.push(json!({"camera": i, "matrix": matrix(cam.world_from_view)}));
+    }
+    let mut lights = Vec::new();
+    for (i, light) in scene.lights.iter().enumerate() {
+        let peak = light.intensity.max_element();
+        let colour = if peak > 0.0 { light.intensity / peak } else { Vec3::ONE };
+        let mut l = json!({"color": rgb(colour), "intensity": num(peak)});
+        // The node's −Z is the light's direction.
+        let aim = |d: Vec3| Quat::from_rotation_arc(Vec3::NEG_Z, d.normalize());
+        let placement = match &light.kind {
+            LightKind::Directional { direction } => {
+                l["type"] = json!("directional");
+                Mat4::from_quat(aim(*direction))
+            }
+            LightKind::Point { position, attenuation, range } => {
+                l["type"] = json!("point");
+                l["extras"] =
+                    json!({"blinn_phong": {"attenuation": f32s(&[attenuation.a, attenuation.b, attenuation.c])}});
+                if let Some(r) = range {
+                    l["range"] = num(*r);
+                }
+                Mat4::from_translation(*position)
+            }
+            LightKind::Spot { position, direction, attenuation, range, cone } => {
+                l["type"] = json!("spot");
+                let mut bp = json!({"attenuation": f32s(&[attenuation.a, attenuation.b, attenuation.c])});
+                match *cone {
+                    SpotCone::Lecture { cutoff, exponent } => {
+                        if cutoff > std::f32::consts::FRAC_PI_2 {
+                            return Err(WriteError::Unrepresentable(format!(
+                                "light {i}: a cutoff of {cutoff} rad is wider than glTF's largest outerConeAngle, π/2"
+                            )));
+                        }
+                        l["spot"] = json!({"innerConeAngle": 0.0, "outerConeAngle": num(cutoff)});
+                        bp["exponent"] = num(exponent);
+                    }
+                    SpotCone::Smooth { inner, outer } => {
+                        l["spot"] = json!({"innerConeAngle": num(inner), "outerConeAngle": num(outer)});
+                    }
+                }
+                l["extras"] = json!({"blinn_phong": bp});
+                if let Some(r) = range {
+                    l["range"] = num(*r);
+                }
+                Mat4::from_rotation_translation(aim(*direction), *position)
+            }
+        };
+        if let Some(name) = &light.name {
+            l["name"] = json!(name);
+        }
+        lights.push(l);
+        nodes.push(json!({"matrix": matrix(placement), "extensions": {"KHR_lights_punctual": {"light": i}}}));
+    }
+
+    let mut doc = json!({
+        "asset": {"version": "2.0", "generator": "halfway"},
+        "scene": 0,
+        "scenes": [{"nodes": (0..nodes.len()).collect::<Vec<_>>(), "extras": {"blinn_phong": {"ambient": rgb(scene.ambient)}}}],
+        "nodes": nodes,
+    });
+    if !meshes.is_empty() {
+        let uri =
+            format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bin));
+        doc["buffers"] = json!([{"byteLength": bin.len(), "uri": uri}]);
+        doc["bufferViews"] = Value::Array(views);
+        doc["accessors"] = Value::Array(accessors);
+        doc["meshes"] = Value::Array(meshes);
+    }
+    if !materials.is_empty() {
+        doc["materials"] = Value::Array(materials);
+    }
+    if !cameras.is_empty() {
+        doc["cameras"] = Value::Array(cameras);
+    }
+    if !lights.is_empty() {
+        doc["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+        doc["extensions"] = json!({"KHR_lights_punctual": {"lights": lights}});
+    }
+    Ok(doc)
+}

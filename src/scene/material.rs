@@ -1,0 +1,178 @@
+//! Blinn-Phong materials, the lecture's presets, and the one conversion from glTF's
+//! metallic-roughness.
+//!
+//! The renderer's own material is the lecture's: k_e, k_a, k_d, k_s, n_s and the specular model.
+//! glTF describes PBR, so [`Material::from_metallic_roughness`] is the single documented place
+//! where one becomes the other.
+
+use glam::Vec3;
+
+/// Which specular term a material uses (SHADING.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SpecularModel {
+    /// `(N·H)^n_s` with `H = normalize(L + V)` (Blinn 1977). The default.
+    #[default]
+    BlinnPhong,
+    /// `(R·V)^n_s` with `R = 2(N·L)N − L` (Phong 1975).
+    Phong,
+}
+
+/// A Blinn-Phong material. Colours are linear RGB.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Emissive colour k_e.
+    pub k_e: Vec3,
+    /// Ambient reflectance k_a.
+    pub k_a: Vec3,
+    /// Diffuse reflectance k_d.
+    pub k_d: Vec3,
+    /// Specular reflectance k_s.
+    pub k_s: Vec3,
+    /// Shininess n_s (`>= 0`).
+    pub n_s: f32,
+    /// Blinn-Phong or Phong.
+    pub model: SpecularModel,
+    /// Back faces are drawn (with the normal turned to the viewer) instead of culled.
+    pub double_sided: bool,
+}
+
+/// The range that [`Material::from_metallic_roughness`] clamps n_s to.
+///
+/// The low end is 1, not 0: glTF's default material has roughness 1, and n_s = 0 would make its
+/// specular term a uniform 1 over every lit point, a flat silhouette. n_s = 1 is the broadest
+/// lobe that still shades. The high end keeps a near-mirror (roughness → 0) finite.
+pub const N_S_RANGE: (f32, f32) = (1.0, 1024.0);
+
+impl Default for Material {
+    /// glTF's default material (base colour 1, metallic 1, roughness 1), converted.
+    fn default() -> Self {
+        Material::from_metallic_roughness(Vec3::ONE, 1.0, 1.0, Vec3::ZERO)
+    }
+}
+
+impl Material {
+    /// A material with every coefficient stated: no emission, k_a = k_d.
+    pub fn new(k_d: Vec3, k_s: Vec3, n_s: f32) -> Self {
+        Material {
+            name: None,
+            k_e: Vec3::ZERO,
+            k_a: k_d,
+            k_d,
+            k_s,
+            n_s,
+            model: SpecularModel::BlinnPhong,
+            double_sided: false,
+        }
+    }
+
+    /// glTF metallic-roughness to Blinn-Phong, the one conversion of the importer:
+    ///
+    /// ```text
+    /// k_d = base.rgb × (1 − metallic)        k_a = k_d (the classic convention)
+    /// k_s = mix(0.04, base.rgb, metallic)    k_e = emissive (factor × strength)
+    /// n_s = clamp(2 / roughness⁴ − 2, 1, 1024)   (the Beckmann match, α = roughness²)
+    /// ```
+    ///
+    /// `base` is `baseColorFactor.rgb`; the inputs are clamped to [0, 1] first.
+    pub fn from_metallic_roughness(base: Vec3, metallic: f32, roughness: f32, emissive: Vec3) -> Self {
+        let metallic = metallic.clamp(0.0, 1.0);
+        let roughness = roughness.clamp(0.0, 1.0);
+        let k_d = base * (1.0 - metallic);
+        let k_s = Vec3::splat(0.04).lerp(base, metallic);
+        Material {
+            name: None,
+            k_e: emissive,
+            k_a: k_d,
+            k_d,
+            k_s,
+            n_s: n_s_from_roughness(roughness),
+            model: SpecularModel::BlinnPhong,
+            double_sided: false,
+        }
+    }
+
+    /// The lecture's metal: large n_s (128), small k_d (0.1 × colour), large k_s in the metal's
+    /// colour (0.8 × colour).
+    pub fn metal(colour: Vec3) -> Self {
+        Material::new(0.1 * colour, 0.8 * colour, 128.0)
+    }
+
+    /// The lecture's plastic: medium n_s (32), medium k_d in the plastic's colour (0.6 × colour),
+    /// medium white k_s (0.5).
+    pub fn plastic(colour: Vec3) -> Self {
+        Material::new(0.6 * colour, Vec3::splat(0.5), 32.0)
+    }
+
+    /// The lecture's planet: n_s = 0 and k_s = 0, all diffuse (0.9 × colour).
+    pub fn planet(colour: Vec3) -> Self {
+        Material::new(0.9 * colour, Vec3::ZERO, 0.0)
+    }
+
+    /// The same material with a name.
+    pub fn named(mut self, name: impl Into<String>) -> Self {
+        self.name = Some(name.into());
+        self
+    }
+
+    /// The same material, double-sided.
+    pub fn double_sided(mut self) -> Self {
+        self.double_sided = true;
+        self
+    }
+}
+
+/// `n_s = 2 / roughness⁴ − 2`, clamped to [`N_S_RANGE`].
+fn n_s_from_roughness(roughness: f32) -> f32 {
+    let r4 = roughness.powi(4);
+    let n_s = if r4 > 0.0 { 2.0 / r4 - 2.0 } else { f32::INFINITY };
+    n_s.clamp(N_S_RANGE.0, N_S_RANGE.1)
+}
+
+/// The lecture's named presets, for the API and the CLI.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Preset {
+    /// [`Material::metal`].
+    Metal,
+    /// [`Material::plastic`].
+    Plastic,
+    /// [`Material::planet`].
+    Planet,
+}
+
+impl Preset {
+    /// The preset's material in the given colour.
+    pub fn material(self, colour: Vec3) -> Material {
+        match self {
+            Preset::Metal => Material::metal(colour),
+            Preset::Plastic => Material::plastic(colour),
+            Preset::Planet => Material::planet(colour),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dielectric_conversion() {
+        // base 0.8, metallic 0, roughness 0.5: k_d = 0.8, k_s = 0.04, n_s = 2/0.0625 − 2 = 30.
+        let m = Material::from_metallic_roughness(Vec3::splat(0.8), 0.0, 0.5, Vec3::ZERO);
+        assert_eq!(m.k_d, Vec3::splat(0.8));
+        assert_eq!(m.k_a, m.k_d);
+        assert!((m.k_s - Vec3::splat(0.04)).abs().max_element() < 1e-7);
+        assert!((m.n_s - 30.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn metal_conversion_and_clamps() {
+        let m = Material::from_metallic_roughness(Vec3::new(1.0, 0.5, 0.0), 1.0, 0.0, Vec3::ZERO);
+        assert_eq!(m.k_d, Vec3::ZERO);
+        assert_eq!(m.k_s, Vec3::new(1.0, 0.5, 0.0));
+        assert_eq!(m.n_s, 1024.0);
+        // glTF's default material: roughness 1 gives 2/1 − 2 = 0, clamped up to 1.
+        assert_eq!(Material::default().n_s, 1.0);
+    }
+}

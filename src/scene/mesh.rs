@@ -1,0 +1,169 @@
+//! Triangle meshes and their placement.
+//!
+//! A [`Mesh`] is one glTF primitive: vertices, a triangle list of 32-bit indices and one material.
+//! Normals are always present and unit length: the importer computes flat normals where a file
+//! has none (glTF's rule), so both renderers see exactly the same surface.
+
+use glam::{Mat3, Mat4, Vec2, Vec3};
+
+/// Indexed triangles with one material.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    /// A name for messages (`mesh name/primitive` for imported meshes).
+    pub name: Option<String>,
+    /// Vertex positions, model space.
+    pub positions: Vec<Vec3>,
+    /// Unit vertex normals, model space; one per position.
+    pub normals: Vec<Vec3>,
+    /// Texture coordinates (TEXCOORD_0); empty, or one per position.
+    pub tex_coords: Vec<Vec2>,
+    /// A triangle list; counter-clockwise is the front face.
+    pub indices: Vec<u32>,
+    /// Index into [`crate::Scene::materials`].
+    pub material: usize,
+}
+
+/// A placement of a mesh in the world (one glTF node's use of one primitive).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Instance {
+    /// Index into [`crate::Scene::meshes`].
+    pub mesh: usize,
+    /// The model-to-world transform (the node's global transform).
+    pub world_from_model: Mat4,
+}
+
+impl Instance {
+    /// The transform for normals: the inverse-transpose of the upper 3×3 of `world_from_model`.
+    pub fn normal_from_model(&self) -> Mat3 {
+        Mat3::from_mat4(self.world_from_model).inverse().transpose()
+    }
+
+    /// Whether the transform mirrors (negative determinant), which swaps the front face.
+    pub fn is_mirrored(&self) -> bool {
+        Mat3::from_mat4(self.world_from_model).determinant() < 0.0
+    }
+}
+
+/// An axis-aligned box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    /// The smallest corner.
+    pub min: Vec3,
+    /// The largest corner.
+    pub max: Vec3,
+}
+
+impl Bounds {
+    /// The box around `points`, or `None` when there are none.
+    pub fn of_points(points: impl IntoIterator<Item = Vec3>) -> Option<Bounds> {
+        points.into_iter().fold(None, |b, p| {
+            Some(match b {
+                None => Bounds { min: p, max: p },
+                Some(b) => Bounds { min: b.min.min(p), max: b.max.max(p) },
+            })
+        })
+    }
+
+    /// The smallest box holding both.
+    pub fn union(self, other: Bounds) -> Bounds {
+        Bounds { min: self.min.min(other.min), max: self.max.max(other.max) }
+    }
+
+    /// The box around this box transformed by `m` (its 8 corners).
+    pub fn transformed(self, m: Mat4) -> Bounds {
+        let corners = (0..8).map(|i| {
+            let pick = |bit: u32, lo: f32, hi: f32| if i & bit == 0 { lo } else { hi };
+            m.transform_point3(Vec3::new(
+                pick(1, self.min.x, self.max.x),
+                pick(2, self.min.y, self.max.y),
+                pick(4, self.min.z, self.max.z),
+            ))
+        });
+        Bounds::of_points(corners).expect("eight corners")
+    }
+
+    /// The centre.
+    pub fn center(self) -> Vec3 {
+        0.5 * (self.min + self.max)
+    }
+
+    /// Half the diagonal: the radius of a sphere around the box.
+    pub fn radius(self) -> f32 {
+        0.5 * (self.max - self.min).length()
+    }
+}
+
+impl Mesh {
+    /// The number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// The model-space bounds of the vertices that triangles use... or of all vertices, which is
+    /// the same for any mesh the importer makes.
+    pub fn bounds(&self) -> Option<Bounds> {
+        Bounds::of_points(self.positions.iter().copied())
+    }
+
+    /// A mesh of unshared triangles with flat normals (glTF's rule for primitives without
+    /// NORMAL): each triangle gets its own three vertices carrying its face normal.
+    pub fn flat(
+        name: Option<String>,
+        positions: &[Vec3],
+        tex_coords: &[Vec2],
+        indices: &[u32],
+        material: usize,
+    ) -> Mesh {
+        let mut mesh = Mesh { name, material, ..Mesh::default() };
+        for tri in indices.chunks_exact(3) {
+            let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| i as usize);
+            let n = face_normal(positions[a], positions[b], positions[c]);
+            for i in [a, b, c] {
+                mesh.indices.push(mesh.positions.len() as u32);
+                mesh.positions.push(positions[i]);
+                mesh.normals.push(n);
+                if !tex_coords.is_empty() {
+                    mesh.tex_coords.push(tex_coords[i]);
+                }
+            }
+        }
+        mesh
+    }
+
+    /// Replaces zero-length or non-finite normals by the area-weighted normal of the triangles
+    /// around the vertex, and normalizes those that are not unit length. Returns how many were replaced.
+    pub fn repair_normals(&mut self) -> usize {
+        let bad: Vec<bool> = self.normals.iter().map(|n| !n.is_finite() || n.length_squared() < 1e-12).collect();
+        let count = bad.iter().filter(|&&b| b).count();
+        if count > 0 {
+            let mut sum = vec![Vec3::ZERO; self.positions.len()];
+            for tri in self.indices.chunks_exact(3) {
+                let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| i as usize);
+                // Unnormalized cross product: its length is twice the area.
+                let n = (self.positions[b] - self.positions[a]).cross(self.positions[c] - self.positions[a]);
+                for i in [a, b, c] {
+                    sum[i] += n;
+                }
+            }
+            for (i, n) in self.normals.iter_mut().enumerate() {
+                if bad[i] {
+                    *n = sum[i];
+                }
+            }
+        }
+        // Normalize only what is visibly off unit length: both renderers renormalize after
+        // interpolation anyway, and untouched normals keep a write → import round trip exact.
+        for n in &mut self.normals {
+            if (n.length() - 1.0).abs() > 1e-5 {
+                *n = n.try_normalize().unwrap_or(Vec3::Z);
+            }
+        }
+        count
+    }
+}
+
+/// The unit normal of a counter-clockwise triangle; `+Z` for a degenerate one (it covers no
+/// pixel, so the choice is never seen).
+pub fn face_normal(a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
+    (b - a).cross(c - a).try_normalize().unwrap_or(Vec3::Z)
+}

@@ -1,0 +1,89 @@
+//! The renderer-neutral scene: meshes placed by instances, Blinn-Phong materials, lights,
+//! cameras and the ambient intensity I_La.
+//!
+//! `scene` knows nothing of pixels or GPUs. A [`Scene`] is plain data with public fields, so
+//! code can build one directly; [`Scene::validate`] checks it, and both renderers call it before
+//! they accept a scene, so an ill-formed scene is an error that names the item, never a
+//! wrong picture.
+
+mod camera;
+pub mod defaults;
+pub mod gltf;
+mod light;
+mod material;
+mod mesh;
+pub mod shapes;
+mod validate;
+
+pub use camera::{Camera, DEFAULT_IMAGE_SIDE, Projection};
+pub use light::{Attenuation, Light, LightKind, SpotCone};
+pub use material::{Material, N_S_RANGE, Preset, SpecularModel};
+pub use mesh::{Bounds, Instance, Mesh, face_normal};
+pub use validate::{SceneError, validate_camera, validate_lights};
+
+use glam::Vec3;
+
+/// Everything a renderer draws.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Scene {
+    /// Geometry, each with one material.
+    pub meshes: Vec<Mesh>,
+    /// Materials, referred to by [`Mesh::material`].
+    pub materials: Vec<Material>,
+    /// Placements of meshes in the world.
+    pub instances: Vec<Instance>,
+    /// Light sources; when empty, a renderer's caller usually adds [`defaults::headlight`].
+    pub lights: Vec<Light>,
+    /// Cameras from the file; [`defaults::framing_camera`] when there are none.
+    pub cameras: Vec<Camera>,
+    /// The ambient light intensity I_La, linear RGB.
+    pub ambient: Vec3,
+}
+
+impl Scene {
+    /// An empty scene with no ambient light.
+    pub fn new() -> Self {
+        Scene::default()
+    }
+
+    /// Adds a material and returns its index.
+    pub fn add_material(&mut self, material: Material) -> usize {
+        self.materials.push(material);
+        self.materials.len() - 1
+    }
+
+    /// Adds a mesh and returns its index.
+    pub fn add_mesh(&mut self, mesh: Mesh) -> usize {
+        self.meshes.push(mesh);
+        self.meshes.len() - 1
+    }
+
+    /// Places mesh `mesh` in the world with `world_from_model`.
+    pub fn add_instance(&mut self, mesh: usize, world_from_model: glam::Mat4) {
+        self.instances.push(Instance { mesh, world_from_model });
+    }
+
+    /// The world-space bounds of every instance, or `None` for a scene with no geometry.
+    pub fn bounds(&self) -> Option<Bounds> {
+        self.instances
+            .iter()
+            .filter_map(|inst| {
+                let mesh = self.meshes.get(inst.mesh)?;
+                Some(mesh.bounds()?.transformed(inst.world_from_model))
+            })
+            .reduce(Bounds::union)
+    }
+
+    /// The number of triangles drawn (over all instances).
+    pub fn triangle_count(&self) -> usize {
+        self.instances.iter().filter_map(|inst| self.meshes.get(inst.mesh)).map(Mesh::triangle_count).sum()
+    }
+
+    /// Finds a camera by index (`"0"`, `"1"`, …) or by name.
+    pub fn find_camera(&self, key: &str) -> Option<&Camera> {
+        if let Ok(i) = key.parse::<usize>() {
+            return self.cameras.get(i);
+        }
+        self.cameras.iter().find(|c| c.name.as_deref() == Some(key))
+    }
+}

@@ -1,0 +1,253 @@
+//! The checks every scene passes before a renderer takes it.
+//!
+//! One error type with the item and the problem, so the message always says which material,
+//! light, mesh or camera is wrong ("light 2 \"lamp\": attenuation (0, 0, 0) is all zero").
+
+use glam::{Mat3, Vec3};
+use std::f32::consts::{FRAC_PI_2, PI};
+
+use super::{Camera, Light, LightKind, Material, Mesh, Projection, Scene, SpotCone};
+
+/// A scene that breaks a rule of the model.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{item}: {problem}")]
+pub struct SceneError {
+    /// The offending item, e.g. `light 2 "lamp"`.
+    pub item: String,
+    /// What is wrong with it.
+    pub problem: String,
+}
+
+fn label(kind: &str, index: usize, name: Option<&str>) -> String {
+    match name {
+        Some(name) => format!("{kind} {index} \"{name}\""),
+        None => format!("{kind} {index}"),
+    }
+}
+
+fn fail(item: &str, problem: impl Into<String>) -> SceneError {
+    SceneError { item: item.to_string(), problem: problem.into() }
+}
+
+fn is_colour(c: Vec3) -> bool {
+    c.is_finite() && c.min_element() >= 0.0
+}
+
+fn fmt3(v: Vec3) -> String {
+    format!("({}, {}, {})", v.x, v.y, v.z)
+}
+
+impl Scene {
+    /// Checks the whole scene; the first problem found is the error.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        if !is_colour(self.ambient) {
+            return Err(fail("scene", format!("ambient {} must be finite and >= 0", fmt3(self.ambient))));
+        }
+        for (i, m) in self.materials.iter().enumerate() {
+            check_material(m).map_err(|p| fail(&label("material", i, m.name.as_deref()), p))?;
+        }
+        validate_lights(&self.lights)?;
+        for (i, m) in self.meshes.iter().enumerate() {
+            check_mesh(m, self.materials.len()).map_err(|p| fail(&label("mesh", i, m.name.as_deref()), p))?;
+        }
+        for (i, inst) in self.instances.iter().enumerate() {
+            let item = label("instance", i, None);
+            if inst.mesh >= self.meshes.len() {
+                return Err(fail(&item, format!("mesh {} does not exist ({} meshes)", inst.mesh, self.meshes.len())));
+            }
+            if !inst.world_from_model.is_finite() {
+                return Err(fail(&item, "transform is not finite"));
+            }
+            let det = Mat3::from_mat4(inst.world_from_model).determinant();
+            if det == 0.0 || !det.is_finite() {
+                return Err(fail(&item, "transform is singular (a zero scale); normals are undefined"));
+            }
+        }
+        for (i, c) in self.cameras.iter().enumerate() {
+            check_camera(c).map_err(|p| fail(&label("camera", i, c.name.as_deref()), p))?;
+        }
+        Ok(())
+    }
+}
+
+/// Checks lights on their own (for lights replaced after upload).
+pub fn validate_lights(lights: &[Light]) -> Result<(), SceneError> {
+    for (i, l) in lights.iter().enumerate() {
+        check_light(l).map_err(|p| fail(&label("light", i, l.name.as_deref()), p))?;
+    }
+    Ok(())
+}
+
+/// Checks a camera on its own (for a view's camera, which need not come from the scene).
+pub fn validate_camera(camera: &Camera) -> Result<(), SceneError> {
+    let item = match &camera.name {
+        Some(name) => format!("camera \"{name}\""),
+        None => "camera".to_string(),
+    };
+    check_camera(camera).map_err(|p| fail(&item, p))
+}
+
+fn check_material(m: &Material) -> Result<(), String> {
+    for (name, k) in [("k_e", m.k_e), ("k_a", m.k_a), ("k_d", m.k_d), ("k_s", m.k_s)] {
+        if !is_colour(k) {
+            return Err(format!("{name} {} must be finite and >= 0", fmt3(k)));
+        }
+    }
+    if !(m.n_s.is_finite() && m.n_s >= 0.0) {
+        return Err(format!("n_s {} must be finite and >= 0", m.n_s));
+    }
+    Ok(())
+}
+
+fn check_direction(d: Vec3) -> Result<(), String> {
+    if d.is_finite() && d.length_squared() > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("direction {} must be a finite non-zero vector", fmt3(d)))
+    }
+}
+
+fn check_light(l: &Light) -> Result<(), String> {
+    if !is_colour(l.intensity) {
+        return Err(format!("intensity {} must be finite and >= 0", fmt3(l.intensity)));
+    }
+    let check_point = |position: Vec3, att: super::Attenuation, range: Option<f32>| {
+        if !position.is_finite() {
+            return Err(format!("position {} is not finite", fmt3(position)));
+        }
+        let abc = Vec3::new(att.a, att.b, att.c);
+        if !is_colour(abc) {
+            return Err(format!("attenuation {} must be finite and >= 0", fmt3(abc)));
+        }
+        if abc == Vec3::ZERO {
+            return Err("attenuation (0, 0, 0) is all zero; a, b, c must be >= 0 and not all zero".into());
+        }
+        match range {
+            Some(r) if !(r.is_finite() && r > 0.0) => Err(format!("range {r} must be finite and > 0")),
+            _ => Ok(()),
+        }
+    };
+    match &l.kind {
+        LightKind::Directional { direction } => check_direction(*direction),
+        LightKind::Point { position, attenuation, range } => check_point(*position, *attenuation, *range),
+        LightKind::Spot { position, direction, attenuation, range, cone } => {
+            check_point(*position, *attenuation, *range)?;
+            check_direction(*direction)?;
+            match *cone {
+                SpotCone::Lecture { cutoff, exponent } => {
+                    if !(cutoff > 0.0 && cutoff <= PI) {
+                        return Err(format!("cutoff {cutoff} rad must be in (0, π]"));
+                    }
+                    if !(exponent.is_finite() && exponent >= 0.0) {
+                        return Err(format!("exponent {exponent} must be finite and >= 0"));
+                    }
+                    Ok(())
+                }
+                SpotCone::Smooth { inner, outer } => {
+                    if !(inner >= 0.0 && inner < outer && outer <= FRAC_PI_2 + 1e-6) {
+                        return Err(format!(
+                            "cone angles inner {inner}, outer {outer} rad must satisfy 0 <= inner < outer <= π/2"
+                        ));
+                    }
+                    Ok(())
+                }
+            }
+        }
+    }
+}
+
+fn check_mesh(m: &Mesh, materials: usize) -> Result<(), String> {
+    if m.material >= materials {
+        return Err(format!("material {} does not exist ({materials} materials)", m.material));
+    }
+    if m.normals.len() != m.positions.len() {
+        return Err(format!("{} normals for {} positions", m.normals.len(), m.positions.len()));
+    }
+    if !m.tex_coords.is_empty() && m.tex_coords.len() != m.positions.len() {
+        return Err(format!("{} texture coordinates for {} positions", m.tex_coords.len(), m.positions.len()));
+    }
+    if !m.indices.len().is_multiple_of(3) {
+        return Err(format!("{} indices is not a whole number of triangles", m.indices.len()));
+    }
+    if let Some((i, p)) = m.positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
+        return Err(format!("position {i} {} is not finite", fmt3(*p)));
+    }
+    if let Some((i, n)) = m.normals.iter().enumerate().find(|(_, n)| !n.is_finite() || n.length_squared() == 0.0) {
+        return Err(format!("normal {i} {} is not a finite non-zero vector", fmt3(*n)));
+    }
+    if let Some((i, &v)) = m.indices.iter().enumerate().find(|&(_, &v)| v as usize >= m.positions.len()) {
+        return Err(format!("index {i} is {v}, past the {} vertices", m.positions.len()));
+    }
+    Ok(())
+}
+
+fn check_camera(c: &Camera) -> Result<(), String> {
+    if !c.world_from_view.is_finite() {
+        return Err("placement is not finite".into());
+    }
+    match c.projection {
+        Projection::Perspective { yfov, aspect_ratio, znear, zfar } => {
+            if !(yfov > 0.0 && yfov < PI) {
+                return Err(format!("yfov {yfov} rad must be in (0, π)"));
+            }
+            if let Some(a) = aspect_ratio.filter(|a| !(a.is_finite() && *a > 0.0)) {
+                return Err(format!("aspectRatio {a} must be finite and > 0"));
+            }
+            if !(znear.is_finite() && znear > 0.0) {
+                return Err(format!("znear {znear} must be finite and > 0"));
+            }
+            if let Some(f) = zfar.filter(|f| !(f.is_finite() && *f > znear)) {
+                return Err(format!("zfar {f} must be finite and > znear {znear}"));
+            }
+        }
+        Projection::Orthographic { xmag, ymag, znear, zfar } => {
+            if !(xmag.is_finite() && xmag != 0.0 && ymag.is_finite() && ymag != 0.0) {
+                return Err(format!("xmag {xmag} and ymag {ymag} must be finite and non-zero"));
+            }
+            if !(znear.is_finite() && znear >= 0.0 && zfar.is_finite() && zfar > znear) {
+                return Err(format!("znear {znear}, zfar {zfar} must satisfy 0 <= znear < zfar"));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Attenuation, shapes};
+
+    #[test]
+    fn names_the_light_with_zero_attenuation() {
+        let mut scene = Scene::new();
+        scene.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE));
+        scene.lights.push(Light::point(Vec3::ZERO, Vec3::ONE, Attenuation::new(0.0, 0.0, 0.0)).named("lamp"));
+        let err = scene.validate().unwrap_err();
+        assert_eq!(err.item, "light 1 \"lamp\"");
+        assert!(err.to_string().contains("all zero"), "{err}");
+    }
+
+    #[test]
+    fn catches_index_past_the_vertices_and_missing_material() {
+        let mut scene = Scene::new();
+        let mut mesh = shapes::quad(1.0, 0.0, 0);
+        scene.add_mesh(mesh.clone());
+        assert!(scene.validate().unwrap_err().problem.contains("material 0 does not exist"));
+        scene.add_material(Material::default());
+        mesh.indices[4] = 9;
+        scene.meshes[0] = mesh;
+        let err = scene.validate().unwrap_err();
+        assert!(err.to_string().starts_with("mesh 0 \"quad\": index 4 is 9"), "{err}");
+    }
+
+    #[test]
+    fn rejects_negative_coefficients_and_bad_cones() {
+        let mut scene = Scene::new();
+        scene.add_material(Material::new(Vec3::new(0.5, -0.1, 0.5), Vec3::ZERO, 1.0));
+        assert!(scene.validate().unwrap_err().problem.starts_with("k_a"));
+        scene.materials[0] = Material::default();
+        let cone = SpotCone::Smooth { inner: 0.5, outer: 0.4 };
+        scene.lights.push(Light::spot(Vec3::ZERO, Vec3::NEG_Y, Vec3::ONE, Attenuation::NONE, cone));
+        assert!(scene.validate().unwrap_err().problem.contains("inner"));
+    }
+}

@@ -1,0 +1,272 @@
+//! The shading equation of SHADING.md on the CPU, term by term.
+//!
+//! This file is the twin of `shaders/blinn_phong.wgsl`: the same functions, in the same order,
+//! with the same names and the same operations, so one can be read against the other. Change one,
+//! change both. The equation, per fragment and per channel (⊙ is the per-channel product):
+//!
+//! ```text
+//! I = k_e + k_a ⊙ I_La + Σ_j s_j · I_L,j ⊙ B_j · [ k_d (N·L_j) + k_s · spec_j ]
+//! ```
+//!
+//! with `B_j = 1` where `N·L_j > 0`, else 0. Every power is taken only of a positive base
+//! ([`positive_pow`]): WGSL's `pow` is undefined for a base `<= 0` and lavapipe returns NaN there.
+
+use glam::Vec3;
+
+use crate::scene::{Attenuation, Camera, Light, LightKind, Material, SpecularModel, SpotCone};
+
+/// The emissive term.
+///
+/// ```text
+/// I_e = k_e
+/// ```
+pub fn emissive(k_e: Vec3) -> Vec3 {
+    k_e
+}
+
+/// The ambient term: the material's ambient reflectance times the scene's ambient light.
+///
+/// ```text
+/// I_a = k_a ⊙ I_La
+/// ```
+pub fn ambient(k_a: Vec3, i_la: Vec3) -> Vec3 {
+    k_a * i_la
+}
+
+/// Lambert's diffuse term for one light, before the light's colour and `s_j`.
+///
+/// ```text
+/// I_d = k_d (N·L)        for N·L > 0 (the caller applies B)
+/// ```
+pub fn diffuse(k_d: Vec3, n_dot_l: f32) -> Vec3 {
+    k_d * n_dot_l
+}
+
+/// `(x)_+^e`: `x^e` for `x > 0`, else 0. Defined for `e = 0` too (1 where `x > 0`).
+pub fn positive_pow(x: f32, e: f32) -> f32 {
+    if x > 0.0 { x.powf(e) } else { 0.0 }
+}
+
+/// Blinn's halfway vector between the light and view directions; zero if they cancel.
+///
+/// ```text
+/// H = normalize(L + V)
+/// ```
+pub fn halfway(l: Vec3, v: Vec3) -> Vec3 {
+    let sum = l + v;
+    let len = sum.length();
+    if len > 0.0 { sum / len } else { Vec3::ZERO }
+}
+
+/// The Blinn-Phong specular factor (Blinn 1977).
+///
+/// ```text
+/// spec = (N·H)_+^n_s,   H = normalize(L + V)
+/// ```
+pub fn blinn_phong_specular(n: Vec3, l: Vec3, v: Vec3, n_s: f32) -> f32 {
+    let h = halfway(l, v);
+    positive_pow(n.dot(h), n_s)
+}
+
+/// The Phong specular factor (Phong 1975).
+///
+/// ```text
+/// spec = (R·V)_+^n_s,   R = 2 (N·L) N − L
+/// ```
+pub fn phong_specular(n: Vec3, l: Vec3, v: Vec3, n_s: f32) -> f32 {
+    let r = 2.0 * n.dot(l) * n - l;
+    positive_pow(r.dot(v), n_s)
+}
+
+/// The material's specular factor, by its model.
+pub fn specular(model: SpecularModel, n: Vec3, l: Vec3, v: Vec3, n_s: f32) -> f32 {
+    match model {
+        SpecularModel::BlinnPhong => blinn_phong_specular(n, l, v, n_s),
+        SpecularModel::Phong => phong_specular(n, l, v, n_s),
+    }
+}
+
+/// Distance attenuation of point and spot lights.
+///
+/// ```text
+/// att = 1 / (a + b r + c r²)
+/// ```
+pub fn attenuation(abc: Attenuation, r: f32) -> f32 {
+    1.0 / (abc.a + abc.b * r + abc.c * r * r)
+}
+
+/// glTF's `range` as a window that reaches zero at the range (KHR_lights_punctual's recommended
+/// falloff without its 1/r², which [`attenuation`] already provides); 1 without a range.
+///
+/// ```text
+/// window = clamp(1 − (r / range)⁴, 0, 1)²
+/// ```
+pub fn range_window(r: f32, range: Option<f32>) -> f32 {
+    match range {
+        Some(range) => {
+            let q = r / range;
+            let w = (1.0 - q * q * q * q).clamp(0.0, 1.0);
+            w * w
+        }
+        None => 1.0,
+    }
+}
+
+/// The lecture's spot factor: a hard cutoff β and an exponent e.
+///
+/// ```text
+/// spot = (cos α)_+^e   if cos α ≥ cos β, else 0;   cos α = (−L)·S
+/// ```
+pub fn spot_lecture(cos_alpha: f32, cos_cutoff: f32, exponent: f32) -> f32 {
+    if cos_alpha >= cos_cutoff { positive_pow(cos_alpha, exponent) } else { 0.0 }
+}
+
+/// glTF's smooth spot factor (KHR_lights_punctual), full inside the inner cone, zero outside
+/// the outer one.
+///
+/// ```text
+/// t = clamp((cos α − cos outer) / max(cos inner − cos outer, 0.001), 0, 1);   spot = t²
+/// ```
+pub fn spot_smooth(cos_alpha: f32, cos_inner: f32, cos_outer: f32) -> f32 {
+    let scale = 1.0 / (cos_inner - cos_outer).max(0.001);
+    let t = ((cos_alpha - cos_outer) * scale).clamp(0.0, 1.0);
+    t * t
+}
+
+/// One light as seen from a surface point: the unit direction towards it and its factor `s_j`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightSample {
+    /// `L_j`, unit, from the point towards the light.
+    pub l: Vec3,
+    /// `s_j`: attenuation × spot factor × range window (1 for directional lights).
+    pub s: f32,
+}
+
+/// `L_j` and `s_j` for a light at the surface point `p` (SHADING.md's light table).
+pub fn light_sample(light: &Light, p: Vec3) -> LightSample {
+    match &light.kind {
+        LightKind::Directional { direction } => LightSample { l: -*direction, s: 1.0 },
+        LightKind::Point { position, attenuation: abc, range } => {
+            let to_light = *position - p;
+            let r = to_light.length();
+            let l = to_light / r;
+            LightSample { l, s: attenuation(*abc, r) * range_window(r, *range) }
+        }
+        LightKind::Spot { position, direction, attenuation: abc, range, cone } => {
+            let to_light = *position - p;
+            let r = to_light.length();
+            let l = to_light / r;
+            let cos_alpha = (-l).dot(*direction);
+            let spot = match *cone {
+                SpotCone::Lecture { cutoff, exponent } => spot_lecture(cos_alpha, cutoff.cos(), exponent),
+                SpotCone::Smooth { inner, outer } => spot_smooth(cos_alpha, inner.cos(), outer.cos()),
+            };
+            LightSample { l, s: spot * attenuation(*abc, r) * range_window(r, *range) }
+        }
+    }
+}
+
+/// The whole equation at one surface point: `n` the unit normal (already turned to the viewer
+/// on a back face), `v` the unit direction to the eye, `p` the world position.
+pub fn shade(material: &Material, n: Vec3, v: Vec3, p: Vec3, lights: &[Light], i_la: Vec3) -> Vec3 {
+    let mut colour = emissive(material.k_e) + ambient(material.k_a, i_la);
+    for light in lights {
+        let sample = light_sample(light, p);
+        let n_dot_l = n.dot(sample.l);
+        // B_j: no light from below the surface, on both terms.
+        if n_dot_l > 0.0 {
+            let spec = specular(material.model, n, sample.l, v, material.n_s);
+            colour += sample.s * light.intensity * (diffuse(material.k_d, n_dot_l) + material.k_s * spec);
+        }
+    }
+    colour
+}
+
+/// V at `p`: the unit direction towards the eye, or against the view direction for an
+/// orthographic camera (SHADING.md).
+pub fn view_direction(camera: &Camera, p: Vec3) -> Vec3 {
+    if camera.is_orthographic() {
+        return -camera.forward();
+    }
+    (camera.eye() - p).normalize()
+}
+
+/// The sRGB transfer function (IEC 61966-2-1), linear [0, 1] to encoded [0, 1].
+pub fn srgb_encode(linear: f32) -> f32 {
+    let x = linear.clamp(0.0, 1.0);
+    if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
+}
+
+/// The inverse of [`srgb_encode`].
+pub fn srgb_decode(encoded: f32) -> f32 {
+    let x = encoded.clamp(0.0, 1.0);
+    if x <= 0.040_45 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const EPS: f32 = 1e-6;
+
+    #[test]
+    fn worked_check_of_shading_md() {
+        // Directional light along −Z, N = V = +Z, k_d = 0.5, k_s = 0: I = 0.5 → sRGB 187.5.
+        let m = Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0);
+        let light = Light::directional(Vec3::NEG_Z, Vec3::ONE);
+        let i = shade(&m, Vec3::Z, Vec3::Z, Vec3::Z, &[light], Vec3::ZERO);
+        assert!((i - Vec3::splat(0.5)).abs().max_element() < EPS);
+        assert!((srgb_encode(0.5) * 255.0 - 187.516).abs() < 1e-2);
+    }
+
+    #[test]
+    fn no_light_from_below_and_no_nan_at_the_edges() {
+        let m = Material::new(Vec3::ONE, Vec3::ONE, 0.0);
+        let below = Light::directional(Vec3::Z, Vec3::ONE);
+        assert_eq!(shade(&m, Vec3::Z, Vec3::Z, Vec3::ZERO, &[below], Vec3::ZERO), Vec3::ZERO);
+        // n_s = 0: spec is 1 where the dot product is positive and 0 elsewhere, never pow(0, 0).
+        assert_eq!(positive_pow(0.0, 0.0), 0.0);
+        assert_eq!(positive_pow(-0.5, 3.0), 0.0);
+        assert_eq!(positive_pow(0.25, 0.0), 1.0);
+        // Grazing light with L = −V: the halfway vector is zero, not NaN.
+        assert_eq!(halfway(Vec3::X, Vec3::NEG_X), Vec3::ZERO);
+    }
+
+    #[test]
+    fn specular_invariants() {
+        let n = Vec3::Z;
+        let l = Vec3::new(0.6, 0.0, 0.8);
+        let v = Vec3::new(-0.28, 0.0, 0.96);
+        // Blinn's H is symmetric in L and V.
+        assert_eq!(halfway(l, v), halfway(v, l));
+        // The specular factor never exceeds 1, so the term never exceeds k_s.
+        for n_s in [0.0, 1.0, 7.5, 100.0] {
+            assert!(blinn_phong_specular(n, l, v, n_s) <= 1.0);
+            assert!(phong_specular(n, l, v, n_s) <= 1.0);
+        }
+        // Phong at the mirror direction is exactly 1: R = (−0.6, 0, 0.8).
+        assert!((phong_specular(n, l, Vec3::new(-0.6, 0.0, 0.8), 50.0) - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn point_and_spot_factors() {
+        // r = 2: 1 / (1 + 0.5·2 + 0.25·4) = 1/3.
+        assert!((attenuation(Attenuation::new(1.0, 0.5, 0.25), 2.0) - 1.0 / 3.0).abs() < EPS);
+        // cos α = 0.9 inside a 30° cutoff (cos β = 0.866), e = 2: 0.81.
+        assert!((spot_lecture(0.9, 30f32.to_radians().cos(), 2.0) - 0.81).abs() < EPS);
+        assert_eq!(spot_lecture(0.8, 30f32.to_radians().cos(), 2.0), 0.0);
+        // Halfway between cos inner and cos outer: t = 0.5, spot = 0.25.
+        assert!((spot_smooth(0.85, 0.9, 0.8) - 0.25).abs() < 1e-5);
+        assert_eq!(range_window(3.0, Some(3.0)), 0.0);
+        // r = range/2: (1 − 1/16)² = 0.87890625.
+        assert!((range_window(1.0, Some(2.0)) - 0.878_906_25).abs() < EPS);
+    }
+
+    #[test]
+    fn srgb_round_trips() {
+        for i in 0..=255 {
+            let e = i as f32 / 255.0;
+            assert!((srgb_encode(srgb_decode(e)) - e).abs() < 1e-5);
+        }
+    }
+}

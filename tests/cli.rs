@@ -1,0 +1,207 @@
+//! The `halfway` command: renders, options, exit codes and error messages.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use common::gltf_files::{quad_doc, temp_dir, write};
+
+fn halfway(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_halfway")).args(args).output().expect("run halfway")
+}
+
+fn asset(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(name).to_string_lossy().into_owned()
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn png(path: &Path) -> image::RgbaImage {
+    image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgba8()
+}
+
+#[test]
+fn renders_a_bundled_asset_in_the_cameras_aspect() {
+    let dir = temp_dir("cli-asset");
+    let out = dir.join("spheres.png");
+    let run = halfway(&["render", &asset("spheres.gltf"), "-o", out.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    // The camera "front" has aspectRatio 16/9: 1024 wide, 576 high.
+    let img = png(&out);
+    assert_eq!(img.dimensions(), (1024, 576));
+    // The centre of the image is on the plastic sphere: opaque. The top-left corner is background.
+    assert_eq!(img.get_pixel(512, 250)[3], 255);
+    assert_eq!(img.get_pixel(0, 0).0, [0, 0, 0, 0]);
+    // On lavapipe the software adapter is named in one line; --quiet silences it.
+    if stderr(&run).contains("software") {
+        assert_eq!(stderr(&run).lines().count(), 1, "{}", stderr(&run));
+        let quiet =
+            halfway(&["render", &asset("spheres.gltf"), "-o", out.to_str().unwrap(), "--quiet", "--size", "8x8"]);
+        assert!(quiet.status.success() && quiet.stderr.is_empty(), "{}", stderr(&quiet));
+    }
+}
+
+#[test]
+fn a_hand_computed_pixel_through_the_command_line() {
+    // The test quad (white, metallic 0, roughness 1: k_d = 1, k_s = 0.04, n_s = 1) with no
+    // camera (the framing camera looks down −Z at its centre) and one light from the command
+    // line travelling −Z with intensity 0.5, no ambient. At the centre N = V = L = +Z:
+    // I = 0.5 (1 · 1 + 0.04 · 1) = 0.52; --linear stores 0.52 × 255 = 132.6 → 132 or 133.
+    let dir = temp_dir("cli-pixel");
+    let scene = write(&dir, "quad.gltf", &quad_doc());
+    let out = dir.join("quad.png");
+    let run = halfway(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "9x9",
+        "--linear",
+        "--ambient",
+        "0,0,0",
+        "--light",
+        "directional:dir=0,0,-1:intensity=0.5",
+        "-q",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let p = png(&out).get_pixel(4, 4).0;
+    assert!(p[0] == 132 || p[0] == 133, "{p:?}");
+    assert_eq!((p[0], p[3]), (p[1], 255));
+    // Phong instead: R = L = V, spec still 1: the same value. --specular is accepted.
+    let run = halfway(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "9x9",
+        "--linear",
+        "--ambient",
+        "0,0,0",
+        "--light",
+        "directional:dir=0,0,-1:intensity=0.5",
+        "--specular",
+        "phong",
+        "-q",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(matches!(png(&out).get_pixel(4, 4).0[0], 132 | 133));
+    // The planet preset (0.9 × white diffuse, no specular), under the same light: 0.45 → 114 or 115.
+    let run = halfway(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "9x9",
+        "--linear",
+        "--ambient",
+        "0,0,0",
+        "--light",
+        "directional:dir=0,0,-1:intensity=0.5",
+        "--material",
+        "planet",
+        "-q",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(matches!(png(&out).get_pixel(4, 4).0[0], 114 | 115), "{:?}", png(&out).get_pixel(4, 4));
+}
+
+#[test]
+fn size_background_and_camera_options() {
+    let dir = temp_dir("cli-options");
+    let out = dir.join("o.png");
+    let run = halfway(&[
+        "render",
+        &asset("spheres.gltf"),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "7x5",
+        "--background",
+        "1,0,0",
+        "--camera",
+        "front",
+        "-q",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let img = png(&out);
+    assert_eq!(img.dimensions(), (7, 5));
+    assert_eq!(img.get_pixel(0, 0).0, [255, 0, 0, 255]);
+    let run = halfway(&["render", &asset("spheres.gltf"), "-o", out.to_str().unwrap(), "--camera", "nope"]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(stderr(&run).contains("no such camera") && stderr(&run).contains("0 \"front\""), "{}", stderr(&run));
+}
+
+fn assert_fails(args: &[&str], message: &str) {
+    let run = halfway(args);
+    assert_eq!(run.status.code(), Some(2), "{args:?} should fail; stderr: {}", stderr(&run));
+    let err = stderr(&run);
+    assert!(err.contains(message), "{args:?}: expected '{message}' in:\n{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn bad_input_fails_with_a_clear_message_and_keeps_earlier_output() {
+    let dir = temp_dir("cli-bad");
+    let out = dir.join("keep.png");
+    std::fs::write(&out, b"earlier output").unwrap();
+    let o = out.to_str().unwrap();
+    let spheres = asset("spheres.gltf");
+    assert_fails(&["render", "/nonexistent/scene.gltf", "-o", o], "/nonexistent/scene.gltf: cannot read the file");
+    let noise = dir.join("noise.glb");
+    std::fs::write(&noise, b"this is not glTF").unwrap();
+    assert_fails(&["render", noise.to_str().unwrap(), "-o", o], "not a glTF file");
+    let unlit = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples/UnlitTest/glTF/UnlitTest.gltf");
+    assert_fails(&["render", unlit.to_str().unwrap(), "-o", o], "requires extension KHR_materials_unlit");
+    assert_fails(&["render", &spheres, "-o", o, "--size", "0x10"], "at least 1 pixel");
+    assert_fails(&["render", &spheres, "-o", o, "--size", "100000x100000", "-q"], "exceeds the adapter's limit");
+    assert_fails(&["render", &spheres, "-o", o, "--light", "point:at=0,1,0:attenuation=0,0,0", "-q"], "all zero");
+    assert_fails(&["render", &spheres, "-o", o, "--light", "spot:at=0,1,0:dir=0,-1,0"], "cutoff");
+    assert_fails(&["render", &spheres, "-o", o, "--adapter", "no-such-gpu"], "no adapter matches 'no-such-gpu'");
+    assert_fails(&["render", &spheres, "-o", o, "--background", "1,0"], "expected 3 or 4");
+    assert_eq!(std::fs::read(&out).unwrap(), b"earlier output", "a failed render leaves the old file");
+    // A destination that cannot be written is an error too, and leaves no temporary file.
+    let missing = dir.join("no/such/folder/x.png");
+    assert_fails(&["render", &spheres, "-o", missing.to_str().unwrap(), "--size", "4x4", "-q"], "x.png");
+    let names: Vec<PathBuf> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    assert!(names.iter().all(|p| !p.to_string_lossy().ends_with(".tmp")), "{names:?}");
+}
+
+#[test]
+fn adapters_are_listed() {
+    let run = halfway(&["adapters"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let text = String::from_utf8_lossy(&run.stdout);
+    assert!(text.lines().next().is_some_and(|l| l.starts_with("* ")), "{text}");
+}
+
+#[test]
+fn help_documents_every_option() {
+    let run = halfway(&["render", "--help"]);
+    let text = String::from_utf8_lossy(&run.stdout);
+    for option in [
+        "--output",
+        "--size",
+        "--camera",
+        "--scene",
+        "--ambient",
+        "--specular",
+        "--material",
+        "--light",
+        "--replace-lights",
+        "--background",
+        "--linear",
+        "--allow-outside",
+        "--adapter",
+        "--api",
+        "--quiet",
+    ] {
+        assert!(text.contains(option), "--help lacks {option}:\n{text}");
+    }
+    assert!(text.contains("spot:at=X,Y,Z:dir=X,Y,Z:cutoff=DEG"), "the light syntax is documented");
+}

@@ -1,0 +1,82 @@
+//! Helpers shared by the integration tests: one GPU renderer per test process (lavapipe competes
+//! with itself when many devices are made at once), and scenes with closed-form pixels.
+#![allow(dead_code)]
+
+use std::sync::OnceLock;
+
+use glam::{Mat4, Vec3};
+use halfway::{Camera, ColorFormat, Frame, GpuOptions, GpuRenderer, Material, Projection, Scene, View, shapes};
+
+/// The process's renderer, made on first use.
+pub fn renderer() -> &'static GpuRenderer {
+    static RENDERER: OnceLock<GpuRenderer> = OnceLock::new();
+    RENDERER
+        .get_or_init(|| GpuRenderer::new(&GpuOptions::default()).expect("a wgpu adapter (install mesa-vulkan-drivers)"))
+}
+
+/// Uploads and renders in one go.
+pub fn render(scene: &Scene, view: &View) -> Frame {
+    let r = renderer();
+    let uploaded = r.upload(scene).expect("upload");
+    r.render(&uploaded, view).expect("render")
+}
+
+/// An orthographic camera at (0, 0, 5) looking down −Z, showing y in [−ymag, ymag]; znear 1,
+/// zfar 9, so z = 0 has depth (9 − 5) / 8 = 0.5.
+pub fn ortho_front(ymag: f32) -> Camera {
+    let projection = Projection::Orthographic { xmag: ymag, ymag, znear: 1.0, zfar: 9.0 };
+    Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, projection)
+}
+
+/// A float view of `camera`, so pixels can be compared to the equation's value directly.
+pub fn float_view(camera: Camera, width: u32, height: u32) -> View {
+    let mut view = View::new(camera, width, height);
+    view.format = ColorFormat::LinearF32;
+    view.depth = true;
+    view
+}
+
+/// A 4×4 quad in the plane z = 0 facing +Z with `material`; no lights, no ambient.
+pub fn quad_scene(material: Material) -> Scene {
+    let mut scene = Scene::new();
+    let m = scene.add_material(material);
+    let quad = scene.add_mesh(shapes::quad(2.0, 0.0, m));
+    scene.add_instance(quad, Mat4::IDENTITY);
+    scene
+}
+
+/// A material with every coefficient zero.
+pub fn black() -> Material {
+    let mut m = Material::new(Vec3::ZERO, Vec3::ZERO, 1.0);
+    m.k_a = Vec3::ZERO;
+    m
+}
+
+/// The world point at the centre of pixel (x, y) of an `ortho_front(ymag)` view of
+/// `width × height` pixels, on the plane z = 0. Pixel centres are at half-integers, rows top down.
+pub fn ortho_point(ymag: f32, width: u32, height: u32, x: u32, y: u32) -> Vec3 {
+    let xmag = ymag * width as f32 / height as f32;
+    Vec3::new(
+        ((x as f32 + 0.5) / width as f32 * 2.0 - 1.0) * xmag,
+        (1.0 - (y as f32 + 0.5) / height as f32 * 2.0) * ymag,
+        0.0,
+    )
+}
+
+/// GPU float results against hand-computed values: f32 evaluation with `pow` as
+/// exp2(e · log2 x) on lavapipe keeps the relative error far below 1e-4 for the exponents used.
+pub const FLOAT_TOLERANCE: f32 = 2e-4;
+
+/// Asserts that pixel (x, y) of a float frame is `expected` (RGB) within [`FLOAT_TOLERANCE`].
+#[track_caller]
+pub fn assert_rgb(frame: &Frame, x: u32, y: u32, expected: [f32; 3]) {
+    let got = frame.linear(x, y);
+    for c in 0..3 {
+        assert!(
+            (got[c] - expected[c]).abs() <= FLOAT_TOLERANCE,
+            "pixel ({x}, {y}) channel {c}: got {:?}, expected {expected:?}",
+            &got[..3]
+        );
+    }
+}
+pub mod gltf_files;

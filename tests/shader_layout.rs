@@ -1,0 +1,82 @@
+//! naga parses and validates every shader, and the Rust structs shared with WGSL have the
+//! shader's sizes and offsets (from naga's reflection), so a drift between the two fails here.
+
+use std::mem::{offset_of, size_of};
+
+use halfway::gpu::uniforms::{FrameRaw, InstanceRaw, LightRaw, MaterialRaw};
+use halfway::gpu::{SHADER_SOURCE, VertexRaw};
+
+fn module() -> naga::Module {
+    naga::front::wgsl::parse_str(SHADER_SOURCE).unwrap_or_else(|e| panic!("{}", e.emit_to_string(SHADER_SOURCE)))
+}
+
+#[test]
+fn every_shader_parses_and_validates() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut count = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "wgsl") {
+            let source = std::fs::read_to_string(&path).unwrap();
+            let module = naga::front::wgsl::parse_str(&source)
+                .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&source)));
+            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+                .validate(&module)
+                .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&source)));
+            count += 1;
+        }
+    }
+    assert!(count >= 1);
+    // The library embeds the same text it validates here.
+    assert!(module().entry_points.iter().any(|e| e.name == "vs_main"));
+    assert!(module().entry_points.iter().any(|e| e.name == "fs_main"));
+}
+
+/// (size, [(member, offset)]) of the WGSL struct `name`, as naga lays it out.
+fn wgsl_layout(name: &str) -> (u32, Vec<(String, u32)>) {
+    let module = module();
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    for (handle, ty) in module.types.iter() {
+        if ty.name.as_deref() == Some(name)
+            && let naga::TypeInner::Struct { members, .. } = &ty.inner
+        {
+            let size = layouter[handle].size;
+            return (size, members.iter().map(|m| (m.name.clone().unwrap(), m.offset)).collect());
+        }
+    }
+    panic!("no struct {name} in the shader");
+}
+
+macro_rules! assert_layout {
+    ($wgsl:literal, $rust:ty, [$($field:ident),* $(,)?]) => {{
+        let (size, members) = wgsl_layout($wgsl);
+        assert_eq!(size as usize, size_of::<$rust>(), "size of {} vs {}", $wgsl, stringify!($rust));
+        let rust: Vec<(String, u32)> = vec![$((stringify!($field).to_string(), offset_of!($rust, $field) as u32)),*];
+        // Rust folds WGSL's trailing scalar pads into one array; compare the named fields.
+        let wgsl: Vec<(String, u32)> = members.into_iter().filter(|(n, _)| !n.starts_with("_pad") || rust.iter().any(|(r, _)| r == n)).collect();
+        assert_eq!(wgsl, rust, "members of {} vs {}", $wgsl, stringify!($rust));
+    }};
+}
+
+#[test]
+fn uniform_structs_match_the_shader() {
+    assert_layout!("Frame", FrameRaw, [clip_from_world, eye, orthographic, view_forward, light_count, ambient, _pad0]);
+    assert_layout!("Instance", InstanceRaw, [world_from_model, normal_from_model, material]);
+    assert_layout!("Material", MaterialRaw, [k_e, n_s, k_a, model, k_d, _pad0, k_s, _pad1]);
+    assert_layout!(
+        "Light",
+        LightRaw,
+        [position, range, direction, exponent, intensity, cos_outer, attenuation, cos_inner, kind, cone]
+    );
+}
+
+#[test]
+fn vertex_layout_matches_the_shader_inputs() {
+    let (_, members) = wgsl_layout("VertexInput");
+    let names: Vec<&str> = members.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["position", "normal", "tex_coord"]);
+    assert_eq!(size_of::<VertexRaw>(), 32);
+    assert_eq!(offset_of!(VertexRaw, normal), 12);
+    assert_eq!(offset_of!(VertexRaw, tex_coord), 24);
+}
