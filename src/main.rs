@@ -10,8 +10,12 @@ use clap::Parser;
 use cli::args::{Cli, Command};
 
 fn main() -> ExitCode {
-    quiet_vulkan_loader();
-    match run(Cli::parse()) {
+    let runtime_dir = quiet_vulkan_loader();
+    let result = run(Cli::parse());
+    if let Some(dir) = runtime_dir {
+        let _ = std::fs::remove_dir(dir);
+    }
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("halfway: error: {e:#}");
@@ -36,19 +40,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-/// Mesa's Vulkan loader prints "XDG_RUNTIME_DIR is invalid or not set" when it is unset; give it
-/// a private folder so the only lines on stderr are ours.
-fn quiet_vulkan_loader() {
+/// Mesa's Vulkan driver prints "XDG_RUNTIME_DIR is invalid or not set" when it is unset; give it
+/// a private, empty folder for the life of the process so the only lines on stderr are ours.
+#[cfg(unix)]
+fn quiet_vulkan_loader() -> Option<std::path::PathBuf> {
+    use std::os::unix::fs::DirBuilderExt;
     if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
-        return;
+        return None;
     }
     let dir = std::env::temp_dir().join(format!("halfway-runtime-{}", std::process::id()));
-    let made = {
-        use std::os::unix::fs::DirBuilderExt;
-        std::fs::DirBuilder::new().mode(0o700).create(&dir).is_ok()
-    };
-    if made {
-        // SAFETY: called first thing in main, before any thread exists.
-        unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
-    }
+    std::fs::DirBuilder::new().mode(0o700).create(&dir).ok()?;
+    // SAFETY: called first thing in main, before any thread exists.
+    unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
+    Some(dir)
+}
+
+#[cfg(not(unix))]
+fn quiet_vulkan_loader() -> Option<std::path::PathBuf> {
+    None
 }

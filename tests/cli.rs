@@ -156,8 +156,9 @@ fn bad_input_fails_with_a_clear_message_and_keeps_earlier_output() {
     let noise = dir.join("noise.glb");
     std::fs::write(&noise, b"this is not glTF").unwrap();
     assert_fails(&["render", noise.to_str().unwrap(), "-o", o], "not a glTF file");
-    let unlit = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples/UnlitTest/glTF/UnlitTest.gltf");
-    assert_fails(&["render", unlit.to_str().unwrap(), "-o", o], "requires extension KHR_materials_unlit");
+    if let Some(unlit) = common::sample_path("UnlitTest/glTF/UnlitTest.gltf") {
+        assert_fails(&["render", unlit.to_str().unwrap(), "-o", o], "requires extension KHR_materials_unlit");
+    }
     assert_fails(&["render", &spheres, "-o", o, "--size", "0x10"], "at least 1 pixel");
     assert_fails(&["render", &spheres, "-o", o, "--size", "100000x100000", "-q"], "exceeds the adapter's limit");
     assert_fails(&["render", &spheres, "-o", o, "--light", "point:at=0,1,0:attenuation=0,0,0", "-q"], "all zero");

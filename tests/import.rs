@@ -13,10 +13,6 @@ use halfway::{
 };
 use serde_json::json;
 
-fn sample(path: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples").join(path)
-}
-
 fn load(path: impl AsRef<Path>) -> Imported {
     load_gltf(path.as_ref(), &ImportOptions::default()).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -34,9 +30,9 @@ fn close(a: Vec3, b: Vec3) -> bool {
 
 #[test]
 fn box_in_three_containers_is_the_same_scene() {
-    let gltf = load(sample("Box/glTF/Box.gltf")).scene;
-    assert_eq!(gltf, load(sample("Box/glTF-Binary/Box.glb")).scene);
-    assert_eq!(gltf, load(sample("Box/glTF-Embedded/Box.gltf")).scene);
+    let gltf = load(sample!("Box/glTF/Box.gltf")).scene;
+    assert_eq!(gltf, load(sample!("Box/glTF-Binary/Box.glb")).scene);
+    assert_eq!(gltf, load(sample!("Box/glTF-Embedded/Box.gltf")).scene);
     assert_eq!(gltf.meshes.len(), 1);
     assert_eq!(gltf.triangle_count(), 12);
     // Material "Red": base 0.8, metallic 0, roughness 1 (default): k_d = k_a = 0.8 red,
@@ -57,8 +53,8 @@ fn box_in_three_containers_is_the_same_scene() {
 
 #[test]
 fn interleaved_buffer_views_read_like_separate_ones() {
-    let plain = load(sample("Box/glTF/Box.gltf")).scene;
-    let interleaved = load(sample("BoxInterleaved/glTF/BoxInterleaved.gltf")).scene;
+    let plain = load(sample!("Box/glTF/Box.gltf")).scene;
+    let interleaved = load(sample!("BoxInterleaved/glTF/BoxInterleaved.gltf")).scene;
     assert_eq!(plain.meshes[0].positions, interleaved.meshes[0].positions);
     assert_eq!(plain.meshes[0].normals, interleaved.meshes[0].normals);
     assert_eq!(plain.meshes[0].indices, interleaved.meshes[0].indices);
@@ -69,7 +65,7 @@ fn missing_normals_become_flat_ones() {
     // Triangle: POSITION only, indexed, no material: three vertices with the face normal +Z and
     // glTF's default material.
     for file in ["Triangle/glTF/Triangle.gltf", "TriangleWithoutIndices/glTF/TriangleWithoutIndices.gltf"] {
-        let scene = load(sample(file)).scene;
+        let scene = load(sample!(file)).scene;
         let mesh = &scene.meshes[0];
         assert_eq!(mesh.indices, vec![0, 1, 2], "{file}");
         assert!(mesh.normals.iter().all(|&n| n == Vec3::Z), "{file}: {:?}", mesh.normals);
@@ -79,7 +75,7 @@ fn missing_normals_become_flat_ones() {
 
 #[test]
 fn a_mesh_shared_by_two_nodes_is_imported_once() {
-    let scene = load(sample("SimpleMeshes/glTF/SimpleMeshes.gltf")).scene;
+    let scene = load(sample!("SimpleMeshes/glTF/SimpleMeshes.gltf")).scene;
     assert_eq!(scene.meshes.len(), 1);
     assert_eq!(scene.instances.len(), 2);
     assert_eq!(scene.instances[1].world_from_model, Mat4::from_translation(Vec3::new(1.0, 0.0, 0.0)));
@@ -88,7 +84,7 @@ fn a_mesh_shared_by_two_nodes_is_imported_once() {
 #[test]
 fn the_default_scene_is_the_files_and_another_can_be_chosen() {
     // MultipleScenes says "scene": 1; scene 1 holds node 1 (mesh 1), scene 0 node 0 (mesh 0).
-    let path = sample("MultipleScenes/glTF/MultipleScenes.gltf");
+    let path = sample!("MultipleScenes/glTF/MultipleScenes.gltf");
     let default = load(&path).scene;
     let zero = load_gltf(&path, &ImportOptions { scene: Some("0".into()), ..Default::default() }).unwrap().scene;
     assert_eq!(default.instances.len(), 1);
@@ -102,7 +98,7 @@ fn the_default_scene_is_the_files_and_another_can_be_chosen() {
 fn sparse_accessors_replace_their_vertices() {
     // SimpleSparseAccessor: vertices 8, 10, 12 (at (1,1,0), (3,1,0), (5,1,0)) are replaced by
     // (1,2,0), (3,3,0), (5,4,0).
-    let scene = load(sample("SimpleSparseAccessor/glTF/SimpleSparseAccessor.gltf")).scene;
+    let scene = load(sample!("SimpleSparseAccessor/glTF/SimpleSparseAccessor.gltf")).scene;
     let positions = &scene.meshes[0].positions;
     for p in [Vec3::new(1.0, 2.0, 0.0), Vec3::new(3.0, 3.0, 0.0), Vec3::new(5.0, 4.0, 0.0)] {
         assert!(positions.contains(&p), "{p} missing");
@@ -114,7 +110,7 @@ fn sparse_accessors_replace_their_vertices() {
 
 #[test]
 fn cameras_perspective_and_orthographic() {
-    let scene = load(sample("Cameras/glTF/Cameras.gltf")).scene;
+    let scene = load(sample!("Cameras/glTF/Cameras.gltf")).scene;
     assert_eq!(scene.cameras.len(), 2);
     assert!(
         matches!(scene.cameras[0].projection, Projection::Perspective { yfov, aspect_ratio: Some(a), .. } if yfov == 0.7 && a == 1.0)
@@ -124,19 +120,19 @@ fn cameras_perspective_and_orthographic() {
     assert!(scene.find_camera("1").is_some() && scene.find_camera("9").is_none());
     assert_eq!(scene.cameras[0].default_size(), (1024, 1024));
     // The Duck has a camera on a node.
-    assert_eq!(load(sample("Duck/glTF/Duck.gltf")).scene.cameras.len(), 1);
+    assert_eq!(load(sample!("Duck/glTF/Duck.gltf")).scene.cameras.len(), 1);
 }
 
 #[test]
 fn khr_lights_punctual_lights() {
     // IridescenceSuzanne: one directional light, colour 1, intensity 2: I_L = 2.
-    let imported = load(sample("IridescenceSuzanne/glTF/IridescenceSuzanne.gltf"));
+    let imported = load(sample!("IridescenceSuzanne/glTF/IridescenceSuzanne.gltf"));
     assert_eq!(imported.scene.lights.len(), 1);
     assert_eq!(imported.scene.lights[0].intensity, Vec3::splat(2.0));
     assert!(matches!(imported.scene.lights[0].kind, LightKind::Directional { .. }));
     assert!(imported.warnings.iter().any(|w| w.contains("KHR_materials_iridescence")), "{:?}", imported.warnings);
     // LightsPunctualLamp: five point lights, inverse-square unless the file says otherwise.
-    let scene = load(sample("LightsPunctualLamp/glTF/LightsPunctualLamp.gltf")).scene;
+    let scene = load(sample!("LightsPunctualLamp/glTF/LightsPunctualLamp.gltf")).scene;
     assert_eq!(scene.lights.len(), 5);
     for l in &scene.lights {
         assert!(matches!(l.kind, LightKind::Point { attenuation: Attenuation::INVERSE_SQUARE, .. }), "{l:?}");
@@ -240,21 +236,24 @@ fn ill_formed_extras_are_errors_that_name_the_item() {
 
 #[test]
 fn unsupported_required_extensions_refuse_the_file() {
-    let err = load_err(sample("UnlitTest/glTF/UnlitTest.gltf"));
-    assert!(err.contains("UnlitTest.gltf") && err.contains("requires extension KHR_materials_unlit"), "{err}");
     // KHR_mesh_quantization is one the gltf crate refuses; halfway reads it.
     let dir = temp_dir("quantized");
     let mut doc = quad_doc();
     doc["extensionsRequired"] = json!(["KHR_mesh_quantization"]);
     doc["extensionsUsed"] = json!(["KHR_mesh_quantization"]);
     assert!(load_gltf(write(&dir, "q.gltf", &doc), &ImportOptions::default()).is_ok());
+    doc["extensionsRequired"] = json!(["EXT_made_up"]);
+    let err = load_err(write(&dir, "made-up.gltf", &doc));
+    assert!(err.contains("made-up.gltf") && err.contains("requires extension EXT_made_up"), "{err}");
+    let err = load_err(sample!("UnlitTest/glTF/UnlitTest.gltf"));
+    assert!(err.contains("UnlitTest.gltf") && err.contains("requires extension KHR_materials_unlit"), "{err}");
 }
 
 #[test]
 fn every_khronos_sample_imports_or_says_why_not() {
     // The renderer issue's bar: everything imports (with warnings for what is not drawn yet),
     // except files that require an extension halfway lacks, which are refused by name.
-    let root = sample("");
+    let root = sample!("");
     let mut files = Vec::new();
     let mut stack = vec![root.clone()];
     while let Some(dir) = stack.pop() {

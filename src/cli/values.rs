@@ -67,7 +67,8 @@ pub enum LightArg {
 
 /// The syntax of `--light`, for `--help` and error messages.
 pub const LIGHT_SYNTAX: &str = "\
-KIND:KEY=VALUE:…  Kinds and keys (angles in degrees, vectors as x,y,z):
+Add a light (repeatable); with no light at all, a headlight is used.
+SPEC is KIND:KEY=VALUE:…, with these kinds and keys (angles in degrees, vectors as x,y,z):
   directional:dir=X,Y,Z
   point:at=X,Y,Z[:attenuation=A,B,C][:range=R]
   spot:at=X,Y,Z:dir=X,Y,Z:cutoff=DEG[:exponent=E]     (the lecture's spot)

@@ -80,3 +80,26 @@ pub fn assert_rgb(frame: &Frame, x: u32, y: u32, expected: [f32; 3]) {
     }
 }
 pub mod gltf_files;
+
+/// `../shared/gltf-samples/<path>`, or `None` (with a note on stderr) on a machine without the
+/// shared samples, where tests that need them stop early instead of failing for the machine.
+pub fn sample_path(path: &str) -> Option<std::path::PathBuf> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples");
+    if root.is_dir() {
+        Some(root.join(path))
+    } else {
+        eprintln!("note: {} is missing; this test's sample checks are skipped", root.display());
+        None
+    }
+}
+
+/// A Khronos sample's path; returns from the calling test when the samples are absent.
+#[macro_export]
+macro_rules! sample {
+    ($path:expr) => {
+        match common::sample_path($path) {
+            Some(p) => p,
+            None => return,
+        }
+    };
+}
