@@ -14,6 +14,9 @@ pub enum Error {
     /// A glTF file could not be imported.
     #[error(transparent)]
     Import(#[from] crate::scene::gltf::ImportError),
+    /// The view cannot be rendered.
+    #[error(transparent)]
+    View(#[from] crate::render::ViewError),
     /// The GPU side failed.
     #[error(transparent)]
     Gpu(#[from] GpuError),

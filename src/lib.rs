@@ -88,18 +88,21 @@
 
 #![warn(missing_docs)]
 
+pub mod cpu;
 mod error;
 pub mod frame;
+pub mod golden;
 pub mod gpu;
 pub mod output;
 mod render;
 pub mod scene;
 pub mod shading;
 
+pub use cpu::{CpuRenderer, CpuScene};
 pub use error::Error;
 pub use frame::{Color, ColorFormat, Frame, write_png};
 pub use gpu::{AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, list_adapters};
-pub use render::{Renderer, View};
+pub use render::{Renderer, View, ViewError};
 pub use scene::gltf::{ImportError, ImportOptions, Imported, load_gltf, write_gltf};
 pub use scene::{
     Attenuation, Bounds, Camera, Instance, Light, LightKind, Material, Mesh, Preset, Projection, Scene, SceneError,

@@ -4,6 +4,31 @@ use crate::Error;
 use crate::frame::{ColorFormat, Frame};
 use crate::scene::{Camera, Scene};
 
+/// A view that no renderer can take.
+#[derive(Debug, thiserror::Error)]
+pub enum ViewError {
+    /// A side of zero pixels.
+    #[error("image size {width}x{height} is empty; both sides must be at least 1")]
+    EmptySize {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+    },
+    /// A side beyond what the renderer can allocate.
+    #[error("image size {width}x{height} exceeds the {renderer}'s limit of {limit} pixels per side")]
+    SizeOverLimit {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+        /// The largest side.
+        limit: u32,
+        /// Whose limit: "adapter" or "CPU renderer".
+        renderer: &'static str,
+    },
+}
+
 /// One picture to take of a prepared scene: the camera, the image size and the output.
 #[derive(Clone, Debug, PartialEq)]
 pub struct View {
@@ -25,6 +50,18 @@ impl View {
     /// A view with a transparent black background, sRGB 8-bit colour and no depth readback.
     pub fn new(camera: Camera, width: u32, height: u32) -> Self {
         View { camera, width, height, background: [0.0; 4], format: ColorFormat::Srgb8, depth: false }
+    }
+
+    /// Checks the size against a renderer's largest side.
+    pub fn check_size(&self, limit: u32, renderer: &'static str) -> Result<(), ViewError> {
+        let (width, height) = (self.width, self.height);
+        if width == 0 || height == 0 {
+            return Err(ViewError::EmptySize { width, height });
+        }
+        if width > limit || height > limit {
+            return Err(ViewError::SizeOverLimit { width, height, limit, renderer });
+        }
+        Ok(())
     }
 
     /// The image's aspect, width / height.

@@ -62,12 +62,13 @@ fn every_asset_renders() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(name);
         let scene = load_gltf(&path, &ImportOptions::default()).unwrap().scene;
         let camera = scene.cameras[0].clone();
-        let frame = render(&scene, &View::new(camera, 64, 36));
-        // Something was drawn: at least a tenth of the pixels are opaque.
-        let opaque = (0..36)
-            .flat_map(|y| (0..64).map(move |x| (x, y)))
-            .filter(|&(x, y)| frame.rgba8(x, y).unwrap()[3] == 255)
-            .count();
-        assert!(opaque > 64 * 36 / 10, "{name}: {opaque} opaque pixels");
+        for (backend, frame) in render(&scene, &View::new(camera, 64, 36)).each() {
+            // Something was drawn: at least a tenth of the pixels are opaque.
+            let opaque = (0..36)
+                .flat_map(|y| (0..64).map(move |x| (x, y)))
+                .filter(|&(x, y)| frame.rgba8(x, y).unwrap()[3] == 255)
+                .count();
+            assert!(opaque > 64 * 36 / 10, "{name} on {backend}: {opaque} opaque pixels");
+        }
     }
 }

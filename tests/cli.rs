@@ -174,6 +174,46 @@ fn bad_input_fails_with_a_clear_message_and_keeps_earlier_output() {
 }
 
 #[test]
+fn the_cpu_backend_renders_every_asset_and_sample() {
+    let dir = temp_dir("cli-cpu");
+    let out = dir.join("o.png");
+    let mut files: Vec<PathBuf> =
+        ["spheres.gltf", "spots.gltf", "highlights.gltf"].iter().map(|a| PathBuf::from(asset(a))).collect();
+    if let Some(root) = common::sample_path("") {
+        let mut stack = vec![root];
+        while let Some(d) = stack.pop() {
+            for entry in std::fs::read_dir(d).unwrap() {
+                let p = entry.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if p.extension().is_some_and(|e| e == "gltf" || e == "glb") {
+                    files.push(p);
+                }
+            }
+        }
+    }
+    for file in files {
+        let run = halfway(&[
+            "render",
+            file.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--size",
+            "48x48",
+            "-q",
+        ]);
+        if file.to_string_lossy().contains("UnlitTest") {
+            assert_eq!(run.status.code(), Some(2), "{}", file.display());
+            continue;
+        }
+        assert!(run.status.success(), "{}: {}", file.display(), stderr(&run));
+        assert_eq!(png(&out).dimensions(), (48, 48));
+    }
+}
+
+#[test]
 fn adapters_are_listed() {
     let run = halfway(&["adapters"]);
     assert!(run.status.success(), "{}", stderr(&run));

@@ -1,4 +1,5 @@
-//! The GPU renderer against pixels computed by hand from SHADING.md's equation.
+//! Both renderers — the GPU one and the CPU reference, each on its own — against pixels computed
+//! by hand from SHADING.md's equation, so the two cannot be wrong the same way unnoticed.
 //!
 //! Every expected value below is worked out in the comment beside it, from the geometry of the
 //! scene, not from halfway's code. Most scenes are a quad in z = 0 facing +Z seen by an
@@ -9,7 +10,9 @@ mod common;
 
 use common::*;
 use glam::{Mat4, Vec3};
-use halfway::{Attenuation, Camera, ColorFormat, Light, Material, Scene, SpecularModel, SpotCone, View, shapes};
+use halfway::{
+    Attenuation, Camera, ColorFormat, Light, Material, Renderer, Scene, SpecularModel, SpotCone, View, shapes,
+};
 
 /// k_d only, white.
 fn diffuse_white() -> Material {
@@ -31,14 +34,15 @@ fn worked_check_of_shading_md() {
     // 33 pixels: the centre of pixel 16 is the image centre (16.5 = 33 / 2).
     let frame = render(&scene, &float_view(camera.clone(), 33, 33));
     assert_rgb(&frame, 16, 16, [0.5; 3]);
-    let srgb = render(&scene, &View::new(camera, 33, 33));
-    let [r, g, b, a] = srgb.rgba8(16, 16).unwrap();
-    for c in [r, g, b] {
-        assert!(c == 187 || c == 188, "sRGB byte {c}, expected 187 or 188");
+    for (name, srgb) in render(&scene, &View::new(camera, 33, 33)).each() {
+        let [r, g, b, a] = srgb.rgba8(16, 16).unwrap();
+        for c in [r, g, b] {
+            assert!(c == 187 || c == 188, "{name}: sRGB byte {c}, expected 187 or 188");
+        }
+        assert_eq!(a, 255, "{name}: opaque surfaces write alpha 1");
+        // The background stays transparent.
+        assert_eq!(srgb.rgba8(0, 0).unwrap(), [0, 0, 0, 0], "{name}");
     }
-    assert_eq!(a, 255, "opaque surfaces write alpha 1");
-    // The background stays transparent.
-    assert_eq!(srgb.rgba8(0, 0).unwrap(), [0, 0, 0, 0]);
 }
 
 #[test]
@@ -236,12 +240,16 @@ fn the_near_object_hides_the_far_one_in_both_draw_orders() {
         assert_rgb(&frame, 0, 0, [0.0, 1.0, 0.0]);
         // Reversed depth, orthographic znear 1, zfar 9, camera at z = 5: z = 1 is at distance 4,
         // depth = (9 − 4) / 8 = 0.625; z = 0: (9 − 5) / 8 = 0.5.
-        assert!((frame.depth_at(1, 1).unwrap() - 0.625).abs() < 1e-6);
-        assert!((frame.depth_at(0, 0).unwrap() - 0.5).abs() < 1e-6);
+        for (name, f) in frame.each() {
+            assert!((f.depth_at(1, 1).unwrap() - 0.625).abs() < 1e-6, "{name}");
+            assert!((f.depth_at(0, 0).unwrap() - 0.5).abs() < 1e-6, "{name}");
+        }
         // Perspective, infinite far: depth = znear / distance = 0.5 / 4 = 0.125 at the centre.
         let frame = render(&scene, &float_view(perspective.clone(), 9, 9));
         assert_rgb(&frame, 4, 4, [1.0, 0.0, 0.0]);
-        assert!((frame.depth_at(4, 4).unwrap() - 0.125).abs() < 1e-6);
+        for (name, f) in frame.each() {
+            assert!((f.depth_at(4, 4).unwrap() - 0.125).abs() < 1e-6, "{name}");
+        }
     }
 }
 
@@ -287,11 +295,13 @@ fn back_faces_are_culled_unless_double_sided() {
         let mut scene = quad_scene(m);
         scene.lights.push(Light::directional(Vec3::Z, Vec3::ONE));
         let frame = render(&scene, &float_view(behind.clone(), 1, 1));
-        if double_sided {
-            assert_rgb(&frame, 0, 0, [0.5; 3]);
-            assert_eq!(frame.linear(0, 0)[3], 1.0);
-        } else {
-            assert_eq!(frame.linear(0, 0), [0.0; 4], "a single-sided back face is culled");
+        for (name, f) in frame.each() {
+            if double_sided {
+                assert_frame_rgb(name, f, 0, 0, [0.5; 3]);
+                assert_eq!(f.linear(0, 0)[3], 1.0, "{name}");
+            } else {
+                assert_eq!(f.linear(0, 0), [0.0; 4], "{name}: a single-sided back face is culled");
+            }
         }
     }
 }
@@ -329,35 +339,45 @@ fn linear_and_srgb_8_bit_outputs() {
     let scene = quad_scene(m);
     let mut view = View::new(ortho_front(1.0), 1, 1);
     view.format = ColorFormat::Linear8;
-    let linear = render(&scene, &view).rgba8(0, 0).unwrap();
-    assert!(linear[0] == 127 || linear[0] == 128, "{linear:?}");
+    for (name, f) in render(&scene, &view).each() {
+        let linear = f.rgba8(0, 0).unwrap();
+        assert!(linear[0] == 127 || linear[0] == 128, "{name}: {linear:?}");
+    }
     view.format = ColorFormat::Srgb8;
-    let srgb = render(&scene, &view).rgba8(0, 0).unwrap();
-    assert!(srgb[0] == 187 || srgb[0] == 188, "{srgb:?}");
+    for (name, f) in render(&scene, &view).each() {
+        let srgb = f.rgba8(0, 0).unwrap();
+        assert!(srgb[0] == 187 || srgb[0] == 188, "{name}: {srgb:?}");
+    }
     // An opaque background colour goes through the same encoding: linear 0.5 → sRGB 188.
     let empty = Scene::new();
     view.background = [0.5, 0.0, 0.0, 1.0];
-    let bg = render(&empty, &view).rgba8(0, 0).unwrap();
-    assert!(bg[0] == 187 || bg[0] == 188, "{bg:?}");
-    assert_eq!(&bg[1..], &[0, 0, 255]);
+    for (name, f) in render(&empty, &view).each() {
+        let bg = f.rgba8(0, 0).unwrap();
+        assert!(bg[0] == 187 || bg[0] == 188, "{name}: {bg:?}");
+        assert_eq!(&bg[1..], &[0, 0, 255], "{name}");
+    }
 }
 
-#[test]
-fn many_views_of_one_upload() {
+fn many_views_of_one_upload<R: Renderer>(name: &str, r: &R) {
     // One upload, views of several sizes and cameras: each is right, nothing is re-uploaded.
     let mut scene = quad_scene(Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0));
     scene.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE));
-    let r = renderer();
-    let uploaded = r.upload(&scene).unwrap();
+    let uploaded = r.prepare(&scene).unwrap();
     for (size, ymag) in [(1, 1.0), (7, 0.5), (64, 1.5), (3, 1.0)] {
         let frame = r.render(&uploaded, &float_view(ortho_front(ymag), size, size)).unwrap();
         assert_eq!((frame.width, frame.height), (size, size));
-        assert_rgb(&frame, size / 2, size / 2, [0.5; 3]);
+        assert_frame_rgb(name, &frame, size / 2, size / 2, [0.5; 3]);
     }
     // A non-square view keeps ymag and widens x by the aspect: 7×5 at ymag 1 shows x in ±1.4.
     let frame = r.render(&uploaded, &float_view(ortho_front(1.0), 7, 5)).unwrap();
-    assert_rgb(&frame, 0, 2, [0.5; 3]);
+    assert_frame_rgb(name, &frame, 0, 2, [0.5; 3]);
     // Bit-identical when rendered again.
     let again = r.render(&uploaded, &float_view(ortho_front(1.0), 7, 5)).unwrap();
-    assert_eq!(frame, again);
+    assert_eq!(frame, again, "{name}");
+}
+
+#[test]
+fn many_views_of_one_upload_on_each_renderer() {
+    many_views_of_one_upload("gpu", renderer());
+    many_views_of_one_upload("cpu", &halfway::CpuRenderer::new());
 }

@@ -62,6 +62,14 @@ impl From<ApiArg> for Api {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BackendArg {
+    /// wgpu on a GPU, or on lavapipe where there is none.
+    Gpu,
+    /// The CPU reference renderer (no graphics driver needed).
+    Cpu,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum SpecularArg {
     /// Blinn-Phong: (N·H)^n_s.
     Blinn,
@@ -125,6 +133,10 @@ pub struct RenderArgs {
     /// Let the file's URIs reach files outside its own folder.
     #[arg(long)]
     pub allow_outside: bool,
+
+    /// The renderer: the GPU pipeline (wgpu, on the chosen adapter) or the CPU reference.
+    #[arg(long, value_enum, default_value_t = BackendArg::Gpu)]
+    pub backend: BackendArg,
 
     #[command(flatten)]
     pub adapter: AdapterChoice,

@@ -7,10 +7,11 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use halfway::{
-    ColorFormat, GpuOptions, GpuRenderer, ImportOptions, Scene, SpecularModel, View, defaults, load_gltf, write_png,
+    ColorFormat, CpuRenderer, Frame, GpuOptions, GpuRenderer, ImportOptions, Renderer, Scene, SpecularModel, View,
+    defaults, load_gltf, write_png,
 };
 
-use super::args::{RenderArgs, SpecularArg};
+use super::args::{BackendArg, RenderArgs, SpecularArg};
 use super::values::LightArg;
 
 /// Everything a render needs, resolved from the options and the file.
@@ -18,6 +19,7 @@ pub struct RenderJob {
     pub scene: Scene,
     pub view: View,
     pub output: PathBuf,
+    pub backend: BackendArg,
     pub gpu: GpuOptions,
     pub quiet: bool,
 }
@@ -96,22 +98,32 @@ impl RenderJob {
             scene,
             view,
             output: args.output,
+            backend: args.backend,
             gpu: GpuOptions { adapter: args.adapter.adapter, api: args.adapter.api.map(Into::into) },
             quiet: args.quiet,
         })
     }
 
     pub fn run(self) -> Result<()> {
-        let renderer = GpuRenderer::new(&self.gpu)?;
-        if !self.quiet
-            && renderer.context().is_software()
-            && let Some(adapter) = renderer.context().adapter_summary()
-        {
-            eprintln!("halfway: rendering on {adapter}: a software rasterizer on the CPU, not a GPU");
-        }
-        let uploaded = renderer.upload(&self.scene)?;
-        let frame = renderer.render(&uploaded, &self.view)?;
+        let frame = match self.backend {
+            BackendArg::Gpu => {
+                let renderer = GpuRenderer::new(&self.gpu)?;
+                if !self.quiet
+                    && renderer.context().is_software()
+                    && let Some(adapter) = renderer.context().adapter_summary()
+                {
+                    eprintln!("halfway: rendering on {adapter}: a software rasterizer on the CPU, not a GPU");
+                }
+                render(&renderer, &self.scene, &self.view)?
+            }
+            BackendArg::Cpu => render(&CpuRenderer::new(), &self.scene, &self.view)?,
+        };
         write_png(&frame, &self.output, self.view.format)?;
         Ok(())
     }
+}
+
+fn render<R: Renderer>(renderer: &R, scene: &Scene, view: &View) -> Result<Frame> {
+    let prepared = renderer.prepare(scene)?;
+    Ok(renderer.render(&prepared, view)?)
 }

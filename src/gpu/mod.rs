@@ -52,24 +52,6 @@ pub enum GpuError {
         /// wgpu's reason.
         reason: String,
     },
-    /// An image size of zero.
-    #[error("image size {width}x{height} is empty; both sides must be at least 1")]
-    EmptySize {
-        /// Requested width.
-        width: u32,
-        /// Requested height.
-        height: u32,
-    },
-    /// An image larger than the adapter allows.
-    #[error("image size {width}x{height} exceeds the adapter's limit of {limit} pixels per side")]
-    SizeOverLimit {
-        /// Requested width.
-        width: u32,
-        /// Requested height.
-        height: u32,
-        /// `max_texture_dimension_2d`.
-        limit: u32,
-    },
     /// A buffer larger than the adapter allows.
     #[error("{0}")]
     TooLarge(String),
@@ -124,21 +106,15 @@ impl GpuRenderer {
         Ok(result?)
     }
 
-    fn check_size(&self, width: u32, height: u32) -> Result<(), GpuError> {
-        if width == 0 || height == 0 {
-            return Err(GpuError::EmptySize { width, height });
-        }
-        let limit = self.context.device.limits().max_texture_dimension_2d;
-        if width > limit || height > limit {
-            return Err(GpuError::SizeOverLimit { width, height, limit });
-        }
+    fn check_view(&self, view: &View) -> Result<(), Error> {
+        view.check_size(self.context.device.limits().max_texture_dimension_2d, "adapter")?;
+        crate::scene::validate_camera(&view.camera)?;
         Ok(())
     }
 
     /// Renders `view` of `scene` and reads the frame back.
     pub fn render(&self, scene: &GpuScene, view: &View) -> Result<Frame, Error> {
-        self.check_size(view.width, view.height)?;
-        crate::scene::validate_camera(&view.camera)?;
+        self.check_view(view)?;
         let device = &self.context.device;
         let mut color_slot = self.color.lock().unwrap_or_else(|e| e.into_inner());
         let mut depth_slot = self.depth.lock().unwrap_or_else(|e| e.into_inner());
@@ -186,8 +162,7 @@ impl GpuRenderer {
         target: &wgpu::TextureView,
         format: wgpu::TextureFormat,
     ) -> Result<(), Error> {
-        self.check_size(view.width, view.height)?;
-        crate::scene::validate_camera(&view.camera)?;
+        self.check_view(view)?;
         let device = &self.context.device;
         let mut depth_slot = self.depth.lock().unwrap_or_else(|e| e.into_inner());
         let scope = self.scopes();

@@ -34,7 +34,7 @@ pub(crate) struct Draw {
 /// made it.
 pub struct GpuScene {
     pub(crate) meshes: Vec<Option<MeshBuffers>>,
-    /// Sorted by variant, so a pass switches pipelines at most once per variant.
+    /// In scene order; a pass switches pipelines only where the variant changes.
     pub(crate) draws: Vec<Draw>,
     _instances: wgpu::Buffer,
     _materials: wgpu::Buffer,
@@ -128,7 +128,9 @@ impl GpuScene {
             .iter()
             .map(|inst| InstanceRaw::new(inst, scene.meshes[inst.mesh].material as u32))
             .collect();
-        let mut draws: Vec<Draw> = scene
+        // Scene order, not sorted by pipeline: where two surfaces tie in depth, the first drawn
+        // wins, and the CPU reference draws in the same order.
+        let draws: Vec<Draw> = scene
             .instances
             .iter()
             .enumerate()
@@ -142,7 +144,6 @@ impl GpuScene {
                 }
             })
             .collect();
-        draws.sort_by_key(|d| d.variant);
 
         let materials_raw: Vec<MaterialRaw> = scene.materials.iter().map(MaterialRaw::from).collect();
         let instances =

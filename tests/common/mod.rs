@@ -14,11 +14,38 @@ pub fn renderer() -> &'static GpuRenderer {
         .get_or_init(|| GpuRenderer::new(&GpuOptions::default()).expect("a wgpu adapter (install mesa-vulkan-drivers)"))
 }
 
-/// Uploads and renders in one go.
-pub fn render(scene: &Scene, view: &View) -> Frame {
+/// The same view from both renderers.
+pub struct Both {
+    /// The GPU renderer's frame (lavapipe, or the machine's GPU).
+    pub gpu: Frame,
+    /// The CPU reference's frame.
+    pub cpu: Frame,
+}
+
+impl Both {
+    /// Both frames with their names, for checks that hold for each.
+    pub fn each(&self) -> [(&'static str, &Frame); 2] {
+        [("gpu", &self.gpu), ("cpu", &self.cpu)]
+    }
+}
+
+/// Uploads and renders on the GPU only.
+pub fn render_gpu(scene: &Scene, view: &View) -> Frame {
     let r = renderer();
     let uploaded = r.upload(scene).expect("upload");
     r.render(&uploaded, view).expect("render")
+}
+
+/// Uploads and renders on the CPU reference only.
+pub fn render_cpu(scene: &Scene, view: &View) -> Frame {
+    let r = halfway::CpuRenderer::new();
+    let uploaded = r.upload(scene).expect("upload");
+    r.render(&uploaded, view).expect("render")
+}
+
+/// Uploads and renders on both renderers, so hand-computed pixels check each independently.
+pub fn render(scene: &Scene, view: &View) -> Both {
+    Both { gpu: render_gpu(scene, view), cpu: render_cpu(scene, view) }
 }
 
 /// An orthographic camera at (0, 0, 5) looking down −Z, showing y in [−ymag, ymag]; znear 1,
@@ -67,14 +94,22 @@ pub fn ortho_point(ymag: f32, width: u32, height: u32, x: u32, y: u32) -> Vec3 {
 /// exp2(e · log2 x) on lavapipe keeps the relative error far below 1e-4 for the exponents used.
 pub const FLOAT_TOLERANCE: f32 = 2e-4;
 
-/// Asserts that pixel (x, y) of a float frame is `expected` (RGB) within [`FLOAT_TOLERANCE`].
+/// Asserts that pixel (x, y) of both float frames is `expected` (RGB) within [`FLOAT_TOLERANCE`].
 #[track_caller]
-pub fn assert_rgb(frame: &Frame, x: u32, y: u32, expected: [f32; 3]) {
+pub fn assert_rgb(frames: &Both, x: u32, y: u32, expected: [f32; 3]) {
+    for (name, frame) in frames.each() {
+        assert_frame_rgb(name, frame, x, y, expected);
+    }
+}
+
+/// [`assert_rgb`] for one frame.
+#[track_caller]
+pub fn assert_frame_rgb(name: &str, frame: &Frame, x: u32, y: u32, expected: [f32; 3]) {
     let got = frame.linear(x, y);
     for c in 0..3 {
         assert!(
             (got[c] - expected[c]).abs() <= FLOAT_TOLERANCE,
-            "pixel ({x}, {y}) channel {c}: got {:?}, expected {expected:?}",
+            "{name}: pixel ({x}, {y}) channel {c}: got {:?}, expected {expected:?}",
             &got[..3]
         );
     }

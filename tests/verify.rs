@@ -1,0 +1,330 @@
+//! The GPU renderer (lavapipe here, any adapter elsewhere) verified against the CPU reference.
+//!
+//! The matrix renders every scene below with a perspective and an orthographic camera, at
+//! several sizes (1×1, 7×5, 160×90, 641×479), in sRGB 8-bit and in float, with depth, on both
+//! renderers, and compares them with the one tolerance of the suite,
+//! `halfway::golden::gpu_vs_reference` (its docs give the reason for each figure).
+//! `cargo test --test verify -- --nocapture` prints the figures of every case.
+//!
+//! It has teeth: with each deliberate fault of `halfway::cpu::Fault` in the reference, the same
+//! comparison fails.
+
+mod common;
+
+use std::f32::consts::FRAC_PI_2;
+
+use common::*;
+use glam::{Mat4, Vec3};
+use halfway::golden::{Report, Tolerance, compare, gpu_vs_reference};
+use halfway::{
+    Attenuation, Camera, ColorFormat, CpuRenderer, Frame, Light, LightKind, Material, Projection, Scene, SpecularModel,
+    SpotCone, View, shapes,
+};
+
+fn floor(scene: &mut Scene, material: usize) {
+    let quad = scene.add_mesh(shapes::quad(4.0, 0.0, material));
+    scene.add_instance(quad, Mat4::from_translation(Vec3::new(0.0, -1.0, 0.0)) * Mat4::from_rotation_x(-FRAC_PI_2));
+}
+
+/// A sphere of `material` at the origin on a grey floor, lit by `lights`, with ambient 0.05.
+fn sphere_on_floor(material: Material, lights: Vec<Light>) -> Scene {
+    let mut scene = Scene::new();
+    scene.ambient = Vec3::splat(0.05);
+    let m = scene.add_material(material);
+    let grey = scene.add_material(Material::new(Vec3::splat(0.6), Vec3::splat(0.2), 16.0));
+    let sphere = scene.add_mesh(shapes::uv_sphere(1.0, 48, 24, m));
+    scene.add_instance(sphere, Mat4::IDENTITY);
+    floor(&mut scene, grey);
+    scene.lights = lights;
+    scene
+}
+
+fn plastic() -> Material {
+    Material::plastic(Vec3::new(0.2, 0.4, 0.9))
+}
+
+fn spot(cone: SpotCone) -> Light {
+    Light::spot(
+        Vec3::new(1.0, 4.0, 1.0),
+        Vec3::new(-0.25, -1.0, -0.25),
+        Vec3::splat(12.0),
+        Attenuation::INVERSE_SQUARE,
+        cone,
+    )
+}
+
+/// The scenes of the matrix, by name.
+fn scenes() -> Vec<(&'static str, Scene)> {
+    let key = || Light::directional(Vec3::new(-0.5, -1.0, -0.7), Vec3::ONE);
+    let mut out = vec![
+        ("directional", sphere_on_floor(plastic(), vec![key()])),
+        (
+            "point (1, 0.2, 0.05)",
+            sphere_on_floor(
+                plastic(),
+                vec![Light::point(Vec3::new(1.5, 2.0, 2.0), Vec3::splat(3.0), Attenuation::new(1.0, 0.2, 0.05))],
+            ),
+        ),
+        ("point (0, 0, 1) with range", {
+            let mut l = Light::point(Vec3::new(-1.5, 2.0, 1.5), Vec3::new(8.0, 6.0, 4.0), Attenuation::INVERSE_SQUARE);
+            if let LightKind::Point { range, .. } = &mut l.kind {
+                *range = Some(4.5);
+            }
+            sphere_on_floor(plastic(), vec![l])
+        }),
+        (
+            "spot, lecture",
+            sphere_on_floor(plastic(), vec![spot(SpotCone::Lecture { cutoff: 25f32.to_radians(), exponent: 8.0 })]),
+        ),
+        (
+            "spot, glTF smooth",
+            sphere_on_floor(
+                plastic(),
+                vec![spot(SpotCone::Smooth { inner: 12f32.to_radians(), outer: 28f32.to_radians() })],
+            ),
+        ),
+        ("blinn-phong", sphere_on_floor(Material::new(Vec3::splat(0.3), Vec3::splat(0.7), 40.0), vec![key()])),
+        ("phong", {
+            let mut m = Material::new(Vec3::splat(0.3), Vec3::splat(0.7), 40.0);
+            m.model = SpecularModel::Phong;
+            sphere_on_floor(m, vec![key()])
+        }),
+        ("metal", sphere_on_floor(Material::metal(Vec3::new(1.0, 0.8, 0.4)), vec![key()])),
+        ("plastic", sphere_on_floor(Material::plastic(Vec3::new(0.9, 0.1, 0.1)), vec![key()])),
+        ("planet", sphere_on_floor(Material::planet(Vec3::new(0.3, 0.5, 0.9)), vec![key()])),
+        ("emissive only", {
+            let mut m = black();
+            m.k_e = Vec3::new(0.8, 0.4, 0.1);
+            let mut s = sphere_on_floor(m, vec![]);
+            s.ambient = Vec3::ZERO;
+            s
+        }),
+        ("ambient only", {
+            let mut s = sphere_on_floor(plastic(), vec![]);
+            s.ambient = Vec3::new(0.6, 0.5, 0.4);
+            s
+        }),
+        ("80 coloured lights", {
+            let lights = (0..80)
+                .map(|i| {
+                    let a = i as f32 * 0.4;
+                    let colour =
+                        Vec3::new(0.5 + 0.5 * a.sin(), 0.5 + 0.5 * (a * 1.3).cos(), 0.5 + 0.5 * (a * 0.7).sin());
+                    Light::point(
+                        Vec3::new(3.0 * a.cos(), 0.5 + (i % 5) as f32, 3.0 * a.sin()),
+                        colour * 0.08,
+                        Attenuation::new(1.0, 0.1, 0.05),
+                    )
+                })
+                .collect();
+            sphere_on_floor(plastic(), lights)
+        }),
+    ];
+    // Back faces: a double-sided and a single-sided quad, both turned away from the camera, the
+    // single-sided one culled.
+    let mut back = Scene::new();
+    back.ambient = Vec3::splat(0.1);
+    let two = back.add_material(Material::new(Vec3::new(0.9, 0.6, 0.2), Vec3::splat(0.3), 20.0).double_sided());
+    let one = back.add_material(Material::new(Vec3::new(0.2, 0.9, 0.3), Vec3::ZERO, 1.0));
+    let q2 = back.add_mesh(shapes::quad(1.0, 0.0, two));
+    let q1 = back.add_mesh(shapes::quad(1.0, 0.0, one));
+    back.add_instance(q2, Mat4::from_translation(Vec3::new(-1.1, 0.0, 0.0)) * Mat4::from_rotation_y(2.6));
+    back.add_instance(q1, Mat4::from_translation(Vec3::new(1.1, 0.0, 0.0)) * Mat4::from_rotation_y(2.6));
+    back.lights.push(Light::directional(Vec3::new(0.3, -0.2, 1.0), Vec3::ONE));
+    out.push(("back faces", back));
+    // Intersecting geometry: two spheres through each other and a tilted quad through both.
+    let mut cross = Scene::new();
+    cross.ambient = Vec3::splat(0.1);
+    let red = cross.add_material(Material::plastic(Vec3::new(0.9, 0.2, 0.2)));
+    let green = cross.add_material(Material::plastic(Vec3::new(0.2, 0.9, 0.2)));
+    let blue = cross.add_material(Material::new(Vec3::new(0.2, 0.3, 0.9), Vec3::ZERO, 1.0).double_sided());
+    let a = cross.add_mesh(shapes::uv_sphere(1.0, 32, 16, red));
+    let b = cross.add_mesh(shapes::uv_sphere(0.8, 32, 16, green));
+    let c = cross.add_mesh(shapes::quad(1.6, 0.0, blue));
+    cross.add_instance(a, Mat4::from_translation(Vec3::new(-0.5, 0.0, 0.0)));
+    cross.add_instance(b, Mat4::from_translation(Vec3::new(0.6, 0.2, 0.2)));
+    cross.add_instance(c, Mat4::from_rotation_y(0.7) * Mat4::from_rotation_x(0.4));
+    cross.lights.push(Light::directional(Vec3::new(-0.4, -0.6, -1.0), Vec3::ONE));
+    out.push(("intersecting", cross));
+    // A mirrored instance (scale −1 in x) beside its original.
+    let mut mirror = Scene::new();
+    let m = mirror.add_material(Material::plastic(Vec3::new(0.7, 0.5, 0.9)));
+    // Centred at x = 0.9 so that it stays clear of its mirror image: where two surfaces tie in
+    // depth exactly, no renderer is more right than another.
+    let shape = mirror.add_mesh(shapes::cuboid(Vec3::new(0.9, 0.2, 0.0), Vec3::new(0.5, 0.8, 0.3), m));
+    mirror.add_instance(shape, Mat4::from_rotation_y(0.5));
+    mirror.add_instance(shape, Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0)) * Mat4::from_rotation_y(0.5));
+    mirror.lights.push(Light::directional(Vec3::new(-0.3, -0.5, -1.0), Vec3::ONE));
+    out.push(("mirrored", mirror));
+    out
+}
+
+/// A perspective and an orthographic camera, both at (0, 1.2, 5) looking at the origin.
+fn cameras() -> [(&'static str, Camera); 2] {
+    let eye = Vec3::new(0.0, 1.2, 5.0);
+    let perspective = Camera::look_at(eye, Vec3::ZERO, Vec3::Y, Camera::perspective(0.7, 0.1));
+    let ortho = Projection::Orthographic { xmag: 2.2, ymag: 2.2, znear: 0.1, zfar: 20.0 };
+    [("perspective", perspective), ("orthographic", Camera::look_at(eye, Vec3::ZERO, Vec3::Y, ortho))]
+}
+
+const SIZES: [(u32, u32); 4] = [(1, 1), (7, 5), (160, 90), (641, 479)];
+
+fn both(scene: &Scene, camera: &Camera, (w, h): (u32, u32), format: ColorFormat) -> (Frame, Frame) {
+    let mut view = View::new(camera.clone(), w, h);
+    view.format = format;
+    view.depth = true;
+    view.background = [0.1, 0.1, 0.15, 1.0];
+    (render_gpu(scene, &view), render_cpu(scene, &view))
+}
+
+#[test]
+fn the_gpu_matches_the_reference_over_the_matrix() {
+    let mut failures = Vec::new();
+    for (name, scene) in scenes() {
+        // Per scene, the worst case of all its cameras, sizes and formats.
+        let mut worst_8bit: (f32, usize) = (0.0, 0);
+        let mut worst_float: (f32, usize) = (0.0, 0);
+        for (camera_name, camera) in cameras() {
+            for size in SIZES {
+                for format in [ColorFormat::Srgb8, ColorFormat::LinearF32] {
+                    let (gpu, cpu) = both(&scene, &camera, size, format);
+                    let report = compare(&gpu, &cpu, &gpu_vs_reference(format)).unwrap();
+                    let worst = if format == ColorFormat::Srgb8 { &mut worst_8bit } else { &mut worst_float };
+                    *worst = (worst.0.max(report.max_error), worst.1.max(report.failing));
+                    if !report.passed() {
+                        failures.push(format!("{name}, {camera_name}, {}x{}, {format:?}: {report}", size.0, size.1));
+                    }
+                }
+            }
+        }
+        eprintln!(
+            "{name:28} 8-bit: max error {} levels, at most {} failing pixels | float: max error {:.2e}, at most {} failing pixels",
+            worst_8bit.0, worst_8bit.1, worst_float.0, worst_float.1
+        );
+    }
+    assert!(failures.is_empty(), "{} cases fail:\n{}", failures.len(), failures.join("\n"));
+}
+
+/// Quads whose edges run through pixel centres, where only the fill rule decides coverage:
+/// an 8×8 view of x, y in [−4, 4] has its centres at −3.5, −2.5, …, 3.5.
+fn fill_rule_scene() -> Scene {
+    let mut scene = Scene::new();
+    let corners = [(-3.5, -3.5, 0.5, 0.5), (0.5, -3.5, 3.5, 0.5), (-3.5, 0.5, 0.5, 3.5), (0.5, 0.5, 3.5, 3.5)];
+    for (i, (x0, y0, x1, y1)) in corners.into_iter().enumerate() {
+        let mut m = black();
+        m.k_e = [Vec3::X, Vec3::Y, Vec3::Z, Vec3::ONE][i];
+        let m = scene.add_material(m);
+        // Two triangles split along the diagonal, which also runs through pixel centres.
+        let mesh = halfway::Mesh {
+            name: Some(format!("quad {i}")),
+            positions: vec![
+                Vec3::new(x0, y0, 0.0),
+                Vec3::new(x1, y0, 0.0),
+                Vec3::new(x1, y1, 0.0),
+                Vec3::new(x0, y1, 0.0),
+            ],
+            normals: vec![Vec3::Z; 4],
+            tex_coords: vec![],
+            indices: vec![0, 1, 2, 0, 2, 3],
+            material: m,
+        };
+        let mesh = scene.add_mesh(mesh);
+        scene.add_instance(mesh, Mat4::IDENTITY);
+    }
+    scene
+}
+
+fn fill_rule_frames(cpu: &CpuRenderer) -> (Frame, Frame) {
+    let view = View::new(ortho_front(4.0), 8, 8);
+    let gpu = render_gpu(&fill_rule_scene(), &view);
+    let cpu = cpu.render(&cpu.upload(&fill_rule_scene()).unwrap(), &view).unwrap();
+    (gpu, cpu)
+}
+
+#[test]
+fn coverage_on_pixel_centres_matches_exactly() {
+    // Every sample on an edge is decided by the fill rule alone, and the colours are 0 or 1, so
+    // the frames must be identical: no tolerance, no neighbourhood.
+    let (gpu, cpu) = fill_rule_frames(&CpuRenderer::new());
+    let report = compare(&gpu, &cpu, &Tolerance::EXACT).unwrap();
+    assert!(report.passed(), "{report}");
+    // And by hand: the top-left rule keeps the left column (x = −3.5) and the top row
+    // (y = 3.5, row 0), and drops the right column (x = 3.5, pixel 7) and the bottom row.
+    for (name, frame) in [("gpu", &gpu), ("cpu", &cpu)] {
+        assert_eq!(frame.rgba8(0, 0).unwrap(), [0, 0, 255, 255], "{name}: top-left is the blue quad");
+        assert_eq!(frame.rgba8(7, 3).unwrap()[3], 0, "{name}: the right column is not covered");
+        assert_eq!(frame.rgba8(3, 7).unwrap()[3], 0, "{name}: the bottom row is not covered");
+        // The shared edge x = 0.5 (pixel 4) belongs to the quad on its right.
+        assert_eq!(frame.rgba8(4, 5).unwrap(), [0, 255, 0, 255], "{name}");
+        assert_eq!(frame.rgba8(3, 5).unwrap(), [255, 0, 0, 255], "{name}");
+    }
+}
+
+#[test]
+fn each_renderer_is_deterministic() {
+    let (_, scene) = scenes().into_iter().find(|(n, _)| *n == "80 coloured lights").unwrap();
+    let [(_, camera), _] = cameras();
+    for format in [ColorFormat::Srgb8, ColorFormat::LinearF32] {
+        let (g1, c1) = both(&scene, &camera, (160, 90), format);
+        let (g2, c2) = both(&scene, &camera, (160, 90), format);
+        assert!(g1 == g2, "the GPU renderer is not bit-identical from run to run");
+        assert!(c1 == c2, "the CPU reference is not bit-identical from run to run");
+    }
+}
+
+#[test]
+fn the_reference_clips_at_the_near_plane_like_the_gpu() {
+    // A camera low over a large floor: many triangles cross the near plane and the frustum sides.
+    let mut scene = sphere_on_floor(plastic(), vec![Light::directional(Vec3::new(0.2, -1.0, -0.3), Vec3::ONE)]);
+    let camera =
+        Camera::look_at(Vec3::new(0.0, -0.7, 3.0), Vec3::new(0.0, -0.2, 0.0), Vec3::Y, Camera::perspective(1.2, 0.5));
+    scene.meshes[1] = shapes::quad(40.0, 0.0, 1);
+    for format in [ColorFormat::Srgb8, ColorFormat::LinearF32] {
+        let (gpu, cpu) = both(&scene, &camera, (320, 240), format);
+        let report = compare(&gpu, &cpu, &gpu_vs_reference(format)).unwrap();
+        assert!(report.passed(), "{format:?}: {report}");
+    }
+}
+
+/// The comparison of the GPU against a reference with `fault`, on `scene` from the first camera.
+#[cfg(debug_assertions)]
+fn with_fault(scene: &Scene, fault: halfway::cpu::Fault) -> (Report, Report) {
+    let [(_, camera), _] = cameras();
+    let mut view = View::new(camera, 160, 90);
+    view.format = ColorFormat::LinearF32;
+    view.depth = true;
+    let gpu = render_gpu(scene, &view);
+    let good = render_cpu(scene, &view);
+    let bad_renderer = CpuRenderer::new().with_fault(fault);
+    let bad = bad_renderer.render(&bad_renderer.upload(scene).unwrap(), &view).unwrap();
+    let tolerance = gpu_vs_reference(ColorFormat::LinearF32);
+    (compare(&gpu, &good, &tolerance).unwrap(), compare(&gpu, &bad, &tolerance).unwrap())
+}
+
+#[cfg(debug_assertions)]
+#[test]
+fn the_comparison_catches_each_deliberate_fault() {
+    use halfway::cpu::Fault;
+    let by_name = |name: &str| scenes().into_iter().find(|(n, _)| *n == name).unwrap().1;
+    let cases = [
+        (Fault::NoEmissive, by_name("emissive only")),
+        (Fault::NoAmbient, by_name("ambient only")),
+        (Fault::NoDiffuse, by_name("directional")),
+        (Fault::NoSpecular, by_name("blinn-phong")),
+        (Fault::NoBTerm, by_name("point (1, 0.2, 0.05)")),
+        (Fault::SwappedAttenuation, by_name("point (1, 0.2, 0.05)")),
+        (Fault::CutoffInDegrees, by_name("spot, lecture")),
+        (Fault::ShininessPlusOne, by_name("plastic")),
+    ];
+    for (fault, scene) in cases {
+        let (good, bad) = with_fault(&scene, fault);
+        assert!(good.passed(), "{fault:?}: the faultless reference must pass first: {good}");
+        assert!(!bad.passed(), "{fault:?} went unnoticed: {bad}");
+        eprintln!("{fault:?}: {bad}");
+    }
+    // The fill rule, on the scene where only the fill rule decides.
+    let (gpu, bad) = fill_rule_frames(&CpuRenderer::new().with_fault(Fault::ReversedFillRule));
+    let report = compare(&gpu, &bad, &Tolerance::EXACT).unwrap();
+    assert!(!report.passed(), "a reversed fill rule went unnoticed: {report}");
+    eprintln!("ReversedFillRule: {report}");
+}
