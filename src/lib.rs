@@ -2,10 +2,12 @@
 //!
 //! A headless renderer for glTF 2.0 scenes: a wgpu pipeline rasterizes the meshes with a depth
 //! buffer and evaluates the full Blinn-Phong illumination model per fragment in WGSL. It runs on
-//! any wgpu adapter, including Mesa's lavapipe on machines with no GPU. The name is Blinn's
-//! halfway vector H.
+//! any wgpu adapter, including Mesa's lavapipe on machines with no GPU. A CPU reference renderer
+//! ([`CpuRenderer`]) implements the same model independently, and the test suite verifies the GPU
+//! against it ([`golden::gpu_vs_reference`]). The name is Blinn's halfway vector H.
 //!
-//! Data flows one way: file → [`Scene`] → renderer ([`GpuRenderer`]) → [`Frame`] → PNG.
+//! Data flows one way: file → [`Scene`] → renderer ([`GpuRenderer`] or [`CpuRenderer`], both
+//! [`Renderer`]s) → [`Frame`] → PNG or [`golden::compare`].
 //!
 //! ```no_run
 //! # fn main() -> Result<(), halfway::Error> {
@@ -50,12 +52,32 @@
 //! # Ok(()) }
 //! ```
 //!
+//! The reference renders the same views with no graphics driver at all, and the two agree:
+//!
+//! ```
+//! # fn main() -> Result<(), halfway::Error> {
+//! use halfway::{CpuRenderer, GpuRenderer, ImportOptions, Renderer, View, golden, load_gltf};
+//!
+//! let scene = load_gltf("assets/highlights.gltf", &ImportOptions::default())?.scene;
+//! let view = View::new(scene.cameras[0].clone(), 64, 32);
+//! let cpu = CpuRenderer::new();
+//! let reference = cpu.render(&cpu.prepare(&scene)?, &view)?;
+//! let gpu = GpuRenderer::new(&Default::default())?;
+//! let frame = gpu.render(&gpu.upload(&scene)?, &view)?;
+//! let report = golden::compare(&frame, &reference, &golden::gpu_vs_reference(view.format)).unwrap();
+//! assert!(report.passed(), "{report}");
+//! # Ok(()) }
+//! ```
+//!
 //! ## Conventions (both renderers)
 //!
 //! - glTF's: right-handed, +Y up, cameras look down their −Z, metres, linear colour.
 //! - wgpu's clip space, z in [0, 1], with **reversed depth**: the near plane is 1, the far plane
 //!   (or infinity) 0; a 32-bit float depth buffer cleared to 0, and `Greater` passes.
-//! - Image rows run top to bottom; pixel centres are at half-integers.
+//! - Image rows run top to bottom; pixel centres are at half-integers. Coverage follows Vulkan
+//!   with the top-left rule on 1/256-pixel snapped vertices (lavapipe's), so a sample on an edge
+//!   shared by two triangles belongs to exactly one. Where two surfaces tie in depth, the first
+//!   drawn in scene order wins.
 //! - Counter-clockwise is the front face. Normals go through the inverse-transpose of the world
 //!   matrix; an instance with a negative determinant flips the winding. Missing normals mean
 //!   flat shading (glTF's rule). Single-sided materials cull back faces; double-sided ones turn

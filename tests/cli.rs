@@ -53,62 +53,25 @@ fn a_hand_computed_pixel_through_the_command_line() {
     let dir = temp_dir("cli-pixel");
     let scene = write(&dir, "quad.gltf", &quad_doc());
     let out = dir.join("quad.png");
-    let run = halfway(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--size",
-        "9x9",
-        "--linear",
-        "--ambient",
-        "0,0,0",
-        "--light",
-        "directional:dir=0,0,-1:intensity=0.5",
-        "-q",
-    ]);
-    assert!(run.status.success(), "{}", stderr(&run));
-    let p = png(&out).get_pixel(4, 4).0;
-    assert!(p[0] == 132 || p[0] == 133, "{p:?}");
-    assert_eq!((p[0], p[3]), (p[1], 255));
-    // Phong instead: R = L = V, spec still 1: the same value. --specular is accepted.
-    let run = halfway(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--size",
-        "9x9",
-        "--linear",
-        "--ambient",
-        "0,0,0",
-        "--light",
-        "directional:dir=0,0,-1:intensity=0.5",
-        "--specular",
-        "phong",
-        "-q",
-    ]);
-    assert!(run.status.success(), "{}", stderr(&run));
-    assert!(matches!(png(&out).get_pixel(4, 4).0[0], 132 | 133));
+    // The centre pixel's red byte, rendered with the options above and `extra`.
+    let centre = |extra: &[&str]| {
+        let mut args =
+            vec!["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "9x9", "--linear"];
+        args.extend(["--ambient", "0,0,0", "--light", "directional:dir=0,0,-1:intensity=0.5", "-q"]);
+        args.extend(extra);
+        let run = halfway(&args);
+        assert!(run.status.success(), "{}", stderr(&run));
+        let p = png(&out).get_pixel(4, 4).0;
+        assert_eq!((p[0], p[3]), (p[1], 255), "grey and opaque: {p:?}");
+        p[0]
+    };
+    assert!(matches!(centre(&[]), 132 | 133));
+    // Phong instead: R = L = V, spec still 1: the same value.
+    assert!(matches!(centre(&["--specular", "phong"]), 132 | 133));
     // The planet preset (0.9 × white diffuse, no specular), under the same light: 0.45 → 114 or 115.
-    let run = halfway(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--size",
-        "9x9",
-        "--linear",
-        "--ambient",
-        "0,0,0",
-        "--light",
-        "directional:dir=0,0,-1:intensity=0.5",
-        "--material",
-        "planet",
-        "-q",
-    ]);
-    assert!(run.status.success(), "{}", stderr(&run));
-    assert!(matches!(png(&out).get_pixel(4, 4).0[0], 114 | 115), "{:?}", png(&out).get_pixel(4, 4));
+    assert!(matches!(centre(&["--material", "planet"]), 114 | 115));
+    // The CPU reference, the same value.
+    assert!(matches!(centre(&["--backend", "cpu"]), 132 | 133));
 }
 
 #[test]
@@ -179,19 +142,7 @@ fn the_cpu_backend_renders_every_asset_and_sample() {
     let out = dir.join("o.png");
     let mut files: Vec<PathBuf> =
         ["spheres.gltf", "spots.gltf", "highlights.gltf"].iter().map(|a| PathBuf::from(asset(a))).collect();
-    if let Some(root) = common::sample_path("") {
-        let mut stack = vec![root];
-        while let Some(d) = stack.pop() {
-            for entry in std::fs::read_dir(d).unwrap() {
-                let p = entry.unwrap().path();
-                if p.is_dir() {
-                    stack.push(p);
-                } else if p.extension().is_some_and(|e| e == "gltf" || e == "glb") {
-                    files.push(p);
-                }
-            }
-        }
-    }
+    files.extend(common::sample_files());
     for file in files {
         let run = halfway(&[
             "render",

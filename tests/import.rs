@@ -253,19 +253,8 @@ fn unsupported_required_extensions_refuse_the_file() {
 fn every_khronos_sample_imports_or_says_why_not() {
     // The renderer issue's bar: everything imports (with warnings for what is not drawn yet),
     // except files that require an extension halfway lacks, which are refused by name.
-    let root = sample!("");
-    let mut files = Vec::new();
-    let mut stack = vec![root.clone()];
-    while let Some(dir) = stack.pop() {
-        for entry in std::fs::read_dir(dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path);
-            } else if path.extension().is_some_and(|e| e == "gltf" || e == "glb") {
-                files.push(path);
-            }
-        }
-    }
+    let _ = sample!("");
+    let files = common::sample_files();
     assert!(files.len() >= 54, "{} sample files", files.len());
     for file in files {
         match load_gltf(&file, &ImportOptions::default()) {

@@ -15,7 +15,7 @@ use std::f32::consts::FRAC_PI_2;
 
 use common::*;
 use glam::{Mat4, Vec3};
-use halfway::golden::{Report, Tolerance, compare, gpu_vs_reference};
+use halfway::golden::{Tolerance, compare, gpu_vs_reference};
 use halfway::{
     Attenuation, Camera, ColorFormat, CpuRenderer, Frame, Light, LightKind, Material, Projection, Scene, SpecularModel,
     SpotCone, View, shapes,
@@ -288,7 +288,7 @@ fn the_reference_clips_at_the_near_plane_like_the_gpu() {
 
 /// The comparison of the GPU against a reference with `fault`, on `scene` from the first camera.
 #[cfg(debug_assertions)]
-fn with_fault(scene: &Scene, fault: halfway::cpu::Fault) -> (Report, Report) {
+fn with_fault(scene: &Scene, fault: halfway::cpu::Fault) -> (halfway::golden::Report, halfway::golden::Report) {
     let [(_, camera), _] = cameras();
     let mut view = View::new(camera, 160, 90);
     view.format = ColorFormat::LinearF32;

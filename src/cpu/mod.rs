@@ -193,18 +193,15 @@ impl CpuRenderer {
                         continue;
                     }
                     let Some(setup) = raster::setup(fb, reversed) else { continue };
-                    let mut order = [0, 1, 2];
-                    if setup.swapped {
-                        order = [0, 2, 1];
-                    }
-                    let pick = |f: &dyn Fn(usize) -> Vec3| order.map(f);
+                    // The setup's vertex order, which may have swapped the last two.
+                    let order = if setup.swapped { [0, 2, 1] } else { [0, 1, 2] };
                     out.push(ScreenTriangle {
                         setup,
                         fb: order.map(|i| DVec2::new(fb[i][0], fb[i][1])),
                         z: order.map(|i| fan[i].clip.z / fan[i].clip.w),
                         inv_w: order.map(|i| 1.0 / fan[i].clip.w),
-                        world: pick(&|i| fan[i].world),
-                        normal: pick(&|i| fan[i].normal),
+                        world: order.map(|i| fan[i].world),
+                        normal: order.map(|i| fan[i].normal),
                         material: mesh.material as u32,
                         front,
                     });

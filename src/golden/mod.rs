@@ -13,8 +13,9 @@ pub use compare::{CompareError, Report, Tolerance, compare};
 ///   most 1 level over the verification matrix and every Khronos sample.
 /// - Neighbourhood 1 where the expected frame has an edge (contrast above 16 levels): which pixel
 ///   a silhouette or a spot's hard cutoff lands on depends on the last bits of arithmetic.
-/// - Depth 1e-5 (reversed Z, in [0, 1]): screen-space interpolation of z over grazing triangles;
-///   observed at most 3.2e-5 at a grazing silhouette of 2CylinderEngine, 6e-6 elsewhere.
+/// - Depth 1e-5 (reversed Z, in [0, 1]), where both drew the pixel: screen-space interpolation of
+///   z over grazing triangles; observed at most 6.2e-6, but for one sample of 1.7e-5 at a grazing
+///   edge of Suzanne (within the budget).
 /// - A budget of 1 pixel in 10,000 for samples that lie exactly on an edge shared by two
 ///   triangles with different normals: which triangle owns them turns on the last bit of the
 ///   vertex transform, which differs between lavapipe's shader code and Rust's.

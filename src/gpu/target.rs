@@ -92,6 +92,26 @@ impl Readback {
     }
 }
 
+/// A render attachment that can be copied out.
+fn attachment(
+    device: &wgpu::Device,
+    width: u32,
+    height: u32,
+    format: wgpu::TextureFormat,
+    label: &str,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
+
 /// A depth buffer of one size.
 pub struct DepthTarget {
     pub width: u32,
@@ -103,16 +123,7 @@ pub struct DepthTarget {
 
 impl DepthTarget {
     pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Result<Self, GpuError> {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("halfway depth"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DEPTH_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let texture = attachment(device, width, height, DEPTH_FORMAT, "halfway depth");
         let view = texture.create_view(&Default::default());
         let readback = Readback::new(device, width, height, 4, "depth")?;
         Ok(DepthTarget { width, height, texture, view, readback })
@@ -131,16 +142,7 @@ pub struct ColorTarget {
 
 impl ColorTarget {
     pub fn new(device: &wgpu::Device, width: u32, height: u32, format: ColorFormat) -> Result<Self, GpuError> {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("halfway colour"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: texture_format(format),
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let texture = attachment(device, width, height, texture_format(format), "halfway colour");
         let view = texture.create_view(&Default::default());
         let readback = Readback::new(device, width, height, bytes_per_pixel(format), "colour")?;
         Ok(ColorTarget { width, height, format, texture, view, readback })

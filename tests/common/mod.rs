@@ -128,6 +128,25 @@ pub fn sample_path(path: &str) -> Option<std::path::PathBuf> {
     }
 }
 
+/// Every .gltf and .glb file of the Khronos samples (none where the samples are absent), sorted.
+pub fn sample_files() -> Vec<std::path::PathBuf> {
+    let Some(root) = sample_path("") else { return Vec::new() };
+    let mut files = Vec::new();
+    let mut stack = vec![root];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "gltf" || e == "glb") {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
 /// A Khronos sample's path; returns from the calling test when the samples are absent.
 #[macro_export]
 macro_rules! sample {
