@@ -34,6 +34,17 @@ struct Instance {
     _pad2: u32,
 }
 
+// One texture of a material: which texture coordinates, and KHR_texture_transform's matrix as
+// two rows (u' = dot(row0.xyz, (u, v, 1)), v' = dot(row1.xyz, (u, v, 1))).
+struct TextureSlot {
+    row0: vec4<f32>,
+    row1: vec4<f32>,
+    tex_coord: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
 struct Material {
     k_e: vec3<f32>,
     n_s: f32,
@@ -41,9 +52,20 @@ struct Material {
     // SPECULAR_BLINN_PHONG or SPECULAR_PHONG.
     model: u32,
     k_d: vec3<f32>,
-    _pad0: u32,
+    alpha: f32,
     k_s: vec3<f32>,
-    _pad1: u32,
+    // ALPHA_OPAQUE, ALPHA_MASK or ALPHA_BLEND.
+    alpha_mode: u32,
+    // glTF's factors, for a converted material (converted = 1).
+    base_color: vec3<f32>,
+    metallic: f32,
+    roughness: f32,
+    converted: u32,
+    alpha_cutoff: f32,
+    _pad0: u32,
+    base_texture: TextureSlot,
+    metallic_roughness_texture: TextureSlot,
+    emissive_texture: TextureSlot,
 }
 
 struct Light {
@@ -75,23 +97,54 @@ const LIGHT_POINT: u32 = 1u;
 const LIGHT_SPOT: u32 = 2u;
 const CONE_LECTURE: u32 = 0u;
 const CONE_SMOOTH: u32 = 1u;
+const ALPHA_OPAQUE: u32 = 0u;
+const ALPHA_MASK: u32 = 1u;
+const ALPHA_BLEND: u32 = 2u;
+// n_s range of the roughness conversion (N_S_RANGE in Rust).
+const N_S_MIN: f32 = 1.0;
+const N_S_MAX: f32 = 1024.0;
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> instances: array<Instance>;
 @group(0) @binding(2) var<storage, read> materials: array<Material>;
 @group(0) @binding(3) var<storage, read> lights: array<Light>;
 
+// Per material; a 1x1 white texture stands in for an absent one.
+@group(1) @binding(0) var base_texture: texture_2d<f32>;
+@group(1) @binding(1) var base_sampler: sampler;
+@group(1) @binding(2) var metallic_roughness_texture: texture_2d<f32>;
+@group(1) @binding(3) var metallic_roughness_sampler: sampler;
+@group(1) @binding(4) var emissive_texture: texture_2d<f32>;
+@group(1) @binding(5) var emissive_sampler: sampler;
+
 struct VertexInput {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
-    @location(2) tex_coord: vec2<f32>,
+    @location(2) tex_coord0: vec2<f32>,
+    @location(3) tex_coord1: vec2<f32>,
+    // COLOR_0, linear RGBA; white where the mesh has none.
+    @location(4) color: vec4<f32>,
 }
 
+// Texture coordinates leave the vertex stage already chosen and transformed per slot: the
+// fragment stage's implicit derivatives then depend on interpolated values only. (lavapipe's
+// helper lanes read storage buffers as zero, so a transform fetched in the fragment stage
+// would give quads on triangle edges absurd derivatives.)
 struct VertexOutput {
     @builtin(position) clip_position: vec4<f32>,
     @location(0) position_world: vec3<f32>,
     @location(1) normal_world: vec3<f32>,
     @location(2) @interpolate(flat) material: u32,
+    @location(3) base_uv: vec2<f32>,
+    @location(4) metallic_roughness_uv: vec2<f32>,
+    @location(5) emissive_uv: vec2<f32>,
+    @location(6) color: vec4<f32>,
+}
+
+// A slot's texture coordinates: TEXCOORD_0 or _1, through its transform.
+fn slot_uv(slot: TextureSlot, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
+    let uv = vec3<f32>(select(uv0, uv1, slot.tex_coord == 1u), 1.0);
+    return vec2<f32>(dot(slot.row0.xyz, uv), dot(slot.row1.xyz, uv));
 }
 
 @vertex
@@ -103,7 +156,67 @@ fn vs_main(vertex: VertexInput, @builtin(instance_index) instance_index: u32) ->
     out.position_world = position_world;
     out.normal_world = instance.normal_from_model * vertex.normal;
     out.material = instance.material;
+    let material = materials[instance.material];
+    out.base_uv = slot_uv(material.base_texture, vertex.tex_coord0, vertex.tex_coord1);
+    out.metallic_roughness_uv = slot_uv(material.metallic_roughness_texture, vertex.tex_coord0, vertex.tex_coord1);
+    out.emissive_uv = slot_uv(material.emissive_texture, vertex.tex_coord0, vertex.tex_coord1);
+    out.color = vertex.color;
     return out;
+}
+
+// What the textures and the vertex colour say at a surface point; 1 where there is none.
+struct SurfaceSamples {
+    // Base colour texture x COLOR_0, linear RGBA.
+    base: vec4<f32>,
+    // The metallicRoughness texture's (roughness, metallic): its G and B channels.
+    roughness_metallic: vec2<f32>,
+    // Emissive texture, linear RGB.
+    emissive: vec3<f32>,
+}
+
+// The material's coefficients at one surface point, and its alpha.
+struct Coefficients {
+    k_e: vec3<f32>,
+    k_a: vec3<f32>,
+    k_d: vec3<f32>,
+    k_s: vec3<f32>,
+    n_s: f32,
+    alpha: f32,
+}
+
+// n_s = clamp(2 / roughness^4 - 2, 1, 1024)
+fn n_s_from_roughness(roughness: f32) -> f32 {
+    let r = clamp(roughness, 0.0, 1.0);
+    let r4 = r * r * r * r;
+    if r4 > 0.0 {
+        return clamp(2.0 / r4 - 2.0, N_S_MIN, N_S_MAX);
+    }
+    return N_S_MAX;
+}
+
+// k_d = base (1 - metallic), k_s = mix(0.04, base, metallic), n_s = n_s(roughness); k_a = k_d
+fn blinn_phong_from_metallic_roughness(base: vec3<f32>, metallic: f32, roughness: f32) -> Coefficients {
+    let m = clamp(metallic, 0.0, 1.0);
+    let k_d = base * (1.0 - m);
+    let k_s = vec3<f32>(0.04) * (1.0 - m) + base * m;
+    return Coefficients(vec3<f32>(0.0), k_d, k_d, k_s, n_s_from_roughness(roughness), 1.0);
+}
+
+// The constants times what the textures and vertex colour say, or, for a converted material,
+// the conversion of its factors times them.
+fn coefficients(material: Material, samples: SurfaceSamples) -> Coefficients {
+    let base = samples.base.rgb;
+    let alpha = material.alpha * samples.base.a;
+    let k_e = material.k_e * samples.emissive;
+    if material.converted == 1u {
+        let roughness = material.roughness * samples.roughness_metallic.x;
+        let metallic = material.metallic * samples.roughness_metallic.y;
+        var c = blinn_phong_from_metallic_roughness(material.base_color * base, metallic, roughness);
+        c.k_e = k_e;
+        c.alpha = alpha;
+        return c;
+    }
+    return Coefficients(k_e, material.k_a * base, material.k_d * base, material.k_s, material.n_s, alpha);
 }
 
 // k_e
@@ -215,16 +328,16 @@ fn light_sample(light: Light, p: vec3<f32>) -> LightSample {
     return LightSample(l, spot * attenuation(light.attenuation, r) * range_window(r, light.range));
 }
 
-fn shade(material: Material, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>, i_la: vec3<f32>) -> vec3<f32> {
-    var colour = emissive(material.k_e) + ambient(material.k_a, i_la);
+fn shade(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>, i_la: vec3<f32>) -> vec3<f32> {
+    var colour = emissive(c.k_e) + ambient(c.k_a, i_la);
     for (var j = 0u; j < frame.light_count; j++) {
         let light = lights[j];
         let sample = light_sample(light, p);
         let n_dot_l = dot(n, sample.l);
         // B_j: no light from below the surface, on both terms.
         if n_dot_l > 0.0 {
-            let spec = specular(material.model, n, sample.l, v, material.n_s);
-            colour += sample.s * light.intensity * (diffuse(material.k_d, n_dot_l) + material.k_s * spec);
+            let spec = specular(model, n, sample.l, v, c.n_s);
+            colour += sample.s * light.intensity * (diffuse(c.k_d, n_dot_l) + c.k_s * spec);
         }
     }
     return colour;
@@ -240,12 +353,22 @@ fn view_direction(p: vec3<f32>) -> vec3<f32> {
 
 @fragment
 fn fs_main(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    // Every texture is sampled first, in uniform control flow (for the implicit derivatives).
+    let base = textureSample(base_texture, base_sampler, in.base_uv);
+    let mr = textureSample(metallic_roughness_texture, metallic_roughness_sampler, in.metallic_roughness_uv);
+    let e = textureSample(emissive_texture, emissive_sampler, in.emissive_uv);
+    let material = materials[in.material];
+    let c = coefficients(material, SurfaceSamples(base * in.color, mr.gb, e.rgb));
+    if material.alpha_mode == ALPHA_MASK && c.alpha < material.alpha_cutoff {
+        discard;
+    }
     var n = normalize(in.normal_world);
     // Only double-sided materials reach the fragment stage with a back face: turn N to the viewer.
     if !front_facing {
         n = -n;
     }
     let v = view_direction(in.position_world);
-    let colour = shade(materials[in.material], n, v, in.position_world, frame.ambient);
-    return vec4<f32>(colour, 1.0);
+    let colour = shade(c, material.model, n, v, in.position_world, frame.ambient);
+    // Opaque and masked surfaces write alpha 1; blended ones their coverage.
+    return vec4<f32>(colour, select(1.0, c.alpha, material.alpha_mode == ALPHA_BLEND));
 }

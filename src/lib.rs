@@ -127,6 +127,7 @@ pub use gpu::{AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer
 pub use render::{Renderer, View, ViewError};
 pub use scene::gltf::{ImportError, ImportOptions, Imported, load_gltf, write_gltf};
 pub use scene::{
-    Attenuation, Bounds, Camera, Instance, Light, LightKind, Material, Mesh, Preset, Projection, Scene, SceneError,
-    SpecularModel, SpotCone, defaults, shapes,
+    AlphaMode, Attenuation, Bounds, Camera, Filter, Instance, Light, LightKind, Material, MaterialTextures, Mesh,
+    MetallicRoughness, Preset, Projection, Sampler, Scene, SceneError, SpecularModel, SpotCone, Texture, TextureRef,
+    Wrap, defaults, shapes,
 };

@@ -27,6 +27,16 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Render(args) => cli::render::RenderJob::resolve(*args)?.run(),
+        Command::Info(args) => {
+            let options = halfway::ImportOptions { scene: args.scene, allow_outside: args.allow_outside };
+            let imported = halfway::load_gltf(&args.file, &options)?;
+            if args.json {
+                println!("{:#}", cli::info::json(&args.file, &imported));
+            } else {
+                print!("{}", cli::info::text(&args.file, &imported));
+            }
+            Ok(())
+        }
         Command::Adapters(args) => {
             let adapters = halfway::list_adapters(args.api.map(Into::into));
             if adapters.is_empty() {

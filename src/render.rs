@@ -84,3 +84,16 @@ pub trait Renderer {
     /// Renders one view of a prepared scene.
     fn render(&self, prepared: &Self::Prepared, view: &View) -> Result<Frame, Error>;
 }
+
+/// The order in which BLEND instances are drawn, after everything opaque: back to front along
+/// the camera's view direction, by the centre of each instance's world bounds, ties in scene
+/// order. Both renderers use it, so they blend in the same order.
+pub fn back_to_front(centres: &[glam::Vec3], camera: &Camera) -> Vec<usize> {
+    let (eye, forward) = (camera.eye(), camera.forward());
+    let mut order: Vec<usize> = (0..centres.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (da, db) = ((centres[a] - eye).dot(forward), (centres[b] - eye).dot(forward));
+        db.total_cmp(&da)
+    });
+    order
+}

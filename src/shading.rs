@@ -11,9 +11,93 @@
 //! with `B_j = 1` where `N·L_j > 0`, else 0. Every power is taken only of a positive base
 //! ([`positive_pow`]): WGSL's `pow` is undefined for a base `<= 0` and lavapipe returns NaN there.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3, Vec4};
 
-use crate::scene::{Attenuation, Camera, Light, LightKind, Material, SpecularModel, SpotCone};
+use crate::scene::{Attenuation, Camera, Light, LightKind, Material, N_S_RANGE, SpecularModel, SpotCone};
+
+/// What the textures and the vertex colour say at a surface point; 1 where there is none.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceSamples {
+    /// Base colour texture × COLOR_0, linear RGBA.
+    pub base: Vec4,
+    /// The metallicRoughness texture's (roughness, metallic): its G and B channels.
+    pub roughness_metallic: Vec2,
+    /// Emissive texture, linear RGB.
+    pub emissive: Vec3,
+}
+
+impl SurfaceSamples {
+    /// No textures, no vertex colour.
+    pub const NONE: SurfaceSamples =
+        SurfaceSamples { base: Vec4::ONE, roughness_metallic: Vec2::ONE, emissive: Vec3::ONE };
+}
+
+/// The material's coefficients at one surface point, and its alpha.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coefficients {
+    /// k_e.
+    pub k_e: Vec3,
+    /// k_a.
+    pub k_a: Vec3,
+    /// k_d.
+    pub k_d: Vec3,
+    /// k_s.
+    pub k_s: Vec3,
+    /// n_s.
+    pub n_s: f32,
+    /// Coverage, for MASK and BLEND.
+    pub alpha: f32,
+}
+
+/// The Beckmann match of glTF's roughness to a Blinn-Phong exponent.
+///
+/// ```text
+/// n_s = clamp(2 / roughness⁴ − 2, 1, 1024)        (α = roughness²; see N_S_RANGE)
+/// ```
+pub fn n_s_from_roughness(roughness: f32) -> f32 {
+    let r = roughness.clamp(0.0, 1.0);
+    let r4 = r * r * r * r;
+    if r4 > 0.0 { (2.0 / r4 - 2.0).clamp(N_S_RANGE.0, N_S_RANGE.1) } else { N_S_RANGE.1 }
+}
+
+/// glTF's metallic-roughness to Blinn-Phong, the one conversion of SHADING.md.
+///
+/// ```text
+/// k_d = base × (1 − metallic)      k_s = mix(0.04, base, metallic)      n_s = n_s(roughness)
+/// ```
+///
+/// k_a = k_d by the classic convention (the caller's choice). Inputs are clamped to [0, 1].
+pub fn blinn_phong_from_metallic_roughness(base: Vec3, metallic: f32, roughness: f32) -> Coefficients {
+    let m = metallic.clamp(0.0, 1.0);
+    let k_d = base * (1.0 - m);
+    let k_s = Vec3::splat(0.04) * (1.0 - m) + base * m;
+    Coefficients { k_e: Vec3::ZERO, k_a: k_d, k_d, k_s, n_s: n_s_from_roughness(roughness), alpha: 1.0 }
+}
+
+/// The material's coefficients at a surface point: its constants times what the textures and
+/// vertex colour say there, or, for a converted material, the conversion of its factors times
+/// them.
+pub fn coefficients(material: &Material, samples: &SurfaceSamples) -> Coefficients {
+    let base = samples.base.truncate();
+    let alpha = material.alpha * samples.base.w;
+    let k_e = material.k_e * samples.emissive;
+    match &material.metallic_roughness {
+        Some(mr) => {
+            let roughness = mr.roughness * samples.roughness_metallic.x;
+            let metallic = mr.metallic * samples.roughness_metallic.y;
+            let c = blinn_phong_from_metallic_roughness(mr.base_color * base, metallic, roughness);
+            Coefficients { k_e, alpha, ..c }
+        }
+        None => Coefficients {
+            k_e,
+            k_a: material.k_a * base,
+            k_d: material.k_d * base,
+            k_s: material.k_s,
+            n_s: material.n_s,
+            alpha,
+        },
+    }
+}
 
 /// The emissive term.
 ///
@@ -166,17 +250,18 @@ pub fn light_sample(light: &Light, p: Vec3) -> LightSample {
     }
 }
 
-/// The whole equation at one surface point: `n` the unit normal (already turned to the viewer
-/// on a back face), `v` the unit direction to the eye, `p` the world position.
-pub fn shade(material: &Material, n: Vec3, v: Vec3, p: Vec3, lights: &[Light], i_la: Vec3) -> Vec3 {
-    let mut colour = emissive(material.k_e) + ambient(material.k_a, i_la);
+/// The whole equation at one surface point: `c` the coefficients there, `n` the unit normal
+/// (already turned to the viewer on a back face), `v` the unit direction to the eye, `p` the
+/// world position.
+pub fn shade(c: &Coefficients, model: SpecularModel, n: Vec3, v: Vec3, p: Vec3, lights: &[Light], i_la: Vec3) -> Vec3 {
+    let mut colour = emissive(c.k_e) + ambient(c.k_a, i_la);
     for light in lights {
         let sample = light_sample(light, p);
         let n_dot_l = n.dot(sample.l);
         // B_j: no light from below the surface, on both terms.
         if n_dot_l > 0.0 {
-            let spec = specular(material.model, n, sample.l, v, material.n_s);
-            colour += sample.s * light.intensity * (diffuse(material.k_d, n_dot_l) + material.k_s * spec);
+            let spec = specular(model, n, sample.l, v, c.n_s);
+            colour += sample.s * light.intensity * (diffuse(c.k_d, n_dot_l) + c.k_s * spec);
         }
     }
     colour
@@ -197,6 +282,12 @@ pub fn srgb_encode(linear: f32) -> f32 {
     if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
 }
 
+/// [`srgb_decode`] of an 8-bit value, from a table made once.
+pub fn srgb_decode_u8(byte: u8) -> f32 {
+    static TABLE: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| std::array::from_fn(|i| srgb_decode(i as f32 / 255.0)))[byte as usize]
+}
+
 /// The inverse of [`srgb_encode`].
 pub fn srgb_decode(encoded: f32) -> f32 {
     let x = encoded.clamp(0.0, 1.0);
@@ -214,7 +305,8 @@ mod tests {
         // Directional light along −Z, N = V = +Z, k_d = 0.5, k_s = 0: I = 0.5 → sRGB 187.5.
         let m = Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0);
         let light = Light::directional(Vec3::NEG_Z, Vec3::ONE);
-        let i = shade(&m, Vec3::Z, Vec3::Z, Vec3::Z, &[light], Vec3::ZERO);
+        let c = coefficients(&m, &SurfaceSamples::NONE);
+        let i = shade(&c, m.model, Vec3::Z, Vec3::Z, Vec3::Z, &[light], Vec3::ZERO);
         assert!((i - Vec3::splat(0.5)).abs().max_element() < EPS);
         assert!((srgb_encode(0.5) * 255.0 - 187.516).abs() < 1e-2);
     }
@@ -223,7 +315,8 @@ mod tests {
     fn no_light_from_below_and_no_nan_at_the_edges() {
         let m = Material::new(Vec3::ONE, Vec3::ONE, 0.0);
         let below = Light::directional(Vec3::Z, Vec3::ONE);
-        assert_eq!(shade(&m, Vec3::Z, Vec3::Z, Vec3::ZERO, &[below], Vec3::ZERO), Vec3::ZERO);
+        let c = coefficients(&m, &SurfaceSamples::NONE);
+        assert_eq!(shade(&c, m.model, Vec3::Z, Vec3::Z, Vec3::ZERO, &[below], Vec3::ZERO), Vec3::ZERO);
         // n_s = 0: spec is 1 where the dot product is positive and 0 elsewhere, never pow(0, 0).
         assert_eq!(positive_pow(0.0, 0.0), 0.0);
         assert_eq!(positive_pow(-0.5, 3.0), 0.0);
@@ -260,6 +353,28 @@ mod tests {
         assert_eq!(range_window(3.0, Some(3.0)), 0.0);
         // r = range/2: (1 − 1/16)² = 0.87890625.
         assert!((range_window(1.0, Some(2.0)) - 0.878_906_25).abs() < EPS);
+    }
+
+    #[test]
+    fn textures_multiply_constants_or_the_conversions_inputs() {
+        // Stated: base texture 0.5 halves k_d and k_a, leaves k_s.
+        let m = Material::new(Vec3::splat(0.8), Vec3::splat(0.3), 10.0);
+        let half = SurfaceSamples { base: Vec4::new(0.5, 0.5, 0.5, 0.25), ..SurfaceSamples::NONE };
+        let c = coefficients(&m, &half);
+        assert_eq!((c.k_d, c.k_a, c.k_s, c.alpha), (Vec3::splat(0.4), Vec3::splat(0.4), Vec3::splat(0.3), 0.25));
+        // Converted metal: the base texture reaches k_s too (k_s = base for metallic 1).
+        let metal = Material::from_metallic_roughness(Vec3::ONE, 1.0, 0.5, Vec3::ZERO);
+        let c = coefficients(&metal, &half);
+        assert_eq!((c.k_d, c.k_s), (Vec3::ZERO, Vec3::splat(0.5)));
+        // The metallicRoughness texture scales the factors: metallic 1 × 0 = 0 gives a dielectric,
+        // roughness 0.5 × 1: n_s = 2 / 0.0625 − 2 = 30.
+        let mr = SurfaceSamples { roughness_metallic: Vec2::new(1.0, 0.0), ..SurfaceSamples::NONE };
+        let c = coefficients(&metal, &mr);
+        assert_eq!(c.k_d, Vec3::ONE);
+        assert!((c.n_s - 30.0).abs() < 1e-4);
+        // Untextured, the per-fragment conversion equals the importer's constants.
+        let c = coefficients(&metal, &SurfaceSamples::NONE);
+        assert_eq!((c.k_d, c.k_a, c.k_s, c.n_s), (metal.k_d, metal.k_a, metal.k_s, metal.n_s));
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 use std::mem::{offset_of, size_of};
 
-use halfway::gpu::uniforms::{FrameRaw, InstanceRaw, LightRaw, MaterialRaw};
+use halfway::gpu::uniforms::{FrameRaw, InstanceRaw, LightRaw, MaterialRaw, TextureSlotRaw};
 use halfway::gpu::{SHADER_SOURCE, VertexRaw};
 
 fn module() -> naga::Module {
@@ -63,7 +63,30 @@ macro_rules! assert_layout {
 fn uniform_structs_match_the_shader() {
     assert_layout!("Frame", FrameRaw, [clip_from_world, eye, orthographic, view_forward, light_count, ambient, _pad0]);
     assert_layout!("Instance", InstanceRaw, [world_from_model, normal_from_model, material]);
-    assert_layout!("Material", MaterialRaw, [k_e, n_s, k_a, model, k_d, _pad0, k_s, _pad1]);
+    assert_layout!("TextureSlot", TextureSlotRaw, [row0, row1, tex_coord]);
+    assert_layout!(
+        "Material",
+        MaterialRaw,
+        [
+            k_e,
+            n_s,
+            k_a,
+            model,
+            k_d,
+            alpha,
+            k_s,
+            alpha_mode,
+            base_color,
+            metallic,
+            roughness,
+            converted,
+            alpha_cutoff,
+            _pad0,
+            base_texture,
+            metallic_roughness_texture,
+            emissive_texture
+        ]
+    );
     assert_layout!(
         "Light",
         LightRaw,
@@ -75,8 +98,11 @@ fn uniform_structs_match_the_shader() {
 fn vertex_layout_matches_the_shader_inputs() {
     let (_, members) = wgsl_layout("VertexInput");
     let names: Vec<&str> = members.iter().map(|(n, _)| n.as_str()).collect();
-    assert_eq!(names, ["position", "normal", "tex_coord"]);
-    assert_eq!(size_of::<VertexRaw>(), 32);
+    assert_eq!(names, ["position", "normal", "tex_coord0", "tex_coord1", "color"]);
+    // The pipeline's vertex_attr_array packs them in this order, without padding.
+    assert_eq!(size_of::<VertexRaw>(), 56);
     assert_eq!(offset_of!(VertexRaw, normal), 12);
-    assert_eq!(offset_of!(VertexRaw, tex_coord), 24);
+    assert_eq!(offset_of!(VertexRaw, tex_coord0), 24);
+    assert_eq!(offset_of!(VertexRaw, tex_coord1), 32);
+    assert_eq!(offset_of!(VertexRaw, color), 40);
 }

@@ -224,9 +224,9 @@ fn fill_rule_scene() -> Scene {
                 Vec3::new(x0, y1, 0.0),
             ],
             normals: vec![Vec3::Z; 4],
-            tex_coords: vec![],
             indices: vec![0, 1, 2, 0, 2, 3],
             material: m,
+            ..Default::default()
         };
         let mesh = scene.add_mesh(mesh);
         scene.add_instance(mesh, Mat4::IDENTITY);

@@ -22,6 +22,25 @@ pub enum Command {
     Render(Box<RenderArgs>),
     /// List the graphics adapters, best first (the first is the default choice).
     Adapters(AdapterArgs),
+    /// Show what was imported from a glTF file: nodes, meshes, triangles, materials with their
+    /// Blinn-Phong coefficients, textures, lights, cameras and warnings.
+    Info(InfoArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// The glTF file (.gltf or .glb).
+    #[arg(value_name = "SCENE")]
+    pub file: PathBuf,
+    /// The glTF scene to describe, by index or name [default: the file's default scene].
+    #[arg(long, value_name = "N|NAME")]
+    pub scene: Option<String>,
+    /// Let the file's URIs reach files outside its own folder.
+    #[arg(long)]
+    pub allow_outside: bool,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Which adapter to use.

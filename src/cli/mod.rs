@@ -1,5 +1,6 @@
 //! The `halfway` command line: argument types, value parsers and the render job.
 
 pub mod args;
+pub mod info;
 pub mod render;
 pub mod values;

@@ -7,7 +7,7 @@
 //! coordinates small enough for exact 64-bit edge functions. Attributes are interpolated
 //! linearly in clip space, which is what perspective-correct interpolation needs.
 
-use glam::{Vec3, Vec4};
+use glam::{Vec2, Vec3, Vec4};
 
 /// |x|, |y| ≤ GUARD_BAND · w after clipping.
 pub const GUARD_BAND: f32 = 64.0;
@@ -21,6 +21,12 @@ pub struct ClipVertex {
     pub world: Vec3,
     /// World-space normal (not normalized).
     pub normal: Vec3,
+    /// TEXCOORD_0.
+    pub uv0: Vec2,
+    /// TEXCOORD_1.
+    pub uv1: Vec2,
+    /// COLOR_0, linear RGBA.
+    pub color: Vec4,
 }
 
 impl ClipVertex {
@@ -29,6 +35,9 @@ impl ClipVertex {
             clip: a.clip + (b.clip - a.clip) * t,
             world: a.world + (b.world - a.world) * t,
             normal: a.normal + (b.normal - a.normal) * t,
+            uv0: a.uv0 + (b.uv0 - a.uv0) * t,
+            uv1: a.uv1 + (b.uv1 - a.uv1) * t,
+            color: a.color + (b.color - a.color) * t,
         }
     }
 }
@@ -101,7 +110,14 @@ mod tests {
     use super::*;
 
     fn v(x: f32, y: f32, z: f32, w: f32) -> ClipVertex {
-        ClipVertex { clip: Vec4::new(x, y, z, w), world: Vec3::new(x, y, z), normal: Vec3::Z }
+        ClipVertex {
+            clip: Vec4::new(x, y, z, w),
+            world: Vec3::new(x, y, z),
+            normal: Vec3::Z,
+            uv0: Vec2::ZERO,
+            uv1: Vec2::ZERO,
+            color: Vec4::ONE,
+        }
     }
 
     #[test]

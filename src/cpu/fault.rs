@@ -7,8 +7,8 @@
 
 use glam::Vec3;
 
-use crate::scene::{Attenuation, Light, LightKind, Material, Scene, SpotCone};
-use crate::shading::{ambient, diffuse, emissive, light_sample, specular};
+use crate::scene::{Attenuation, Light, LightKind, Material, Scene, SpecularModel, SpotCone};
+use crate::shading::{Coefficients, ambient, diffuse, emissive, light_sample, specular};
 
 /// One deliberate mistake.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -61,13 +61,21 @@ impl Fault {
 }
 
 /// `shading::shade` with the B test removed (the fault [`Fault::NoBTerm`]).
-pub(crate) fn shade_without_b(material: &Material, n: Vec3, v: Vec3, p: Vec3, lights: &[Light], i_la: Vec3) -> Vec3 {
-    let mut colour = emissive(material.k_e) + ambient(material.k_a, i_la);
+pub(crate) fn shade_without_b(
+    c: &Coefficients,
+    model: SpecularModel,
+    n: Vec3,
+    v: Vec3,
+    p: Vec3,
+    lights: &[Light],
+    i_la: Vec3,
+) -> Vec3 {
+    let mut colour = emissive(c.k_e) + ambient(c.k_a, i_la);
     for light in lights {
         let sample = light_sample(light, p);
         let n_dot_l = n.dot(sample.l);
-        let spec = specular(material.model, n, sample.l, v, material.n_s);
-        colour += sample.s * light.intensity * (diffuse(material.k_d, n_dot_l) + material.k_s * spec);
+        let spec = specular(model, n, sample.l, v, c.n_s);
+        colour += sample.s * light.intensity * (diffuse(c.k_d, n_dot_l) + c.k_s * spec);
     }
     colour
 }

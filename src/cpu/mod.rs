@@ -4,9 +4,15 @@
 //! of `gpu/`. Per view: vertices go to clip space, triangles are clipped (`clip.rs`), divided by
 //! w, mapped to the framebuffer and snapped to the sub-pixel grid, culled by their winding, and
 //! rasterized at pixel centres with the top-left rule (`raster.rs`). A first pass keeps, per
-//! pixel, the nearest triangle by reversed-Z depth (`Greater` wins, ties keep the first drawn,
-//! in scene order as on the GPU); a second pass shades each visible pixel once, with
-//! perspective-correct attributes (`interpolate.rs`). Rows are split into bands over threads.
+//! pixel, the nearest opaque or masked triangle by reversed-Z depth (`Greater` wins, ties keep
+//! the first drawn, in scene order as on the GPU; a masked sample whose alpha is below the
+//! cutoff is no sample at all); a second pass shades each visible pixel once, with
+//! perspective-correct attributes (`interpolate.rs`) and textures sampled as Vulkan does
+//! (`texture.rs`); a third blends the BLEND instances back to front, testing depth without
+//! writing it. Rows are split into bands over threads.
+//!
+//! Texture derivatives come from the 2×2 pixel quad, as on a GPU: the attribute at the quad's
+//! top-left, top-right and bottom-left pixels, evaluated on the triangle's own plane.
 //!
 //! Readable first, fast enough second: the suite renders hundreds of small frames with it.
 
@@ -15,17 +21,18 @@ mod clip;
 mod fault;
 mod interpolate;
 mod raster;
+mod texture;
 
 #[cfg(debug_assertions)]
 pub use fault::Fault;
 
-use glam::{DVec2, Mat3, Vec3, Vec4};
+use glam::{DVec2, Mat3, Vec2, Vec3, Vec4};
 
 use crate::Error;
 use crate::frame::{Color, ColorFormat, Frame};
-use crate::render::{Renderer, View};
-use crate::scene::{Light, Material, Scene};
-use crate::shading::{self, srgb_encode};
+use crate::render::{Renderer, View, back_to_front};
+use crate::scene::{AlphaMode, Light, Material, Scene, SpecularModel, Texture, TextureRef};
+use crate::shading::{self, Coefficients, SurfaceSamples, srgb_decode, srgb_encode};
 use clip::{ClipVertex, clip_triangle};
 
 /// An image side larger than this is refused (the GPU adapters seen allow 8192 to 16384).
@@ -45,15 +52,20 @@ impl Default for CpuRenderer {
     }
 }
 
-/// One instance, in world space.
+/// One instance, in world space, with every vertex attribute filled in.
 #[derive(Clone, Debug)]
 struct WorldMesh {
     positions: Vec<Vec3>,
     normals: Vec<Vec3>,
+    uv0: Vec<Vec2>,
+    uv1: Vec<Vec2>,
+    colors: Vec<Vec4>,
     indices: Vec<u32>,
     material: usize,
     cull_back: bool,
     mirrored: bool,
+    /// The centre of the instance's world bounds (the blending order's key).
+    centre: Vec3,
 }
 
 /// A scene prepared for the CPU renderer: every instance transformed to world space once.
@@ -61,6 +73,7 @@ struct WorldMesh {
 pub struct CpuScene {
     meshes: Vec<WorldMesh>,
     materials: Vec<Material>,
+    textures: Vec<Texture>,
     lights: Vec<Light>,
     ambient: Vec3,
 }
@@ -91,9 +104,38 @@ struct ScreenTriangle {
     inv_w: [f32; 3],
     world: [Vec3; 3],
     normal: [Vec3; 3],
+    uv0: [Vec2; 3],
+    uv1: [Vec2; 3],
+    color: [Vec4; 3],
     material: u32,
     /// Front-facing, after the instance's mirroring.
     front: bool,
+}
+
+/// The triangles of one view: opaque and masked ones in scene order, blended instances back to
+/// front.
+struct ViewTriangles {
+    opaque: Vec<ScreenTriangle>,
+    blended: Vec<Vec<ScreenTriangle>>,
+}
+
+impl ScreenTriangle {
+    /// Perspective-correct weights at a framebuffer point (which may lie outside the triangle:
+    /// its plane extends, as for a GPU's helper pixels).
+    fn weights(&self, x: f64, y: f64) -> [f32; 3] {
+        let lambda = interpolate::barycentrics(&self.fb, DVec2::new(x, y));
+        interpolate::perspective_weights(lambda, self.inv_w)
+    }
+
+    /// Depth at the centre of pixel (x, y).
+    fn depth(&self, x: i64, y: i64) -> f32 {
+        let lambda = interpolate::barycentrics(&self.fb, DVec2::new(x as f64 + 0.5, y as f64 + 0.5));
+        interpolate::depth(lambda, self.z)
+    }
+}
+
+fn mix<T: std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T> + Copy>(v: &[T; 3], k: [f32; 3]) -> T {
+    v[0] * k[0] + v[1] * k[1] + v[2] * k[2]
 }
 
 impl CpuRenderer {
@@ -136,19 +178,26 @@ impl CpuRenderer {
             .map(|inst| {
                 let mesh = &scene.meshes[inst.mesh];
                 let normal_from_model: Mat3 = inst.normal_from_model();
+                let n = mesh.positions.len();
+                let or = |v: &Vec<Vec2>| if v.is_empty() { vec![Vec2::ZERO; n] } else { v.clone() };
                 WorldMesh {
                     positions: mesh.positions.iter().map(|&p| inst.world_from_model.transform_point3(p)).collect(),
                     normals: mesh.normals.iter().map(|&n| normal_from_model * n).collect(),
+                    uv0: or(&mesh.tex_coords),
+                    uv1: or(&mesh.tex_coords1),
+                    colors: if mesh.colors.is_empty() { vec![Vec4::ONE; n] } else { mesh.colors.clone() },
                     indices: mesh.indices.clone(),
                     material: mesh.material,
                     cull_back: !scene.materials[mesh.material].double_sided,
                     mirrored: inst.is_mirrored(),
+                    centre: mesh.bounds().map_or(Vec3::ZERO, |b| b.transformed(inst.world_from_model).center()),
                 }
             })
             .collect();
         Ok(CpuScene {
             meshes,
             materials: scene.materials.clone(),
+            textures: scene.textures.clone(),
             lights: scene.lights.clone(),
             ambient: scene.ambient,
         })
@@ -162,53 +211,87 @@ impl CpuRenderer {
         false
     }
 
-    /// Clips, projects and sets up every triangle of the view.
-    fn triangles(&self, scene: &CpuScene, view: &View) -> Vec<ScreenTriangle> {
-        let clip_from_world = view.camera.clip_from_world(view.aspect());
-        let (w, h) = (view.width as f64, view.height as f64);
+    /// Clips, projects and sets up the triangles of one instance.
+    fn mesh_triangles(
+        &self,
+        mesh: &WorldMesh,
+        clip_from_world: glam::Mat4,
+        w: f64,
+        h: f64,
+        out: &mut Vec<ScreenTriangle>,
+    ) {
         let reversed = self.reversed_fill_rule();
-        let mut out = Vec::new();
-        for mesh in &scene.meshes {
-            let clip: Vec<Vec4> = mesh.positions.iter().map(|p| clip_from_world * p.extend(1.0)).collect();
-            for tri in mesh.indices.chunks_exact(3) {
-                let corner = |i: u32| ClipVertex {
-                    clip: clip[i as usize],
-                    world: mesh.positions[i as usize],
-                    normal: mesh.normals[i as usize],
-                };
-                let polygon = clip_triangle([corner(tri[0]), corner(tri[1]), corner(tri[2])]);
-                let vertices = polygon.vertices();
-                for k in 1..vertices.len().saturating_sub(1) {
-                    let fan = [vertices[0], vertices[k], vertices[k + 1]];
-                    // Viewport: x right, y down, depth = z_ndc.
-                    let fb = fan.map(|v| {
-                        let ndc = v.clip.truncate() / v.clip.w;
-                        [(ndc.x as f64 * 0.5 + 0.5) * w, (0.5 - ndc.y as f64 * 0.5) * h]
-                    });
-                    // Negative area with y down is counter-clockwise in NDC: the front face,
-                    // unless the instance mirrors.
-                    let ccw = raster::signed_area(fb) < 0;
-                    let front = ccw != mesh.mirrored;
-                    if mesh.cull_back && !front {
-                        continue;
-                    }
-                    let Some(setup) = raster::setup(fb, reversed) else { continue };
-                    // The setup's vertex order, which may have swapped the last two.
-                    let order = if setup.swapped { [0, 2, 1] } else { [0, 1, 2] };
-                    out.push(ScreenTriangle {
-                        setup,
-                        fb: order.map(|i| DVec2::new(fb[i][0], fb[i][1])),
-                        z: order.map(|i| fan[i].clip.z / fan[i].clip.w),
-                        inv_w: order.map(|i| 1.0 / fan[i].clip.w),
-                        world: order.map(|i| fan[i].world),
-                        normal: order.map(|i| fan[i].normal),
-                        material: mesh.material as u32,
-                        front,
-                    });
+        let clip: Vec<Vec4> = mesh.positions.iter().map(|p| clip_from_world * p.extend(1.0)).collect();
+        for tri in mesh.indices.chunks_exact(3) {
+            let corner = |i: u32| {
+                let i = i as usize;
+                ClipVertex {
+                    clip: clip[i],
+                    world: mesh.positions[i],
+                    normal: mesh.normals[i],
+                    uv0: mesh.uv0[i],
+                    uv1: mesh.uv1[i],
+                    color: mesh.colors[i],
                 }
+            };
+            let polygon = clip_triangle([corner(tri[0]), corner(tri[1]), corner(tri[2])]);
+            let vertices = polygon.vertices();
+            for k in 1..vertices.len().saturating_sub(1) {
+                let fan = [vertices[0], vertices[k], vertices[k + 1]];
+                // Viewport: x right, y down, depth = z_ndc.
+                let fb = fan.map(|v| {
+                    let ndc = v.clip.truncate() / v.clip.w;
+                    [(ndc.x as f64 * 0.5 + 0.5) * w, (0.5 - ndc.y as f64 * 0.5) * h]
+                });
+                // Negative area with y down is counter-clockwise in NDC: the front face, unless
+                // the instance mirrors.
+                let ccw = raster::signed_area(fb) < 0;
+                let front = ccw != mesh.mirrored;
+                if mesh.cull_back && !front {
+                    continue;
+                }
+                let Some(setup) = raster::setup(fb, reversed) else { continue };
+                // The setup's vertex order, which may have swapped the last two.
+                let order = if setup.swapped { [0, 2, 1] } else { [0, 1, 2] };
+                out.push(ScreenTriangle {
+                    setup,
+                    fb: order.map(|i| DVec2::new(fb[i][0], fb[i][1])),
+                    z: order.map(|i| fan[i].clip.z / fan[i].clip.w),
+                    inv_w: order.map(|i| 1.0 / fan[i].clip.w),
+                    world: order.map(|i| fan[i].world),
+                    normal: order.map(|i| fan[i].normal),
+                    uv0: order.map(|i| fan[i].uv0),
+                    uv1: order.map(|i| fan[i].uv1),
+                    color: order.map(|i| fan[i].color),
+                    material: mesh.material as u32,
+                    front,
+                });
             }
         }
-        out
+    }
+
+    fn triangles(&self, scene: &CpuScene, view: &View) -> ViewTriangles {
+        let clip_from_world = view.camera.clip_from_world(view.aspect());
+        let (w, h) = (view.width as f64, view.height as f64);
+        let mut opaque = Vec::new();
+        let mut blend_meshes = Vec::new();
+        for mesh in &scene.meshes {
+            if scene.materials[mesh.material].alpha_mode == AlphaMode::Blend {
+                blend_meshes.push(mesh);
+            } else {
+                self.mesh_triangles(mesh, clip_from_world, w, h, &mut opaque);
+            }
+        }
+        let centres: Vec<Vec3> = blend_meshes.iter().map(|m| m.centre).collect();
+        let blended = back_to_front(&centres, &view.camera)
+            .into_iter()
+            .map(|i| {
+                let mut tris = Vec::new();
+                self.mesh_triangles(blend_meshes[i], clip_from_world, w, h, &mut tris);
+                tris
+            })
+            .collect();
+        ViewTriangles { opaque, blended }
     }
 
     /// Renders `view` of `scene`.
@@ -222,8 +305,9 @@ impl CpuRenderer {
         let mut color = vec![0f32; pixels * 4];
         let mut depth = vec![0f32; pixels];
 
-        // Bands of rows, dealt round-robin to the threads so that busy regions are shared.
-        let band_rows = (height as usize).div_ceil(self.threads * 8).max(1);
+        // Bands of rows (even, so that pixel quads never straddle two), dealt round-robin to the
+        // threads so that busy regions are shared.
+        let band_rows = ((height as usize).div_ceil(self.threads * 8).max(1) + 1) & !1;
         let bands = color.chunks_mut(band_rows * w * 4).zip(depth.chunks_mut(band_rows * w)).enumerate();
         let bands: Vec<Band> = bands.map(|(i, (color, depth))| Band { y0: i * band_rows, color, depth }).collect();
         let threads = self.threads.min(bands.len());
@@ -250,64 +334,154 @@ impl CpuRenderer {
         Ok(Frame { width, height, color, depth: view.depth.then_some(depth) })
     }
 
-    fn render_band(&self, scene: &CpuScene, view: &View, triangles: &[ScreenTriangle], band: Band) {
+    /// What the material's textures and the vertex colour say at pixel (x, y) of `tri`.
+    fn surface_samples(&self, scene: &CpuScene, tri: &ScreenTriangle, x: i64, y: i64) -> SurfaceSamples {
+        let material = &scene.materials[tri.material as usize];
+        let centre = tri.weights(x as f64 + 0.5, y as f64 + 0.5);
+        let mut samples = SurfaceSamples { base: mix(&tri.color, centre), ..SurfaceSamples::NONE };
+        let t = &material.textures;
+        if t.base_color.is_none() && t.metallic_roughness.is_none() && t.emissive.is_none() {
+            return samples;
+        }
+        // The quad's top-left, top-right and bottom-left pixel centres, for the derivatives.
+        let (qx, qy) = ((x & !1) as f64 + 0.5, (y & !1) as f64 + 0.5);
+        let quad = [tri.weights(qx, qy), tri.weights(qx + 1.0, qy), tri.weights(qx, qy + 1.0)];
+        let sample = |r: &TextureRef| {
+            let uvs = if r.tex_coord == 1 { &tri.uv1 } else { &tri.uv0 };
+            let at = |k: [f32; 3]| r.transform.transform_point2(mix(uvs, k));
+            let (q0, q1, q2) = (at(quad[0]), at(quad[1]), at(quad[2]));
+            texture::sample(&scene.textures[r.texture], at(centre), q1 - q0, q2 - q0)
+        };
+        if let Some(r) = &t.base_color {
+            samples.base *= sample(r);
+        }
+        if let Some(r) = &t.metallic_roughness {
+            let mr = sample(r);
+            samples.roughness_metallic = Vec2::new(mr.y, mr.z);
+        }
+        if let Some(r) = &t.emissive {
+            samples.emissive = sample(r).truncate();
+        }
+        samples
+    }
+
+    /// The shaded colour and coverage of `tri` at pixel (x, y).
+    fn fragment(&self, scene: &CpuScene, view: &View, tri: &ScreenTriangle, x: i64, y: i64) -> Vec4 {
+        let material = &scene.materials[tri.material as usize];
+        let c = shading::coefficients(material, &self.surface_samples(scene, tri, x, y));
+        let k = tri.weights(x as f64 + 0.5, y as f64 + 0.5);
+        let p = mix(&tri.world, k);
+        let mut n = mix(&tri.normal, k).normalize();
+        // Only double-sided materials get here with a back face: turn N to the viewer.
+        if !tri.front {
+            n = -n;
+        }
+        let v = shading::view_direction(&view.camera, p);
+        let colour = self.shade(&c, material.model, n, v, p, &scene.lights, scene.ambient);
+        // Opaque and masked surfaces write alpha 1; blended ones their coverage.
+        colour.extend(if material.alpha_mode == AlphaMode::Blend { c.alpha } else { 1.0 })
+    }
+
+    /// Whether a masked material keeps the sample at (x, y): alpha at or above the cutoff.
+    fn kept(&self, scene: &CpuScene, tri: &ScreenTriangle, x: i64, y: i64) -> bool {
+        let material = &scene.materials[tri.material as usize];
+        match material.alpha_mode {
+            AlphaMode::Mask { cutoff } => {
+                shading::coefficients(material, &self.surface_samples(scene, tri, x, y)).alpha >= cutoff
+            }
+            _ => true,
+        }
+    }
+
+    fn render_band(&self, scene: &CpuScene, view: &View, triangles: &ViewTriangles, band: Band) {
         let Band { y0, color, depth } = band;
         let w = view.width as usize;
         let rows = depth.len() / w;
         let (y0, y1) = (y0 as i64, (y0 + rows) as i64 - 1);
-        // Visibility: the nearest triangle per pixel (reversed Z: greater is nearer).
-        let mut visible = vec![u32::MAX; depth.len()];
-        depth.fill(0.0);
-        for (t, tri) in triangles.iter().enumerate() {
+        fn pixels_of(tri: &ScreenTriangle, y0: i64, y1: i64, w: usize) -> impl Iterator<Item = (i64, i64)> + '_ {
             let [bx0, by0, bx1, by1] = tri.setup.bounds;
             let (ys, ye) = (by0.max(y0), by1.min(y1));
             let (xs, xe) = (bx0.max(0), bx1.min(w as i64 - 1));
-            for y in ys..=ye {
-                for x in xs..=xe {
-                    if !tri.setup.covers(x, y) {
-                        continue;
-                    }
-                    let lambda = interpolate::barycentrics(&tri.fb, DVec2::new(x as f64 + 0.5, y as f64 + 0.5));
-                    let z = interpolate::depth(lambda, tri.z);
-                    let i = (y - y0) as usize * w + x as usize;
-                    if z > depth[i] {
-                        depth[i] = z;
-                        visible[i] = t as u32;
-                    }
+            (ys..=ye).flat_map(move |y| (xs..=xe).map(move |x| (x, y))).filter(|&(x, y)| tri.setup.covers(x, y))
+        }
+        // Visibility: the nearest opaque or kept masked triangle per pixel.
+        let mut visible = vec![u32::MAX; depth.len()];
+        depth.fill(0.0);
+        for (t, tri) in triangles.opaque.iter().enumerate() {
+            for (x, y) in pixels_of(tri, y0, y1, w) {
+                let z = tri.depth(x, y);
+                let i = (y - y0) as usize * w + x as usize;
+                if z > depth[i] && self.kept(scene, tri, x, y) {
+                    depth[i] = z;
+                    visible[i] = t as u32;
                 }
             }
         }
         // Shading: each visible pixel once.
-        let background = view.background;
         for (i, &t) in visible.iter().enumerate() {
             let out = &mut color[i * 4..i * 4 + 4];
             if t == u32::MAX {
-                out.copy_from_slice(&background);
+                out.copy_from_slice(&view.background);
                 continue;
             }
-            let tri = &triangles[t as usize];
-            let (x, y) = ((i % w) as f64 + 0.5, (i / w) as f64 + y0 as f64 + 0.5);
-            let lambda = interpolate::barycentrics(&tri.fb, DVec2::new(x, y));
-            let k = interpolate::perspective_weights(lambda, tri.inv_w);
-            let p = tri.world[0] * k[0] + tri.world[1] * k[1] + tri.world[2] * k[2];
-            let mut n = (tri.normal[0] * k[0] + tri.normal[1] * k[1] + tri.normal[2] * k[2]).normalize();
-            // Only double-sided materials get here with a back face: turn N to the viewer.
-            if !tri.front {
-                n = -n;
+            let (x, y) = ((i % w) as i64, (i / w) as i64 + y0);
+            out.copy_from_slice(&self.fragment(scene, view, &triangles.opaque[t as usize], x, y).to_array());
+        }
+        // Blending, back to front, testing depth without writing it. An 8-bit target stores
+        // every intermediate result in 8 bits (and blends what it stored), as the GPU's does.
+        if triangles.blended.is_empty() {
+            return;
+        }
+        let stored = |v: Vec4| stored_value(view.format, v);
+        for px in color.chunks_exact_mut(4) {
+            px.copy_from_slice(&stored(Vec4::from_slice(px)).to_array());
+        }
+        for tri in triangles.blended.iter().flatten() {
+            for (x, y) in pixels_of(tri, y0, y1, w) {
+                let i = (y - y0) as usize * w + x as usize;
+                if tri.depth(x, y) <= depth[i] {
+                    continue;
+                }
+                let src = self.fragment(scene, view, tri, x, y);
+                let dst = Vec4::from_slice(&color[i * 4..i * 4 + 4]);
+                let a = src.w;
+                let rgb = src.truncate() * a + dst.truncate() * (1.0 - a);
+                let out = stored(rgb.extend(a + dst.w * (1.0 - a)));
+                color[i * 4..i * 4 + 4].copy_from_slice(&out.to_array());
             }
-            let v = shading::view_direction(&view.camera, p);
-            let material = &scene.materials[tri.material as usize];
-            let colour = self.shade(material, n, v, p, &scene.lights, scene.ambient);
-            out.copy_from_slice(&[colour.x, colour.y, colour.z, 1.0]);
         }
     }
 
-    fn shade(&self, material: &Material, n: Vec3, v: Vec3, p: Vec3, lights: &[Light], i_la: Vec3) -> Vec3 {
+    #[allow(clippy::too_many_arguments)]
+    fn shade(
+        &self,
+        c: &Coefficients,
+        model: SpecularModel,
+        n: Vec3,
+        v: Vec3,
+        p: Vec3,
+        lights: &[Light],
+        i_la: Vec3,
+    ) -> Vec3 {
         #[cfg(debug_assertions)]
         if self.fault == Some(Fault::NoBTerm) {
-            return fault::shade_without_b(material, n, v, p, lights, i_la);
+            return fault::shade_without_b(c, model, n, v, p, lights, i_la);
         }
-        shading::shade(material, n, v, p, lights, i_la)
+        shading::shade(c, model, n, v, p, lights, i_la)
+    }
+}
+
+/// What an 8-bit target holds after writing `v` (linear), read back as linear: the value
+/// blending starts from. Float targets hold `v` itself.
+fn stored_value(format: ColorFormat, v: Vec4) -> Vec4 {
+    let byte = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() / 255.0;
+    match format {
+        ColorFormat::LinearF32 => v,
+        ColorFormat::Linear8 => Vec4::new(byte(v.x), byte(v.y), byte(v.z), byte(v.w)),
+        ColorFormat::Srgb8 => {
+            let c = |x: f32| srgb_decode(byte(srgb_encode(x)));
+            Vec4::new(c(v.x), c(v.y), c(v.z), byte(v.w))
+        }
     }
 }
 

@@ -28,6 +28,9 @@ pub struct Tolerance {
     /// The largest depth difference allowed, where both frames have depth and both drew the
     /// pixel (where only one did, the colour comparison judges the coverage).
     pub depth: f32,
+    /// The largest mean per-pixel error allowed (infinite: no limit): where the threshold is
+    /// wide, the mean still catches an error that is small but everywhere.
+    pub mean: f32,
     /// The fraction of pixels that may fail (0: none). A budget for isolated disagreements that
     /// no local rule can tell from errors, such as which of two triangles owns a sample lying on
     /// their shared edge when the two renderers' vertex arithmetic differs in the last bit.
@@ -36,8 +39,15 @@ pub struct Tolerance {
 
 impl Tolerance {
     /// Exact equality: no threshold, no neighbourhood.
-    pub const EXACT: Tolerance =
-        Tolerance { threshold: 0.0, relative: 0.0, neighbourhood: 0, edge_contrast: 0.0, depth: 0.0, budget: 0.0 };
+    pub const EXACT: Tolerance = Tolerance {
+        threshold: 0.0,
+        relative: 0.0,
+        neighbourhood: 0,
+        edge_contrast: 0.0,
+        depth: 0.0,
+        mean: 0.0,
+        budget: 0.0,
+    };
 }
 
 /// What a comparison found.
@@ -53,6 +63,8 @@ pub struct Report {
     pub failing: usize,
     /// How many failing pixels the budget allows.
     pub budget: usize,
+    /// The largest mean error the tolerance allows.
+    pub mean_limit: f32,
     /// Edge pixels beyond the threshold that matched a neighbour in the other image.
     pub forgiven: usize,
     /// The largest depth difference (where both frames have depth), before neighbour matches.
@@ -64,9 +76,10 @@ pub struct Report {
 }
 
 impl Report {
-    /// No more pixels (colour or depth) failed than the budget allows.
+    /// No more pixels (colour or depth) failed than the budget allows, and the mean error is
+    /// within its limit.
     pub fn passed(&self) -> bool {
-        self.failing <= self.budget && self.depth_failing <= self.budget
+        self.failing <= self.budget && self.depth_failing <= self.budget && self.mean_error <= self.mean_limit
     }
 }
 
@@ -74,10 +87,11 @@ impl std::fmt::Display for Report {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{}: max error {}, mean {:.4}, {} of {} pixels fail (budget {}; {} edge pixels matched a neighbour)",
+            "{}: max error {}, mean {:.4} (limit {}), {} of {} pixels fail (budget {}; {} edge pixels matched a neighbour)",
             if self.passed() { "pass" } else { "FAIL" },
             self.max_error,
             self.mean_error,
+            self.mean_limit,
             self.failing,
             self.pixels,
             self.budget,
@@ -151,6 +165,7 @@ pub fn compare(actual: &Frame, expected: &Frame, tolerance: &Tolerance) -> Resul
         mean_error: 0.0,
         failing: 0,
         budget: (tolerance.budget * (w * h) as f64).floor() as usize,
+        mean_limit: tolerance.mean,
         forgiven: 0,
         depth_max_error: None,
         depth_failing: 0,
@@ -214,14 +229,25 @@ mod tests {
         Frame { width: w, height: h, color: Color::Srgb8(data), depth: None }
     }
 
-    const TOL: Tolerance =
-        Tolerance { threshold: 2.0, relative: 0.0, neighbourhood: 1, edge_contrast: 16.0, depth: 1e-5, budget: 0.0 };
+    const TOL: Tolerance = Tolerance {
+        threshold: 2.0,
+        relative: 0.0,
+        neighbourhood: 1,
+        edge_contrast: 16.0,
+        depth: 1e-5,
+        mean: f32::INFINITY,
+        budget: 0.0,
+    };
 
     #[test]
     fn identical_frames_pass_exactly() {
         let a = frame(5, 4, |x, y| [x as u8 * 40, y as u8 * 50, 7, 255]);
         let r = compare(&a, &a, &Tolerance::EXACT).unwrap();
         assert!(r.passed() && r.max_error == 0.0 && r.forgiven == 0, "{r}");
+        // A mean limit fails a small error that is everywhere, within every pixel's threshold.
+        let b = frame(5, 4, |x, y| [x as u8 * 40 + 1, y as u8 * 50, 7, 255]);
+        let r = compare(&b, &a, &Tolerance { mean: 0.5, ..TOL }).unwrap();
+        assert!(r.failing == 0 && !r.passed(), "{r}");
     }
 
     #[test]
@@ -252,7 +278,7 @@ mod tests {
     #[test]
     fn float_frames_take_a_relative_tolerance() {
         let f = |v: f32| Frame { width: 1, height: 1, color: Color::LinearF32(vec![v, v, v, 1.0]), depth: None };
-        let t = Tolerance { threshold: 1e-4, relative: 1e-4, ..Tolerance::EXACT };
+        let t = Tolerance { threshold: 1e-4, relative: 1e-4, mean: 1.0, ..Tolerance::EXACT };
         assert!(compare(&f(180.0), &f(180.015), &t).unwrap().passed());
         assert!(!compare(&f(1.0), &f(1.015), &t).unwrap().passed());
     }

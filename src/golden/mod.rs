@@ -19,8 +19,15 @@ pub use compare::{CompareError, Report, Tolerance, compare};
 /// - A budget of 1 pixel in 10,000 for samples that lie exactly on an edge shared by two
 ///   triangles with different normals: which triangle owns them turns on the last bit of the
 ///   vertex transform, which differs between lavapipe's shader code and Rust's.
-pub const GPU_VS_REFERENCE_8BIT: Tolerance =
-    Tolerance { threshold: 1.0, relative: 0.0, neighbourhood: 1, edge_contrast: 16.0, depth: 1e-5, budget: 1e-4 };
+pub const GPU_VS_REFERENCE_8BIT: Tolerance = Tolerance {
+    threshold: 1.0,
+    relative: 0.0,
+    neighbourhood: 1,
+    edge_contrast: 16.0,
+    depth: 1e-5,
+    mean: f32::INFINITY,
+    budget: 1e-4,
+};
 
 /// The GPU renderer against the CPU reference, float frames (linear values, unclamped).
 ///
@@ -34,13 +41,57 @@ pub const GPU_VS_REFERENCE_FLOAT: Tolerance = Tolerance {
     neighbourhood: 1,
     edge_contrast: 1.0 / 16.0,
     depth: 1e-5,
+    mean: f32::INFINITY,
     budget: 1e-4,
 };
 
-/// The tolerance of the verification suite for frames of `format`.
-pub fn gpu_vs_reference(format: crate::ColorFormat) -> Tolerance {
-    match format {
-        crate::ColorFormat::LinearF32 => GPU_VS_REFERENCE_FLOAT,
-        _ => GPU_VS_REFERENCE_8BIT,
+/// The GPU renderer against the CPU reference for scenes with textures, 8-bit frames.
+///
+/// Vulkan lets an implementation filter with 8 bits of sub-texel precision and 4 bits of mip
+/// blending precision (lavapipe reports exactly those: subTexelPrecisionBits 8,
+/// mipmapPrecisionBits 4), and lavapipe filters 8-bit texels in 8-bit fixed point; the reference
+/// filters in f32. A filtered texel may then differ by up to about 1/255 plus 1/256 of the local
+/// texel contrast plus 1/32 of the difference between mip levels — invisible alone, but the
+/// lighting scales it and sRGB encoding multiplies dark tones by up to 13. Measured over every
+/// textured Khronos sample at 256² and 641×479: at most 0.16% of pixels beyond 8 levels (all in
+/// LightsPunctualLamp, lit by intensities up to 180), mean error at most 0.2 levels. So: 8
+/// levels, a budget of 0.2% of pixels, and a mean of at most 1 level, which a wrong texture, a
+/// wrong wrap mode or a mip level off by one would exceed. A texture's own edges are edges
+/// (contrast above 32 levels).
+pub const GPU_VS_REFERENCE_TEXTURED_8BIT: Tolerance = Tolerance {
+    threshold: 8.0,
+    relative: 0.0,
+    neighbourhood: 1,
+    edge_contrast: 32.0,
+    depth: 1e-5,
+    mean: 1.0,
+    budget: 2e-3,
+};
+
+/// [`GPU_VS_REFERENCE_TEXTURED_8BIT`] for float frames: 0.02 plus 2% of the value (measured: at
+/// most 0.13% of pixels beyond it, again in LightsPunctualLamp), a mean of at most 0.004.
+pub const GPU_VS_REFERENCE_TEXTURED_FLOAT: Tolerance = Tolerance {
+    threshold: 0.02,
+    relative: 0.02,
+    neighbourhood: 1,
+    edge_contrast: 0.125,
+    depth: 1e-5,
+    mean: 0.004,
+    budget: 2e-3,
+};
+
+/// The tolerance of the verification suite for frames of `format` of a scene with or without
+/// textures.
+pub fn gpu_vs_reference_for(format: crate::ColorFormat, textured: bool) -> Tolerance {
+    match (format, textured) {
+        (crate::ColorFormat::LinearF32, false) => GPU_VS_REFERENCE_FLOAT,
+        (crate::ColorFormat::LinearF32, true) => GPU_VS_REFERENCE_TEXTURED_FLOAT,
+        (_, false) => GPU_VS_REFERENCE_8BIT,
+        (_, true) => GPU_VS_REFERENCE_TEXTURED_8BIT,
     }
+}
+
+/// The tolerance of the verification suite for frames of `format` of an untextured scene.
+pub fn gpu_vs_reference(format: crate::ColorFormat) -> Tolerance {
+    gpu_vs_reference_for(format, false)
 }

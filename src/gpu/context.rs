@@ -199,9 +199,11 @@ impl GpuContext {
             }
         };
         let info = adapter.get_info();
+        // Blending into float frames (BLEND materials in LinearF32 views), where the adapter can.
+        let features = adapter.features() & wgpu::Features::FLOAT32_BLENDABLE;
         let desc = wgpu::DeviceDescriptor {
             label: Some("halfway"),
-            required_features: wgpu::Features::empty(),
+            required_features: features,
             required_limits: adapter.limits(),
             ..Default::default()
         };

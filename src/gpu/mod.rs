@@ -55,6 +55,9 @@ pub enum GpuError {
     /// A buffer larger than the adapter allows.
     #[error("{0}")]
     TooLarge(String),
+    /// The adapter lacks something the view needs.
+    #[error("{0}")]
+    Unsupported(String),
     /// wgpu reported an error (validation, out of memory, internal).
     #[error("GPU error: {0}")]
     Wgpu(String),
@@ -106,15 +109,22 @@ impl GpuRenderer {
         Ok(result?)
     }
 
-    fn check_view(&self, view: &View) -> Result<(), Error> {
+    fn check_view(&self, scene: &GpuScene, view: &View) -> Result<(), Error> {
         view.check_size(self.context.device.limits().max_texture_dimension_2d, "adapter")?;
         crate::scene::validate_camera(&view.camera)?;
+        let blendable = self.context.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE);
+        if view.format == ColorFormat::LinearF32 && scene.has_blending() && !blendable {
+            return Err(GpuError::Unsupported(
+                "the scene has BLEND materials, and this adapter cannot blend into float frames (FLOAT32_BLENDABLE); render an 8-bit frame".into(),
+            )
+            .into());
+        }
         Ok(())
     }
 
     /// Renders `view` of `scene` and reads the frame back.
     pub fn render(&self, scene: &GpuScene, view: &View) -> Result<Frame, Error> {
-        self.check_view(view)?;
+        self.check_view(scene, view)?;
         let device = &self.context.device;
         let mut color_slot = self.color.lock().unwrap_or_else(|e| e.into_inner());
         let mut depth_slot = self.depth.lock().unwrap_or_else(|e| e.into_inner());
@@ -162,7 +172,7 @@ impl GpuRenderer {
         target: &wgpu::TextureView,
         format: wgpu::TextureFormat,
     ) -> Result<(), Error> {
-        self.check_view(view)?;
+        self.check_view(scene, view)?;
         let device = &self.context.device;
         let mut depth_slot = self.depth.lock().unwrap_or_else(|e| e.into_inner());
         let scope = self.scopes();
@@ -214,11 +224,18 @@ impl GpuRenderer {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &scene.bind_group, &[]);
-        let mut current = None;
-        for draw in &scene.draws {
-            if current != Some(draw.variant) {
+        // Opaque and masked surfaces in scene order, then blended ones back to front.
+        let centres: Vec<glam::Vec3> = scene.blended.iter().map(|(_, c)| *c).collect();
+        let blended = crate::render::back_to_front(&centres, &view.camera).into_iter().map(|i| &scene.blended[i].0);
+        let (mut variant, mut material) = (None, None);
+        for draw in scene.draws.iter().chain(blended) {
+            if variant != Some(draw.variant) {
                 pass.set_pipeline(&self.pipelines.get(&self.context.device, format, draw.variant));
-                current = Some(draw.variant);
+                variant = Some(draw.variant);
+            }
+            if material != Some(draw.material) {
+                pass.set_bind_group(1, &scene.material_groups[draw.material], &[]);
+                material = Some(draw.material);
             }
             let Some(mesh) = &scene.meshes[draw.mesh] else { continue };
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));

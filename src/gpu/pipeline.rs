@@ -16,7 +16,7 @@ pub const SHADER_SOURCE: &str = include_str!("../../shaders/blinn_phong.wgsl");
 /// Depth buffer format: 32-bit float, reversed Z (cleared to 0, `Greater` passes).
 pub const DEPTH_FORMAT: TextureFormat = TextureFormat::Depth32Float;
 
-/// The vertex layout: position, normal, texture coordinate, interleaved.
+/// The vertex layout: position, normal, two texture coordinates and a colour, interleaved.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct VertexRaw {
@@ -25,11 +25,16 @@ pub struct VertexRaw {
     /// Model-space unit normal.
     pub normal: [f32; 3],
     /// TEXCOORD_0 (zero when the mesh has none).
-    pub tex_coord: [f32; 2],
+    pub tex_coord0: [f32; 2],
+    /// TEXCOORD_1 (zero when the mesh has none).
+    pub tex_coord1: [f32; 2],
+    /// COLOR_0, linear RGBA (white when the mesh has none).
+    pub color: [f32; 4],
 }
 
-const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
-    wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
+    0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x2, 4 => Float32x4
+];
 
 /// Which fixed-function state a draw needs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -38,13 +43,17 @@ pub struct Variant {
     pub cull_back: bool,
     /// The instance mirrors, so clockwise is the front face.
     pub mirrored: bool,
+    /// Alpha-blended over what is behind, without writing depth (BLEND materials).
+    pub blend: bool,
 }
 
 /// The shader module, layouts and the variants built so far.
 pub struct Pipelines {
     module: wgpu::ShaderModule,
-    /// The one bind group layout: frame uniform, instances, materials, lights.
+    /// Group 0: frame uniform, instances, materials, lights.
     pub bind_group_layout: wgpu::BindGroupLayout,
+    /// Group 1: one material's three textures and their samplers.
+    pub material_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     built: Mutex<HashMap<(TextureFormat, Variant), wgpu::RenderPipeline>>,
 }
@@ -84,12 +93,32 @@ impl Pipelines {
                 storage(3),
             ],
         });
+        let texture = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let sampler = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            count: None,
+        };
+        let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("halfway material"),
+            entries: &[texture(0), sampler(1), texture(2), sampler(3), texture(4), sampler(5)],
+        });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("halfway"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
+            bind_group_layouts: &[Some(&bind_group_layout), Some(&material_layout)],
             immediate_size: 0,
         });
-        Pipelines { module, bind_group_layout, layout, built: Mutex::new(HashMap::new()) }
+        Pipelines { module, bind_group_layout, material_layout, layout, built: Mutex::new(HashMap::new()) }
     }
 
     /// The pipeline for `format` and `variant`, built on first use.
@@ -120,7 +149,7 @@ impl Pipelines {
             },
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
+                depth_write_enabled: Some(!variant.blend),
                 depth_compare: Some(wgpu::CompareFunction::Greater),
                 stencil: Default::default(),
                 bias: Default::default(),
@@ -130,7 +159,12 @@ impl Pipelines {
                 module: &self.module,
                 entry_point: Some("fs_main"),
                 compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+                // BLEND: colour = src · a + dst · (1 − a), alpha = a + dst.a · (1 − a).
+                targets: &[Some(wgpu::ColorTargetState {
+                    format,
+                    blend: variant.blend.then_some(wgpu::BlendState::ALPHA_BLENDING),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
             }),
             multiview_mask: None,
             cache: None,

@@ -2,19 +2,20 @@
 //!
 //! Each mesh has its own vertex and index buffer (so no single buffer has to hold the whole
 //! scene and hit the adapter's buffer-size limit); instances, materials and lights are storage
-//! buffers indexed in the shader, so the number of lights has no fixed maximum. The per-view
-//! uniform lives here too, guarded so that two threads rendering the same scene cannot swap
-//! each other's camera.
+//! buffers indexed in the shader, so the number of lights has no fixed maximum. Textures are
+//! uploaded with their mip levels, and each material has a bind group of its three textures
+//! (a white 1×1 texture where it has none). The per-view uniform lives here too, guarded so that
+//! two threads rendering the same scene cannot swap each other's camera.
 
 use std::sync::Mutex;
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use wgpu::util::DeviceExt;
 
 use super::pipeline::{Pipelines, Variant, VertexRaw};
 use super::uniforms::{FrameRaw, InstanceRaw, LightRaw, MaterialRaw};
 use super::{GpuContext, GpuError};
-use crate::scene::{Light, Scene};
+use crate::scene::{AlphaMode, Filter, Light, Sampler, Scene, Texture, Wrap, level_size};
 
 pub(crate) struct MeshBuffers {
     pub vertices: wgpu::Buffer,
@@ -27,6 +28,7 @@ pub(crate) struct MeshBuffers {
 pub(crate) struct Draw {
     pub variant: Variant,
     pub mesh: usize,
+    pub material: usize,
     pub instance: u32,
 }
 
@@ -34,14 +36,19 @@ pub(crate) struct Draw {
 /// made it.
 pub struct GpuScene {
     pub(crate) meshes: Vec<Option<MeshBuffers>>,
-    /// In scene order; a pass switches pipelines only where the variant changes.
+    /// Opaque and masked draws, in scene order; a pass switches pipelines only where the
+    /// variant changes.
     pub(crate) draws: Vec<Draw>,
+    /// Blended draws and the centres of their instances' bounds, sorted per view.
+    pub(crate) blended: Vec<(Draw, Vec3)>,
     _instances: wgpu::Buffer,
     _materials: wgpu::Buffer,
     lights: wgpu::Buffer,
     light_count: u32,
     pub(crate) frame_uniform: wgpu::Buffer,
     pub(crate) bind_group: wgpu::BindGroup,
+    pub(crate) material_groups: Vec<wgpu::BindGroup>,
+    _textures: Vec<wgpu::Texture>,
     ambient: Vec3,
     /// Held from writing the frame uniform to submitting the pass that reads it.
     pub(crate) in_flight: Mutex<()>,
@@ -89,6 +96,73 @@ fn bind_group(
     })
 }
 
+/// A texture with all its levels, in sRGB or linear format.
+fn upload_texture(ctx: &GpuContext, texture: &Texture) -> Result<wgpu::Texture, GpuError> {
+    let limit = ctx.device.limits().max_texture_dimension_2d;
+    if texture.width > limit || texture.height > limit {
+        return Err(GpuError::TooLarge(format!(
+            "texture {}x{} exceeds the adapter's limit of {limit} texels per side",
+            texture.width, texture.height
+        )));
+    }
+    let format = if texture.srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm };
+    let gpu = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: texture.name.as_deref(),
+        size: wgpu::Extent3d { width: texture.width, height: texture.height, depth_or_array_layers: 1 },
+        mip_level_count: texture.levels.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    for (level, data) in texture.levels.iter().enumerate() {
+        let (width, height) = level_size(texture.width, texture.height, level);
+        ctx.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &gpu,
+                mip_level: level as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            data,
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(width * 4), rows_per_image: Some(height) },
+            wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        );
+    }
+    Ok(gpu)
+}
+
+fn sampler(ctx: &GpuContext, s: &Sampler) -> wgpu::Sampler {
+    let address = |w: Wrap| match w {
+        Wrap::Repeat => wgpu::AddressMode::Repeat,
+        Wrap::ClampToEdge => wgpu::AddressMode::ClampToEdge,
+        Wrap::MirroredRepeat => wgpu::AddressMode::MirrorRepeat,
+    };
+    let filter = |f: Filter| match f {
+        Filter::Nearest => wgpu::FilterMode::Nearest,
+        Filter::Linear => wgpu::FilterMode::Linear,
+    };
+    let mipmap = match s.mipmap_filter {
+        Some(Filter::Linear) => wgpu::MipmapFilterMode::Linear,
+        Some(Filter::Nearest) | None => wgpu::MipmapFilterMode::Nearest,
+    };
+    // Without a mipmap filter only level 0 is read. Clamping the LOD to 0.25 (not 0) keeps
+    // Vulkan's magnification/minification choice, which is made on the clamped LOD.
+    let lod_max_clamp = if s.mipmap_filter.is_none() { 0.25 } else { 32.0 };
+    ctx.device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("halfway"),
+        address_mode_u: address(s.wrap_s),
+        address_mode_v: address(s.wrap_t),
+        address_mode_w: wgpu::AddressMode::Repeat,
+        mag_filter: filter(s.mag_filter),
+        min_filter: filter(s.min_filter),
+        mipmap_filter: mipmap,
+        lod_max_clamp,
+        ..Default::default()
+    })
+}
+
 impl GpuScene {
     /// Uploads a validated scene.
     pub(crate) fn upload(ctx: &GpuContext, pipelines: &Pipelines, scene: &Scene) -> Result<Self, GpuError> {
@@ -104,7 +178,9 @@ impl GpuScene {
                     .map(|i| VertexRaw {
                         position: mesh.positions[i].into(),
                         normal: mesh.normals[i].into(),
-                        tex_coord: mesh.tex_coords.get(i).copied().unwrap_or_default().into(),
+                        tex_coord0: mesh.tex_coords.get(i).copied().unwrap_or_default().into(),
+                        tex_coord1: mesh.tex_coords1.get(i).copied().unwrap_or_default().into(),
+                        color: mesh.colors.get(i).copied().unwrap_or(Vec4::ONE).into(),
                     })
                     .collect();
                 Some(MeshBuffers {
@@ -130,20 +206,28 @@ impl GpuScene {
             .collect();
         // Scene order, not sorted by pipeline: where two surfaces tie in depth, the first drawn
         // wins, and the CPU reference draws in the same order.
-        let draws: Vec<Draw> = scene
-            .instances
-            .iter()
-            .enumerate()
-            .filter(|(_, inst)| meshes[inst.mesh].is_some())
-            .map(|(i, inst)| {
-                let material = &scene.materials[scene.meshes[inst.mesh].material];
-                Draw {
-                    variant: Variant { cull_back: !material.double_sided, mirrored: inst.is_mirrored() },
-                    mesh: inst.mesh,
-                    instance: i as u32,
-                }
-            })
-            .collect();
+        let mut draws = Vec::new();
+        let mut blended = Vec::new();
+        for (i, inst) in scene.instances.iter().enumerate() {
+            if meshes[inst.mesh].is_none() {
+                continue;
+            }
+            let mesh = &scene.meshes[inst.mesh];
+            let material = &scene.materials[mesh.material];
+            let blend = material.alpha_mode == AlphaMode::Blend;
+            let draw = Draw {
+                variant: Variant { cull_back: !material.double_sided, mirrored: inst.is_mirrored(), blend },
+                mesh: inst.mesh,
+                material: mesh.material,
+                instance: i as u32,
+            };
+            if blend {
+                let centre = mesh.bounds().map_or(Vec3::ZERO, |b| b.transformed(inst.world_from_model).center());
+                blended.push((draw, centre));
+            } else {
+                draws.push(draw);
+            }
+        }
 
         let materials_raw: Vec<MaterialRaw> = scene.materials.iter().map(MaterialRaw::from).collect();
         let instances =
@@ -158,15 +242,54 @@ impl GpuScene {
             mapped_at_creation: false,
         });
         let bind_group = bind_group(ctx, pipelines, &frame_uniform, &instances, &materials, &lights);
+
+        let textures = scene.textures.iter().map(|t| upload_texture(ctx, t)).collect::<Result<Vec<_>, _>>()?;
+        let views: Vec<wgpu::TextureView> = textures.iter().map(|t| t.create_view(&Default::default())).collect();
+        let samplers: Vec<wgpu::Sampler> = scene.textures.iter().map(|t| sampler(ctx, &t.sampler)).collect();
+        let white = |srgb| upload_texture(ctx, &Texture::new(1, 1, vec![255; 4], srgb, Sampler::default()));
+        let (white_srgb, white_linear) = (white(true)?, white(false)?);
+        let (white_srgb_view, white_linear_view) =
+            (white_srgb.create_view(&Default::default()), white_linear.create_view(&Default::default()));
+        let default_sampler = sampler(ctx, &Sampler::default());
+        let material_groups = scene
+            .materials
+            .iter()
+            .map(|m| {
+                let slot = |r: Option<crate::scene::TextureRef>, white: &'_ wgpu::TextureView| match r {
+                    Some(r) => (views[r.texture].clone(), samplers[r.texture].clone()),
+                    None => (white.clone(), default_sampler.clone()),
+                };
+                let base = slot(m.textures.base_color, &white_srgb_view);
+                let mr = slot(m.textures.metallic_roughness, &white_linear_view);
+                let emissive = slot(m.textures.emissive, &white_srgb_view);
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: m.name.as_deref(),
+                    layout: &pipelines.material_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&base.0) },
+                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&base.1) },
+                        wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&mr.0) },
+                        wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(&mr.1) },
+                        wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&emissive.0) },
+                        wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::Sampler(&emissive.1) },
+                    ],
+                })
+            })
+            .collect();
+        let mut all_textures = textures;
+        all_textures.extend([white_srgb, white_linear]);
         Ok(GpuScene {
             meshes,
             draws,
+            blended,
             _instances: instances,
             _materials: materials,
             lights,
             light_count: scene.lights.len() as u32,
             frame_uniform,
             bind_group,
+            material_groups,
+            _textures: all_textures,
             ambient: scene.ambient,
             in_flight: Mutex::new(()),
             triangles: scene.triangle_count(),
@@ -200,12 +323,24 @@ impl GpuScene {
     }
 
     /// Sets I_La for the following views.
-    pub fn set_ambient(&mut self, ambient: Vec3) {
+    pub fn set_ambient(&mut self, ambient: Vec3) -> Result<(), crate::SceneError> {
+        if !(ambient.is_finite() && ambient.min_element() >= 0.0) {
+            return Err(crate::SceneError {
+                item: "scene".into(),
+                problem: format!("ambient {ambient} must be finite and >= 0"),
+            });
+        }
         self.ambient = ambient;
+        Ok(())
     }
 
     /// The number of triangles drawn per view.
     pub fn triangle_count(&self) -> usize {
         self.triangles
+    }
+
+    /// Whether any draw blends.
+    pub fn has_blending(&self) -> bool {
+        !self.blended.is_empty()
     }
 }

@@ -7,7 +7,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Vec3};
 
-use crate::scene::{Camera, Instance, Light, LightKind, Material, SpecularModel, SpotCone};
+use crate::scene::{AlphaMode, Camera, Instance, Light, LightKind, Material, SpecularModel, SpotCone, TextureRef};
 
 /// WGSL `Frame`: the per-view uniform.
 #[repr(C)]
@@ -81,6 +81,37 @@ impl InstanceRaw {
 /// WGSL `SPECULAR_*`.
 const SPECULAR_BLINN_PHONG: u32 = 0;
 const SPECULAR_PHONG: u32 = 1;
+/// WGSL `ALPHA_*`.
+const ALPHA_OPAQUE: u32 = 0;
+const ALPHA_MASK: u32 = 1;
+const ALPHA_BLEND: u32 = 2;
+
+/// WGSL `TextureSlot`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct TextureSlotRaw {
+    /// First row of the UV transform (m00, m01, m02, unused).
+    pub row0: [f32; 4],
+    /// Second row (m10, m11, m12, unused).
+    pub row1: [f32; 4],
+    /// 0 or 1: TEXCOORD_0 or TEXCOORD_1.
+    pub tex_coord: u32,
+    /// Padding.
+    pub _pad: [u32; 3],
+}
+
+impl TextureSlotRaw {
+    /// The slot for a texture reference; the identity on TEXCOORD_0 where there is none.
+    pub fn new(r: Option<&TextureRef>) -> Self {
+        let (m, tex_coord) = r.map_or((Mat3::IDENTITY, 0), |r| (r.transform, r.tex_coord));
+        TextureSlotRaw {
+            row0: [m.x_axis.x, m.y_axis.x, m.z_axis.x, 0.0],
+            row1: [m.x_axis.y, m.y_axis.y, m.z_axis.y, 0.0],
+            tex_coord,
+            _pad: [0; 3],
+        }
+    }
+}
 
 /// WGSL `Material`.
 #[repr(C)]
@@ -96,16 +127,40 @@ pub struct MaterialRaw {
     pub model: u32,
     /// k_d.
     pub k_d: [f32; 3],
-    /// Padding.
-    pub _pad0: u32,
+    /// The base colour's alpha factor.
+    pub alpha: f32,
     /// k_s.
     pub k_s: [f32; 3],
+    /// `ALPHA_*`.
+    pub alpha_mode: u32,
+    /// glTF's base colour factor (converted materials).
+    pub base_color: [f32; 3],
+    /// glTF's metallic factor.
+    pub metallic: f32,
+    /// glTF's roughness factor.
+    pub roughness: f32,
+    /// 1 for a material converted per fragment from metallic-roughness.
+    pub converted: u32,
+    /// glTF's alphaCutoff (MASK).
+    pub alpha_cutoff: f32,
     /// Padding.
-    pub _pad1: u32,
+    pub _pad0: u32,
+    /// Base colour texture.
+    pub base_texture: TextureSlotRaw,
+    /// Metallic-roughness texture.
+    pub metallic_roughness_texture: TextureSlotRaw,
+    /// Emissive texture.
+    pub emissive_texture: TextureSlotRaw,
 }
 
 impl From<&Material> for MaterialRaw {
     fn from(m: &Material) -> Self {
+        let (alpha_mode, alpha_cutoff) = match m.alpha_mode {
+            AlphaMode::Opaque => (ALPHA_OPAQUE, 0.0),
+            AlphaMode::Mask { cutoff } => (ALPHA_MASK, cutoff),
+            AlphaMode::Blend => (ALPHA_BLEND, 0.0),
+        };
+        let mr = m.metallic_roughness;
         MaterialRaw {
             k_e: m.k_e.into(),
             n_s: m.n_s,
@@ -115,9 +170,18 @@ impl From<&Material> for MaterialRaw {
                 SpecularModel::Phong => SPECULAR_PHONG,
             },
             k_d: m.k_d.into(),
-            _pad0: 0,
+            alpha: m.alpha,
             k_s: m.k_s.into(),
-            _pad1: 0,
+            alpha_mode,
+            base_color: mr.map_or([0.0; 3], |mr| mr.base_color.into()),
+            metallic: mr.map_or(0.0, |mr| mr.metallic),
+            roughness: mr.map_or(0.0, |mr| mr.roughness),
+            converted: mr.is_some() as u32,
+            alpha_cutoff,
+            _pad0: 0,
+            base_texture: TextureSlotRaw::new(m.textures.base_color.as_ref()),
+            metallic_roughness_texture: TextureSlotRaw::new(m.textures.metallic_roughness.as_ref()),
+            emissive_texture: TextureSlotRaw::new(m.textures.emissive.as_ref()),
         }
     }
 }

@@ -7,6 +7,8 @@
 
 use glam::Vec3;
 
+use super::TextureRef;
+
 /// Which specular term a material uses (SHADING.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum SpecularModel {
@@ -36,6 +38,58 @@ pub struct Material {
     pub model: SpecularModel,
     /// Back faces are drawn (with the normal turned to the viewer) instead of culled.
     pub double_sided: bool,
+    /// For a material converted from glTF's metallic-roughness: the conversion's inputs, which
+    /// textures and vertex colours vary per fragment. While it is `Some`, k_a, k_d, k_s and n_s
+    /// are derived from it at every fragment (the fields hold its untextured values, for
+    /// reading); set it to `None` to state them directly.
+    pub metallic_roughness: Option<MetallicRoughness>,
+    /// The base colour's alpha factor (coverage for MASK and BLEND).
+    pub alpha: f32,
+    /// How alpha is used.
+    pub alpha_mode: AlphaMode,
+    /// Textures that multiply the material's colours.
+    pub textures: MaterialTextures,
+}
+
+/// glTF's metallic-roughness factors, the inputs of [`crate::shading::blinn_phong_from_metallic_roughness`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MetallicRoughness {
+    /// `baseColorFactor.rgb`.
+    pub base_color: Vec3,
+    /// `metallicFactor`.
+    pub metallic: f32,
+    /// `roughnessFactor`.
+    pub roughness: f32,
+}
+
+/// glTF's alphaMode.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum AlphaMode {
+    /// Alpha is ignored; the surface is opaque.
+    #[default]
+    Opaque,
+    /// Fragments with alpha below the cutoff are discarded; the rest are opaque.
+    Mask {
+        /// glTF's alphaCutoff (0.5 unless stated).
+        cutoff: f32,
+    },
+    /// Blended over what is behind, after every opaque surface, back to front by instance
+    /// (so overlapping transparent surfaces depend on that order, as in every rasterizer).
+    Blend,
+}
+
+/// The textures of a material; each multiplies what it names, at the texture coordinates its
+/// reference chooses.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MaterialTextures {
+    /// Base colour (sRGB): multiplies k_d and k_a — or, for a converted material, the base colour
+    /// before the conversion — and alpha.
+    pub base_color: Option<TextureRef>,
+    /// Metallic (B) and roughness (G), linear: multiply the factors before the conversion (only
+    /// for converted materials).
+    pub metallic_roughness: Option<TextureRef>,
+    /// Emissive (sRGB): multiplies k_e.
+    pub emissive: Option<TextureRef>,
 }
 
 /// The range that [`Material::from_metallic_roughness`] clamps n_s to.
@@ -64,6 +118,10 @@ impl Material {
             n_s,
             model: SpecularModel::BlinnPhong,
             double_sided: false,
+            metallic_roughness: None,
+            alpha: 1.0,
+            alpha_mode: AlphaMode::Opaque,
+            textures: MaterialTextures::default(),
         }
     }
 
@@ -76,20 +134,20 @@ impl Material {
     /// ```
     ///
     /// `base` is `baseColorFactor.rgb`; the inputs are clamped to [0, 1] first.
+    ///
+    /// The conversion itself is [`crate::shading::blinn_phong_from_metallic_roughness`], which
+    /// both renderers also apply per fragment when textures or vertex colours vary its inputs.
     pub fn from_metallic_roughness(base: Vec3, metallic: f32, roughness: f32, emissive: Vec3) -> Self {
-        let metallic = metallic.clamp(0.0, 1.0);
-        let roughness = roughness.clamp(0.0, 1.0);
-        let k_d = base * (1.0 - metallic);
-        let k_s = Vec3::splat(0.04).lerp(base, metallic);
+        let inputs = MetallicRoughness { base_color: base, metallic, roughness };
+        let c = crate::shading::blinn_phong_from_metallic_roughness(base, metallic, roughness);
         Material {
-            name: None,
             k_e: emissive,
-            k_a: k_d,
-            k_d,
-            k_s,
-            n_s: n_s_from_roughness(roughness),
-            model: SpecularModel::BlinnPhong,
-            double_sided: false,
+            k_a: c.k_d,
+            k_d: c.k_d,
+            k_s: c.k_s,
+            n_s: c.n_s,
+            metallic_roughness: Some(inputs),
+            ..Material::new(Vec3::ZERO, Vec3::ZERO, 0.0)
         }
     }
 
@@ -121,13 +179,6 @@ impl Material {
         self.double_sided = true;
         self
     }
-}
-
-/// `n_s = 2 / roughness⁴ − 2`, clamped to [`N_S_RANGE`].
-fn n_s_from_roughness(roughness: f32) -> f32 {
-    let r4 = roughness.powi(4);
-    let n_s = if r4 > 0.0 { 2.0 / r4 - 2.0 } else { f32::INFINITY };
-    n_s.clamp(N_S_RANGE.0, N_S_RANGE.1)
 }
 
 /// The lecture's named presets, for the API and the CLI.

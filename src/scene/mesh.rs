@@ -4,7 +4,7 @@
 //! Normals are always present and unit length: the importer computes flat normals where a file
 //! has none (glTF's rule), so both renderers see exactly the same surface.
 
-use glam::{Mat3, Mat4, Vec2, Vec3};
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 
 /// Indexed triangles with one material.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -17,6 +17,11 @@ pub struct Mesh {
     pub normals: Vec<Vec3>,
     /// Texture coordinates (TEXCOORD_0); empty, or one per position.
     pub tex_coords: Vec<Vec2>,
+    /// Second texture coordinates (TEXCOORD_1); empty, or one per position.
+    pub tex_coords1: Vec<Vec2>,
+    /// Vertex colours (COLOR_0), linear RGBA, multiplying the base colour; empty, or one per
+    /// position.
+    pub colors: Vec<Vec4>,
     /// A triangle list; counter-clockwise is the front face.
     pub indices: Vec<u32>,
     /// Index into [`crate::Scene::materials`].
@@ -99,31 +104,32 @@ impl Mesh {
         self.indices.len() / 3
     }
 
-    /// The model-space bounds of the vertices that triangles use... or of all vertices, which is
-    /// the same for any mesh the importer makes.
+    /// The model-space bounds of its vertices.
     pub fn bounds(&self) -> Option<Bounds> {
         Bounds::of_points(self.positions.iter().copied())
     }
 
     /// A mesh of unshared triangles with flat normals (glTF's rule for primitives without
     /// NORMAL): each triangle gets its own three vertices carrying its face normal.
-    pub fn flat(
-        name: Option<String>,
-        positions: &[Vec3],
-        tex_coords: &[Vec2],
-        indices: &[u32],
-        material: usize,
-    ) -> Mesh {
-        let mut mesh = Mesh { name, material, ..Mesh::default() };
-        for tri in indices.chunks_exact(3) {
+    /// The vertex attributes other than the normal are carried over from `shared`.
+    pub fn flat(shared: &Mesh) -> Mesh {
+        let mut mesh = Mesh { name: shared.name.clone(), material: shared.material, ..Mesh::default() };
+        let copy = |dst: &mut Vec<Vec2>, src: &[Vec2], i: usize| {
+            if !src.is_empty() {
+                dst.push(src[i]);
+            }
+        };
+        for tri in shared.indices.chunks_exact(3) {
             let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| i as usize);
-            let n = face_normal(positions[a], positions[b], positions[c]);
+            let n = face_normal(shared.positions[a], shared.positions[b], shared.positions[c]);
             for i in [a, b, c] {
                 mesh.indices.push(mesh.positions.len() as u32);
-                mesh.positions.push(positions[i]);
+                mesh.positions.push(shared.positions[i]);
                 mesh.normals.push(n);
-                if !tex_coords.is_empty() {
-                    mesh.tex_coords.push(tex_coords[i]);
+                copy(&mut mesh.tex_coords, &shared.tex_coords, i);
+                copy(&mut mesh.tex_coords1, &shared.tex_coords1, i);
+                if !shared.colors.is_empty() {
+                    mesh.colors.push(shared.colors[i]);
                 }
             }
         }

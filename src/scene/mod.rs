@@ -13,12 +13,14 @@ mod light;
 mod material;
 mod mesh;
 pub mod shapes;
+mod texture;
 mod validate;
 
 pub use camera::{Camera, DEFAULT_IMAGE_SIDE, Projection};
 pub use light::{Attenuation, Light, LightKind, SpotCone};
-pub use material::{Material, N_S_RANGE, Preset, SpecularModel};
+pub use material::{AlphaMode, Material, MaterialTextures, MetallicRoughness, N_S_RANGE, Preset, SpecularModel};
 pub use mesh::{Bounds, Instance, Mesh, face_normal};
+pub use texture::{Filter, Sampler, Texture, TextureRef, Wrap, level_size, texture_transform};
 pub use validate::{SceneError, validate_camera, validate_lights};
 
 use glam::Vec3;
@@ -30,6 +32,8 @@ pub struct Scene {
     pub meshes: Vec<Mesh>,
     /// Materials, referred to by [`Mesh::material`].
     pub materials: Vec<Material>,
+    /// Textures, referred to by materials' [`TextureRef`]s.
+    pub textures: Vec<Texture>,
     /// Placements of meshes in the world.
     pub instances: Vec<Instance>,
     /// Light sources; when empty, a renderer's caller usually adds [`defaults::headlight`].

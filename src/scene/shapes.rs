@@ -59,6 +59,7 @@ pub fn quad(half: f32, z: f32, material: usize) -> Mesh {
         positions,
         indices: vec![0, 1, 2, 0, 2, 3],
         material,
+        ..Mesh::default()
     }
 }
 

@@ -6,7 +6,7 @@
 use glam::{Mat3, Vec3};
 use std::f32::consts::{FRAC_PI_2, PI};
 
-use super::{Camera, Light, LightKind, Material, Mesh, Projection, Scene, SpotCone};
+use super::{AlphaMode, Camera, Light, LightKind, Material, Mesh, Projection, Scene, SpotCone, Texture, level_size};
 
 /// A scene that breaks a rule of the model.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -43,8 +43,11 @@ impl Scene {
         if !is_colour(self.ambient) {
             return Err(fail("scene", format!("ambient {} must be finite and >= 0", fmt3(self.ambient))));
         }
+        for (i, t) in self.textures.iter().enumerate() {
+            check_texture(t).map_err(|p| fail(&label("texture", i, t.name.as_deref()), p))?;
+        }
         for (i, m) in self.materials.iter().enumerate() {
-            check_material(m).map_err(|p| fail(&label("material", i, m.name.as_deref()), p))?;
+            check_material(m, &self.textures).map_err(|p| fail(&label("material", i, m.name.as_deref()), p))?;
         }
         validate_lights(&self.lights)?;
         for (i, m) in self.meshes.iter().enumerate() {
@@ -87,7 +90,23 @@ pub fn validate_camera(camera: &Camera) -> Result<(), SceneError> {
     check_camera(camera).map_err(|p| fail(&item, p))
 }
 
-fn check_material(m: &Material) -> Result<(), String> {
+fn check_texture(t: &Texture) -> Result<(), String> {
+    if t.width == 0 || t.height == 0 {
+        return Err(format!("size {}x{} is empty", t.width, t.height));
+    }
+    if t.levels.is_empty() {
+        return Err("has no level 0".into());
+    }
+    for (level, data) in t.levels.iter().enumerate() {
+        let (w, h) = level_size(t.width, t.height, level);
+        if data.len() != (w as usize) * (h as usize) * 4 {
+            return Err(format!("level {level} holds {} bytes, not {w}x{h}x4", data.len()));
+        }
+    }
+    Ok(())
+}
+
+fn check_material(m: &Material, textures: &[Texture]) -> Result<(), String> {
     for (name, k) in [("k_e", m.k_e), ("k_a", m.k_a), ("k_d", m.k_d), ("k_s", m.k_s)] {
         if !is_colour(k) {
             return Err(format!("{name} {} must be finite and >= 0", fmt3(k)));
@@ -95,6 +114,36 @@ fn check_material(m: &Material) -> Result<(), String> {
     }
     if !(m.n_s.is_finite() && m.n_s >= 0.0) {
         return Err(format!("n_s {} must be finite and >= 0", m.n_s));
+    }
+    if !(0.0..=1.0).contains(&m.alpha) {
+        return Err(format!("alpha {} must be in [0, 1]", m.alpha));
+    }
+    if let AlphaMode::Mask { cutoff } = m.alpha_mode
+        && !(cutoff.is_finite() && cutoff >= 0.0)
+    {
+        return Err(format!("alphaCutoff {cutoff} must be finite and >= 0"));
+    }
+    if let Some(mr) = &m.metallic_roughness
+        && !(is_colour(mr.base_color) && mr.metallic.is_finite() && mr.roughness.is_finite())
+    {
+        return Err(format!("metallic-roughness inputs {mr:?} must be finite and >= 0"));
+    }
+    let slots = [
+        ("base colour", m.textures.base_color),
+        ("metallic-roughness", m.textures.metallic_roughness),
+        ("emissive", m.textures.emissive),
+    ];
+    for (slot, r) in slots {
+        let Some(r) = r else { continue };
+        if r.texture >= textures.len() {
+            return Err(format!("{slot} texture {} does not exist ({} textures)", r.texture, textures.len()));
+        }
+        if r.tex_coord > 1 {
+            return Err(format!("{slot} texture uses TEXCOORD_{}; only 0 and 1 are read", r.tex_coord));
+        }
+        if !r.transform.is_finite() {
+            return Err(format!("{slot} texture transform is not finite"));
+        }
     }
     Ok(())
 }
@@ -163,8 +212,18 @@ fn check_mesh(m: &Mesh, materials: usize) -> Result<(), String> {
     if m.normals.len() != m.positions.len() {
         return Err(format!("{} normals for {} positions", m.normals.len(), m.positions.len()));
     }
-    if !m.tex_coords.is_empty() && m.tex_coords.len() != m.positions.len() {
-        return Err(format!("{} texture coordinates for {} positions", m.tex_coords.len(), m.positions.len()));
+    for (what, len) in
+        [("TEXCOORD_0", m.tex_coords.len()), ("TEXCOORD_1", m.tex_coords1.len()), ("COLOR_0", m.colors.len())]
+    {
+        if len != 0 && len != m.positions.len() {
+            return Err(format!("{len} {what} values for {} positions", m.positions.len()));
+        }
+    }
+    if let Some((i, c)) = m.tex_coords.iter().chain(&m.tex_coords1).enumerate().find(|(_, c)| !c.is_finite()) {
+        return Err(format!("texture coordinate {i} {c} is not finite"));
+    }
+    if let Some((i, c)) = m.colors.iter().enumerate().find(|(_, c)| !c.is_finite()) {
+        return Err(format!("vertex colour {i} {c} is not finite"));
     }
     if !m.indices.len().is_multiple_of(3) {
         return Err(format!("{} indices is not a whole number of triangles", m.indices.len()));

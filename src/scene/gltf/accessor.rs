@@ -94,6 +94,17 @@ fn check_range(
 /// The accessor's elements as f32, `components` per element, flattened. `dims` lists the
 /// element types allowed for the attribute.
 pub fn read_f32(acc: &gltf::Accessor, buffers: &[Vec<u8>], dims: &[Dimensions]) -> Result<(Vec<f32>, usize), String> {
+    read_f32_as(acc, buffers, dims, acc.normalized())
+}
+
+/// [`read_f32`] with the normalization decided by the caller (COLOR_0's integers are always
+/// normalized, whatever the accessor says).
+pub fn read_f32_as(
+    acc: &gltf::Accessor,
+    buffers: &[Vec<u8>],
+    dims: &[Dimensions],
+    normalized: bool,
+) -> Result<(Vec<f32>, usize), String> {
     let what = format!("accessor {}", acc.index());
     if !dims.contains(&acc.dimensions()) {
         return Err(format!("{what} has type {:?}, expected one of {dims:?}", acc.dimensions()));
@@ -115,7 +126,7 @@ pub fn read_f32(acc: &gltf::Accessor, buffers: &[Vec<u8>], dims: &[Dimensions]) 
             for i in 0..count {
                 let start = acc.offset() + i * stride;
                 for c in 0..n {
-                    out.push(to_f32(&bytes[start + c * size..], ty, acc.normalized()));
+                    out.push(to_f32(&bytes[start + c * size..], ty, normalized));
                 }
             }
             out
@@ -137,7 +148,7 @@ pub fn read_f32(acc: &gltf::Accessor, buffers: &[Vec<u8>], dims: &[Dimensions]) 
         for (k, &target) in indices.iter().enumerate() {
             let start = sparse.values().offset() + k * elem;
             for c in 0..n {
-                out[target as usize * n + c] = to_f32(&bytes[start + c * size..], ty, acc.normalized());
+                out[target as usize * n + c] = to_f32(&bytes[start + c * size..], ty, normalized);
             }
         }
     }

@@ -11,8 +11,11 @@
 //! - every primitive of mode triangles, strips or fans (points and lines are skipped with a
 //!   warning), indexed (u8/u16/u32, widened) or not; POSITION, NORMAL (flat normals where
 //!   absent, glTF's rule; zero-length ones repaired with a warning), TEXCOORD_0;
-//! - materials through [`Material::from_metallic_roughness`], then `extras.blinn_phong`
-//!   (a stated `kd` also sets `ka` unless `ka` is stated, keeping the classic k_a = k_d);
+//! - materials through [`Material::from_metallic_roughness`], converted per fragment where
+//!   textures or vertex colours vary the base colour, metallic or roughness; then
+//!   `extras.blinn_phong`: a stated kd, ka, ks or ns makes the material the lecture's (constants,
+//!   multiplied by the base colour texture and COLOR_0, and no conversion); a stated `kd` also
+//!   sets `ka` unless `ka` is stated, keeping the classic k_a = k_d;
 //! - cameras (perspective and orthographic; scale is stripped from their nodes), in the order
 //!   of the file's `cameras` array;
 //! - KHR_lights_punctual lights at their nodes, pointing down the node's −Z; I_L = color ×
@@ -21,11 +24,17 @@
 //!   β = outerConeAngle;
 //! - I_La from the scene's `extras.blinn_phong.ambient`, else [`defaults::AMBIENT`].
 //!
-//! Not yet supported, and reported as warnings rather than drawn wrong in silence: textures,
-//! vertex colours, alpha modes other than OPAQUE, skins, morph targets, animations.
+//! - COLOR_0 (vec3 or vec4, float or normalized integers) and TEXCOORD_0/1; base colour,
+//!   metallic-roughness and emissive textures (PNG or JPEG, in a bufferView, a `data:` URI or a
+//!   file beside the glTF) with their samplers and KHR_texture_transform, mip chains built on
+//!   import where the sampler filters between levels; alphaMode OPAQUE, MASK and BLEND.
+//!
+//! Not supported, and reported as warnings rather than drawn wrong in silence: normal and
+//! occlusion textures, skins, morph targets, animations, points and lines.
 
 mod accessor;
 mod extras;
+mod images;
 mod source;
 mod write;
 
@@ -35,15 +44,18 @@ pub use write::{WriteError, write_gltf};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use glam::{Mat4, Quat, Vec2, Vec3};
+use glam::{Mat3, Mat4, Quat, Vec2, Vec3, Vec4};
 use gltf::accessor::Dimensions;
 use gltf::mesh::Mode;
 
-use super::{Attenuation, Camera, Light, LightKind, Material, Mesh, Projection, Scene, SpotCone, defaults};
+use super::{
+    AlphaMode, Attenuation, Camera, Light, LightKind, Material, MaterialTextures, Mesh, Projection, Scene, SpotCone,
+    TextureRef, defaults, texture_transform,
+};
 
 /// Required extensions halfway implements. Any other entry of `extensionsRequired` refuses the file.
 pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] =
-    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization"];
+    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization", "KHR_texture_transform"];
 
 /// A glTF file that could not be imported: the file and what is wrong with it.
 #[derive(Debug, thiserror::Error)]
@@ -71,6 +83,8 @@ pub struct Imported {
     pub scene: Scene,
     /// Things that were ignored or repaired, one line each.
     pub warnings: Vec<String>,
+    /// How many nodes the chosen scene's hierarchy has.
+    pub nodes: usize,
 }
 
 /// Imports the glTF file at `path`.
@@ -92,19 +106,24 @@ pub fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Res
     let buffers = load_buffers(&gltf, folder, options.allow_outside)?;
     let mut importer = Importer {
         doc: &gltf.document,
+        folder,
+        allow_outside: options.allow_outside,
         buffers,
+        images: (0..gltf.document.images().len()).map(|_| None).collect(),
+        textures: HashMap::new(),
         warnings,
         scene: Scene::new(),
         meshes: HashMap::new(),
         default_material: None,
         material_warned: vec![false; gltf.document.materials().len()],
+        nodes: 0,
     };
     importer.materials()?;
     importer.nodes(options.scene.as_deref())?;
-    let Importer { scene, mut warnings, .. } = importer;
+    let Importer { scene, mut warnings, nodes, .. } = importer;
     scene.validate().map_err(|e| e.to_string())?;
     warnings.dedup();
-    Ok(Imported { scene, warnings })
+    Ok(Imported { scene, warnings, nodes })
 }
 
 fn describe_parse_error(bytes: &[u8], e: gltf::Error) -> String {
@@ -192,13 +211,21 @@ fn item_label(kind: &str, index: usize, name: Option<&str>) -> String {
 
 struct Importer<'a> {
     doc: &'a gltf::Document,
+    folder: &'a Path,
+    allow_outside: bool,
     buffers: Vec<Vec<u8>>,
+    /// Decoded images, by glTF index, decoded on first use.
+    images: Vec<Option<images::Decoded>>,
+    /// (glTF texture, sRGB) → our texture.
+    textures: HashMap<(usize, bool), usize>,
     warnings: Vec<String>,
     scene: Scene,
     /// (glTF mesh, primitive) → our mesh (`None`: skipped), so shared meshes upload once.
     meshes: HashMap<(usize, usize), Option<usize>>,
     default_material: Option<usize>,
     material_warned: Vec<bool>,
+    /// Nodes visited in the chosen scene.
+    nodes: usize,
 }
 
 impl Importer<'_> {
@@ -208,7 +235,7 @@ impl Importer<'_> {
             let index = m.index().expect("materials() yields indexed materials");
             let item = item_label("material", index, m.name());
             let pbr = m.pbr_metallic_roughness();
-            let [r, g, b, _alpha] = pbr.base_color_factor();
+            let [r, g, b, alpha] = pbr.base_color_factor();
             let emissive = Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
             let mut material = Material::from_metallic_roughness(
                 Vec3::new(r, g, b),
@@ -217,6 +244,11 @@ impl Importer<'_> {
                 emissive,
             );
             let stated = extras::material(m.extras(), &item, &mut self.warnings).map_err(|e| format!("{item}: {e}"))?;
+            // Any stated reflectance makes the material the lecture's: constants (times the base
+            // colour texture), no per-fragment conversion.
+            if stated.kd.is_some() || stated.ka.is_some() || stated.ks.is_some() || stated.ns.is_some() {
+                material.metallic_roughness = None;
+            }
             if let Some(kd) = stated.kd {
                 material.k_d = kd;
                 material.k_a = kd;
@@ -238,9 +270,68 @@ impl Importer<'_> {
             }
             material.double_sided = m.double_sided();
             material.name = m.name().map(str::to_string);
+            material.alpha = alpha.clamp(0.0, 1.0);
+            material.alpha_mode = match m.alpha_mode() {
+                gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+                gltf::material::AlphaMode::Mask => AlphaMode::Mask { cutoff: m.alpha_cutoff().unwrap_or(0.5) },
+                gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+            };
+            let slot = |this: &mut Self,
+                        info: Option<gltf::texture::Info>,
+                        srgb: bool|
+             -> Result<Option<TextureRef>, String> {
+                info.map(|info| this.texture_ref(&info.texture(), info.tex_coord(), info.texture_transform(), srgb))
+                    .transpose()
+                    .map_err(|e| format!("{item}: {e}"))
+            };
+            material.textures = MaterialTextures {
+                base_color: slot(self, pbr.base_color_texture(), true)?,
+                metallic_roughness: slot(self, pbr.metallic_roughness_texture(), false)?,
+                emissive: slot(self, m.emissive_texture(), true)?,
+            };
             self.scene.materials.push(material);
         }
         Ok(())
+    }
+
+    /// Our texture for a glTF texture in one colour space, made once.
+    fn texture_ref(
+        &mut self,
+        texture: &gltf::Texture,
+        tex_coord: u32,
+        transform: Option<gltf::texture::TextureTransform>,
+        srgb: bool,
+    ) -> Result<TextureRef, String> {
+        let key = (texture.index(), srgb);
+        let index = match self.textures.get(&key) {
+            Some(&i) => i,
+            None => {
+                let image = texture.source();
+                if self.images[image.index()].is_none() {
+                    self.images[image.index()] =
+                        Some(images::decode(&image, &self.buffers, self.folder, self.allow_outside)?);
+                }
+                let decoded = self.images[image.index()].as_ref().expect("decoded above");
+                let name = texture.name().or(image.name());
+                self.scene.textures.push(images::texture(name, decoded, srgb, images::sampler(&texture.sampler())));
+                self.textures.insert(key, self.scene.textures.len() - 1);
+                self.scene.textures.len() - 1
+            }
+        };
+        let (tex_coord, matrix) = match transform {
+            Some(t) => (
+                t.tex_coord().unwrap_or(tex_coord),
+                texture_transform(Vec2::from(t.offset()), t.rotation(), Vec2::from(t.scale())),
+            ),
+            None => (tex_coord, Mat3::IDENTITY),
+        };
+        if tex_coord > 1 {
+            return Err(format!(
+                "texture {} uses TEXCOORD_{tex_coord}; halfway reads TEXCOORD_0 and TEXCOORD_1",
+                texture.index()
+            ));
+        }
+        Ok(TextureRef { texture: index, tex_coord, transform: matrix })
     }
 
     fn warn_material_features(&mut self, index: usize) {
@@ -249,21 +340,17 @@ impl Importer<'_> {
         }
         let m = self.doc.materials().nth(index).expect("validated index");
         let item = item_label("material", index, m.name());
-        let pbr = m.pbr_metallic_roughness();
-        let textures = [
-            ("baseColorTexture", pbr.base_color_texture().is_some()),
-            ("metallicRoughnessTexture", pbr.metallic_roughness_texture().is_some()),
-            ("normalTexture", m.normal_texture().is_some()),
-            ("occlusionTexture", m.occlusion_texture().is_some()),
-            ("emissiveTexture", m.emissive_texture().is_some()),
-        ];
-        let used: Vec<&str> = textures.iter().filter(|t| t.1).map(|t| t.0).collect();
-        if !used.is_empty() {
-            self.warnings
-                .push(format!("{item}: textures are not supported yet; {} ignored (factors only)", used.join(", ")));
-        }
-        if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
-            self.warnings.push(format!("{item}: alphaMode {:?} is not supported yet; drawn opaque", m.alpha_mode()));
+        let ignored: Vec<&str> =
+            [("normalTexture", m.normal_texture().is_some()), ("occlusionTexture", m.occlusion_texture().is_some())]
+                .iter()
+                .filter(|t| t.1)
+                .map(|t| t.0)
+                .collect();
+        if !ignored.is_empty() {
+            self.warnings.push(format!(
+                "{item}: {} ignored (the Blinn-Phong model here shades with the geometric normals, without occlusion)",
+                ignored.join(" and ")
+            ));
         }
     }
 
@@ -310,6 +397,7 @@ impl Importer<'_> {
             if std::mem::replace(&mut seen[node.index()], true) {
                 return Err(format!("{item} is reached twice; the node hierarchy must be a tree"));
             }
+            self.nodes += 1;
             let world = parent * local_transform(&node).map_err(|e| format!("{item}: {e}"))?;
             if !world.is_finite() {
                 return Err(format!("{item}: its global transform is not finite"));
@@ -385,29 +473,36 @@ impl Importer<'_> {
             return Err(fail(format!("POSITION {i} is not finite")));
         }
         let count = positions.len();
-        let attribute = |semantic: gltf::Semantic, dims: Dimensions| -> Result<Option<Vec<f32>>, String> {
+        let attribute = |semantic: gltf::Semantic, dims: &[Dimensions]| -> Result<Option<(Vec<f32>, usize)>, String> {
             match primitive.get(&semantic) {
                 None => Ok(None),
                 Some(acc) => {
-                    let (values, n) = accessor::read_f32(&acc, &self.buffers, &[dims]).map_err(fail)?;
+                    // COLOR_0's integers are normalized by definition (glTF 2.0 §3.7.2.1).
+                    let normalized = acc.normalized() || matches!(semantic, gltf::Semantic::Colors(_));
+                    let (values, n) = accessor::read_f32_as(&acc, &self.buffers, dims, normalized).map_err(fail)?;
                     if values.len() / n != count {
                         return Err(fail(format!(
                             "{semantic:?} has {} elements but POSITION has {count}",
                             values.len() / n
                         )));
                     }
-                    Ok(Some(values))
+                    Ok(Some((values, n)))
                 }
             }
         };
-        let normals = attribute(gltf::Semantic::Normals, Dimensions::Vec3)?
-            .map(|v| v.chunks_exact(3).map(Vec3::from_slice).collect::<Vec<_>>());
-        let tex_coords = attribute(gltf::Semantic::TexCoords(0), Dimensions::Vec2)?
-            .map(|v| v.chunks_exact(2).map(Vec2::from_slice).collect::<Vec<_>>())
-            .unwrap_or_default();
-        if primitive.get(&gltf::Semantic::Colors(0)).is_some() {
-            self.warnings.push(format!("{item}: COLOR_0 is not supported yet; ignored"));
-        }
+        let normals = attribute(gltf::Semantic::Normals, &[Dimensions::Vec3])?
+            .map(|(v, _)| v.chunks_exact(3).map(Vec3::from_slice).collect::<Vec<_>>());
+        let uv = |set: u32| -> Result<Vec<Vec2>, String> {
+            Ok(attribute(gltf::Semantic::TexCoords(set), &[Dimensions::Vec2])?
+                .map(|(v, _)| v.chunks_exact(2).map(Vec2::from_slice).collect())
+                .unwrap_or_default())
+        };
+        let (tex_coords, tex_coords1) = (uv(0)?, uv(1)?);
+        let colors: Vec<Vec4> = match attribute(gltf::Semantic::Colors(0), &[Dimensions::Vec3, Dimensions::Vec4])? {
+            Some((v, 3)) => v.chunks_exact(3).map(|c| Vec3::from_slice(c).extend(1.0)).collect(),
+            Some((v, _)) => v.chunks_exact(4).map(Vec4::from_slice).collect(),
+            None => Vec::new(),
+        };
         if primitive.morph_targets().len() > 0 {
             self.warnings.push(format!("{item}: morph targets are not supported; drawn at rest"));
         }
@@ -435,10 +530,11 @@ impl Importer<'_> {
             }
             None => self.default_material(),
         };
+        let mesh = Mesh { name, positions, normals: Vec::new(), tex_coords, tex_coords1, colors, indices, material };
         let mesh = match normals {
-            None => Mesh::flat(name, &positions, &tex_coords, &indices, material),
+            None => Mesh::flat(&mesh),
             Some(normals) => {
-                let mut mesh = Mesh { name, positions, normals, tex_coords, indices, material };
+                let mut mesh = Mesh { normals, ..mesh };
                 let repaired = mesh.repair_normals();
                 if repaired > 0 {
                     self.warnings.push(format!("{item}: {repaired} zero-length or non-finite normals replaced by the normals of their triangles"));

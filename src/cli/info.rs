@@ -1,0 +1,216 @@
+//! `halfway info`: what the importer made of a file, for a person or (`--json`) a program.
+
+use std::fmt::Write;
+use std::path::Path;
+
+use glam::Vec3;
+use halfway::{
+    AlphaMode, Camera, Filter, Imported, Light, LightKind, Material, Projection, SpecularModel, SpotCone, Texture,
+    TextureRef, Wrap,
+};
+use serde_json::{Value, json};
+
+fn v3(v: Vec3) -> String {
+    format!("({}, {}, {})", v.x, v.y, v.z)
+}
+
+fn name(n: &Option<String>) -> String {
+    n.as_deref().map(|n| format!(" \"{n}\"")).unwrap_or_default()
+}
+
+fn alpha_mode(m: &Material) -> String {
+    match m.alpha_mode {
+        AlphaMode::Opaque => "opaque".into(),
+        AlphaMode::Mask { cutoff } => format!("mask (cutoff {cutoff})"),
+        AlphaMode::Blend => "blend".into(),
+    }
+}
+
+fn model(m: SpecularModel) -> &'static str {
+    match m {
+        SpecularModel::BlinnPhong => "blinn-phong",
+        SpecularModel::Phong => "phong",
+    }
+}
+
+fn texture_refs(m: &Material) -> Vec<(&'static str, TextureRef)> {
+    let t = &m.textures;
+    [("base colour", t.base_color), ("metallic-roughness", t.metallic_roughness), ("emissive", t.emissive)]
+        .into_iter()
+        .filter_map(|(slot, r)| r.map(|r| (slot, r)))
+        .collect()
+}
+
+fn light_kind(l: &Light) -> String {
+    let att = |a: &halfway::Attenuation| format!("attenuation ({}, {}, {})", a.a, a.b, a.c);
+    let range = |r: Option<f32>| r.map(|r| format!(", range {r}")).unwrap_or_default();
+    match &l.kind {
+        LightKind::Directional { direction } => format!("directional, travelling {}", v3(*direction)),
+        LightKind::Point { position, attenuation, range: r } => {
+            format!("point at {}, {}{}", v3(*position), att(attenuation), range(*r))
+        }
+        LightKind::Spot { position, direction, attenuation, range: r, cone } => {
+            let cone = match cone {
+                SpotCone::Lecture { cutoff, exponent } => {
+                    format!("lecture cone: cutoff {:.2}°, exponent {exponent}", cutoff.to_degrees())
+                }
+                SpotCone::Smooth { inner, outer } => {
+                    format!("glTF cone: inner {:.2}°, outer {:.2}°", inner.to_degrees(), outer.to_degrees())
+                }
+            };
+            format!("spot at {} towards {}, {}{}, {cone}", v3(*position), v3(*direction), att(attenuation), range(*r))
+        }
+    }
+}
+
+fn projection(c: &Camera) -> String {
+    match c.projection {
+        Projection::Perspective { yfov, aspect_ratio, znear, zfar } => format!(
+            "perspective, yfov {:.2}°{}, znear {znear}, zfar {}",
+            yfov.to_degrees(),
+            aspect_ratio.map(|a| format!(", aspect {a}")).unwrap_or_default(),
+            zfar.map_or("infinite".to_string(), |f| f.to_string())
+        ),
+        Projection::Orthographic { xmag, ymag, znear, zfar } => {
+            format!("orthographic, xmag {xmag}, ymag {ymag}, znear {znear}, zfar {zfar}")
+        }
+    }
+}
+
+fn filter(f: Filter) -> &'static str {
+    match f {
+        Filter::Nearest => "nearest",
+        Filter::Linear => "linear",
+    }
+}
+
+fn wrap(w: Wrap) -> &'static str {
+    match w {
+        Wrap::Repeat => "repeat",
+        Wrap::ClampToEdge => "clamp-to-edge",
+        Wrap::MirroredRepeat => "mirrored-repeat",
+    }
+}
+
+fn sampler(t: &Texture) -> String {
+    let s = &t.sampler;
+    format!(
+        "mag {}, min {}{}, wrap {}/{}",
+        filter(s.mag_filter),
+        filter(s.min_filter),
+        s.mipmap_filter.map(|m| format!(" (mipmap {})", filter(m))).unwrap_or_default(),
+        wrap(s.wrap_s),
+        wrap(s.wrap_t)
+    )
+}
+
+/// The report as text.
+pub fn text(path: &Path, imported: &Imported) -> String {
+    let s = &imported.scene;
+    let mut out = String::new();
+    let _ = writeln!(out, "{}", path.display());
+    let _ = writeln!(
+        out,
+        "  {} nodes, {} instances of {} meshes, {} triangles drawn",
+        imported.nodes,
+        s.instances.len(),
+        s.meshes.len(),
+        s.triangle_count()
+    );
+    let _ = writeln!(out, "  ambient I_La {}", v3(s.ambient));
+    let _ = writeln!(out, "materials ({}):", s.materials.len());
+    for (i, m) in s.materials.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "  {i}{}: k_e {} k_a {} k_d {} k_s {} n_s {}, {}, {}, {}-sided",
+            name(&m.name),
+            v3(m.k_e),
+            v3(m.k_a),
+            v3(m.k_d),
+            v3(m.k_s),
+            m.n_s,
+            model(m.model),
+            alpha_mode(m),
+            if m.double_sided { "double" } else { "single" }
+        );
+        if let Some(mr) = &m.metallic_roughness {
+            let _ = writeln!(
+                out,
+                "      from metallic-roughness: base {}, metallic {}, roughness {}, alpha {}",
+                v3(mr.base_color),
+                mr.metallic,
+                mr.roughness,
+                m.alpha
+            );
+        }
+        for (slot, r) in texture_refs(m) {
+            let _ = writeln!(out, "      {slot} texture {} (TEXCOORD_{})", r.texture, r.tex_coord);
+        }
+    }
+    let _ = writeln!(out, "textures ({}):", s.textures.len());
+    for (i, t) in s.textures.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "  {i}{}: {}x{}, {} levels, {}, {}",
+            name(&t.name),
+            t.width,
+            t.height,
+            t.levels.len(),
+            if t.srgb { "sRGB" } else { "linear" },
+            sampler(t)
+        );
+    }
+    let _ = writeln!(out, "lights ({}):", s.lights.len());
+    for (i, l) in s.lights.iter().enumerate() {
+        let _ = writeln!(out, "  {i}{}: I_L {}, {}", name(&l.name), v3(l.intensity), light_kind(l));
+    }
+    let _ = writeln!(out, "cameras ({}):", s.cameras.len());
+    for (i, c) in s.cameras.iter().enumerate() {
+        let _ =
+            writeln!(out, "  {i}{}: {}, at {} looking {}", name(&c.name), projection(c), v3(c.eye()), v3(c.forward()));
+    }
+    let _ = writeln!(out, "warnings ({}):", imported.warnings.len());
+    for w in &imported.warnings {
+        let _ = writeln!(out, "  {w}");
+    }
+    out
+}
+
+/// The report as JSON.
+pub fn json(path: &Path, imported: &Imported) -> Value {
+    let s = &imported.scene;
+    let arr = |v: Vec3| json!([v.x, v.y, v.z]);
+    json!({
+        "file": path.display().to_string(),
+        "nodes": imported.nodes,
+        "instances": s.instances.len(),
+        "meshes": s.meshes.len(),
+        "triangles": s.triangle_count(),
+        "ambient": arr(s.ambient),
+        "materials": s.materials.iter().map(|m| json!({
+            "name": m.name,
+            "k_e": arr(m.k_e), "k_a": arr(m.k_a), "k_d": arr(m.k_d), "k_s": arr(m.k_s), "n_s": m.n_s,
+            "model": model(m.model),
+            "alpha_mode": alpha_mode(m),
+            "alpha": m.alpha,
+            "double_sided": m.double_sided,
+            "metallic_roughness": m.metallic_roughness.map(|mr| json!({
+                "base_color": arr(mr.base_color), "metallic": mr.metallic, "roughness": mr.roughness,
+            })),
+            "textures": texture_refs(m).into_iter().map(|(slot, r)| json!({
+                "slot": slot, "texture": r.texture, "tex_coord": r.tex_coord,
+            })).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "textures": s.textures.iter().map(|t| json!({
+            "name": t.name, "width": t.width, "height": t.height, "levels": t.levels.len(),
+            "srgb": t.srgb, "sampler": sampler(t),
+        })).collect::<Vec<_>>(),
+        "lights": s.lights.iter().map(|l| json!({
+            "name": l.name, "intensity": arr(l.intensity), "kind": light_kind(l),
+        })).collect::<Vec<_>>(),
+        "cameras": s.cameras.iter().map(|c| json!({
+            "name": c.name, "projection": projection(c), "eye": arr(c.eye()), "forward": arr(c.forward()),
+        })).collect::<Vec<_>>(),
+        "warnings": imported.warnings,
+    })
+}

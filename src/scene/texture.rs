@@ -1,0 +1,172 @@
+//! Textures: decoded images with their mip chains, samplers, and references from materials.
+//!
+//! Images are decoded and their mip chains built on import, so both renderers sample the very
+//! same texels: the GPU uploads the levels, the reference reads them. An sRGB texture (base
+//! colour, emissive) holds encoded bytes and is decoded to linear before filtering, as Vulkan
+//! does; a linear one (metallic-roughness) is read as it is.
+
+use glam::{Mat3, Vec2};
+
+/// How texture coordinates outside [0, 1] wrap (glTF's wrapS / wrapT).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Wrap {
+    /// REPEAT (the default).
+    #[default]
+    Repeat,
+    /// CLAMP_TO_EDGE.
+    ClampToEdge,
+    /// MIRRORED_REPEAT.
+    MirroredRepeat,
+}
+
+/// Texel filtering.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Filter {
+    /// The nearest texel.
+    Nearest,
+    /// Bilinear between the four nearest texels (glTF's default where unstated).
+    #[default]
+    Linear,
+}
+
+/// How a texture is filtered and wrapped.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Sampler {
+    /// Along u.
+    pub wrap_s: Wrap,
+    /// Along v.
+    pub wrap_t: Wrap,
+    /// When a texel covers more than a pixel.
+    pub mag_filter: Filter,
+    /// When a pixel covers more than a texel.
+    pub min_filter: Filter,
+    /// Between mip levels; `None` samples level 0 only.
+    pub mipmap_filter: Option<Filter>,
+}
+
+/// A texture: RGBA8 levels, level 0 first, each half the size of the one before (at least 1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Level 0 width.
+    pub width: u32,
+    /// Level 0 height.
+    pub height: u32,
+    /// RGBA8 texels per level, rows top to bottom (glTF's UV origin is the top-left corner).
+    pub levels: Vec<Vec<u8>>,
+    /// The bytes are sRGB-encoded (decode to linear before filtering).
+    pub srgb: bool,
+    /// How to sample it.
+    pub sampler: Sampler,
+}
+
+/// The size of mip level `level` of a `width × height` texture.
+pub fn level_size(width: u32, height: u32, level: usize) -> (u32, u32) {
+    ((width >> level).max(1), (height >> level).max(1))
+}
+
+impl Texture {
+    /// A texture of one level.
+    pub fn new(width: u32, height: u32, rgba8: Vec<u8>, srgb: bool, sampler: Sampler) -> Self {
+        Texture { name: None, width, height, levels: vec![rgba8], srgb, sampler }
+    }
+
+    /// Adds the full mip chain below level 0 (2×2 box filter, in linear light for sRGB data).
+    pub fn with_mips(mut self) -> Self {
+        self.levels.truncate(1);
+        let (mut w, mut h) = (self.width, self.height);
+        while w > 1 || h > 1 {
+            let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+            let prev = self.levels.last().expect("level 0");
+            let decode = |b: u8, c: usize| {
+                if self.srgb && c < 3 { crate::shading::srgb_decode_u8(b) } else { b as f32 / 255.0 }
+            };
+            let encode = |v: f32, c: usize| {
+                let v = if self.srgb && c < 3 { crate::shading::srgb_encode(v) } else { v };
+                (v.clamp(0.0, 1.0) * 255.0).round() as u8
+            };
+            let mut next = Vec::with_capacity((nw * nh * 4) as usize);
+            for y in 0..nh {
+                for x in 0..nw {
+                    for c in 0..4 {
+                        let mut sum = 0.0;
+                        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                            let sx = (2 * x + dx).min(w - 1);
+                            let sy = (2 * y + dy).min(h - 1);
+                            sum += decode(prev[((sy * w + sx) * 4) as usize + c], c);
+                        }
+                        next.push(encode(sum / 4.0, c));
+                    }
+                }
+            }
+            self.levels.push(next);
+            (w, h) = (nw, nh);
+        }
+        self
+    }
+}
+
+/// A material's use of a texture.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureRef {
+    /// Index into [`crate::Scene::textures`].
+    pub texture: usize,
+    /// Which texture coordinates: 0 (TEXCOORD_0) or 1 (TEXCOORD_1).
+    pub tex_coord: u32,
+    /// KHR_texture_transform as a 3×3 matrix on (u, v, 1): `T · R · S`.
+    pub transform: Mat3,
+}
+
+impl TextureRef {
+    /// A plain reference to TEXCOORD_0, no transform.
+    pub fn new(texture: usize) -> Self {
+        TextureRef { texture, tex_coord: 0, transform: Mat3::IDENTITY }
+    }
+}
+
+/// KHR_texture_transform's matrix, exactly as the extension's reference GLSL builds it:
+/// translation × rotation × scale.
+///
+/// ```text
+/// | sx cos r   −sy sin r   ox |
+/// | sx sin r    sy cos r   oy |
+/// | 0           0          1  |
+/// ```
+pub fn texture_transform(offset: Vec2, rotation: f32, scale: Vec2) -> Mat3 {
+    let (s, c) = rotation.sin_cos();
+    Mat3::from_cols(
+        glam::Vec3::new(scale.x * c, scale.x * s, 0.0),
+        glam::Vec3::new(-scale.y * s, scale.y * c, 0.0),
+        glam::Vec3::new(offset.x, offset.y, 1.0),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mips_halve_down_to_one_texel_and_average_in_linear_light() {
+        // A 4×2 sRGB texture of black and white columns: level 1 (2×1) averages to linear 0.5,
+        // which encodes as sRGB 188, not 128.
+        let row = [0, 0, 0, 255, 255, 255, 255, 255];
+        let data: Vec<u8> = row.iter().chain(row.iter()).chain(row.iter()).chain(row.iter()).copied().collect();
+        let t = Texture::new(4, 2, data, true, Sampler::default()).with_mips();
+        assert_eq!(t.levels.len(), 3);
+        assert_eq!(t.levels[1].len(), 2 * 4);
+        assert_eq!(t.levels[2].len(), 4);
+        assert_eq!(&t.levels[1][..4], &[188, 188, 188, 255]);
+        assert_eq!(level_size(4, 2, 2), (1, 1));
+    }
+
+    #[test]
+    fn the_transform_maps_like_the_extension_says() {
+        // Offset (0.5, 0), no rotation, scale 2: (0.25, 0.25) → (1.0, 0.5).
+        let m = texture_transform(Vec2::new(0.5, 0.0), 0.0, Vec2::splat(2.0));
+        assert!((m.transform_point2(Vec2::splat(0.25)) - Vec2::new(1.0, 0.5)).length() < 1e-6);
+        // Rotation by 90°, the extension's matrix (columns (cos, sin), (−sin, cos)): (1, 0) → (0, 1).
+        let m = texture_transform(Vec2::ZERO, std::f32::consts::FRAC_PI_2, Vec2::ONE);
+        assert!((m.transform_point2(Vec2::X) - Vec2::new(0.0, 1.0)).length() < 1e-6);
+    }
+}
