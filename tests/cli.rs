@@ -165,6 +165,29 @@ fn the_cpu_backend_renders_every_asset_and_sample() {
 }
 
 #[test]
+fn info_describes_the_import_as_text_and_json() {
+    let run = halfway(&["info", &asset("spheres.gltf")]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let text = String::from_utf8_lossy(&run.stdout);
+    for expected in [
+        "4 instances of 4 meshes",
+        "\"gold metal\": k_e (0, 0, 0)",
+        "n_s 128",
+        "lecture cone: cutoff 12.00°",
+        "0 \"front\": perspective",
+    ] {
+        assert!(text.contains(expected), "info lacks '{expected}':\n{text}");
+    }
+    let run = halfway(&["info", &asset("spheres.gltf"), "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&run.stdout).expect("valid JSON");
+    assert_eq!(json["materials"].as_array().unwrap().len(), 4);
+    assert_eq!(json["lights"][1]["name"], "warm point");
+    assert_eq!(json["triangles"], 6626);
+    let run = halfway(&["info", "/nonexistent.glb"]);
+    assert_eq!(run.status.code(), Some(2));
+}
+
+#[test]
 fn adapters_are_listed() {
     let run = halfway(&["adapters"]);
     assert!(run.status.success(), "{}", stderr(&run));

@@ -5,13 +5,14 @@ mod common;
 use std::f32::consts::PI;
 use std::path::{Path, PathBuf};
 
+use base64::Engine;
 use common::gltf_files::{glb, quad_bytes, quad_doc, temp_dir, write};
 use common::*;
 use glam::{Mat4, Vec3};
 use halfway::{
     Attenuation, ImportOptions, Imported, LightKind, Projection, SpecularModel, SpotCone, View, defaults, load_gltf,
 };
-use serde_json::json;
+use serde_json::{Value, json};
 
 fn load(path: impl AsRef<Path>) -> Imported {
     load_gltf(path.as_ref(), &ImportOptions::default()).unwrap_or_else(|e| panic!("{e}"))
@@ -318,12 +319,120 @@ fn bad_input_is_a_clear_error() {
     let mut d = quad.clone();
     d["nodes"] = json!([{"mesh": 0, "children": [1]}, {"children": [0]}]);
     cases.push((write(&dir, "cycle.gltf", &d), "reached twice"));
+    // Images: undecodable bytes, a decompression bomb, a URI that leaves the folder, a missing file.
+    let textured = |image: Value| {
+        let mut d = quad.clone();
+        d["images"] = json!([image]);
+        d["textures"] = json!([{"source": 0}]);
+        d["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = json!({"index": 0});
+        d
+    };
+    let junk = format!(
+        "data:image/png;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(b"\x89PNG\r\n\x1a\nnot really")
+    );
+    cases.push((write(&dir, "bad-image.gltf", &textured(json!({"uri": junk}))), "image 0 cannot be decoded"));
+    let bomb = format!(
+        "data:image/png;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(png_header(100_000, 100_000))
+    );
+    cases.push((write(&dir, "image-bomb.gltf", &textured(json!({"uri": bomb}))), "image 0 cannot be decoded"));
+    let gif = format!(
+        "data:image/gif;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(b"GIF89a\x01\x00\x01\x00")
+    );
+    cases.push((write(&dir, "gif.gltf", &textured(json!({"uri": gif}))), "neither PNG nor JPEG"));
+    cases.push((
+        write(&dir, "image-escape.gltf", &textured(json!({"uri": "../../etc/x.png"}))),
+        "leaves the glTF file's folder",
+    ));
+    cases.push((write(&dir, "image-missing.gltf", &textured(json!({"uri": "nowhere.png"}))), "image 0: cannot read"));
+    let mut d = textured(json!({"uri": "x.png"}));
+    d["textures"] = json!([{"source": 3}]);
+    cases.push((write(&dir, "texture-bad-source.gltf", &d), "invalid glTF"));
+    // Containers and JSON.
+    std::fs::write(dir.join("empty.gltf"), b"").unwrap();
+    cases.push((dir.join("empty.gltf"), "not a valid glTF file"));
+    std::fs::write(dir.join("array.gltf"), b"[1, 2, 3]").unwrap();
+    cases.push((dir.join("array.gltf"), "not a valid glTF file"));
+    let mut v1 = glb(&quad, &quad_bytes());
+    v1[4..8].copy_from_slice(&1u32.to_le_bytes());
+    std::fs::write(dir.join("glb-version-1.glb"), &v1).unwrap();
+    cases.push((dir.join("glb-version-1.glb"), "not a valid GLB file"));
+    let mut long = glb(&quad, &quad_bytes());
+    long[12..16].copy_from_slice(&1_000_000u32.to_le_bytes());
+    std::fs::write(dir.join("glb-chunk-past-end.glb"), &long).unwrap();
+    cases.push((dir.join("glb-chunk-past-end.glb"), "not a valid GLB file"));
+    let mut d = quad.clone();
+    d["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,@@@@");
+    cases.push((write(&dir, "bad-base64.gltf", &d), "not valid base64"));
+    let mut d = quad.clone();
+    d["buffers"][0]["uri"] = json!(format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode([0u8; 20])
+    ));
+    cases.push((write(&dir, "short-buffer.gltf", &d), "declares byteLength 108 but its data has 20 bytes"));
+    // Accessors.
+    let mut d = quad.clone();
+    d["bufferViews"][0]["byteStride"] = json!(4);
+    cases.push((write(&dir, "stride-too-small.gltf", &d), "byteStride 4 is smaller than its 12 byte elements"));
+    let mut d = quad.clone();
+    d["accessors"][0]["type"] = json!("VEC2");
+    cases.push((write(&dir, "position-vec2.gltf", &d), "expected one of [Vec3]"));
+    let mut d = quad.clone();
+    d["accessors"][2]["componentType"] = json!(5126);
+    d["accessors"][2]["count"] = json!(3);
+    cases.push((write(&dir, "float-indices.gltf", &d), "must be SCALAR of unsigned byte, short or int"));
+    let mut d = quad.clone();
+    // Bytes 2..4 of the buffer hold the high half of −2.0f32: the index 0xC000 = 49152.
+    d["bufferViews"].as_array_mut().unwrap().push(json!({"buffer": 0, "byteOffset": 2, "byteLength": 2}));
+    d["accessors"][0]["sparse"] =
+        json!({"count": 1, "indices": {"bufferView": 3, "componentType": 5123}, "values": {"bufferView": 0}});
+    cases.push((write(&dir, "sparse-index-past-count.gltf", &d), "sparse indices: index 0 is"));
+    let mut d = quad.clone();
+    d["accessors"][0] = json!({"componentType": 5126, "count": 4_000_000_000u64, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 0],
+        "sparse": {"count": 1, "indices": {"bufferView": 2, "componentType": 5123}, "values": {"bufferView": 0}}});
+    cases.push((write(&dir, "sparse-absurd-count.gltf", &d), "no bufferView; more than"));
+    // Cameras, lights, nodes.
+    let mut d = quad.clone();
+    d["cameras"] = json!([{"type": "perspective", "perspective": {"yfov": 0.5, "znear": 2.0, "zfar": 1.0}}]);
+    d["nodes"] = json!([{"mesh": 0}, {"camera": 0}]);
+    d["scenes"] = json!([{"nodes": [0, 1]}]);
+    cases.push((write(&dir, "camera-far-before-near.gltf", &d), "camera 0: zfar 1 must be finite and > znear 2"));
+    let mut d = quad.clone();
+    d["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+    d["extensions"] = json!({"KHR_lights_punctual": {"lights": [{"type": "spot", "spot": {"innerConeAngle": 0.1, "outerConeAngle": 2.5}}]}});
+    d["nodes"] = json!([{"mesh": 0}, {"extensions": {"KHR_lights_punctual": {"light": 0}}}]);
+    d["scenes"] = json!([{"nodes": [0, 1]}]);
+    cases.push((write(&dir, "spot-too-wide.gltf", &d), "π/2"));
+    let mut d = quad.clone();
+    d["nodes"] = json!([{"mesh": 0, "translation": [1e39, 0, 0]}]);
+    cases.push((write(&dir, "infinite-translation.gltf", &d), "not finite"));
+    let mut d = quad.clone();
+    d["nodes"] = json!([{"mesh": 0, "rotation": [0, 0, 0, 0]}]);
+    cases.push((write(&dir, "zero-quaternion.gltf", &d), "not a usable quaternion"));
+    assert!(cases.len() >= 30, "{} malformed files", cases.len());
     for (path, problem) in cases {
         let err = load_err(&path);
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         assert!(err.contains(&name), "the error names the file: {err}");
         assert!(err.contains(problem), "{name}: expected '{problem}' in: {err}");
     }
+    // Files that are odd but valid glTF render: a node chain 20,000 deep, zero-length normals.
+    let mut d = quad.clone();
+    let mut nodes: Vec<Value> = (0..20_000).map(|i| json!({"children": [i + 1]})).collect();
+    nodes.push(json!({"mesh": 0}));
+    d["nodes"] = Value::Array(nodes);
+    let deep = load(write(&dir, "deep.gltf", &d));
+    assert_eq!(deep.nodes, 20_001);
+    let mut bytes = quad_bytes();
+    bytes[48..60].copy_from_slice(&[0; 12]);
+    std::fs::write(dir.join("zero-normal.bin"), &bytes).unwrap();
+    let mut d = quad.clone();
+    d["buffers"] = json!([{"byteLength": 108, "uri": "zero-normal.bin"}]);
+    let repaired = load(write(&dir, "zero-normal.gltf", &d));
+    assert!(repaired.warnings.iter().any(|w| w.contains("1 zero-length")), "{:?}", repaired.warnings);
+    assert_eq!(repaired.scene.meshes[0].normals[0], Vec3::Z);
     // With permission, a URI may reach outside the folder.
     std::fs::write(dir.parent().unwrap().join(format!("halfway-outside-{}.bin", std::process::id())), quad_bytes())
         .unwrap();
@@ -332,6 +441,37 @@ fn bad_input_is_a_clear_error() {
     let path = write(&dir, "allowed.gltf", &d);
     assert!(load_gltf(&path, &ImportOptions { allow_outside: true, ..Default::default() }).is_ok());
     assert!(load_gltf(&path, &ImportOptions::default()).is_err());
+}
+
+/// A PNG signature and IHDR chunk claiming `width × height` RGBA8, then an empty IDAT and IEND:
+/// a decoder that trusted the header would allocate width × height × 4 bytes.
+fn png_header(width: u32, height: u32) -> Vec<u8> {
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut crc = 0xffff_ffffu32;
+        for &b in bytes {
+            crc ^= b as u32;
+            for _ in 0..8 {
+                crc = if crc & 1 != 0 { 0xedb8_8320 ^ (crc >> 1) } else { crc >> 1 };
+            }
+        }
+        !crc
+    }
+    fn chunk(out: &mut Vec<u8>, kind: &[u8], data: &[u8]) {
+        out.extend((data.len() as u32).to_be_bytes());
+        let mut body = kind.to_vec();
+        body.extend(data);
+        out.extend(&body);
+        out.extend(crc32(&body).to_be_bytes());
+    }
+    let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut ihdr = Vec::new();
+    ihdr.extend(width.to_be_bytes());
+    ihdr.extend(height.to_be_bytes());
+    ihdr.extend([8, 6, 0, 0, 0]);
+    chunk(&mut out, b"IHDR", &ihdr);
+    chunk(&mut out, b"IDAT", &[]);
+    chunk(&mut out, b"IEND", &[]);
+    out
 }
 
 #[test]

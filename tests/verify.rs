@@ -328,3 +328,40 @@ fn the_comparison_catches_each_deliberate_fault() {
     assert!(!report.passed(), "a reversed fill rule went unnoticed: {report}");
     eprintln!("ReversedFillRule: {report}");
 }
+
+#[test]
+fn every_khronos_sample_agrees_on_both_renderers() {
+    // Each sample from its own first camera (or the framing one), with the headlight where it
+    // has no light, at 256² in sRGB 8-bit and in float; textured samples with the textured
+    // tolerance. (At 96², LightsPunctualLamp's lights of intensity up to 180 over minified
+    // textures put 1% of its pixels beyond it; the tolerance's docs say how it was measured.)
+    let mut failures = Vec::new();
+    let files = sample_files();
+    for file in &files {
+        let Ok(imported) = halfway::load_gltf(file, &halfway::ImportOptions::default()) else {
+            assert!(file.to_string_lossy().contains("UnlitTest"), "{} does not import", file.display());
+            continue;
+        };
+        let mut scene = imported.scene;
+        let camera = scene.cameras.first().cloned().unwrap_or_else(|| halfway::defaults::framing_camera(&scene, 1.0));
+        if scene.lights.is_empty() {
+            scene.lights.push(halfway::defaults::headlight(&camera));
+        }
+        let textured = !scene.textures.is_empty();
+        for format in [ColorFormat::Srgb8, ColorFormat::LinearF32] {
+            let mut view = View::new(camera.clone(), 256, 256);
+            view.format = format;
+            view.depth = true;
+            let report = compare(
+                &render_gpu(&scene, &view),
+                &render_cpu(&scene, &view),
+                &halfway::golden::gpu_vs_reference_for(format, textured),
+            )
+            .unwrap();
+            if !report.passed() {
+                failures.push(format!("{} ({format:?}): {report}", file.display()));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{} of {} samples disagree:\n{}", failures.len(), files.len(), failures.join("\n"));
+}

@@ -54,7 +54,8 @@ pub const GPU_VS_REFERENCE_FLOAT: Tolerance = Tolerance {
 /// texel contrast plus 1/32 of the difference between mip levels — invisible alone, but the
 /// lighting scales it and sRGB encoding multiplies dark tones by up to 13. Measured over every
 /// textured Khronos sample at 256² and 641×479: at most 0.16% of pixels beyond 8 levels (all in
-/// LightsPunctualLamp, lit by intensities up to 180), mean error at most 0.2 levels. So: 8
+/// LightsPunctualLamp, lit by intensities up to 180), mean error at most 0.2 levels. (Smaller
+/// images minify more: at 96² the lamp has 1% of its pixels beyond 8 levels.) So: 8
 /// levels, a budget of 0.2% of pixels, and a mean of at most 1 level, which a wrong texture, a
 /// wrong wrap mode or a mip level off by one would exceed. A texture's own edges are edges
 /// (contrast above 32 levels).

@@ -83,3 +83,141 @@ pub fn glb(doc: &Value, bin: &[u8]) -> Vec<u8> {
     out.extend(bin);
     out
 }
+
+/// A glTF document under construction: JSON plus one binary buffer, for tests that need files
+/// of their own with textures, vertex colours or unusual component types.
+pub struct Doc {
+    /// The JSON so far; tests add materials, meshes and nodes to it directly.
+    pub json: Value,
+    bin: Vec<u8>,
+}
+
+/// glTF component types.
+pub const BYTE: u32 = 5120;
+/// UNSIGNED_BYTE.
+pub const UNSIGNED_BYTE: u32 = 5121;
+/// SHORT.
+pub const SHORT: u32 = 5122;
+/// UNSIGNED_SHORT.
+pub const UNSIGNED_SHORT: u32 = 5123;
+/// FLOAT.
+pub const FLOAT: u32 = 5126;
+
+impl Doc {
+    /// An empty document with one scene holding node 0.
+    pub fn new() -> Self {
+        Doc {
+            json: json!({
+                "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+                "nodes": [], "meshes": [], "materials": [], "accessors": [], "bufferViews": [],
+            }),
+            bin: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, key: &str, value: Value) -> usize {
+        let list = self.json[key].as_array_mut().expect("a list");
+        list.push(value);
+        list.len() - 1
+    }
+
+    /// A bufferView over `bytes` (4-byte aligned).
+    pub fn view(&mut self, bytes: &[u8]) -> usize {
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        let offset = self.bin.len();
+        self.bin.extend_from_slice(bytes);
+        self.push("bufferViews", json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()}))
+    }
+
+    /// An accessor of raw little-endian `bytes` holding `count` elements.
+    pub fn accessor(&mut self, bytes: &[u8], component: u32, count: usize, ty: &str, normalized: bool) -> usize {
+        let view = self.view(bytes);
+        let mut a = json!({"bufferView": view, "componentType": component, "count": count, "type": ty});
+        if normalized {
+            a["normalized"] = json!(true);
+        }
+        self.push("accessors", a)
+    }
+
+    /// A float accessor of `values`, `n` per element (VEC2, VEC3, VEC4 or SCALAR); VEC3 gets
+    /// min and max (as POSITION needs).
+    pub fn floats(&mut self, values: &[f32], n: usize) -> usize {
+        let ty = ["SCALAR", "VEC2", "VEC3", "VEC4"][n - 1];
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let i = self.accessor(&bytes, FLOAT, values.len() / n, ty, false);
+        if n == 3 {
+            let col = |k: usize| values.iter().skip(k).step_by(3).copied();
+            let min: Vec<f32> = (0..3).map(|k| col(k).fold(f32::INFINITY, f32::min)).collect();
+            let max: Vec<f32> = (0..3).map(|k| col(k).fold(f32::NEG_INFINITY, f32::max)).collect();
+            self.json["accessors"][i]["min"] = json!(min);
+            self.json["accessors"][i]["max"] = json!(max);
+        }
+        i
+    }
+
+    /// u16 indices.
+    pub fn indices(&mut self, indices: &[u16]) -> usize {
+        let bytes: Vec<u8> = indices.iter().flat_map(|v| v.to_le_bytes()).collect();
+        self.accessor(&bytes, UNSIGNED_SHORT, indices.len(), "SCALAR", false)
+    }
+
+    /// A PNG image of `width × height` RGBA8 `rgba`, in a bufferView, and a texture of it with
+    /// `sampler` (glTF sampler JSON). Returns the texture index.
+    pub fn texture(&mut self, width: u32, height: u32, rgba: &[u8], sampler: Value) -> usize {
+        let mut png = Vec::new();
+        image::ImageEncoder::write_image(
+            image::codecs::png::PngEncoder::new(&mut png),
+            rgba,
+            width,
+            height,
+            image::ExtendedColorType::Rgba8,
+        )
+        .unwrap();
+        let view = self.view(&png);
+        if self.json.get("images").is_none() {
+            self.json["images"] = json!([]);
+            self.json["samplers"] = json!([]);
+            self.json["textures"] = json!([]);
+        }
+        let image = self.push("images", json!({"bufferView": view, "mimeType": "image/png"}));
+        let sampler = self.push("samplers", sampler);
+        self.push("textures", json!({"source": image, "sampler": sampler}))
+    }
+
+    /// Adds a material and returns its index.
+    pub fn material(&mut self, material: Value) -> usize {
+        self.push("materials", material)
+    }
+
+    /// Adds a mesh of one primitive and returns its index.
+    pub fn mesh(&mut self, primitive: Value) -> usize {
+        self.push("meshes", json!({"primitives": [primitive]}))
+    }
+
+    /// Adds a node and returns its index.
+    pub fn node(&mut self, node: Value) -> usize {
+        self.push("nodes", node)
+    }
+
+    /// The document with its buffer as a data URI.
+    pub fn finish(mut self) -> Value {
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&self.bin)
+        );
+        self.json["buffers"] = json!([{"byteLength": self.bin.len(), "uri": uri}]);
+        self.json
+    }
+}
+
+/// The positions, normals and glTF UVs (v down from the top-left corner) of the 4×4 quad in
+/// z = 0 facing +Z, and its two triangles.
+pub const QUAD_POSITIONS: [f32; 12] = [-2.0, -2.0, 0.0, 2.0, -2.0, 0.0, 2.0, 2.0, 0.0, -2.0, 2.0, 0.0];
+/// Normals of [`QUAD_POSITIONS`].
+pub const QUAD_NORMALS: [f32; 12] = [0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0];
+/// TEXCOORD_0 of [`QUAD_POSITIONS`]: (0, 0) at the top-left corner (−2, 2).
+pub const QUAD_UVS: [f32; 8] = [0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
+/// Indices of [`QUAD_POSITIONS`].
+pub const QUAD_INDICES: [u16; 6] = [0, 1, 2, 0, 2, 3];

@@ -127,9 +127,10 @@ pub fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Res
 }
 
 fn describe_parse_error(bytes: &[u8], e: gltf::Error) -> String {
+    let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
     if bytes.starts_with(b"glTF") {
         format!("not a valid GLB file: {e}")
-    } else if bytes.first().is_some_and(|b| !b.is_ascii_whitespace() && *b != b'{') {
+    } else if first.is_some_and(|b| *b != b'{' && *b != b'[') {
         format!("not a glTF file (neither JSON nor GLB): {e}")
     } else {
         format!("not a valid glTF file: {e}")
