@@ -84,6 +84,11 @@
 //!   the normal of a back face towards the viewer.
 //! - Colour: the equation is evaluated in linear RGB, 32-bit floats. 8-bit outputs store
 //!   clamp(I, 0, 1), sRGB-encoded by default ([`ColorFormat`]); float outputs store I.
+//! - Textures: glTF's UV origin is the image's top-left corner. Base colour and emissive
+//!   textures are sRGB, decoded before filtering; sampling follows Vulkan (LOD from the 2×2
+//!   quad's derivatives, wrapping on integer texel coordinates). MASK discards fragments with
+//!   alpha below the cutoff; BLEND draws after all opaque surfaces, back to front by instance
+//!   ([`render::back_to_front`]), without writing depth.
 //!
 //! ## Lights and their falloff (one place for both spot models)
 //!
@@ -116,7 +121,7 @@ pub mod frame;
 pub mod golden;
 pub mod gpu;
 pub mod output;
-mod render;
+pub mod render;
 pub mod scene;
 pub mod shading;
 

@@ -282,10 +282,26 @@ pub fn srgb_encode(linear: f32) -> f32 {
     if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
 }
 
-/// [`srgb_decode`] of an 8-bit value, from a table made once.
-pub fn srgb_decode_u8(byte: u8) -> f32 {
+/// [`srgb_decode`] of every 8-bit value, made once.
+fn srgb_table() -> &'static [f32; 256] {
     static TABLE: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| std::array::from_fn(|i| srgb_decode(i as f32 / 255.0)))[byte as usize]
+    TABLE.get_or_init(|| std::array::from_fn(|i| srgb_decode(i as f32 / 255.0)))
+}
+
+/// [`srgb_decode`] of an 8-bit value, from a table.
+pub fn srgb_decode_u8(byte: u8) -> f32 {
+    srgb_table()[byte as usize]
+}
+
+/// The sRGB byte whose decoded value is nearest to `linear` (a table search, no `powf`).
+pub fn srgb_encode_u8(linear: f32) -> u8 {
+    let table = srgb_table();
+    let x = linear.clamp(0.0, 1.0);
+    // The first byte that decodes above x, then the nearer of it and the one below.
+    let hi = table.partition_point(|&v| v <= x).min(255);
+    let lo = hi.saturating_sub(1);
+    let nearest = if (table[hi] - x).abs() < (x - table[lo]).abs() { hi } else { lo };
+    nearest as u8
 }
 
 /// The inverse of [`srgb_encode`].
@@ -382,6 +398,11 @@ mod tests {
         for i in 0..=255 {
             let e = i as f32 / 255.0;
             assert!((srgb_encode(srgb_decode(e)) - e).abs() < 1e-5);
+            assert_eq!(srgb_encode_u8(srgb_decode_u8(i as u8)), i as u8);
         }
+        // Between two bytes' decoded values, the nearer byte.
+        let mid = 0.25 * srgb_decode_u8(100) + 0.75 * srgb_decode_u8(101);
+        assert_eq!(srgb_encode_u8(mid), 101);
+        assert_eq!((srgb_encode_u8(-1.0), srgb_encode_u8(2.0)), (0, 255));
     }
 }

@@ -289,9 +289,16 @@ fn quantized_attributes_decode_as_the_extension_says() {
     // KHR_mesh_quantization: positions as SHORT (not normalized), normals as normalized BYTE.
     // Position (−2, −2, 0) is stored as the integers −2, −2, 0; normal (0, 0, 127) decodes to 1.
     let mut doc = Doc::new();
-    let pos: Vec<u8> = QUAD_POSITIONS.iter().flat_map(|p| (*p as i16).to_le_bytes()).collect();
+    // Each SHORT VEC3 padded to 8 bytes: vertex attributes must be 4-byte aligned.
+    let pos: Vec<u8> = QUAD_POSITIONS
+        .chunks(3)
+        .flat_map(|p| [p[0] as i16, p[1] as i16, p[2] as i16, 0])
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
     let nrm: Vec<u8> = [0i8, 0, 127, 0].repeat(4).iter().map(|&b| b as u8).collect();
     let position = doc.accessor(&pos, SHORT, 4, "VEC3", false);
+    let view = doc.json["accessors"][position]["bufferView"].as_u64().unwrap() as usize;
+    doc.json["bufferViews"][view]["byteStride"] = json!(8);
     doc.json["accessors"][position]["min"] = json!([-2, -2, 0]);
     doc.json["accessors"][position]["max"] = json!([2, 2, 0]);
     // A 4-byte stride keeps each BYTE normal aligned, as the extension requires.
@@ -311,13 +318,17 @@ fn quantized_attributes_decode_as_the_extension_says() {
     assert_eq!(scene.meshes[0].normals[0], Vec3::Z);
     // A normalized SHORT of 16384 decodes to 16384 / 32767 = 0.500015 (no normals: flat ones).
     let mut doc = Doc::new();
-    let bytes: Vec<u8> = [16384i16, 0, 0, 0, 16384, 0, 0, 0, 0].iter().flat_map(|v| v.to_le_bytes()).collect();
+    let bytes: Vec<u8> = [16384i16, 0, 0, 0, 0, 16384, 0, 0, 0, 0, 0, 0].iter().flat_map(|v| v.to_le_bytes()).collect();
     let a = doc.accessor(&bytes, SHORT, 3, "VEC3", true);
+    let view = doc.json["accessors"][a]["bufferView"].as_u64().unwrap() as usize;
+    doc.json["bufferViews"][view]["byteStride"] = json!(8);
+    // min and max of an integer accessor are stated in its integers.
     doc.json["accessors"][a]["min"] = json!([0, 0, 0]);
-    doc.json["accessors"][a]["max"] = json!([0.500_015_26, 0.500_015_26, 0]);
+    doc.json["accessors"][a]["max"] = json!([16384, 16384, 0]);
     let mesh = doc.mesh(json!({"attributes": {"POSITION": a}}));
     doc.node(json!({"mesh": mesh}));
     doc.json["extensionsUsed"] = json!(["KHR_mesh_quantization"]);
+    doc.json["extensionsRequired"] = json!(["KHR_mesh_quantization"]);
     let scene = import("quantized-normalized", doc.finish()).scene;
     assert_eq!(scene.meshes[0].positions[0], Vec3::new(16384.0 / 32767.0, 0.0, 0.0));
     assert_eq!(scene.meshes[0].normals[0], Vec3::Z);

@@ -72,35 +72,43 @@ impl Texture {
         Texture { name: None, width, height, levels: vec![rgba8], srgb, sampler }
     }
 
-    /// Adds the full mip chain below level 0 (2×2 box filter, in linear light for sRGB data).
+    /// Adds the full mip chain below level 0: each level the 2×2 box average of the one above,
+    /// in linear light for sRGB data (averaged in f32 down the chain, then stored as the nearest
+    /// byte).
     pub fn with_mips(mut self) -> Self {
+        use crate::shading::{srgb_decode_u8, srgb_encode_u8};
         self.levels.truncate(1);
-        let (mut w, mut h) = (self.width, self.height);
+        let srgb = self.srgb;
+        let mut linear: Vec<f32> = self.levels[0]
+            .iter()
+            .enumerate()
+            .map(|(i, &b)| if srgb && i % 4 < 3 { srgb_decode_u8(b) } else { b as f32 / 255.0 })
+            .collect();
+        let (mut w, mut h) = (self.width as usize, self.height as usize);
         while w > 1 || h > 1 {
             let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
-            let prev = self.levels.last().expect("level 0");
-            let decode = |b: u8, c: usize| {
-                if self.srgb && c < 3 { crate::shading::srgb_decode_u8(b) } else { b as f32 / 255.0 }
-            };
-            let encode = |v: f32, c: usize| {
-                let v = if self.srgb && c < 3 { crate::shading::srgb_encode(v) } else { v };
-                (v.clamp(0.0, 1.0) * 255.0).round() as u8
-            };
-            let mut next = Vec::with_capacity((nw * nh * 4) as usize);
+            let mut next = vec![0f32; nw * nh * 4];
             for y in 0..nh {
+                let (y0, y1) = (2 * y, (2 * y + 1).min(h - 1));
                 for x in 0..nw {
+                    let (x0, x1) = (2 * x, (2 * x + 1).min(w - 1));
                     for c in 0..4 {
-                        let mut sum = 0.0;
-                        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                            let sx = (2 * x + dx).min(w - 1);
-                            let sy = (2 * y + dy).min(h - 1);
-                            sum += decode(prev[((sy * w + sx) * 4) as usize + c], c);
-                        }
-                        next.push(encode(sum / 4.0, c));
+                        let at = |xx: usize, yy: usize| linear[(yy * w + xx) * 4 + c];
+                        next[(y * nw + x) * 4 + c] = 0.25 * (at(x0, y0) + at(x1, y0) + at(x0, y1) + at(x1, y1));
                     }
                 }
             }
-            self.levels.push(next);
+            let bytes = next
+                .iter()
+                .enumerate()
+                .map(
+                    |(i, &v)| {
+                        if srgb && i % 4 < 3 { srgb_encode_u8(v) } else { (v.clamp(0.0, 1.0) * 255.0).round() as u8 }
+                    },
+                )
+                .collect();
+            self.levels.push(bytes);
+            linear = next;
             (w, h) = (nw, nh);
         }
         self

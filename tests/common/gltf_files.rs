@@ -201,8 +201,11 @@ impl Doc {
         self.push("nodes", node)
     }
 
-    /// The document with its buffer as a data URI.
+    /// The document with its buffer as a data URI (and without the lists left empty, which
+    /// glTF forbids).
     pub fn finish(mut self) -> Value {
+        let object = self.json.as_object_mut().expect("an object");
+        object.retain(|_, v| !v.as_array().is_some_and(|a| a.is_empty()));
         let uri = format!(
             "data:application/octet-stream;base64,{}",
             base64::engine::general_purpose::STANDARD.encode(&self.bin)

@@ -81,9 +81,28 @@ pub fn sampler(s: &gltf::texture::Sampler) -> Sampler {
     Sampler { wrap_s: wrap(s.wrap_s()), wrap_t: wrap(s.wrap_t()), mag_filter, min_filter, mipmap_filter }
 }
 
-/// A texture from a decoded image, in `srgb` or linear, with mips if the sampler uses them.
+/// A texture from a decoded image, in `srgb` or linear (its mips come later, see [`add_mips`]).
 pub fn texture(name: Option<&str>, image: &Decoded, srgb: bool, sampler: Sampler) -> Texture {
     let mut t = Texture::new(image.width, image.height, image.rgba8.clone(), srgb, sampler);
     t.name = name.map(str::to_string);
-    if sampler.mipmap_filter.is_some() { t.with_mips() } else { t }
+    t
+}
+
+/// `f` over `items` on every core, in order. Images are decoded and mip chains built this way:
+/// they are independent, and a scanned model has several of 2048² each.
+pub fn parallel_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(items.len()).max(1);
+    let chunk = items.len().div_ceil(threads).max(1);
+    std::thread::scope(|s| {
+        let handles: Vec<_> =
+            items.chunks(chunk).map(|part| s.spawn(|| part.iter().map(&f).collect::<Vec<R>>())).collect();
+        handles.into_iter().flat_map(|h| h.join().expect("a worker of parallel_map panicked")).collect()
+    })
+}
+
+/// Builds the mip chain of every texture whose sampler filters between levels.
+pub fn add_mips(textures: &mut Vec<Texture>) {
+    let done =
+        parallel_map(textures, |t| if t.sampler.mipmap_filter.is_some() { t.clone().with_mips() } else { t.clone() });
+    *textures = done;
 }

@@ -118,7 +118,9 @@ pub fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Res
         material_warned: vec![false; gltf.document.materials().len()],
         nodes: 0,
     };
+    importer.decode_images()?;
     importer.materials()?;
+    images::add_mips(&mut importer.scene.textures);
     importer.nodes(options.scene.as_deref())?;
     let Importer { scene, mut warnings, nodes, .. } = importer;
     scene.validate().map_err(|e| e.to_string())?;
@@ -291,6 +293,25 @@ impl Importer<'_> {
                 emissive: slot(self, m.emissive_texture(), true)?,
             };
             self.scene.materials.push(material);
+        }
+        Ok(())
+    }
+
+    /// Decodes, on every core, each image a material's texture uses.
+    fn decode_images(&mut self) -> Result<(), String> {
+        let mut used = vec![false; self.doc.images().len()];
+        for m in self.doc.materials() {
+            let pbr = m.pbr_metallic_roughness();
+            let infos = [pbr.base_color_texture(), pbr.metallic_roughness_texture(), m.emissive_texture()];
+            for info in infos.into_iter().flatten() {
+                used[info.texture().source().index()] = true;
+            }
+        }
+        let wanted: Vec<gltf::Image> = self.doc.images().filter(|i| used[i.index()]).collect();
+        let (buffers, folder, allow) = (&self.buffers, self.folder, self.allow_outside);
+        let decoded = images::parallel_map(&wanted, |image| images::decode(image, buffers, folder, allow));
+        for (image, result) in wanted.iter().zip(decoded) {
+            self.images[image.index()] = Some(result?);
         }
         Ok(())
     }
