@@ -120,6 +120,7 @@ mod error;
 pub mod frame;
 pub mod golden;
 pub mod gpu;
+pub mod harness;
 pub mod output;
 pub mod render;
 pub mod scene;

@@ -1,6 +1,7 @@
 //! The `halfway` command: a thin client of the library.
 //!
-//! Exit codes: 0 success, 2 error (with one line on stderr saying what is wrong).
+//! Exit codes: 0 success, 1 a mismatch (`compare`, `golden`), 2 error (with one line on stderr
+//! saying what is wrong).
 
 mod cli;
 
@@ -16,7 +17,7 @@ fn main() -> ExitCode {
         let _ = std::fs::remove_dir(dir);
     }
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("halfway: error: {e:#}");
             ExitCode::from(2)
@@ -24,9 +25,11 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(cli: Cli) -> anyhow::Result<()> {
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Render(args) => cli::render::RenderJob::resolve(*args)?.run(),
+        Command::Render(args) => cli::render::RenderJob::resolve(*args)?.run().map(|()| ExitCode::SUCCESS),
+        Command::Golden(args) => cli::golden::golden(args),
+        Command::Compare(args) => cli::golden::compare(args),
         Command::Info(args) => {
             let options = halfway::ImportOptions { scene: args.scene, allow_outside: args.allow_outside };
             let imported = halfway::load_gltf(&args.file, &options)?;
@@ -35,7 +38,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             } else {
                 print!("{}", cli::info::text(&args.file, &imported));
             }
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
         Command::Adapters(args) => {
             let adapters = halfway::list_adapters(args.api.map(Into::into));
@@ -45,7 +48,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             for (i, a) in adapters.iter().enumerate() {
                 println!("{} {a}", if i == 0 { "*" } else { " " });
             }
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
     }
 }

@@ -25,6 +25,78 @@ pub enum Command {
     /// Show what was imported from a glTF file: nodes, meshes, triangles, materials with their
     /// Blinn-Phong coefficients, textures, lights, cameras and warnings.
     Info(InfoArgs),
+    /// Run a golden-image suite (a JSON manifest); exit 1 if any case fails, 2 on errors.
+    Golden(GoldenArgs),
+    /// Compare two PNG images; exit 0 within the tolerance, 1 beyond it, 2 on errors.
+    Compare(CompareArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct GoldenArgs {
+    /// The manifest (JSON); goldens are PNG files beside it.
+    #[arg(value_name = "MANIFEST")]
+    pub manifest: PathBuf,
+    /// Where to write the HTML report and the artefacts [default: target/halfway-golden/<manifest name>].
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+    /// Write the frames of failing and missing cases as their new goldens (atomically), and only those.
+    #[arg(long)]
+    pub bless: bool,
+    #[command(flatten)]
+    pub adapter: AdapterChoice,
+    /// No progress line and no per-case lines, only the summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// The metrics and their tolerances (the same as a manifest's `tolerance`).
+#[derive(Debug, Args)]
+pub struct CriteriaArgs {
+    /// The largest difference allowed per channel, in levels.
+    #[arg(long, default_value_t = 1.0)]
+    pub threshold: f32,
+    /// How far an edge pixel may look for a matching neighbour (0: exact positions).
+    #[arg(long, default_value_t = 1)]
+    pub neighbourhood: u32,
+    /// The contrast, in levels, that makes a pixel an edge pixel of the expected image.
+    #[arg(long, default_value_t = 16.0)]
+    pub edge_contrast: f32,
+    /// The fraction of pixels that may fail.
+    #[arg(long, default_value_t = 0.0)]
+    pub budget: f64,
+    /// The number of pixels that may fail (instead of --budget).
+    #[arg(long, value_name = "N")]
+    pub budget_pixels: Option<usize>,
+    /// The largest mean error allowed, in levels.
+    #[arg(long, value_name = "LEVELS")]
+    pub mean: Option<f32>,
+    /// The lowest PSNR allowed, in dB.
+    #[arg(long, value_name = "DB")]
+    pub psnr: Option<f64>,
+    /// The largest FLIP mean allowed (0 to 1).
+    #[arg(long, value_name = "V")]
+    pub flip_mean: Option<f32>,
+    /// The largest FLIP value allowed at a percentile, as P:V (e.g. 0.99:0.1).
+    #[arg(long, value_name = "P:V", value_parser = values::flip_percentile)]
+    pub flip_percentile: Option<(f32, f32)>,
+    /// A region to ignore, X0,Y0,X1,Y1 in pixels (repeatable).
+    #[arg(long = "mask", value_name = "X0,Y0,X1,Y1", value_parser = values::mask)]
+    pub masks: Vec<halfway::golden::Mask>,
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// The image under test.
+    #[arg(value_name = "ACTUAL.png")]
+    pub actual: PathBuf,
+    /// The expected image.
+    #[arg(value_name = "EXPECTED.png")]
+    pub expected: PathBuf,
+    #[command(flatten)]
+    pub criteria: CriteriaArgs,
+    /// Write the difference heatmap here.
+    #[arg(long, value_name = "OUT.png")]
+    pub diff: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

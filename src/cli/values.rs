@@ -153,6 +153,30 @@ pub fn material(s: &str) -> Result<(Preset, Option<Vec3>), String> {
     Ok((preset, colour))
 }
 
+/// `P:V` for `--flip-percentile`: P in [0, 1], V >= 0.
+pub fn flip_percentile(s: &str) -> Result<(f32, f32), String> {
+    let (p, v) = s.split_once(':').ok_or_else(|| format!("'{s}' is not P:V (e.g. 0.99:0.1)"))?;
+    let p: f32 = p.trim().parse().map_err(|_| format!("'{s}': '{p}' is not a number"))?;
+    let v: f32 = v.trim().parse().map_err(|_| format!("'{s}': '{v}' is not a number"))?;
+    if !(0.0..=1.0).contains(&p) || v.is_nan() || v < 0.0 {
+        return Err(format!("'{s}': P must be in [0, 1] and V >= 0"));
+    }
+    Ok((p, v))
+}
+
+/// `X0,Y0,X1,Y1` for `--mask`.
+pub fn mask(s: &str) -> Result<halfway::golden::Mask, String> {
+    let v: Vec<u32> = s
+        .split(',')
+        .map(|x| x.trim().parse::<u32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("'{s}' is not X0,Y0,X1,Y1 in whole pixels"))?;
+    match v[..] {
+        [x0, y0, x1, y1] if x0 < x1 && y0 < y1 => Ok(halfway::golden::Mask { x0, y0, x1, y1 }),
+        _ => Err(format!("'{s}' must be X0,Y0,X1,Y1 with X0 < X1 and Y0 < Y1")),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -206,6 +230,15 @@ mod tests {
         assert!(light("point:at=1,2,3:colr=1,1,1").unwrap_err().contains("colr"));
         assert!(light("laser:at=1,2,3").unwrap_err().contains("laser"));
         assert!(light("directional:dir=0,0,-1:dir=0,0,1").unwrap_err().contains("twice"));
+    }
+
+    #[test]
+    fn metric_options() {
+        assert_eq!(flip_percentile("0.99:0.1"), Ok((0.99, 0.1)));
+        assert!(flip_percentile("99:0.1").is_err());
+        assert_eq!(mask("1,2,3,4"), Ok(halfway::golden::Mask { x0: 1, y0: 2, x1: 3, y1: 4 }));
+        assert!(mask("3,2,1,4").is_err());
+        assert!(mask("1,2,3").is_err());
     }
 
     #[test]

@@ -87,11 +87,11 @@ impl std::fmt::Display for Report {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{}: max error {}, mean {:.4} (limit {}), {} of {} pixels fail (budget {}; {} edge pixels matched a neighbour)",
+            "{}: max error {}, mean {:.4}{}, {} of {} pixels fail (budget {}; {} edge pixels matched a neighbour)",
             if self.passed() { "pass" } else { "FAIL" },
             self.max_error,
             self.mean_error,
-            self.mean_limit,
+            if self.mean_limit.is_finite() { format!(" (limit {})", self.mean_limit) } else { String::new() },
             self.failing,
             self.pixels,
             self.budget,

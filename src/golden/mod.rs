@@ -1,9 +1,19 @@
-//! Comparing rendered frames: the rasterization-aware comparison the verification suite uses,
-//! and the start of the golden-image harness. `golden` knows frames, not renderers.
+//! Comparing rendered frames and keeping goldens: the rasterization-aware comparison, the
+//! metrics behind one interface ([`Criteria`] → [`Outcome`]), the difference heatmap, the golden
+//! store and the HTML report. `golden` knows frames and files, not renderers (`harness` brings
+//! the two together).
 
 mod compare;
+mod diff;
+mod metrics;
+mod report;
+mod store;
 
 pub use compare::{CompareError, Report, Tolerance, compare};
+pub use diff::heatmap;
+pub use metrics::{Criteria, FlipCriteria, Mask, Outcome, evaluate, flip_map, psnr};
+pub use report::{CaseReport, Status, write_report};
+pub use store::{GoldenError, bless_from_env, read_golden, read_golden_for, write_golden};
 
 /// The GPU renderer against the CPU reference, 8-bit frames (levels of the stored bytes).
 ///

@@ -1,0 +1,74 @@
+//! `halfway golden` and `halfway compare`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use halfway::golden::{Criteria, FlipCriteria, Status, Tolerance, evaluate, heatmap, read_golden};
+use halfway::harness::{SuiteOptions, load_manifest, run_suite};
+use halfway::{Color, ColorFormat, Frame, GpuOptions, write_png};
+
+use super::args::{CompareArgs, CriteriaArgs, GoldenArgs};
+
+/// The criteria the options state.
+pub fn criteria(args: &CriteriaArgs) -> Criteria {
+    let tolerance = Tolerance {
+        threshold: args.threshold,
+        relative: 0.0,
+        neighbourhood: args.neighbourhood,
+        edge_contrast: args.edge_contrast,
+        depth: 0.0,
+        mean: args.mean.unwrap_or(f32::INFINITY),
+        budget: args.budget,
+    };
+    let mut c = Criteria::new(tolerance);
+    c.budget_pixels = args.budget_pixels;
+    c.psnr = args.psnr;
+    if args.flip_mean.is_some() || args.flip_percentile.is_some() {
+        c.flip =
+            Some(FlipCriteria { mean: args.flip_mean, percentile: args.flip_percentile, ..FlipCriteria::default() });
+    }
+    c.masks = args.masks.clone();
+    c
+}
+
+pub fn compare(args: CompareArgs) -> Result<ExitCode> {
+    let actual = read_golden(&args.actual, ColorFormat::Srgb8)?;
+    let expected = read_golden(&args.expected, ColorFormat::Srgb8)?;
+    let outcome = evaluate(&actual, &expected, &criteria(&args.criteria))?;
+    if let Some(path) = &args.diff {
+        let heat = Frame { color: Color::Srgb8(heatmap(&actual, &expected)), depth: None, ..expected.clone() };
+        write_png(&heat, path, ColorFormat::Srgb8)?;
+    }
+    println!("{}", outcome.verdict());
+    Ok(ExitCode::from(if outcome.passed { 0 } else { 1 }))
+}
+
+pub fn golden(args: GoldenArgs) -> Result<ExitCode> {
+    let manifest = load_manifest(&args.manifest)?;
+    let stem = args.manifest.file_stem().map_or_else(|| "suite".into(), |s| s.to_string_lossy().into_owned());
+    let report_dir = args.report.unwrap_or_else(|| PathBuf::from("target/halfway-golden").join(stem));
+    let options = SuiteOptions {
+        bless: args.bless,
+        report_dir,
+        progress: !args.quiet,
+        gpu: GpuOptions { adapter: args.adapter.adapter, api: args.adapter.api.map(Into::into) },
+    };
+    let summary = run_suite(&manifest, &options).context("the suite could not run")?;
+    if !args.quiet {
+        for c in &summary.cases {
+            if c.status != Status::Pass {
+                println!("{:8} {}: {}", format!("{:?}", c.status).to_lowercase(), c.name, c.verdict);
+            }
+        }
+    }
+    let passed = summary.cases.iter().filter(|c| c.status == Status::Pass).count();
+    println!(
+        "{} cases: {passed} passed, {} failed or missing, {} errors; report: {}",
+        summary.cases.len(),
+        summary.failed(),
+        summary.errors(),
+        summary.report.display()
+    );
+    Ok(ExitCode::from(summary.exit_code()))
+}

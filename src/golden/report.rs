@@ -1,0 +1,99 @@
+//! The suite's HTML report: one self-contained page that opens from disk, worst cases first,
+//! each case's images side by side and linked to their full-size files.
+
+use std::path::{Path, PathBuf};
+
+use crate::output::{OutputError, write_atomic};
+
+/// How a case ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Status {
+    /// It could not be run (a broken golden, an unreadable scene).
+    Error,
+    /// It ran and did not match.
+    Fail,
+    /// There was no golden; a candidate was written.
+    Missing,
+    /// It matched.
+    Pass,
+    /// Its scene is optional and absent on this machine.
+    Skipped,
+}
+
+impl Status {
+    fn label(self) -> &'static str {
+        match self {
+            Status::Error => "error",
+            Status::Fail => "fail",
+            Status::Missing => "missing",
+            Status::Pass => "pass",
+            Status::Skipped => "skipped",
+        }
+    }
+}
+
+/// One case, as the report shows it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaseReport {
+    /// The case's name.
+    pub name: String,
+    /// How it ended.
+    pub status: Status,
+    /// The one-line verdict with its figures.
+    pub verdict: String,
+    /// For sorting within a status: larger is worse.
+    pub badness: f64,
+    /// (label, path relative to the report's folder) of each image to show.
+    pub images: Vec<(String, PathBuf)>,
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// Writes `dir/index.html` for `cases` and returns its path.
+pub fn write_report(dir: &Path, title: &str, cases: &[CaseReport]) -> Result<PathBuf, OutputError> {
+    let mut sorted: Vec<&CaseReport> = cases.iter().collect();
+    sorted.sort_by(|a, b| a.status.cmp(&b.status).then(b.badness.total_cmp(&a.badness)).then(a.name.cmp(&b.name)));
+    let count = |s: Status| cases.iter().filter(|c| c.status == s).count();
+    let mut html = format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{t}</title>\n<style>\n\
+         body {{ font-family: sans-serif; margin: 1.5em; background: #fafafa; }}\n\
+         .case {{ border: 1px solid #ccc; background: #fff; margin: 1em 0; padding: 0.8em; }}\n\
+         .status {{ font-weight: bold; text-transform: uppercase; padding: 0 0.4em; }}\n\
+         .pass {{ color: #fff; background: #2a7; }} .fail, .error {{ color: #fff; background: #c33; }}\n\
+         .missing {{ color: #000; background: #fc3; }} .skipped {{ color: #000; background: #ccc; }}\n\
+         figure {{ display: inline-block; margin: 0.5em 1em 0 0; }}\n\
+         img {{ image-rendering: pixelated; border: 1px solid #999; max-width: 360px; \
+         background: repeating-conic-gradient(#ddd 0% 25%, #fff 0% 50%) 50% / 16px 16px; }}\n\
+         </style></head><body>\n<h1>{t}</h1>\n<p>{} cases: {} failed, {} errors, {} missing, {} passed, {} skipped.</p>\n",
+        cases.len(),
+        count(Status::Fail),
+        count(Status::Error),
+        count(Status::Missing),
+        count(Status::Pass),
+        count(Status::Skipped),
+        t = escape(title)
+    );
+    for c in sorted {
+        html += &format!(
+            "<div class=\"case\" id=\"{id}\"><h2><span class=\"status {cls}\">{cls}</span> {name}</h2>\n<p>{verdict}</p>\n",
+            id = escape(&c.name),
+            cls = c.status.label(),
+            name = escape(&c.name),
+            verdict = escape(&c.verdict)
+        );
+        for (label, path) in &c.images {
+            let href = escape(&path.to_string_lossy().replace('\\', "/"));
+            html += &format!(
+                "<figure><a href=\"{href}\"><img src=\"{href}\" alt=\"{l}\"></a><figcaption>{l}</figcaption></figure>\n",
+                l = escape(label)
+            );
+        }
+        html += "</div>\n";
+    }
+    html += "</body></html>\n";
+    let path = dir.join("index.html");
+    write_atomic(&path, html.as_bytes())?;
+    Ok(path)
+}

@@ -1,0 +1,89 @@
+//! Goldens on disk: PNG files read as the bytes they store, written atomically.
+
+use std::path::{Path, PathBuf};
+
+use crate::frame::{Color, ColorFormat, Frame, write_png};
+use crate::output::OutputError;
+
+/// A golden that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum GoldenError {
+    /// There is no golden yet.
+    #[error("{}: no golden yet", .0.display())]
+    Missing(PathBuf),
+    /// The file is not a readable PNG.
+    #[error("{}: the golden cannot be read: {reason}", path.display())]
+    Unreadable {
+        /// The golden.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// The golden has another size than the frame.
+    #[error("{}: the golden is {}x{}, the frame {}x{}", path.display(), golden.0, golden.1, frame.0, frame.1)]
+    Size {
+        /// The golden.
+        path: PathBuf,
+        /// Its size.
+        golden: (u32, u32),
+        /// The frame's.
+        frame: (u32, u32),
+    },
+    /// Writing failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// Reads a PNG golden as an 8-bit frame of `format` (its bytes are taken as stored).
+pub fn read_golden(path: &Path, format: ColorFormat) -> Result<Frame, GoldenError> {
+    if !path.exists() {
+        return Err(GoldenError::Missing(path.to_path_buf()));
+    }
+    let unreadable = |reason: String| GoldenError::Unreadable { path: path.to_path_buf(), reason };
+    let image = image::ImageReader::open(path)
+        .map_err(|e| unreadable(e.to_string()))?
+        .with_guessed_format()
+        .map_err(|e| unreadable(e.to_string()))?
+        .decode()
+        .map_err(|e| unreadable(e.to_string()))?
+        .to_rgba8();
+    let (width, height) = image.dimensions();
+    let data = image.into_raw();
+    let color = match format {
+        ColorFormat::Linear8 => Color::Linear8(data),
+        _ => Color::Srgb8(data),
+    };
+    Ok(Frame { width, height, color, depth: None })
+}
+
+/// Reads the golden at `path` and checks that it has `frame`'s size.
+pub fn read_golden_for(path: &Path, frame: &Frame) -> Result<Frame, GoldenError> {
+    let format = match frame.color.format() {
+        ColorFormat::Linear8 => ColorFormat::Linear8,
+        _ => ColorFormat::Srgb8,
+    };
+    let golden = read_golden(path, format)?;
+    if (golden.width, golden.height) != (frame.width, frame.height) {
+        return Err(GoldenError::Size {
+            path: path.to_path_buf(),
+            golden: (golden.width, golden.height),
+            frame: (frame.width, frame.height),
+        });
+    }
+    Ok(golden)
+}
+
+/// Writes `frame` as the golden at `path`, atomically (a temporary file renamed into place).
+pub fn write_golden(path: &Path, frame: &Frame) -> Result<(), GoldenError> {
+    let format = match frame.color.format() {
+        ColorFormat::Linear8 => ColorFormat::Linear8,
+        _ => ColorFormat::Srgb8,
+    };
+    write_png(frame, path, format)?;
+    Ok(())
+}
+
+/// Whether goldens should be written: `HALFWAY_BLESS=1` in the environment.
+pub fn bless_from_env() -> bool {
+    std::env::var("HALFWAY_BLESS").is_ok_and(|v| v == "1" || v.eq_ignore_ascii_case("true"))
+}

@@ -1,0 +1,235 @@
+//! Running a manifest: render each case, hold it to its golden, write the artefacts and the
+//! report, and bless only when asked.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use crate::golden::{
+    self, CaseReport, GoldenError, Status, evaluate, gpu_vs_reference_for, read_golden_for, write_golden,
+};
+use crate::{
+    CpuRenderer, Frame, GpuOptions, GpuRenderer, ImportOptions, Renderer, Scene, View, defaults, load_gltf, write_png,
+};
+
+use super::HarnessError;
+use super::manifest::{Backend, Case, Manifest};
+
+/// How to run a suite.
+#[derive(Clone, Debug)]
+pub struct SuiteOptions {
+    /// Write the frames of failing and missing cases as their goldens.
+    pub bless: bool,
+    /// Where the report and the artefacts go (created if needed).
+    pub report_dir: PathBuf,
+    /// Show progress on stderr (only when it is a terminal).
+    pub progress: bool,
+    /// The GPU adapter, for GPU cases.
+    pub gpu: GpuOptions,
+}
+
+/// What a suite run found.
+#[derive(Clone, Debug)]
+pub struct SuiteSummary {
+    /// Every case, in manifest order.
+    pub cases: Vec<CaseReport>,
+    /// The HTML report.
+    pub report: PathBuf,
+}
+
+impl SuiteSummary {
+    /// Cases that failed or had no golden.
+    pub fn failed(&self) -> usize {
+        self.cases.iter().filter(|c| matches!(c.status, Status::Fail | Status::Missing)).count()
+    }
+
+    /// Cases that could not be run.
+    pub fn errors(&self) -> usize {
+        self.cases.iter().filter(|c| c.status == Status::Error).count()
+    }
+
+    /// 0 when every case passed or was skipped, 1 when some failed, 2 when some could not run.
+    pub fn exit_code(&self) -> u8 {
+        if self.errors() > 0 {
+            2
+        } else if self.failed() > 0 {
+            1
+        } else {
+            0
+        }
+    }
+}
+
+/// The scene and view of a case, ready to render.
+fn prepare(case: &Case) -> Result<(Scene, View), String> {
+    let options = ImportOptions { scene: case.scene_name.clone(), allow_outside: false };
+    let mut scene = load_gltf(&case.scene, &options).map_err(|e| e.to_string())?.scene;
+    if let Some(a) = case.ambient {
+        scene.ambient = a;
+    }
+    let aspect = case.size.0 as f32 / case.size.1 as f32;
+    let camera = match &case.camera {
+        Some(key) => {
+            scene.find_camera(key).cloned().ok_or_else(|| format!("{}: no camera \"{key}\"", case.scene.display()))?
+        }
+        None => scene.cameras.first().cloned().unwrap_or_else(|| defaults::framing_camera(&scene, aspect)),
+    };
+    if case.headlight && scene.lights.is_empty() {
+        scene.lights.push(defaults::headlight(&camera));
+    }
+    let mut view = View::new(camera, case.size.0, case.size.1);
+    view.format = case.format;
+    view.background = case.background;
+    Ok((scene, view))
+}
+
+fn render_with<R: Renderer>(renderer: &R, scene: &Scene, view: &View) -> Result<Frame, String> {
+    let prepared = renderer.prepare(scene).map_err(|e| e.to_string())?;
+    renderer.render(&prepared, view).map_err(|e| e.to_string())
+}
+
+/// Renderers made on first use, shared by every case.
+struct Renderers {
+    gpu_options: GpuOptions,
+    gpu: Option<Result<GpuRenderer, String>>,
+    cpu: CpuRenderer,
+}
+
+impl Renderers {
+    fn render(&mut self, backend: Backend, scene: &Scene, view: &View) -> Result<Frame, String> {
+        match backend {
+            Backend::Cpu => render_with(&self.cpu, scene, view),
+            Backend::Gpu => {
+                let options = &self.gpu_options;
+                match self.gpu.get_or_insert_with(|| GpuRenderer::new(options).map_err(|e| e.to_string())) {
+                    Ok(r) => render_with(r, scene, view),
+                    Err(e) => Err(e.clone()),
+                }
+            }
+        }
+    }
+}
+
+/// Removes temporary files an interrupted bless may have left beside a golden.
+fn clean_stale_temporaries(golden: &Path) {
+    let (Some(dir), Some(name)) = (golden.parent(), golden.file_name()) else { return };
+    let prefix = format!(".{}.", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(if dir.as_os_str().is_empty() { Path::new(".") } else { dir }) else { return };
+    for entry in entries.flatten() {
+        let n = entry.file_name().to_string_lossy().into_owned();
+        if n.starts_with(&prefix) && n.ends_with(".tmp") {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}
+
+fn run_case(case: &Case, renderers: &mut Renderers, options: &SuiteOptions) -> CaseReport {
+    let mut report = CaseReport {
+        name: case.name.clone(),
+        status: Status::Error,
+        verdict: String::new(),
+        badness: 0.0,
+        images: Vec::new(),
+    };
+    if case.optional && !case.scene.exists() {
+        report.status = Status::Skipped;
+        report.verdict = format!("skipped: {} is absent on this machine", case.scene.display());
+        return report;
+    }
+    let outcome = (|| -> Result<(), String> {
+        let (scene, view) = prepare(case)?;
+        let frame = renderers.render(case.backend, &scene, &view)?;
+        let folder = options.report_dir.join(&case.name);
+        std::fs::create_dir_all(&folder).map_err(|e| format!("{}: {e}", folder.display()))?;
+        let save = |frame: &Frame, file: &str| -> Result<PathBuf, String> {
+            let path = folder.join(file);
+            write_png(frame, &path, frame.color.format()).map_err(|e| e.to_string())?;
+            Ok(PathBuf::from(&case.name).join(file))
+        };
+        report.images.push(("actual".into(), save(&frame, "actual.png")?));
+        // Whether the golden itself needs (re)writing: a mismatch, no golden, an unusable one.
+        let golden_wrong = match read_golden_for(&case.golden, &frame) {
+            Ok(expected) => {
+                report.images.insert(0, ("expected".into(), save(&expected, "expected.png")?));
+                let heat = Frame {
+                    color: crate::Color::Srgb8(golden::heatmap(&frame, &expected)),
+                    depth: None,
+                    ..expected.clone()
+                };
+                report.images.push(("difference".into(), save(&heat, "diff.png")?));
+                let outcome = evaluate(&frame, &expected, &case.criteria).map_err(|e| e.to_string())?;
+                report.verdict = outcome.verdict();
+                report.badness = outcome.badness();
+                report.status = if outcome.passed { Status::Pass } else { Status::Fail };
+                !outcome.passed
+            }
+            Err(GoldenError::Missing(_)) => {
+                report.status = Status::Missing;
+                report.verdict = format!(
+                    "no golden at {}; the candidate is {}",
+                    case.golden.display(),
+                    folder.join("actual.png").display()
+                );
+                true
+            }
+            Err(e) => {
+                if !options.bless {
+                    return Err(e.to_string());
+                }
+                report.status = Status::Fail;
+                report.verdict = e.to_string();
+                true
+            }
+        };
+        // Blessing fixes the golden, not a disagreement between the renderers.
+        if options.bless && golden_wrong {
+            clean_stale_temporaries(&case.golden);
+            if let Some(dir) = case.golden.parent() {
+                std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            }
+            write_golden(&case.golden, &frame).map_err(|e| e.to_string())?;
+            report.verdict = format!("blessed {} ({})", case.golden.display(), report.verdict);
+            report.status = Status::Pass;
+        }
+        if case.second_opinion {
+            let other = if case.backend == Backend::Gpu { Backend::Cpu } else { Backend::Gpu };
+            let second = renderers.render(other, &scene, &view)?;
+            let tolerance = gpu_vs_reference_for(case.format, !scene.textures.is_empty());
+            let r = golden::compare(&frame, &second, &tolerance).map_err(|e| e.to_string())?;
+            report.images.push(("second opinion".into(), save(&second, "second.png")?));
+            report.verdict += &format!("; second opinion ({other:?}): {r}");
+            if !r.passed() {
+                report.status = Status::Fail;
+            }
+        }
+        Ok(())
+    })();
+    if let Err(e) = outcome {
+        report.status = Status::Error;
+        report.verdict = e;
+    }
+    report
+}
+
+/// Runs every case of `manifest`, writes the artefacts and `index.html` under
+/// `options.report_dir`, and blesses only if `options.bless`.
+pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSummary, HarnessError> {
+    std::fs::create_dir_all(&options.report_dir)
+        .map_err(|e| HarnessError::Io { path: options.report_dir.clone(), reason: e.to_string() })?;
+    let mut renderers = Renderers { gpu_options: options.gpu.clone(), gpu: None, cpu: CpuRenderer::new() };
+    let progress = options.progress && std::io::stderr().is_terminal();
+    let mut cases = Vec::new();
+    for (i, case) in manifest.cases.iter().enumerate() {
+        if progress {
+            eprint!("\r\x1b[2K[{}/{}] {}", i + 1, manifest.cases.len(), case.name);
+            let _ = std::io::stderr().flush();
+        }
+        cases.push(run_case(case, &mut renderers, options));
+    }
+    if progress {
+        eprintln!();
+    }
+    let title = format!("halfway golden suite: {}", manifest.path.display());
+    let report = golden::write_report(&options.report_dir, &title, &cases)
+        .map_err(|e| HarnessError::Io { path: options.report_dir.clone(), reason: e.to_string() })?;
+    Ok(SuiteSummary { cases, report })
+}

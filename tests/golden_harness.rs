@@ -1,0 +1,377 @@
+//! The golden harness: its metrics on images made here, its workflow on suites written here,
+//! its report, and `halfway compare`.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::gltf_files::{quad_doc, temp_dir, write};
+
+use glam::Vec3;
+use halfway::golden::{Criteria, FlipCriteria, Mask, Status, Tolerance, evaluate, read_golden, write_golden};
+use halfway::harness::{Check, Goldens, SuiteOptions, load_manifest, run_suite};
+use halfway::{Color, ColorFormat, CpuRenderer, Frame, ImportOptions, Renderer, View, load_gltf};
+use serde_json::json;
+
+fn frame(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 4]) -> Frame {
+    let f = &f;
+    Frame {
+        width: w,
+        height: h,
+        color: Color::Srgb8((0..h).flat_map(|y| (0..w).flat_map(move |x| f(x, y))).collect()),
+        depth: None,
+    }
+}
+
+/// The raster-aware default of `halfway compare`: 1 level, a neighbourhood of 1 at edges.
+fn raster() -> Criteria {
+    Criteria::new(Tolerance {
+        threshold: 1.0,
+        neighbourhood: 1,
+        edge_contrast: 16.0,
+        mean: f32::INFINITY,
+        ..Tolerance::EXACT
+    })
+}
+
+#[test]
+fn identical_images_pass_every_metric() {
+    let a = frame(16, 16, |x, y| [x as u8 * 10, y as u8 * 10, 128, 255]);
+    let mut c = Criteria::new(Tolerance::EXACT);
+    c.psnr = Some(60.0);
+    c.flip = Some(FlipCriteria { mean: Some(0.0), percentile: Some((0.99, 0.0)), ..FlipCriteria::default() });
+    let o = evaluate(&a, &a, &c).unwrap();
+    assert!(o.passed, "{}", o.verdict());
+    assert_eq!(o.psnr, f64::INFINITY);
+    assert_eq!(o.flip_mean, Some(0.0));
+}
+
+#[test]
+fn an_edge_shifted_by_one_pixel_passes_the_raster_aware_compare_only() {
+    let a = frame(16, 16, |x, _| if x < 8 { [200, 40, 40, 255] } else { [0, 0, 0, 255] });
+    let b = frame(16, 16, |x, _| if x < 9 { [200, 40, 40, 255] } else { [0, 0, 0, 255] });
+    assert!(evaluate(&a, &b, &raster()).unwrap().passed);
+    assert!(!evaluate(&a, &b, &Criteria::new(Tolerance::EXACT)).unwrap().passed);
+}
+
+#[test]
+fn one_interior_pixel_ten_levels_off_fails_the_threshold_but_passes_a_budget_of_one() {
+    let expected = frame(16, 16, |_, _| [100, 100, 100, 255]);
+    let actual = frame(16, 16, |x, y| if (x, y) == (8, 8) { [110, 100, 100, 255] } else { [100, 100, 100, 255] });
+    let o = evaluate(&actual, &expected, &raster()).unwrap();
+    assert!(!o.passed && o.report.failing == 1, "{}", o.verdict());
+    let mut budget = raster();
+    budget.budget_pixels = Some(1);
+    assert!(evaluate(&actual, &expected, &budget).unwrap().passed);
+    // A fraction budget of one pixel in 256 does the same.
+    let mut fraction = raster();
+    fraction.tolerance.budget = 1.0 / 256.0;
+    assert!(evaluate(&actual, &expected, &fraction).unwrap().passed);
+}
+
+#[test]
+fn masks_hide_what_they_cover_and_nothing_more() {
+    let expected = frame(16, 16, |_, _| [100, 100, 100, 255]);
+    let spot =
+        |px: u32| frame(16, 16, move |x, y| if (x, y) == (px, 4) { [255, 0, 0, 255] } else { [100, 100, 100, 255] });
+    let mut masked = Criteria::new(Tolerance::EXACT);
+    masked.masks = vec![Mask { x0: 2, y0: 2, x1: 6, y1: 6 }];
+    masked.flip = Some(FlipCriteria { mean: Some(0.0), ..FlipCriteria::default() });
+    // Inside the mask (x = 5): hidden from every metric, FLIP included.
+    let o = evaluate(&spot(5), &expected, &masked).unwrap();
+    assert!(o.passed && o.psnr.is_infinite(), "{}", o.verdict());
+    // Just outside it (x = 6): seen.
+    assert!(!evaluate(&spot(6), &expected, &masked).unwrap().passed);
+}
+
+fn highlights(with_specular: bool) -> Frame {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/highlights.gltf");
+    let mut scene = load_gltf(&path, &ImportOptions::default()).unwrap().scene;
+    if !with_specular {
+        scene.materials.iter_mut().for_each(|m| m.k_s = Vec3::ZERO);
+    }
+    let cpu = CpuRenderer::new();
+    cpu.render(&cpu.prepare(&scene).unwrap(), &View::new(scene.cameras[0].clone(), 256, 128)).unwrap()
+}
+
+#[test]
+fn a_removed_specular_highlight_fails_flip() {
+    let (with, without) = (highlights(true), highlights(false));
+    // Only FLIP judges here (the per-pixel threshold is wide open). A small highlight moves
+    // FLIP's mean little (measured: 0.018, less than the 0.027 of a one-level change over the
+    // whole image), but its 99th percentile a lot (0.66 against 0.04): percentiles catch local
+    // changes that means average away.
+    let mut flip = Criteria::new(Tolerance { threshold: 255.0, mean: f32::INFINITY, ..Tolerance::EXACT });
+    flip.flip = Some(FlipCriteria { mean: Some(0.05), percentile: Some((0.99, 0.3)), ..FlipCriteria::default() });
+    let o = evaluate(&without, &with, &flip).unwrap();
+    assert!(!o.passed, "{}", o.verdict());
+    let (p, v) = o.flip_percentile.unwrap();
+    assert!(p == 0.99 && v > 0.3, "{}", o.verdict());
+    // The highlight against itself passes, and so does a change of one level everywhere.
+    assert!(evaluate(&with, &with, &flip).unwrap().passed);
+    let Color::Srgb8(bytes) = &with.color else { panic!() };
+    let nudged = Frame { color: Color::Srgb8(bytes.iter().map(|b| b.saturating_add(1)).collect()), ..with.clone() };
+    let o = evaluate(&nudged, &with, &flip).unwrap();
+    assert!(o.passed, "a one-level change is not a visible one: {}", o.verdict());
+}
+
+/// A suite in a fresh folder: three cases of the test quad (lit differently), goldens beside it.
+fn suite_folder(name: &str) -> (PathBuf, PathBuf) {
+    let dir = temp_dir(name);
+    let mut doc = quad_doc();
+    doc["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+    doc["extensions"] = json!({"KHR_lights_punctual": {"lights": [{"type": "directional", "intensity": 0.8}]}});
+    doc["nodes"] = json!([{"mesh": 0}, {"extensions": {"KHR_lights_punctual": {"light": 0}}}]);
+    doc["scenes"] = json!([{"nodes": [0, 1]}]);
+    write(&dir, "quad.gltf", &doc);
+    let manifest = json!({
+        "defaults": {"scene": "quad.gltf", "size": [24, 24], "backend": "cpu", "tolerance": "gpu-vs-reference"},
+        "cases": [
+            {"name": "plain"},
+            {"name": "bright", "ambient": [0.5, 0.5, 0.5]},
+            {"name": "dim", "ambient": [0.0, 0.0, 0.0]},
+        ]
+    });
+    let path = write(&dir, "suite.json", &manifest);
+    (dir, path)
+}
+
+fn options(dir: &Path, bless: bool) -> SuiteOptions {
+    SuiteOptions { bless, report_dir: dir.join("report"), progress: false, gpu: Default::default() }
+}
+
+fn bytes(path: &Path) -> Vec<u8> {
+    std::fs::read(path).unwrap()
+}
+
+#[test]
+fn the_workflow_writes_goldens_only_when_blessing_and_only_those_that_need_it() {
+    let (dir, manifest_path) = suite_folder("workflow");
+    let manifest = load_manifest(&manifest_path).unwrap();
+    // No goldens yet: every case is missing, and a run writes none.
+    let first = run_suite(&manifest, &options(&dir, false)).unwrap();
+    assert!(first.cases.iter().all(|c| c.status == Status::Missing), "{:?}", first.cases);
+    assert_eq!(first.exit_code(), 1);
+    assert!(!dir.join("plain.png").exists(), "a run without --bless wrote a golden");
+    // Each missing case has its candidate in the report folder.
+    assert!(dir.join("report/plain/actual.png").exists());
+    // Bless: all three are written; then a run passes.
+    let blessed = run_suite(&manifest, &options(&dir, true)).unwrap();
+    assert_eq!(blessed.exit_code(), 0, "{:?}", blessed.cases);
+    assert!(run_suite(&manifest, &options(&dir, false)).unwrap().exit_code() == 0);
+    let (plain, bright) = (bytes(&dir.join("plain.png")), bytes(&dir.join("bright.png")));
+    // Break one golden: a failing run leaves it as it is.
+    let dim = dir.join("dim.png");
+    let mut wrong = read_golden(&dim, ColorFormat::Srgb8).unwrap();
+    if let Color::Srgb8(d) = &mut wrong.color {
+        d.iter_mut().step_by(4).for_each(|r| *r = 255 - *r);
+    }
+    write_golden(&dim, &wrong).unwrap();
+    let wrong_bytes = bytes(&dim);
+    let failed = run_suite(&manifest, &options(&dir, false)).unwrap();
+    assert_eq!(failed.exit_code(), 1);
+    assert_eq!(failed.cases.iter().find(|c| c.name == "dim").unwrap().status, Status::Fail);
+    assert_eq!(bytes(&dim), wrong_bytes, "a run modified a golden");
+    // Blessing rewrites exactly the failing one.
+    run_suite(&manifest, &options(&dir, true)).unwrap();
+    assert_ne!(bytes(&dim), wrong_bytes);
+    assert_eq!(
+        (bytes(&dir.join("plain.png")), bytes(&dir.join("bright.png"))),
+        (plain, bright),
+        "passing goldens were rewritten"
+    );
+    // No temporary file is left beside the goldens, and a stale one from an interrupted bless
+    // is cleared by the next bless.
+    std::fs::write(dir.join(".dim.png.99999.tmp"), b"half").unwrap();
+    std::fs::write(&dim, b"not a png").unwrap();
+    run_suite(&manifest, &options(&dir, true)).unwrap();
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    assert!(read_golden(&dim, ColorFormat::Srgb8).is_ok());
+}
+
+#[test]
+fn broken_goldens_are_errors_not_crashes() {
+    let (dir, manifest_path) = suite_folder("broken");
+    let manifest = load_manifest(&manifest_path).unwrap();
+    run_suite(&manifest, &options(&dir, true)).unwrap();
+    std::fs::write(dir.join("plain.png"), b"garbage").unwrap();
+    write_golden(&dir.join("bright.png"), &frame(7, 5, |_, _| [0, 0, 0, 255])).unwrap();
+    let summary = run_suite(&manifest, &options(&dir, false)).unwrap();
+    assert_eq!(summary.exit_code(), 2);
+    let verdict = |n: &str| summary.cases.iter().find(|c| c.name == n).unwrap().verdict.clone();
+    assert!(verdict("plain").contains("the golden cannot be read"), "{}", verdict("plain"));
+    assert!(verdict("bright").contains("the golden is 7x5, the frame 24x24"), "{}", verdict("bright"));
+}
+
+#[test]
+fn manifests_with_mistakes_say_which_case_and_key() {
+    let dir = temp_dir("manifest-errors");
+    let cases = [
+        (json!({"cases": [{"name": "a"}]}), "case \"a\": no \"scene\""),
+        (json!({"cases": [{"name": "a", "scene": "x", "size": [0, 4]}]}), "\"size\" must be two whole numbers"),
+        (json!({"cases": [{"name": "a", "scene": "x", "backend": "vulkan"}]}), "\"backend\" must be"),
+        (json!({"cases": [{"name": "a", "scene": "x", "tolerance": "loose"}]}), "unknown tolerance preset \"loose\""),
+        (
+            json!({"cases": [{"name": "a", "scene": "x", "tolerance": {"treshold": 1}}]}),
+            "unknown tolerance key \"treshold\"",
+        ),
+        (json!({"cases": [{"name": "a", "scene": "x", "colour": 1}]}), "unknown key \"colour\""),
+        (json!({"cases": [{"name": "a b", "scene": "x"}]}), "\"name\" must use letters"),
+        (json!({"cases": [{"name": "a", "scene": "x"}, {"name": "a", "scene": "y"}]}), "two cases are named \"a\""),
+        (json!({"cases": 3}), "no \"cases\" list"),
+    ];
+    for (i, (manifest, problem)) in cases.into_iter().enumerate() {
+        let path = write(&dir, &format!("m{i}.json"), &manifest);
+        let err = load_manifest(&path).unwrap_err().to_string();
+        assert!(err.contains(&format!("m{i}.json")) && err.contains(problem), "{err}");
+    }
+    std::fs::write(dir.join("bad.json"), b"{").unwrap();
+    assert!(load_manifest(&dir.join("bad.json")).unwrap_err().to_string().contains("not valid JSON"));
+}
+
+#[test]
+fn the_report_lists_every_case_with_working_links() {
+    let (dir, manifest_path) = suite_folder("report");
+    let manifest = load_manifest(&manifest_path).unwrap();
+    run_suite(&manifest, &options(&dir, true)).unwrap();
+    std::fs::remove_file(dir.join("bright.png")).unwrap();
+    let summary = run_suite(&manifest, &options(&dir, false)).unwrap();
+    let html = std::fs::read_to_string(&summary.report).unwrap();
+    for case in &manifest.cases {
+        assert!(html.contains(&format!("id=\"{}\"", case.name)), "{} is not in the report", case.name);
+    }
+    // Worst first: the missing case comes before the passing ones.
+    assert!(html.find("id=\"bright\"").unwrap() < html.find("id=\"plain\"").unwrap());
+    let mut links = 0;
+    for part in html.split("src=\"").skip(1) {
+        let target = &part[..part.find('"').unwrap()];
+        assert!(dir.join("report").join(target).exists(), "broken link {target}");
+        links += 1;
+    }
+    // plain and dim: expected, actual, difference; bright: the candidate.
+    assert_eq!(links, 3 + 3 + 1);
+    chromium_shows_the_report(&summary.report);
+}
+
+/// Opens the report in Debian's Chromium, headless, where it is installed, and checks that the
+/// screenshot shows the images (the quad's lit grey, not only page white and text).
+fn chromium_shows_the_report(report: &Path) {
+    let chromium = Path::new("/usr/bin/chromium");
+    if !chromium.exists() {
+        eprintln!("note: /usr/bin/chromium is not installed; the report was not opened in a browser");
+        return;
+    }
+    let dir = temp_dir("chromium");
+    let shot = dir.join("shot.png");
+    let status = Command::new(chromium)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+        ])
+        .args(["--disable-component-update", "--disable-sync", "--window-size=1000,1200"])
+        .arg(format!("--user-data-dir={}", dir.join("profile").display()))
+        .arg(format!("--screenshot={}", shot.display()))
+        .arg(format!("file://{}", report.canonicalize().unwrap().display()))
+        .output()
+        .expect("run chromium");
+    assert!(shot.exists(), "no screenshot: {}", String::from_utf8_lossy(&status.stderr));
+    let img = image::open(&shot).unwrap().to_rgb8();
+    // The quad's pixels: a mid grey (the lit white quad, sRGB) in a block, which the page's own
+    // white, black text and coloured badges do not have in such numbers.
+    let grey = img.pixels().filter(|p| p[0] > 150 && p[0] < 235 && p[0] == p[1] && p[1] == p[2]).count();
+    assert!(grey > 2000, "the screenshot shows no images ({grey} image-grey pixels)");
+}
+
+#[test]
+fn the_api_fails_with_the_verdict_and_the_artefacts() {
+    let dir = temp_dir("api");
+    let goldens = Goldens::with(dir.join("goldens"), dir.join("out"), false);
+    let a = frame(8, 8, |_, _| [10, 20, 30, 255]);
+    // Missing: a candidate is written, the golden is not.
+    match goldens.check("case", &a, &raster()).unwrap() {
+        Check::Missing { candidate } => assert!(candidate.exists()),
+        other => panic!("{other:?}"),
+    }
+    assert!(!goldens.path("case").exists());
+    // Blessing writes it; a different frame then mismatches, with its three artefacts.
+    Goldens::with(dir.join("goldens"), dir.join("out"), true).check("case", &a, &raster()).unwrap();
+    assert!(goldens.path("case").exists());
+    let b = frame(8, 8, |_, _| [200, 20, 30, 255]);
+    match goldens.check("case", &b, &raster()).unwrap() {
+        Check::Mismatched { outcome, artefacts } => {
+            assert!(!outcome.passed);
+            assert_eq!(artefacts.len(), 3);
+            assert!(artefacts.iter().all(|p| p.exists()));
+        }
+        other => panic!("{other:?}"),
+    }
+    let panic = std::panic::catch_unwind(|| goldens.assert("case", &b, &raster())).unwrap_err();
+    let message = panic.downcast_ref::<String>().unwrap();
+    assert!(
+        message.contains("FAIL") && message.contains("case-diff.png") && message.contains("HALFWAY_BLESS=1"),
+        "{message}"
+    );
+    goldens.assert("case", &a, &raster());
+}
+
+fn halfway_cli(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_halfway")).args(args).output().unwrap()
+}
+
+#[test]
+fn compare_exits_0_1_or_2_and_writes_the_diff() {
+    let dir = temp_dir("compare");
+    let (a, b, c) = (dir.join("a.png"), dir.join("b.png"), dir.join("c.png"));
+    write_golden(&a, &frame(8, 8, |_, _| [100, 100, 100, 255])).unwrap();
+    write_golden(&b, &frame(8, 8, |x, y| if (x, y) == (4, 4) { [110, 100, 100, 255] } else { [100, 100, 100, 255] }))
+        .unwrap();
+    write_golden(&c, &frame(9, 8, |_, _| [0, 0, 0, 255])).unwrap();
+    let run = halfway_cli(&["compare", a.to_str().unwrap(), a.to_str().unwrap()]);
+    assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stdout));
+    let diff = dir.join("diff.png");
+    let run = halfway_cli(&["compare", b.to_str().unwrap(), a.to_str().unwrap(), "--diff", diff.to_str().unwrap()]);
+    assert_eq!(run.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&run.stdout).starts_with("FAIL"));
+    let heat = image::open(&diff).unwrap().to_rgba8();
+    assert_ne!(heat.get_pixel(4, 4), heat.get_pixel(0, 0), "the changed pixel shows in the heatmap");
+    assert_eq!(
+        halfway_cli(&["compare", b.to_str().unwrap(), a.to_str().unwrap(), "--budget-pixels", "1"]).status.code(),
+        Some(0)
+    );
+    assert_eq!(
+        halfway_cli(&["compare", b.to_str().unwrap(), a.to_str().unwrap(), "--mask", "3,3,6,6"]).status.code(),
+        Some(0)
+    );
+    let run = halfway_cli(&["compare", c.to_str().unwrap(), a.to_str().unwrap()]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("sizes differ"), "{}", String::from_utf8_lossy(&run.stderr));
+    assert_eq!(halfway_cli(&["compare", "/nope.png", a.to_str().unwrap()]).status.code(), Some(2));
+}
+
+#[test]
+fn halfway_golden_exits_1_on_failures_and_blesses_on_request() {
+    let (dir, manifest) = suite_folder("cli-golden");
+    let report = dir.join("cli-report");
+    let m = manifest.to_str().unwrap();
+    let r = report.to_str().unwrap();
+    let run = halfway_cli(&["golden", m, "--report", r, "-q"]);
+    assert_eq!(run.status.code(), Some(1), "{}", String::from_utf8_lossy(&run.stdout));
+    assert!(String::from_utf8_lossy(&run.stdout).contains("3 failed or missing"));
+    assert!(report.join("index.html").exists());
+    assert_eq!(halfway_cli(&["golden", m, "--report", r, "--bless", "-q"]).status.code(), Some(0));
+    assert_eq!(halfway_cli(&["golden", m, "--report", r, "-q"]).status.code(), Some(0));
+    let missing = dir.join("nope.json");
+    let run = halfway_cli(&["golden", missing.to_str().unwrap()]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("nope.json: cannot read the file"));
+}

@@ -1,0 +1,32 @@
+//! halfway's own golden suite (`tests/golden/manifest.json`): the bundled assets and the Khronos
+//! samples on the GPU renderer, with the CPU reference as a second opinion on each. Bless with
+//! `HALFWAY_BLESS=1 cargo test --test golden_suite` or `halfway golden tests/golden/manifest.json --bless`.
+
+use std::path::Path;
+
+use halfway::golden::{Status, bless_from_env};
+use halfway::harness::{SuiteOptions, load_manifest, run_suite};
+
+#[test]
+fn the_golden_suite_passes() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let manifest = load_manifest(&root.join("tests/golden/manifest.json")).unwrap();
+    let options = SuiteOptions {
+        bless: bless_from_env(),
+        report_dir: root.join("target/halfway-golden/suite"),
+        progress: false,
+        gpu: Default::default(),
+    };
+    let summary = run_suite(&manifest, &options).unwrap();
+    let bad: Vec<String> = summary
+        .cases
+        .iter()
+        .filter(|c| !matches!(c.status, Status::Pass | Status::Skipped))
+        .map(|c| format!("{}: {}", c.name, c.verdict))
+        .collect();
+    assert!(bad.is_empty(), "{} cases fail (report: {}):\n{}", bad.len(), summary.report.display(), bad.join("\n"));
+    let skipped = summary.cases.iter().filter(|c| c.status == Status::Skipped).count();
+    if skipped > 0 {
+        eprintln!("note: {skipped} cases skipped (their scenes are absent on this machine)");
+    }
+}
