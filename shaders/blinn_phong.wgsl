@@ -18,20 +18,22 @@ struct Frame {
     // 1 for an orthographic camera: then V = -view_forward everywhere.
     orthographic: u32,
     view_forward: vec3<f32>,
-    light_count: u32,
+    // How many lights of each kind: `lights` holds the directional ones first, then the point
+    // and the spot ones (scene::shading_order).
+    directional_lights: u32,
     // I_La, the scene's ambient intensity.
     ambient: vec3<f32>,
+    point_lights: u32,
+    spot_lights: u32,
     _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 struct Instance {
     world_from_model: mat4x4<f32>,
     // Inverse-transpose of the upper 3x3 of world_from_model.
     normal_from_model: mat3x3<f32>,
-    material: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
 }
 
 // One texture of a material: which texture coordinates, and KHR_texture_transform's matrix as
@@ -82,19 +84,15 @@ struct Light {
     // (a, b, c) of 1 / (a + b r + c r^2).
     attenuation: vec3<f32>,
     cos_inner: f32,
-    // LIGHT_DIRECTIONAL, LIGHT_POINT or LIGHT_SPOT.
-    kind: u32,
     // CONE_LECTURE or CONE_SMOOTH.
     cone: u32,
     _pad0: u32,
     _pad1: u32,
+    _pad2: u32,
 }
 
 const SPECULAR_BLINN_PHONG: u32 = 0u;
 const SPECULAR_PHONG: u32 = 1u;
-const LIGHT_DIRECTIONAL: u32 = 0u;
-const LIGHT_POINT: u32 = 1u;
-const LIGHT_SPOT: u32 = 2u;
 const CONE_LECTURE: u32 = 0u;
 const CONE_SMOOTH: u32 = 1u;
 const ALPHA_OPAQUE: u32 = 0u;
@@ -103,19 +101,24 @@ const ALPHA_BLEND: u32 = 2u;
 // n_s range of the roughness conversion (N_S_RANGE in Rust).
 const N_S_MIN: f32 = 1.0;
 const N_S_MAX: f32 = 1024.0;
+// The most lights a scene may have on the GPU (MAX_LIGHTS in Rust): 40 KiB of uniforms.
+const MAX_LIGHTS: u32 = 512u;
 
+// Uniform buffers only: lavapipe reads a storage buffer with a bounds check per lane, where a
+// uniform costs one load per draw.
 @group(0) @binding(0) var<uniform> frame: Frame;
-@group(0) @binding(1) var<storage, read> instances: array<Instance>;
-@group(0) @binding(2) var<storage, read> materials: array<Material>;
-@group(0) @binding(3) var<storage, read> lights: array<Light>;
+// This draw's instance (a dynamic offset into every instance's record).
+@group(0) @binding(1) var<uniform> instance: Instance;
+@group(0) @binding(2) var<uniform> lights: array<Light, MAX_LIGHTS>;
 
-// Per material; a 1x1 white texture stands in for an absent one.
-@group(1) @binding(0) var base_texture: texture_2d<f32>;
-@group(1) @binding(1) var base_sampler: sampler;
-@group(1) @binding(2) var metallic_roughness_texture: texture_2d<f32>;
-@group(1) @binding(3) var metallic_roughness_sampler: sampler;
-@group(1) @binding(4) var emissive_texture: texture_2d<f32>;
-@group(1) @binding(5) var emissive_sampler: sampler;
+// Per material (a bind group each); a 1x1 white texture stands in for an absent one.
+@group(1) @binding(0) var<uniform> material: Material;
+@group(1) @binding(1) var base_texture: texture_2d<f32>;
+@group(1) @binding(2) var base_sampler: sampler;
+@group(1) @binding(3) var metallic_roughness_texture: texture_2d<f32>;
+@group(1) @binding(4) var metallic_roughness_sampler: sampler;
+@group(1) @binding(5) var emissive_texture: texture_2d<f32>;
+@group(1) @binding(6) var emissive_sampler: sampler;
 
 struct VertexInput {
     @location(0) position: vec3<f32>,
@@ -134,11 +137,10 @@ struct VertexOutput {
     @builtin(position) clip_position: vec4<f32>,
     @location(0) position_world: vec3<f32>,
     @location(1) normal_world: vec3<f32>,
-    @location(2) @interpolate(flat) material: u32,
-    @location(3) base_uv: vec2<f32>,
-    @location(4) metallic_roughness_uv: vec2<f32>,
-    @location(5) emissive_uv: vec2<f32>,
-    @location(6) color: vec4<f32>,
+    @location(2) base_uv: vec2<f32>,
+    @location(3) metallic_roughness_uv: vec2<f32>,
+    @location(4) emissive_uv: vec2<f32>,
+    @location(5) color: vec4<f32>,
 }
 
 // A slot's texture coordinates: TEXCOORD_0 or _1, through its transform.
@@ -148,15 +150,12 @@ fn slot_uv(slot: TextureSlot, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
 }
 
 @vertex
-fn vs_main(vertex: VertexInput, @builtin(instance_index) instance_index: u32) -> VertexOutput {
-    let instance = instances[instance_index];
+fn vs_main(vertex: VertexInput) -> VertexOutput {
     let position_world = (instance.world_from_model * vec4<f32>(vertex.position, 1.0)).xyz;
     var out: VertexOutput;
     out.clip_position = frame.clip_from_world * vec4<f32>(position_world, 1.0);
     out.position_world = position_world;
     out.normal_world = instance.normal_from_model * vertex.normal;
-    out.material = instance.material;
-    let material = materials[instance.material];
     out.base_uv = slot_uv(material.base_texture, vertex.tex_coord0, vertex.tex_coord1);
     out.metallic_roughness_uv = slot_uv(material.metallic_roughness_texture, vertex.tex_coord0, vertex.tex_coord1);
     out.emissive_uv = slot_uv(material.emissive_texture, vertex.tex_coord0, vertex.tex_coord1);
@@ -252,23 +251,27 @@ fn halfway(l: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(0.0);
 }
 
-// spec = (N.H)_+^n_s (Blinn 1977)
-fn blinn_phong_specular(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, n_s: f32) -> f32 {
-    let h = halfway(l, v);
-    return positive_pow(dot(n, h), n_s);
+// N.H, the cosine Blinn-Phong raises to n_s (Blinn 1977)
+fn blinn_phong_cosine(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> f32 {
+    return dot(n, halfway(l, v));
 }
 
-// spec = (R.V)_+^n_s, R = 2 (N.L) N - L (Phong 1975)
-fn phong_specular(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, n_s: f32) -> f32 {
+// R.V, the cosine Phong raises to n_s; R = 2 (N.L) N - L (Phong 1975)
+fn phong_cosine(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> f32 {
     let r = 2.0 * dot(n, l) * n - l;
-    return positive_pow(dot(r, v), n_s);
+    return dot(r, v);
 }
 
+// spec = (N.H)_+^n_s or (R.V)_+^n_s: the model's cosine, then one power. (lavapipe runs both
+// sides of a branch, and the power is the dearest operation here.)
 fn specular(model: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, n_s: f32) -> f32 {
+    var cosine: f32;
     if model == SPECULAR_PHONG {
-        return phong_specular(n, l, v, n_s);
+        cosine = phong_cosine(n, l, v);
+    } else {
+        cosine = blinn_phong_cosine(n, l, v);
     }
-    return blinn_phong_specular(n, l, v, n_s);
+    return positive_pow(cosine, n_s);
 }
 
 // 1 / (a + b r + c r^2)
@@ -308,16 +311,21 @@ struct LightSample {
     s: f32,
 }
 
-fn light_sample(light: Light, p: vec3<f32>) -> LightSample {
-    if light.kind == LIGHT_DIRECTIONAL {
-        return LightSample(-light.direction, 1.0);
-    }
+// The light samples take the whole record, where Rust's take the fields of their kind.
+fn directional_sample(light: Light) -> LightSample {
+    return LightSample(-light.direction, 1.0);
+}
+
+fn point_sample(light: Light, p: vec3<f32>) -> LightSample {
+    let to_light = light.position - p;
+    let r = length(to_light);
+    return LightSample(to_light / r, attenuation(light.attenuation, r) * range_window(r, light.range));
+}
+
+fn spot_sample(light: Light, p: vec3<f32>) -> LightSample {
     let to_light = light.position - p;
     let r = length(to_light);
     let l = to_light / r;
-    if light.kind == LIGHT_POINT {
-        return LightSample(l, attenuation(light.attenuation, r) * range_window(r, light.range));
-    }
     let cos_alpha = dot(-l, light.direction);
     var spot: f32;
     if light.cone == CONE_LECTURE {
@@ -328,17 +336,32 @@ fn light_sample(light: Light, p: vec3<f32>) -> LightSample {
     return LightSample(l, spot * attenuation(light.attenuation, r) * range_window(r, light.range));
 }
 
+// s_j * I_L,j * B_j * [k_d (N.L_j) + k_s * spec_j]
+fn light_term(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, i_l: vec3<f32>, sample: LightSample) -> vec3<f32> {
+    let n_dot_l = dot(n, sample.l);
+    // B_j: no light from below the surface, on both terms.
+    if n_dot_l > 0.0 {
+        let spec = specular(model, n, sample.l, v, c.n_s);
+        return sample.s * i_l * (diffuse(c.k_d, n_dot_l) + c.k_s * spec);
+    }
+    return vec3<f32>(0.0);
+}
+
+// One loop per kind of light, where Rust's light_sample asks each light its kind: lavapipe
+// would pay for all three kinds on every light.
 fn shade(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>, i_la: vec3<f32>) -> vec3<f32> {
     var colour = emissive(c.k_e) + ambient(c.k_a, i_la);
-    for (var j = 0u; j < frame.light_count; j++) {
-        let light = lights[j];
-        let sample = light_sample(light, p);
-        let n_dot_l = dot(n, sample.l);
-        // B_j: no light from below the surface, on both terms.
-        if n_dot_l > 0.0 {
-            let spec = specular(model, n, sample.l, v, c.n_s);
-            colour += sample.s * light.intensity * (diffuse(c.k_d, n_dot_l) + c.k_s * spec);
-        }
+    let points = frame.directional_lights;
+    let spots = points + frame.point_lights;
+    let end = spots + frame.spot_lights;
+    for (var j = 0u; j < points; j++) {
+        colour += light_term(c, model, n, v, lights[j].intensity, directional_sample(lights[j]));
+    }
+    for (var j = points; j < spots; j++) {
+        colour += light_term(c, model, n, v, lights[j].intensity, point_sample(lights[j], p));
+    }
+    for (var j = spots; j < end; j++) {
+        colour += light_term(c, model, n, v, lights[j].intensity, spot_sample(lights[j], p));
     }
     return colour;
 }
@@ -351,17 +374,18 @@ fn view_direction(p: vec3<f32>) -> vec3<f32> {
     return normalize(frame.eye - p);
 }
 
-@fragment
-fn fs_main(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    // Every texture is sampled first, in uniform control flow (for the implicit derivatives).
+// The coefficients at this fragment. Every texture is sampled first, in uniform control flow
+// (for the implicit derivatives).
+fn surface(in: VertexOutput) -> Coefficients {
     let base = textureSample(base_texture, base_sampler, in.base_uv);
     let mr = textureSample(metallic_roughness_texture, metallic_roughness_sampler, in.metallic_roughness_uv);
     let e = textureSample(emissive_texture, emissive_sampler, in.emissive_uv);
-    let material = materials[in.material];
-    let c = coefficients(material, SurfaceSamples(base * in.color, mr.gb, e.rgb));
-    if material.alpha_mode == ALPHA_MASK && c.alpha < material.alpha_cutoff {
-        discard;
-    }
+    return coefficients(material, SurfaceSamples(base * in.color, mr.gb, e.rgb));
+}
+
+// The shaded colour and the alpha written: 1 for opaque and masked surfaces, the coverage for
+// blended ones.
+fn lit(in: VertexOutput, front_facing: bool, c: Coefficients) -> vec4<f32> {
     var n = normalize(in.normal_world);
     // Only double-sided materials reach the fragment stage with a back face: turn N to the viewer.
     if !front_facing {
@@ -369,6 +393,29 @@ fn fs_main(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @loca
     }
     let v = view_direction(in.position_world);
     let colour = shade(c, material.model, n, v, in.position_world, frame.ambient);
-    // Opaque and masked surfaces write alpha 1; blended ones their coverage.
     return vec4<f32>(colour, select(1.0, c.alpha, material.alpha_mode == ALPHA_BLEND));
+}
+
+// OPAQUE and BLEND materials. No discard here: it would keep the depth test from running
+// before the shading.
+@fragment
+fn fs_main(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    return lit(in, front_facing, surface(in));
+}
+
+// MASK materials: nothing below the cutoff.
+@fragment
+fn fs_mask(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    let c = surface(in);
+    if c.alpha < material.alpha_cutoff {
+        discard;
+    }
+    return lit(in, front_facing, c);
+}
+
+// The benchmarks' floor: the same geometry, depth test and output, one flat colour and no
+// shading at all.
+@fragment
+fn fs_flat() -> @location(0) vec4<f32> {
+    return vec4<f32>(0.5, 0.5, 0.5, 1.0);
 }

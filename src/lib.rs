@@ -129,7 +129,7 @@ pub mod shading;
 pub use cpu::{CpuRenderer, CpuScene};
 pub use error::Error;
 pub use frame::{Color, ColorFormat, Frame, write_png};
-pub use gpu::{AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, list_adapters};
+pub use gpu::{AdapterSummary, Api, Floor, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, list_adapters};
 pub use render::{Renderer, View, ViewError};
 pub use scene::gltf::{ImportError, ImportOptions, Imported, load_gltf, write_gltf};
 pub use scene::{

@@ -142,32 +142,36 @@ pub fn halfway(l: Vec3, v: Vec3) -> Vec3 {
     if len > 0.0 { sum / len } else { Vec3::ZERO }
 }
 
-/// The Blinn-Phong specular factor (Blinn 1977).
+/// The cosine Blinn-Phong raises to `n_s` (Blinn 1977).
 ///
 /// ```text
-/// spec = (N·H)_+^n_s,   H = normalize(L + V)
+/// N·H,   H = normalize(L + V)
 /// ```
-pub fn blinn_phong_specular(n: Vec3, l: Vec3, v: Vec3, n_s: f32) -> f32 {
-    let h = halfway(l, v);
-    positive_pow(n.dot(h), n_s)
+pub fn blinn_phong_cosine(n: Vec3, l: Vec3, v: Vec3) -> f32 {
+    n.dot(halfway(l, v))
 }
 
-/// The Phong specular factor (Phong 1975).
+/// The cosine Phong raises to `n_s` (Phong 1975).
 ///
 /// ```text
-/// spec = (R·V)_+^n_s,   R = 2 (N·L) N − L
+/// R·V,   R = 2 (N·L) N − L
 /// ```
-pub fn phong_specular(n: Vec3, l: Vec3, v: Vec3, n_s: f32) -> f32 {
+pub fn phong_cosine(n: Vec3, l: Vec3, v: Vec3) -> f32 {
     let r = 2.0 * n.dot(l) * n - l;
-    positive_pow(r.dot(v), n_s)
+    r.dot(v)
 }
 
-/// The material's specular factor, by its model.
+/// The specular factor, by the material's model: the model's cosine, then one power.
+///
+/// ```text
+/// spec = (N·H)_+^n_s (Blinn-Phong)   or   (R·V)_+^n_s (Phong)
+/// ```
 pub fn specular(model: SpecularModel, n: Vec3, l: Vec3, v: Vec3, n_s: f32) -> f32 {
-    match model {
-        SpecularModel::BlinnPhong => blinn_phong_specular(n, l, v, n_s),
-        SpecularModel::Phong => phong_specular(n, l, v, n_s),
-    }
+    let cosine = match model {
+        SpecularModel::BlinnPhong => blinn_phong_cosine(n, l, v),
+        SpecularModel::Phong => phong_cosine(n, l, v),
+    };
+    positive_pow(cosine, n_s)
 }
 
 /// Distance attenuation of point and spot lights.
@@ -226,43 +230,72 @@ pub struct LightSample {
     pub s: f32,
 }
 
-/// `L_j` and `s_j` for a light at the surface point `p` (SHADING.md's light table).
+/// `L_j` and `s_j` of a directional light travelling along `direction`.
+pub fn directional_sample(direction: Vec3) -> LightSample {
+    LightSample { l: -direction, s: 1.0 }
+}
+
+/// `L_j` and `s_j` of a point light at `position`, seen from `p`.
+pub fn point_sample(position: Vec3, abc: Attenuation, range: Option<f32>, p: Vec3) -> LightSample {
+    let to_light = position - p;
+    let r = to_light.length();
+    LightSample { l: to_light / r, s: attenuation(abc, r) * range_window(r, range) }
+}
+
+/// `L_j` and `s_j` of a spot light at `position` with axis `direction`, seen from `p`.
+pub fn spot_sample(
+    position: Vec3,
+    direction: Vec3,
+    abc: Attenuation,
+    range: Option<f32>,
+    cone: SpotCone,
+    p: Vec3,
+) -> LightSample {
+    let to_light = position - p;
+    let r = to_light.length();
+    let l = to_light / r;
+    let cos_alpha = (-l).dot(direction);
+    let spot = match cone {
+        SpotCone::Lecture { cutoff, exponent } => spot_lecture(cos_alpha, cutoff.cos(), exponent),
+        SpotCone::Smooth { inner, outer } => spot_smooth(cos_alpha, inner.cos(), outer.cos()),
+    };
+    LightSample { l, s: spot * attenuation(abc, r) * range_window(r, range) }
+}
+
+/// `L_j` and `s_j` for any light at the surface point `p` (SHADING.md's light table).
 pub fn light_sample(light: &Light, p: Vec3) -> LightSample {
-    match &light.kind {
-        LightKind::Directional { direction } => LightSample { l: -*direction, s: 1.0 },
-        LightKind::Point { position, attenuation: abc, range } => {
-            let to_light = *position - p;
-            let r = to_light.length();
-            let l = to_light / r;
-            LightSample { l, s: attenuation(*abc, r) * range_window(r, *range) }
-        }
-        LightKind::Spot { position, direction, attenuation: abc, range, cone } => {
-            let to_light = *position - p;
-            let r = to_light.length();
-            let l = to_light / r;
-            let cos_alpha = (-l).dot(*direction);
-            let spot = match *cone {
-                SpotCone::Lecture { cutoff, exponent } => spot_lecture(cos_alpha, cutoff.cos(), exponent),
-                SpotCone::Smooth { inner, outer } => spot_smooth(cos_alpha, inner.cos(), outer.cos()),
-            };
-            LightSample { l, s: spot * attenuation(*abc, r) * range_window(r, *range) }
+    match light.kind {
+        LightKind::Directional { direction } => directional_sample(direction),
+        LightKind::Point { position, attenuation, range } => point_sample(position, attenuation, range, p),
+        LightKind::Spot { position, direction, attenuation, range, cone } => {
+            spot_sample(position, direction, attenuation, range, cone, p)
         }
     }
 }
 
+/// One light's share of the sum, with `i_l` its intensity:
+///
+/// ```text
+/// s_j · I_L,j · B_j · [k_d (N·L_j) + k_s · spec_j],   B_j = 1 where N·L_j > 0, else 0
+/// ```
+pub fn light_term(c: &Coefficients, model: SpecularModel, n: Vec3, v: Vec3, i_l: Vec3, sample: LightSample) -> Vec3 {
+    let n_dot_l = n.dot(sample.l);
+    // B_j: no light from below the surface, on both terms.
+    if n_dot_l > 0.0 {
+        let spec = specular(model, n, sample.l, v, c.n_s);
+        return sample.s * i_l * (diffuse(c.k_d, n_dot_l) + c.k_s * spec);
+    }
+    Vec3::ZERO
+}
+
 /// The whole equation at one surface point: `c` the coefficients there, `n` the unit normal
 /// (already turned to the viewer on a back face), `v` the unit direction to the eye, `p` the
-/// world position.
+/// world position. `lights` are summed in the order given; the renderers give them in
+/// [`shading_order`](crate::scene::shading_order), as the WGSL's three loops (one per kind) do.
 pub fn shade(c: &Coefficients, model: SpecularModel, n: Vec3, v: Vec3, p: Vec3, lights: &[Light], i_la: Vec3) -> Vec3 {
     let mut colour = emissive(c.k_e) + ambient(c.k_a, i_la);
     for light in lights {
-        let sample = light_sample(light, p);
-        let n_dot_l = n.dot(sample.l);
-        // B_j: no light from below the surface, on both terms.
-        if n_dot_l > 0.0 {
-            let spec = specular(model, n, sample.l, v, c.n_s);
-            colour += sample.s * light.intensity * (diffuse(c.k_d, n_dot_l) + c.k_s * spec);
-        }
+        colour += light_term(c, model, n, v, light.intensity, light_sample(light, p));
     }
     colour
 }
@@ -293,13 +326,33 @@ pub fn srgb_decode_u8(byte: u8) -> f32 {
     srgb_table()[byte as usize]
 }
 
-/// The sRGB byte whose decoded value is nearest to `linear` (a table search, no `powf`).
+/// Buckets of [`srgb_encode_u8`]'s index: for each of `ENCODE_BUCKETS` equal steps of [0, 1),
+/// the last byte that decodes at or below the step's start.
+const ENCODE_BUCKETS: usize = 4096;
+
+fn srgb_encode_index() -> &'static [u8; ENCODE_BUCKETS] {
+    static INDEX: std::sync::OnceLock<[u8; ENCODE_BUCKETS]> = std::sync::OnceLock::new();
+    INDEX.get_or_init(|| {
+        let table = srgb_table();
+        std::array::from_fn(|k| {
+            let start = k as f32 / ENCODE_BUCKETS as f32;
+            (table.partition_point(|&v| v <= start) - 1) as u8
+        })
+    })
+}
+
+/// The sRGB byte whose decoded value is nearest to `linear` (ties to the lower byte): a bucket
+/// index gives a byte at or below, and a step or two up the decode table finds it; no `powf`.
 pub fn srgb_encode_u8(linear: f32) -> u8 {
     let table = srgb_table();
     let x = linear.clamp(0.0, 1.0);
-    // The first byte that decodes above x, then the nearer of it and the one below.
-    let hi = table.partition_point(|&v| v <= x).min(255);
-    let lo = hi.saturating_sub(1);
+    let bucket = ((x * ENCODE_BUCKETS as f32) as usize).min(ENCODE_BUCKETS - 1);
+    // lo: the last byte that decodes at or below x.
+    let mut lo = srgb_encode_index()[bucket] as usize;
+    while lo < 255 && table[lo + 1] <= x {
+        lo += 1;
+    }
+    let hi = (lo + 1).min(255);
     let nearest = if (table[hi] - x).abs() < (x - table[lo]).abs() { hi } else { lo };
     nearest as u8
 }
@@ -350,11 +403,12 @@ mod tests {
         assert_eq!(halfway(l, v), halfway(v, l));
         // The specular factor never exceeds 1, so the term never exceeds k_s.
         for n_s in [0.0, 1.0, 7.5, 100.0] {
-            assert!(blinn_phong_specular(n, l, v, n_s) <= 1.0);
-            assert!(phong_specular(n, l, v, n_s) <= 1.0);
+            assert!(specular(SpecularModel::BlinnPhong, n, l, v, n_s) <= 1.0);
+            assert!(specular(SpecularModel::Phong, n, l, v, n_s) <= 1.0);
         }
         // Phong at the mirror direction is exactly 1: R = (−0.6, 0, 0.8).
-        assert!((phong_specular(n, l, Vec3::new(-0.6, 0.0, 0.8), 50.0) - 1.0).abs() < 1e-5);
+        assert!((specular(SpecularModel::Phong, n, l, Vec3::new(-0.6, 0.0, 0.8), 50.0) - 1.0).abs() < 1e-5);
+        assert!((phong_cosine(n, l, Vec3::new(-0.6, 0.0, 0.8)) - 1.0).abs() < 1e-6);
     }
 
     #[test]
@@ -404,5 +458,30 @@ mod tests {
         let mid = 0.25 * srgb_decode_u8(100) + 0.75 * srgb_decode_u8(101);
         assert_eq!(srgb_encode_u8(mid), 101);
         assert_eq!((srgb_encode_u8(-1.0), srgb_encode_u8(2.0)), (0, 255));
+    }
+
+    #[test]
+    fn the_bucketed_srgb_encoder_is_the_nearest_byte_everywhere() {
+        // Against a plain search of the whole table, on a fine grid and at every midpoint
+        // between neighbouring decoded values (and one step of f32 either side of it).
+        let table = srgb_table();
+        let nearest = |x: f32| {
+            let x = x.clamp(0.0, 1.0);
+            let mut best = 0;
+            for b in 1..256 {
+                if (table[b] - x).abs() < (table[best] - x).abs() {
+                    best = b;
+                }
+            }
+            best as u8
+        };
+        let mut xs: Vec<f32> = (0..=200_000).map(|i| i as f32 / 200_000.0).collect();
+        for b in 0..255 {
+            let mid = 0.5 * (table[b] + table[b + 1]);
+            xs.extend([mid, mid.next_down(), mid.next_up(), table[b], table[b + 1]]);
+        }
+        for x in xs {
+            assert_eq!(srgb_encode_u8(x), nearest(x), "x = {x}");
+        }
     }
 }

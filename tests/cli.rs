@@ -220,3 +220,36 @@ fn help_documents_every_option() {
     }
     assert!(text.contains("spot:at=X,Y,Z:dir=X,Y,Z:cutoff=DEG"), "the light syntax is documented");
 }
+
+#[test]
+fn the_benchmark_smoke_run_produces_every_figure() {
+    // The smallest case of each section; the full run is `halfway bench` from a release build.
+    let dir = temp_dir("bench");
+    let json_path = dir.join("bench.json");
+    let run = halfway(&["bench", "--smoke", "--json", json_path.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&json_path).unwrap()).unwrap();
+    let finite = |v: &serde_json::Value, key: &str| v[key].as_f64().is_some_and(|x| x.is_finite() && x > 0.0);
+    assert!(json["adapter"].is_string() && json["cores"].as_u64().is_some_and(|c| c >= 1));
+    for (section, keys) in [
+        ("cold_start", &["median_ms", "min_ms", "max_ms"][..]),
+        ("steady_state", &["frame_ms", "flat_ms", "clear_ms", "ratio_flat", "ratio_clear"][..]),
+        ("cpu_reference", &["frame_ms", "ratio_gpu"][..]),
+        ("import", &["import_ms", "ms_per_mb", "upload_ms"][..]),
+        ("memory", &["peak_kib", "rss_early_kib", "rss_late_kib"][..]),
+    ] {
+        let rows = json[section].as_array().unwrap_or_else(|| panic!("no {section}"));
+        assert!(!rows.is_empty(), "{section} is empty");
+        for row in rows {
+            for key in keys {
+                assert!(finite(row, key), "{section}: {key} missing or not a positive number in {row}");
+            }
+        }
+    }
+    // Differences of small times may come out negative in a smoke run; they must exist.
+    let scaling = json["light_scaling"].as_array().expect("no light_scaling");
+    assert!(!scaling.is_empty());
+    for key in ["ms_per_light_1_to_8", "ms_per_light_8_to_64", "growth"] {
+        assert!(scaling.iter().all(|row| row[key].as_f64().is_some_and(f64::is_finite)), "light_scaling: {key}");
+    }
+}

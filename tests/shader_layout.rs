@@ -3,7 +3,7 @@
 
 use std::mem::{offset_of, size_of};
 
-use halfway::gpu::uniforms::{FrameRaw, InstanceRaw, LightRaw, MaterialRaw, TextureSlotRaw};
+use halfway::gpu::uniforms::{FrameRaw, InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, TextureSlotRaw};
 use halfway::gpu::{SHADER_SOURCE, VertexRaw};
 
 fn module() -> naga::Module {
@@ -61,8 +61,12 @@ macro_rules! assert_layout {
 
 #[test]
 fn uniform_structs_match_the_shader() {
-    assert_layout!("Frame", FrameRaw, [clip_from_world, eye, orthographic, view_forward, light_count, ambient, _pad0]);
-    assert_layout!("Instance", InstanceRaw, [world_from_model, normal_from_model, material]);
+    assert_layout!(
+        "Frame",
+        FrameRaw,
+        [clip_from_world, eye, orthographic, view_forward, directional_lights, ambient, point_lights, spot_lights]
+    );
+    assert_layout!("Instance", InstanceRaw, [world_from_model, normal_from_model]);
     assert_layout!("TextureSlot", TextureSlotRaw, [row0, row1, tex_coord]);
     assert_layout!(
         "Material",
@@ -90,8 +94,23 @@ fn uniform_structs_match_the_shader() {
     assert_layout!(
         "Light",
         LightRaw,
-        [position, range, direction, exponent, intensity, cos_outer, attenuation, cos_inner, kind, cone]
+        [position, range, direction, exponent, intensity, cos_outer, attenuation, cos_inner, cone]
     );
+}
+
+#[test]
+fn the_light_array_has_rusts_length() {
+    let module = module();
+    let max_lights = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some("MAX_LIGHTS"))
+        .map(|(_, c)| c.init)
+        .expect("MAX_LIGHTS in the shader");
+    match module.global_expressions[max_lights] {
+        naga::Expression::Literal(naga::Literal::U32(n)) => assert_eq!(n as usize, MAX_LIGHTS),
+        ref other => panic!("MAX_LIGHTS is {other:?}"),
+    }
 }
 
 #[test]

@@ -210,6 +210,54 @@ fn a_hundred_lights_all_count() {
     assert_rgb(&frame, 0, 0, [1.01; 3]);
 }
 
+#[test]
+fn as_many_lights_as_the_gpu_holds_all_count() {
+    // MAX_LIGHTS = 512 directional lights along −Z, light j of intensity 4e-6 (j + 1), k_d = 1:
+    // I = 4e-6 · 512 · 513 / 2 = 0.525312. Dropping the last light would give 0.523264.
+    let mut scene = quad_scene(diffuse_white());
+    for j in 0..halfway::gpu::uniforms::MAX_LIGHTS {
+        scene.lights.push(Light::directional(Vec3::NEG_Z, Vec3::splat(4e-6 * (j + 1) as f32)));
+    }
+    let frame = render(&scene, &float_view(ortho_front(1.0), 1, 1));
+    assert_rgb(&frame, 0, 0, [0.525312; 3]);
+}
+
+#[test]
+fn more_lights_than_the_gpu_holds_are_refused_there_and_shaded_on_the_cpu() {
+    // 513 lights of 0.001 along −Z, k_d = 1: the CPU gives 0.513; the GPU says why it cannot.
+    let mut scene = quad_scene(diffuse_white());
+    scene.lights = vec![Light::directional(Vec3::NEG_Z, Vec3::splat(0.001)); 513];
+    let error = renderer().upload(&scene).err().expect("513 lights must be refused on the GPU").to_string();
+    assert!(error.contains("513 lights") && error.contains("at most 512"), "{error}");
+    assert_frame_rgb("cpu", &render_cpu(&scene, &float_view(ortho_front(1.0), 1, 1)), 0, 0, [0.513; 3]);
+    // Replacing the lights of an uploaded scene is refused the same way, and leaves them be.
+    let mut uploaded = renderer().upload(&quad_scene(diffuse_white())).unwrap();
+    let error = renderer().set_lights(&mut uploaded, &scene.lights).expect_err("refused").to_string();
+    assert!(error.contains("at most 512"), "{error}");
+}
+
+#[test]
+fn lights_of_every_kind_in_any_order() {
+    // k_d = 1, at P = 0 with N = V = +Z, in scene order:
+    //   a smooth spot at (0, 0, 1) along −Z, I_L = 0.2: cos α = 1 is inside the inner cone, s = 1;
+    //   a directional light along (−0.6, 0, −0.8), I_L = 0.25: N·L = 0.8, 0.2;
+    //   a point light at (0, 0, 2), I_L = 0.3, attenuation 1: N·L = 1, 0.3;
+    //   a lecture spot at (0, 0, 1) along −Z, cutoff 0.5 rad, e = 4, I_L = 0.1: (cos 0)^4 = 1, 0.1;
+    //   a directional light along −Z, I_L = (0.1, 0, 0).
+    // I = (0.9, 0.8, 0.8), whatever order the GPU's loops (one per kind) take them in.
+    let mut scene = quad_scene(diffuse_white());
+    let at = Attenuation::new(1.0, 0.0, 0.0);
+    scene.lights = vec![
+        Light::spot(Vec3::Z, Vec3::NEG_Z, Vec3::splat(0.2), at, SpotCone::Smooth { inner: 0.1, outer: 0.2 }),
+        Light::directional(Vec3::new(-0.6, 0.0, -0.8), Vec3::splat(0.25)),
+        Light::point(Vec3::new(0.0, 0.0, 2.0), Vec3::splat(0.3), at),
+        Light::spot(Vec3::Z, Vec3::NEG_Z, Vec3::splat(0.1), at, SpotCone::Lecture { cutoff: 0.5, exponent: 4.0 }),
+        Light::directional(Vec3::NEG_Z, Vec3::new(0.1, 0.0, 0.0)),
+    ];
+    let frame = render(&scene, &float_view(ortho_front(1.0), 1, 1));
+    assert_rgb(&frame, 0, 0, [0.9, 0.8, 0.8]);
+}
+
 fn two_quads(near_first: bool) -> Scene {
     // Near quad z = 1 emits red, far quad z = 0 emits green.
     let mut scene = Scene::new();

@@ -29,6 +29,27 @@ pub enum Command {
     Golden(GoldenArgs),
     /// Compare two PNG images; exit 0 within the tolerance, 1 beyond it, 2 on errors.
     Compare(CompareArgs),
+    /// Measure: cold start, steady state against its floors, the CPU reference, import and
+    /// upload, memory; prints a table (best run from a release build).
+    Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// The smallest case of each section, in seconds (for CI).
+    #[arg(long)]
+    pub smoke: bool,
+    /// Also write the figures as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Frames measured per steady-state case [default: 10, or 2 with --smoke].
+    #[arg(long, value_name = "N")]
+    pub frames: Option<usize>,
+    #[command(flatten)]
+    pub adapter: AdapterChoice,
+    /// Internal: the memory section's child process for one mesh size.
+    #[arg(long, hide = true, value_name = "TRIANGLES:FRAMES")]
+    pub worker: Option<String>,
 }
 
 #[derive(Debug, Args)]

@@ -1,6 +1,7 @@
 //! The `halfway` command line: argument types, value parsers and the render job.
 
 pub mod args;
+pub mod bench;
 pub mod golden;
 pub mod info;
 pub mod render;

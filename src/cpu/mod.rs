@@ -82,7 +82,7 @@ impl CpuScene {
     /// Replaces the lights (validated).
     pub fn set_lights(&mut self, lights: &[Light]) -> Result<(), Error> {
         crate::scene::validate_lights(lights)?;
-        self.lights = lights.to_vec();
+        self.lights = crate::scene::shading_order(lights);
         Ok(())
     }
 }
@@ -198,7 +198,7 @@ impl CpuRenderer {
             meshes,
             materials: scene.materials.clone(),
             textures: scene.textures.clone(),
-            lights: scene.lights.clone(),
+            lights: crate::scene::shading_order(&scene.lights),
             ambient: scene.ambient,
         })
     }

@@ -21,7 +21,7 @@ use crate::Error;
 use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View};
 use crate::scene::{Light, Scene};
-use pipeline::Pipelines;
+use pipeline::{Fragment, Pipelines, Variant};
 use target::{ColorTarget, DepthTarget};
 
 /// What can go wrong on the GPU side.
@@ -66,6 +66,22 @@ pub enum GpuError {
     Readback(String),
 }
 
+/// What a pass draws: the shading, or one of the benchmarks' floors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Floor {
+    /// The same geometry, depth test and readback, with one flat colour (no shading).
+    FlatColour,
+    /// Only the clear and the readback.
+    ClearOnly,
+}
+
+/// What a pass draws into.
+struct Targets<'a> {
+    color: &'a wgpu::TextureView,
+    format: wgpu::TextureFormat,
+    depth: &'a wgpu::TextureView,
+}
+
 /// The wgpu renderer.
 pub struct GpuRenderer {
     context: GpuContext,
@@ -104,7 +120,7 @@ impl GpuRenderer {
     pub fn set_lights(&self, scene: &mut GpuScene, lights: &[Light]) -> Result<(), Error> {
         crate::scene::validate_lights(lights)?;
         let scope = self.scopes();
-        let result = scene.replace_lights(&self.context, &self.pipelines, lights);
+        let result = scene.replace_lights(&self.context, lights);
         self.check(scope)?;
         Ok(result?)
     }
@@ -124,6 +140,16 @@ impl GpuRenderer {
 
     /// Renders `view` of `scene` and reads the frame back.
     pub fn render(&self, scene: &GpuScene, view: &View) -> Result<Frame, Error> {
+        self.render_pass(scene, view, None)
+    }
+
+    /// Renders one of the benchmarks' floors: what a frame costs without the shading
+    /// ([`Floor::FlatColour`]) or without anything but the clear and the readback.
+    pub fn render_floor(&self, scene: &GpuScene, view: &View, floor: Floor) -> Result<Frame, Error> {
+        self.render_pass(scene, view, Some(floor))
+    }
+
+    fn render_pass(&self, scene: &GpuScene, view: &View, floor: Option<Floor>) -> Result<Frame, Error> {
         self.check_view(scene, view)?;
         let device = &self.context.device;
         let mut color_slot = self.color.lock().unwrap_or_else(|e| e.into_inner());
@@ -142,7 +168,8 @@ impl GpuRenderer {
 
         let mut encoder = device.create_command_encoder(&Default::default());
         let guard = scene.in_flight.lock().unwrap_or_else(|e| e.into_inner());
-        self.encode_pass(&mut encoder, scene, view, &color.view, texture_format(view.format), &depth.view);
+        let targets = Targets { color: &color.view, format: texture_format(view.format), depth: &depth.view };
+        self.encode_pass(&mut encoder, scene, view, targets, floor);
         color.readback.copy_from(&mut encoder, &color.texture, wgpu::TextureAspect::All);
         if view.depth {
             depth.readback.copy_from(&mut encoder, &depth.texture, wgpu::TextureAspect::DepthOnly);
@@ -183,7 +210,7 @@ impl GpuRenderer {
         let depth = depth_slot.as_ref().expect("set above");
         let mut encoder = device.create_command_encoder(&Default::default());
         let guard = scene.in_flight.lock().unwrap_or_else(|e| e.into_inner());
-        self.encode_pass(&mut encoder, scene, view, target, format, &depth.view);
+        self.encode_pass(&mut encoder, scene, view, Targets { color: target, format, depth: &depth.view }, None);
         self.context.queue.submit([encoder.finish()]);
         drop(guard);
         self.check(scope)?;
@@ -195,9 +222,8 @@ impl GpuRenderer {
         encoder: &mut wgpu::CommandEncoder,
         scene: &GpuScene,
         view: &View,
-        color: &wgpu::TextureView,
-        format: wgpu::TextureFormat,
-        depth: &wgpu::TextureView,
+        Targets { color, format, depth }: Targets<'_>,
+        floor: Option<Floor>,
     ) {
         let frame = scene.frame_raw(&view.camera, view.aspect());
         self.context.queue.write_buffer(&scene.frame_uniform, 0, bytemuck::bytes_of(&frame));
@@ -223,16 +249,23 @@ impl GpuRenderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_bind_group(0, &scene.bind_group, &[]);
+        if floor == Some(Floor::ClearOnly) {
+            return;
+        }
         // Opaque and masked surfaces in scene order, then blended ones back to front.
         let centres: Vec<glam::Vec3> = scene.blended.iter().map(|(_, c)| *c).collect();
         let blended = crate::render::back_to_front(&centres, &view.camera).into_iter().map(|i| &scene.blended[i].0);
         let (mut variant, mut material) = (None, None);
         for draw in scene.draws.iter().chain(blended) {
-            if variant != Some(draw.variant) {
-                pass.set_pipeline(&self.pipelines.get(&self.context.device, format, draw.variant));
-                variant = Some(draw.variant);
+            let wanted = match floor {
+                Some(Floor::FlatColour) => Variant { fragment: Fragment::Flat, ..draw.variant },
+                _ => draw.variant,
+            };
+            if variant != Some(wanted) {
+                pass.set_pipeline(&self.pipelines.get(&self.context.device, format, wanted));
+                variant = Some(wanted);
             }
+            pass.set_bind_group(0, &scene.bind_group, &[draw.instance_offset]);
             if material != Some(draw.material) {
                 pass.set_bind_group(1, &scene.material_groups[draw.material], &[]);
                 material = Some(draw.material);
@@ -240,7 +273,7 @@ impl GpuRenderer {
             let Some(mesh) = &scene.meshes[draw.mesh] else { continue };
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..mesh.index_count, 0, draw.instance..draw.instance + 1);
+            pass.draw_indexed(0..mesh.index_count, 0, 0..1);
         }
     }
 

@@ -10,6 +10,8 @@ use std::sync::Mutex;
 
 use wgpu::{FrontFace, TextureFormat};
 
+use super::uniforms::InstanceRaw;
+
 /// The WGSL source, validated by naga in the tests.
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/blinn_phong.wgsl");
 
@@ -45,14 +47,39 @@ pub struct Variant {
     pub mirrored: bool,
     /// Alpha-blended over what is behind, without writing depth (BLEND materials).
     pub blend: bool,
+    /// Which fragment entry point runs.
+    pub fragment: Fragment,
+}
+
+/// The fragment stage of a variant. Only MASK materials get the entry point with `discard`: a
+/// shader that may discard cannot have its depth test done early, and on lavapipe it then
+/// shades every fragment, hidden or not (about 1.4x the cost of a frame of 1M triangles).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Fragment {
+    /// `fs_main`: OPAQUE and BLEND materials.
+    Shaded,
+    /// `fs_mask`: MASK materials, discarding below the cutoff.
+    Masked,
+    /// `fs_flat`: the benchmarks' floor, one flat colour and no shading.
+    Flat,
+}
+
+impl Fragment {
+    fn entry_point(self) -> &'static str {
+        match self {
+            Fragment::Shaded => "fs_main",
+            Fragment::Masked => "fs_mask",
+            Fragment::Flat => "fs_flat",
+        }
+    }
 }
 
 /// The shader module, layouts and the variants built so far.
 pub struct Pipelines {
     module: wgpu::ShaderModule,
-    /// Group 0: frame uniform, instances, materials, lights.
+    /// Group 0: frame uniform, instances, lights.
     pub bind_group_layout: wgpu::BindGroupLayout,
-    /// Group 1: one material's three textures and their samplers.
+    /// Group 1: one material's uniforms, its three textures and their samplers.
     pub material_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     built: Mutex<HashMap<(TextureFormat, Variant), wgpu::RenderPipeline>>,
@@ -65,33 +92,28 @@ impl Pipelines {
             label: Some("blinn_phong.wgsl"),
             source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
         });
-        let storage = |binding| wgpu::BindGroupLayoutEntry {
+        let buffer = |binding, ty, visibility| wgpu::BindGroupLayoutEntry {
             binding,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            visibility,
+            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
+            count: None,
+        };
+        let uniform = wgpu::BufferBindingType::Uniform;
+        let both = wgpu::ShaderStages::VERTEX_FRAGMENT;
+        // The instance's record, at a dynamic offset per draw.
+        let instance = wgpu::BindGroupLayoutEntry {
+            binding: 1,
+            visibility: wgpu::ShaderStages::VERTEX,
             ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: true },
-                has_dynamic_offset: false,
-                min_binding_size: None,
+                ty: uniform,
+                has_dynamic_offset: true,
+                min_binding_size: wgpu::BufferSize::new(size_of::<InstanceRaw>() as u64),
             },
             count: None,
         };
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("halfway scene"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                storage(1),
-                storage(2),
-                storage(3),
-            ],
+            entries: &[buffer(0, uniform, both), instance, buffer(2, uniform, wgpu::ShaderStages::FRAGMENT)],
         });
         let texture = |binding| wgpu::BindGroupLayoutEntry {
             binding,
@@ -111,7 +133,15 @@ impl Pipelines {
         };
         let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("halfway material"),
-            entries: &[texture(0), sampler(1), texture(2), sampler(3), texture(4), sampler(5)],
+            entries: &[
+                buffer(0, uniform, both),
+                texture(1),
+                sampler(2),
+                texture(3),
+                sampler(4),
+                texture(5),
+                sampler(6),
+            ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("halfway"),
@@ -157,7 +187,7 @@ impl Pipelines {
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &self.module,
-                entry_point: Some("fs_main"),
+                entry_point: Some(variant.fragment.entry_point()),
                 compilation_options: Default::default(),
                 // BLEND: colour = src · a + dst · (1 − a), alpha = a + dst.a · (1 − a).
                 targets: &[Some(wgpu::ColorTargetState {

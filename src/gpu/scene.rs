@@ -1,21 +1,23 @@
 //! The GPU-side scene: everything that stays the same from view to view, uploaded once.
 //!
 //! Each mesh has its own vertex and index buffer (so no single buffer has to hold the whole
-//! scene and hit the adapter's buffer-size limit); instances, materials and lights are storage
-//! buffers indexed in the shader, so the number of lights has no fixed maximum. Textures are
-//! uploaded with their mip levels, and each material has a bind group of its three textures
-//! (a white 1×1 texture where it has none). The per-view uniform lives here too, guarded so that
-//! two threads rendering the same scene cannot swap each other's camera.
+//! scene and hit the adapter's buffer-size limit). Instances, materials and lights (at most
+//! [`MAX_LIGHTS`], sorted by kind) are all uniform buffers: lavapipe reads a storage buffer
+//! with a bounds check per lane, a uniform at a draw's offset once. Each draw binds its
+//! instance's record with a dynamic offset and its material's with its bind group. Textures are uploaded
+//! with their mip levels, and each material has a bind group of its uniforms and its three
+//! textures (a white 1×1 texture where it has none). The per-view uniform lives here too,
+//! guarded so that two threads rendering the same scene cannot swap each other's camera.
 
 use std::sync::Mutex;
 
 use glam::{Vec3, Vec4};
 use wgpu::util::DeviceExt;
 
-use super::pipeline::{Pipelines, Variant, VertexRaw};
-use super::uniforms::{FrameRaw, InstanceRaw, LightRaw, MaterialRaw};
+use super::pipeline::{Fragment, Pipelines, Variant, VertexRaw};
+use super::uniforms::{FrameRaw, InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw};
 use super::{GpuContext, GpuError};
-use crate::scene::{AlphaMode, Filter, Light, Sampler, Scene, Texture, Wrap, level_size};
+use crate::scene::{AlphaMode, Filter, Light, Sampler, Scene, Texture, Wrap, level_size, shading_order};
 
 pub(crate) struct MeshBuffers {
     pub vertices: wgpu::Buffer,
@@ -29,7 +31,8 @@ pub(crate) struct Draw {
     pub variant: Variant,
     pub mesh: usize,
     pub material: usize,
-    pub instance: u32,
+    /// Where the instance's record starts in the instance buffer (the bind group's dynamic offset).
+    pub instance_offset: u32,
 }
 
 /// A scene uploaded to one renderer's device; render it with the [`super::GpuRenderer`] that
@@ -44,7 +47,8 @@ pub struct GpuScene {
     _instances: wgpu::Buffer,
     _materials: wgpu::Buffer,
     lights: wgpu::Buffer,
-    light_count: u32,
+    /// Directional, point and spot lights in the light buffer, in that order.
+    light_counts: [u32; 3],
     pub(crate) frame_uniform: wgpu::Buffer,
     pub(crate) bind_group: wgpu::BindGroup,
     pub(crate) material_groups: Vec<wgpu::BindGroup>,
@@ -55,27 +59,56 @@ pub struct GpuScene {
     triangles: usize,
 }
 
-fn storage_buffer(ctx: &GpuContext, label: &str, bytes: &[u8], min_size: usize) -> Result<wgpu::Buffer, GpuError> {
-    let limit = ctx.device.limits().max_storage_buffer_binding_size;
-    if bytes.len() as u64 > limit {
+/// One uniform buffer holding `records`, each at a multiple of `stride` (the adapter's uniform
+/// offset alignment), for bindings that start at a record.
+fn uniform_records<T: bytemuck::Pod>(
+    ctx: &GpuContext,
+    label: &str,
+    records: &[T],
+    stride: u64,
+) -> Result<wgpu::Buffer, GpuError> {
+    let size = stride * records.len().max(1) as u64;
+    let limit = ctx.device.limits().max_buffer_size;
+    if size > limit {
         return Err(GpuError::TooLarge(format!(
-            "the scene's {label} need {} bytes, more than the adapter's storage-buffer limit of {limit} bytes",
-            bytes.len()
+            "the scene's {} {label} need {size} bytes of uniforms, more than the adapter's buffer limit of {limit} bytes",
+            records.len()
         )));
     }
-    // A binding may not be empty: pad to one element.
-    let mut contents = bytes.to_vec();
-    contents.resize(contents.len().max(min_size), 0);
+    let mut contents = vec![0u8; size as usize];
+    for (i, record) in records.iter().enumerate() {
+        let at = i * stride as usize;
+        contents[at..at + size_of::<T>()].copy_from_slice(bytemuck::bytes_of(record));
+    }
     Ok(ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some(label),
         contents: &contents,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        usage: wgpu::BufferUsages::UNIFORM,
     }))
 }
 
-fn light_buffer(ctx: &GpuContext, lights: &[Light]) -> Result<wgpu::Buffer, GpuError> {
-    let raw: Vec<LightRaw> = lights.iter().map(LightRaw::from).collect();
-    storage_buffer(ctx, "lights", bytemuck::cast_slice(&raw), size_of::<LightRaw>())
+/// The distance between records of `T` in a buffer of [`uniform_records`].
+fn uniform_stride<T>(ctx: &GpuContext) -> u64 {
+    (size_of::<T>() as u64).next_multiple_of(ctx.device.limits().min_uniform_buffer_offset_alignment as u64)
+}
+
+/// The light buffer's contents: the lights in shading order, padded to [`MAX_LIGHTS`], and how
+/// many there are of each kind.
+fn light_records(lights: &[Light]) -> Result<(Vec<LightRaw>, [u32; 3]), GpuError> {
+    if lights.len() > MAX_LIGHTS {
+        return Err(GpuError::TooLarge(format!(
+            "the scene has {} lights; the GPU renderer shades at most {MAX_LIGHTS} (the CPU renderer has no limit)",
+            lights.len()
+        )));
+    }
+    let sorted = shading_order(lights);
+    let mut counts = [0u32; 3];
+    for light in &sorted {
+        counts[light.kind_rank() as usize] += 1;
+    }
+    let mut raw: Vec<LightRaw> = sorted.iter().map(LightRaw::from).collect();
+    raw.resize(MAX_LIGHTS, bytemuck::Zeroable::zeroed());
+    Ok((raw, counts))
 }
 
 fn bind_group(
@@ -83,16 +116,24 @@ fn bind_group(
     pipelines: &Pipelines,
     frame_uniform: &wgpu::Buffer,
     instances: &wgpu::Buffer,
-    materials: &wgpu::Buffer,
     lights: &wgpu::Buffer,
 ) -> wgpu::BindGroup {
     fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
         wgpu::BindGroupEntry { binding, resource: buffer.as_entire_binding() }
     }
+    // One instance's record; each draw picks its own with a dynamic offset.
+    let instance = wgpu::BindGroupEntry {
+        binding: 1,
+        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer: instances,
+            offset: 0,
+            size: wgpu::BufferSize::new(size_of::<InstanceRaw>() as u64),
+        }),
+    };
     ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("halfway scene"),
         layout: &pipelines.bind_group_layout,
-        entries: &[entry(0, frame_uniform), entry(1, instances), entry(2, materials), entry(3, lights)],
+        entries: &[entry(0, frame_uniform), instance, entry(2, lights)],
     })
 }
 
@@ -199,11 +240,7 @@ impl GpuScene {
             })
             .collect::<Vec<_>>();
 
-        let instances_raw: Vec<InstanceRaw> = scene
-            .instances
-            .iter()
-            .map(|inst| InstanceRaw::new(inst, scene.meshes[inst.mesh].material as u32))
-            .collect();
+        let instance_stride = uniform_stride::<InstanceRaw>(ctx);
         // Scene order, not sorted by pipeline: where two surfaces tie in depth, the first drawn
         // wins, and the CPU reference draws in the same order.
         let mut draws = Vec::new();
@@ -215,11 +252,18 @@ impl GpuScene {
             let mesh = &scene.meshes[inst.mesh];
             let material = &scene.materials[mesh.material];
             let blend = material.alpha_mode == AlphaMode::Blend;
+            let fragment =
+                if matches!(material.alpha_mode, AlphaMode::Mask { .. }) { Fragment::Masked } else { Fragment::Shaded };
             let draw = Draw {
-                variant: Variant { cull_back: !material.double_sided, mirrored: inst.is_mirrored(), blend },
+                variant: Variant { cull_back: !material.double_sided, mirrored: inst.is_mirrored(), blend, fragment },
                 mesh: inst.mesh,
                 material: mesh.material,
-                instance: i as u32,
+                instance_offset: u32::try_from(i as u64 * instance_stride).map_err(|_| {
+                    GpuError::TooLarge(format!(
+                        "{} instances are more than one uniform buffer can address",
+                        scene.instances.len()
+                    ))
+                })?,
             };
             if blend {
                 let centre = mesh.bounds().map_or(Vec3::ZERO, |b| b.transformed(inst.world_from_model).center());
@@ -229,19 +273,24 @@ impl GpuScene {
             }
         }
 
+        let instances_raw: Vec<InstanceRaw> = scene.instances.iter().map(InstanceRaw::new).collect();
+        let instances = uniform_records(ctx, "instances", &instances_raw, instance_stride)?;
+        let stride = uniform_stride::<MaterialRaw>(ctx);
         let materials_raw: Vec<MaterialRaw> = scene.materials.iter().map(MaterialRaw::from).collect();
-        let instances =
-            storage_buffer(ctx, "instances", bytemuck::cast_slice(&instances_raw), size_of::<InstanceRaw>())?;
-        let materials =
-            storage_buffer(ctx, "materials", bytemuck::cast_slice(&materials_raw), size_of::<MaterialRaw>())?;
-        let lights = light_buffer(ctx, &scene.lights)?;
+        let materials = uniform_records(ctx, "materials", &materials_raw, stride)?;
+        let (lights_raw, light_counts) = light_records(&scene.lights)?;
+        let lights = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("lights"),
+            contents: bytemuck::cast_slice(&lights_raw),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
         let frame_uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame"),
             size: size_of::<FrameRaw>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let bind_group = bind_group(ctx, pipelines, &frame_uniform, &instances, &materials, &lights);
+        let bind_group = bind_group(ctx, pipelines, &frame_uniform, &instances, &lights);
 
         let textures = scene.textures.iter().map(|t| upload_texture(ctx, t)).collect::<Result<Vec<_>, _>>()?;
         let views: Vec<wgpu::TextureView> = textures.iter().map(|t| t.create_view(&Default::default())).collect();
@@ -254,7 +303,8 @@ impl GpuScene {
         let material_groups = scene
             .materials
             .iter()
-            .map(|m| {
+            .enumerate()
+            .map(|(i, m)| {
                 let slot = |r: Option<crate::scene::TextureRef>, white: &'_ wgpu::TextureView| match r {
                     Some(r) => (views[r.texture].clone(), samplers[r.texture].clone()),
                     None => (white.clone(), default_sampler.clone()),
@@ -266,12 +316,20 @@ impl GpuScene {
                     label: m.name.as_deref(),
                     layout: &pipelines.material_layout,
                     entries: &[
-                        wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&base.0) },
-                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&base.1) },
-                        wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&mr.0) },
-                        wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(&mr.1) },
-                        wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&emissive.0) },
-                        wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::Sampler(&emissive.1) },
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                                buffer: &materials,
+                                offset: i as u64 * stride,
+                                size: wgpu::BufferSize::new(size_of::<MaterialRaw>() as u64),
+                            }),
+                        },
+                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&base.0) },
+                        wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&base.1) },
+                        wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&mr.0) },
+                        wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&mr.1) },
+                        wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&emissive.0) },
+                        wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::Sampler(&emissive.1) },
                     ],
                 })
             })
@@ -285,7 +343,7 @@ impl GpuScene {
             _instances: instances,
             _materials: materials,
             lights,
-            light_count: scene.lights.len() as u32,
+            light_counts,
             frame_uniform,
             bind_group,
             material_groups,
@@ -298,28 +356,16 @@ impl GpuScene {
 
     /// Replaces the lights (e.g. a headlight that follows the camera), without re-uploading
     /// the geometry.
-    pub(crate) fn replace_lights(
-        &mut self,
-        ctx: &GpuContext,
-        pipelines: &Pipelines,
-        lights: &[Light],
-    ) -> Result<(), GpuError> {
-        let raw: Vec<LightRaw> = lights.iter().map(LightRaw::from).collect();
-        let bytes: &[u8] = bytemuck::cast_slice(&raw);
-        if bytes.len() as u64 <= self.lights.size() {
-            ctx.queue.write_buffer(&self.lights, 0, bytes);
-        } else {
-            self.lights = light_buffer(ctx, lights)?;
-            self.bind_group =
-                bind_group(ctx, pipelines, &self.frame_uniform, &self._instances, &self._materials, &self.lights);
-        }
-        self.light_count = lights.len() as u32;
+    pub(crate) fn replace_lights(&mut self, ctx: &GpuContext, lights: &[Light]) -> Result<(), GpuError> {
+        let (raw, counts) = light_records(lights)?;
+        ctx.queue.write_buffer(&self.lights, 0, bytemuck::cast_slice(&raw));
+        self.light_counts = counts;
         Ok(())
     }
 
     /// The per-view uniform for `camera` on an image of `aspect`.
     pub(crate) fn frame_raw(&self, camera: &crate::Camera, aspect: f32) -> FrameRaw {
-        FrameRaw::new(camera, aspect, self.light_count, self.ambient)
+        FrameRaw::new(camera, aspect, self.light_counts, self.ambient)
     }
 
     /// Sets I_La for the following views.

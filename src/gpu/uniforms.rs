@@ -21,25 +21,32 @@ pub struct FrameRaw {
     pub orthographic: u32,
     /// The camera's forward axis.
     pub view_forward: [f32; 3],
-    /// How many entries of the light buffer are live.
-    pub light_count: u32,
+    /// How many directional lights the light buffer starts with.
+    pub directional_lights: u32,
     /// I_La.
     pub ambient: [f32; 3],
+    /// How many point lights follow them.
+    pub point_lights: u32,
+    /// How many spot lights follow those.
+    pub spot_lights: u32,
     /// Padding.
-    pub _pad0: u32,
+    pub _pad: [u32; 3],
 }
 
 impl FrameRaw {
-    /// The uniform for `camera` on an image of `aspect`, with `light_count` lights and I_La.
-    pub fn new(camera: &Camera, aspect: f32, light_count: u32, ambient: Vec3) -> Self {
+    /// The uniform for `camera` on an image of `aspect`, with I_La and `lights` of each kind
+    /// (directional, point, spot), in the light buffer in that order.
+    pub fn new(camera: &Camera, aspect: f32, lights: [u32; 3], ambient: Vec3) -> Self {
         FrameRaw {
             clip_from_world: camera.clip_from_world(aspect).to_cols_array_2d(),
             eye: camera.eye().into(),
             orthographic: camera.is_orthographic() as u32,
             view_forward: camera.forward().into(),
-            light_count,
+            directional_lights: lights[0],
             ambient: ambient.into(),
-            _pad0: 0,
+            point_lights: lights[1],
+            spot_lights: lights[2],
+            _pad: [0; 3],
         }
     }
 }
@@ -52,22 +59,16 @@ pub struct InstanceRaw {
     pub world_from_model: [[f32; 4]; 4],
     /// `normal_from_model` as WGSL's mat3x3 (three columns padded to 16 bytes).
     pub normal_from_model: [[f32; 4]; 3],
-    /// Index into the material buffer.
-    pub material: u32,
-    /// Padding.
-    pub _pad: [u32; 3],
 }
 
 impl InstanceRaw {
-    /// The instance's transforms and its mesh's material.
-    pub fn new(instance: &Instance, material: u32) -> Self {
+    /// The instance's transforms.
+    pub fn new(instance: &Instance) -> Self {
         let n = instance.normal_from_model();
         let col = |c: Vec3| [c.x, c.y, c.z, 0.0];
         InstanceRaw {
             world_from_model: instance.world_from_model.to_cols_array_2d(),
             normal_from_model: [col(n.x_axis), col(n.y_axis), col(n.z_axis)],
-            material,
-            _pad: [0; 3],
         }
     }
 
@@ -187,11 +188,12 @@ impl From<&Material> for MaterialRaw {
 }
 
 /// WGSL `LIGHT_*` and `CONE_*`.
-const LIGHT_DIRECTIONAL: u32 = 0;
-const LIGHT_POINT: u32 = 1;
-const LIGHT_SPOT: u32 = 2;
 const CONE_LECTURE: u32 = 0;
 const CONE_SMOOTH: u32 = 1;
+
+/// The most lights the GPU renderer shades (WGSL `MAX_LIGHTS`): the light buffer is a uniform
+/// array of this many records, 40 KiB.
+pub const MAX_LIGHTS: usize = 512;
 
 /// WGSL `Light`.
 #[repr(C)]
@@ -213,12 +215,10 @@ pub struct LightRaw {
     pub attenuation: [f32; 3],
     /// cos of the inner cone (smooth).
     pub cos_inner: f32,
-    /// `LIGHT_*`.
-    pub kind: u32,
     /// `CONE_*`.
     pub cone: u32,
     /// Padding.
-    pub _pad: [u32; 2],
+    pub _pad: [u32; 3],
 }
 
 impl From<&Light> for LightRaw {
@@ -232,15 +232,12 @@ impl From<&Light> for LightRaw {
         };
         match &light.kind {
             LightKind::Directional { direction } => {
-                raw.kind = LIGHT_DIRECTIONAL;
                 raw.direction = direction.normalize().into();
             }
             LightKind::Point { position, attenuation, range } => {
-                raw.kind = LIGHT_POINT;
                 point(&mut raw, *position, *attenuation, *range);
             }
             LightKind::Spot { position, direction, attenuation, range, cone } => {
-                raw.kind = LIGHT_SPOT;
                 point(&mut raw, *position, *attenuation, *range);
                 raw.direction = direction.normalize().into();
                 match *cone {

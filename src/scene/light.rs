@@ -121,9 +121,28 @@ impl Light {
         }
     }
 
+    /// Where the light's kind comes in [`shading_order`]: directional 0, point 1, spot 2.
+    pub fn kind_rank(&self) -> u8 {
+        match self.kind {
+            LightKind::Directional { .. } => 0,
+            LightKind::Point { .. } => 1,
+            LightKind::Spot { .. } => 2,
+        }
+    }
+
     /// The same light with a name.
     pub fn named(mut self, name: impl Into<String>) -> Self {
         self.name = Some(name.into());
         self
     }
+}
+
+/// The lights in the order both renderers sum them: directional, then point, then spot lights,
+/// each kind in scene order. The GPU shades each kind in a loop of its own (a software
+/// rasterizer pays for every side of a branch), and the CPU reference adds in the same order so
+/// that the two sums round alike.
+pub fn shading_order(lights: &[Light]) -> Vec<Light> {
+    let mut sorted = lights.to_vec();
+    sorted.sort_by_key(Light::kind_rank); // stable: scene order within a kind
+    sorted
 }

@@ -17,7 +17,7 @@ mod texture;
 mod validate;
 
 pub use camera::{Camera, DEFAULT_IMAGE_SIDE, Projection};
-pub use light::{Attenuation, Light, LightKind, SpotCone};
+pub use light::{Attenuation, Light, LightKind, SpotCone, shading_order};
 pub use material::{AlphaMode, Material, MaterialTextures, MetallicRoughness, N_S_RANGE, Preset, SpecularModel};
 pub use mesh::{Bounds, Instance, Mesh, face_normal};
 pub use texture::{Filter, Sampler, Texture, TextureRef, Wrap, level_size, texture_transform};

@@ -76,43 +76,56 @@ impl Texture {
     /// in linear light for sRGB data (averaged in f32 down the chain, then stored as the nearest
     /// byte).
     pub fn with_mips(mut self) -> Self {
+        self.build_mips();
+        self
+    }
+
+    /// [`Texture::with_mips`] in place.
+    pub fn build_mips(&mut self) {
         use crate::shading::{srgb_decode_u8, srgb_encode_u8};
         self.levels.truncate(1);
         let srgb = self.srgb;
-        let mut linear: Vec<f32> = self.levels[0]
-            .iter()
-            .enumerate()
-            .map(|(i, &b)| if srgb && i % 4 < 3 { srgb_decode_u8(b) } else { b as f32 / 255.0 })
-            .collect();
+        let colour = |i: usize| srgb && i % 4 < 3;
         let (mut w, mut h) = (self.width as usize, self.height as usize);
+        // Level 1 is averaged straight from level 0's bytes: the largest level never gets a
+        // float copy (64 MiB for a 2048² texture).
+        let mut linear: Option<Vec<f32>> = None;
         while w > 1 || h > 1 {
-            let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
-            let mut next = vec![0f32; nw * nh * 4];
-            for y in 0..nh {
-                let (y0, y1) = (2 * y, (2 * y + 1).min(h - 1));
-                for x in 0..nw {
-                    let (x0, x1) = (2 * x, (2 * x + 1).min(w - 1));
-                    for c in 0..4 {
-                        let at = |xx: usize, yy: usize| linear[(yy * w + xx) * 4 + c];
-                        next[(y * nw + x) * 4 + c] = 0.25 * (at(x0, y0) + at(x1, y0) + at(x0, y1) + at(x1, y1));
-                    }
+            let next = match &linear {
+                None => {
+                    let base = &self.levels[0];
+                    halve(w, h, |i| if colour(i) { srgb_decode_u8(base[i]) } else { base[i] as f32 / 255.0 })
                 }
-            }
+                Some(above) => halve(w, h, |i| above[i]),
+            };
             let bytes = next
                 .iter()
                 .enumerate()
-                .map(
-                    |(i, &v)| {
-                        if srgb && i % 4 < 3 { srgb_encode_u8(v) } else { (v.clamp(0.0, 1.0) * 255.0).round() as u8 }
-                    },
-                )
+                .map(|(i, &v)| if colour(i) { srgb_encode_u8(v) } else { (v.clamp(0.0, 1.0) * 255.0).round() as u8 })
                 .collect();
             self.levels.push(bytes);
-            linear = next;
-            (w, h) = (nw, nh);
+            linear = Some(next);
+            (w, h) = ((w / 2).max(1), (h / 2).max(1));
         }
-        self
     }
+}
+
+/// The 2×2 box average of a `w × h` RGBA level whose channel value at flat index `i` is
+/// `at(i)`; an odd last row or column is paired with itself.
+fn halve(w: usize, h: usize, at: impl Fn(usize) -> f32) -> Vec<f32> {
+    let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+    let mut next = Vec::with_capacity(nw * nh * 4);
+    for y in 0..nh {
+        let (row0, row1) = (2 * y * w, (2 * y + 1).min(h - 1) * w);
+        for x in 0..nw {
+            let (x0, x1) = (2 * x, (2 * x + 1).min(w - 1));
+            for c in 0..4 {
+                let texel = |row: usize, x: usize| at((row + x) * 4 + c);
+                next.push(0.25 * (texel(row0, x0) + texel(row0, x1) + texel(row1, x0) + texel(row1, x1)));
+            }
+        }
+    }
+    next
 }
 
 /// A material's use of a texture.

@@ -100,9 +100,14 @@ pub fn parallel_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -
     })
 }
 
-/// Builds the mip chain of every texture whose sampler filters between levels.
-pub fn add_mips(textures: &mut Vec<Texture>) {
-    let done =
-        parallel_map(textures, |t| if t.sampler.mipmap_filter.is_some() { t.clone().with_mips() } else { t.clone() });
-    *textures = done;
+/// Builds the mip chain of every texture whose sampler filters between levels, in place, on
+/// every core.
+pub fn add_mips(textures: &mut [Texture]) {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(textures.len()).max(1);
+    let chunk = textures.len().div_ceil(threads).max(1);
+    std::thread::scope(|s| {
+        for part in textures.chunks_mut(chunk) {
+            s.spawn(|| part.iter_mut().filter(|t| t.sampler.mipmap_filter.is_some()).for_each(Texture::build_mips));
+        }
+    });
 }

@@ -1,0 +1,406 @@
+//! `halfway bench`: the figures we steer by, measured the same way every time, side by side in
+//! one run, so that a change is judged by a ratio.
+//!
+//! Sections: cold start of `halfway render` (child processes), steady state of a turntable with
+//! readback on generated meshes (2 k, 100 k, 1 M triangles) × lights (1, 8, 64) × sizes (512²,
+//! 1024², 1920×1080), its floors (the same with one flat colour; a clear and readback alone), the
+//! CPU reference on the smaller cases, import and upload, and peak memory per mesh size (child
+//! processes). `--smoke` runs the smallest of each in seconds, for CI.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use glam::{Mat4, Vec3};
+use halfway::{
+    Attenuation, Camera, CpuRenderer, Floor, GpuOptions, GpuRenderer, ImportOptions, Light, Material, Renderer, Scene,
+    View, defaults, load_gltf, shapes, write_gltf,
+};
+use serde_json::{Value, json};
+
+use super::args::BenchArgs;
+
+/// A sphere of about `triangles` triangles with `lights` point lights around it.
+fn scene(triangles: usize, lights: usize) -> Scene {
+    // uv_sphere(s, s) has 2 s (s − 1) triangles.
+    let s = ((triangles as f64 / 2.0).sqrt().round() as u32).max(4);
+    let mut scene = Scene::new();
+    scene.ambient = Vec3::splat(0.05);
+    let m = scene.add_material(Material::plastic(Vec3::new(0.8, 0.3, 0.2)));
+    let mesh = scene.add_mesh(shapes::uv_sphere(1.0, s, s, m));
+    scene.add_instance(mesh, Mat4::IDENTITY);
+    for i in 0..lights {
+        let a = i as f32 / lights as f32 * std::f32::consts::TAU;
+        let colour = Vec3::new(0.6 + 0.4 * a.cos(), 0.6 + 0.4 * (a + 2.0).cos(), 0.6 + 0.4 * (a + 4.0).cos());
+        scene.lights.push(Light::point(
+            Vec3::new(3.0 * a.cos(), 1.5, 3.0 * a.sin() + 1.0),
+            colour * (4.0 / lights as f32),
+            Attenuation::new(1.0, 0.1, 0.05),
+        ));
+    }
+    scene
+}
+
+fn turntable_view(scene: &Scene, i: usize, width: u32, height: u32) -> View {
+    let base = defaults::framing_camera(scene, width as f32 / height as f32);
+    let orbit = Mat4::from_rotation_y(i as f32 * 0.05);
+    View::new(Camera { world_from_view: orbit * base.world_from_view, ..base }, width, height)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() { f64::NAN } else { v[v.len() / 2] }
+}
+
+/// Median milliseconds per frame of `frames` turntable views after `warm` unmeasured ones.
+fn per_frame(frames: usize, warm: usize, mut render: impl FnMut(usize) -> Result<()>) -> Result<f64> {
+    for i in 0..warm {
+        render(i)?;
+    }
+    let mut times = Vec::with_capacity(frames);
+    for i in 0..frames {
+        let t = Instant::now();
+        render(warm + i)?;
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    Ok(median(times))
+}
+
+/// Resident and peak memory of this process, in KiB (Linux /proc; 0 elsewhere).
+fn memory_kib() -> (u64, u64) {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let field = |name: &str| {
+        status
+            .lines()
+            .find(|l| l.starts_with(name))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0)
+    };
+    (field("VmRSS:"), field("VmHWM:"))
+}
+
+/// The child process of the memory section: one mesh size, `TRIANGLES:FRAMES`, frames at
+/// 1024²; prints the peak and the resident memory after a tenth of the frames and after all.
+fn worker(spec: &str, gpu: &GpuOptions) -> Result<()> {
+    let (triangles, frames) = spec.split_once(':').context("--worker takes TRIANGLES:FRAMES")?;
+    let triangles: usize = triangles.parse().context("--worker: a triangle count")?;
+    let frames: usize = frames.parse().context("--worker: a frame count")?;
+    let renderer = GpuRenderer::new(gpu)?;
+    let scene = scene(triangles, 8);
+    let uploaded = renderer.upload(&scene)?;
+    let mut after = Vec::new();
+    for i in 0..frames.max(10) {
+        std::hint::black_box(renderer.render(&uploaded, &turntable_view(&scene, i, 1024, 1024))?);
+        if i + 1 == frames.max(10) / 10 || i + 1 == frames.max(10) {
+            after.push(memory_kib().0);
+        }
+    }
+    println!("{} {} {}", memory_kib().1, after[0], after[1]);
+    Ok(())
+}
+
+struct Plan {
+    cold_sizes: Vec<u32>,
+    cold_runs: usize,
+    meshes: Vec<usize>,
+    lights: Vec<usize>,
+    sizes: Vec<(u32, u32)>,
+    frames: usize,
+    cpu_meshes: Vec<usize>,
+    cpu_sizes: Vec<(u32, u32)>,
+    cpu_frames: usize,
+    generated: usize,
+    memory_frames: usize,
+}
+
+fn plan(smoke: bool, frames: Option<usize>) -> Plan {
+    if smoke {
+        Plan {
+            cold_sizes: vec![64],
+            cold_runs: 1,
+            meshes: vec![2_000],
+            lights: vec![1, 8, 64],
+            sizes: vec![(64, 64)],
+            frames: frames.unwrap_or(2),
+            cpu_meshes: vec![2_000],
+            cpu_sizes: vec![(64, 64)],
+            cpu_frames: 1,
+            generated: 2_000,
+            memory_frames: 10,
+        }
+    } else {
+        Plan {
+            cold_sizes: vec![512, 1024],
+            cold_runs: 7,
+            meshes: vec![2_000, 100_000, 1_000_000],
+            lights: vec![1, 8, 64],
+            sizes: vec![(512, 512), (1024, 1024), (1920, 1080)],
+            frames: frames.unwrap_or(10),
+            cpu_meshes: vec![2_000, 100_000],
+            cpu_sizes: vec![(512, 512), (1024, 1024)],
+            cpu_frames: 3,
+            generated: 1_000_000,
+            memory_frames: 100,
+        }
+    }
+}
+
+fn largest_sample() -> Option<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples");
+    let mut best: Option<(u64, PathBuf)> = None;
+    let mut stack = vec![root];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(dir).ok()?.flatten() {
+            let p = entry.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|e| e == "glb") {
+                // A .glb holds everything it needs, so its size is the import's whole input.
+                let size = entry.metadata().map(|m| m.len()).unwrap_or(0);
+                if best.as_ref().is_none_or(|(s, _)| size > *s) {
+                    best = Some((size, p));
+                }
+            }
+        }
+    }
+    best.map(|(_, p)| p)
+}
+
+pub fn bench(args: BenchArgs) -> Result<()> {
+    let gpu_options = GpuOptions { adapter: args.adapter.adapter.clone(), api: args.adapter.api.map(Into::into) };
+    if let Some(spec) = &args.worker {
+        return worker(spec, &gpu_options);
+    }
+    let plan = plan(args.smoke, args.frames);
+    let renderer = GpuRenderer::new(&gpu_options)?;
+    let adapter = renderer.context().adapter_summary().map_or_else(|| "unknown".into(), |a| a.to_string());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let profile = if cfg!(debug_assertions) { "dev (debug assertions on)" } else { "release" };
+    println!(
+        "halfway bench{}: {adapter}; {profile} build; {cores} cores; {}",
+        if args.smoke { " --smoke" } else { "" },
+        std::env::consts::OS
+    );
+    let mut out = json!({"adapter": adapter, "profile": profile, "cores": cores, "smoke": args.smoke});
+
+    // Cold start: `halfway render` of a bundled asset, process start to PNG written.
+    let exe = std::env::current_exe()?;
+    let asset = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/spheres.gltf");
+    let tmp = std::env::temp_dir().join(format!("halfway-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp)?;
+    println!(
+        "\ncold start: halfway render assets/spheres.gltf, process start to PNG written ({} runs)",
+        plan.cold_runs
+    );
+    let mut cold = Vec::new();
+    for &side in &plan.cold_sizes {
+        let mut times = Vec::new();
+        for _ in 0..plan.cold_runs {
+            let png = tmp.join("cold.png");
+            let t = Instant::now();
+            let run = Command::new(&exe)
+                .args([
+                    "render",
+                    asset.to_str().unwrap(),
+                    "-o",
+                    png.to_str().unwrap(),
+                    "--size",
+                    &format!("{side}x{side}"),
+                    "-q",
+                ])
+                .output()?;
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+            if !run.status.success() {
+                bail!("the cold-start render failed: {}", String::from_utf8_lossy(&run.stderr));
+            }
+        }
+        let (lo, hi) = times.iter().fold((f64::MAX, 0f64), |(a, b), &t| (a.min(t), b.max(t)));
+        let m = median(times);
+        println!("  {side}x{side}: median {m:.0} ms (min {lo:.0}, max {hi:.0})");
+        cold.push(json!({"size": side, "median_ms": m, "min_ms": lo, "max_ms": hi}));
+    }
+    out["cold_start"] = Value::Array(cold);
+
+    // Steady state, with floors, on the GPU.
+    println!(
+        "\nsteady state on the GPU, ms per frame with readback (median of {} after 2 warm-up frames)",
+        plan.frames
+    );
+    println!(
+        "  {:>9} {:>6} {:>10} {:>9} {:>9} {:>9} {:>8} {:>8}",
+        "triangles", "lights", "size", "frame", "flat", "clear", "÷flat", "÷clear"
+    );
+    let mut steady = Vec::new();
+    for &tris in &plan.meshes {
+        for &(w, h) in &plan.sizes {
+            let floor_scene = scene(tris, 1);
+            let uploaded = renderer.upload(&floor_scene)?;
+            let flat = per_frame(plan.frames, 2, |i| {
+                std::hint::black_box(renderer.render_floor(
+                    &uploaded,
+                    &turntable_view(&floor_scene, i, w, h),
+                    Floor::FlatColour,
+                )?);
+                Ok(())
+            })?;
+            let clear = per_frame(plan.frames, 2, |i| {
+                std::hint::black_box(renderer.render_floor(
+                    &uploaded,
+                    &turntable_view(&floor_scene, i, w, h),
+                    Floor::ClearOnly,
+                )?);
+                Ok(())
+            })?;
+            drop(uploaded);
+            for &lights in &plan.lights {
+                let s = scene(tris, lights);
+                let uploaded = renderer.upload(&s)?;
+                let frame = per_frame(plan.frames, 2, |i| {
+                    std::hint::black_box(renderer.render(&uploaded, &turntable_view(&s, i, w, h))?);
+                    Ok(())
+                })?;
+                println!(
+                    "  {:>9} {:>6} {:>10} {:>9.2} {:>9.2} {:>9.2} {:>8.2} {:>8.2}",
+                    s.triangle_count(),
+                    lights,
+                    format!("{w}x{h}"),
+                    frame,
+                    flat,
+                    clear,
+                    frame / flat,
+                    frame / clear
+                );
+                steady.push(json!({"triangles": s.triangle_count(), "lights": lights, "width": w, "height": h,
+                    "frame_ms": frame, "flat_ms": flat, "clear_ms": clear, "ratio_flat": frame / flat, "ratio_clear": frame / clear}));
+            }
+        }
+    }
+    out["steady_state"] = Value::Array(steady.clone());
+
+    // How the cost grows with the lights: the price of one more light from 1 to 8 lights, and
+    // from 8 to 64; a ratio of 1 is exactly linear, above 1 faster than linear.
+    if [1, 8, 64].iter().all(|l| plan.lights.contains(l)) {
+        println!("\ncost per added light, ms (1→8 lights, 8→64 lights; growth ratio 1 = linear)");
+        let mut scaling = Vec::new();
+        for row in steady.iter().filter(|r| r["lights"] == 1) {
+            let at = |lights: usize| {
+                steady
+                    .iter()
+                    .find(|r| {
+                        r["lights"] == lights
+                            && r["width"] == row["width"]
+                            && r["height"] == row["height"]
+                            && r["triangles"] == row["triangles"]
+                    })
+                    .and_then(|r| r["frame_ms"].as_f64())
+                    .unwrap_or(f64::NAN)
+            };
+            let (first, second) = ((at(8) - at(1)) / 7.0, (at(64) - at(8)) / 56.0);
+            let size = format!("{}x{}", row["width"], row["height"]);
+            let triangles = row["triangles"].as_u64().unwrap_or(0);
+            println!("  {triangles:>9} {size:>10} {first:>9.2} {second:>9.2}   growth {:.2}", second / first);
+            scaling.push(json!({"triangles": row["triangles"], "width": row["width"], "height": row["height"],
+                "ms_per_light_1_to_8": first, "ms_per_light_8_to_64": second, "growth": second / first}));
+        }
+        out["light_scaling"] = Value::Array(scaling);
+    }
+
+    // The CPU reference on the smaller cases.
+    println!("\nthe CPU reference, ms per frame (median of {}), and its ratio to the GPU", plan.cpu_frames);
+    let cpu = CpuRenderer::new();
+    let mut cpu_rows = Vec::new();
+    for &tris in &plan.cpu_meshes {
+        for &(w, h) in &plan.cpu_sizes {
+            for &lights in &plan.lights {
+                let s = scene(tris, lights);
+                let prepared = cpu.prepare(&s)?;
+                let ms = per_frame(plan.cpu_frames, 1, |i| {
+                    std::hint::black_box(cpu.render(&prepared, &turntable_view(&s, i, w, h))?);
+                    Ok(())
+                })?;
+                let gpu_ms = steady
+                    .iter()
+                    .find(|r| {
+                        r["lights"] == lights
+                            && r["width"] == w
+                            && r["height"] == h
+                            && r["triangles"] == s.triangle_count()
+                    })
+                    .and_then(|r| r["frame_ms"].as_f64())
+                    .unwrap_or(f64::NAN);
+                println!(
+                    "  {:>9} {:>6} {:>10} {:>9.2} ms  {:>6.2}× the GPU",
+                    s.triangle_count(),
+                    lights,
+                    format!("{w}x{h}"),
+                    ms,
+                    ms / gpu_ms
+                );
+                cpu_rows.push(json!({"triangles": s.triangle_count(), "lights": lights, "width": w, "height": h, "frame_ms": ms, "ratio_gpu": ms / gpu_ms}));
+            }
+        }
+    }
+    out["cpu_reference"] = Value::Array(cpu_rows);
+
+    // Import and upload.
+    println!("\nimport (parse and convert) and upload");
+    let generated = tmp.join("generated.gltf");
+    let mut g = scene(plan.generated, 1);
+    g.cameras.push(defaults::framing_camera(&g, 1.0));
+    write_gltf(&g, &generated)?;
+    let mut imports = Vec::new();
+    for path in largest_sample().into_iter().chain([generated]) {
+        let mb = std::fs::metadata(&path)?.len() as f64 / 1e6;
+        let t = Instant::now();
+        let imported = load_gltf(&path, &ImportOptions::default())?;
+        let import_ms = t.elapsed().as_secs_f64() * 1e3;
+        let t = Instant::now();
+        let uploaded = renderer.upload(&imported.scene)?;
+        let upload_ms = t.elapsed().as_secs_f64() * 1e3;
+        drop(uploaded);
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        println!(
+            "  {name}: {mb:.2} MB, {} triangles: import {import_ms:.1} ms ({:.1} ms per MB), upload {upload_ms:.1} ms",
+            imported.scene.triangle_count(),
+            import_ms / mb
+        );
+        imports.push(json!({"file": name, "mb": mb, "triangles": imported.scene.triangle_count(), "import_ms": import_ms, "ms_per_mb": import_ms / mb, "upload_ms": upload_ms}));
+    }
+    out["import"] = Value::Array(imports);
+
+    // Peak memory per mesh size, each in a process of its own.
+    let (early, late) = (plan.memory_frames / 10, plan.memory_frames);
+    println!("\nmemory: a process per mesh size, 8 lights, {late} frames at 1024²");
+    let mut memory = Vec::new();
+    for &tris in &plan.meshes {
+        let mut cmd = Command::new(&exe);
+        cmd.args(["bench", "--worker", &format!("{tris}:{late}")]);
+        if let Some(a) = &args.adapter.adapter {
+            cmd.args(["--adapter", a]);
+        }
+        let run = cmd.output()?;
+        let text = String::from_utf8_lossy(&run.stdout);
+        let v: Vec<u64> = text.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+        if !run.status.success() || v.len() != 3 {
+            bail!("the memory worker failed: {}", String::from_utf8_lossy(&run.stderr));
+        }
+        let mib = |kib: u64| kib as f64 / 1024.0;
+        println!(
+            "  {tris:>9} triangles: peak {:.0} MiB; resident after frame {early}: {:.0} MiB, after frame {late}: {:.0} MiB",
+            mib(v[0]),
+            mib(v[1]),
+            mib(v[2])
+        );
+        memory.push(json!({"triangles": tris, "frames": late, "peak_kib": v[0], "rss_early_kib": v[1], "rss_early_frames": early, "rss_late_kib": v[2]}));
+    }
+    out["memory"] = Value::Array(memory);
+    let _ = std::fs::remove_dir_all(&tmp);
+
+    if let Some(path) = &args.json {
+        halfway::output::write_atomic(path, format!("{out:#}\n").as_bytes())?;
+        println!("\nwrote {}", path.display());
+    }
+    Ok(())
+}
