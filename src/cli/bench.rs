@@ -237,22 +237,14 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         for &(w, h) in &plan.sizes {
             let floor_scene = scene(tris, 1);
             let uploaded = renderer.upload(&floor_scene)?;
-            let flat = per_frame(plan.frames, 2, |i| {
-                std::hint::black_box(renderer.render_floor(
-                    &uploaded,
-                    &turntable_view(&floor_scene, i, w, h),
-                    Floor::FlatColour,
-                )?);
-                Ok(())
-            })?;
-            let clear = per_frame(plan.frames, 2, |i| {
-                std::hint::black_box(renderer.render_floor(
-                    &uploaded,
-                    &turntable_view(&floor_scene, i, w, h),
-                    Floor::ClearOnly,
-                )?);
-                Ok(())
-            })?;
+            let floor = |floor| {
+                per_frame(plan.frames, 2, |i| {
+                    let view = turntable_view(&floor_scene, i, w, h);
+                    std::hint::black_box(renderer.render_floor(&uploaded, &view, floor)?);
+                    Ok(())
+                })
+            };
+            let (flat, clear) = (floor(Floor::FlatColour)?, floor(Floor::ClearOnly)?);
             drop(uploaded);
             for &lights in &plan.lights {
                 let s = scene(tris, lights);
