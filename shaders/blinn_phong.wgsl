@@ -12,7 +12,7 @@
 // src/gpu/uniforms.rs; a test reflects this module with naga and compares sizes and offsets.
 
 // Per view: written once before each render.
-struct Frame {
+struct ViewUniforms {
     clip_from_world: mat4x4<f32>,
     eye: vec3<f32>,
     // 1 for an orthographic camera: then V = -view_forward everywhere.
@@ -106,7 +106,7 @@ const MAX_LIGHTS: u32 = 512u;
 
 // Uniform buffers only: lavapipe reads a storage buffer with a bounds check per lane, where a
 // uniform costs one load per draw.
-@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(0) var<uniform> view: ViewUniforms;
 // This draw's instance (a dynamic offset into every instance's record).
 @group(0) @binding(1) var<uniform> instance: Instance;
 @group(0) @binding(2) var<uniform> lights: array<Light, MAX_LIGHTS>;
@@ -153,7 +153,7 @@ fn slot_uv(slot: TextureSlot, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
 fn vs_main(vertex: VertexInput) -> VertexOutput {
     let position_world = (instance.world_from_model * vec4<f32>(vertex.position, 1.0)).xyz;
     var out: VertexOutput;
-    out.clip_position = frame.clip_from_world * vec4<f32>(position_world, 1.0);
+    out.clip_position = view.clip_from_world * vec4<f32>(position_world, 1.0);
     out.position_world = position_world;
     out.normal_world = instance.normal_from_model * vertex.normal;
     out.base_uv = slot_uv(material.base_texture, vertex.tex_coord0, vertex.tex_coord1);
@@ -351,9 +351,9 @@ fn light_term(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, i_l: vec3
 // would pay for all three kinds on every light.
 fn shade(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>, i_la: vec3<f32>) -> vec3<f32> {
     var colour = emissive(c.k_e) + ambient(c.k_a, i_la);
-    let points = frame.directional_lights;
-    let spots = points + frame.point_lights;
-    let end = spots + frame.spot_lights;
+    let points = view.directional_lights;
+    let spots = points + view.point_lights;
+    let end = spots + view.spot_lights;
     for (var j = 0u; j < points; j++) {
         colour += light_term(c, model, n, v, lights[j].intensity, directional_sample(lights[j]));
     }
@@ -368,10 +368,10 @@ fn shade(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>, 
 
 // V: towards the eye, or against the view direction for an orthographic camera.
 fn view_direction(p: vec3<f32>) -> vec3<f32> {
-    if frame.orthographic == 1u {
-        return -frame.view_forward;
+    if view.orthographic == 1u {
+        return -view.view_forward;
     }
-    return normalize(frame.eye - p);
+    return normalize(view.eye - p);
 }
 
 // The coefficients at this fragment. Every texture is sampled first, in uniform control flow
@@ -392,7 +392,7 @@ fn lit(in: VertexOutput, front_facing: bool, c: Coefficients) -> vec4<f32> {
         n = -n;
     }
     let v = view_direction(in.position_world);
-    let colour = shade(c, material.model, n, v, in.position_world, frame.ambient);
+    let colour = shade(c, material.model, n, v, in.position_world, view.ambient);
     return vec4<f32>(colour, select(1.0, c.alpha, material.alpha_mode == ALPHA_BLEND));
 }
 
@@ -411,11 +411,4 @@ fn fs_mask(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @loca
         discard;
     }
     return lit(in, front_facing, c);
-}
-
-// The benchmarks' floor: the same geometry, depth test and output, one flat colour and no
-// shading at all.
-@fragment
-fn fs_flat() -> @location(0) vec4<f32> {
-    return vec4<f32>(0.5, 0.5, 0.5, 1.0);
 }

@@ -115,25 +115,35 @@
 
 #![warn(missing_docs)]
 
-pub mod cpu;
+mod color;
+mod cpu;
 mod error;
-pub mod frame;
+mod frame;
 pub mod golden;
-pub mod gpu;
+mod gpu;
 pub mod harness;
-pub mod output;
-pub mod render;
-pub mod scene;
-pub mod shading;
+mod output;
+mod render;
+mod scene;
+mod shading;
 
 pub use cpu::{CpuRenderer, CpuScene};
 pub use error::Error;
 pub use frame::{Color, ColorFormat, Frame, write_png};
-pub use gpu::{AdapterSummary, Api, Floor, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, list_adapters};
+pub use gpu::{AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, list_adapters};
+pub use output::OutputError;
 pub use render::{Renderer, View, ViewError};
-pub use scene::gltf::{ImportError, ImportOptions, Imported, load_gltf, write_gltf};
+pub use scene::gltf::{ImportError, ImportOptions, Imported, WriteError, load_gltf, write_gltf};
 pub use scene::{
     AlphaMode, Attenuation, Bounds, Camera, Filter, Instance, Light, LightKind, Material, MaterialTextures, Mesh,
     MetallicRoughness, Preset, Projection, Sampler, Scene, SceneError, SpecularModel, SpotCone, Texture, TextureRef,
     Wrap, defaults, shapes,
 };
+
+/// Deliberate mistakes of the CPU reference, for proving that a verification suite notices them
+/// (feature `fault-injection`).
+#[cfg(feature = "fault-injection")]
+pub use cpu::Fault;
+/// What the benchmarks' floors draw (feature `bench`).
+#[cfg(feature = "bench")]
+pub use gpu::Floor;

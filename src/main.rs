@@ -30,6 +30,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Render(args) => cli::render::RenderJob::resolve(*args)?.run().map(|()| ExitCode::SUCCESS),
         Command::Golden(args) => cli::golden::golden(args),
         Command::Compare(args) => cli::golden::compare(args),
+        #[cfg(feature = "bench")]
         Command::Bench(args) => cli::bench::bench(args).map(|()| ExitCode::SUCCESS),
         Command::Info(args) => {
             let options = halfway::ImportOptions { scene: args.scene, allow_outside: args.allow_outside };

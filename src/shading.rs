@@ -13,7 +13,9 @@
 
 use glam::{Vec2, Vec3, Vec4};
 
-use crate::scene::{Attenuation, Camera, Light, LightKind, Material, N_S_RANGE, SpecularModel, SpotCone};
+use crate::scene::{
+    Attenuation, Camera, Light, LightKind, Material, SpecularModel, SpotCone, blinn_phong_from_metallic_roughness,
+};
 
 /// What the textures and the vertex colour say at a surface point; 1 where there is none.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,31 +51,6 @@ pub struct Coefficients {
     pub alpha: f32,
 }
 
-/// The Beckmann match of glTF's roughness to a Blinn-Phong exponent.
-///
-/// ```text
-/// n_s = clamp(2 / roughness⁴ − 2, 1, 1024)        (α = roughness²; see N_S_RANGE)
-/// ```
-pub fn n_s_from_roughness(roughness: f32) -> f32 {
-    let r = roughness.clamp(0.0, 1.0);
-    let r4 = r * r * r * r;
-    if r4 > 0.0 { (2.0 / r4 - 2.0).clamp(N_S_RANGE.0, N_S_RANGE.1) } else { N_S_RANGE.1 }
-}
-
-/// glTF's metallic-roughness to Blinn-Phong, the one conversion of SHADING.md.
-///
-/// ```text
-/// k_d = base × (1 − metallic)      k_s = mix(0.04, base, metallic)      n_s = n_s(roughness)
-/// ```
-///
-/// k_a = k_d by the classic convention (the caller's choice). Inputs are clamped to [0, 1].
-pub fn blinn_phong_from_metallic_roughness(base: Vec3, metallic: f32, roughness: f32) -> Coefficients {
-    let m = metallic.clamp(0.0, 1.0);
-    let k_d = base * (1.0 - m);
-    let k_s = Vec3::splat(0.04) * (1.0 - m) + base * m;
-    Coefficients { k_e: Vec3::ZERO, k_a: k_d, k_d, k_s, n_s: n_s_from_roughness(roughness), alpha: 1.0 }
-}
-
 /// The material's coefficients at a surface point: its constants times what the textures and
 /// vertex colour say there, or, for a converted material, the conversion of its factors times
 /// them.
@@ -85,8 +62,8 @@ pub fn coefficients(material: &Material, samples: &SurfaceSamples) -> Coefficien
         Some(mr) => {
             let roughness = mr.roughness * samples.roughness_metallic.x;
             let metallic = mr.metallic * samples.roughness_metallic.y;
-            let c = blinn_phong_from_metallic_roughness(mr.base_color * base, metallic, roughness);
-            Coefficients { k_e, alpha, ..c }
+            let r = blinn_phong_from_metallic_roughness(mr.base_color * base, metallic, roughness);
+            Coefficients { k_e, k_a: r.k_a, k_d: r.k_d, k_s: r.k_s, n_s: r.n_s, alpha }
         }
         None => Coefficients {
             k_e,
@@ -309,60 +286,6 @@ pub fn view_direction(camera: &Camera, p: Vec3) -> Vec3 {
     (camera.eye() - p).normalize()
 }
 
-/// The sRGB transfer function (IEC 61966-2-1), linear [0, 1] to encoded [0, 1].
-pub fn srgb_encode(linear: f32) -> f32 {
-    let x = linear.clamp(0.0, 1.0);
-    if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
-}
-
-/// [`srgb_decode`] of every 8-bit value, made once.
-fn srgb_table() -> &'static [f32; 256] {
-    static TABLE: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| std::array::from_fn(|i| srgb_decode(i as f32 / 255.0)))
-}
-
-/// [`srgb_decode`] of an 8-bit value, from a table.
-pub fn srgb_decode_u8(byte: u8) -> f32 {
-    srgb_table()[byte as usize]
-}
-
-/// Buckets of [`srgb_encode_u8`]'s index: for each of `ENCODE_BUCKETS` equal steps of [0, 1),
-/// the last byte that decodes at or below the step's start.
-const ENCODE_BUCKETS: usize = 4096;
-
-fn srgb_encode_index() -> &'static [u8; ENCODE_BUCKETS] {
-    static INDEX: std::sync::OnceLock<[u8; ENCODE_BUCKETS]> = std::sync::OnceLock::new();
-    INDEX.get_or_init(|| {
-        let table = srgb_table();
-        std::array::from_fn(|k| {
-            let start = k as f32 / ENCODE_BUCKETS as f32;
-            (table.partition_point(|&v| v <= start) - 1) as u8
-        })
-    })
-}
-
-/// The sRGB byte whose decoded value is nearest to `linear` (ties to the lower byte): a bucket
-/// index gives a byte at or below, and a step or two up the decode table finds it; no `powf`.
-pub fn srgb_encode_u8(linear: f32) -> u8 {
-    let table = srgb_table();
-    let x = linear.clamp(0.0, 1.0);
-    let bucket = ((x * ENCODE_BUCKETS as f32) as usize).min(ENCODE_BUCKETS - 1);
-    // lo: the last byte that decodes at or below x.
-    let mut lo = srgb_encode_index()[bucket] as usize;
-    while lo < 255 && table[lo + 1] <= x {
-        lo += 1;
-    }
-    let hi = (lo + 1).min(255);
-    let nearest = if (table[hi] - x).abs() < (x - table[lo]).abs() { hi } else { lo };
-    nearest as u8
-}
-
-/// The inverse of [`srgb_encode`].
-pub fn srgb_decode(encoded: f32) -> f32 {
-    let x = encoded.clamp(0.0, 1.0);
-    if x <= 0.040_45 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -377,7 +300,7 @@ mod tests {
         let c = coefficients(&m, &SurfaceSamples::NONE);
         let i = shade(&c, m.model, Vec3::Z, Vec3::Z, Vec3::Z, &[light], Vec3::ZERO);
         assert!((i - Vec3::splat(0.5)).abs().max_element() < EPS);
-        assert!((srgb_encode(0.5) * 255.0 - 187.516).abs() < 1e-2);
+        assert!((crate::color::srgb_encode(0.5) * 255.0 - 187.516).abs() < 1e-2);
     }
 
     #[test]
@@ -445,43 +368,5 @@ mod tests {
         // Untextured, the per-fragment conversion equals the importer's constants.
         let c = coefficients(&metal, &SurfaceSamples::NONE);
         assert_eq!((c.k_d, c.k_a, c.k_s, c.n_s), (metal.k_d, metal.k_a, metal.k_s, metal.n_s));
-    }
-
-    #[test]
-    fn srgb_round_trips() {
-        for i in 0..=255 {
-            let e = i as f32 / 255.0;
-            assert!((srgb_encode(srgb_decode(e)) - e).abs() < 1e-5);
-            assert_eq!(srgb_encode_u8(srgb_decode_u8(i as u8)), i as u8);
-        }
-        // Between two bytes' decoded values, the nearer byte.
-        let mid = 0.25 * srgb_decode_u8(100) + 0.75 * srgb_decode_u8(101);
-        assert_eq!(srgb_encode_u8(mid), 101);
-        assert_eq!((srgb_encode_u8(-1.0), srgb_encode_u8(2.0)), (0, 255));
-    }
-
-    #[test]
-    fn the_bucketed_srgb_encoder_is_the_nearest_byte_everywhere() {
-        // Against a plain search of the whole table, on a fine grid and at every midpoint
-        // between neighbouring decoded values (and one step of f32 either side of it).
-        let table = srgb_table();
-        let nearest = |x: f32| {
-            let x = x.clamp(0.0, 1.0);
-            let mut best = 0;
-            for b in 1..256 {
-                if (table[b] - x).abs() < (table[best] - x).abs() {
-                    best = b;
-                }
-            }
-            best as u8
-        };
-        let mut xs: Vec<f32> = (0..=200_000).map(|i| i as f32 / 200_000.0).collect();
-        for b in 0..255 {
-            let mid = 0.5 * (table[b] + table[b + 1]);
-            xs.extend([mid, mid.next_down(), mid.next_up(), table[b], table[b + 1]]);
-        }
-        for x in xs {
-            assert_eq!(srgb_encode_u8(x), nearest(x), "x = {x}");
-        }
     }
 }

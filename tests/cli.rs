@@ -155,7 +155,7 @@ fn the_cpu_backend_renders_every_asset_and_sample() {
             "48x48",
             "-q",
         ]);
-        if file.to_string_lossy().contains("UnlitTest") {
+        if file.to_string_lossy().contains("UnlitTest") || file.to_string_lossy().contains("Draco") {
             assert_eq!(run.status.code(), Some(2), "{}", file.display());
             continue;
         }

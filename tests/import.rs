@@ -260,7 +260,12 @@ fn every_khronos_sample_imports_or_says_why_not() {
     for file in files {
         match load_gltf(&file, &ImportOptions::default()) {
             Ok(imported) => assert!(imported.scene.triangle_count() > 0, "{}", file.display()),
-            Err(e) => assert!(e.to_string().contains("requires extension KHR_materials_unlit"), "{e}"),
+            Err(e) => assert!(
+                ["KHR_materials_unlit", "KHR_draco_mesh_compression"]
+                    .iter()
+                    .any(|ext| e.to_string().contains(&format!("requires extension {ext}"))),
+                "{e}"
+            ),
         }
     }
 }

@@ -215,7 +215,7 @@ fn as_many_lights_as_the_gpu_holds_all_count() {
     // MAX_LIGHTS = 512 directional lights along −Z, light j of intensity 4e-6 (j + 1), k_d = 1:
     // I = 4e-6 · 512 · 513 / 2 = 0.525312. Dropping the last light would give 0.523264.
     let mut scene = quad_scene(diffuse_white());
-    for j in 0..halfway::gpu::uniforms::MAX_LIGHTS {
+    for j in 0..halfway::GpuRenderer::MAX_LIGHTS {
         scene.lights.push(Light::directional(Vec3::NEG_Z, Vec3::splat(4e-6 * (j + 1) as f32)));
     }
     let frame = render(&scene, &float_view(ortho_front(1.0), 1, 1));

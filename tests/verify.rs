@@ -6,7 +6,7 @@
 //! `halfway::golden::gpu_vs_reference` (its docs give the reason for each figure).
 //! `cargo test --test verify -- --nocapture` prints the figures of every case.
 //!
-//! It has teeth: with each deliberate fault of `halfway::cpu::Fault` in the reference, the same
+//! It has teeth: with each deliberate fault of `halfway::Fault` in the reference, the same
 //! comparison fails.
 
 mod common;
@@ -287,8 +287,8 @@ fn the_reference_clips_at_the_near_plane_like_the_gpu() {
 }
 
 /// The comparison of the GPU against a reference with `fault`, on `scene` from the first camera.
-#[cfg(debug_assertions)]
-fn with_fault(scene: &Scene, fault: halfway::cpu::Fault) -> (halfway::golden::Report, halfway::golden::Report) {
+#[cfg(feature = "fault-injection")]
+fn with_fault(scene: &Scene, fault: halfway::Fault) -> (halfway::golden::Report, halfway::golden::Report) {
     let [(_, camera), _] = cameras();
     let mut view = View::new(camera, 160, 90);
     view.format = ColorFormat::LinearF32;
@@ -301,10 +301,10 @@ fn with_fault(scene: &Scene, fault: halfway::cpu::Fault) -> (halfway::golden::Re
     (compare(&gpu, &good, &tolerance).unwrap(), compare(&gpu, &bad, &tolerance).unwrap())
 }
 
-#[cfg(debug_assertions)]
+#[cfg(feature = "fault-injection")]
 #[test]
 fn the_comparison_catches_each_deliberate_fault() {
-    use halfway::cpu::Fault;
+    use halfway::Fault;
     let by_name = |name: &str| scenes().into_iter().find(|(n, _)| *n == name).unwrap().1;
     let cases = [
         (Fault::NoEmissive, by_name("emissive only")),
@@ -339,7 +339,8 @@ fn every_khronos_sample_agrees_on_both_renderers() {
     let files = sample_files();
     for file in &files {
         let Ok(imported) = halfway::load_gltf(file, &halfway::ImportOptions::default()) else {
-            assert!(file.to_string_lossy().contains("UnlitTest"), "{} does not import", file.display());
+            let refused = ["UnlitTest", "Draco"].iter().any(|n| file.to_string_lossy().contains(n));
+            assert!(refused, "{} does not import", file.display());
             continue;
         };
         let mut scene = imported.scene;

@@ -30,10 +30,12 @@ pub enum Command {
     /// Compare two PNG images; exit 0 within the tolerance, 1 beyond it, 2 on errors.
     Compare(CompareArgs),
     /// Measure: cold start, steady state against its floors, the CPU reference, import and
-    /// upload, memory; prints a table (best run from a release build).
+    /// upload, memory; prints a table (best run from a release build; feature `bench`).
+    #[cfg(feature = "bench")]
     Bench(BenchArgs),
 }
 
+#[cfg(feature = "bench")]
 #[derive(Debug, Args)]
 pub struct BenchArgs {
     /// The smallest case of each section, in seconds (for CI).

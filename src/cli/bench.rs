@@ -244,7 +244,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
                     Ok(())
                 })
             };
-            let (flat, clear) = (floor(Floor::FlatColour)?, floor(Floor::ClearOnly)?);
+            let (flat, clear) = (floor(Floor::FlatColor)?, floor(Floor::ClearOnly)?);
             drop(uploaded);
             for &lights in &plan.lights {
                 let s = scene(tris, lights);
@@ -391,7 +391,10 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     let _ = std::fs::remove_dir_all(&tmp);
 
     if let Some(path) = &args.json {
-        halfway::output::write_atomic(path, format!("{out:#}\n").as_bytes())?;
+        // A temporary file renamed into place: an earlier file is never left half-overwritten.
+        let tmp = path.with_extension("json.tmp");
+        std::fs::write(&tmp, format!("{out:#}\n")).with_context(|| format!("{}", tmp.display()))?;
+        std::fs::rename(&tmp, path).with_context(|| format!("{}", path.display()))?;
         println!("\nwrote {}", path.display());
     }
     Ok(())

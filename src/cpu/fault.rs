@@ -1,4 +1,4 @@
-//! Deliberate mistakes for the verification suite to catch (debug builds only).
+//! Deliberate mistakes for the verification suite to catch (feature `fault-injection`).
 //!
 //! Each fault perturbs the reference in one way the issue names — a term dropped, the B term
 //! missing, b and c of the attenuation swapped, the spot cutoff compared in degrees, n_s off by

@@ -17,22 +17,23 @@
 //! Readable first, fast enough second: the suite renders hundreds of small frames with it.
 
 mod clip;
-#[cfg(debug_assertions)]
+#[cfg(feature = "fault-injection")]
 mod fault;
 mod interpolate;
 mod raster;
 mod texture;
 
-#[cfg(debug_assertions)]
+#[cfg(feature = "fault-injection")]
 pub use fault::Fault;
 
 use glam::{DVec2, Mat3, Vec2, Vec3, Vec4};
 
 use crate::Error;
+use crate::color::{quantize, srgb_decode, srgb_encode};
 use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View, back_to_front};
 use crate::scene::{AlphaMode, Light, Material, Scene, SpecularModel, Texture, TextureRef};
-use crate::shading::{self, Coefficients, SurfaceSamples, srgb_decode, srgb_encode};
+use crate::shading::{self, Coefficients, SurfaceSamples};
 use clip::{ClipVertex, clip_triangle};
 
 /// An image side larger than this is refused (the GPU adapters seen allow 8192 to 16384).
@@ -42,7 +43,7 @@ pub const MAX_SIDE: u32 = 16384;
 #[derive(Clone, Debug)]
 pub struct CpuRenderer {
     threads: usize,
-    #[cfg(debug_assertions)]
+    #[cfg(feature = "fault-injection")]
     fault: Option<Fault>,
 }
 
@@ -149,14 +150,15 @@ impl CpuRenderer {
     pub fn with_threads(threads: usize) -> Self {
         CpuRenderer {
             threads: threads.max(1),
-            #[cfg(debug_assertions)]
+            #[cfg(feature = "fault-injection")]
             fault: None,
         }
     }
 
     /// The same renderer with a deliberate mistake, to prove that the verification suite notices
-    /// it. Only in debug builds: a release build has neither this method nor the behaviour.
-    #[cfg(debug_assertions)]
+    /// it. Only with the `fault-injection` feature: the product build has neither this method nor
+    /// the behaviour.
+    #[cfg(feature = "fault-injection")]
     pub fn with_fault(mut self, fault: Fault) -> Self {
         self.fault = Some(fault);
         self
@@ -167,7 +169,7 @@ impl CpuRenderer {
         scene.validate()?;
         #[allow(unused_mut)]
         let mut scene_copy = std::borrow::Cow::Borrowed(scene);
-        #[cfg(debug_assertions)]
+        #[cfg(feature = "fault-injection")]
         if let Some(fault) = self.fault {
             scene_copy = std::borrow::Cow::Owned(fault.perturb_scene(scene));
         }
@@ -204,7 +206,7 @@ impl CpuRenderer {
     }
 
     fn reversed_fill_rule(&self) -> bool {
-        #[cfg(debug_assertions)]
+        #[cfg(feature = "fault-injection")]
         if self.fault == Some(Fault::ReversedFillRule) {
             return true;
         }
@@ -328,8 +330,8 @@ impl CpuRenderer {
 
         let color = match view.format {
             ColorFormat::LinearF32 => Color::LinearF32(color),
-            ColorFormat::Linear8 => Color::Linear8(quantize(&color, |v| v)),
-            ColorFormat::Srgb8 => Color::Srgb8(quantize(&color, srgb_encode)),
+            ColorFormat::Linear8 => Color::Linear8(to_bytes(&color, |v| v)),
+            ColorFormat::Srgb8 => Color::Srgb8(to_bytes(&color, srgb_encode)),
         };
         Ok(Frame { width, height, color, depth: view.depth.then_some(depth) })
     }
@@ -463,7 +465,7 @@ impl CpuRenderer {
         lights: &[Light],
         i_la: Vec3,
     ) -> Vec3 {
-        #[cfg(debug_assertions)]
+        #[cfg(feature = "fault-injection")]
         if self.fault == Some(Fault::NoBTerm) {
             return fault::shade_without_b(c, model, n, v, p, lights, i_la);
         }
@@ -487,8 +489,8 @@ fn stored_value(format: ColorFormat, v: Vec4) -> Vec4 {
 
 /// clamp(encode(v), 0, 1) to bytes, rounding to nearest (as unorm conversion does); alpha is
 /// never encoded.
-fn quantize(linear: &[f32], encode: impl Fn(f32) -> f32) -> Vec<u8> {
-    let byte = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+fn to_bytes(linear: &[f32], encode: impl Fn(f32) -> f32) -> Vec<u8> {
+    let byte = quantize;
     linear
         .chunks_exact(4)
         .flat_map(|p| [byte(encode(p[0])), byte(encode(p[1])), byte(encode(p[2])), byte(p[3])])

@@ -29,7 +29,7 @@ fn texel(t: &Texture, level: usize, x: i64, y: i64) -> Vec4 {
     let i = (y * w as usize + x) * 4;
     let d = &t.levels[level][i..i + 4];
     if t.srgb {
-        let decode = crate::shading::srgb_decode_u8;
+        let decode = crate::color::srgb_decode_u8;
         Vec4::new(decode(d[0]), decode(d[1]), decode(d[2]), d[3] as f32 / 255.0)
     } else {
         Vec4::new(d[0] as f32, d[1] as f32, d[2] as f32, d[3] as f32) / 255.0

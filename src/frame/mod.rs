@@ -8,7 +8,7 @@ mod png;
 
 pub use png::write_png;
 
-use crate::shading::{srgb_decode, srgb_encode};
+use crate::color::{quantize, srgb_decode, srgb_encode};
 
 /// How colour is stored in a [`Frame`] (and in the render target that produced it).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -95,7 +95,6 @@ impl Frame {
     /// returned as they are; a float frame is clamped to [0, 1] and encoded with the exact sRGB
     /// function (or not encoded, for `Linear8`).
     pub fn to_rgba8(&self, format: ColorFormat) -> Vec<u8> {
-        let quantize = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
         match (&self.color, format) {
             (Color::Srgb8(d), ColorFormat::Srgb8) | (Color::Linear8(d), ColorFormat::Linear8) => d.clone(),
             _ => (0..self.height)

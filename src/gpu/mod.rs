@@ -7,13 +7,14 @@
 mod context;
 mod pipeline;
 mod scene;
+#[cfg(test)]
+mod shader_tests;
 mod target;
-pub mod uniforms;
+mod uniforms;
 
-pub use context::{AdapterSummary, Api, GpuContext, GpuOptions, is_software, list_adapters};
-pub use pipeline::{DEPTH_FORMAT, SHADER_SOURCE, VertexRaw};
+pub use context::{AdapterSummary, Api, GpuContext, GpuOptions, list_adapters};
 pub use scene::GpuScene;
-pub use target::texture_format;
+use target::texture_format;
 
 use std::sync::Mutex;
 
@@ -66,12 +67,22 @@ pub enum GpuError {
     Readback(String),
 }
 
-/// What a pass draws: the shading, or one of the benchmarks' floors.
+/// What a pass draws instead of the shading: one of the benchmarks' floors.
+#[cfg(feature = "bench")]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Floor {
-    /// The same geometry, depth test and readback, with one flat colour (no shading).
-    FlatColour,
+    /// The same geometry, depth test and readback, with one flat color (no shading).
+    FlatColor,
     /// Only the clear and the readback.
+    ClearOnly,
+}
+
+/// What a pass draws: every draw with its own fragment stage or with the one given, or (for a
+/// benchmark's floor) nothing at all.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Pass {
+    Draw(Option<Fragment>),
+    #[cfg(feature = "bench")]
     ClearOnly,
 }
 
@@ -91,6 +102,10 @@ pub struct GpuRenderer {
 }
 
 impl GpuRenderer {
+    /// The most lights a scene may have on this renderer (one uniform array); the CPU reference
+    /// has no limit.
+    pub const MAX_LIGHTS: usize = uniforms::MAX_LIGHTS;
+
     /// Creates a device on the adapter `options` choose.
     pub fn new(options: &GpuOptions) -> Result<Self, GpuError> {
         Ok(GpuRenderer::from_context(GpuContext::new(options)?))
@@ -140,16 +155,21 @@ impl GpuRenderer {
 
     /// Renders `view` of `scene` and reads the frame back.
     pub fn render(&self, scene: &GpuScene, view: &View) -> Result<Frame, Error> {
-        self.render_pass(scene, view, None)
+        self.render_pass(scene, view, Pass::Draw(None))
     }
 
     /// Renders one of the benchmarks' floors: what a frame costs without the shading
-    /// ([`Floor::FlatColour`]) or without anything but the clear and the readback.
+    /// ([`Floor::FlatColor`]) or without anything but the clear and the readback.
+    #[cfg(feature = "bench")]
     pub fn render_floor(&self, scene: &GpuScene, view: &View, floor: Floor) -> Result<Frame, Error> {
-        self.render_pass(scene, view, Some(floor))
+        let pass = match floor {
+            Floor::FlatColor => Pass::Draw(Some(Fragment::Flat)),
+            Floor::ClearOnly => Pass::ClearOnly,
+        };
+        self.render_pass(scene, view, pass)
     }
 
-    fn render_pass(&self, scene: &GpuScene, view: &View, floor: Option<Floor>) -> Result<Frame, Error> {
+    fn render_pass(&self, scene: &GpuScene, view: &View, pass: Pass) -> Result<Frame, Error> {
         self.check_view(scene, view)?;
         let device = &self.context.device;
         let mut color_slot = self.color.lock().unwrap_or_else(|e| e.into_inner());
@@ -169,7 +189,7 @@ impl GpuRenderer {
         let mut encoder = device.create_command_encoder(&Default::default());
         let guard = scene.in_flight.lock().unwrap_or_else(|e| e.into_inner());
         let targets = Targets { color: &color.view, format: texture_format(view.format), depth: &depth.view };
-        self.encode_pass(&mut encoder, scene, view, targets, floor);
+        self.encode_pass(&mut encoder, scene, view, targets, pass);
         color.readback.copy_from(&mut encoder, &color.texture, wgpu::TextureAspect::All);
         if view.depth {
             depth.readback.copy_from(&mut encoder, &depth.texture, wgpu::TextureAspect::DepthOnly);
@@ -210,7 +230,13 @@ impl GpuRenderer {
         let depth = depth_slot.as_ref().expect("set above");
         let mut encoder = device.create_command_encoder(&Default::default());
         let guard = scene.in_flight.lock().unwrap_or_else(|e| e.into_inner());
-        self.encode_pass(&mut encoder, scene, view, Targets { color: target, format, depth: &depth.view }, None);
+        self.encode_pass(
+            &mut encoder,
+            scene,
+            view,
+            Targets { color: target, format, depth: &depth.view },
+            Pass::Draw(None),
+        );
         self.context.queue.submit([encoder.finish()]);
         drop(guard);
         self.check(scope)?;
@@ -223,10 +249,10 @@ impl GpuRenderer {
         scene: &GpuScene,
         view: &View,
         Targets { color, format, depth }: Targets<'_>,
-        floor: Option<Floor>,
+        what: Pass,
     ) {
-        let frame = scene.frame_raw(&view.camera, view.aspect());
-        self.context.queue.write_buffer(&scene.frame_uniform, 0, bytemuck::bytes_of(&frame));
+        let uniforms = scene.view_uniforms(&view.camera, view.aspect());
+        self.context.queue.write_buffer(&scene.view_uniform, 0, bytemuck::bytes_of(&uniforms));
         let [r, g, b, a] = view.background.map(f64::from);
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("halfway"),
@@ -249,18 +275,17 @@ impl GpuRenderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        if floor == Some(Floor::ClearOnly) {
-            return;
-        }
+        let fragment = match what {
+            Pass::Draw(fragment) => fragment,
+            #[cfg(feature = "bench")]
+            Pass::ClearOnly => return,
+        };
         // Opaque and masked surfaces in scene order, then blended ones back to front.
         let centres: Vec<glam::Vec3> = scene.blended.iter().map(|(_, c)| *c).collect();
         let blended = crate::render::back_to_front(&centres, &view.camera).into_iter().map(|i| &scene.blended[i].0);
         let (mut variant, mut material) = (None, None);
         for draw in scene.draws.iter().chain(blended) {
-            let wanted = match floor {
-                Some(Floor::FlatColour) => Variant { fragment: Fragment::Flat, ..draw.variant },
-                _ => draw.variant,
-            };
+            let wanted = Variant { fragment: fragment.unwrap_or(draw.variant.fragment), ..draw.variant };
             if variant != Some(wanted) {
                 pass.set_pipeline(&self.pipelines.get(&self.context.device, format, wanted));
                 variant = Some(wanted);

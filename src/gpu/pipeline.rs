@@ -15,6 +15,10 @@ use super::uniforms::InstanceRaw;
 /// The WGSL source, validated by naga in the tests.
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/blinn_phong.wgsl");
 
+/// The benchmarks' flat fragment shader.
+#[cfg(feature = "bench")]
+pub const FLAT_SHADER_SOURCE: &str = include_str!("../../shaders/flat.wgsl");
+
 /// Depth buffer format: 32-bit float, reversed Z (cleared to 0, `Greater` passes).
 pub const DEPTH_FORMAT: TextureFormat = TextureFormat::Depth32Float;
 
@@ -60,7 +64,8 @@ pub enum Fragment {
     Shaded,
     /// `fs_mask`: MASK materials, discarding below the cutoff.
     Masked,
-    /// `fs_flat`: the benchmarks' floor, one flat colour and no shading.
+    /// `fs_flat` of `shaders/flat.wgsl`: the benchmarks' floor, one flat color and no shading.
+    #[cfg(feature = "bench")]
     Flat,
 }
 
@@ -69,6 +74,7 @@ impl Fragment {
         match self {
             Fragment::Shaded => "fs_main",
             Fragment::Masked => "fs_mask",
+            #[cfg(feature = "bench")]
             Fragment::Flat => "fs_flat",
         }
     }
@@ -77,6 +83,9 @@ impl Fragment {
 /// The shader module, layouts and the variants built so far.
 pub struct Pipelines {
     module: wgpu::ShaderModule,
+    /// `shaders/flat.wgsl`, the benchmarks' floor.
+    #[cfg(feature = "bench")]
+    flat: wgpu::ShaderModule,
     /// Group 0: frame uniform, instances, lights.
     pub bind_group_layout: wgpu::BindGroupLayout,
     /// Group 1: one material's uniforms, its three textures and their samplers.
@@ -148,13 +157,34 @@ impl Pipelines {
             bind_group_layouts: &[Some(&bind_group_layout), Some(&material_layout)],
             immediate_size: 0,
         });
-        Pipelines { module, bind_group_layout, material_layout, layout, built: Mutex::new(HashMap::new()) }
+        #[cfg(feature = "bench")]
+        let flat = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("flat.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(FLAT_SHADER_SOURCE.into()),
+        });
+        Pipelines {
+            module,
+            #[cfg(feature = "bench")]
+            flat,
+            bind_group_layout,
+            material_layout,
+            layout,
+            built: Mutex::new(HashMap::new()),
+        }
     }
 
     /// The pipeline for `format` and `variant`, built on first use.
     pub fn get(&self, device: &wgpu::Device, format: TextureFormat, variant: Variant) -> wgpu::RenderPipeline {
         let mut built = self.built.lock().unwrap_or_else(|e| e.into_inner());
         built.entry((format, variant)).or_insert_with(|| self.build(device, format, variant)).clone()
+    }
+
+    fn fragment_module(&self, fragment: Fragment) -> &wgpu::ShaderModule {
+        match fragment {
+            Fragment::Shaded | Fragment::Masked => &self.module,
+            #[cfg(feature = "bench")]
+            Fragment::Flat => &self.flat,
+        }
     }
 
     fn build(&self, device: &wgpu::Device, format: TextureFormat, variant: Variant) -> wgpu::RenderPipeline {
@@ -186,7 +216,7 @@ impl Pipelines {
             }),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
-                module: &self.module,
+                module: self.fragment_module(variant.fragment),
                 entry_point: Some(variant.fragment.entry_point()),
                 compilation_options: Default::default(),
                 // BLEND: colour = src · a + dst · (1 − a), alpha = a + dst.a · (1 − a).

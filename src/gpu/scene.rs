@@ -15,7 +15,7 @@ use glam::{Vec3, Vec4};
 use wgpu::util::DeviceExt;
 
 use super::pipeline::{Fragment, Pipelines, Variant, VertexRaw};
-use super::uniforms::{FrameRaw, InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw};
+use super::uniforms::{InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, ViewUniforms};
 use super::{GpuContext, GpuError};
 use crate::scene::{AlphaMode, Filter, Light, Sampler, Scene, Texture, Wrap, level_size, shading_order};
 
@@ -49,7 +49,7 @@ pub struct GpuScene {
     lights: wgpu::Buffer,
     /// Directional, point and spot lights in the light buffer, in that order.
     light_counts: [u32; 3],
-    pub(crate) frame_uniform: wgpu::Buffer,
+    pub(crate) view_uniform: wgpu::Buffer,
     pub(crate) bind_group: wgpu::BindGroup,
     pub(crate) material_groups: Vec<wgpu::BindGroup>,
     _textures: Vec<wgpu::Texture>,
@@ -114,7 +114,7 @@ fn light_records(lights: &[Light]) -> Result<(Vec<LightRaw>, [u32; 3]), GpuError
 fn bind_group(
     ctx: &GpuContext,
     pipelines: &Pipelines,
-    frame_uniform: &wgpu::Buffer,
+    view_uniform: &wgpu::Buffer,
     instances: &wgpu::Buffer,
     lights: &wgpu::Buffer,
 ) -> wgpu::BindGroup {
@@ -133,7 +133,7 @@ fn bind_group(
     ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("halfway scene"),
         layout: &pipelines.bind_group_layout,
-        entries: &[entry(0, frame_uniform), instance, entry(2, lights)],
+        entries: &[entry(0, view_uniform), instance, entry(2, lights)],
     })
 }
 
@@ -284,13 +284,13 @@ impl GpuScene {
             contents: bytemuck::cast_slice(&lights_raw),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
-        let frame_uniform = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame"),
-            size: size_of::<FrameRaw>() as u64,
+        let view_uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("view uniforms"),
+            size: size_of::<ViewUniforms>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let bind_group = bind_group(ctx, pipelines, &frame_uniform, &instances, &lights);
+        let bind_group = bind_group(ctx, pipelines, &view_uniform, &instances, &lights);
 
         let textures = scene.textures.iter().map(|t| upload_texture(ctx, t)).collect::<Result<Vec<_>, _>>()?;
         let views: Vec<wgpu::TextureView> = textures.iter().map(|t| t.create_view(&Default::default())).collect();
@@ -344,7 +344,7 @@ impl GpuScene {
             _materials: materials,
             lights,
             light_counts,
-            frame_uniform,
+            view_uniform,
             bind_group,
             material_groups,
             _textures: all_textures,
@@ -364,8 +364,8 @@ impl GpuScene {
     }
 
     /// The per-view uniform for `camera` on an image of `aspect`.
-    pub(crate) fn frame_raw(&self, camera: &crate::Camera, aspect: f32) -> FrameRaw {
-        FrameRaw::new(camera, aspect, self.light_counts, self.ambient)
+    pub(crate) fn view_uniforms(&self, camera: &crate::Camera, aspect: f32) -> ViewUniforms {
+        ViewUniforms::new(camera, aspect, self.light_counts, self.ambient)
     }
 
     /// Sets I_La for the following views.

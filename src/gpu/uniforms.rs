@@ -9,10 +9,10 @@ use glam::{Mat3, Vec3};
 
 use crate::scene::{AlphaMode, Camera, Instance, Light, LightKind, Material, SpecularModel, SpotCone, TextureRef};
 
-/// WGSL `Frame`: the per-view uniform.
+/// WGSL `ViewUniforms`: the per-view uniform.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct FrameRaw {
+pub struct ViewUniforms {
     /// `clip_from_world`, column-major.
     pub clip_from_world: [[f32; 4]; 4],
     /// The eye point.
@@ -33,11 +33,11 @@ pub struct FrameRaw {
     pub _pad: [u32; 3],
 }
 
-impl FrameRaw {
+impl ViewUniforms {
     /// The uniform for `camera` on an image of `aspect`, with I_La and `lights` of each kind
     /// (directional, point, spot), in the light buffer in that order.
     pub fn new(camera: &Camera, aspect: f32, lights: [u32; 3], ambient: Vec3) -> Self {
-        FrameRaw {
+        ViewUniforms {
             clip_from_world: camera.clip_from_world(aspect).to_cols_array_2d(),
             eye: camera.eye().into(),
             orthographic: camera.is_orthographic() as u32,
@@ -71,21 +71,15 @@ impl InstanceRaw {
             normal_from_model: [col(n.x_axis), col(n.y_axis), col(n.z_axis)],
         }
     }
-
-    /// The normal matrix back as a `Mat3` (for tests).
-    pub fn normal_matrix(&self) -> Mat3 {
-        let c = |i: usize| Vec3::from_slice(&self.normal_from_model[i][..3]);
-        Mat3::from_cols(c(0), c(1), c(2))
-    }
 }
 
 /// WGSL `SPECULAR_*`.
-const SPECULAR_BLINN_PHONG: u32 = 0;
-const SPECULAR_PHONG: u32 = 1;
+pub(crate) const SPECULAR_BLINN_PHONG: u32 = 0;
+pub(crate) const SPECULAR_PHONG: u32 = 1;
 /// WGSL `ALPHA_*`.
-const ALPHA_OPAQUE: u32 = 0;
-const ALPHA_MASK: u32 = 1;
-const ALPHA_BLEND: u32 = 2;
+pub(crate) const ALPHA_OPAQUE: u32 = 0;
+pub(crate) const ALPHA_MASK: u32 = 1;
+pub(crate) const ALPHA_BLEND: u32 = 2;
 
 /// WGSL `TextureSlot`.
 #[repr(C)]
@@ -188,8 +182,8 @@ impl From<&Material> for MaterialRaw {
 }
 
 /// WGSL `LIGHT_*` and `CONE_*`.
-const CONE_LECTURE: u32 = 0;
-const CONE_SMOOTH: u32 = 1;
+pub(crate) const CONE_LECTURE: u32 = 0;
+pub(crate) const CONE_SMOOTH: u32 = 1;
 
 /// The most lights the GPU renderer shades (WGSL `MAX_LIGHTS`): the light buffer is a uniform
 /// array of this many records, 40 KiB.

@@ -51,7 +51,7 @@ pub struct Material {
     pub textures: MaterialTextures,
 }
 
-/// glTF's metallic-roughness factors, the inputs of [`crate::shading::blinn_phong_from_metallic_roughness`].
+/// glTF's metallic-roughness factors, the inputs of [`Material::from_metallic_roughness`]'s conversion.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MetallicRoughness {
     /// `baseColorFactor.rgb`.
@@ -99,6 +99,44 @@ pub struct MaterialTextures {
 /// lobe that still shades. The high end keeps a near-mirror (roughness → 0) finite.
 pub const N_S_RANGE: (f32, f32) = (1.0, 1024.0);
 
+/// The Beckmann match of glTF's roughness to a Blinn-Phong exponent; twin of the WGSL function
+/// of the same name.
+///
+/// ```text
+/// n_s = clamp(2 / roughness⁴ − 2, 1, 1024)        (α = roughness²; see N_S_RANGE)
+/// ```
+pub(crate) fn n_s_from_roughness(roughness: f32) -> f32 {
+    let r = roughness.clamp(0.0, 1.0);
+    let r4 = r * r * r * r;
+    if r4 > 0.0 { (2.0 / r4 - 2.0).clamp(N_S_RANGE.0, N_S_RANGE.1) } else { N_S_RANGE.1 }
+}
+
+/// What [`blinn_phong_from_metallic_roughness`] gives: the lecture's reflectances.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Reflectances {
+    pub k_a: Vec3,
+    pub k_d: Vec3,
+    pub k_s: Vec3,
+    pub n_s: f32,
+}
+
+/// glTF's metallic-roughness to Blinn-Phong, the one conversion of SHADING.md. Both the importer
+/// ([`Material::from_metallic_roughness`]) and the per-fragment evaluation (`shading::coefficients`,
+/// and its WGSL twin of the same name) call it.
+///
+/// ```text
+/// k_d = base × (1 − metallic)      k_s = mix(0.04, base, metallic)      n_s = n_s(roughness)
+/// k_a = k_d
+/// ```
+///
+/// Inputs are clamped to [0, 1].
+pub(crate) fn blinn_phong_from_metallic_roughness(base: Vec3, metallic: f32, roughness: f32) -> Reflectances {
+    let m = metallic.clamp(0.0, 1.0);
+    let k_d = base * (1.0 - m);
+    let k_s = Vec3::splat(0.04) * (1.0 - m) + base * m;
+    Reflectances { k_a: k_d, k_d, k_s, n_s: n_s_from_roughness(roughness) }
+}
+
 impl Default for Material {
     /// glTF's default material (base colour 1, metallic 1, roughness 1), converted.
     fn default() -> Self {
@@ -135,14 +173,14 @@ impl Material {
     ///
     /// `base` is `baseColorFactor.rgb`; the inputs are clamped to [0, 1] first.
     ///
-    /// The conversion itself is [`crate::shading::blinn_phong_from_metallic_roughness`], which
-    /// both renderers also apply per fragment when textures or vertex colours vary its inputs.
+    /// Both renderers apply the same conversion per fragment when textures or vertex colours
+    /// vary its inputs.
     pub fn from_metallic_roughness(base: Vec3, metallic: f32, roughness: f32, emissive: Vec3) -> Self {
         let inputs = MetallicRoughness { base_color: base, metallic, roughness };
-        let c = crate::shading::blinn_phong_from_metallic_roughness(base, metallic, roughness);
+        let c = blinn_phong_from_metallic_roughness(base, metallic, roughness);
         Material {
             k_e: emissive,
-            k_a: c.k_d,
+            k_a: c.k_a,
             k_d: c.k_d,
             k_s: c.k_s,
             n_s: c.n_s,

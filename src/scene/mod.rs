@@ -16,10 +16,13 @@ pub mod shapes;
 mod texture;
 mod validate;
 
-pub use camera::{Camera, DEFAULT_IMAGE_SIDE, Projection};
+pub use camera::{Camera, Projection};
 pub use light::{Attenuation, Light, LightKind, SpotCone, shading_order};
-pub use material::{AlphaMode, Material, MaterialTextures, MetallicRoughness, N_S_RANGE, Preset, SpecularModel};
-pub use mesh::{Bounds, Instance, Mesh, face_normal};
+#[cfg(test)]
+pub(crate) use material::N_S_RANGE;
+pub(crate) use material::blinn_phong_from_metallic_roughness;
+pub use material::{AlphaMode, Material, MaterialTextures, MetallicRoughness, Preset, SpecularModel};
+pub use mesh::{Bounds, Instance, Mesh};
 pub use texture::{Filter, Sampler, Texture, TextureRef, Wrap, level_size, texture_transform};
 pub use validate::{SceneError, validate_camera, validate_lights};
 

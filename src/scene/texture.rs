@@ -82,7 +82,7 @@ impl Texture {
 
     /// [`Texture::with_mips`] in place.
     pub fn build_mips(&mut self) {
-        use crate::shading::{srgb_decode_u8, srgb_encode_u8};
+        use crate::color::{srgb_decode_u8, srgb_encode_u8};
         self.levels.truncate(1);
         let srgb = self.srgb;
         let colour = |i: usize| srgb && i % 4 < 3;

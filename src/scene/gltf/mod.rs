@@ -38,7 +38,6 @@ mod images;
 mod source;
 mod write;
 
-pub use source::percent_decode;
 pub use write::{WriteError, write_gltf};
 
 use std::collections::HashMap;
@@ -100,9 +99,11 @@ pub fn load_gltf(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Impo
 /// without the file's name.
 pub fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Result<Imported, String> {
     let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| describe_parse_error(bytes, e))?;
-    validate(&gltf.document)?;
+    // Extensions first: a file that needs one halfway lacks is refused by its name, not by the
+    // missing data its extension would have supplied.
     let mut warnings = Vec::new();
     check_extensions(&gltf.document, &mut warnings)?;
+    validate(&gltf.document)?;
     let buffers = load_buffers(&gltf, folder, options.allow_outside)?;
     let mut importer = Importer {
         doc: &gltf.document,

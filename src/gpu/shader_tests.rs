@@ -1,10 +1,11 @@
-//! naga parses and validates every shader, and the Rust structs shared with WGSL have the
-//! shader's sizes and offsets (from naga's reflection), so a drift between the two fails here.
+//! naga parses and validates every shader; the Rust structs shared with WGSL have the shader's
+//! sizes and offsets, and every constant mirrored in Rust has the shader's value (from naga's
+//! reflection), so a drift between the twins fails here.
 
 use std::mem::{offset_of, size_of};
 
-use halfway::gpu::uniforms::{FrameRaw, InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, TextureSlotRaw};
-use halfway::gpu::{SHADER_SOURCE, VertexRaw};
+use super::pipeline::{SHADER_SOURCE, VertexRaw};
+use super::uniforms::{self, InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, TextureSlotRaw, ViewUniforms};
 
 fn module() -> naga::Module {
     naga::front::wgsl::parse_str(SHADER_SOURCE).unwrap_or_else(|e| panic!("{}", e.emit_to_string(SHADER_SOURCE)))
@@ -62,8 +63,8 @@ macro_rules! assert_layout {
 #[test]
 fn uniform_structs_match_the_shader() {
     assert_layout!(
-        "Frame",
-        FrameRaw,
+        "ViewUniforms",
+        ViewUniforms,
         [clip_from_world, eye, orthographic, view_forward, directional_lights, ambient, point_lights, spot_lights]
     );
     assert_layout!("Instance", InstanceRaw, [world_from_model, normal_from_model]);
@@ -98,18 +99,38 @@ fn uniform_structs_match_the_shader() {
     );
 }
 
-#[test]
-fn the_light_array_has_rusts_length() {
+/// The value of the WGSL constant `name`, as f64.
+fn wgsl_constant(name: &str) -> f64 {
     let module = module();
-    let max_lights = module
+    let init = module
         .constants
         .iter()
-        .find(|(_, c)| c.name.as_deref() == Some("MAX_LIGHTS"))
+        .find(|(_, c)| c.name.as_deref() == Some(name))
         .map(|(_, c)| c.init)
-        .expect("MAX_LIGHTS in the shader");
-    match module.global_expressions[max_lights] {
-        naga::Expression::Literal(naga::Literal::U32(n)) => assert_eq!(n as usize, MAX_LIGHTS),
-        ref other => panic!("MAX_LIGHTS is {other:?}"),
+        .unwrap_or_else(|| panic!("no constant {name} in the shader"));
+    match module.global_expressions[init] {
+        naga::Expression::Literal(naga::Literal::U32(n)) => n as f64,
+        naga::Expression::Literal(naga::Literal::F32(x)) => x as f64,
+        ref other => panic!("{name} is {other:?}"),
+    }
+}
+
+#[test]
+fn every_mirrored_constant_has_the_shaders_value() {
+    let twins: [(&str, f64); 10] = [
+        ("MAX_LIGHTS", MAX_LIGHTS as f64),
+        ("SPECULAR_BLINN_PHONG", uniforms::SPECULAR_BLINN_PHONG as f64),
+        ("SPECULAR_PHONG", uniforms::SPECULAR_PHONG as f64),
+        ("CONE_LECTURE", uniforms::CONE_LECTURE as f64),
+        ("CONE_SMOOTH", uniforms::CONE_SMOOTH as f64),
+        ("ALPHA_OPAQUE", uniforms::ALPHA_OPAQUE as f64),
+        ("ALPHA_MASK", uniforms::ALPHA_MASK as f64),
+        ("ALPHA_BLEND", uniforms::ALPHA_BLEND as f64),
+        ("N_S_MIN", crate::scene::N_S_RANGE.0 as f64),
+        ("N_S_MAX", crate::scene::N_S_RANGE.1 as f64),
+    ];
+    for (name, rust) in twins {
+        assert_eq!(wgsl_constant(name), rust, "{name}: WGSL against Rust");
     }
 }
 
