@@ -163,9 +163,9 @@ fn vs_main(vertex: VertexInput) -> VertexOutput {
     return out;
 }
 
-// What the textures and the vertex colour say at a surface point; 1 where there is none.
+// What the textures and the vertex color say at a surface point; 1 where there is none.
 struct SurfaceSamples {
-    // Base colour texture x COLOR_0, linear RGBA.
+    // Base color texture x COLOR_0, linear RGBA.
     base: vec4<f32>,
     // The metallicRoughness texture's (roughness, metallic): its G and B channels.
     roughness_metallic: vec2<f32>,
@@ -201,7 +201,7 @@ fn blinn_phong_from_metallic_roughness(base: vec3<f32>, metallic: f32, roughness
     return Coefficients(vec3<f32>(0.0), k_d, k_d, k_s, n_s_from_roughness(roughness), 1.0);
 }
 
-// The constants times what the textures and vertex colour say, or, for a converted material,
+// The constants times what the textures and vertex color say, or, for a converted material,
 // the conversion of its factors times them.
 fn coefficients(material: Material, samples: SurfaceSamples) -> Coefficients {
     let base = samples.base.rgb;
@@ -350,20 +350,20 @@ fn light_term(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, i_l: vec3
 // One loop per kind of light, where Rust's light_sample asks each light its kind: lavapipe
 // would pay for all three kinds on every light.
 fn shade(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>, i_la: vec3<f32>) -> vec3<f32> {
-    var colour = emissive(c.k_e) + ambient(c.k_a, i_la);
+    var color = emissive(c.k_e) + ambient(c.k_a, i_la);
     let points = view.directional_lights;
     let spots = points + view.point_lights;
     let end = spots + view.spot_lights;
     for (var j = 0u; j < points; j++) {
-        colour += light_term(c, model, n, v, lights[j].intensity, directional_sample(lights[j]));
+        color += light_term(c, model, n, v, lights[j].intensity, directional_sample(lights[j]));
     }
     for (var j = points; j < spots; j++) {
-        colour += light_term(c, model, n, v, lights[j].intensity, point_sample(lights[j], p));
+        color += light_term(c, model, n, v, lights[j].intensity, point_sample(lights[j], p));
     }
     for (var j = spots; j < end; j++) {
-        colour += light_term(c, model, n, v, lights[j].intensity, spot_sample(lights[j], p));
+        color += light_term(c, model, n, v, lights[j].intensity, spot_sample(lights[j], p));
     }
-    return colour;
+    return color;
 }
 
 // V: towards the eye, or against the view direction for an orthographic camera.
@@ -383,7 +383,7 @@ fn surface(in: VertexOutput) -> Coefficients {
     return coefficients(material, SurfaceSamples(base * in.color, mr.gb, e.rgb));
 }
 
-// The shaded colour and the alpha written: 1 for opaque and masked surfaces, the coverage for
+// The shaded color and the alpha written: 1 for opaque and masked surfaces, the coverage for
 // blended ones.
 fn lit(in: VertexOutput, front_facing: bool, c: Coefficients) -> vec4<f32> {
     var n = normalize(in.normal_world);
@@ -392,8 +392,8 @@ fn lit(in: VertexOutput, front_facing: bool, c: Coefficients) -> vec4<f32> {
         n = -n;
     }
     let v = view_direction(in.position_world);
-    let colour = shade(c, material.model, n, v, in.position_world, view.ambient);
-    return vec4<f32>(colour, select(1.0, c.alpha, material.alpha_mode == ALPHA_BLEND));
+    let color = shade(c, material.model, n, v, in.position_world, view.ambient);
+    return vec4<f32>(color, select(1.0, c.alpha, material.alpha_mode == ALPHA_BLEND));
 }
 
 // OPAQUE and BLEND materials. No discard here: it would keep the depth test from running

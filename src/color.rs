@@ -1,4 +1,4 @@
-//! Colour encoding: the sRGB transfer function, its 8-bit tables, and quantization to bytes.
+//! Color encoding: the sRGB transfer function, its 8-bit tables, and quantization to bytes.
 //!
 //! Shared by the scene (mip chains of sRGB textures), both renderers and the frame's encoders;
 //! it is not part of the shading equation (which is evaluated in linear RGB) and has no WGSL
@@ -83,7 +83,7 @@ mod tests {
     #[test]
     fn the_bucketed_srgb_encoder_is_the_nearest_byte_everywhere() {
         // Against a plain search of the whole table, on a fine grid and at every midpoint
-        // between neighbouring decoded values (and one step of f32 either side of it).
+        // between neighboring decoded values (and one step of f32 either side of it).
         let table = srgb_table();
         let nearest = |x: f32| {
             let x = x.clamp(0.0, 1.0);

@@ -32,10 +32,10 @@
 //! use halfway::{Camera, ColorFormat, GpuOptions, GpuRenderer, Light, Material, Scene, View, shapes};
 //!
 //! // SHADING.md's worked check: a unit sphere, a camera 5 units away on +Z, one directional
-//! // light along −Z, k_d = 0.5, no ambient: the centre pixel is 0.5 linear.
+//! // light along −Z, k_d = 0.5, no ambient: the center pixel is 0.5 linear.
 //! let mut scene = Scene::new();
-//! let grey = scene.add_material(Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0));
-//! let sphere = scene.add_mesh(shapes::uv_sphere(1.0, 64, 32, grey));
+//! let gray = scene.add_material(Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0));
+//! let sphere = scene.add_mesh(shapes::uv_sphere(1.0, 64, 32, gray));
 //! scene.add_instance(sphere, Mat4::IDENTITY);
 //! scene.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE));
 //!
@@ -71,10 +71,10 @@
 //!
 //! ## Conventions (both renderers)
 //!
-//! - glTF's: right-handed, +Y up, cameras look down their −Z, metres, linear colour.
+//! - glTF's: right-handed, +Y up, cameras look down their −Z, meters, linear color.
 //! - wgpu's clip space, z in [0, 1], with **reversed depth**: the near plane is 1, the far plane
 //!   (or infinity) 0; a 32-bit float depth buffer cleared to 0, and `Greater` passes.
-//! - Image rows run top to bottom; pixel centres are at half-integers. Coverage follows Vulkan
+//! - Image rows run top to bottom; pixel centers are at half-integers. Coverage follows Vulkan
 //!   with the top-left rule on 1/256-pixel snapped vertices (lavapipe's), so a sample on an edge
 //!   shared by two triangles belongs to exactly one. Where two surfaces tie in depth, the first
 //!   drawn in scene order wins.
@@ -82,9 +82,9 @@
 //!   matrix; an instance with a negative determinant flips the winding. Missing normals mean
 //!   flat shading (glTF's rule). Single-sided materials cull back faces; double-sided ones turn
 //!   the normal of a back face towards the viewer.
-//! - Colour: the equation is evaluated in linear RGB, 32-bit floats. 8-bit outputs store
+//! - Color: the equation is evaluated in linear RGB, 32-bit floats. 8-bit outputs store
 //!   clamp(I, 0, 1), sRGB-encoded by default ([`ColorFormat`]); float outputs store I.
-//! - Textures: glTF's UV origin is the image's top-left corner. Base colour and emissive
+//! - Textures: glTF's UV origin is the image's top-left corner. Base color and emissive
 //!   textures are sRGB, decoded before filtering; sampling follows Vulkan (LOD from the 2×2
 //!   quad's derivatives, wrapping on integer texel coordinates). MASK discards fragments with
 //!   alpha below the cutoff; BLEND draws after all opaque surfaces, back to front by instance

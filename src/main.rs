@@ -33,7 +33,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         #[cfg(feature = "bench")]
         Command::Bench(args) => cli::bench::bench(args).map(|()| ExitCode::SUCCESS),
         Command::Info(args) => {
-            let options = halfway::ImportOptions { scene: args.scene, allow_outside: args.allow_outside };
+            let options =
+                halfway::ImportOptions::default().with_scene(args.scene).with_allow_outside(args.allow_outside);
             let imported = halfway::load_gltf(&args.file, &options)?;
             if args.json {
                 println!("{:#}", cli::info::json(&args.file, &imported));

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 /// A file could not be written.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum OutputError {
     /// Creating, writing or renaming a file failed.
     #[error("{}: {source}", path.display())]

@@ -6,6 +6,7 @@ use crate::scene::{Camera, Scene};
 
 /// A view that no renderer can take.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ViewError {
     /// A side of zero pixels.
     #[error("image size {width}x{height} is empty; both sides must be at least 1")]
@@ -31,6 +32,7 @@ pub enum ViewError {
 
 /// One picture to take of a prepared scene: the camera, the image size and the output.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct View {
     /// The camera (from the scene, [`crate::scene::defaults::framing_camera`], or built in code).
     pub camera: Camera,
@@ -40,14 +42,14 @@ pub struct View {
     pub height: u32,
     /// The background, linear RGBA (stored through the same encoding as the surfaces).
     pub background: [f32; 4],
-    /// How colour is stored.
+    /// How color is stored.
     pub format: ColorFormat,
     /// Read back the depth buffer too.
     pub depth: bool,
 }
 
 impl View {
-    /// A view with a transparent black background, sRGB 8-bit colour and no depth readback.
+    /// A view with a transparent black background, sRGB 8-bit color and no depth readback.
     pub fn new(camera: Camera, width: u32, height: u32) -> Self {
         View { camera, width, height, background: [0.0; 4], format: ColorFormat::Srgb8, depth: false }
     }
@@ -86,13 +88,13 @@ pub trait Renderer {
 }
 
 /// The order in which BLEND instances are drawn, after everything opaque: back to front along
-/// the camera's view direction, by the centre of each instance's world bounds, ties in scene
+/// the camera's view direction, by the center of each instance's world bounds, ties in scene
 /// order. Both renderers use it, so they blend in the same order.
-pub fn back_to_front(centres: &[glam::Vec3], camera: &Camera) -> Vec<usize> {
+pub fn back_to_front(centers: &[glam::Vec3], camera: &Camera) -> Vec<usize> {
     let (eye, forward) = (camera.eye(), camera.forward());
-    let mut order: Vec<usize> = (0..centres.len()).collect();
+    let mut order: Vec<usize> = (0..centers.len()).collect();
     order.sort_by(|&a, &b| {
-        let (da, db) = ((centres[a] - eye).dot(forward), (centres[b] - eye).dot(forward));
+        let (da, db) = ((centers[a] - eye).dot(forward), (centers[b] - eye).dot(forward));
         db.total_cmp(&da)
     });
     order

@@ -17,10 +17,10 @@ use crate::scene::{
     Attenuation, Camera, Light, LightKind, Material, SpecularModel, SpotCone, blinn_phong_from_metallic_roughness,
 };
 
-/// What the textures and the vertex colour say at a surface point; 1 where there is none.
+/// What the textures and the vertex color say at a surface point; 1 where there is none.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SurfaceSamples {
-    /// Base colour texture × COLOR_0, linear RGBA.
+    /// Base color texture × COLOR_0, linear RGBA.
     pub base: Vec4,
     /// The metallicRoughness texture's (roughness, metallic): its G and B channels.
     pub roughness_metallic: Vec2,
@@ -29,7 +29,7 @@ pub struct SurfaceSamples {
 }
 
 impl SurfaceSamples {
-    /// No textures, no vertex colour.
+    /// No textures, no vertex color.
     pub const NONE: SurfaceSamples =
         SurfaceSamples { base: Vec4::ONE, roughness_metallic: Vec2::ONE, emissive: Vec3::ONE };
 }
@@ -52,7 +52,7 @@ pub struct Coefficients {
 }
 
 /// The material's coefficients at a surface point: its constants times what the textures and
-/// vertex colour say there, or, for a converted material, the conversion of its factors times
+/// vertex color say there, or, for a converted material, the conversion of its factors times
 /// them.
 pub fn coefficients(material: &Material, samples: &SurfaceSamples) -> Coefficients {
     let base = samples.base.truncate();
@@ -94,7 +94,7 @@ pub fn ambient(k_a: Vec3, i_la: Vec3) -> Vec3 {
     k_a * i_la
 }
 
-/// Lambert's diffuse term for one light, before the light's colour and `s_j`.
+/// Lambert's diffuse term for one light, before the light's color and `s_j`.
 ///
 /// ```text
 /// I_d = k_d (N·L)        for N·L > 0 (the caller applies B)
@@ -270,11 +270,11 @@ pub fn light_term(c: &Coefficients, model: SpecularModel, n: Vec3, v: Vec3, i_l:
 /// world position. `lights` are summed in the order given; the renderers give them in
 /// [`shading_order`](crate::scene::shading_order), as the WGSL's three loops (one per kind) do.
 pub fn shade(c: &Coefficients, model: SpecularModel, n: Vec3, v: Vec3, p: Vec3, lights: &[Light], i_la: Vec3) -> Vec3 {
-    let mut colour = emissive(c.k_e) + ambient(c.k_a, i_la);
+    let mut color = emissive(c.k_e) + ambient(c.k_a, i_la);
     for light in lights {
-        colour += light_term(c, model, n, v, light.intensity, light_sample(light, p));
+        color += light_term(c, model, n, v, light.intensity, light_sample(light, p));
     }
-    colour
+    color
 }
 
 /// V at `p`: the unit direction towards the eye, or against the view direction for an

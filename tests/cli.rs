@@ -32,7 +32,7 @@ fn renders_a_bundled_asset_in_the_cameras_aspect() {
     // The camera "front" has aspectRatio 16/9: 1024 wide, 576 high.
     let img = png(&out);
     assert_eq!(img.dimensions(), (1024, 576));
-    // The centre of the image is on the plastic sphere: opaque. The top-left corner is background.
+    // The center of the image is on the plastic sphere: opaque. The top-left corner is background.
     assert_eq!(img.get_pixel(512, 250)[3], 255);
     assert_eq!(img.get_pixel(0, 0).0, [0, 0, 0, 0]);
     // On lavapipe the software adapter is named in one line; --quiet silences it.
@@ -47,14 +47,14 @@ fn renders_a_bundled_asset_in_the_cameras_aspect() {
 #[test]
 fn a_hand_computed_pixel_through_the_command_line() {
     // The test quad (white, metallic 0, roughness 1: k_d = 1, k_s = 0.04, n_s = 1) with no
-    // camera (the framing camera looks down −Z at its centre) and one light from the command
-    // line travelling −Z with intensity 0.5, no ambient. At the centre N = V = L = +Z:
+    // camera (the framing camera looks down −Z at its center) and one light from the command
+    // line travelling −Z with intensity 0.5, no ambient. At the center N = V = L = +Z:
     // I = 0.5 (1 · 1 + 0.04 · 1) = 0.52; --linear stores 0.52 × 255 = 132.6 → 132 or 133.
     let dir = temp_dir("cli-pixel");
     let scene = write(&dir, "quad.gltf", &quad_doc());
     let out = dir.join("quad.png");
-    // The centre pixel's red byte, rendered with the options above and `extra`.
-    let centre = |extra: &[&str]| {
+    // The center pixel's red byte, rendered with the options above and `extra`.
+    let center = |extra: &[&str]| {
         let mut args =
             vec!["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "9x9", "--linear"];
         args.extend(["--ambient", "0,0,0", "--light", "directional:dir=0,0,-1:intensity=0.5", "-q"]);
@@ -62,16 +62,16 @@ fn a_hand_computed_pixel_through_the_command_line() {
         let run = halfway(&args);
         assert!(run.status.success(), "{}", stderr(&run));
         let p = png(&out).get_pixel(4, 4).0;
-        assert_eq!((p[0], p[3]), (p[1], 255), "grey and opaque: {p:?}");
+        assert_eq!((p[0], p[3]), (p[1], 255), "gray and opaque: {p:?}");
         p[0]
     };
-    assert!(matches!(centre(&[]), 132 | 133));
+    assert!(matches!(center(&[]), 132 | 133));
     // Phong instead: R = L = V, spec still 1: the same value.
-    assert!(matches!(centre(&["--specular", "phong"]), 132 | 133));
+    assert!(matches!(center(&["--specular", "phong"]), 132 | 133));
     // The planet preset (0.9 × white diffuse, no specular), under the same light: 0.45 → 114 or 115.
-    assert!(matches!(centre(&["--material", "planet"]), 114 | 115));
+    assert!(matches!(center(&["--material", "planet"]), 114 | 115));
     // The CPU reference, the same value.
-    assert!(matches!(centre(&["--backend", "cpu"]), 132 | 133));
+    assert!(matches!(center(&["--backend", "cpu"]), 132 | 133));
 }
 
 #[test]

@@ -164,45 +164,45 @@ fn the_metallic_roughness_texture_varies_k_d_and_k_s_per_texel() {
 }
 
 #[test]
-fn vertex_colours_multiply_the_base_colour() {
-    // Base 0.5 × COLOR_0, ambient 1, no lights: I = k_a = base × colour.
+fn vertex_colors_multiply_the_base_color() {
+    // Base 0.5 × COLOR_0, ambient 1, no lights: I = k_a = base × color.
     // Normalized bytes (255, 128, 0, 255): (0.5, 0.5 × 128/255, 0) = (0.5, 0.25098, 0).
     let mut doc = Doc::new();
     let rgba: Vec<u8> = [255u8, 128, 0, 255].repeat(4);
-    let colour = doc.accessor(&rgba, UNSIGNED_BYTE, 4, "VEC4", true);
+    let color = doc.accessor(&rgba, UNSIGNED_BYTE, 4, "VEC4", true);
     quad(
         &mut doc,
         json!({"pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1], "metallicFactor": 0}}),
-        &[("COLOR_0", colour)],
+        &[("COLOR_0", color)],
         [1.0; 3],
     );
-    let frames = float_frames(&import("colour-bytes", doc.finish()).scene, 1, 1.0);
+    let frames = float_frames(&import("color-bytes", doc.finish()).scene, 1, 1.0);
     assert_rgb(&frames, 0, 0, [0.5, 0.250_980_4, 0.0]);
     // Float VEC3 (0.2, 0.4, 0.6): (0.1, 0.2, 0.3).
     let mut doc = Doc::new();
-    let colour = doc.floats(&[0.2, 0.4, 0.6].repeat(4), 3);
+    let color = doc.floats(&[0.2, 0.4, 0.6].repeat(4), 3);
     quad(
         &mut doc,
         json!({"pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1], "metallicFactor": 0}}),
-        &[("COLOR_0", colour)],
+        &[("COLOR_0", color)],
         [1.0; 3],
     );
-    let frames = float_frames(&import("colour-floats", doc.finish()).scene, 1, 1.0);
+    let frames = float_frames(&import("color-floats", doc.finish()).scene, 1, 1.0);
     assert_rgb(&frames, 0, 0, [0.1, 0.2, 0.3]);
 }
 
 #[test]
 fn mask_cuts_at_the_cutoff() {
     // COLOR_0 alpha runs from 0 on the left edge to 1 on the right; cutoff 0.5. An 8×1 view
-    // across the quad has its centres at alpha (i + 0.5) / 8: pixels 0–3 (below 0.5) are cut,
+    // across the quad has its centers at alpha (i + 0.5) / 8: pixels 0–3 (below 0.5) are cut,
     // 4–7 are drawn, opaque.
     let mut doc = Doc::new();
-    let colour = doc.floats(&[1.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0], 4);
+    let color = doc.floats(&[1.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0], 4);
     let mut material = emissive(Value::Null);
     material.as_object_mut().unwrap().remove("emissiveTexture");
     material["alphaMode"] = json!("MASK");
     material["alphaCutoff"] = json!(0.5);
-    quad(&mut doc, material, &[("COLOR_0", colour)], [0.0; 3]);
+    quad(&mut doc, material, &[("COLOR_0", color)], [0.0; 3]);
     let scene = import("mask", doc.finish()).scene;
     for (name, frame) in render(&scene, &float_view(ortho_front(0.25), 8, 1)).each() {
         for x in 0..8 {
@@ -231,10 +231,10 @@ fn blend_composites_back_to_front_whatever_the_scene_order() {
         (position, [1.0, 0.0, 0.0], 0.5, "BLEND", 0.0),
     ];
     let mut nodes = Vec::new();
-    for (pos, colour, alpha, mode, z) in quads {
+    for (pos, color, alpha, mode, z) in quads {
         let m = doc.material(json!({
             "pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, alpha], "metallicFactor": 0},
-            "emissiveFactor": colour, "alphaMode": mode,
+            "emissiveFactor": color, "alphaMode": mode,
         }));
         let mesh =
             doc.mesh(json!({"attributes": {"POSITION": pos, "NORMAL": normal}, "indices": indices, "material": m}));
@@ -360,7 +360,7 @@ fn a_sparse_accessor_replaces_the_vertices_it_names() {
 #[test]
 fn an_infinite_far_camera_has_depth_znear_over_distance() {
     // A perspective camera without zfar at (0, 0, 5), znear 0.5: the quad at distance 5 has
-    // reversed depth 0.5 / 5 = 0.1 at the centre.
+    // reversed depth 0.5 / 5 = 0.1 at the center.
     let mut doc = Doc::new();
     quad(&mut doc, json!({}), &[], [0.0; 3]);
     doc.json["cameras"] = json!([{"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.5}}]);

@@ -24,11 +24,11 @@ fn frame(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 4]) -> Frame {
     }
 }
 
-/// The raster-aware default of `halfway compare`: 1 level, a neighbourhood of 1 at edges.
+/// The raster-aware default of `halfway compare`: 1 level, a neighborhood of 1 at edges.
 fn raster() -> Criteria {
     Criteria::new(Tolerance {
         threshold: 1.0,
-        neighbourhood: 1,
+        neighborhood: 1,
         edge_contrast: 16.0,
         mean: f32::INFINITY,
         ..Tolerance::EXACT
@@ -138,7 +138,7 @@ fn suite_folder(name: &str) -> (PathBuf, PathBuf) {
 }
 
 fn options(dir: &Path, bless: bool) -> SuiteOptions {
-    SuiteOptions { bless, report_dir: dir.join("report"), progress: false, gpu: Default::default() }
+    SuiteOptions::new(dir.join("report")).with_bless(bless)
 }
 
 fn bytes(path: &Path) -> Vec<u8> {
@@ -221,7 +221,7 @@ fn manifests_with_mistakes_say_which_case_and_key() {
             json!({"cases": [{"name": "a", "scene": "x", "tolerance": {"treshold": 1}}]}),
             "unknown tolerance key \"treshold\"",
         ),
-        (json!({"cases": [{"name": "a", "scene": "x", "colour": 1}]}), "unknown key \"colour\""),
+        (json!({"cases": [{"name": "a", "scene": "x", "color": 1}]}), "unknown key \"color\""),
         (json!({"cases": [{"name": "a b", "scene": "x"}]}), "\"name\" must use letters"),
         (json!({"cases": [{"name": "a", "scene": "x"}, {"name": "a", "scene": "y"}]}), "two cases are named \"a\""),
         (json!({"cases": 3}), "no \"cases\" list"),
@@ -260,7 +260,7 @@ fn the_report_lists_every_case_with_working_links() {
 }
 
 /// Opens the report in Debian's Chromium, headless, where it is installed, and checks that the
-/// screenshot shows the images (the quad's lit grey, not only page white and text).
+/// screenshot shows the images (the quad's lit gray, not only page white and text).
 fn chromium_shows_the_report(report: &Path) {
     let chromium = Path::new("/usr/bin/chromium");
     if !chromium.exists() {
@@ -286,14 +286,14 @@ fn chromium_shows_the_report(report: &Path) {
         .expect("run chromium");
     assert!(shot.exists(), "no screenshot: {}", String::from_utf8_lossy(&status.stderr));
     let img = image::open(&shot).unwrap().to_rgb8();
-    // The quad's pixels: a mid grey (the lit white quad, sRGB) in a block, which the page's own
-    // white, black text and coloured badges do not have in such numbers.
-    let grey = img.pixels().filter(|p| p[0] > 150 && p[0] < 235 && p[0] == p[1] && p[1] == p[2]).count();
-    assert!(grey > 2000, "the screenshot shows no images ({grey} image-grey pixels)");
+    // The quad's pixels: a mid gray (the lit white quad, sRGB) in a block, which the page's own
+    // white, black text and colored badges do not have in such numbers.
+    let gray = img.pixels().filter(|p| p[0] > 150 && p[0] < 235 && p[0] == p[1] && p[1] == p[2]).count();
+    assert!(gray > 2000, "the screenshot shows no images ({gray} image-gray pixels)");
 }
 
 #[test]
-fn the_api_fails_with_the_verdict_and_the_artefacts() {
+fn the_api_fails_with_the_verdict_and_the_artifacts() {
     let dir = temp_dir("api");
     let goldens = Goldens::with(dir.join("goldens"), dir.join("out"), false);
     let a = frame(8, 8, |_, _| [10, 20, 30, 255]);
@@ -303,15 +303,15 @@ fn the_api_fails_with_the_verdict_and_the_artefacts() {
         other => panic!("{other:?}"),
     }
     assert!(!goldens.path("case").exists());
-    // Blessing writes it; a different frame then mismatches, with its three artefacts.
+    // Blessing writes it; a different frame then mismatches, with its three artifacts.
     Goldens::with(dir.join("goldens"), dir.join("out"), true).check("case", &a, &raster()).unwrap();
     assert!(goldens.path("case").exists());
     let b = frame(8, 8, |_, _| [200, 20, 30, 255]);
     match goldens.check("case", &b, &raster()).unwrap() {
-        Check::Mismatched { outcome, artefacts } => {
+        Check::Mismatched { outcome, artifacts } => {
             assert!(!outcome.passed);
-            assert_eq!(artefacts.len(), 3);
-            assert!(artefacts.iter().all(|p| p.exists()));
+            assert_eq!(artifacts.len(), 3);
+            assert!(artifacts.iter().all(|p| p.exists()));
         }
         other => panic!("{other:?}"),
     }

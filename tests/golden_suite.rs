@@ -4,24 +4,19 @@
 
 use std::path::Path;
 
-use halfway::golden::{Status, bless_from_env};
+use halfway::golden::{Status, bless_requested};
 use halfway::harness::{SuiteOptions, load_manifest, run_suite};
 
 #[test]
 fn the_golden_suite_passes() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let manifest = load_manifest(&root.join("tests/golden/manifest.json")).unwrap();
-    let options = SuiteOptions {
-        bless: bless_from_env(),
-        report_dir: root.join("target/halfway-golden/suite"),
-        progress: false,
-        gpu: Default::default(),
-    };
+    let options = SuiteOptions::new(root.join("target/halfway-golden/suite")).with_bless(bless_requested(false));
     let summary = run_suite(&manifest, &options).unwrap();
     let bad: Vec<String> = summary
         .cases
         .iter()
-        .filter(|c| !matches!(c.status, Status::Pass | Status::Skipped))
+        .filter(|c| !matches!(c.status, Status::Pass | Status::Blessed | Status::Skipped))
         .map(|c| format!("{}: {}", c.name, c.verdict))
         .collect();
     assert!(bad.is_empty(), "{} cases fail (report: {}):\n{}", bad.len(), summary.report.display(), bad.join("\n"));

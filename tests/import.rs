@@ -87,11 +87,10 @@ fn the_default_scene_is_the_files_and_another_can_be_chosen() {
     // MultipleScenes says "scene": 1; scene 1 holds node 1 (mesh 1), scene 0 node 0 (mesh 0).
     let path = sample!("MultipleScenes/glTF/MultipleScenes.gltf");
     let default = load(&path).scene;
-    let zero = load_gltf(&path, &ImportOptions { scene: Some("0".into()), ..Default::default() }).unwrap().scene;
+    let zero = load_gltf(&path, &ImportOptions::default().with_scene(Some("0".into()))).unwrap().scene;
     assert_eq!(default.instances.len(), 1);
     assert_ne!(default.meshes[0].positions, zero.meshes[0].positions);
-    let err =
-        load_gltf(&path, &ImportOptions { scene: Some("7".into()), ..Default::default() }).unwrap_err().to_string();
+    let err = load_gltf(&path, &ImportOptions::default().with_scene(Some("7".into()))).unwrap_err().to_string();
     assert!(err.contains("no scene '7'"), "{err}");
 }
 
@@ -126,7 +125,7 @@ fn cameras_perspective_and_orthographic() {
 
 #[test]
 fn khr_lights_punctual_lights() {
-    // IridescenceSuzanne: one directional light, colour 1, intensity 2: I_L = 2.
+    // IridescenceSuzanne: one directional light, color 1, intensity 2: I_L = 2.
     let imported = load(sample!("IridescenceSuzanne/glTF/IridescenceSuzanne.gltf"));
     assert_eq!(imported.scene.lights.len(), 1);
     assert_eq!(imported.scene.lights[0].intensity, Vec3::splat(2.0));
@@ -444,7 +443,7 @@ fn bad_input_is_a_clear_error() {
     let mut d = quad.clone();
     d["buffers"] = json!([{"byteLength": 108, "uri": format!("../halfway-outside-{}.bin", std::process::id())}]);
     let path = write(&dir, "allowed.gltf", &d);
-    assert!(load_gltf(&path, &ImportOptions { allow_outside: true, ..Default::default() }).is_ok());
+    assert!(load_gltf(&path, &ImportOptions::default().with_allow_outside(true)).is_ok());
     assert!(load_gltf(&path, &ImportOptions::default()).is_err());
 }
 

@@ -15,13 +15,13 @@ fn ortho_from(eye: Vec3, up: Vec3, ymag: f32) -> Camera {
     Camera::look_at(eye, Vec3::ZERO, up, Projection::Orthographic { xmag: ymag, ymag, znear: 0.1, zfar: 100.0 })
 }
 
-/// The pixels of `frame` whose colour is nearest to `colour` (within 0.2 in every channel).
-fn pixels_of(frame: &Frame, colour: [f32; 3]) -> Vec<Vec2> {
+/// The pixels of `frame` whose color is nearest to `color` (within 0.2 in every channel).
+fn pixels_of(frame: &Frame, color: [f32; 3]) -> Vec<Vec2> {
     let mut out = Vec::new();
     for y in 0..frame.height {
         for x in 0..frame.width {
             let p = frame.linear(x, y);
-            if (0..3).all(|c| (p[c] - colour[c]).abs() < 0.2) && p[3] > 0.5 {
+            if (0..3).all(|c| (p[c] - color[c]).abs() < 0.2) && p[3] > 0.5 {
                 out.push(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
             }
         }
@@ -90,8 +90,8 @@ fn orientation_angles(scene: &Scene) -> Vec<(String, f32)> {
                 arrow.len(),
                 target.len()
             );
-            let centre = |p: &[Vec2]| p.iter().copied().sum::<Vec2>() / p.len() as f32;
-            out.push((format!("{name} on {backend}"), axis_angle(&arrow, centre(&target) - centre(&arrow))));
+            let center = |p: &[Vec2]| p.iter().copied().sum::<Vec2>() / p.len() as f32;
+            out.push((format!("{name} on {backend}"), axis_angle(&arrow, center(&target) - center(&arrow))));
         }
     }
     out
@@ -121,7 +121,7 @@ fn orientation_test_arrows_point_at_their_targets() {
 
 #[test]
 fn texture_coordinate_test_puts_each_label_in_its_corner() {
-    // Four squares, each textured with its own corner's label colour: yellow top left, red
+    // Four squares, each textured with its own corner's label color: yellow top left, red
     // (orange) top right, blue bottom left, green bottom right — glTF's UV origin is the top left.
     let path = sample!("TextureCoordinateTest/glTF/TextureCoordinateTest.gltf");
     let mut scene = load(&path);
@@ -129,7 +129,7 @@ fn texture_coordinate_test_puts_each_label_in_its_corner() {
     scene.lights.push(halfway::defaults::headlight(&camera));
     for (backend, frame) in render(&scene, &View::new(camera, 64, 64)).each() {
         let at = |x, y| frame.rgba8(x, y).unwrap();
-        // The centres of the four squares (the squares fill about a third of the view each).
+        // The centers of the four squares (the squares fill about a third of the view each).
         let (tl, tr, bl, br) = (at(20, 20), at(44, 20), at(20, 44), at(44, 44));
         assert!(tl[0] > 150 && tl[1] > 150 && tl[2] < 100, "{backend}: top left is yellow: {tl:?}");
         assert!(tr[0] > 150 && tr[1] < 140 && tr[2] < 100, "{backend}: top right is orange-red: {tr:?}");
@@ -165,7 +165,7 @@ fn negative_scale_test_shows_check_marks_not_crosses() {
     let camera = halfway::defaults::framing_camera(&scene, 1.0);
     scene.lights.push(halfway::defaults::headlight(&camera));
     for (backend, frame) in render(&scene, &View::new(camera, 256, 256)).each() {
-        // The six boxes (front, back, sample × scale 1, −1), centred as measured on the picture.
+        // The six boxes (front, back, sample × scale 1, −1), centerd as measured on the picture.
         for (x, y) in [(128, 82), (161, 82), (194, 82), (128, 102), (161, 102), (194, 102)] {
             let (green, red) = green_and_red(frame, x - 7, y - 7, x + 7, y + 7);
             assert!(green > 20 && red == 0, "{backend}: box at ({x}, {y}): {green} green, {red} red pixels");

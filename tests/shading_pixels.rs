@@ -24,14 +24,14 @@ fn diffuse_white() -> Material {
 #[test]
 fn worked_check_of_shading_md() {
     // Unit sphere, camera at distance 5 on +Z, one directional light along −Z, k_d = 0.5, no
-    // ambient: the centre sees N = (0, 0, 1), N·L = 1, I = 0.5, sRGB 0.7354 → byte 187.5.
+    // ambient: the center sees N = (0, 0, 1), N·L = 1, I = 0.5, sRGB 0.7354 → byte 187.5.
     let mut scene = Scene::new();
     let m = scene.add_material(Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0));
     let sphere = scene.add_mesh(shapes::uv_sphere(1.0, 64, 32, m));
     scene.add_instance(sphere, Mat4::IDENTITY);
     scene.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE));
     let camera = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, Camera::perspective(0.5, 0.1));
-    // 33 pixels: the centre of pixel 16 is the image centre (16.5 = 33 / 2).
+    // 33 pixels: the center of pixel 16 is the image center (16.5 = 33 / 2).
     let frame = render(&scene, &float_view(camera.clone(), 33, 33));
     assert_rgb(&frame, 16, 16, [0.5; 3]);
     for (name, srgb) in render(&scene, &View::new(camera, 33, 33)).each() {
@@ -84,7 +84,7 @@ fn light_behind_the_surface_gives_nothing() {
 #[test]
 fn point_light_attenuation_at_known_distances() {
     // Light at Q = (0, 0, 2), k_d = 1, I_L = 1. A 2×1 image with ymag 0.5 (xmag 1) has pixel
-    // centres at P = (−0.5, 0, 0) and (0.5, 0, 0); a 1×1 image has P = 0.
+    // centers at P = (−0.5, 0, 0) and (0.5, 0, 0); a 1×1 image has P = 0.
     let cases = [
         // At P = 0: r = 2, N·L = 1.
         // (1, 0.5, 0.25): s = 1 / (1 + 1 + 1) = 1/3.
@@ -101,7 +101,7 @@ fn point_light_attenuation_at_known_distances() {
         assert_rgb(&frame, 0, 0, [expected as f32; 3]);
     }
     // Off axis: Q = (0, 0, 2), P = (1.5, 0, 0): r = 2.5, N·L = 2 / 2.5 = 0.8; with (0, 0, 1):
-    // I = 0.8 / 6.25 = 0.128. A 4×1 image with ymag 0.5 (xmag 2) has its last centre at x = 1.5.
+    // I = 0.8 / 6.25 = 0.128. A 4×1 image with ymag 0.5 (xmag 2) has its last center at x = 1.5.
     let mut scene = quad_scene(diffuse_white());
     scene.lights.push(Light::point(Vec3::new(0.0, 0.0, 2.0), Vec3::ONE, Attenuation::INVERSE_SQUARE));
     let frame = render(&scene, &float_view(ortho_front(0.5), 4, 1));
@@ -185,7 +185,7 @@ fn blinn_phong_and_phong_highlights_at_a_known_geometry() {
 }
 
 #[test]
-fn several_coloured_lights_add_per_channel() {
+fn several_colored_lights_add_per_channel() {
     // k_d = 0.5. Red from L = +Z (N·L = 1), green from L = (0.6, 0, 0.8) (N·L = 0.8), blue from
     // L = (0, 0.8, 0.6) (N·L = 0.6), and a 0.2 white from +Z (N·L = 1):
     // I = 0.5 · ((1, 0, 0) + 0.8 (0, 1, 0) + 0.6 (0, 0, 1) + 0.2 (1, 1, 1)) = (0.6, 0.5, 0.4).
@@ -292,7 +292,7 @@ fn the_near_object_hides_the_far_one_in_both_draw_orders() {
             assert!((f.depth_at(1, 1).unwrap() - 0.625).abs() < 1e-6, "{name}");
             assert!((f.depth_at(0, 0).unwrap() - 0.5).abs() < 1e-6, "{name}");
         }
-        // Perspective, infinite far: depth = znear / distance = 0.5 / 4 = 0.125 at the centre.
+        // Perspective, infinite far: depth = znear / distance = 0.5 / 4 = 0.125 at the center.
         let frame = render(&scene, &float_view(perspective.clone(), 9, 9));
         assert_rgb(&frame, 4, 4, [1.0, 0.0, 0.0]);
         for (name, f) in frame.each() {
@@ -321,7 +321,7 @@ fn intersecting_quads_split_where_they_cross() {
             scene.add_instance(mesh, m);
         }
         scene.materials.iter_mut().for_each(|m| m.double_sided = true);
-        // 4×1 image, ymag 0.5, xmag 2: centres at x = −1.5, −0.5, 0.5, 1.5.
+        // 4×1 image, ymag 0.5, xmag 2: centers at x = −1.5, −0.5, 0.5, 1.5.
         let frame = render(&scene, &float_view(ortho_front(0.5), 4, 1));
         assert_rgb(&frame, 0, 0, [1.0, 0.0, 0.0]);
         assert_rgb(&frame, 1, 0, [1.0, 0.0, 0.0]);
@@ -371,7 +371,7 @@ fn a_mirrored_instance_keeps_its_front_face_and_normal() {
 #[test]
 fn orthographic_views_use_one_view_direction() {
     // Ortho: V = +Z everywhere, so a Blinn-Phong highlight with L = +Z is 1 at every pixel,
-    // not only at the centre (a perspective V would vary across the quad).
+    // not only at the center (a perspective V would vary across the quad).
     let mut scene = quad_scene(Material::new(Vec3::ZERO, Vec3::ONE, 200.0));
     scene.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE));
     let frame = render(&scene, &float_view(ortho_front(1.0), 4, 4));
@@ -396,7 +396,7 @@ fn linear_and_srgb_8_bit_outputs() {
         let srgb = f.rgba8(0, 0).unwrap();
         assert!(srgb[0] == 187 || srgb[0] == 188, "{name}: {srgb:?}");
     }
-    // An opaque background colour goes through the same encoding: linear 0.5 → sRGB 188.
+    // An opaque background color goes through the same encoding: linear 0.5 → sRGB 188.
     let empty = Scene::new();
     view.background = [0.5, 0.0, 0.0, 1.0];
     for (name, f) in render(&empty, &view).each() {

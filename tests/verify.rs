@@ -26,15 +26,15 @@ fn floor(scene: &mut Scene, material: usize) {
     scene.add_instance(quad, Mat4::from_translation(Vec3::new(0.0, -1.0, 0.0)) * Mat4::from_rotation_x(-FRAC_PI_2));
 }
 
-/// A sphere of `material` at the origin on a grey floor, lit by `lights`, with ambient 0.05.
+/// A sphere of `material` at the origin on a gray floor, lit by `lights`, with ambient 0.05.
 fn sphere_on_floor(material: Material, lights: Vec<Light>) -> Scene {
     let mut scene = Scene::new();
     scene.ambient = Vec3::splat(0.05);
     let m = scene.add_material(material);
-    let grey = scene.add_material(Material::new(Vec3::splat(0.6), Vec3::splat(0.2), 16.0));
+    let gray = scene.add_material(Material::new(Vec3::splat(0.6), Vec3::splat(0.2), 16.0));
     let sphere = scene.add_mesh(shapes::uv_sphere(1.0, 48, 24, m));
     scene.add_instance(sphere, Mat4::IDENTITY);
-    floor(&mut scene, grey);
+    floor(&mut scene, gray);
     scene.lights = lights;
     scene
 }
@@ -104,15 +104,15 @@ fn scenes() -> Vec<(&'static str, Scene)> {
             s.ambient = Vec3::new(0.6, 0.5, 0.4);
             s
         }),
-        ("80 coloured lights", {
+        ("80 colored lights", {
             let lights = (0..80)
                 .map(|i| {
                     let a = i as f32 * 0.4;
-                    let colour =
+                    let color =
                         Vec3::new(0.5 + 0.5 * a.sin(), 0.5 + 0.5 * (a * 1.3).cos(), 0.5 + 0.5 * (a * 0.7).sin());
                     Light::point(
                         Vec3::new(3.0 * a.cos(), 0.5 + (i % 5) as f32, 3.0 * a.sin()),
-                        colour * 0.08,
+                        color * 0.08,
                         Attenuation::new(1.0, 0.1, 0.05),
                     )
                 })
@@ -149,7 +149,7 @@ fn scenes() -> Vec<(&'static str, Scene)> {
     // A mirrored instance (scale −1 in x) beside its original.
     let mut mirror = Scene::new();
     let m = mirror.add_material(Material::plastic(Vec3::new(0.7, 0.5, 0.9)));
-    // Centred at x = 0.9 so that it stays clear of its mirror image: where two surfaces tie in
+    // Centerd at x = 0.9 so that it stays clear of its mirror image: where two surfaces tie in
     // depth exactly, no renderer is more right than another.
     let shape = mirror.add_mesh(shapes::cuboid(Vec3::new(0.9, 0.2, 0.0), Vec3::new(0.5, 0.8, 0.3), m));
     mirror.add_instance(shape, Mat4::from_rotation_y(0.5));
@@ -205,8 +205,8 @@ fn the_gpu_matches_the_reference_over_the_matrix() {
     assert!(failures.is_empty(), "{} cases fail:\n{}", failures.len(), failures.join("\n"));
 }
 
-/// Quads whose edges run through pixel centres, where only the fill rule decides coverage:
-/// an 8×8 view of x, y in [−4, 4] has its centres at −3.5, −2.5, …, 3.5.
+/// Quads whose edges run through pixel centers, where only the fill rule decides coverage:
+/// an 8×8 view of x, y in [−4, 4] has its centers at −3.5, −2.5, …, 3.5.
 fn fill_rule_scene() -> Scene {
     let mut scene = Scene::new();
     let corners = [(-3.5, -3.5, 0.5, 0.5), (0.5, -3.5, 3.5, 0.5), (-3.5, 0.5, 0.5, 3.5), (0.5, 0.5, 3.5, 3.5)];
@@ -214,7 +214,7 @@ fn fill_rule_scene() -> Scene {
         let mut m = black();
         m.k_e = [Vec3::X, Vec3::Y, Vec3::Z, Vec3::ONE][i];
         let m = scene.add_material(m);
-        // Two triangles split along the diagonal, which also runs through pixel centres.
+        // Two triangles split along the diagonal, which also runs through pixel centers.
         let mesh = halfway::Mesh {
             name: Some(format!("quad {i}")),
             positions: vec![
@@ -242,9 +242,9 @@ fn fill_rule_frames(cpu: &CpuRenderer) -> (Frame, Frame) {
 }
 
 #[test]
-fn coverage_on_pixel_centres_matches_exactly() {
-    // Every sample on an edge is decided by the fill rule alone, and the colours are 0 or 1, so
-    // the frames must be identical: no tolerance, no neighbourhood.
+fn coverage_on_pixel_centers_matches_exactly() {
+    // Every sample on an edge is decided by the fill rule alone, and the colors are 0 or 1, so
+    // the frames must be identical: no tolerance, no neighborhood.
     let (gpu, cpu) = fill_rule_frames(&CpuRenderer::new());
     let report = compare(&gpu, &cpu, &Tolerance::EXACT).unwrap();
     assert!(report.passed(), "{report}");
@@ -262,7 +262,7 @@ fn coverage_on_pixel_centres_matches_exactly() {
 
 #[test]
 fn each_renderer_is_deterministic() {
-    let (_, scene) = scenes().into_iter().find(|(n, _)| *n == "80 coloured lights").unwrap();
+    let (_, scene) = scenes().into_iter().find(|(n, _)| *n == "80 colored lights").unwrap();
     let [(_, camera), _] = cameras();
     for format in [ColorFormat::Srgb8, ColorFormat::LinearF32] {
         let (g1, c1) = both(&scene, &camera, (160, 90), format);

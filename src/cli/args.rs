@@ -59,7 +59,7 @@ pub struct GoldenArgs {
     /// The manifest (JSON); goldens are PNG files beside it.
     #[arg(value_name = "MANIFEST")]
     pub manifest: PathBuf,
-    /// Where to write the HTML report and the artefacts [default: target/halfway-golden/<manifest name>].
+    /// Where to write the HTML report and the artifacts [default: target/halfway-golden/<manifest name>].
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
     /// Write the frames of failing and missing cases as their new goldens (atomically), and only those.
@@ -78,9 +78,9 @@ pub struct CriteriaArgs {
     /// The largest difference allowed per channel, in levels.
     #[arg(long, default_value_t = 1.0)]
     pub threshold: f32,
-    /// How far an edge pixel may look for a matching neighbour (0: exact positions).
-    #[arg(long, default_value_t = 1)]
-    pub neighbourhood: u32,
+    /// How far an edge pixel may look for a matching neighbor (0: exact positions).
+    #[arg(long, default_value_t = 1, alias = "neighbourhood")]
+    pub neighborhood: u32,
     /// The contrast, in levels, that makes a pixel an edge pixel of the expected image.
     #[arg(long, default_value_t = 16.0)]
     pub edge_contrast: f32,
@@ -147,6 +147,13 @@ pub struct AdapterChoice {
     /// Only consider adapters of this graphics API.
     #[arg(long, value_enum)]
     pub api: Option<ApiArg>,
+}
+
+impl AdapterChoice {
+    /// The library's options for this choice.
+    pub fn options(&self) -> halfway::GpuOptions {
+        halfway::GpuOptions::default().with_adapter(self.adapter.clone()).with_api(self.api.map(Into::into))
+    }
 }
 
 #[derive(Debug, Args)]
@@ -224,7 +231,7 @@ pub struct RenderArgs {
     pub specular: Option<SpecularArg>,
 
     /// Replace every material by one of the lecture's presets (metal, plastic, planet), in the given
-    /// colour or else in the material's own diffuse colour (its specular colour where that is black).
+    /// color or else in the material's own diffuse color (its specular color where that is black).
     #[arg(long, value_name = "PRESET[:R,G,B]", value_parser = values::material)]
     pub material: Option<(Preset, Option<Vec3>)>,
 
@@ -236,7 +243,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub replace_lights: bool,
 
-    /// Background colour, linear, each component in [0, 1] [default: 0,0,0,0, transparent].
+    /// Background color, linear, each component in [0, 1] [default: 0,0,0,0, transparent].
     #[arg(long, value_name = "R,G,B[,A]", value_parser = values::rgba)]
     pub background: Option<[f32; 4]>,
 

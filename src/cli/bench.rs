@@ -3,7 +3,7 @@
 //!
 //! Sections: cold start of `halfway render` (child processes), steady state of a turntable with
 //! readback on generated meshes (2 k, 100 k, 1 M triangles) × lights (1, 8, 64) × sizes (512²,
-//! 1024², 1920×1080), its floors (the same with one flat colour; a clear and readback alone), the
+//! 1024², 1920×1080), its floors (the same with one flat color; a clear and readback alone), the
 //! CPU reference on the smaller cases, import and upload, and peak memory per mesh size (child
 //! processes). `--smoke` runs the smallest of each in seconds, for CI.
 
@@ -32,10 +32,10 @@ fn scene(triangles: usize, lights: usize) -> Scene {
     scene.add_instance(mesh, Mat4::IDENTITY);
     for i in 0..lights {
         let a = i as f32 / lights as f32 * std::f32::consts::TAU;
-        let colour = Vec3::new(0.6 + 0.4 * a.cos(), 0.6 + 0.4 * (a + 2.0).cos(), 0.6 + 0.4 * (a + 4.0).cos());
+        let color = Vec3::new(0.6 + 0.4 * a.cos(), 0.6 + 0.4 * (a + 2.0).cos(), 0.6 + 0.4 * (a + 4.0).cos());
         scene.lights.push(Light::point(
             Vec3::new(3.0 * a.cos(), 1.5, 3.0 * a.sin() + 1.0),
-            colour * (4.0 / lights as f32),
+            color * (4.0 / lights as f32),
             Attenuation::new(1.0, 0.1, 0.05),
         ));
     }
@@ -169,7 +169,7 @@ fn largest_sample() -> Option<PathBuf> {
 }
 
 pub fn bench(args: BenchArgs) -> Result<()> {
-    let gpu_options = GpuOptions { adapter: args.adapter.adapter.clone(), api: args.adapter.api.map(Into::into) };
+    let gpu_options = args.adapter.options();
     if let Some(spec) = &args.worker {
         return worker(spec, &gpu_options);
     }

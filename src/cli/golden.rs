@@ -4,9 +4,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use halfway::golden::{Criteria, FlipCriteria, Status, Tolerance, evaluate, heatmap, read_golden};
+use halfway::golden::{Criteria, FlipCriteria, Status, Tolerance, bless_requested, evaluate, heatmap, read_golden};
 use halfway::harness::{SuiteOptions, load_manifest, run_suite};
-use halfway::{Color, ColorFormat, Frame, GpuOptions, write_png};
+use halfway::{Color, ColorFormat, Frame, write_png};
 
 use super::args::{CompareArgs, CriteriaArgs, GoldenArgs};
 
@@ -15,7 +15,7 @@ pub fn criteria(args: &CriteriaArgs) -> Criteria {
     let tolerance = Tolerance {
         threshold: args.threshold,
         relative: 0.0,
-        neighbourhood: args.neighbourhood,
+        neighborhood: args.neighborhood,
         edge_contrast: args.edge_contrast,
         depth: 0.0,
         mean: args.mean.unwrap_or(f32::INFINITY),
@@ -48,12 +48,10 @@ pub fn golden(args: GoldenArgs) -> Result<ExitCode> {
     let manifest = load_manifest(&args.manifest)?;
     let stem = args.manifest.file_stem().map_or_else(|| "suite".into(), |s| s.to_string_lossy().into_owned());
     let report_dir = args.report.unwrap_or_else(|| PathBuf::from("target/halfway-golden").join(stem));
-    let options = SuiteOptions {
-        bless: args.bless,
-        report_dir,
-        progress: !args.quiet,
-        gpu: GpuOptions { adapter: args.adapter.adapter, api: args.adapter.api.map(Into::into) },
-    };
+    let options = SuiteOptions::new(report_dir)
+        .with_bless(bless_requested(args.bless))
+        .with_progress(!args.quiet)
+        .with_gpu(args.adapter.options());
     let summary = run_suite(&manifest, &options).context("the suite could not run")?;
     if !args.quiet {
         for c in &summary.cases {

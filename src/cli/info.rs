@@ -35,7 +35,7 @@ fn model(m: SpecularModel) -> &'static str {
 
 fn texture_refs(m: &Material) -> Vec<(&'static str, TextureRef)> {
     let t = &m.textures;
-    [("base colour", t.base_color), ("metallic-roughness", t.metallic_roughness), ("emissive", t.emissive)]
+    [("base color", t.base_color), ("metallic-roughness", t.metallic_roughness), ("emissive", t.emissive)]
         .into_iter()
         .filter_map(|(slot, r)| r.map(|r| (slot, r)))
         .collect()

@@ -26,7 +26,7 @@ pub struct RenderJob {
 
 impl RenderJob {
     pub fn resolve(args: RenderArgs) -> Result<Self> {
-        let import = ImportOptions { scene: args.scene.clone(), allow_outside: args.allow_outside };
+        let import = ImportOptions::default().with_scene(args.scene.clone()).with_allow_outside(args.allow_outside);
         let imported = load_gltf(&args.file, &import)?;
         if !args.quiet {
             for w in &imported.warnings {
@@ -45,10 +45,10 @@ impl RenderJob {
             };
             scene.materials.iter_mut().for_each(|m| m.model = model);
         }
-        if let Some((preset, colour)) = args.material {
+        if let Some((preset, color)) = args.material {
             for m in &mut scene.materials {
                 let own = if m.k_d.max_element() > 0.0 { m.k_d } else { m.k_s };
-                let mut replaced = preset.material(colour.unwrap_or(own)).named(m.name.clone().unwrap_or_default());
+                let mut replaced = preset.material(color.unwrap_or(own)).named(m.name.clone().unwrap_or_default());
                 replaced.double_sided = m.double_sided;
                 *m = replaced;
             }
@@ -99,7 +99,7 @@ impl RenderJob {
             view,
             output: args.output,
             backend: args.backend,
-            gpu: GpuOptions { adapter: args.adapter.adapter, api: args.adapter.api.map(Into::into) },
+            gpu: args.adapter.options(),
             quiet: args.quiet,
         })
     }

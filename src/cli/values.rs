@@ -33,7 +33,7 @@ fn numbers(s: &str, counts: &[usize]) -> Result<Vec<f32>, String> {
 pub fn rgb(s: &str) -> Result<Vec3, String> {
     let v = numbers(s, &[3])?;
     if v.iter().any(|&x| x < 0.0) {
-        return Err(format!("'{s}': colour components must be >= 0"));
+        return Err(format!("'{s}': color components must be >= 0"));
     }
     Ok(Vec3::new(v[0], v[1], v[2]))
 }
@@ -95,8 +95,8 @@ pub fn light(s: &str) -> Result<LightArg, String> {
         }
     }
     let mut take = |key: &str| keys.remove(key);
-    let colour =
-        take("color").or_else(|| take("colour")).map(|v| rgb(&v).map_err(|e| format!("color: {e}"))).transpose()?;
+    let color =
+        take("color").or_else(|| take("color")).map(|v| rgb(&v).map_err(|e| format!("color: {e}"))).transpose()?;
     let intensity = take("intensity").map(|v| number("intensity", &v)).transpose()?;
     let attenuation = take("attenuation")
         .map(|v| vec3("attenuation", &v).map(|a| Attenuation::new(a.x, a.y, a.z)))
@@ -134,13 +134,13 @@ pub fn light(s: &str) -> Result<LightArg, String> {
     if let Some(key) = keys.keys().next() {
         return Err(format!("unknown or misplaced key '{key}'"));
     }
-    let intensity = colour.unwrap_or(Vec3::ONE) * intensity.unwrap_or(1.0);
+    let intensity = color.unwrap_or(Vec3::ONE) * intensity.unwrap_or(1.0);
     Ok(LightArg::Light(Light { name: Some(format!("--light {s}")), intensity, kind }))
 }
 
 /// `PRESET[:R,G,B]` for `--material`.
 pub fn material(s: &str) -> Result<(Preset, Option<Vec3>), String> {
-    let (name, colour) = match s.split_once(':') {
+    let (name, color) = match s.split_once(':') {
         Some((n, c)) => (n, Some(rgb(c)?)),
         None => (s, None),
     };
@@ -150,7 +150,7 @@ pub fn material(s: &str) -> Result<(Preset, Option<Vec3>), String> {
         "planet" => Preset::Planet,
         other => return Err(format!("unknown preset '{other}' (metal, plastic or planet)")),
     };
-    Ok((preset, colour))
+    Ok((preset, color))
 }
 
 /// `P:V` for `--flip-percentile`: P in [0, 1], V >= 0.
@@ -192,7 +192,7 @@ mod tests {
     }
 
     #[test]
-    fn colours() {
+    fn colors() {
         assert_eq!(rgb("0.1,0.2,0.3"), Ok(Vec3::new(0.1, 0.2, 0.3)));
         assert!(rgb("1,2").is_err());
         assert!(rgb("1,nan,2").is_err());

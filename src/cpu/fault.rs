@@ -70,12 +70,12 @@ pub(crate) fn shade_without_b(
     lights: &[Light],
     i_la: Vec3,
 ) -> Vec3 {
-    let mut colour = emissive(c.k_e) + ambient(c.k_a, i_la);
+    let mut color = emissive(c.k_e) + ambient(c.k_a, i_la);
     for light in lights {
         let sample = light_sample(light, p);
         let n_dot_l = n.dot(sample.l);
         let spec = specular(model, n, sample.l, v, c.n_s);
-        colour += sample.s * light.intensity * (diffuse(c.k_d, n_dot_l) + c.k_s * spec);
+        color += sample.s * light.intensity * (diffuse(c.k_d, n_dot_l) + c.k_s * spec);
     }
-    colour
+    color
 }

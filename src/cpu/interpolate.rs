@@ -46,7 +46,7 @@ mod tests {
     }
 
     #[test]
-    fn perspective_weights_favour_the_near_vertex() {
+    fn perspective_weights_favor_the_near_vertex() {
         // Halfway on screen between a vertex at w = 1 and one at w = 3, the attribute is a
         // quarter of the way: (0.5 / 1) / (0.5 / 1 + 0.5 / 3) = 0.75 on the near one.
         let w = perspective_weights([0.5, 0.5, 0.0], [1.0, 1.0 / 3.0, 1.0]);

@@ -3,7 +3,7 @@
 //! It shares `scene/` and `shading.rs` (the CPU twin of the WGSL) with the GPU path and nothing
 //! of `gpu/`. Per view: vertices go to clip space, triangles are clipped (`clip.rs`), divided by
 //! w, mapped to the framebuffer and snapped to the sub-pixel grid, culled by their winding, and
-//! rasterized at pixel centres with the top-left rule (`raster.rs`). A first pass keeps, per
+//! rasterized at pixel centers with the top-left rule (`raster.rs`). A first pass keeps, per
 //! pixel, the nearest opaque or masked triangle by reversed-Z depth (`Greater` wins, ties keep
 //! the first drawn, in scene order as on the GPU; a masked sample whose alpha is below the
 //! cutoff is no sample at all); a second pass shades each visible pixel once, with
@@ -65,8 +65,8 @@ struct WorldMesh {
     material: usize,
     cull_back: bool,
     mirrored: bool,
-    /// The centre of the instance's world bounds (the blending order's key).
-    centre: Vec3,
+    /// The center of the instance's world bounds (the blending order's key).
+    center: Vec3,
 }
 
 /// A scene prepared for the CPU renderer: every instance transformed to world space once.
@@ -128,7 +128,7 @@ impl ScreenTriangle {
         interpolate::perspective_weights(lambda, self.inv_w)
     }
 
-    /// Depth at the centre of pixel (x, y).
+    /// Depth at the center of pixel (x, y).
     fn depth(&self, x: i64, y: i64) -> f32 {
         let lambda = interpolate::barycentrics(&self.fb, DVec2::new(x as f64 + 0.5, y as f64 + 0.5));
         interpolate::depth(lambda, self.z)
@@ -157,7 +157,7 @@ impl CpuRenderer {
 
     /// The same renderer with a deliberate mistake, to prove that the verification suite notices
     /// it. Only with the `fault-injection` feature: the product build has neither this method nor
-    /// the behaviour.
+    /// the behavior.
     #[cfg(feature = "fault-injection")]
     pub fn with_fault(mut self, fault: Fault) -> Self {
         self.fault = Some(fault);
@@ -192,7 +192,7 @@ impl CpuRenderer {
                     material: mesh.material,
                     cull_back: !scene.materials[mesh.material].double_sided,
                     mirrored: inst.is_mirrored(),
-                    centre: mesh.bounds().map_or(Vec3::ZERO, |b| b.transformed(inst.world_from_model).center()),
+                    center: mesh.bounds().map_or(Vec3::ZERO, |b| b.transformed(inst.world_from_model).center()),
                 }
             })
             .collect();
@@ -284,8 +284,8 @@ impl CpuRenderer {
                 self.mesh_triangles(mesh, clip_from_world, w, h, &mut opaque);
             }
         }
-        let centres: Vec<Vec3> = blend_meshes.iter().map(|m| m.centre).collect();
-        let blended = back_to_front(&centres, &view.camera)
+        let centers: Vec<Vec3> = blend_meshes.iter().map(|m| m.center).collect();
+        let blended = back_to_front(&centers, &view.camera)
             .into_iter()
             .map(|i| {
                 let mut tris = Vec::new();
@@ -336,23 +336,23 @@ impl CpuRenderer {
         Ok(Frame { width, height, color, depth: view.depth.then_some(depth) })
     }
 
-    /// What the material's textures and the vertex colour say at pixel (x, y) of `tri`.
+    /// What the material's textures and the vertex color say at pixel (x, y) of `tri`.
     fn surface_samples(&self, scene: &CpuScene, tri: &ScreenTriangle, x: i64, y: i64) -> SurfaceSamples {
         let material = &scene.materials[tri.material as usize];
-        let centre = tri.weights(x as f64 + 0.5, y as f64 + 0.5);
-        let mut samples = SurfaceSamples { base: mix(&tri.color, centre), ..SurfaceSamples::NONE };
+        let center = tri.weights(x as f64 + 0.5, y as f64 + 0.5);
+        let mut samples = SurfaceSamples { base: mix(&tri.color, center), ..SurfaceSamples::NONE };
         let t = &material.textures;
         if t.base_color.is_none() && t.metallic_roughness.is_none() && t.emissive.is_none() {
             return samples;
         }
-        // The quad's top-left, top-right and bottom-left pixel centres, for the derivatives.
+        // The quad's top-left, top-right and bottom-left pixel centers, for the derivatives.
         let (qx, qy) = ((x & !1) as f64 + 0.5, (y & !1) as f64 + 0.5);
         let quad = [tri.weights(qx, qy), tri.weights(qx + 1.0, qy), tri.weights(qx, qy + 1.0)];
         let sample = |r: &TextureRef| {
             let uvs = if r.tex_coord == 1 { &tri.uv1 } else { &tri.uv0 };
             let at = |k: [f32; 3]| r.transform.transform_point2(mix(uvs, k));
             let (q0, q1, q2) = (at(quad[0]), at(quad[1]), at(quad[2]));
-            texture::sample(&scene.textures[r.texture], at(centre), q1 - q0, q2 - q0)
+            texture::sample(&scene.textures[r.texture], at(center), q1 - q0, q2 - q0)
         };
         if let Some(r) = &t.base_color {
             samples.base *= sample(r);
@@ -367,7 +367,7 @@ impl CpuRenderer {
         samples
     }
 
-    /// The shaded colour and coverage of `tri` at pixel (x, y).
+    /// The shaded color and coverage of `tri` at pixel (x, y).
     fn fragment(&self, scene: &CpuScene, view: &View, tri: &ScreenTriangle, x: i64, y: i64) -> Vec4 {
         let material = &scene.materials[tri.material as usize];
         let c = shading::coefficients(material, &self.surface_samples(scene, tri, x, y));
@@ -379,9 +379,9 @@ impl CpuRenderer {
             n = -n;
         }
         let v = shading::view_direction(&view.camera, p);
-        let colour = self.shade(&c, material.model, n, v, p, &scene.lights, scene.ambient);
+        let color = self.shade(&c, material.model, n, v, p, &scene.lights, scene.ambient);
         // Opaque and masked surfaces write alpha 1; blended ones their coverage.
-        colour.extend(if material.alpha_mode == AlphaMode::Blend { c.alpha } else { 1.0 })
+        color.extend(if material.alpha_mode == AlphaMode::Blend { c.alpha } else { 1.0 })
     }
 
     /// Whether a masked material keeps the sample at (x, y): alpha at or above the cutoff.

@@ -1,6 +1,6 @@
-//! Coverage: which pixel centres a screen-space triangle covers, as Vulkan rasterizes.
+//! Coverage: which pixel centers a screen-space triangle covers, as Vulkan rasterizes.
 //!
-//! Framebuffer coordinates have y down and pixel centres at half-integers. Vertex positions are
+//! Framebuffer coordinates have y down and pixel centers at half-integers. Vertex positions are
 //! snapped to 1/256 of a pixel (8 bits of sub-pixel precision, lavapipe's), so the edge functions
 //! are exact 64-bit integers and a sample on an edge is decided by the top-left rule, never by
 //! rounding: a sample exactly on an edge belongs to the triangle only if that edge is a top edge
@@ -64,7 +64,7 @@ pub fn setup(fb: [[f64; 2]; 3], reversed_fill_rule: bool) -> Option<Setup> {
     });
     let min = |k: usize| v.iter().map(|p| p[k]).min().expect("3 vertices");
     let max = |k: usize| v.iter().map(|p| p[k]).max().expect("3 vertices");
-    // Pixel x covers samples at x + 0.5; the first candidate centre is ceil(min − 0.5).
+    // Pixel x covers samples at x + 0.5; the first candidate center is ceil(min − 0.5).
     let to_pixel_lo =
         |m: i64| (m - HALF).div_euclid(1 << SUBPIXEL_BITS) + i64::from((m - HALF).rem_euclid(1 << SUBPIXEL_BITS) != 0);
     let to_pixel_hi = |m: i64| (m - HALF).div_euclid(1 << SUBPIXEL_BITS);
@@ -73,7 +73,7 @@ pub fn setup(fb: [[f64; 2]; 3], reversed_fill_rule: bool) -> Option<Setup> {
 }
 
 impl Setup {
-    /// Whether the triangle covers the centre of pixel (x, y).
+    /// Whether the triangle covers the center of pixel (x, y).
     #[inline]
     pub fn covers(&self, x: i64, y: i64) -> bool {
         let p = [(x << SUBPIXEL_BITS) + HALF, (y << SUBPIXEL_BITS) + HALF];
@@ -101,16 +101,16 @@ mod tests {
     }
 
     #[test]
-    fn shared_edges_through_pixel_centres_are_drawn_once() {
-        // A fan of 8 triangles around (4.5, 4.5) — a pixel centre — with spokes along rows,
-        // columns and diagonals through pixel centres: every covered centre is hit exactly once.
+    fn shared_edges_through_pixel_centers_are_drawn_once() {
+        // A fan of 8 triangles around (4.5, 4.5) — a pixel center — with spokes along rows,
+        // columns and diagonals through pixel centers: every covered center is hit exactly once.
         let c = [4.5, 4.5];
         let ring = [[0.5, 0.5], [4.5, 0.5], [8.5, 0.5], [8.5, 4.5], [8.5, 8.5], [4.5, 8.5], [0.5, 8.5], [0.5, 4.5]];
         let tris: Vec<_> = (0..8).map(|i| [c, ring[i], ring[(i + 1) % 8]]).collect();
         let hits = count(&tris, 10, 10, false);
         assert!(hits.iter().all(|&h| h <= 1), "a double hit: {hits:?}");
         // The square's interior and its top and left sides are covered; its right and bottom
-        // sides (x = 8.5, y = 8.5) belong to a neighbour that is not there.
+        // sides (x = 8.5, y = 8.5) belong to a neighbor that is not there.
         for y in 0..10 {
             for x in 0..10 {
                 let inside = (0..=7).contains(&x) && (0..=7).contains(&y);
@@ -121,9 +121,9 @@ mod tests {
 
     #[test]
     fn top_left_versus_reversed() {
-        // The square [1, 3] × [1, 3] in pixel-centre coordinates (samples at 1.5 .. 2.5 lie
-        // strictly inside; samples at x = 0.5 or 3.5 lie outside): edges are not on centres.
-        // Then a square whose edges run through centres: x = 1.5 .. 3.5.
+        // The square [1, 3] × [1, 3] in pixel-center coordinates (samples at 1.5 .. 2.5 lie
+        // strictly inside; samples at x = 0.5 or 3.5 lie outside): edges are not on centers.
+        // Then a square whose edges run through centers: x = 1.5 .. 3.5.
         let square = |lo: f64, hi: f64| vec![[[lo, lo], [hi, lo], [hi, hi]], [[lo, lo], [hi, hi], [lo, hi]]];
         let hits = count(&square(1.5, 3.5), 5, 5, false);
         // Top-left: columns and rows 1 and 2 (the top and left sides at 1.5 are in, 3.5 out).

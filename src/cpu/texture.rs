@@ -104,15 +104,15 @@ mod tests {
     }
 
     #[test]
-    fn nearest_and_linear_between_texel_centres() {
+    fn nearest_and_linear_between_texel_centers() {
         let t = checker(Filter::Nearest, Wrap::Repeat);
         let zero = Vec2::ZERO;
         assert_eq!(sample(&t, Vec2::new(0.25, 0.25), zero, zero).x, 0.0);
         assert_eq!(sample(&t, Vec2::new(0.75, 0.25), zero, zero).x, 1.0);
         let t = checker(Filter::Linear, Wrap::ClampToEdge);
-        // Halfway between the centres of texels 0 and 1 of the top row: 0.5.
+        // Halfway between the centers of texels 0 and 1 of the top row: 0.5.
         assert!((sample(&t, Vec2::new(0.5, 0.25), zero, zero).x - 0.5).abs() < 1e-6);
-        // A texel centre is exact.
+        // A texel center is exact.
         assert_eq!(sample(&t, Vec2::new(0.25, 0.75), zero, zero).x, 1.0);
     }
 

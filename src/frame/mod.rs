@@ -1,6 +1,6 @@
-//! The rendered frame: colour (and optionally depth), whichever renderer made it.
+//! The rendered frame: color (and optionally depth), whichever renderer made it.
 //!
-//! Rows run top to bottom, pixels left to right, four channels each (RGBA). Colour is in one of
+//! Rows run top to bottom, pixels left to right, four channels each (RGBA). Color is in one of
 //! three formats ([`ColorFormat`]); depth is the reversed-Z value the depth test compared
 //! (1 at the near plane, 0 at the far plane or infinity, 0 where nothing was drawn).
 
@@ -10,7 +10,7 @@ pub use png::write_png;
 
 use crate::color::{quantize, srgb_decode, srgb_encode};
 
-/// How colour is stored in a [`Frame`] (and in the render target that produced it).
+/// How color is stored in a [`Frame`] (and in the render target that produced it).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum ColorFormat {
     /// 8 bits per channel, `clamp(I, 0, 1)` sRGB-encoded (the default; the GPU encodes).
@@ -22,7 +22,7 @@ pub enum ColorFormat {
     LinearF32,
 }
 
-/// The colour samples of a frame.
+/// The color samples of a frame.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Color {
     /// [`ColorFormat::Srgb8`] bytes, RGBA.
@@ -51,7 +51,7 @@ pub struct Frame {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// RGBA colour, `width × height` pixels.
+    /// RGBA color, `width × height` pixels.
     pub color: Color,
     /// Reversed-Z depth, `width × height` values, when the view asked for it.
     pub depth: Option<Vec<f32>>,
@@ -91,7 +91,7 @@ impl Frame {
         self.depth.as_ref().map(|d| d[i])
     }
 
-    /// The colour as 8-bit RGBA bytes in `format` (`Srgb8` or `Linear8`): stored bytes are
+    /// The color as 8-bit RGBA bytes in `format` (`Srgb8` or `Linear8`): stored bytes are
     /// returned as they are; a float frame is clamped to [0, 1] and encoded with the exact sRGB
     /// function (or not encoded, for `Linear8`).
     pub fn to_rgba8(&self, format: ColorFormat) -> Vec<u8> {

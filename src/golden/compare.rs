@@ -1,11 +1,11 @@
 //! A per-pixel, per-channel comparison that understands rasterization.
 //!
-//! Two correct rasterizers disagree at edges: which pixel centre a silhouette, an intersection
+//! Two correct rasterizers disagree at edges: which pixel center a silhouette, an intersection
 //! line or a hard shading edge (a spot's cutoff) falls on depends on the last bits of float
 //! arithmetic. As the Vulkan conformance suite's fuzzy compares do, a pixel that fails the
-//! threshold may still match one of its neighbours in the other image — but here only where the
-//! expected picture has an edge (strong contrast in the pixel's neighbourhood), so an error in a
-//! smooth region, where a wrong shading term shows, is never excused by a neighbour.
+//! threshold may still match one of its neighbors in the other image — but here only where the
+//! expected picture has an edge (strong contrast in the pixel's neighborhood), so an error in a
+//! smooth region, where a wrong shading term shows, is never excused by a neighbor.
 
 use crate::frame::{Color, Frame};
 
@@ -20,13 +20,13 @@ pub struct Tolerance {
     pub relative: f32,
     /// How far (in pixels) an edge pixel may look for a match in the other image; 0 compares
     /// exact positions only.
-    pub neighbourhood: u32,
+    pub neighborhood: u32,
     /// A pixel is on an edge when, in the expected image, some channel differs by more than this
-    /// between it and a pixel of its neighbourhood. (Only the expected image: an error must not
+    /// between it and a pixel of its neighborhood. (Only the expected image: an error must not
     /// make its own excuse.)
     pub edge_contrast: f32,
     /// The largest depth difference allowed, where both frames have depth and both drew the
-    /// pixel (where only one did, the colour comparison judges the coverage).
+    /// pixel (where only one did, the color comparison judges the coverage).
     pub depth: f32,
     /// The largest mean per-pixel error allowed (infinite: no limit): where the threshold is
     /// wide, the mean still catches an error that is small but everywhere.
@@ -38,11 +38,11 @@ pub struct Tolerance {
 }
 
 impl Tolerance {
-    /// Exact equality: no threshold, no neighbourhood.
+    /// Exact equality: no threshold, no neighborhood.
     pub const EXACT: Tolerance = Tolerance {
         threshold: 0.0,
         relative: 0.0,
-        neighbourhood: 0,
+        neighborhood: 0,
         edge_contrast: 0.0,
         depth: 0.0,
         mean: 0.0,
@@ -55,28 +55,28 @@ impl Tolerance {
 pub struct Report {
     /// Pixels compared.
     pub pixels: usize,
-    /// The largest per-pixel error (the largest channel difference), before any neighbour match.
+    /// The largest per-pixel error (the largest channel difference), before any neighbor match.
     pub max_error: f32,
     /// The mean of the per-pixel errors.
     pub mean_error: f32,
-    /// Pixels beyond the threshold that no neighbour excused.
+    /// Pixels beyond the threshold that no neighbor excused.
     pub failing: usize,
     /// How many failing pixels the budget allows.
     pub budget: usize,
     /// The largest mean error the tolerance allows.
     pub mean_limit: f32,
-    /// Edge pixels beyond the threshold that matched a neighbour in the other image.
+    /// Edge pixels beyond the threshold that matched a neighbor in the other image.
     pub forgiven: usize,
-    /// The largest depth difference (where both frames have depth), before neighbour matches.
+    /// The largest depth difference (where both frames have depth), before neighbor matches.
     pub depth_max_error: Option<f32>,
-    /// Depth samples beyond the depth tolerance that no neighbour excused.
+    /// Depth samples beyond the depth tolerance that no neighbor excused.
     pub depth_failing: usize,
     /// The first failing pixel, if any.
     pub first_failure: Option<(u32, u32)>,
 }
 
 impl Report {
-    /// No more pixels (colour or depth) failed than the budget allows, and the mean error is
+    /// No more pixels (color or depth) failed than the budget allows, and the mean error is
     /// within its limit.
     pub fn passed(&self) -> bool {
         self.failing <= self.budget && self.depth_failing <= self.budget && self.mean_error <= self.mean_limit
@@ -87,7 +87,7 @@ impl std::fmt::Display for Report {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{}: max error {}, mean {:.4}{}, {} of {} pixels fail (budget {}; {} edge pixels matched a neighbour)",
+            "{}: max error {}, mean {:.4}{}, {} of {} pixels fail (budget {}; {} edge pixels matched a neighbor)",
             if self.passed() { "pass" } else { "FAIL" },
             self.max_error,
             self.mean_error,
@@ -109,12 +109,13 @@ impl std::fmt::Display for Report {
 
 /// Frames that cannot be compared.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
 pub enum CompareError {
     /// Different sizes.
     #[error("sizes differ: {0}x{1} against {2}x{3}")]
     Size(u32, u32, u32, u32),
-    /// Different colour formats.
-    #[error("colour formats differ: {0:?} against {1:?}")]
+    /// Different color formats.
+    #[error("color formats differ: {0:?} against {1:?}")]
     Format(crate::frame::ColorFormat, crate::frame::ColorFormat),
 }
 
@@ -148,8 +149,8 @@ pub fn compare(actual: &Frame, expected: &Frame, tolerance: &Tolerance) -> Resul
     }
     let (w, h) = (actual.width as i64, actual.height as i64);
     let (a, b) = (samples(actual), samples(expected));
-    let r = tolerance.neighbourhood as i64;
-    let neighbours = |x: i64, y: i64| {
+    let r = tolerance.neighborhood as i64;
+    let neighbors = |x: i64, y: i64| {
         (-r..=r)
             .flat_map(move |dy| (-r..=r).map(move |dx| (x + dx, y + dy)))
             .filter(move |&(nx, ny)| nx >= 0 && ny >= 0 && nx < w && ny < h && (nx, ny) != (x, y))
@@ -157,7 +158,7 @@ pub fn compare(actual: &Frame, expected: &Frame, tolerance: &Tolerance) -> Resul
     };
     let is_edge = |x: i64, y: i64| {
         let i = (y * w + x) as usize;
-        neighbours(x, y).any(|j| pixel_error(&b, &b, i, j) > tolerance.edge_contrast)
+        neighbors(x, y).any(|j| pixel_error(&b, &b, i, j) > tolerance.edge_contrast)
     };
     let mut report = Report {
         pixels: (w * h) as usize,
@@ -185,8 +186,8 @@ pub fn compare(actual: &Frame, expected: &Frame, tolerance: &Tolerance) -> Resul
                 // Both ways: a's pixel appears near it in b, and b's near it in a.
                 let matched = r > 0
                     && is_edge(x, y)
-                    && neighbours(x, y).any(|j| within(&a, &b, i, j, tolerance))
-                    && neighbours(x, y).any(|j| within(&b, &a, i, j, tolerance));
+                    && neighbors(x, y).any(|j| within(&a, &b, i, j, tolerance))
+                    && neighbors(x, y).any(|j| within(&b, &a, i, j, tolerance));
                 if matched {
                     report.forgiven += 1;
                 } else {
@@ -201,8 +202,8 @@ pub fn compare(actual: &Frame, expected: &Frame, tolerance: &Tolerance) -> Resul
                 if d > tolerance.depth {
                     let matched = r > 0
                         && is_edge(x, y)
-                        && neighbours(x, y).any(|j| (da[i] - db[j]).abs() <= tolerance.depth)
-                        && neighbours(x, y).any(|j| (db[i] - da[j]).abs() <= tolerance.depth);
+                        && neighbors(x, y).any(|j| (da[i] - db[j]).abs() <= tolerance.depth)
+                        && neighbors(x, y).any(|j| (db[i] - da[j]).abs() <= tolerance.depth);
                     if !matched {
                         report.depth_failing += 1;
                         fail = true;
@@ -232,7 +233,7 @@ mod tests {
     const TOL: Tolerance = Tolerance {
         threshold: 2.0,
         relative: 0.0,
-        neighbourhood: 1,
+        neighborhood: 1,
         edge_contrast: 16.0,
         depth: 1e-5,
         mean: f32::INFINITY,
@@ -251,20 +252,20 @@ mod tests {
     }
 
     #[test]
-    fn an_edge_shifted_by_one_pixel_passes_only_with_the_neighbourhood() {
+    fn an_edge_shifted_by_one_pixel_passes_only_with_the_neighborhood() {
         let a = frame(8, 8, |x, _| if x < 4 { [255, 0, 0, 255] } else { [0, 0, 0, 0] });
         let b = frame(8, 8, |x, _| if x < 5 { [255, 0, 0, 255] } else { [0, 0, 0, 0] });
         let r = compare(&a, &b, &TOL).unwrap();
         assert!(r.passed(), "{r}");
         assert_eq!(r.forgiven, 8);
-        assert!(!compare(&a, &b, &Tolerance { neighbourhood: 0, ..TOL }).unwrap().passed());
+        assert!(!compare(&a, &b, &Tolerance { neighborhood: 0, ..TOL }).unwrap().passed());
     }
 
     #[test]
-    fn an_interior_error_is_not_excused_by_a_neighbour() {
-        // A smooth ramp expected; the actual has one pixel off by 10 levels. Its neighbours hold
+    fn an_interior_error_is_not_excused_by_a_neighbor() {
+        // A smooth ramp expected; the actual has one pixel off by 10 levels. Its neighbors hold
         // values near the wrong one, but the expected region has no edge (contrast 8 < 16), so
-        // no neighbour may excuse it.
+        // no neighbor may excuse it.
         let expected = frame(9, 9, |x, _| [x as u8 * 8, 0, 0, 255]);
         let actual = frame(9, 9, |x, y| if (x, y) == (4, 4) { [42, 0, 0, 255] } else { [x as u8 * 8, 0, 0, 255] });
         let r = compare(&actual, &expected, &TOL).unwrap();

@@ -1,7 +1,7 @@
 //! The difference heatmap: where two frames differ and by how much, with one level visible.
 //!
-//! Equal pixels show the expected image, dimmed to a quarter and grey, for context. A pixel that
-//! differs by d levels (its largest channel difference, in 8-bit sRGB) takes a colour on a
+//! Equal pixels show the expected image, dimmed to a quarter and gray, for context. A pixel that
+//! differs by d levels (its largest channel difference, in 8-bit sRGB) takes a color on a
 //! logarithmic ramp — blue at 1 level, green at 8, yellow at 32, red from 255 — so a single-level
 //! change stands out as clearly as a missing object.
 
@@ -31,8 +31,8 @@ pub fn heatmap(actual: &Frame, expected: &Frame) -> Vec<u8> {
         .flat_map(|(p, q)| {
             let d = (0..4).map(|c| p[c].abs_diff(q[c])).max().unwrap_or(0);
             if d == 0 {
-                let grey = ((q[0] as u32 + q[1] as u32 + q[2] as u32) / 12) as u8;
-                [grey, grey, grey, 255]
+                let gray = ((q[0] as u32 + q[1] as u32 + q[2] as u32) / 12) as u8;
+                [gray, gray, gray, 255]
             } else {
                 let [r, g, b] = ramp((d as f32).log2() / 8.0);
                 [r, g, b, 255]

@@ -1,7 +1,7 @@
 //! Every metric of the harness behind one interface: [`Criteria`] in, [`Outcome`] out.
 //!
 //! The per-pixel comparison (`compare.rs`) gives the threshold, the rasterization-aware
-//! neighbourhood, the budget of failing pixels and the max and mean errors; PSNR and FLIP
+//! neighborhood, the budget of failing pixels and the max and mean errors; PSNR and FLIP
 //! (NVIDIA's perceptual metric, through the `nv-flip` binding) are added here, each optional,
 //! and all of them see the same masks.
 
@@ -49,7 +49,7 @@ impl Default for FlipCriteria {
 /// What two frames must satisfy. Every metric that is set must pass.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Criteria {
-    /// The per-pixel comparison (threshold, neighbourhood, depth, mean, budget as a fraction).
+    /// The per-pixel comparison (threshold, neighborhood, depth, mean, budget as a fraction).
     pub tolerance: Tolerance,
     /// A budget as a count of pixels, instead of the tolerance's fraction.
     pub budget_pixels: Option<usize>,

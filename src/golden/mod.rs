@@ -13,7 +13,7 @@ pub use compare::{CompareError, Report, Tolerance, compare};
 pub use diff::heatmap;
 pub use metrics::{Criteria, FlipCriteria, Mask, Outcome, evaluate, flip_map, psnr};
 pub use report::{CaseReport, Status, write_report};
-pub use store::{GoldenError, bless_from_env, read_golden, read_golden_for, write_golden};
+pub use store::{GoldenError, bless_requested, read_golden, read_golden_for, write_golden};
 
 /// The GPU renderer against the CPU reference, 8-bit frames (levels of the stored bytes).
 ///
@@ -21,7 +21,7 @@ pub use store::{GoldenError, bless_from_env, read_golden, read_golden_for, write
 ///   (exp2 of log2) against Rust's `powf`, and with the GPU's sRGB encoding against the exact
 ///   function; a value within a hair of a rounding boundary lands on either side. Observed: at
 ///   most 1 level over the verification matrix and every Khronos sample.
-/// - Neighbourhood 1 where the expected frame has an edge (contrast above 16 levels): which pixel
+/// - Neighborhood 1 where the expected frame has an edge (contrast above 16 levels): which pixel
 ///   a silhouette or a spot's hard cutoff lands on depends on the last bits of arithmetic.
 /// - Depth 1e-5 (reversed Z, in [0, 1]), where both drew the pixel: screen-space interpolation of
 ///   z over grazing triangles; observed at most 6.2e-6, but for one sample of 1.7e-5 at a grazing
@@ -32,7 +32,7 @@ pub use store::{GoldenError, bless_from_env, read_golden, read_golden_for, write
 pub const GPU_VS_REFERENCE_8BIT: Tolerance = Tolerance {
     threshold: 1.0,
     relative: 0.0,
-    neighbourhood: 1,
+    neighborhood: 1,
     edge_contrast: 16.0,
     depth: 1e-5,
     mean: f32::INFINITY,
@@ -48,7 +48,7 @@ pub const GPU_VS_REFERENCE_8BIT: Tolerance = Tolerance {
 pub const GPU_VS_REFERENCE_FLOAT: Tolerance = Tolerance {
     threshold: 1e-4,
     relative: 2e-4,
-    neighbourhood: 1,
+    neighborhood: 1,
     edge_contrast: 1.0 / 16.0,
     depth: 1e-5,
     mean: f32::INFINITY,
@@ -72,7 +72,7 @@ pub const GPU_VS_REFERENCE_FLOAT: Tolerance = Tolerance {
 pub const GPU_VS_REFERENCE_TEXTURED_8BIT: Tolerance = Tolerance {
     threshold: 8.0,
     relative: 0.0,
-    neighbourhood: 1,
+    neighborhood: 1,
     edge_contrast: 32.0,
     depth: 1e-5,
     mean: 1.0,
@@ -84,7 +84,7 @@ pub const GPU_VS_REFERENCE_TEXTURED_8BIT: Tolerance = Tolerance {
 pub const GPU_VS_REFERENCE_TEXTURED_FLOAT: Tolerance = Tolerance {
     threshold: 0.02,
     relative: 0.02,
-    neighbourhood: 1,
+    neighborhood: 1,
     edge_contrast: 0.125,
     depth: 1e-5,
     mean: 0.004,

@@ -14,6 +14,8 @@ pub enum Status {
     Fail,
     /// There was no golden; a candidate was written.
     Missing,
+    /// It failed or had no golden, and (asked to bless) its frame became the golden.
+    Blessed,
     /// It matched.
     Pass,
     /// Its scene is optional and absent on this machine.
@@ -26,6 +28,7 @@ impl Status {
             Status::Error => "error",
             Status::Fail => "fail",
             Status::Missing => "missing",
+            Status::Blessed => "blessed",
             Status::Pass => "pass",
             Status::Skipped => "skipped",
         }

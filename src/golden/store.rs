@@ -7,6 +7,7 @@ use crate::output::OutputError;
 
 /// A golden that cannot be used.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum GoldenError {
     /// There is no golden yet.
     #[error("{}: no golden yet", .0.display())]
@@ -29,7 +30,15 @@ pub enum GoldenError {
         /// The frame's.
         frame: (u32, u32),
     },
-    /// Writing failed.
+    /// The golden and the frame cannot be compared.
+    #[error("{}: {source}", path.display())]
+    Compare {
+        /// The golden.
+        path: PathBuf,
+        /// Why.
+        source: crate::golden::CompareError,
+    },
+    /// Writing a golden or an artifact (or the folder for it) failed.
     #[error(transparent)]
     Output(#[from] OutputError),
 }
@@ -83,7 +92,15 @@ pub fn write_golden(path: &Path, frame: &Frame) -> Result<(), GoldenError> {
     Ok(())
 }
 
-/// Whether goldens should be written: `HALFWAY_BLESS=1` in the environment.
-pub fn bless_from_env() -> bool {
-    std::env::var("HALFWAY_BLESS").is_ok_and(|v| v == "1" || v.eq_ignore_ascii_case("true"))
+/// Whether goldens may be written in this run: the one place where blessing is decided.
+///
+/// `explicit` (the `--bless` flag, or a program's own decision) always blesses. `HALFWAY_BLESS=1`
+/// (or `true`) in the environment blesses too, but never where `CI` is set: a CI run must not
+/// rewrite the expectations it is checking. What may be blessed is decided by the caller: only
+/// failing or missing goldens, and (in a suite) only after the second opinion agreed.
+pub fn bless_requested(explicit: bool) -> bool {
+    let env = |name: &str| std::env::var(name).ok().filter(|v| !v.is_empty());
+    let from_env = env("HALFWAY_BLESS").is_some_and(|v| v == "1" || v.eq_ignore_ascii_case("true"));
+    let in_ci = env("CI").is_some_and(|v| v != "0" && !v.eq_ignore_ascii_case("false"));
+    explicit || (from_env && !in_ci)
 }

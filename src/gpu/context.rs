@@ -76,11 +76,26 @@ impl fmt::Display for Api {
 
 /// How to pick the adapter.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct GpuOptions {
     /// A case-insensitive substring of the adapter's name; `None` takes the best one.
     pub adapter: Option<String>,
     /// Only adapters of this API; `None` considers all.
     pub api: Option<Api>,
+}
+
+impl GpuOptions {
+    /// The same options, asking for the adapter whose name contains `adapter`.
+    pub fn with_adapter(mut self, adapter: Option<String>) -> Self {
+        self.adapter = adapter;
+        self
+    }
+
+    /// The same options, restricted to `api`.
+    pub fn with_api(mut self, api: Option<Api>) -> Self {
+        self.api = api;
+        self
+    }
 }
 
 /// What `halfway adapters` prints about one adapter.

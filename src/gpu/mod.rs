@@ -27,6 +27,7 @@ use target::{ColorTarget, DepthTarget};
 
 /// What can go wrong on the GPU side.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum GpuError {
     /// No adapter at all.
     #[error(
@@ -210,7 +211,7 @@ impl GpuRenderer {
     }
 
     /// Renders `view` of `scene` into `target`, a texture view of this renderer's device of
-    /// `format` (any renderable colour format) and of the view's size. Nothing is read back;
+    /// `format` (any renderable color format) and of the view's size. Nothing is read back;
     /// `view.format` and `view.depth` are ignored.
     pub fn render_into(
         &self,
@@ -281,8 +282,8 @@ impl GpuRenderer {
             Pass::ClearOnly => return,
         };
         // Opaque and masked surfaces in scene order, then blended ones back to front.
-        let centres: Vec<glam::Vec3> = scene.blended.iter().map(|(_, c)| *c).collect();
-        let blended = crate::render::back_to_front(&centres, &view.camera).into_iter().map(|i| &scene.blended[i].0);
+        let centers: Vec<glam::Vec3> = scene.blended.iter().map(|(_, c)| *c).collect();
+        let blended = crate::render::back_to_front(&centers, &view.camera).into_iter().map(|i| &scene.blended[i].0);
         let (mut variant, mut material) = (None, None);
         for draw in scene.draws.iter().chain(blended) {
             let wanted = Variant { fragment: fragment.unwrap_or(draw.variant.fragment), ..draw.variant };

@@ -1,6 +1,6 @@
 //! The render pipelines: one shader, a few fixed-function variants.
 //!
-//! A variant is (colour format, culling, front face). Culling is per material (single-sided
+//! A variant is (color format, culling, front face). Culling is per material (single-sided
 //! culls back faces); the front face is per instance (a mirroring transform turns
 //! counter-clockwise into clockwise). Variants are built on first use and kept, so a view never
 //! rebuilds a pipeline and a process that renders one format pays for one.
@@ -22,7 +22,7 @@ pub const FLAT_SHADER_SOURCE: &str = include_str!("../../shaders/flat.wgsl");
 /// Depth buffer format: 32-bit float, reversed Z (cleared to 0, `Greater` passes).
 pub const DEPTH_FORMAT: TextureFormat = TextureFormat::Depth32Float;
 
-/// The vertex layout: position, normal, two texture coordinates and a colour, interleaved.
+/// The vertex layout: position, normal, two texture coordinates and a color, interleaved.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct VertexRaw {
@@ -219,7 +219,7 @@ impl Pipelines {
                 module: self.fragment_module(variant.fragment),
                 entry_point: Some(variant.fragment.entry_point()),
                 compilation_options: Default::default(),
-                // BLEND: colour = src · a + dst · (1 − a), alpha = a + dst.a · (1 − a).
+                // BLEND: color = src · a + dst · (1 − a), alpha = a + dst.a · (1 − a).
                 targets: &[Some(wgpu::ColorTargetState {
                     format,
                     blend: variant.blend.then_some(wgpu::BlendState::ALPHA_BLENDING),

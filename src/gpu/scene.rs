@@ -42,7 +42,7 @@ pub struct GpuScene {
     /// Opaque and masked draws, in scene order; a pass switches pipelines only where the
     /// variant changes.
     pub(crate) draws: Vec<Draw>,
-    /// Blended draws and the centres of their instances' bounds, sorted per view.
+    /// Blended draws and the centers of their instances' bounds, sorted per view.
     pub(crate) blended: Vec<(Draw, Vec3)>,
     _instances: wgpu::Buffer,
     _materials: wgpu::Buffer,
@@ -266,8 +266,8 @@ impl GpuScene {
                 })?,
             };
             if blend {
-                let centre = mesh.bounds().map_or(Vec3::ZERO, |b| b.transformed(inst.world_from_model).center());
-                blended.push((draw, centre));
+                let center = mesh.bounds().map_or(Vec3::ZERO, |b| b.transformed(inst.world_from_model).center());
+                blended.push((draw, center));
             } else {
                 draws.push(draw);
             }

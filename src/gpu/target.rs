@@ -130,7 +130,7 @@ impl DepthTarget {
     }
 }
 
-/// A colour target of one size and format, with its readback buffer.
+/// A color target of one size and format, with its readback buffer.
 pub struct ColorTarget {
     pub width: u32,
     pub height: u32,
@@ -142,9 +142,9 @@ pub struct ColorTarget {
 
 impl ColorTarget {
     pub fn new(device: &wgpu::Device, width: u32, height: u32, format: ColorFormat) -> Result<Self, GpuError> {
-        let texture = attachment(device, width, height, texture_format(format), "halfway colour");
+        let texture = attachment(device, width, height, texture_format(format), "halfway color");
         let view = texture.create_view(&Default::default());
-        let readback = Readback::new(device, width, height, bytes_per_pixel(format), "colour")?;
+        let readback = Readback::new(device, width, height, bytes_per_pixel(format), "color")?;
         Ok(ColorTarget { width, height, format, texture, view, readback })
     }
 }

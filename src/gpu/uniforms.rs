@@ -122,13 +122,13 @@ pub struct MaterialRaw {
     pub model: u32,
     /// k_d.
     pub k_d: [f32; 3],
-    /// The base colour's alpha factor.
+    /// The base color's alpha factor.
     pub alpha: f32,
     /// k_s.
     pub k_s: [f32; 3],
     /// `ALPHA_*`.
     pub alpha_mode: u32,
-    /// glTF's base colour factor (converted materials).
+    /// glTF's base color factor (converted materials).
     pub base_color: [f32; 3],
     /// glTF's metallic factor.
     pub metallic: f32,
@@ -140,7 +140,7 @@ pub struct MaterialRaw {
     pub alpha_cutoff: f32,
     /// Padding.
     pub _pad0: u32,
-    /// Base colour texture.
+    /// Base color texture.
     pub base_texture: TextureSlotRaw,
     /// Metallic-roughness texture.
     pub metallic_roughness_texture: TextureSlotRaw,

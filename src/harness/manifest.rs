@@ -19,7 +19,7 @@
 //! the scene file is absent). `defaults` holds any of these for every case.
 //!
 //! `tolerance` is a preset — "exact", "gpu-vs-reference", "textured" (the verification suite's) —
-//! or an object: `threshold`, `relative`, `neighbourhood`, `edge_contrast`, `depth`, `mean`,
+//! or an object: `threshold`, `relative`, `neighborhood`, `edge_contrast`, `depth`, `mean`,
 //! `budget` (a fraction), `budget_pixels`, `psnr` (dB, minimum), `flip_mean`, `flip_percentile`
 //! [p, v], `masks` [[x0, y0, x1, y1], …]. An object starts from "exact" unless it names a
 //! `preset`.
@@ -164,7 +164,7 @@ fn criteria(value: Option<&Value>, item: &str) -> Result<Criteria, String> {
         "preset",
         "threshold",
         "relative",
-        "neighbourhood",
+        "neighborhood",
         "edge_contrast",
         "depth",
         "mean",
@@ -190,8 +190,8 @@ fn criteria(value: Option<&Value>, item: &str) -> Result<Criteria, String> {
     if let Some(v) = f("relative")? {
         t.relative = v as f32;
     }
-    if let Some(v) = f("neighbourhood")? {
-        t.neighbourhood = v as u32;
+    if let Some(v) = f("neighborhood")? {
+        t.neighborhood = v as u32;
     }
     if let Some(v) = f("edge_contrast")? {
         t.edge_contrast = v as f32;

@@ -10,7 +10,7 @@
 //! let scene = halfway::load_gltf("assets/spheres.gltf", &Default::default())?.scene;
 //! let view = halfway::View::new(scene.cameras[0].clone(), 160, 90);
 //! let renderer = halfway::CpuRenderer::new();
-//! // Fails with the verdict and the paths of the artefacts; HALFWAY_BLESS=1 writes the golden.
+//! // Fails with the verdict and the paths of the artifacts; HALFWAY_BLESS=1 writes the golden.
 //! Goldens::new("tests/goldens").assert_render("spheres", &renderer, &scene, &view, &Criteria::new(GPU_VS_REFERENCE_8BIT));
 //! # Ok(()) }
 //! ```
@@ -24,10 +24,12 @@ pub use suite::{SuiteOptions, SuiteSummary, run_suite};
 use std::path::{Path, PathBuf};
 
 use crate::golden::{self, Criteria, GoldenError, Outcome, evaluate, read_golden_for, write_golden};
+use crate::output::OutputError;
 use crate::{Frame, Renderer, Scene, View, write_png};
 
 /// A suite that could not run at all.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum HarnessError {
     /// The manifest is unreadable or ill-formed.
     #[error("{}: {problem}", path.display())]
@@ -57,15 +59,24 @@ pub struct Goldens {
 
 /// What [`Goldens::check`] found.
 #[derive(Debug)]
+#[non_exhaustive]
 pub enum Check {
-    /// The frame matched (or was blessed).
+    /// The frame matched its golden.
     Matched(Outcome),
-    /// It did not; the artefacts are in `artefacts`.
+    /// It did not match, or there was no golden, and it was written as the golden (blessing was
+    /// requested). `outcome` is the comparison with the old golden, `None` where there was none.
+    Blessed {
+        /// The comparison against the golden it replaced.
+        outcome: Option<Outcome>,
+        /// The golden written.
+        golden: PathBuf,
+    },
+    /// It did not; the artifacts are in `artifacts`.
     Mismatched {
         /// The figures.
         outcome: Outcome,
         /// actual, expected and difference PNGs.
-        artefacts: Vec<PathBuf>,
+        artifacts: Vec<PathBuf>,
     },
     /// There was no golden; the candidate is at `candidate`.
     Missing {
@@ -75,15 +86,16 @@ pub enum Check {
 }
 
 impl Goldens {
-    /// Goldens in `dir` (`<name>.png`); artefacts in `$HALFWAY_GOLDEN_OUT` or
-    /// `target/halfway-golden`; blessing when `HALFWAY_BLESS=1`.
+    /// Goldens in `dir` (`<name>.png`); artifacts in `$HALFWAY_GOLDEN_OUT` or
+    /// `target/halfway-golden`; blessing as [`golden::bless_requested`] decides (`HALFWAY_BLESS=1`,
+    /// never in CI).
     pub fn new(dir: impl Into<PathBuf>) -> Self {
         let out = std::env::var_os("HALFWAY_GOLDEN_OUT")
             .map_or_else(|| PathBuf::from("target/halfway-golden"), PathBuf::from);
-        Goldens { dir: dir.into(), out, bless: golden::bless_from_env() }
+        Goldens { dir: dir.into(), out, bless: golden::bless_requested(false) }
     }
 
-    /// The same, with artefacts in `out` and blessing as `bless` says.
+    /// The same, with artifacts in `out` and blessing as `bless` says.
     pub fn with(dir: impl Into<PathBuf>, out: impl Into<PathBuf>, bless: bool) -> Self {
         Goldens { dir: dir.into(), out: out.into(), bless }
     }
@@ -93,9 +105,8 @@ impl Goldens {
         self.dir.join(format!("{name}.png"))
     }
 
-    fn artefact(&self, name: &str, kind: &str, frame: &Frame) -> Result<PathBuf, GoldenError> {
-        std::fs::create_dir_all(&self.out)
-            .map_err(|e| GoldenError::Unreadable { path: self.out.clone(), reason: e.to_string() })?;
+    fn artifact(&self, name: &str, kind: &str, frame: &Frame) -> Result<PathBuf, GoldenError> {
+        std::fs::create_dir_all(&self.out).map_err(|source| OutputError::Io { path: self.out.clone(), source })?;
         let path = self.out.join(format!("{name}-{kind}.png"));
         write_png(frame, &path, frame.color.format())?;
         Ok(path)
@@ -107,46 +118,47 @@ impl Goldens {
         match read_golden_for(&path, frame) {
             Ok(expected) => {
                 let outcome = evaluate(frame, &expected, criteria)
-                    .map_err(|e| GoldenError::Unreadable { path: path.clone(), reason: e.to_string() })?;
+                    .map_err(|source| GoldenError::Compare { path: path.clone(), source })?;
                 if outcome.passed {
                     return Ok(Check::Matched(outcome));
                 }
                 if self.bless {
                     write_golden(&path, frame)?;
-                    return Ok(Check::Matched(outcome));
+                    return Ok(Check::Blessed { outcome: Some(outcome), golden: path });
                 }
                 let heat = Frame {
                     color: crate::Color::Srgb8(golden::heatmap(frame, &expected)),
                     depth: None,
                     ..expected.clone()
                 };
-                let artefacts = vec![
-                    self.artefact(name, "actual", frame)?,
-                    self.artefact(name, "expected", &expected)?,
-                    self.artefact(name, "diff", &heat)?,
+                let artifacts = vec![
+                    self.artifact(name, "actual", frame)?,
+                    self.artifact(name, "expected", &expected)?,
+                    self.artifact(name, "diff", &heat)?,
                 ];
-                Ok(Check::Mismatched { outcome, artefacts })
+                Ok(Check::Mismatched { outcome, artifacts })
             }
             Err(GoldenError::Missing(_)) if self.bless => {
                 std::fs::create_dir_all(&self.dir)
-                    .map_err(|e| GoldenError::Unreadable { path: self.dir.clone(), reason: e.to_string() })?;
+                    .map_err(|source| OutputError::Io { path: self.dir.clone(), source })?;
                 write_golden(&path, frame)?;
-                Ok(Check::Matched(evaluate(frame, frame, criteria).expect("a frame matches itself")))
+                Ok(Check::Blessed { outcome: None, golden: path })
             }
-            Err(GoldenError::Missing(_)) => Ok(Check::Missing { candidate: self.artefact(name, "new", frame)? }),
+            Err(GoldenError::Missing(_)) => Ok(Check::Missing { candidate: self.artifact(name, "new", frame)? }),
             Err(e) => Err(e),
         }
     }
 
-    /// [`Goldens::check`], panicking with the verdict and the artefacts' paths unless it matched.
+    /// [`Goldens::check`], panicking with the verdict and the artifacts' paths unless it matched.
     #[track_caller]
     pub fn assert(&self, name: &str, frame: &Frame, criteria: &Criteria) {
         match self.check(name, frame, criteria) {
             Ok(Check::Matched(_)) => {}
-            Ok(Check::Mismatched { outcome, artefacts }) => {
-                let paths: Vec<String> = artefacts.iter().map(|p| p.display().to_string()).collect();
+            Ok(Check::Blessed { golden, .. }) => eprintln!("golden \"{name}\": blessed {}", golden.display()),
+            Ok(Check::Mismatched { outcome, artifacts }) => {
+                let paths: Vec<String> = artifacts.iter().map(|p| p.display().to_string()).collect();
                 panic!(
-                    "golden \"{name}\": {}\n  artefacts: {}\n  bless with HALFWAY_BLESS=1",
+                    "golden \"{name}\": {}\n  artifacts: {}\n  bless with HALFWAY_BLESS=1",
                     outcome.verdict(),
                     paths.join(", ")
                 );

@@ -1,4 +1,4 @@
-//! Running a manifest: render each case, hold it to its golden, write the artefacts and the
+//! Running a manifest: render each case, hold it to its golden, write the artifacts and the
 //! report, and bless only when asked.
 
 use std::io::{IsTerminal, Write};
@@ -16,15 +16,41 @@ use super::manifest::{Backend, Case, Manifest};
 
 /// How to run a suite.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct SuiteOptions {
     /// Write the frames of failing and missing cases as their goldens.
     pub bless: bool,
-    /// Where the report and the artefacts go (created if needed).
+    /// Where the report and the artifacts go (created if needed).
     pub report_dir: PathBuf,
     /// Show progress on stderr (only when it is a terminal).
     pub progress: bool,
     /// The GPU adapter, for GPU cases.
     pub gpu: GpuOptions,
+}
+
+impl SuiteOptions {
+    /// Artifacts and the report in `report_dir`; no blessing, no progress, the default adapter.
+    pub fn new(report_dir: impl Into<PathBuf>) -> Self {
+        SuiteOptions { bless: false, report_dir: report_dir.into(), progress: false, gpu: GpuOptions::default() }
+    }
+
+    /// The same, blessing failing and missing goldens or not.
+    pub fn with_bless(mut self, bless: bool) -> Self {
+        self.bless = bless;
+        self
+    }
+
+    /// The same, with progress on a terminal or not.
+    pub fn with_progress(mut self, progress: bool) -> Self {
+        self.progress = progress;
+        self
+    }
+
+    /// The same, on the adapter `gpu` chooses.
+    pub fn with_gpu(mut self, gpu: GpuOptions) -> Self {
+        self.gpu = gpu;
+        self
+    }
 }
 
 /// What a suite run found.
@@ -61,7 +87,7 @@ impl SuiteSummary {
 
 /// The scene and view of a case, ready to render.
 fn prepare(case: &Case) -> Result<(Scene, View), String> {
-    let options = ImportOptions { scene: case.scene_name.clone(), allow_outside: false };
+    let options = ImportOptions::default().with_scene(case.scene_name.clone());
     let mut scene = load_gltf(&case.scene, &options).map_err(|e| e.to_string())?.scene;
     if let Some(a) = case.ambient {
         scene.ambient = a;
@@ -180,16 +206,9 @@ fn run_case(case: &Case, renderers: &mut Renderers, options: &SuiteOptions) -> C
                 true
             }
         };
-        // Blessing fixes the golden, not a disagreement between the renderers.
-        if options.bless && golden_wrong {
-            clean_stale_temporaries(&case.golden);
-            if let Some(dir) = case.golden.parent() {
-                std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-            }
-            write_golden(&case.golden, &frame).map_err(|e| e.to_string())?;
-            report.verdict = format!("blessed {} ({})", case.golden.display(), report.verdict);
-            report.status = Status::Pass;
-        }
+        // The second opinion first: a frame the other renderer disagrees with is a fault of a
+        // renderer, and must never become the golden.
+        let mut second_agrees = true;
         if case.second_opinion {
             let other = if case.backend == Backend::Gpu { Backend::Cpu } else { Backend::Gpu };
             let second = renderers.render(other, &scene, &view)?;
@@ -197,8 +216,23 @@ fn run_case(case: &Case, renderers: &mut Renderers, options: &SuiteOptions) -> C
             let r = golden::compare(&frame, &second, &tolerance).map_err(|e| e.to_string())?;
             report.images.push(("second opinion".into(), save(&second, "second.png")?));
             report.verdict += &format!("; second opinion ({other:?}): {r}");
-            if !r.passed() {
+            second_agrees = r.passed();
+            if !second_agrees {
                 report.status = Status::Fail;
+            }
+        }
+        // Blessing fixes the golden, not a disagreement between the renderers.
+        if options.bless && golden_wrong {
+            if !second_agrees {
+                report.verdict += "; not blessed: the second opinion disagrees";
+            } else {
+                clean_stale_temporaries(&case.golden);
+                if let Some(dir) = case.golden.parent() {
+                    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+                }
+                write_golden(&case.golden, &frame).map_err(|e| e.to_string())?;
+                report.verdict = format!("blessed {} ({})", case.golden.display(), report.verdict);
+                report.status = Status::Blessed;
             }
         }
         Ok(())
@@ -210,7 +244,7 @@ fn run_case(case: &Case, renderers: &mut Renderers, options: &SuiteOptions) -> C
     report
 }
 
-/// Runs every case of `manifest`, writes the artefacts and `index.html` under
+/// Runs every case of `manifest`, writes the artifacts and `index.html` under
 /// `options.report_dir`, and blesses only if `options.bless`.
 pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSummary, HarnessError> {
     std::fs::create_dir_all(&options.report_dir)

@@ -2,13 +2,13 @@
 //! readable, and some ambient light.
 //!
 //! - Camera ([`framing_camera`]): glTF's default view direction (looking down −Z, +Y up), aimed at
-//!   the centre of the scene's bounds, far enough back that the bounding sphere fits the field of
+//!   the center of the scene's bounds, far enough back that the bounding sphere fits the field of
 //!   view in both directions; 45° vertical field of view; infinite far plane.
 //! - Light ([`headlight`]): one white directional light of intensity 1 that comes from over the
 //!   viewer's left shoulder: towards the light is (−0.5, 0.5, 1), normalized, in the camera's
 //!   frame (about 35° off the view axis), so faces turned to the viewer are lit and their shapes
 //!   read.
-//! - Ambient ([`AMBIENT`]): I_La = 0.1 grey for imported files that state none, so unlit sides are
+//! - Ambient ([`AMBIENT`]): I_La = 0.1 gray for imported files that state none, so unlit sides are
 //!   not pure black. Scenes built in code start with no ambient light.
 
 use glam::{Mat3, Vec3};

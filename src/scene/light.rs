@@ -96,7 +96,7 @@ pub enum SpotCone {
 }
 
 impl Light {
-    /// A white-or-coloured directional light travelling along `direction` (normalized here).
+    /// A white-or-colored directional light travelling along `direction` (normalized here).
     pub fn directional(direction: Vec3, intensity: Vec3) -> Self {
         Light { name: None, intensity, kind: LightKind::Directional { direction: direction.normalize_or_zero() } }
     }

@@ -19,12 +19,12 @@ pub enum SpecularModel {
     Phong,
 }
 
-/// A Blinn-Phong material. Colours are linear RGB.
+/// A Blinn-Phong material. Colors are linear RGB.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     /// A name for messages.
     pub name: Option<String>,
-    /// Emissive colour k_e.
+    /// Emissive color k_e.
     pub k_e: Vec3,
     /// Ambient reflectance k_a.
     pub k_a: Vec3,
@@ -39,15 +39,15 @@ pub struct Material {
     /// Back faces are drawn (with the normal turned to the viewer) instead of culled.
     pub double_sided: bool,
     /// For a material converted from glTF's metallic-roughness: the conversion's inputs, which
-    /// textures and vertex colours vary per fragment. While it is `Some`, k_a, k_d, k_s and n_s
+    /// textures and vertex colors vary per fragment. While it is `Some`, k_a, k_d, k_s and n_s
     /// are derived from it at every fragment (the fields hold its untextured values, for
     /// reading); set it to `None` to state them directly.
     pub metallic_roughness: Option<MetallicRoughness>,
-    /// The base colour's alpha factor (coverage for MASK and BLEND).
+    /// The base color's alpha factor (coverage for MASK and BLEND).
     pub alpha: f32,
     /// How alpha is used.
     pub alpha_mode: AlphaMode,
-    /// Textures that multiply the material's colours.
+    /// Textures that multiply the material's colors.
     pub textures: MaterialTextures,
 }
 
@@ -82,7 +82,7 @@ pub enum AlphaMode {
 /// reference chooses.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MaterialTextures {
-    /// Base colour (sRGB): multiplies k_d and k_a — or, for a converted material, the base colour
+    /// Base color (sRGB): multiplies k_d and k_a — or, for a converted material, the base color
     /// before the conversion — and alpha.
     pub base_color: Option<TextureRef>,
     /// Metallic (B) and roughness (G), linear: multiply the factors before the conversion (only
@@ -138,7 +138,7 @@ pub(crate) fn blinn_phong_from_metallic_roughness(base: Vec3, metallic: f32, rou
 }
 
 impl Default for Material {
-    /// glTF's default material (base colour 1, metallic 1, roughness 1), converted.
+    /// glTF's default material (base color 1, metallic 1, roughness 1), converted.
     fn default() -> Self {
         Material::from_metallic_roughness(Vec3::ONE, 1.0, 1.0, Vec3::ZERO)
     }
@@ -173,7 +173,7 @@ impl Material {
     ///
     /// `base` is `baseColorFactor.rgb`; the inputs are clamped to [0, 1] first.
     ///
-    /// Both renderers apply the same conversion per fragment when textures or vertex colours
+    /// Both renderers apply the same conversion per fragment when textures or vertex colors
     /// vary its inputs.
     pub fn from_metallic_roughness(base: Vec3, metallic: f32, roughness: f32, emissive: Vec3) -> Self {
         let inputs = MetallicRoughness { base_color: base, metallic, roughness };
@@ -189,21 +189,21 @@ impl Material {
         }
     }
 
-    /// The lecture's metal: large n_s (128), small k_d (0.1 × colour), large k_s in the metal's
-    /// colour (0.8 × colour).
-    pub fn metal(colour: Vec3) -> Self {
-        Material::new(0.1 * colour, 0.8 * colour, 128.0)
+    /// The lecture's metal: large n_s (128), small k_d (0.1 × color), large k_s in the metal's
+    /// color (0.8 × color).
+    pub fn metal(color: Vec3) -> Self {
+        Material::new(0.1 * color, 0.8 * color, 128.0)
     }
 
-    /// The lecture's plastic: medium n_s (32), medium k_d in the plastic's colour (0.6 × colour),
+    /// The lecture's plastic: medium n_s (32), medium k_d in the plastic's color (0.6 × color),
     /// medium white k_s (0.5).
-    pub fn plastic(colour: Vec3) -> Self {
-        Material::new(0.6 * colour, Vec3::splat(0.5), 32.0)
+    pub fn plastic(color: Vec3) -> Self {
+        Material::new(0.6 * color, Vec3::splat(0.5), 32.0)
     }
 
-    /// The lecture's planet: n_s = 0 and k_s = 0, all diffuse (0.9 × colour).
-    pub fn planet(colour: Vec3) -> Self {
-        Material::new(0.9 * colour, Vec3::ZERO, 0.0)
+    /// The lecture's planet: n_s = 0 and k_s = 0, all diffuse (0.9 × color).
+    pub fn planet(color: Vec3) -> Self {
+        Material::new(0.9 * color, Vec3::ZERO, 0.0)
     }
 
     /// The same material with a name.
@@ -231,12 +231,12 @@ pub enum Preset {
 }
 
 impl Preset {
-    /// The preset's material in the given colour.
-    pub fn material(self, colour: Vec3) -> Material {
+    /// The preset's material in the given color.
+    pub fn material(self, color: Vec3) -> Material {
         match self {
-            Preset::Metal => Material::metal(colour),
-            Preset::Plastic => Material::plastic(colour),
-            Preset::Planet => Material::planet(colour),
+            Preset::Metal => Material::metal(color),
+            Preset::Plastic => Material::plastic(color),
+            Preset::Planet => Material::planet(color),
         }
     }
 }

@@ -19,7 +19,7 @@ pub struct Mesh {
     pub tex_coords: Vec<Vec2>,
     /// Second texture coordinates (TEXCOORD_1); empty, or one per position.
     pub tex_coords1: Vec<Vec2>,
-    /// Vertex colours (COLOR_0), linear RGBA, multiplying the base colour; empty, or one per
+    /// Vertex colors (COLOR_0), linear RGBA, multiplying the base color; empty, or one per
     /// position.
     pub colors: Vec<Vec4>,
     /// A triangle list; counter-clockwise is the front face.
@@ -87,7 +87,7 @@ impl Bounds {
         Bounds::of_points(corners).expect("eight corners")
     }
 
-    /// The centre.
+    /// The center.
     pub fn center(self) -> Vec3 {
         0.5 * (self.min + self.max)
     }

@@ -63,7 +63,7 @@ pub fn quad(half: f32, z: f32, material: usize) -> Mesh {
     }
 }
 
-/// An axis-aligned box centred on `center` with the given half extents, flat-shaded.
+/// An axis-aligned box centerd on `center` with the given half extents, flat-shaded.
 pub fn cuboid(center: Vec3, half: Vec3, material: usize) -> Mesh {
     let mut mesh = Mesh { name: Some("box".into()), material, ..Mesh::default() };
     // For each face: its normal and two in-plane axes with u × v = n (counter-clockwise).

@@ -2,7 +2,7 @@
 //!
 //! Images are decoded and their mip chains built on import, so both renderers sample the very
 //! same texels: the GPU uploads the levels, the reference reads them. An sRGB texture (base
-//! colour, emissive) holds encoded bytes and is decoded to linear before filtering, as Vulkan
+//! color, emissive) holds encoded bytes and is decoded to linear before filtering, as Vulkan
 //! does; a linear one (metallic-roughness) is read as it is.
 
 use glam::{Mat3, Vec2};
@@ -85,7 +85,7 @@ impl Texture {
         use crate::color::{srgb_decode_u8, srgb_encode_u8};
         self.levels.truncate(1);
         let srgb = self.srgb;
-        let colour = |i: usize| srgb && i % 4 < 3;
+        let color = |i: usize| srgb && i % 4 < 3;
         let (mut w, mut h) = (self.width as usize, self.height as usize);
         // Level 1 is averaged straight from level 0's bytes: the largest level never gets a
         // float copy (64 MiB for a 2048² texture).
@@ -94,14 +94,14 @@ impl Texture {
             let next = match &linear {
                 None => {
                     let base = &self.levels[0];
-                    halve(w, h, |i| if colour(i) { srgb_decode_u8(base[i]) } else { base[i] as f32 / 255.0 })
+                    halve(w, h, |i| if color(i) { srgb_decode_u8(base[i]) } else { base[i] as f32 / 255.0 })
                 }
                 Some(above) => halve(w, h, |i| above[i]),
             };
             let bytes = next
                 .iter()
                 .enumerate()
-                .map(|(i, &v)| if colour(i) { srgb_encode_u8(v) } else { (v.clamp(0.0, 1.0) * 255.0).round() as u8 })
+                .map(|(i, &v)| if color(i) { srgb_encode_u8(v) } else { (v.clamp(0.0, 1.0) * 255.0).round() as u8 })
                 .collect();
             self.levels.push(bytes);
             linear = Some(next);

@@ -29,7 +29,7 @@ fn fail(item: &str, problem: impl Into<String>) -> SceneError {
     SceneError { item: item.to_string(), problem: problem.into() }
 }
 
-fn is_colour(c: Vec3) -> bool {
+fn is_color(c: Vec3) -> bool {
     c.is_finite() && c.min_element() >= 0.0
 }
 
@@ -40,7 +40,7 @@ fn fmt3(v: Vec3) -> String {
 impl Scene {
     /// Checks the whole scene; the first problem found is the error.
     pub fn validate(&self) -> Result<(), SceneError> {
-        if !is_colour(self.ambient) {
+        if !is_color(self.ambient) {
             return Err(fail("scene", format!("ambient {} must be finite and >= 0", fmt3(self.ambient))));
         }
         for (i, t) in self.textures.iter().enumerate() {
@@ -108,7 +108,7 @@ fn check_texture(t: &Texture) -> Result<(), String> {
 
 fn check_material(m: &Material, textures: &[Texture]) -> Result<(), String> {
     for (name, k) in [("k_e", m.k_e), ("k_a", m.k_a), ("k_d", m.k_d), ("k_s", m.k_s)] {
-        if !is_colour(k) {
+        if !is_color(k) {
             return Err(format!("{name} {} must be finite and >= 0", fmt3(k)));
         }
     }
@@ -124,12 +124,12 @@ fn check_material(m: &Material, textures: &[Texture]) -> Result<(), String> {
         return Err(format!("alphaCutoff {cutoff} must be finite and >= 0"));
     }
     if let Some(mr) = &m.metallic_roughness
-        && !(is_colour(mr.base_color) && mr.metallic.is_finite() && mr.roughness.is_finite())
+        && !(is_color(mr.base_color) && mr.metallic.is_finite() && mr.roughness.is_finite())
     {
         return Err(format!("metallic-roughness inputs {mr:?} must be finite and >= 0"));
     }
     let slots = [
-        ("base colour", m.textures.base_color),
+        ("base color", m.textures.base_color),
         ("metallic-roughness", m.textures.metallic_roughness),
         ("emissive", m.textures.emissive),
     ];
@@ -157,7 +157,7 @@ fn check_direction(d: Vec3) -> Result<(), String> {
 }
 
 fn check_light(l: &Light) -> Result<(), String> {
-    if !is_colour(l.intensity) {
+    if !is_color(l.intensity) {
         return Err(format!("intensity {} must be finite and >= 0", fmt3(l.intensity)));
     }
     let check_point = |position: Vec3, att: super::Attenuation, range: Option<f32>| {
@@ -165,7 +165,7 @@ fn check_light(l: &Light) -> Result<(), String> {
             return Err(format!("position {} is not finite", fmt3(position)));
         }
         let abc = Vec3::new(att.a, att.b, att.c);
-        if !is_colour(abc) {
+        if !is_color(abc) {
             return Err(format!("attenuation {} must be finite and >= 0", fmt3(abc)));
         }
         if abc == Vec3::ZERO {
@@ -223,7 +223,7 @@ fn check_mesh(m: &Mesh, materials: usize) -> Result<(), String> {
         return Err(format!("texture coordinate {i} {c} is not finite"));
     }
     if let Some((i, c)) = m.colors.iter().enumerate().find(|(_, c)| !c.is_finite()) {
-        return Err(format!("vertex colour {i} {c} is not finite"));
+        return Err(format!("vertex color {i} {c} is not finite"));
     }
     if !m.indices.len().is_multiple_of(3) {
         return Err(format!("{} indices is not a whole number of triangles", m.indices.len()));

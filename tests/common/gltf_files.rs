@@ -85,7 +85,7 @@ pub fn glb(doc: &Value, bin: &[u8]) -> Vec<u8> {
 }
 
 /// A glTF document under construction: JSON plus one binary buffer, for tests that need files
-/// of their own with textures, vertex colours or unusual component types.
+/// of their own with textures, vertex colors or unusual component types.
 pub struct Doc {
     /// The JSON so far; tests add materials, meshes and nodes to it directly.
     pub json: Value,

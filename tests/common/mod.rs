@@ -79,8 +79,8 @@ pub fn black() -> Material {
     m
 }
 
-/// The world point at the centre of pixel (x, y) of an `ortho_front(ymag)` view of
-/// `width × height` pixels, on the plane z = 0. Pixel centres are at half-integers, rows top down.
+/// The world point at the center of pixel (x, y) of an `ortho_front(ymag)` view of
+/// `width × height` pixels, on the plane z = 0. Pixel centers are at half-integers, rows top down.
 pub fn ortho_point(ymag: f32, width: u32, height: u32, x: u32, y: u32) -> Vec3 {
     let xmag = ymag * width as f32 / height as f32;
     Vec3::new(

@@ -78,7 +78,7 @@ fn unknown_keys(map: &Map<String, Value>, known: &[&str], warnings: &mut Vec<Str
 pub fn material(extras: &gltf::json::Extras, item: &str, warnings: &mut Vec<String>) -> Result<MaterialExtras, String> {
     let Some(map) = blinn_phong(extras)? else { return Ok(MaterialExtras::default()) };
     unknown_keys(&map, &["ke", "ka", "kd", "ks", "ns", "model"], warnings, item);
-    let colour = |key: &str| map.get(key).map(|v| triple(key, v)).transpose();
+    let color = |key: &str| map.get(key).map(|v| triple(key, v)).transpose();
     let model = match map.get("model") {
         None => None,
         Some(Value::String(s)) if s == "blinn" => Some(SpecularModel::BlinnPhong),
@@ -86,10 +86,10 @@ pub fn material(extras: &gltf::json::Extras, item: &str, warnings: &mut Vec<Stri
         Some(other) => return Err(format!("extras.blinn_phong.model must be \"blinn\" or \"phong\", got {other}")),
     };
     Ok(MaterialExtras {
-        ke: colour("ke")?,
-        ka: colour("ka")?,
-        kd: colour("kd")?,
-        ks: colour("ks")?,
+        ke: color("ke")?,
+        ka: color("ka")?,
+        kd: color("kd")?,
+        ks: color("ks")?,
         ns: map.get("ns").map(|v| non_negative("ns", v)).transpose()?,
         model,
     })

@@ -12,9 +12,9 @@
 //!   warning), indexed (u8/u16/u32, widened) or not; POSITION, NORMAL (flat normals where
 //!   absent, glTF's rule; zero-length ones repaired with a warning), TEXCOORD_0;
 //! - materials through [`Material::from_metallic_roughness`], converted per fragment where
-//!   textures or vertex colours vary the base colour, metallic or roughness; then
+//!   textures or vertex colors vary the base color, metallic or roughness; then
 //!   `extras.blinn_phong`: a stated kd, ka, ks or ns makes the material the lecture's (constants,
-//!   multiplied by the base colour texture and COLOR_0, and no conversion); a stated `kd` also
+//!   multiplied by the base color texture and COLOR_0, and no conversion); a stated `kd` also
 //!   sets `ka` unless `ka` is stated, keeping the classic k_a = k_d;
 //! - cameras (perspective and orthographic; scale is stripped from their nodes), in the order
 //!   of the file's `cameras` array;
@@ -24,7 +24,7 @@
 //!   β = outerConeAngle;
 //! - I_La from the scene's `extras.blinn_phong.ambient`, else [`defaults::AMBIENT`].
 //!
-//! - COLOR_0 (vec3 or vec4, float or normalized integers) and TEXCOORD_0/1; base colour,
+//! - COLOR_0 (vec3 or vec4, float or normalized integers) and TEXCOORD_0/1; base color,
 //!   metallic-roughness and emissive textures (PNG or JPEG, in a bufferView, a `data:` URI or a
 //!   file beside the glTF) with their samplers and KHR_texture_transform, mip chains built on
 //!   import where the sampler filters between levels; alphaMode OPAQUE, MASK and BLEND.
@@ -68,11 +68,26 @@ pub struct ImportError {
 
 /// How to import.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct ImportOptions {
     /// The scene to import, by index or name; `None` is the file's default scene.
     pub scene: Option<String>,
     /// Let URIs reach files outside the glTF file's folder.
     pub allow_outside: bool,
+}
+
+impl ImportOptions {
+    /// The same options for the scene `scene` (an index or a name; `None`: the default scene).
+    pub fn with_scene(mut self, scene: Option<String>) -> Self {
+        self.scene = scene;
+        self
+    }
+
+    /// The same options, letting URIs reach outside the file's folder or not.
+    pub fn with_allow_outside(mut self, allow: bool) -> Self {
+        self.allow_outside = allow;
+        self
+    }
 }
 
 /// An imported scene and what the importer had to say about it.
@@ -249,7 +264,7 @@ impl Importer<'_> {
             );
             let stated = extras::material(m.extras(), &item, &mut self.warnings).map_err(|e| format!("{item}: {e}"))?;
             // Any stated reflectance makes the material the lecture's: constants (times the base
-            // colour texture), no per-fragment conversion.
+            // color texture), no per-fragment conversion.
             if stated.kd.is_some() || stated.ka.is_some() || stated.ks.is_some() || stated.ns.is_some() {
                 material.metallic_roughness = None;
             }
@@ -317,7 +332,7 @@ impl Importer<'_> {
         Ok(())
     }
 
-    /// Our texture for a glTF texture in one colour space, made once.
+    /// Our texture for a glTF texture in one color space, made once.
     fn texture_ref(
         &mut self,
         texture: &gltf::Texture,

@@ -15,6 +15,7 @@ use crate::scene::{LightKind, Projection, Scene, SpecularModel, SpotCone};
 
 /// A scene that glTF cannot represent, or a file that could not be written.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum WriteError {
     /// The scene holds something glTF cannot say.
     #[error("{0}")]
@@ -103,7 +104,7 @@ pub fn to_json(scene: &Scene) -> Result<Value, WriteError> {
         .materials
         .iter()
         .map(|m| {
-            // For other viewers: base colour from k_d, roughness inverted from n_s = 2/r⁴ − 2.
+            // For other viewers: base color from k_d, roughness inverted from n_s = 2/r⁴ − 2.
             let base = m.k_d.min(Vec3::ONE);
             let roughness = (2.0 / (m.n_s + 2.0)).powf(0.25).clamp(0.0, 1.0);
             let model = match m.model {
@@ -161,8 +162,8 @@ pub fn to_json(scene: &Scene) -> Result<Value, WriteError> {
     let mut lights = Vec::new();
     for (i, light) in scene.lights.iter().enumerate() {
         let peak = light.intensity.max_element();
-        let colour = if peak > 0.0 { light.intensity / peak } else { Vec3::ONE };
-        let mut l = json!({"color": rgb(colour), "intensity": num(peak)});
+        let color = if peak > 0.0 { light.intensity / peak } else { Vec3::ONE };
+        let mut l = json!({"color": rgb(color), "intensity": num(peak)});
         // The node's −Z is the light's direction.
         let aim = |d: Vec3| Quat::from_rotation_arc(Vec3::NEG_Z, d.normalize());
         let placement = match &light.kind {
