@@ -15,7 +15,7 @@
 //!
 //! let imported = load_gltf("assets/spheres.gltf", &ImportOptions::default())?;
 //! let renderer = GpuRenderer::new(&GpuOptions::default())?;   // device and pipelines, once
-//! let scene = renderer.upload(&imported.scene)?;               // buffers, once
+//! let scene = renderer.prepare(&imported.scene)?;               // buffers, once
 //! let camera = imported.scene.cameras[0].clone();
 //! for size in [256, 512] {
 //!     let frame = renderer.render(&scene, &View::new(camera.clone(), size, size))?;
@@ -40,7 +40,7 @@
 //! scene.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE));
 //!
 //! let renderer = GpuRenderer::new(&GpuOptions::default())?;
-//! let uploaded = renderer.upload(&scene)?;
+//! let uploaded = renderer.prepare(&scene)?;
 //! let eye = Vec3::new(0.0, 0.0, 5.0);
 //! let camera = Camera::look_at(eye, Vec3::ZERO, Vec3::Y, Camera::perspective(0.6, 0.1));
 //! let mut view = View::new(camera, 33, 33);
@@ -63,7 +63,7 @@
 //! let cpu = CpuRenderer::new();
 //! let reference = cpu.render(&cpu.prepare(&scene)?, &view)?;
 //! let gpu = GpuRenderer::new(&Default::default())?;
-//! let frame = gpu.render(&gpu.upload(&scene)?, &view)?;
+//! let frame = gpu.render(&gpu.prepare(&scene)?, &view)?;
 //! let report = golden::compare(&frame, &reference, &golden::gpu_vs_reference(view.format)).unwrap();
 //! assert!(report.passed(), "{report}");
 //! # Ok(()) }
@@ -132,7 +132,7 @@ pub use error::Error;
 pub use frame::{Color, ColorFormat, Frame, write_png};
 pub use gpu::{AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, list_adapters};
 pub use output::OutputError;
-pub use render::{Renderer, View, ViewError};
+pub use render::{Renderer, View, ViewError, ViewSpec};
 pub use scene::gltf::{ImportError, ImportOptions, Imported, WriteError, load_gltf, write_gltf};
 pub use scene::{
     AlphaMode, Attenuation, Bounds, Camera, Filter, Instance, Light, LightKind, Material, MaterialTextures, Mesh,

@@ -2,7 +2,7 @@
 
 use crate::Error;
 use crate::frame::{ColorFormat, Frame};
-use crate::scene::{Camera, Scene};
+use crate::scene::{Camera, Light, Scene, SceneError, defaults};
 
 /// A view that no renderer can take.
 #[derive(Debug, thiserror::Error)]
@@ -44,14 +44,14 @@ pub struct View {
     pub background: [f32; 4],
     /// How color is stored.
     pub format: ColorFormat,
-    /// Read back the depth buffer too.
-    pub depth: bool,
+    /// Read back the depth buffer too, into [`Frame::depth`].
+    pub read_depth: bool,
 }
 
 impl View {
     /// A view with a transparent black background, sRGB 8-bit color and no depth readback.
     pub fn new(camera: Camera, width: u32, height: u32) -> Self {
-        View { camera, width, height, background: [0.0; 4], format: ColorFormat::Srgb8, depth: false }
+        View { camera, width, height, background: [0.0; 4], format: ColorFormat::Srgb8, read_depth: false }
     }
 
     /// Checks the size against a renderer's largest side.
@@ -72,6 +72,65 @@ impl View {
     }
 }
 
+/// What the caller states about a view; [`View::resolve`] fills in the rest by halfway's rule.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub struct ViewSpec {
+    /// One of the scene's cameras, by index (`"0"`) or name; `None` takes the default.
+    pub camera: Option<String>,
+    /// The image size; `None` takes the camera's default.
+    pub size: Option<(u32, u32)>,
+}
+
+impl ViewSpec {
+    /// The same, with the scene's camera `camera` (index or name).
+    pub fn with_camera(mut self, camera: Option<String>) -> Self {
+        self.camera = camera;
+        self
+    }
+
+    /// The same, with the image size `size`.
+    pub fn with_size(mut self, size: Option<(u32, u32)>) -> Self {
+        self.size = size;
+        self
+    }
+}
+
+impl View {
+    /// The view of `scene` that `spec` asks for, completed by halfway's one default-view rule,
+    /// which the command line, the golden harness, the bench and the tests all use:
+    ///
+    /// - camera: the one `spec` names, else the scene's first camera, else
+    ///   [`defaults::framing_camera`] for the image's aspect (square when no size is given);
+    /// - size: `spec.size`, else [`Camera::default_size`] (1024 on the longer side);
+    /// - the rest as [`View::new`]: sRGB 8-bit, transparent black, no depth readback.
+    ///
+    /// The scene's lights are not touched: [`defaults::light_if_unlit`] adds the headlight.
+    pub fn resolve(scene: &Scene, spec: &ViewSpec) -> Result<View, SceneError> {
+        let aspect = spec.size.map_or(1.0, |(w, h)| w as f32 / h as f32);
+        let camera = match &spec.camera {
+            Some(key) => scene.find_camera(key).cloned().ok_or_else(|| {
+                let names: Vec<String> = scene
+                    .cameras
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| format!("{i} \"{}\"", c.name.as_deref().unwrap_or("")))
+                    .collect();
+                SceneError {
+                    item: format!("camera '{key}'"),
+                    problem: format!(
+                        "the scene has no such camera (it has {})",
+                        if names.is_empty() { "none".into() } else { names.join(", ") }
+                    ),
+                }
+            })?,
+            None => scene.cameras.first().cloned().unwrap_or_else(|| defaults::framing_camera(scene, aspect)),
+        };
+        let (width, height) = spec.size.unwrap_or_else(|| camera.default_size());
+        Ok(View::new(camera, width, height))
+    }
+}
+
 /// A renderer: takes a scene once ([`Renderer::prepare`]), then renders views of it.
 ///
 /// The GPU renderer's prepared scene lives in GPU buffers; rendering many views of it re-creates
@@ -82,6 +141,12 @@ pub trait Renderer {
 
     /// Validates `scene` and converts it into the renderer's own form.
     fn prepare(&self, scene: &Scene) -> Result<Self::Prepared, Error>;
+
+    /// Replaces the lights of a prepared scene (validated), keeping everything else.
+    fn set_lights(&self, prepared: &mut Self::Prepared, lights: &[Light]) -> Result<(), Error>;
+
+    /// Sets the ambient intensity I_La of a prepared scene (validated).
+    fn set_ambient(&self, prepared: &mut Self::Prepared, ambient: glam::Vec3) -> Result<(), Error>;
 
     /// Renders one view of a prepared scene.
     fn render(&self, prepared: &Self::Prepared, view: &View) -> Result<Frame, Error>;

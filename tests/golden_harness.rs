@@ -11,7 +11,7 @@ use common::gltf_files::{quad_doc, temp_dir, write};
 use glam::Vec3;
 use halfway::golden::{Criteria, FlipCriteria, Mask, Status, Tolerance, evaluate, read_golden, write_golden};
 use halfway::harness::{Check, Goldens, SuiteOptions, load_manifest, run_suite};
-use halfway::{Color, ColorFormat, CpuRenderer, Frame, ImportOptions, Renderer, View, load_gltf};
+use halfway::{Color, ColorFormat, CpuRenderer, Frame, ImportOptions, View, load_gltf};
 use serde_json::json;
 
 fn frame(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 4]) -> Frame {

@@ -227,11 +227,11 @@ fn more_lights_than_the_gpu_holds_are_refused_there_and_shaded_on_the_cpu() {
     // 513 lights of 0.001 along −Z, k_d = 1: the CPU gives 0.513; the GPU says why it cannot.
     let mut scene = quad_scene(diffuse_white());
     scene.lights = vec![Light::directional(Vec3::NEG_Z, Vec3::splat(0.001)); 513];
-    let error = renderer().upload(&scene).err().expect("513 lights must be refused on the GPU").to_string();
+    let error = renderer().prepare(&scene).err().expect("513 lights must be refused on the GPU").to_string();
     assert!(error.contains("513 lights") && error.contains("at most 512"), "{error}");
     assert_frame_rgb("cpu", &render_cpu(&scene, &float_view(ortho_front(1.0), 1, 1)), 0, 0, [0.513; 3]);
     // Replacing the lights of an uploaded scene is refused the same way, and leaves them be.
-    let mut uploaded = renderer().upload(&quad_scene(diffuse_white())).unwrap();
+    let mut uploaded = renderer().prepare(&quad_scene(diffuse_white())).unwrap();
     let error = renderer().set_lights(&mut uploaded, &scene.lights).expect_err("refused").to_string();
     assert!(error.contains("at most 512"), "{error}");
 }

@@ -18,7 +18,7 @@ use glam::{Mat4, Vec3};
 use halfway::golden::{Tolerance, compare, gpu_vs_reference};
 use halfway::{
     Attenuation, Camera, ColorFormat, CpuRenderer, Frame, Light, LightKind, Material, Projection, Scene, SpecularModel,
-    SpotCone, View, shapes,
+    SpotCone, View, ViewSpec, shapes,
 };
 
 fn floor(scene: &mut Scene, material: usize) {
@@ -172,7 +172,7 @@ const SIZES: [(u32, u32); 4] = [(1, 1), (7, 5), (160, 90), (641, 479)];
 fn both(scene: &Scene, camera: &Camera, (w, h): (u32, u32), format: ColorFormat) -> (Frame, Frame) {
     let mut view = View::new(camera.clone(), w, h);
     view.format = format;
-    view.depth = true;
+    view.read_depth = true;
     view.background = [0.1, 0.1, 0.15, 1.0];
     (render_gpu(scene, &view), render_cpu(scene, &view))
 }
@@ -237,7 +237,7 @@ fn fill_rule_scene() -> Scene {
 fn fill_rule_frames(cpu: &CpuRenderer) -> (Frame, Frame) {
     let view = View::new(ortho_front(4.0), 8, 8);
     let gpu = render_gpu(&fill_rule_scene(), &view);
-    let cpu = cpu.render(&cpu.upload(&fill_rule_scene()).unwrap(), &view).unwrap();
+    let cpu = cpu.render(&cpu.prepare(&fill_rule_scene()).unwrap(), &view).unwrap();
     (gpu, cpu)
 }
 
@@ -292,11 +292,11 @@ fn with_fault(scene: &Scene, fault: halfway::Fault) -> (halfway::golden::Report,
     let [(_, camera), _] = cameras();
     let mut view = View::new(camera, 160, 90);
     view.format = ColorFormat::LinearF32;
-    view.depth = true;
+    view.read_depth = true;
     let gpu = render_gpu(scene, &view);
     let good = render_cpu(scene, &view);
     let bad_renderer = CpuRenderer::new().with_fault(fault);
-    let bad = bad_renderer.render(&bad_renderer.upload(scene).unwrap(), &view).unwrap();
+    let bad = bad_renderer.render(&bad_renderer.prepare(scene).unwrap(), &view).unwrap();
     let tolerance = gpu_vs_reference(ColorFormat::LinearF32);
     (compare(&gpu, &good, &tolerance).unwrap(), compare(&gpu, &bad, &tolerance).unwrap())
 }
@@ -344,15 +344,12 @@ fn every_khronos_sample_agrees_on_both_renderers() {
             continue;
         };
         let mut scene = imported.scene;
-        let camera = scene.cameras.first().cloned().unwrap_or_else(|| halfway::defaults::framing_camera(&scene, 1.0));
-        if scene.lights.is_empty() {
-            scene.lights.push(halfway::defaults::headlight(&camera));
-        }
+        let mut view = View::resolve(&scene, &ViewSpec::default().with_size(Some((256, 256)))).unwrap();
+        halfway::defaults::light_if_unlit(&mut scene, &view.camera);
+        view.read_depth = true;
         let textured = !scene.textures.is_empty();
         for format in [ColorFormat::Srgb8, ColorFormat::LinearF32] {
-            let mut view = View::new(camera.clone(), 256, 256);
             view.format = format;
-            view.depth = true;
             let report = compare(
                 &render_gpu(&scene, &view),
                 &render_cpu(&scene, &view),

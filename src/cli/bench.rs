@@ -14,8 +14,8 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use glam::{Mat4, Vec3};
 use halfway::{
-    Attenuation, Camera, CpuRenderer, Floor, GpuOptions, GpuRenderer, ImportOptions, Light, Material, Renderer, Scene,
-    View, defaults, load_gltf, shapes, write_gltf,
+    Attenuation, Camera, CpuRenderer, Floor, GpuOptions, GpuRenderer, ImportOptions, Light, Material, Scene, View,
+    defaults, load_gltf, shapes, write_gltf,
 };
 use serde_json::{Value, json};
 
@@ -89,7 +89,7 @@ fn worker(spec: &str, gpu: &GpuOptions) -> Result<()> {
     let frames: usize = frames.parse().context("--worker: a frame count")?;
     let renderer = GpuRenderer::new(gpu)?;
     let scene = scene(triangles, 8);
-    let uploaded = renderer.upload(&scene)?;
+    let uploaded = renderer.prepare(&scene)?;
     let mut after = Vec::new();
     for i in 0..frames.max(10) {
         std::hint::black_box(renderer.render(&uploaded, &turntable_view(&scene, i, 1024, 1024))?);
@@ -236,7 +236,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     for &tris in &plan.meshes {
         for &(w, h) in &plan.sizes {
             let floor_scene = scene(tris, 1);
-            let uploaded = renderer.upload(&floor_scene)?;
+            let uploaded = renderer.prepare(&floor_scene)?;
             let floor = |floor| {
                 per_frame(plan.frames, 2, |i| {
                     let view = turntable_view(&floor_scene, i, w, h);
@@ -248,7 +248,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
             drop(uploaded);
             for &lights in &plan.lights {
                 let s = scene(tris, lights);
-                let uploaded = renderer.upload(&s)?;
+                let uploaded = renderer.prepare(&s)?;
                 let frame = per_frame(plan.frames, 2, |i| {
                     std::hint::black_box(renderer.render(&uploaded, &turntable_view(&s, i, w, h))?);
                     Ok(())
@@ -349,7 +349,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         let imported = load_gltf(&path, &ImportOptions::default())?;
         let import_ms = t.elapsed().as_secs_f64() * 1e3;
         let t = Instant::now();
-        let uploaded = renderer.upload(&imported.scene)?;
+        let uploaded = renderer.prepare(&imported.scene)?;
         let upload_ms = t.elapsed().as_secs_f64() * 1e3;
         drop(uploaded);
         let name = path.file_name().unwrap().to_string_lossy().into_owned();

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use halfway::{
     ColorFormat, CpuRenderer, Frame, GpuOptions, GpuRenderer, ImportOptions, Renderer, Scene, SpecularModel, View,
-    defaults, load_gltf, write_png,
+    ViewSpec, defaults, load_gltf, write_png,
 };
 
 use super::args::{BackendArg, RenderArgs, SpecularArg};
@@ -54,29 +54,9 @@ impl RenderJob {
             }
         }
 
-        let camera = match &args.camera {
-            Some(key) => scene.find_camera(key).cloned().with_context(|| {
-                let names: Vec<String> = scene
-                    .cameras
-                    .iter()
-                    .enumerate()
-                    .map(|(i, c)| format!("{i} \"{}\"", c.name.as_deref().unwrap_or("")))
-                    .collect();
-                format!(
-                    "--camera {key}: {} has no such camera (it has {})",
-                    args.file.display(),
-                    if names.is_empty() { "none".into() } else { names.join(", ") }
-                )
-            })?,
-            None => match scene.cameras.first() {
-                Some(c) => c.clone(),
-                None => {
-                    let aspect = args.size.map_or(1.0, |(w, h)| w as f32 / h as f32);
-                    defaults::framing_camera(&scene, aspect)
-                }
-            },
-        };
-        let (width, height) = args.size.unwrap_or_else(|| camera.default_size());
+        let spec = ViewSpec::default().with_camera(args.camera.clone()).with_size(args.size);
+        let mut view = View::resolve(&scene, &spec).with_context(|| format!("--camera: {}", args.file.display()))?;
+        let camera = &view.camera;
 
         if args.replace_lights {
             scene.lights.clear();
@@ -84,14 +64,11 @@ impl RenderJob {
         for light in &args.lights {
             scene.lights.push(match light {
                 LightArg::Light(l) => l.clone(),
-                LightArg::Headlight => defaults::headlight(&camera),
+                LightArg::Headlight => defaults::headlight(camera),
             });
         }
-        if scene.lights.is_empty() {
-            scene.lights.push(defaults::headlight(&camera));
-        }
+        defaults::light_if_unlit(&mut scene, camera);
 
-        let mut view = View::new(camera, width, height);
         view.background = args.background.unwrap_or([0.0; 4]);
         view.format = if args.linear { ColorFormat::Linear8 } else { ColorFormat::Srgb8 };
         Ok(RenderJob {

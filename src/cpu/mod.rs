@@ -79,15 +79,6 @@ pub struct CpuScene {
     ambient: Vec3,
 }
 
-impl CpuScene {
-    /// Replaces the lights (validated).
-    pub fn set_lights(&mut self, lights: &[Light]) -> Result<(), Error> {
-        crate::scene::validate_lights(lights)?;
-        self.lights = crate::scene::shading_order(lights);
-        Ok(())
-    }
-}
-
 /// Rows `y0..` of the frame, owned by one thread while it renders them.
 struct Band<'a> {
     y0: usize,
@@ -165,7 +156,7 @@ impl CpuRenderer {
     }
 
     /// Validates `scene` and transforms every instance to world space.
-    pub fn upload(&self, scene: &Scene) -> Result<CpuScene, Error> {
+    pub fn prepare(&self, scene: &Scene) -> Result<CpuScene, Error> {
         scene.validate()?;
         #[allow(unused_mut)]
         let mut scene_copy = std::borrow::Cow::Borrowed(scene);
@@ -296,6 +287,20 @@ impl CpuRenderer {
         ViewTriangles { opaque, blended }
     }
 
+    /// Replaces a prepared scene's lights, after validating them.
+    pub fn set_lights(&self, scene: &mut CpuScene, lights: &[Light]) -> Result<(), Error> {
+        crate::scene::validate_lights(lights)?;
+        scene.lights = crate::scene::shading_order(lights);
+        Ok(())
+    }
+
+    /// Sets I_La of a prepared scene for the following views.
+    pub fn set_ambient(&self, scene: &mut CpuScene, ambient: Vec3) -> Result<(), Error> {
+        crate::scene::validate_ambient(ambient)?;
+        scene.ambient = ambient;
+        Ok(())
+    }
+
     /// Renders `view` of `scene`.
     pub fn render(&self, scene: &CpuScene, view: &View) -> Result<Frame, Error> {
         let (width, height) = (view.width, view.height);
@@ -333,7 +338,7 @@ impl CpuRenderer {
             ColorFormat::Linear8 => Color::Linear8(to_bytes(&color, |v| v)),
             ColorFormat::Srgb8 => Color::Srgb8(to_bytes(&color, srgb_encode)),
         };
-        Ok(Frame { width, height, color, depth: view.depth.then_some(depth) })
+        Ok(Frame { width, height, color, depth: view.read_depth.then_some(depth) })
     }
 
     /// What the material's textures and the vertex color say at pixel (x, y) of `tri`.
@@ -501,7 +506,15 @@ impl Renderer for CpuRenderer {
     type Prepared = CpuScene;
 
     fn prepare(&self, scene: &Scene) -> Result<CpuScene, Error> {
-        self.upload(scene)
+        CpuRenderer::prepare(self, scene)
+    }
+
+    fn set_lights(&self, prepared: &mut CpuScene, lights: &[Light]) -> Result<(), Error> {
+        CpuRenderer::set_lights(self, prepared, lights)
+    }
+
+    fn set_ambient(&self, prepared: &mut CpuScene, ambient: Vec3) -> Result<(), Error> {
+        CpuRenderer::set_ambient(self, prepared, ambient)
     }
 
     fn render(&self, prepared: &CpuScene, view: &View) -> Result<Frame, Error> {

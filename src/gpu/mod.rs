@@ -123,8 +123,8 @@ impl GpuRenderer {
         &self.context
     }
 
-    /// Validates `scene` and uploads it.
-    pub fn upload(&self, scene: &Scene) -> Result<GpuScene, Error> {
+    /// Validates `scene` and uploads it: its buffers, textures and bind groups, once.
+    pub fn prepare(&self, scene: &Scene) -> Result<GpuScene, Error> {
         scene.validate()?;
         let scope = self.scopes();
         let uploaded = GpuScene::upload(&self.context, &self.pipelines, scene);
@@ -132,7 +132,15 @@ impl GpuRenderer {
         Ok(uploaded?)
     }
 
-    /// Replaces an uploaded scene's lights, after validating them.
+    /// Sets I_La of a prepared scene for the following views.
+    pub fn set_ambient(&self, scene: &mut GpuScene, ambient: glam::Vec3) -> Result<(), Error> {
+        crate::scene::validate_ambient(ambient)?;
+        scene.ambient = ambient;
+        Ok(())
+    }
+
+    /// Replaces a prepared scene's lights (e.g. a headlight that follows the camera), after
+    /// validating them, without uploading the geometry again.
     pub fn set_lights(&self, scene: &mut GpuScene, lights: &[Light]) -> Result<(), Error> {
         crate::scene::validate_lights(lights)?;
         let scope = self.scopes();
@@ -192,7 +200,7 @@ impl GpuRenderer {
         let targets = Targets { color: &color.view, format: texture_format(view.format), depth: &depth.view };
         self.encode_pass(&mut encoder, scene, view, targets, pass);
         color.readback.copy_from(&mut encoder, &color.texture, wgpu::TextureAspect::All);
-        if view.depth {
+        if view.read_depth {
             depth.readback.copy_from(&mut encoder, &depth.texture, wgpu::TextureAspect::DepthOnly);
         }
         self.context.queue.submit([encoder.finish()]);
@@ -206,13 +214,13 @@ impl GpuRenderer {
             ColorFormat::LinearF32 => Color::LinearF32(bytemuck::pod_collect_to_vec(&bytes)),
         };
         let depth_data =
-            if view.depth { Some(bytemuck::pod_collect_to_vec(&depth.readback.read(device)?)) } else { None };
+            if view.read_depth { Some(bytemuck::pod_collect_to_vec(&depth.readback.read(device)?)) } else { None };
         Ok(Frame { width: view.width, height: view.height, color: color_data, depth: depth_data })
     }
 
     /// Renders `view` of `scene` into `target`, a texture view of this renderer's device of
     /// `format` (any renderable color format) and of the view's size. Nothing is read back;
-    /// `view.format` and `view.depth` are ignored.
+    /// `view.format` and `view.read_depth` are ignored.
     pub fn render_into(
         &self,
         scene: &GpuScene,
@@ -327,7 +335,15 @@ impl Renderer for GpuRenderer {
     type Prepared = GpuScene;
 
     fn prepare(&self, scene: &Scene) -> Result<GpuScene, Error> {
-        self.upload(scene)
+        GpuRenderer::prepare(self, scene)
+    }
+
+    fn set_lights(&self, prepared: &mut GpuScene, lights: &[Light]) -> Result<(), Error> {
+        GpuRenderer::set_lights(self, prepared, lights)
+    }
+
+    fn set_ambient(&self, prepared: &mut GpuScene, ambient: glam::Vec3) -> Result<(), Error> {
+        GpuRenderer::set_ambient(self, prepared, ambient)
     }
 
     fn render(&self, prepared: &GpuScene, view: &View) -> Result<Frame, Error> {

@@ -53,7 +53,7 @@ pub struct GpuScene {
     pub(crate) bind_group: wgpu::BindGroup,
     pub(crate) material_groups: Vec<wgpu::BindGroup>,
     _textures: Vec<wgpu::Texture>,
-    ambient: Vec3,
+    pub(crate) ambient: Vec3,
     /// Held from writing the frame uniform to submitting the pass that reads it.
     pub(crate) in_flight: Mutex<()>,
     triangles: usize,
@@ -366,18 +366,6 @@ impl GpuScene {
     /// The per-view uniform for `camera` on an image of `aspect`.
     pub(crate) fn view_uniforms(&self, camera: &crate::Camera, aspect: f32) -> ViewUniforms {
         ViewUniforms::new(camera, aspect, self.light_counts, self.ambient)
-    }
-
-    /// Sets I_La for the following views.
-    pub fn set_ambient(&mut self, ambient: Vec3) -> Result<(), crate::SceneError> {
-        if !(ambient.is_finite() && ambient.min_element() >= 0.0) {
-            return Err(crate::SceneError {
-                item: "scene".into(),
-                problem: format!("ambient {ambient} must be finite and >= 0"),
-            });
-        }
-        self.ambient = ambient;
-        Ok(())
     }
 
     /// The number of triangles drawn per view.

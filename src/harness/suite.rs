@@ -8,7 +8,8 @@ use crate::golden::{
     self, CaseReport, GoldenError, Status, evaluate, gpu_vs_reference_for, read_golden_for, write_golden,
 };
 use crate::{
-    CpuRenderer, Frame, GpuOptions, GpuRenderer, ImportOptions, Renderer, Scene, View, defaults, load_gltf, write_png,
+    CpuRenderer, Frame, GpuOptions, GpuRenderer, ImportOptions, Renderer, Scene, View, ViewSpec, defaults, load_gltf,
+    write_png,
 };
 
 use super::HarnessError;
@@ -92,17 +93,11 @@ fn prepare(case: &Case) -> Result<(Scene, View), String> {
     if let Some(a) = case.ambient {
         scene.ambient = a;
     }
-    let aspect = case.size.0 as f32 / case.size.1 as f32;
-    let camera = match &case.camera {
-        Some(key) => {
-            scene.find_camera(key).cloned().ok_or_else(|| format!("{}: no camera \"{key}\"", case.scene.display()))?
-        }
-        None => scene.cameras.first().cloned().unwrap_or_else(|| defaults::framing_camera(&scene, aspect)),
-    };
-    if case.headlight && scene.lights.is_empty() {
-        scene.lights.push(defaults::headlight(&camera));
+    let spec = ViewSpec::default().with_camera(case.camera.clone()).with_size(Some(case.size));
+    let mut view = View::resolve(&scene, &spec).map_err(|e| format!("{}: {e}", case.scene.display()))?;
+    if case.headlight {
+        defaults::light_if_unlit(&mut scene, &view.camera);
     }
-    let mut view = View::new(camera, case.size.0, case.size.1);
     view.format = case.format;
     view.background = case.background;
     Ok((scene, view))

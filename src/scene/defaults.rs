@@ -43,6 +43,15 @@ pub fn framing_camera(scene: &Scene, aspect: f32) -> Camera {
     camera
 }
 
+/// Adds the [`headlight`] for `camera` when `scene` has no light at all; returns whether it did.
+pub fn light_if_unlit(scene: &mut Scene, camera: &Camera) -> bool {
+    let unlit = scene.lights.is_empty();
+    if unlit {
+        scene.lights.push(headlight(camera));
+    }
+    unlit
+}
+
 /// The default light for a view from `camera`: see the module docs.
 pub fn headlight(camera: &Camera) -> Light {
     let world_from_view = Mat3::from_mat4(camera.world_from_view);

@@ -40,9 +40,7 @@ fn fmt3(v: Vec3) -> String {
 impl Scene {
     /// Checks the whole scene; the first problem found is the error.
     pub fn validate(&self) -> Result<(), SceneError> {
-        if !is_color(self.ambient) {
-            return Err(fail("scene", format!("ambient {} must be finite and >= 0", fmt3(self.ambient))));
-        }
+        validate_ambient(self.ambient)?;
         for (i, t) in self.textures.iter().enumerate() {
             check_texture(t).map_err(|p| fail(&label("texture", i, t.name.as_deref()), p))?;
         }
@@ -70,6 +68,15 @@ impl Scene {
             check_camera(c).map_err(|p| fail(&label("camera", i, c.name.as_deref()), p))?;
         }
         Ok(())
+    }
+}
+
+/// Checks an ambient intensity on its own (for one set after upload).
+pub fn validate_ambient(ambient: Vec3) -> Result<(), SceneError> {
+    if is_color(ambient) {
+        Ok(())
+    } else {
+        Err(fail("scene", format!("ambient {} must be finite and >= 0", fmt3(ambient))))
     }
 }
 

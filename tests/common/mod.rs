@@ -32,14 +32,14 @@ impl Both {
 /// Uploads and renders on the GPU only.
 pub fn render_gpu(scene: &Scene, view: &View) -> Frame {
     let r = renderer();
-    let uploaded = r.upload(scene).expect("upload");
+    let uploaded = r.prepare(scene).expect("upload");
     r.render(&uploaded, view).expect("render")
 }
 
 /// Uploads and renders on the CPU reference only.
 pub fn render_cpu(scene: &Scene, view: &View) -> Frame {
     let r = halfway::CpuRenderer::new();
-    let uploaded = r.upload(scene).expect("upload");
+    let uploaded = r.prepare(scene).expect("upload");
     r.render(&uploaded, view).expect("render")
 }
 
@@ -59,7 +59,7 @@ pub fn ortho_front(ymag: f32) -> Camera {
 pub fn float_view(camera: Camera, width: u32, height: u32) -> View {
     let mut view = View::new(camera, width, height);
     view.format = ColorFormat::LinearF32;
-    view.depth = true;
+    view.read_depth = true;
     view
 }
 
