@@ -215,13 +215,21 @@ fn manifests_with_mistakes_say_which_case_and_key() {
     let cases = [
         (json!({"cases": [{"name": "a"}]}), "case \"a\": no \"scene\""),
         (json!({"cases": [{"name": "a", "scene": "x", "size": [0, 4]}]}), "\"size\" must be two whole numbers"),
-        (json!({"cases": [{"name": "a", "scene": "x", "backend": "vulkan"}]}), "\"backend\" must be"),
+        (
+            json!({"cases": [{"name": "a", "scene": "x", "backend": "vulkan"}]}),
+            "case \"a\": unknown variant `vulkan`, expected `gpu` or `cpu`",
+        ),
         (json!({"cases": [{"name": "a", "scene": "x", "tolerance": "loose"}]}), "unknown tolerance preset \"loose\""),
         (
             json!({"cases": [{"name": "a", "scene": "x", "tolerance": {"treshold": 1}}]}),
-            "unknown tolerance key \"treshold\"",
+            "case \"a\": tolerance: unknown field `treshold`",
         ),
-        (json!({"cases": [{"name": "a", "scene": "x", "color": 1}]}), "unknown key \"color\""),
+        (json!({"cases": [{"name": "a", "scene": "x", "color": 1}]}), "case \"a\": unknown field `color`"),
+        (
+            json!({"cases": [{"name": "a", "scene": "x", "tolerance": {"neighbourhood": 4000000000u32}}]}),
+            "\"neighborhood\" 4000000000 is more than the largest allowed, 16",
+        ),
+        (json!({"defaults": {"golden": "g.png"}, "cases": []}), "\"defaults\" cannot hold"),
         (json!({"cases": [{"name": "a b", "scene": "x"}]}), "\"name\" must use letters"),
         (json!({"cases": [{"name": "a", "scene": "x"}, {"name": "a", "scene": "y"}]}), "two cases are named \"a\""),
         (json!({"cases": 3}), "no \"cases\" list"),

@@ -79,7 +79,8 @@ pub struct CriteriaArgs {
     #[arg(long, default_value_t = 1.0)]
     pub threshold: f32,
     /// How far an edge pixel may look for a matching neighbor (0: exact positions).
-    #[arg(long, default_value_t = 1, alias = "neighbourhood")]
+    #[arg(long, default_value_t = 1, alias = "neighbourhood",
+          value_parser = clap::value_parser!(u32).range(0..=halfway::golden::Tolerance::MAX_NEIGHBORHOOD as i64))]
     pub neighborhood: u32,
     /// The contrast, in levels, that makes a pixel an edge pixel of the expected image.
     #[arg(long, default_value_t = 16.0)]

@@ -168,12 +168,21 @@ fn largest_sample() -> Option<PathBuf> {
     best.map(|(_, p)| p)
 }
 
+/// What the sections share: the plan, the renderer, this executable (for child processes) and
+/// a scratch folder.
+struct Bench<'a> {
+    plan: Plan,
+    renderer: GpuRenderer,
+    args: &'a BenchArgs,
+    exe: PathBuf,
+    tmp: PathBuf,
+}
+
 pub fn bench(args: BenchArgs) -> Result<()> {
     let gpu_options = args.adapter.options();
     if let Some(spec) = &args.worker {
         return worker(spec, &gpu_options);
     }
-    let plan = plan(args.smoke, args.frames);
     let renderer = GpuRenderer::new(&gpu_options)?;
     let adapter = renderer.context().adapter_summary().map_or_else(|| "unknown".into(), |a| a.to_string());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -184,108 +193,146 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         std::env::consts::OS
     );
     let mut out = json!({"adapter": adapter, "profile": profile, "cores": cores, "smoke": args.smoke});
-
-    // Cold start: `halfway render` of a bundled asset, process start to PNG written.
-    let exe = std::env::current_exe()?;
-    let asset = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/spheres.gltf");
     let tmp = std::env::temp_dir().join(format!("halfway-bench-{}", std::process::id()));
     std::fs::create_dir_all(&tmp)?;
-    println!(
-        "\ncold start: halfway render assets/spheres.gltf, process start to PNG written ({} runs)",
-        plan.cold_runs
-    );
-    let mut cold = Vec::new();
-    for &side in &plan.cold_sizes {
-        let mut times = Vec::new();
-        for _ in 0..plan.cold_runs {
-            let png = tmp.join("cold.png");
-            let t = Instant::now();
-            let run = Command::new(&exe)
-                .args([
-                    "render",
-                    asset.to_str().unwrap(),
-                    "-o",
-                    png.to_str().unwrap(),
-                    "--size",
-                    &format!("{side}x{side}"),
-                    "-q",
-                ])
-                .output()?;
-            times.push(t.elapsed().as_secs_f64() * 1e3);
-            if !run.status.success() {
-                bail!("the cold-start render failed: {}", String::from_utf8_lossy(&run.stderr));
+    let b = Bench { plan: plan(args.smoke, args.frames), renderer, args: &args, exe: std::env::current_exe()?, tmp };
+
+    out["cold_start"] = b.cold_start()?;
+    let steady = b.steady_state()?;
+    if let Some(scaling) = b.light_scaling(&steady) {
+        out["light_scaling"] = scaling;
+    }
+    out["cpu_reference"] = b.cpu_reference(&steady)?;
+    out["steady_state"] = Value::Array(steady);
+    out["import"] = b.import_and_upload()?;
+    out["memory"] = b.memory()?;
+    let _ = std::fs::remove_dir_all(&b.tmp);
+
+    if let Some(path) = &args.json {
+        // A temporary file renamed into place: an earlier file is never left half-overwritten.
+        let tmp = path.with_extension("json.tmp");
+        std::fs::write(&tmp, format!("{out:#}\n")).with_context(|| format!("{}", tmp.display()))?;
+        std::fs::rename(&tmp, path).with_context(|| format!("{}", path.display()))?;
+        println!("\nwrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// The row of `rows` for this case, if measured.
+fn find_row<'r>(
+    rows: &'r [Value],
+    triangles: &Value,
+    lights: usize,
+    width: &Value,
+    height: &Value,
+) -> Option<&'r Value> {
+    rows.iter().find(|r| {
+        r["lights"] == lights && r["width"] == *width && r["height"] == *height && r["triangles"] == *triangles
+    })
+}
+
+impl Bench<'_> {
+    /// Cold start: `halfway render` of a bundled asset, process start to PNG written.
+    fn cold_start(&self) -> Result<Value> {
+        let (plan, exe, tmp) = (&self.plan, &self.exe, &self.tmp);
+        let asset = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/spheres.gltf");
+        println!(
+            "\ncold start: halfway render assets/spheres.gltf, process start to PNG written ({} runs)",
+            plan.cold_runs
+        );
+        let mut cold = Vec::new();
+        for &side in &plan.cold_sizes {
+            let mut times = Vec::new();
+            for _ in 0..plan.cold_runs {
+                let png = tmp.join("cold.png");
+                let t = Instant::now();
+                let run = Command::new(&exe)
+                    .args([
+                        "render",
+                        asset.to_str().unwrap(),
+                        "-o",
+                        png.to_str().unwrap(),
+                        "--size",
+                        &format!("{side}x{side}"),
+                        "-q",
+                    ])
+                    .output()?;
+                times.push(t.elapsed().as_secs_f64() * 1e3);
+                if !run.status.success() {
+                    bail!("the cold-start render failed: {}", String::from_utf8_lossy(&run.stderr));
+                }
+            }
+            let (lo, hi) = times.iter().fold((f64::MAX, 0f64), |(a, b), &t| (a.min(t), b.max(t)));
+            let m = median(times);
+            println!("  {side}x{side}: median {m:.0} ms (min {lo:.0}, max {hi:.0})");
+            cold.push(json!({"size": side, "median_ms": m, "min_ms": lo, "max_ms": hi}));
+        }
+        Ok(Value::Array(cold))
+    }
+
+    /// Steady state on the GPU against its floors: the same frames flat-shaded, and a clear with
+    /// readback alone.
+    fn steady_state(&self) -> Result<Vec<Value>> {
+        let (plan, renderer) = (&self.plan, &self.renderer);
+        println!(
+            "\nsteady state on the GPU, ms per frame with readback (median of {} after 2 warm-up frames)",
+            plan.frames
+        );
+        println!(
+            "  {:>9} {:>6} {:>10} {:>9} {:>9} {:>9} {:>8} {:>8}",
+            "triangles", "lights", "size", "frame", "flat", "clear", "÷flat", "÷clear"
+        );
+        let mut steady = Vec::new();
+        for &tris in &plan.meshes {
+            for &(w, h) in &plan.sizes {
+                let floor_scene = scene(tris, 1);
+                let uploaded = renderer.prepare(&floor_scene)?;
+                let floor = |floor| {
+                    per_frame(plan.frames, 2, |i| {
+                        let view = turntable_view(&floor_scene, i, w, h);
+                        std::hint::black_box(renderer.render_floor(&uploaded, &view, floor)?);
+                        Ok(())
+                    })
+                };
+                let (flat, clear) = (floor(Floor::FlatColor)?, floor(Floor::ClearOnly)?);
+                drop(uploaded);
+                for &lights in &plan.lights {
+                    let s = scene(tris, lights);
+                    let uploaded = renderer.prepare(&s)?;
+                    let frame = per_frame(plan.frames, 2, |i| {
+                        std::hint::black_box(renderer.render(&uploaded, &turntable_view(&s, i, w, h))?);
+                        Ok(())
+                    })?;
+                    println!(
+                        "  {:>9} {:>6} {:>10} {:>9.2} {:>9.2} {:>9.2} {:>8.2} {:>8.2}",
+                        s.triangle_count(),
+                        lights,
+                        format!("{w}x{h}"),
+                        frame,
+                        flat,
+                        clear,
+                        frame / flat,
+                        frame / clear
+                    );
+                    steady.push(json!({"triangles": s.triangle_count(), "lights": lights, "width": w, "height": h,
+                        "frame_ms": frame, "flat_ms": flat, "clear_ms": clear, "ratio_flat": frame / flat, "ratio_clear": frame / clear}));
+                }
             }
         }
-        let (lo, hi) = times.iter().fold((f64::MAX, 0f64), |(a, b), &t| (a.min(t), b.max(t)));
-        let m = median(times);
-        println!("  {side}x{side}: median {m:.0} ms (min {lo:.0}, max {hi:.0})");
-        cold.push(json!({"size": side, "median_ms": m, "min_ms": lo, "max_ms": hi}));
+        Ok(steady)
     }
-    out["cold_start"] = Value::Array(cold);
 
-    // Steady state, with floors, on the GPU.
-    println!(
-        "\nsteady state on the GPU, ms per frame with readback (median of {} after 2 warm-up frames)",
-        plan.frames
-    );
-    println!(
-        "  {:>9} {:>6} {:>10} {:>9} {:>9} {:>9} {:>8} {:>8}",
-        "triangles", "lights", "size", "frame", "flat", "clear", "÷flat", "÷clear"
-    );
-    let mut steady = Vec::new();
-    for &tris in &plan.meshes {
-        for &(w, h) in &plan.sizes {
-            let floor_scene = scene(tris, 1);
-            let uploaded = renderer.prepare(&floor_scene)?;
-            let floor = |floor| {
-                per_frame(plan.frames, 2, |i| {
-                    let view = turntable_view(&floor_scene, i, w, h);
-                    std::hint::black_box(renderer.render_floor(&uploaded, &view, floor)?);
-                    Ok(())
-                })
-            };
-            let (flat, clear) = (floor(Floor::FlatColor)?, floor(Floor::ClearOnly)?);
-            drop(uploaded);
-            for &lights in &plan.lights {
-                let s = scene(tris, lights);
-                let uploaded = renderer.prepare(&s)?;
-                let frame = per_frame(plan.frames, 2, |i| {
-                    std::hint::black_box(renderer.render(&uploaded, &turntable_view(&s, i, w, h))?);
-                    Ok(())
-                })?;
-                println!(
-                    "  {:>9} {:>6} {:>10} {:>9.2} {:>9.2} {:>9.2} {:>8.2} {:>8.2}",
-                    s.triangle_count(),
-                    lights,
-                    format!("{w}x{h}"),
-                    frame,
-                    flat,
-                    clear,
-                    frame / flat,
-                    frame / clear
-                );
-                steady.push(json!({"triangles": s.triangle_count(), "lights": lights, "width": w, "height": h,
-                    "frame_ms": frame, "flat_ms": flat, "clear_ms": clear, "ratio_flat": frame / flat, "ratio_clear": frame / clear}));
-            }
+    /// How the cost grows with the lights: the price of one more light from 1 to 8 lights, and
+    /// from 8 to 64; a ratio of 1 is exactly linear, above 1 faster than linear.
+    fn light_scaling(&self, steady: &[Value]) -> Option<Value> {
+        if ![1, 8, 64].iter().all(|l| self.plan.lights.contains(l)) {
+            return None;
         }
-    }
-    out["steady_state"] = Value::Array(steady.clone());
-
-    // How the cost grows with the lights: the price of one more light from 1 to 8 lights, and
-    // from 8 to 64; a ratio of 1 is exactly linear, above 1 faster than linear.
-    if [1, 8, 64].iter().all(|l| plan.lights.contains(l)) {
         println!("\ncost per added light, ms (1→8 lights, 8→64 lights; growth ratio 1 = linear)");
         let mut scaling = Vec::new();
         for row in steady.iter().filter(|r| r["lights"] == 1) {
             let at = |lights: usize| {
-                steady
-                    .iter()
-                    .find(|r| {
-                        r["lights"] == lights
-                            && r["width"] == row["width"]
-                            && r["height"] == row["height"]
-                            && r["triangles"] == row["triangles"]
-                    })
+                find_row(steady, &row["triangles"], lights, &row["width"], &row["height"])
                     .and_then(|r| r["frame_ms"].as_f64())
                     .unwrap_or(f64::NAN)
             };
@@ -296,106 +343,98 @@ pub fn bench(args: BenchArgs) -> Result<()> {
             scaling.push(json!({"triangles": row["triangles"], "width": row["width"], "height": row["height"],
                 "ms_per_light_1_to_8": first, "ms_per_light_8_to_64": second, "growth": second / first}));
         }
-        out["light_scaling"] = Value::Array(scaling);
+        Some(Value::Array(scaling))
     }
 
-    // The CPU reference on the smaller cases.
-    println!("\nthe CPU reference, ms per frame (median of {}), and its ratio to the GPU", plan.cpu_frames);
-    let cpu = CpuRenderer::new();
-    let mut cpu_rows = Vec::new();
-    for &tris in &plan.cpu_meshes {
-        for &(w, h) in &plan.cpu_sizes {
-            for &lights in &plan.lights {
-                let s = scene(tris, lights);
-                let prepared = cpu.prepare(&s)?;
-                let ms = per_frame(plan.cpu_frames, 1, |i| {
-                    std::hint::black_box(cpu.render(&prepared, &turntable_view(&s, i, w, h))?);
-                    Ok(())
-                })?;
-                let gpu_ms = steady
-                    .iter()
-                    .find(|r| {
-                        r["lights"] == lights
-                            && r["width"] == w
-                            && r["height"] == h
-                            && r["triangles"] == s.triangle_count()
-                    })
-                    .and_then(|r| r["frame_ms"].as_f64())
-                    .unwrap_or(f64::NAN);
-                println!(
-                    "  {:>9} {:>6} {:>10} {:>9.2} ms  {:>6.2}× the GPU",
-                    s.triangle_count(),
-                    lights,
-                    format!("{w}x{h}"),
-                    ms,
-                    ms / gpu_ms
-                );
-                cpu_rows.push(json!({"triangles": s.triangle_count(), "lights": lights, "width": w, "height": h, "frame_ms": ms, "ratio_gpu": ms / gpu_ms}));
+    /// The CPU reference on the smaller cases, and its ratio to the GPU's frame.
+    fn cpu_reference(&self, steady: &[Value]) -> Result<Value> {
+        let plan = &self.plan;
+        println!("\nthe CPU reference, ms per frame (median of {}), and its ratio to the GPU", plan.cpu_frames);
+        let cpu = CpuRenderer::new();
+        let mut cpu_rows = Vec::new();
+        for &tris in &plan.cpu_meshes {
+            for &(w, h) in &plan.cpu_sizes {
+                for &lights in &plan.lights {
+                    let s = scene(tris, lights);
+                    let prepared = cpu.prepare(&s)?;
+                    let ms = per_frame(plan.cpu_frames, 1, |i| {
+                        std::hint::black_box(cpu.render(&prepared, &turntable_view(&s, i, w, h))?);
+                        Ok(())
+                    })?;
+                    let gpu_ms = find_row(steady, &json!(s.triangle_count()), lights, &json!(w), &json!(h))
+                        .and_then(|r| r["frame_ms"].as_f64())
+                        .unwrap_or(f64::NAN);
+                    println!(
+                        "  {:>9} {:>6} {:>10} {:>9.2} ms  {:>6.2}× the GPU",
+                        s.triangle_count(),
+                        lights,
+                        format!("{w}x{h}"),
+                        ms,
+                        ms / gpu_ms
+                    );
+                    cpu_rows.push(json!({"triangles": s.triangle_count(), "lights": lights, "width": w, "height": h, "frame_ms": ms, "ratio_gpu": ms / gpu_ms}));
+                }
             }
         }
+        Ok(Value::Array(cpu_rows))
     }
-    out["cpu_reference"] = Value::Array(cpu_rows);
 
-    // Import and upload.
-    println!("\nimport (parse and convert) and upload");
-    let generated = tmp.join("generated.gltf");
-    let mut g = scene(plan.generated, 1);
-    g.cameras.push(defaults::framing_camera(&g, 1.0));
-    write_gltf(&g, &generated)?;
-    let mut imports = Vec::new();
-    for path in largest_sample().into_iter().chain([generated]) {
-        let mb = std::fs::metadata(&path)?.len() as f64 / 1e6;
-        let t = Instant::now();
-        let imported = load_gltf(&path, &ImportOptions::default())?;
-        let import_ms = t.elapsed().as_secs_f64() * 1e3;
-        let t = Instant::now();
-        let uploaded = renderer.prepare(&imported.scene)?;
-        let upload_ms = t.elapsed().as_secs_f64() * 1e3;
-        drop(uploaded);
-        let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        println!(
-            "  {name}: {mb:.2} MB, {} triangles: import {import_ms:.1} ms ({:.1} ms per MB), upload {upload_ms:.1} ms",
-            imported.scene.triangle_count(),
-            import_ms / mb
-        );
-        imports.push(json!({"file": name, "mb": mb, "triangles": imported.scene.triangle_count(), "import_ms": import_ms, "ms_per_mb": import_ms / mb, "upload_ms": upload_ms}));
-    }
-    out["import"] = Value::Array(imports);
-
-    // Peak memory per mesh size, each in a process of its own.
-    let (early, late) = (plan.memory_frames / 10, plan.memory_frames);
-    println!("\nmemory: a process per mesh size, 8 lights, {late} frames at 1024²");
-    let mut memory = Vec::new();
-    for &tris in &plan.meshes {
-        let mut cmd = Command::new(&exe);
-        cmd.args(["bench", "--worker", &format!("{tris}:{late}")]);
-        if let Some(a) = &args.adapter.adapter {
-            cmd.args(["--adapter", a]);
+    /// Import (parse and convert) and upload of the largest Khronos .glb and a generated file.
+    fn import_and_upload(&self) -> Result<Value> {
+        let (plan, renderer, tmp) = (&self.plan, &self.renderer, &self.tmp);
+        println!("\nimport (parse and convert) and upload");
+        let generated = tmp.join("generated.gltf");
+        let mut g = scene(plan.generated, 1);
+        g.cameras.push(defaults::framing_camera(&g, 1.0));
+        write_gltf(&g, &generated)?;
+        let mut imports = Vec::new();
+        for path in largest_sample().into_iter().chain([generated]) {
+            let mb = std::fs::metadata(&path)?.len() as f64 / 1e6;
+            let t = Instant::now();
+            let imported = load_gltf(&path, &ImportOptions::default())?;
+            let import_ms = t.elapsed().as_secs_f64() * 1e3;
+            let t = Instant::now();
+            let uploaded = renderer.prepare(&imported.scene)?;
+            let upload_ms = t.elapsed().as_secs_f64() * 1e3;
+            drop(uploaded);
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            println!(
+                "  {name}: {mb:.2} MB, {} triangles: import {import_ms:.1} ms ({:.1} ms per MB), upload {upload_ms:.1} ms",
+                imported.scene.triangle_count(),
+                import_ms / mb
+            );
+            imports.push(json!({"file": name, "mb": mb, "triangles": imported.scene.triangle_count(), "import_ms": import_ms, "ms_per_mb": import_ms / mb, "upload_ms": upload_ms}));
         }
-        let run = cmd.output()?;
-        let text = String::from_utf8_lossy(&run.stdout);
-        let v: Vec<u64> = text.split_whitespace().filter_map(|x| x.parse().ok()).collect();
-        if !run.status.success() || v.len() != 3 {
-            bail!("the memory worker failed: {}", String::from_utf8_lossy(&run.stderr));
-        }
-        let mib = |kib: u64| kib as f64 / 1024.0;
-        println!(
-            "  {tris:>9} triangles: peak {:.0} MiB; resident after frame {early}: {:.0} MiB, after frame {late}: {:.0} MiB",
-            mib(v[0]),
-            mib(v[1]),
-            mib(v[2])
-        );
-        memory.push(json!({"triangles": tris, "frames": late, "peak_kib": v[0], "rss_early_kib": v[1], "rss_early_frames": early, "rss_late_kib": v[2]}));
+        Ok(Value::Array(imports))
     }
-    out["memory"] = Value::Array(memory);
-    let _ = std::fs::remove_dir_all(&tmp);
 
-    if let Some(path) = &args.json {
-        // A temporary file renamed into place: an earlier file is never left half-overwritten.
-        let tmp = path.with_extension("json.tmp");
-        std::fs::write(&tmp, format!("{out:#}\n")).with_context(|| format!("{}", tmp.display()))?;
-        std::fs::rename(&tmp, path).with_context(|| format!("{}", path.display()))?;
-        println!("\nwrote {}", path.display());
+    /// Peak memory per mesh size, each in a process of its own.
+    fn memory(&self) -> Result<Value> {
+        let (plan, exe, args) = (&self.plan, &self.exe, self.args);
+        let (early, late) = (plan.memory_frames / 10, plan.memory_frames);
+        println!("\nmemory: a process per mesh size, 8 lights, {late} frames at 1024²");
+        let mut memory = Vec::new();
+        for &tris in &plan.meshes {
+            let mut cmd = Command::new(&exe);
+            cmd.args(["bench", "--worker", &format!("{tris}:{late}")]);
+            if let Some(a) = &args.adapter.adapter {
+                cmd.args(["--adapter", a]);
+            }
+            let run = cmd.output()?;
+            let text = String::from_utf8_lossy(&run.stdout);
+            let v: Vec<u64> = text.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+            if !run.status.success() || v.len() != 3 {
+                bail!("the memory worker failed: {}", String::from_utf8_lossy(&run.stderr));
+            }
+            let mib = |kib: u64| kib as f64 / 1024.0;
+            println!(
+                "  {tris:>9} triangles: peak {:.0} MiB; resident after frame {early}: {:.0} MiB, after frame {late}: {:.0} MiB",
+                mib(v[0]),
+                mib(v[1]),
+                mib(v[2])
+            );
+            memory.push(json!({"triangles": tris, "frames": late, "peak_kib": v[0], "rss_early_kib": v[1], "rss_early_frames": early, "rss_late_kib": v[2]}));
+        }
+        Ok(Value::Array(memory))
     }
-    Ok(())
 }

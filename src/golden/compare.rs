@@ -38,6 +38,11 @@ pub struct Tolerance {
 }
 
 impl Tolerance {
+    /// The widest neighborhood allowed, in pixels. A rasterizer's edge lands within a pixel of
+    /// another's; a few pixels cover any blur or resampling a user may compare, while each pixel
+    /// that fails costs (2r + 1)² lookups, so a radius in the millions would never return.
+    pub const MAX_NEIGHBORHOOD: u32 = 16;
+
     /// Exact equality: no threshold, no neighborhood.
     pub const EXACT: Tolerance = Tolerance {
         threshold: 0.0,
@@ -117,6 +122,19 @@ pub enum CompareError {
     /// Different color formats.
     #[error("color formats differ: {0:?} against {1:?}")]
     Format(crate::frame::ColorFormat, crate::frame::ColorFormat),
+    /// A neighborhood wider than [`Tolerance::MAX_NEIGHBORHOOD`].
+    #[error("a neighborhood of {0} pixels is wider than the largest allowed, {max}", max = Tolerance::MAX_NEIGHBORHOOD)]
+    Neighborhood(u32),
+    /// A frame whose samples do not fill its size.
+    #[error("a frame of {width}x{height} holds {samples} samples, not {width}x{height}x4")]
+    Samples {
+        /// Its width.
+        width: u32,
+        /// Its height.
+        height: u32,
+        /// What it holds.
+        samples: usize,
+    },
 }
 
 /// The samples in the comparison's units.
@@ -147,8 +165,17 @@ pub fn compare(actual: &Frame, expected: &Frame, tolerance: &Tolerance) -> Resul
     if actual.color.format() != expected.color.format() {
         return Err(CompareError::Format(actual.color.format(), expected.color.format()));
     }
+    if tolerance.neighborhood > Tolerance::MAX_NEIGHBORHOOD {
+        return Err(CompareError::Neighborhood(tolerance.neighborhood));
+    }
     let (w, h) = (actual.width as i64, actual.height as i64);
     let (a, b) = (samples(actual), samples(expected));
+    for (frame, s) in [(actual, &a), (expected, &b)] {
+        let depth_ok = frame.depth.as_ref().is_none_or(|d| d.len() as i64 == w * h);
+        if s.len() as i64 != w * h * 4 || !depth_ok {
+            return Err(CompareError::Samples { width: frame.width, height: frame.height, samples: s.len() });
+        }
+    }
     let r = tolerance.neighborhood as i64;
     let neighbors = |x: i64, y: i64| {
         (-r..=r)

@@ -17,7 +17,7 @@ use wgpu::util::DeviceExt;
 use super::pipeline::{Fragment, Pipelines, Variant, VertexRaw};
 use super::uniforms::{InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, ViewUniforms};
 use super::{GpuContext, GpuError};
-use crate::scene::{AlphaMode, Filter, Light, Sampler, Scene, Texture, Wrap, level_size, shading_order};
+use crate::scene::{AlphaMode, Filter, Light, Sampler, Scene, Texture, TextureRef, Wrap, level_size, shading_order};
 
 pub(crate) struct MeshBuffers {
     pub vertices: wgpu::Buffer,
@@ -204,80 +204,171 @@ fn sampler(ctx: &GpuContext, s: &Sampler) -> wgpu::Sampler {
     })
 }
 
+/// Each mesh's vertex and index buffers (`None` for a mesh with no triangles).
+fn mesh_buffers(ctx: &GpuContext, scene: &Scene) -> Vec<Option<MeshBuffers>> {
+    let device = &ctx.device;
+    let upload = |mesh: &crate::scene::Mesh| {
+        if mesh.indices.is_empty() {
+            return None;
+        }
+        let vertices: Vec<VertexRaw> = (0..mesh.positions.len())
+            .map(|i| VertexRaw {
+                position: mesh.positions[i].into(),
+                normal: mesh.normals[i].into(),
+                tex_coord0: mesh.tex_coords.get(i).copied().unwrap_or_default().into(),
+                tex_coord1: mesh.tex_coords1.get(i).copied().unwrap_or_default().into(),
+                color: mesh.colors.get(i).copied().unwrap_or(Vec4::ONE).into(),
+            })
+            .collect();
+        let buffer = |contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: mesh.name.as_deref(),
+                contents,
+                usage,
+            })
+        };
+        Some(MeshBuffers {
+            vertices: buffer(bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX),
+            indices: buffer(bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
+            index_count: mesh.indices.len() as u32,
+        })
+    };
+    scene.meshes.iter().map(upload).collect()
+}
+
+/// The draws of every instance whose mesh has triangles: opaque and masked ones in scene order,
+/// blended ones apart with the centers of their bounds (they are sorted per view).
+fn draws(
+    scene: &Scene,
+    meshes: &[Option<MeshBuffers>],
+    instance_stride: u64,
+) -> Result<(Vec<Draw>, Vec<(Draw, Vec3)>), GpuError> {
+    // Scene order, not sorted by pipeline: where two surfaces tie in depth, the first drawn
+    // wins, and the CPU reference draws in the same order.
+    let mut draws = Vec::new();
+    let mut blended = Vec::new();
+    for (i, inst) in scene.instances.iter().enumerate() {
+        if meshes[inst.mesh].is_none() {
+            continue;
+        }
+        let mesh = &scene.meshes[inst.mesh];
+        let material = &scene.materials[mesh.material];
+        let blend = material.alpha_mode == AlphaMode::Blend;
+        let fragment =
+            if matches!(material.alpha_mode, AlphaMode::Mask { .. }) { Fragment::Masked } else { Fragment::Shaded };
+        let draw = Draw {
+            variant: Variant { cull_back: !material.double_sided, mirrored: inst.is_mirrored(), blend, fragment },
+            mesh: inst.mesh,
+            material: mesh.material,
+            instance_offset: u32::try_from(i as u64 * instance_stride).map_err(|_| {
+                GpuError::TooLarge(format!(
+                    "{} instances are more than one uniform buffer can address",
+                    scene.instances.len()
+                ))
+            })?,
+        };
+        if blend {
+            let center = mesh.bounds().map_or(Vec3::ZERO, |b| b.transformed(inst.world_from_model).center());
+            blended.push((draw, center));
+        } else {
+            draws.push(draw);
+        }
+    }
+    Ok((draws, blended))
+}
+
+/// Every texture with its levels and sampler, and two white 1×1 stand-ins (sRGB, linear) for a
+/// material's absent ones.
+struct UploadedTextures {
+    textures: Vec<wgpu::Texture>,
+    views: Vec<wgpu::TextureView>,
+    samplers: Vec<wgpu::Sampler>,
+    white_srgb: wgpu::TextureView,
+    white_linear: wgpu::TextureView,
+    default_sampler: wgpu::Sampler,
+}
+
+impl UploadedTextures {
+    fn new(ctx: &GpuContext, scene: &Scene) -> Result<Self, GpuError> {
+        let mut textures = scene.textures.iter().map(|t| upload_texture(ctx, t)).collect::<Result<Vec<_>, _>>()?;
+        let views = textures.iter().map(|t| t.create_view(&Default::default())).collect();
+        let samplers = scene.textures.iter().map(|t| sampler(ctx, &t.sampler)).collect();
+        let white = |srgb| upload_texture(ctx, &Texture::new(1, 1, vec![255; 4], srgb, Sampler::default()));
+        let (white_srgb, white_linear) = (white(true)?, white(false)?);
+        let (srgb_view, linear_view) =
+            (white_srgb.create_view(&Default::default()), white_linear.create_view(&Default::default()));
+        textures.extend([white_srgb, white_linear]);
+        Ok(UploadedTextures {
+            textures,
+            views,
+            samplers,
+            white_srgb: srgb_view,
+            white_linear: linear_view,
+            default_sampler: sampler(ctx, &Sampler::default()),
+        })
+    }
+
+    /// The view and sampler a material's slot binds: its texture, or the white stand-in.
+    fn slot(&self, r: Option<TextureRef>, srgb: bool) -> (&wgpu::TextureView, &wgpu::Sampler) {
+        match r {
+            Some(r) => (&self.views[r.texture], &self.samplers[r.texture]),
+            None => (if srgb { &self.white_srgb } else { &self.white_linear }, &self.default_sampler),
+        }
+    }
+}
+
+/// Each material's bind group: its record in `materials` and its three textures.
+fn material_groups(
+    ctx: &GpuContext,
+    pipelines: &Pipelines,
+    scene: &Scene,
+    materials: &wgpu::Buffer,
+    stride: u64,
+    textures: &UploadedTextures,
+) -> Vec<wgpu::BindGroup> {
+    let group = |(i, m): (usize, &crate::scene::Material)| {
+        let slots = [
+            textures.slot(m.textures.base_color, true),
+            textures.slot(m.textures.metallic_roughness, false),
+            textures.slot(m.textures.emissive, true),
+        ];
+        let mut entries = vec![wgpu::BindGroupEntry {
+            binding: 0,
+            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer: materials,
+                offset: i as u64 * stride,
+                size: wgpu::BufferSize::new(size_of::<MaterialRaw>() as u64),
+            }),
+        }];
+        for (k, (view, sampler)) in slots.into_iter().enumerate() {
+            let binding = 1 + 2 * k as u32;
+            entries.push(wgpu::BindGroupEntry { binding, resource: wgpu::BindingResource::TextureView(view) });
+            entries
+                .push(wgpu::BindGroupEntry { binding: binding + 1, resource: wgpu::BindingResource::Sampler(sampler) });
+        }
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: m.name.as_deref(),
+            layout: &pipelines.material_layout,
+            entries: &entries,
+        })
+    };
+    scene.materials.iter().enumerate().map(group).collect()
+}
+
 impl GpuScene {
-    /// Uploads a validated scene.
+    /// Uploads a validated scene: meshes, draws, the uniform records of instances, materials and
+    /// lights, textures, and the bind groups that tie them together.
     pub(crate) fn upload(ctx: &GpuContext, pipelines: &Pipelines, scene: &Scene) -> Result<Self, GpuError> {
         let device = &ctx.device;
-        let meshes = scene
-            .meshes
-            .iter()
-            .map(|mesh| {
-                if mesh.indices.is_empty() {
-                    return None;
-                }
-                let vertices: Vec<VertexRaw> = (0..mesh.positions.len())
-                    .map(|i| VertexRaw {
-                        position: mesh.positions[i].into(),
-                        normal: mesh.normals[i].into(),
-                        tex_coord0: mesh.tex_coords.get(i).copied().unwrap_or_default().into(),
-                        tex_coord1: mesh.tex_coords1.get(i).copied().unwrap_or_default().into(),
-                        color: mesh.colors.get(i).copied().unwrap_or(Vec4::ONE).into(),
-                    })
-                    .collect();
-                Some(MeshBuffers {
-                    vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: mesh.name.as_deref(),
-                        contents: bytemuck::cast_slice(&vertices),
-                        usage: wgpu::BufferUsages::VERTEX,
-                    }),
-                    indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: mesh.name.as_deref(),
-                        contents: bytemuck::cast_slice(&mesh.indices),
-                        usage: wgpu::BufferUsages::INDEX,
-                    }),
-                    index_count: mesh.indices.len() as u32,
-                })
-            })
-            .collect::<Vec<_>>();
-
+        let meshes = mesh_buffers(ctx, scene);
         let instance_stride = uniform_stride::<InstanceRaw>(ctx);
-        // Scene order, not sorted by pipeline: where two surfaces tie in depth, the first drawn
-        // wins, and the CPU reference draws in the same order.
-        let mut draws = Vec::new();
-        let mut blended = Vec::new();
-        for (i, inst) in scene.instances.iter().enumerate() {
-            if meshes[inst.mesh].is_none() {
-                continue;
-            }
-            let mesh = &scene.meshes[inst.mesh];
-            let material = &scene.materials[mesh.material];
-            let blend = material.alpha_mode == AlphaMode::Blend;
-            let fragment =
-                if matches!(material.alpha_mode, AlphaMode::Mask { .. }) { Fragment::Masked } else { Fragment::Shaded };
-            let draw = Draw {
-                variant: Variant { cull_back: !material.double_sided, mirrored: inst.is_mirrored(), blend, fragment },
-                mesh: inst.mesh,
-                material: mesh.material,
-                instance_offset: u32::try_from(i as u64 * instance_stride).map_err(|_| {
-                    GpuError::TooLarge(format!(
-                        "{} instances are more than one uniform buffer can address",
-                        scene.instances.len()
-                    ))
-                })?,
-            };
-            if blend {
-                let center = mesh.bounds().map_or(Vec3::ZERO, |b| b.transformed(inst.world_from_model).center());
-                blended.push((draw, center));
-            } else {
-                draws.push(draw);
-            }
-        }
+        let (draws, blended) = draws(scene, &meshes, instance_stride)?;
 
         let instances_raw: Vec<InstanceRaw> = scene.instances.iter().map(InstanceRaw::new).collect();
         let instances = uniform_records(ctx, "instances", &instances_raw, instance_stride)?;
-        let stride = uniform_stride::<MaterialRaw>(ctx);
+        let material_stride = uniform_stride::<MaterialRaw>(ctx);
         let materials_raw: Vec<MaterialRaw> = scene.materials.iter().map(MaterialRaw::from).collect();
-        let materials = uniform_records(ctx, "materials", &materials_raw, stride)?;
+        let materials = uniform_records(ctx, "materials", &materials_raw, material_stride)?;
         let (lights_raw, light_counts) = light_records(&scene.lights)?;
         let lights = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("lights"),
@@ -292,50 +383,8 @@ impl GpuScene {
         });
         let bind_group = bind_group(ctx, pipelines, &view_uniform, &instances, &lights);
 
-        let textures = scene.textures.iter().map(|t| upload_texture(ctx, t)).collect::<Result<Vec<_>, _>>()?;
-        let views: Vec<wgpu::TextureView> = textures.iter().map(|t| t.create_view(&Default::default())).collect();
-        let samplers: Vec<wgpu::Sampler> = scene.textures.iter().map(|t| sampler(ctx, &t.sampler)).collect();
-        let white = |srgb| upload_texture(ctx, &Texture::new(1, 1, vec![255; 4], srgb, Sampler::default()));
-        let (white_srgb, white_linear) = (white(true)?, white(false)?);
-        let (white_srgb_view, white_linear_view) =
-            (white_srgb.create_view(&Default::default()), white_linear.create_view(&Default::default()));
-        let default_sampler = sampler(ctx, &Sampler::default());
-        let material_groups = scene
-            .materials
-            .iter()
-            .enumerate()
-            .map(|(i, m)| {
-                let slot = |r: Option<crate::scene::TextureRef>, white: &'_ wgpu::TextureView| match r {
-                    Some(r) => (views[r.texture].clone(), samplers[r.texture].clone()),
-                    None => (white.clone(), default_sampler.clone()),
-                };
-                let base = slot(m.textures.base_color, &white_srgb_view);
-                let mr = slot(m.textures.metallic_roughness, &white_linear_view);
-                let emissive = slot(m.textures.emissive, &white_srgb_view);
-                device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: m.name.as_deref(),
-                    layout: &pipelines.material_layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                                buffer: &materials,
-                                offset: i as u64 * stride,
-                                size: wgpu::BufferSize::new(size_of::<MaterialRaw>() as u64),
-                            }),
-                        },
-                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&base.0) },
-                        wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&base.1) },
-                        wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&mr.0) },
-                        wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&mr.1) },
-                        wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&emissive.0) },
-                        wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::Sampler(&emissive.1) },
-                    ],
-                })
-            })
-            .collect();
-        let mut all_textures = textures;
-        all_textures.extend([white_srgb, white_linear]);
+        let textures = UploadedTextures::new(ctx, scene)?;
+        let material_groups = material_groups(ctx, pipelines, scene, &materials, material_stride, &textures);
         Ok(GpuScene {
             meshes,
             draws,
@@ -347,7 +396,7 @@ impl GpuScene {
             view_uniform,
             bind_group,
             material_groups,
-            _textures: all_textures,
+            _textures: textures.textures,
             ambient: scene.ambient,
             in_flight: Mutex::new(()),
             triangles: scene.triangle_count(),

@@ -10,25 +10,17 @@
 //! }
 //! ```
 //!
-//! A case: `name` (letters, digits, `.`, `_`, `-`), `scene` (relative to the manifest), and
-//! optionally `scene_name`, `camera` (index or name; default the file's first, else one that frames
-//! the scene), `size` [w, h], `backend` ("gpu" or "cpu"), `second_opinion` (also render on the other
-//! backend and compare with the verification tolerance), `format` ("srgb8" or "linear8"),
-//! `ambient` [r, g, b], `background` [r, g, b, a], `headlight` (add one where the scene has no
-//! light; default true), `tolerance`, `golden` (default `<name>.png`), `optional` (skip when
-//! the scene file is absent). `defaults` holds any of these for every case.
-//!
-//! `tolerance` is a preset — "exact", "gpu-vs-reference", "textured" (the verification suite's) —
-//! or an object: `threshold`, `relative`, `neighborhood`, `edge_contrast`, `depth`, `mean`,
-//! `budget` (a fraction), `budget_pixels`, `psnr` (dB, minimum), `flip_mean`, `flip_percentile`
-//! [p, v], `masks` [[x0, y0, x1, y1], …]. An object starts from "exact" unless it names a
-//! `preset`.
+//! The file's format is [`ManifestFile`], each case a [`CaseEntry`] and each tolerance a
+//! [`ToleranceEntry`]: their fields are the keys, documented there. Unknown keys are errors (a
+//! misspelt key must not silently mean its default). [`load_manifest`] checks the values and
+//! resolves each entry, with the file's `defaults`, into a [`Case`].
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
-use serde_json::{Map, Value};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
 
 use crate::ColorFormat;
 use crate::golden::{self, Criteria, FlipCriteria, Mask, Tolerance};
@@ -36,15 +28,16 @@ use crate::golden::{self, Criteria, FlipCriteria, Mask, Tolerance};
 use super::HarnessError;
 
 /// Which renderer a case uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Backend {
-    /// The GPU pipeline.
+    /// The GPU pipeline (`"gpu"`).
     Gpu,
-    /// The CPU reference.
+    /// The CPU reference (`"cpu"`).
     Cpu,
 }
 
-/// One case of a suite.
+/// One case of a suite, resolved from its [`CaseEntry`] and the file's defaults.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Case {
     /// The case's name (and its golden's default file name).
@@ -86,234 +79,324 @@ pub struct Manifest {
     pub cases: Vec<Case>,
 }
 
-fn preset(name: &str) -> Option<Tolerance> {
-    match name {
-        "exact" => Some(Tolerance::EXACT),
-        "gpu-vs-reference" => Some(golden::GPU_VS_REFERENCE_8BIT),
-        "textured" => Some(golden::GPU_VS_REFERENCE_TEXTURED_8BIT),
-        _ => None,
+/// The manifest file: `{"defaults": {…}, "cases": [{…}, …]}`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ManifestFile {
+    /// Any case key but `name` and `golden`, for every case that does not state it.
+    #[serde(default)]
+    pub defaults: CaseEntry,
+    /// The cases, run in this order.
+    pub cases: Vec<CaseEntry>,
+}
+
+/// A case as the file states it; every key is optional here, and [`load_manifest`] says which
+/// are required.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseEntry {
+    /// Required, unique: letters, digits, `.`, `_` and `-` (it names the golden and the report's
+    /// folder).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Required: the glTF file, relative to the manifest.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scene: Option<String>,
+    /// The glTF scene in the file, by index or name; default: the file's default scene.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scene_name: Option<IndexOrName>,
+    /// The camera, by index or name; default: the file's first, else one that frames the scene
+    /// (`View::resolve`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub camera: Option<IndexOrName>,
+    /// `[width, height]`, each at least 1; default `[256, 256]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub size: Option<[u32; 2]>,
+    /// `"gpu"` (the default) or `"cpu"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub backend: Option<Backend>,
+    /// Also render on the other backend and compare the two with the verification tolerance;
+    /// a case whose renderers disagree fails, and is never blessed. Default false.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub second_opinion: Option<bool>,
+    /// `"srgb8"` (the default) or `"linear8"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub format: Option<FormatName>,
+    /// `[r, g, b]`: I_La instead of the file's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ambient: Option<[f32; 3]>,
+    /// `[r, g, b, a]`, linear; default transparent black.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub background: Option<[f32; 4]>,
+    /// Add the default headlight where the scene has no light; default true.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub headlight: Option<bool>,
+    /// What the frame must satisfy against its golden; default `"exact"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<ToleranceEntry>,
+    /// The golden PNG, relative to the manifest; default `<name>.png`. Not allowed in
+    /// `defaults`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub golden: Option<String>,
+    /// Skip the case (rather than fail) when its scene file is absent; default false.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub optional: Option<bool>,
+    /// Free text for the reader of the manifest.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+}
+
+/// A scene or camera named by its index (`0` or `"0"`) or its name.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum IndexOrName {
+    /// An index.
+    Index(u64),
+    /// A name, or an index written as a string.
+    Name(String),
+}
+
+impl IndexOrName {
+    fn key(&self) -> String {
+        match self {
+            IndexOrName::Index(i) => i.to_string(),
+            IndexOrName::Name(n) => n.clone(),
+        }
     }
 }
 
-struct Fields<'a> {
-    case: &'a Map<String, Value>,
-    defaults: &'a Map<String, Value>,
-    item: String,
+/// The stored format of a case's frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FormatName {
+    /// sRGB-encoded 8-bit (`"srgb8"`).
+    Srgb8,
+    /// Linear 8-bit (`"linear8"`).
+    Linear8,
 }
 
-impl Fields<'_> {
-    fn get(&self, key: &str) -> Option<&Value> {
-        self.case.get(key).or_else(|| self.defaults.get(key))
-    }
-    fn err(&self, key: &str, what: &str, got: &Value) -> String {
-        format!("{}: \"{key}\" must be {what}, got {got}", self.item)
-    }
-    fn string(&self, key: &str) -> Result<Option<String>, String> {
-        match self.get(key) {
-            None => Ok(None),
-            Some(Value::String(s)) => Ok(Some(s.clone())),
-            Some(Value::Number(n)) => Ok(Some(n.to_string())),
-            Some(v) => Err(self.err(key, "a string", v)),
+/// A tolerance: a preset's name, or an object of [`ToleranceFields`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Value", into = "Value")]
+pub enum ToleranceEntry {
+    /// `"exact"`, `"gpu-vs-reference"` or `"textured"`.
+    Preset(PresetName),
+    /// An object that starts from a preset (`"exact"` unless it names one) and changes some
+    /// figures.
+    Fields(ToleranceFields),
+}
+
+/// The tolerances a manifest can name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PresetName {
+    /// `"exact"`: [`Tolerance::EXACT`].
+    Exact,
+    /// `"gpu-vs-reference"`: [`golden::GPU_VS_REFERENCE_8BIT`], the verification suite's.
+    GpuVsReference,
+    /// `"textured"`: [`golden::GPU_VS_REFERENCE_TEXTURED_8BIT`].
+    Textured,
+}
+
+impl PresetName {
+    fn tolerance(self) -> Tolerance {
+        match self {
+            PresetName::Exact => Tolerance::EXACT,
+            PresetName::GpuVsReference => golden::GPU_VS_REFERENCE_8BIT,
+            PresetName::Textured => golden::GPU_VS_REFERENCE_TEXTURED_8BIT,
         }
     }
-    fn bool(&self, key: &str, default: bool) -> Result<bool, String> {
-        match self.get(key) {
-            None => Ok(default),
-            Some(Value::Bool(b)) => Ok(*b),
-            Some(v) => Err(self.err(key, "true or false", v)),
+}
+
+/// A tolerance stated figure by figure (see [`Tolerance`] and [`Criteria`] for what each means).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToleranceFields {
+    /// The preset to start from; default `"exact"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub preset: Option<PresetName>,
+    /// Largest difference per channel, in levels (>= 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub threshold: Option<f32>,
+    /// Allowed difference relative to the value (>= 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub relative: Option<f32>,
+    /// How far (in pixels, at most [`Tolerance::MAX_NEIGHBORHOOD`]) an edge pixel may look for
+    /// a match.
+    #[serde(skip_serializing_if = "Option::is_none", alias = "neighbourhood")]
+    pub neighborhood: Option<u32>,
+    /// Contrast (levels) that makes a pixel an edge pixel.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub edge_contrast: Option<f32>,
+    /// Largest depth difference (>= 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth: Option<f32>,
+    /// Largest mean error, in levels (>= 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean: Option<f32>,
+    /// The fraction of pixels that may fail, 0 to 1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub budget: Option<f64>,
+    /// The number of pixels that may fail (instead of `budget`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub budget_pixels: Option<usize>,
+    /// The lowest PSNR allowed, dB.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub psnr: Option<f64>,
+    /// The largest FLIP mean (0 to 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub flip_mean: Option<f32>,
+    /// `[p, v]`: the FLIP value at percentile p (0 to 1) at most v.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub flip_percentile: Option<[f32; 2]>,
+    /// `[[x0, y0, x1, y1], …]`: regions every metric ignores (x0 < x1, y0 < y1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub masks: Option<Vec<[u32; 4]>>,
+}
+
+impl TryFrom<Value> for ToleranceEntry {
+    type Error = String;
+    fn try_from(value: Value) -> Result<Self, String> {
+        match value {
+            Value::String(name) => serde_json::from_value(Value::String(name.clone()))
+                .map(ToleranceEntry::Preset)
+                .map_err(|_| format!("unknown tolerance preset \"{name}\" (exact, gpu-vs-reference, textured)")),
+            Value::Object(_) => {
+                serde_json::from_value(value).map(ToleranceEntry::Fields).map_err(|e| format!("tolerance: {e}"))
+            }
+            other => Err(format!("\"tolerance\" must be a preset name or an object, got {other}")),
         }
     }
-    fn numbers(&self, key: &str, n: usize) -> Result<Option<Vec<f64>>, String> {
-        match self.get(key) {
-            None => Ok(None),
-            Some(v) => {
-                let a = v
-                    .as_array()
-                    .filter(|a| a.len() == n)
-                    .ok_or_else(|| self.err(key, &format!("an array of {n} numbers"), v))?;
-                a.iter()
-                    .map(|x| x.as_f64().filter(|f| f.is_finite()).ok_or_else(|| self.err(key, "numbers", v)))
-                    .collect::<Result<Vec<_>, _>>()
-                    .map(Some)
+}
+
+impl From<ToleranceEntry> for Value {
+    fn from(entry: ToleranceEntry) -> Value {
+        match entry {
+            ToleranceEntry::Preset(p) => serde_json::to_value(p),
+            ToleranceEntry::Fields(f) => serde_json::to_value(f),
+        }
+        .expect("tolerances serialize")
+    }
+}
+
+impl ToleranceEntry {
+    /// The criteria this entry states, its figures checked.
+    fn criteria(&self) -> Result<Criteria, String> {
+        let f = match self {
+            ToleranceEntry::Preset(p) => return Ok(Criteria::new(p.tolerance())),
+            ToleranceEntry::Fields(f) => f,
+        };
+        let non_negative = |key: &str, v: Option<f64>| match v {
+            Some(x) if !(x.is_finite() && x >= 0.0) => {
+                Err(format!("tolerance \"{key}\" must be a number >= 0, got {x}"))
+            }
+            _ => Ok(v),
+        };
+        let mut t = f.preset.unwrap_or(PresetName::Exact).tolerance();
+        for (key, value, field) in [
+            ("threshold", f.threshold, &mut t.threshold),
+            ("relative", f.relative, &mut t.relative),
+            ("edge_contrast", f.edge_contrast, &mut t.edge_contrast),
+            ("depth", f.depth, &mut t.depth),
+            ("mean", f.mean, &mut t.mean),
+        ] {
+            if let Some(v) = non_negative(key, value.map(f64::from))? {
+                *field = v as f32;
             }
         }
-    }
-}
-
-fn number(obj: &Map<String, Value>, key: &str, item: &str) -> Result<Option<f64>, String> {
-    match obj.get(key) {
-        None => Ok(None),
-        Some(v) => v
-            .as_f64()
-            .filter(|x| x.is_finite() && *x >= 0.0)
-            .map(Some)
-            .ok_or_else(|| format!("{item}: tolerance \"{key}\" must be a number >= 0, got {v}")),
-    }
-}
-
-fn criteria(value: Option<&Value>, item: &str) -> Result<Criteria, String> {
-    let unknown =
-        |name: &str| format!("{item}: unknown tolerance preset \"{name}\" (exact, gpu-vs-reference, textured)");
-    let obj = match value {
-        None => return Ok(Criteria::new(Tolerance::EXACT)),
-        Some(Value::String(name)) => return preset(name).map(Criteria::new).ok_or_else(|| unknown(name)),
-        Some(Value::Object(o)) => o,
-        Some(v) => return Err(format!("{item}: \"tolerance\" must be a preset name or an object, got {v}")),
-    };
-    const KEYS: [&str; 13] = [
-        "preset",
-        "threshold",
-        "relative",
-        "neighborhood",
-        "edge_contrast",
-        "depth",
-        "mean",
-        "budget",
-        "budget_pixels",
-        "psnr",
-        "flip_mean",
-        "flip_percentile",
-        "masks",
-    ];
-    if let Some(k) = obj.keys().find(|k| !KEYS.contains(&k.as_str())) {
-        return Err(format!("{item}: unknown tolerance key \"{k}\" (known: {})", KEYS.join(", ")));
-    }
-    let mut t = match obj.get("preset") {
-        None => Tolerance::EXACT,
-        Some(Value::String(name)) => preset(name).ok_or_else(|| unknown(name))?,
-        Some(v) => return Err(format!("{item}: tolerance \"preset\" must be a name, got {v}")),
-    };
-    let f = |key: &str| number(obj, key, item);
-    if let Some(v) = f("threshold")? {
-        t.threshold = v as f32;
-    }
-    if let Some(v) = f("relative")? {
-        t.relative = v as f32;
-    }
-    if let Some(v) = f("neighborhood")? {
-        t.neighborhood = v as u32;
-    }
-    if let Some(v) = f("edge_contrast")? {
-        t.edge_contrast = v as f32;
-    }
-    if let Some(v) = f("depth")? {
-        t.depth = v as f32;
-    }
-    if let Some(v) = f("mean")? {
-        t.mean = v as f32;
-    }
-    if let Some(v) = f("budget")? {
-        if v > 1.0 {
-            return Err(format!("{item}: tolerance \"budget\" is a fraction of the pixels (0 to 1), got {v}"));
-        }
-        t.budget = v;
-    }
-    let mut c = Criteria::new(t);
-    c.budget_pixels = f("budget_pixels")?.map(|v| v as usize);
-    c.psnr = f("psnr")?;
-    let flip_mean = f("flip_mean")?.map(|v| v as f32);
-    let flip_percentile = match obj.get("flip_percentile") {
-        None => None,
-        Some(v) => {
-            let pair = v.as_array().filter(|a| a.len() == 2).and_then(|a| Some((a[0].as_f64()?, a[1].as_f64()?)));
-            match pair {
-                Some((p, v)) if (0.0..=1.0).contains(&p) && v >= 0.0 => Some((p as f32, v as f32)),
-                _ => return Err(format!("{item}: \"flip_percentile\" must be [p, v] with p in [0, 1], got {v}")),
+        if let Some(n) = f.neighborhood {
+            if n > Tolerance::MAX_NEIGHBORHOOD {
+                return Err(format!(
+                    "tolerance \"neighborhood\" {n} is more than the largest allowed, {}",
+                    Tolerance::MAX_NEIGHBORHOOD
+                ));
             }
+            t.neighborhood = n;
         }
-    };
-    if flip_mean.is_some() || flip_percentile.is_some() {
-        c.flip = Some(FlipCriteria { mean: flip_mean, percentile: flip_percentile, ..FlipCriteria::default() });
-    }
-    if let Some(masks) = obj.get("masks") {
-        let list = masks.as_array().ok_or_else(|| format!("{item}: \"masks\" must be a list of [x0, y0, x1, y1]"))?;
-        for m in list {
-            let r: Option<Vec<u32>> = m
-                .as_array()
-                .filter(|a| a.len() == 4)
-                .and_then(|a| a.iter().map(|v| v.as_u64().map(|v| v as u32)).collect());
-            match r {
-                Some(r) if r[0] < r[2] && r[1] < r[3] => c.masks.push(Mask { x0: r[0], y0: r[1], x1: r[2], y1: r[3] }),
-                _ => return Err(format!("{item}: a mask must be [x0, y0, x1, y1] with x0 < x1 and y0 < y1, got {m}")),
+        if let Some(b) = non_negative("budget", f.budget)? {
+            if b > 1.0 {
+                return Err(format!("tolerance \"budget\" is a fraction of the pixels (0 to 1), got {b}"));
             }
+            t.budget = b;
         }
+        let mut c = Criteria::new(t);
+        c.budget_pixels = f.budget_pixels;
+        c.psnr = non_negative("psnr", f.psnr)?;
+        let flip_mean = non_negative("flip_mean", f.flip_mean.map(f64::from))?.map(|v| v as f32);
+        let flip_percentile = match f.flip_percentile {
+            Some([p, v]) if (0.0..=1.0).contains(&p) && v >= 0.0 => Some((p, v)),
+            Some(pv) => return Err(format!("\"flip_percentile\" must be [p, v] with p in [0, 1], got {pv:?}")),
+            None => None,
+        };
+        if flip_mean.is_some() || flip_percentile.is_some() {
+            c.flip = Some(FlipCriteria { mean: flip_mean, percentile: flip_percentile, ..FlipCriteria::default() });
+        }
+        for &[x0, y0, x1, y1] in f.masks.iter().flatten() {
+            if !(x0 < x1 && y0 < y1) {
+                return Err(format!(
+                    "a mask must be [x0, y0, x1, y1] with x0 < x1 and y0 < y1, got {:?}",
+                    [x0, y0, x1, y1]
+                ));
+            }
+            c.masks.push(Mask { x0, y0, x1, y1 });
+        }
+        Ok(c)
     }
-    Ok(c)
 }
 
-fn case(dir: &Path, value: &Value, defaults: &Map<String, Value>, index: usize) -> Result<Case, String> {
-    let obj = value.as_object().ok_or_else(|| format!("case {index} must be an object"))?;
-    let name = match obj.get("name") {
-        Some(Value::String(n))
-            if !n.is_empty() && n.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) =>
-        {
-            n.clone()
+/// Whether `name` may name a case (and so a file and a folder).
+fn is_case_name(name: &str) -> bool {
+    !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c))
+}
+
+impl CaseEntry {
+    /// This entry with the file's `defaults` filling what it does not state, checked and
+    /// resolved against the manifest's folder `dir`.
+    fn resolve(self, defaults: &CaseEntry, dir: &Path) -> Result<Case, String> {
+        let name = self.name.clone().ok_or("has no \"name\"")?;
+        if !is_case_name(&name) {
+            return Err(format!("\"name\" must use letters, digits, '.', '_' and '-', got \"{name}\""));
         }
-        Some(v) => return Err(format!("case {index}: \"name\" must use letters, digits, '.', '_' and '-', got {v}")),
-        None => return Err(format!("case {index} has no \"name\"")),
-    };
-    let f = Fields { case: obj, defaults, item: format!("case \"{name}\"") };
-    const KEYS: [&str; 15] = [
-        "name",
-        "scene",
-        "scene_name",
-        "camera",
-        "size",
-        "backend",
-        "second_opinion",
-        "format",
-        "ambient",
-        "background",
-        "headlight",
-        "tolerance",
-        "golden",
-        "optional",
-        "note",
-    ];
-    for k in obj.keys().chain(defaults.keys()) {
-        if !KEYS.contains(&k.as_str()) {
-            return Err(format!("{}: unknown key \"{k}\" (known: {})", f.item, KEYS.join(", ")));
+        let d = defaults.clone();
+        let scene = self.scene.or(d.scene).ok_or("no \"scene\"")?;
+        let size = match self.size.or(d.size) {
+            Some([w, h]) if w >= 1 && h >= 1 => (w, h),
+            Some(s) => return Err(format!("\"size\" must be two whole numbers >= 1, got {s:?}")),
+            None => (256, 256),
+        };
+        let finite = |key: &str, v: &[f32]| {
+            if v.iter().all(|x| x.is_finite()) { Ok(()) } else { Err(format!("\"{key}\" must be finite, got {v:?}")) }
+        };
+        let ambient = self.ambient.or(d.ambient);
+        if let Some(a) = &ambient {
+            finite("ambient", a)?;
         }
+        let background = self.background.or(d.background).unwrap_or([0.0; 4]);
+        finite("background", &background)?;
+        let criteria = match self.tolerance.or(d.tolerance) {
+            Some(t) => t.criteria()?,
+            None => Criteria::new(Tolerance::EXACT),
+        };
+        Ok(Case {
+            scene: dir.join(scene),
+            scene_name: self.scene_name.or(d.scene_name).map(|k| k.key()),
+            camera: self.camera.or(d.camera).map(|k| k.key()),
+            size,
+            backend: self.backend.or(d.backend).unwrap_or(Backend::Gpu),
+            second_opinion: self.second_opinion.or(d.second_opinion).unwrap_or(false),
+            format: match self.format.or(d.format) {
+                None | Some(FormatName::Srgb8) => ColorFormat::Srgb8,
+                Some(FormatName::Linear8) => ColorFormat::Linear8,
+            },
+            ambient: ambient.map(Vec3::from),
+            background,
+            headlight: self.headlight.or(d.headlight).unwrap_or(true),
+            criteria,
+            golden: dir.join(self.golden.unwrap_or_else(|| format!("{name}.png"))),
+            optional: self.optional.or(d.optional).unwrap_or(false),
+            name,
+        })
     }
-    let scene = f.string("scene")?.ok_or_else(|| format!("{}: no \"scene\"", f.item))?;
-    let size = match f.numbers("size", 2)? {
-        Some(v) if v.iter().all(|&x| x >= 1.0 && x.fract() == 0.0) => (v[0] as u32, v[1] as u32),
-        Some(v) => return Err(format!("{}: \"size\" must be two whole numbers >= 1, got {v:?}", f.item)),
-        None => (256, 256),
-    };
-    let backend = match f.string("backend")?.as_deref() {
-        None | Some("gpu") => Backend::Gpu,
-        Some("cpu") => Backend::Cpu,
-        Some(other) => return Err(format!("{}: \"backend\" must be \"gpu\" or \"cpu\", got \"{other}\"", f.item)),
-    };
-    let format = match f.string("format")?.as_deref() {
-        None | Some("srgb8") => ColorFormat::Srgb8,
-        Some("linear8") => ColorFormat::Linear8,
-        Some(other) => return Err(format!("{}: \"format\" must be \"srgb8\" or \"linear8\", got \"{other}\"", f.item)),
-    };
-    let v3 = |v: Vec<f64>| Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32);
-    let background =
-        f.numbers("background", 4)?.map_or([0.0; 4], |v| [v[0] as f32, v[1] as f32, v[2] as f32, v[3] as f32]);
-    let golden = f.string("golden")?.unwrap_or_else(|| format!("{name}.png"));
-    if obj.get("golden").is_none() && defaults.contains_key("golden") {
-        return Err(format!("{}: \"golden\" cannot be a default", f.item));
-    }
-    Ok(Case {
-        scene: dir.join(scene),
-        scene_name: f.string("scene_name")?,
-        camera: f.string("camera")?,
-        size,
-        backend,
-        second_opinion: f.bool("second_opinion", false)?,
-        format,
-        ambient: f.numbers("ambient", 3)?.map(v3),
-        background,
-        headlight: f.bool("headlight", true)?,
-        criteria: criteria(f.get("tolerance"), &f.item)?,
-        golden: dir.join(golden),
-        optional: f.bool("optional", false)?,
-        name,
-    })
 }
 
 /// Reads and checks a manifest.
@@ -321,18 +404,26 @@ pub fn load_manifest(path: &Path) -> Result<Manifest, HarnessError> {
     let err = |problem: String| HarnessError::Manifest { path: path.to_path_buf(), problem };
     let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read the file: {e}")))?;
     let json: Value = serde_json::from_str(&text).map_err(|e| err(format!("not valid JSON: {e}")))?;
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let empty = Map::new();
-    let defaults = match json.get("defaults") {
-        None => &empty,
-        Some(Value::Object(d)) => d,
-        Some(v) => return Err(err(format!("\"defaults\" must be an object, got {v}"))),
+    let Value::Object(mut top) = json else { return Err(err("the manifest must be a JSON object".into())) };
+    // Each case on its own, so that an error names the case it is in.
+    let Some(Value::Array(entries)) = top.remove("cases") else {
+        return Err(err("there is no \"cases\" list".into()));
     };
-    let list = json.get("cases").and_then(Value::as_array).ok_or_else(|| err("there is no \"cases\" list".into()))?;
+    top.insert("cases".into(), Value::Array(Vec::new()));
+    let file: ManifestFile = serde_json::from_value(Value::Object(top)).map_err(|e| err(format!("{e}")))?;
+    if file.defaults.name.is_some() || file.defaults.golden.is_some() {
+        return Err(err("\"defaults\" cannot hold \"name\" or \"golden\"".into()));
+    }
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let mut cases = Vec::new();
     let mut names = HashSet::new();
-    for (i, c) in list.iter().enumerate() {
-        let case = case(dir, c, defaults, i).map_err(err)?;
+    for (i, value) in entries.into_iter().enumerate() {
+        let label = match value.get("name").and_then(Value::as_str) {
+            Some(name) => format!("case \"{name}\""),
+            None => format!("case {i}"),
+        };
+        let entry: CaseEntry = serde_json::from_value(value).map_err(|e| err(format!("{label}: {e}")))?;
+        let case = entry.resolve(&file.defaults, dir).map_err(|e| err(format!("{label}: {e}")))?;
         if !names.insert(case.name.clone()) {
             return Err(err(format!("two cases are named \"{}\"", case.name)));
         }

@@ -18,7 +18,10 @@
 mod manifest;
 mod suite;
 
-pub use manifest::{Backend, Case, Manifest, load_manifest};
+pub use manifest::{
+    Backend, Case, CaseEntry, FormatName, IndexOrName, Manifest, ManifestFile, PresetName, ToleranceEntry,
+    ToleranceFields, load_manifest,
+};
 pub use suite::{SuiteOptions, SuiteSummary, run_suite};
 
 use std::path::{Path, PathBuf};

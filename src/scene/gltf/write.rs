@@ -53,81 +53,160 @@ fn matrix(m: Mat4) -> Value {
     f32s(&m.to_cols_array())
 }
 
-/// The scene as a glTF JSON document.
-pub fn to_json(scene: &Scene) -> Result<Value, WriteError> {
-    let mut bin: Vec<u8> = Vec::new();
-    let mut views = Vec::new();
-    let mut accessors = Vec::new();
-    let mut push_view = |bytes: &[u8], target: u32, bin: &mut Vec<u8>| -> usize {
-        let offset = bin.len();
-        bin.extend_from_slice(bytes);
-        views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len(), "target": target}));
-        views.len() - 1
-    };
-    const ARRAY_BUFFER: u32 = 34962;
-    const ELEMENT_ARRAY_BUFFER: u32 = 34963;
-    const FLOAT: u32 = 5126;
-    const UNSIGNED_INT: u32 = 5125;
+const ARRAY_BUFFER: u32 = 34962;
+const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+const FLOAT: u32 = 5126;
+const UNSIGNED_INT: u32 = 5125;
 
-    let mut meshes = Vec::new();
-    for mesh in &scene.meshes {
-        let count = mesh.positions.len();
-        let bounds = mesh.bounds();
-        let view = push_view(bytemuck::cast_slice(&mesh.positions), ARRAY_BUFFER, &mut bin);
-        let mut position = json!({"bufferView": view, "componentType": FLOAT, "count": count, "type": "VEC3"});
-        if let Some(b) = bounds {
-            position["min"] = rgb(b.min);
-            position["max"] = rgb(b.max);
-        }
-        accessors.push(position);
-        let mut attributes = json!({"POSITION": accessors.len() - 1});
-        let view = push_view(bytemuck::cast_slice(&mesh.normals), ARRAY_BUFFER, &mut bin);
-        accessors.push(json!({"bufferView": view, "componentType": FLOAT, "count": count, "type": "VEC3"}));
-        attributes["NORMAL"] = json!(accessors.len() - 1);
-        if !mesh.tex_coords.is_empty() {
-            let view = push_view(bytemuck::cast_slice(&mesh.tex_coords), ARRAY_BUFFER, &mut bin);
-            accessors.push(json!({"bufferView": view, "componentType": FLOAT, "count": count, "type": "VEC2"}));
-            attributes["TEXCOORD_0"] = json!(accessors.len() - 1);
-        }
-        let view = push_view(bytemuck::cast_slice(&mesh.indices), ELEMENT_ARRAY_BUFFER, &mut bin);
-        accessors.push(
-            json!({"bufferView": view, "componentType": UNSIGNED_INT, "count": mesh.indices.len(), "type": "SCALAR"}),
-        );
-        let mut m = json!({"primitives": [{"attributes": attributes, "indices": accessors.len() - 1, "material": mesh.material}]});
-        if let Some(name) = &mesh.name {
-            m["name"] = json!(name);
-        }
-        meshes.push(m);
+/// The one binary buffer being written, with its bufferViews and accessors.
+#[derive(Default)]
+struct Buffer {
+    bin: Vec<u8>,
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+}
+
+impl Buffer {
+    /// Appends `bytes` as a bufferView with an accessor of `count` elements of `kind`; returns
+    /// the accessor's index.
+    fn accessor(&mut self, bytes: &[u8], target: u32, component: u32, count: usize, kind: &str) -> usize {
+        let offset = self.bin.len();
+        self.bin.extend_from_slice(bytes);
+        self.views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len(), "target": target}));
+        let view = self.views.len() - 1;
+        self.accessors.push(json!({"bufferView": view, "componentType": component, "count": count, "type": kind}));
+        self.accessors.len() - 1
     }
+}
 
-    let materials: Vec<Value> = scene
-        .materials
-        .iter()
-        .map(|m| {
-            // For other viewers: base color from k_d, roughness inverted from n_s = 2/r⁴ − 2.
-            let base = m.k_d.min(Vec3::ONE);
-            let roughness = (2.0 / (m.n_s + 2.0)).powf(0.25).clamp(0.0, 1.0);
-            let model = match m.model {
-                SpecularModel::BlinnPhong => "blinn",
-                SpecularModel::Phong => "phong",
-            };
-            let mut v = json!({
-                "pbrMetallicRoughness": {"baseColorFactor": f32s(&[base.x, base.y, base.z, 1.0]), "metallicFactor": 0.0, "roughnessFactor": num(roughness)},
-                "extras": {"blinn_phong": {"ke": rgb(m.k_e), "ka": rgb(m.k_a), "kd": rgb(m.k_d), "ks": rgb(m.k_s), "ns": num(m.n_s), "model": model}},
-            });
-            if m.k_e != Vec3::ZERO {
-                v["emissiveFactor"] = rgb(m.k_e.min(Vec3::ONE));
-            }
-            if m.double_sided {
-                v["doubleSided"] = json!(true);
-            }
-            if let Some(name) = &m.name {
-                v["name"] = json!(name);
-            }
-            v
-        })
-        .collect();
+/// A glTF mesh of one primitive for `mesh`, its data appended to `buffer`.
+fn mesh_json(mesh: &crate::scene::Mesh, buffer: &mut Buffer) -> Value {
+    let count = mesh.positions.len();
+    let position = buffer.accessor(bytemuck::cast_slice(&mesh.positions), ARRAY_BUFFER, FLOAT, count, "VEC3");
+    if let Some(b) = mesh.bounds() {
+        buffer.accessors[position]["min"] = rgb(b.min);
+        buffer.accessors[position]["max"] = rgb(b.max);
+    }
+    let mut attributes = json!({"POSITION": position});
+    attributes["NORMAL"] =
+        json!(buffer.accessor(bytemuck::cast_slice(&mesh.normals), ARRAY_BUFFER, FLOAT, count, "VEC3"));
+    if !mesh.tex_coords.is_empty() {
+        let uv = buffer.accessor(bytemuck::cast_slice(&mesh.tex_coords), ARRAY_BUFFER, FLOAT, count, "VEC2");
+        attributes["TEXCOORD_0"] = json!(uv);
+    }
+    let indices = bytemuck::cast_slice(&mesh.indices);
+    let indices = buffer.accessor(indices, ELEMENT_ARRAY_BUFFER, UNSIGNED_INT, mesh.indices.len(), "SCALAR");
+    let mut m = json!({"primitives": [{"attributes": attributes, "indices": indices, "material": mesh.material}]});
+    if let Some(name) = &mesh.name {
+        m["name"] = json!(name);
+    }
+    m
+}
 
+/// A material: the lecture's parameters in `extras.blinn_phong`, and a metallic-roughness
+/// approximation for other viewers.
+fn material_json(m: &crate::scene::Material) -> Value {
+    // Base color from k_d, roughness inverted from n_s = 2/r⁴ − 2.
+    let base = m.k_d.min(Vec3::ONE);
+    let roughness = (2.0 / (m.n_s + 2.0)).powf(0.25).clamp(0.0, 1.0);
+    let model = match m.model {
+        SpecularModel::BlinnPhong => "blinn",
+        SpecularModel::Phong => "phong",
+    };
+    let mut v = json!({
+        "pbrMetallicRoughness": {"baseColorFactor": f32s(&[base.x, base.y, base.z, 1.0]), "metallicFactor": 0.0, "roughnessFactor": num(roughness)},
+        "extras": {"blinn_phong": {"ke": rgb(m.k_e), "ka": rgb(m.k_a), "kd": rgb(m.k_d), "ks": rgb(m.k_s), "ns": num(m.n_s), "model": model}},
+    });
+    if m.k_e != Vec3::ZERO {
+        v["emissiveFactor"] = rgb(m.k_e.min(Vec3::ONE));
+    }
+    if m.double_sided {
+        v["doubleSided"] = json!(true);
+    }
+    if let Some(name) = &m.name {
+        v["name"] = json!(name);
+    }
+    v
+}
+
+fn camera_json(cam: &crate::scene::Camera) -> Value {
+    let mut c = match cam.projection {
+        Projection::Perspective { yfov, aspect_ratio, znear, zfar } => {
+            let mut p = json!({"yfov": num(yfov), "znear": num(znear)});
+            if let Some(a) = aspect_ratio {
+                p["aspectRatio"] = num(a);
+            }
+            if let Some(f) = zfar {
+                p["zfar"] = num(f);
+            }
+            json!({"type": "perspective", "perspective": p})
+        }
+        Projection::Orthographic { xmag, ymag, znear, zfar } => {
+            json!({"type": "orthographic", "orthographic": {"xmag": num(xmag), "ymag": num(ymag), "znear": num(znear), "zfar": num(zfar)}})
+        }
+    };
+    if let Some(name) = &cam.name {
+        c["name"] = json!(name);
+    }
+    c
+}
+
+/// A KHR_lights_punctual light and the placement of its node (whose −Z is the light's
+/// direction); light `i` of the scene, for messages.
+fn light_json(i: usize, light: &crate::scene::Light) -> Result<(Value, Mat4), WriteError> {
+    let peak = light.intensity.max_element();
+    let color = if peak > 0.0 { light.intensity / peak } else { Vec3::ONE };
+    let mut l = json!({"color": rgb(color), "intensity": num(peak)});
+    let aim = |d: Vec3| Quat::from_rotation_arc(Vec3::NEG_Z, d.normalize());
+    let abc = |a: &crate::scene::Attenuation| f32s(&[a.a, a.b, a.c]);
+    let placement = match &light.kind {
+        LightKind::Directional { direction } => {
+            l["type"] = json!("directional");
+            Mat4::from_quat(aim(*direction))
+        }
+        LightKind::Point { position, attenuation, range } => {
+            l["type"] = json!("point");
+            l["extras"] = json!({"blinn_phong": {"attenuation": abc(attenuation)}});
+            if let Some(r) = range {
+                l["range"] = num(*r);
+            }
+            Mat4::from_translation(*position)
+        }
+        LightKind::Spot { position, direction, attenuation, range, cone } => {
+            l["type"] = json!("spot");
+            let mut bp = json!({"attenuation": abc(attenuation)});
+            match *cone {
+                SpotCone::Lecture { cutoff, exponent } => {
+                    if cutoff > std::f32::consts::FRAC_PI_2 {
+                        return Err(WriteError::Unrepresentable(format!(
+                            "light {i}: a cutoff of {cutoff} rad is wider than glTF's largest outerConeAngle, π/2"
+                        )));
+                    }
+                    l["spot"] = json!({"innerConeAngle": 0.0, "outerConeAngle": num(cutoff)});
+                    bp["exponent"] = num(exponent);
+                }
+                SpotCone::Smooth { inner, outer } => {
+                    l["spot"] = json!({"innerConeAngle": num(inner), "outerConeAngle": num(outer)});
+                }
+            }
+            l["extras"] = json!({"blinn_phong": bp});
+            if let Some(r) = range {
+                l["range"] = num(*r);
+            }
+            Mat4::from_rotation_translation(aim(*direction), *position)
+        }
+    };
+    if let Some(name) = &light.name {
+        l["name"] = json!(name);
+    }
+    Ok((l, placement))
+}
+
+/// The scene as a glTF JSON document: a node per instance, camera and light, in that order.
+pub fn to_json(scene: &Scene) -> Result<Value, WriteError> {
+    let mut buffer = Buffer::default();
+    let meshes: Vec<Value> = scene.meshes.iter().map(|m| mesh_json(m, &mut buffer)).collect();
+    let materials: Vec<Value> = scene.materials.iter().map(material_json).collect();
     let mut nodes = Vec::new();
     for inst in &scene.instances {
         let mut node = json!({"mesh": inst.mesh});
@@ -136,77 +215,13 @@ pub fn to_json(scene: &Scene) -> Result<Value, WriteError> {
         }
         nodes.push(node);
     }
-    let mut cameras = Vec::new();
+    let cameras: Vec<Value> = scene.cameras.iter().map(camera_json).collect();
     for (i, cam) in scene.cameras.iter().enumerate() {
-        let mut c = match cam.projection {
-            Projection::Perspective { yfov, aspect_ratio, znear, zfar } => {
-                let mut p = json!({"yfov": num(yfov), "znear": num(znear)});
-                if let Some(a) = aspect_ratio {
-                    p["aspectRatio"] = num(a);
-                }
-                if let Some(f) = zfar {
-                    p["zfar"] = num(f);
-                }
-                json!({"type": "perspective", "perspective": p})
-            }
-            Projection::Orthographic { xmag, ymag, znear, zfar } => {
-                json!({"type": "orthographic", "orthographic": {"xmag": num(xmag), "ymag": num(ymag), "znear": num(znear), "zfar": num(zfar)}})
-            }
-        };
-        if let Some(name) = &cam.name {
-            c["name"] = json!(name);
-        }
-        cameras.push(c);
         nodes.push(json!({"camera": i, "matrix": matrix(cam.world_from_view)}));
     }
     let mut lights = Vec::new();
     for (i, light) in scene.lights.iter().enumerate() {
-        let peak = light.intensity.max_element();
-        let color = if peak > 0.0 { light.intensity / peak } else { Vec3::ONE };
-        let mut l = json!({"color": rgb(color), "intensity": num(peak)});
-        // The node's −Z is the light's direction.
-        let aim = |d: Vec3| Quat::from_rotation_arc(Vec3::NEG_Z, d.normalize());
-        let placement = match &light.kind {
-            LightKind::Directional { direction } => {
-                l["type"] = json!("directional");
-                Mat4::from_quat(aim(*direction))
-            }
-            LightKind::Point { position, attenuation, range } => {
-                l["type"] = json!("point");
-                l["extras"] =
-                    json!({"blinn_phong": {"attenuation": f32s(&[attenuation.a, attenuation.b, attenuation.c])}});
-                if let Some(r) = range {
-                    l["range"] = num(*r);
-                }
-                Mat4::from_translation(*position)
-            }
-            LightKind::Spot { position, direction, attenuation, range, cone } => {
-                l["type"] = json!("spot");
-                let mut bp = json!({"attenuation": f32s(&[attenuation.a, attenuation.b, attenuation.c])});
-                match *cone {
-                    SpotCone::Lecture { cutoff, exponent } => {
-                        if cutoff > std::f32::consts::FRAC_PI_2 {
-                            return Err(WriteError::Unrepresentable(format!(
-                                "light {i}: a cutoff of {cutoff} rad is wider than glTF's largest outerConeAngle, π/2"
-                            )));
-                        }
-                        l["spot"] = json!({"innerConeAngle": 0.0, "outerConeAngle": num(cutoff)});
-                        bp["exponent"] = num(exponent);
-                    }
-                    SpotCone::Smooth { inner, outer } => {
-                        l["spot"] = json!({"innerConeAngle": num(inner), "outerConeAngle": num(outer)});
-                    }
-                }
-                l["extras"] = json!({"blinn_phong": bp});
-                if let Some(r) = range {
-                    l["range"] = num(*r);
-                }
-                Mat4::from_rotation_translation(aim(*direction), *position)
-            }
-        };
-        if let Some(name) = &light.name {
-            l["name"] = json!(name);
-        }
+        let (l, placement) = light_json(i, light)?;
         lights.push(l);
         nodes.push(json!({"matrix": matrix(placement), "extensions": {"KHR_lights_punctual": {"light": i}}}));
     }
@@ -218,11 +233,13 @@ pub fn to_json(scene: &Scene) -> Result<Value, WriteError> {
         "nodes": nodes,
     });
     if !meshes.is_empty() {
-        let uri =
-            format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bin));
-        doc["buffers"] = json!([{"byteLength": bin.len(), "uri": uri}]);
-        doc["bufferViews"] = Value::Array(views);
-        doc["accessors"] = Value::Array(accessors);
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&buffer.bin)
+        );
+        doc["buffers"] = json!([{"byteLength": buffer.bin.len(), "uri": uri}]);
+        doc["bufferViews"] = Value::Array(buffer.views);
+        doc["accessors"] = Value::Array(buffer.accessors);
         doc["meshes"] = Value::Array(meshes);
     }
     if !materials.is_empty() {
