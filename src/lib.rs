@@ -64,12 +64,14 @@
 //! let reference = cpu.render(&cpu.prepare(&scene)?, &view)?;
 //! let gpu = GpuRenderer::new(&Default::default())?;
 //! let frame = gpu.render(&gpu.prepare(&scene)?, &view)?;
-//! let report = golden::compare(&frame, &reference, &golden::gpu_vs_reference(view.format)).unwrap();
+//! let report = golden::compare(&frame, &reference, &golden::gpu_vs_reference(view.format))?;
 //! assert!(report.passed(), "{report}");
 //! # Ok(()) }
 //! ```
 //!
-//! ## Conventions (both renderers)
+//! ## Conventions
+//!
+//! Both renderers, and every module, follow these; other docs refer here.
 //!
 //! - glTF's: right-handed, +Y up, cameras look down their −Z, meters, linear color.
 //! - wgpu's clip space, z in [0, 1], with **reversed depth**: the near plane is 1, the far plane
@@ -87,8 +89,9 @@
 //! - Textures: glTF's UV origin is the image's top-left corner. Base color and emissive
 //!   textures are sRGB, decoded before filtering; sampling follows Vulkan (LOD from the 2×2
 //!   quad's derivatives, wrapping on integer texel coordinates). MASK discards fragments with
-//!   alpha below the cutoff; BLEND draws after all opaque surfaces, back to front by instance
-//!   ([`render::back_to_front`]), without writing depth.
+//!   alpha below the cutoff; BLEND draws after all opaque surfaces, back to front along the view
+//!   direction by the center of each instance's bounds (ties in scene order), without writing
+//!   depth.
 //!
 //! ## Lights and their falloff (one place for both spot models)
 //!
@@ -105,13 +108,34 @@
 //! ```
 //!
 //! glTF lights import with (a, b, c) = (0, 0, 1) and glTF's smooth cone; `extras.blinn_phong`
-//! states the lecture's attenuation and exponent (see [`scene::gltf`]).
+//! states the lecture's attenuation and exponent (see [`load_gltf`]).
 //!
 //! ## Defaults
 //!
-//! When a file has no camera, [`defaults::framing_camera`] frames the scene's bounds from +Z;
-//! when it has no light, [`defaults::headlight`] lights it from over the viewer's left
-//! shoulder; I_La is [`defaults::AMBIENT`] unless the file states one.
+//! [`View::resolve`] is the one default-view rule: the camera a [`ViewSpec`] names, else the
+//! file's first, else [`defaults::framing_camera`], which frames the scene's bounds from +Z;
+//! the camera's default size. When a scene has no light, [`defaults::light_if_unlit`] adds
+//! [`defaults::headlight`], from over the viewer's left shoulder; I_La is [`defaults::AMBIENT`]
+//! unless the file states one.
+//!
+//! ## Map of the crate
+//!
+//! | what | where (in `src/`) | public face |
+//! | --- | --- | --- |
+//! | the scene model, validation, defaults, shapes | `scene/` | [`Scene`], [`Mesh`], [`Material`], [`Light`], [`Camera`], [`Texture`], [`defaults`], [`shapes`] |
+//! | glTF import and export (the only code that knows the gltf crate) | `scene/gltf/` | [`load_gltf`], [`write_gltf`] |
+//! | the equation on the CPU, twin of `shaders/blinn_phong.wgsl` | `shading.rs` | (internal) |
+//! | sRGB encoding and quantization | `color.rs` | (internal) |
+//! | views and the renderer interface | `render.rs` | [`View`], [`ViewSpec`], [`Renderer`] |
+//! | the GPU renderer: context, pipelines, GPU scene, targets | `gpu/` | [`GpuRenderer`], [`GpuScene`], [`GpuContext`] |
+//! | the CPU reference: clipping, raster, interpolation, textures | `cpu/` | [`CpuRenderer`], [`CpuScene`] |
+//! | frames and PNG output, atomic writes | `frame/`, `output.rs` | [`Frame`], [`write_png`] |
+//! | comparison metrics, goldens, reports | `golden/` | [`golden`] |
+//! | manifests, suites, goldens in users' tests | `harness/` | [`harness`] |
+//! | errors | `error.rs` | [`Error`] |
+//!
+//! Cargo features, off by default: `fault-injection` (the reference's deliberate faults, for
+//! proving a suite has teeth) and `bench` (the benchmarks' floors and `halfway bench`).
 
 #![warn(missing_docs)]
 

@@ -246,7 +246,7 @@ impl Bench<'_> {
             for _ in 0..plan.cold_runs {
                 let png = tmp.join("cold.png");
                 let t = Instant::now();
-                let run = Command::new(&exe)
+                let run = Command::new(exe)
                     .args([
                         "render",
                         asset.to_str().unwrap(),
@@ -415,7 +415,7 @@ impl Bench<'_> {
         println!("\nmemory: a process per mesh size, 8 lights, {late} frames at 1024²");
         let mut memory = Vec::new();
         for &tris in &plan.meshes {
-            let mut cmd = Command::new(&exe);
+            let mut cmd = Command::new(exe);
             cmd.args(["bench", "--worker", &format!("{tris}:{late}")]);
             if let Some(a) = &args.adapter.adapter {
                 cmd.args(["--adapter", a]);

@@ -1,6 +1,6 @@
 //! Coverage: which pixel centers a screen-space triangle covers, as Vulkan rasterizes.
 //!
-//! Framebuffer coordinates have y down and pixel centers at half-integers. Vertex positions are
+//! Framebuffer coordinates are the crate's [conventions](crate#conventions). Vertex positions are
 //! snapped to 1/256 of a pixel (8 bits of sub-pixel precision, lavapipe's), so the edge functions
 //! are exact 64-bit integers and a sample on an edge is decided by the top-left rule, never by
 //! rounding: a sample exactly on an edge belongs to the triangle only if that edge is a top edge

@@ -1,8 +1,8 @@
 //! The rendered frame: color (and optionally depth), whichever renderer made it.
 //!
-//! Rows run top to bottom, pixels left to right, four channels each (RGBA). Color is in one of
-//! three formats ([`ColorFormat`]); depth is the reversed-Z value the depth test compared
-//! (1 at the near plane, 0 at the far plane or infinity, 0 where nothing was drawn).
+//! Pixels are laid out as the crate's [conventions](crate#conventions) say, four channels each
+//! (RGBA). Color is in one of three formats ([`ColorFormat`]); depth is the value the depth test
+//! compared (0 where nothing was drawn).
 
 mod png;
 

@@ -35,6 +35,9 @@ pub(crate) struct Draw {
     pub instance_offset: u32,
 }
 
+/// A blended draw and the center of its instance's world bounds (its key in the per-view sort).
+pub(crate) type BlendedDraw = (Draw, Vec3);
+
 /// A scene uploaded to one renderer's device; render it with the [`super::GpuRenderer`] that
 /// made it.
 pub struct GpuScene {
@@ -43,7 +46,7 @@ pub struct GpuScene {
     /// variant changes.
     pub(crate) draws: Vec<Draw>,
     /// Blended draws and the centers of their instances' bounds, sorted per view.
-    pub(crate) blended: Vec<(Draw, Vec3)>,
+    pub(crate) blended: Vec<BlendedDraw>,
     _instances: wgpu::Buffer,
     _materials: wgpu::Buffer,
     lights: wgpu::Buffer,
@@ -242,7 +245,7 @@ fn draws(
     scene: &Scene,
     meshes: &[Option<MeshBuffers>],
     instance_stride: u64,
-) -> Result<(Vec<Draw>, Vec<(Draw, Vec3)>), GpuError> {
+) -> Result<(Vec<Draw>, Vec<BlendedDraw>), GpuError> {
     // Scene order, not sorted by pipeline: where two surfaces tie in depth, the first drawn
     // wins, and the CPU reference draws in the same order.
     let mut draws = Vec::new();

@@ -1,9 +1,8 @@
 //! Cameras: a rigid placement in the world and a projection.
 //!
-//! Conventions (glTF's, then wgpu's): a camera looks down its own −Z with +Y up; clip space has
-//! z in [0, 1]. Depth is **reversed**: the near plane maps to 1 and the far plane (or infinity) to
-//! 0, and the depth test keeps the greater value. Reversed Z puts the float's precision where
-//! perspective divides it away, and makes glTF's infinite far plane an ordinary case.
+//! The axes, clip space and reversed depth are the crate's [conventions](crate#conventions).
+//! Reversed Z is chosen because it puts the float's precision where perspective divides it
+//! away, and makes glTF's infinite far plane an ordinary case.
 //!
 //! Aspect rule: the image's aspect always shapes the projection, keeping `yfov` (perspective) or
 //! `ymag` (orthographic), so nothing is ever stretched. The camera's own aspect (glTF's
@@ -154,7 +153,7 @@ impl Camera {
         }
     }
 
-    /// The default image size: [`DEFAULT_IMAGE_SIDE`] on the longer side, in the camera's aspect
+    /// The default image size: 1024 pixels on the longer side, in the camera's aspect
     /// (square when it has none).
     pub fn default_size(&self) -> (u32, u32) {
         let side = DEFAULT_IMAGE_SIDE as f32;

@@ -122,7 +122,7 @@ impl Light {
     }
 
     /// Where the light's kind comes in [`shading_order`]: directional 0, point 1, spot 2.
-    pub fn kind_rank(&self) -> u8 {
+    pub(crate) fn kind_rank(&self) -> u8 {
         match self.kind {
             LightKind::Directional { .. } => 0,
             LightKind::Point { .. } => 1,

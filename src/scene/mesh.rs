@@ -138,7 +138,7 @@ impl Mesh {
 
     /// Replaces zero-length or non-finite normals by the area-weighted normal of the triangles
     /// around the vertex, and normalizes those that are not unit length. Returns how many were replaced.
-    pub fn repair_normals(&mut self) -> usize {
+    pub(crate) fn repair_normals(&mut self) -> usize {
         let bad: Vec<bool> = self.normals.iter().map(|n| !n.is_finite() || n.length_squared() < 1e-12).collect();
         let count = bad.iter().filter(|&&b| b).count();
         if count > 0 {
