@@ -82,14 +82,33 @@ pub fn read_golden_for(path: &Path, frame: &Frame) -> Result<Frame, GoldenError>
     Ok(golden)
 }
 
-/// Writes `frame` as the golden at `path`, atomically (a temporary file renamed into place).
+/// Writes `frame` as the golden at `path`, atomically (a temporary file renamed into place),
+/// making its folder if needed and removing temporaries an interrupted bless left beside it.
+/// Whether to bless at all is [`bless_requested`]'s decision.
 pub fn write_golden(path: &Path, frame: &Frame) -> Result<(), GoldenError> {
+    clean_stale_temporaries(path);
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|source| OutputError::Io { path: dir.to_path_buf(), source })?;
+    }
     let format = match frame.color.format() {
         ColorFormat::Linear8 => ColorFormat::Linear8,
         _ => ColorFormat::Srgb8,
     };
     write_png(frame, path, format)?;
     Ok(())
+}
+
+/// Removes temporary files an interrupted bless may have left beside a golden.
+fn clean_stale_temporaries(golden: &Path) {
+    let (Some(dir), Some(name)) = (golden.parent(), golden.file_name()) else { return };
+    let prefix = format!(".{}.", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(if dir.as_os_str().is_empty() { Path::new(".") } else { dir }) else { return };
+    for entry in entries.flatten() {
+        let n = entry.file_name().to_string_lossy().into_owned();
+        if n.starts_with(&prefix) && n.ends_with(".tmp") {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
 }
 
 /// Whether goldens may be written in this run: the one place where blessing is decided.

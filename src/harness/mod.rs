@@ -142,8 +142,6 @@ impl Goldens {
                 Ok(Check::Mismatched { outcome, artifacts })
             }
             Err(GoldenError::Missing(_)) if self.bless => {
-                std::fs::create_dir_all(&self.dir)
-                    .map_err(|source| OutputError::Io { path: self.dir.clone(), source })?;
                 write_golden(&path, frame)?;
                 Ok(Check::Blessed { outcome: None, golden: path })
             }

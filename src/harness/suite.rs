@@ -2,7 +2,7 @@
 //! report, and bless only when asked.
 
 use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use crate::golden::{
     self, CaseReport, GoldenError, Status, evaluate, gpu_vs_reference_for, read_golden_for, write_golden,
@@ -130,19 +130,6 @@ impl Renderers {
     }
 }
 
-/// Removes temporary files an interrupted bless may have left beside a golden.
-fn clean_stale_temporaries(golden: &Path) {
-    let (Some(dir), Some(name)) = (golden.parent(), golden.file_name()) else { return };
-    let prefix = format!(".{}.", name.to_string_lossy());
-    let Ok(entries) = std::fs::read_dir(if dir.as_os_str().is_empty() { Path::new(".") } else { dir }) else { return };
-    for entry in entries.flatten() {
-        let n = entry.file_name().to_string_lossy().into_owned();
-        if n.starts_with(&prefix) && n.ends_with(".tmp") {
-            let _ = std::fs::remove_file(entry.path());
-        }
-    }
-}
-
 fn run_case(case: &Case, renderers: &mut Renderers, options: &SuiteOptions) -> CaseReport {
     let mut report = CaseReport {
         name: case.name.clone(),
@@ -221,10 +208,6 @@ fn run_case(case: &Case, renderers: &mut Renderers, options: &SuiteOptions) -> C
             if !second_agrees {
                 report.verdict += "; not blessed: the second opinion disagrees";
             } else {
-                clean_stale_temporaries(&case.golden);
-                if let Some(dir) = case.golden.parent() {
-                    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-                }
                 write_golden(&case.golden, &frame).map_err(|e| e.to_string())?;
                 report.verdict = format!("blessed {} ({})", case.golden.display(), report.verdict);
                 report.status = Status::Blessed;
