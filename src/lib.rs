@@ -157,7 +157,7 @@ pub use frame::{Color, ColorFormat, Frame, write_png};
 pub use gpu::{AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, list_adapters};
 pub use output::OutputError;
 pub use render::{Renderer, View, ViewError, ViewSpec};
-pub use scene::gltf::{ImportError, ImportOptions, Imported, WriteError, load_gltf, write_gltf};
+pub use scene::gltf::{ImportError, ImportOptions, Imported, WriteError, load_gltf, load_gltf_bytes, write_gltf};
 pub use scene::{
     AlphaMode, Attenuation, Bounds, Camera, Filter, Instance, Light, LightKind, Material, MaterialTextures, Mesh,
     MetallicRoughness, Preset, Projection, Sampler, Scene, SceneError, SpecularModel, SpotCone, Texture, TextureRef,

@@ -33,8 +33,10 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         #[cfg(feature = "bench")]
         Command::Bench(args) => cli::bench::bench(args).map(|()| ExitCode::SUCCESS),
         Command::Info(args) => {
-            let options =
-                halfway::ImportOptions::default().with_scene(args.scene).with_allow_outside(args.allow_outside);
+            let options = halfway::ImportOptions::default()
+                .with_scene(args.scene)
+                .with_allow_outside(args.allow_outside)
+                .with_max_texture_size(args.max_texture_size);
             let imported = halfway::load_gltf(&args.file, &options)?;
             if args.json {
                 println!("{:#}", cli::info::json(&args.file, &imported));

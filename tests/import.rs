@@ -6,7 +6,7 @@ use std::f32::consts::PI;
 use std::path::{Path, PathBuf};
 
 use base64::Engine;
-use common::gltf_files::{glb, quad_bytes, quad_doc, temp_dir, write};
+use common::gltf_files::{Doc, QUAD_INDICES, QUAD_POSITIONS, QUAD_UVS, glb, quad_bytes, quad_doc, temp_dir, write};
 use common::*;
 use glam::{Mat4, Vec3};
 use halfway::{
@@ -320,6 +320,28 @@ fn bad_input_is_a_clear_error() {
     let mut d = quad.clone();
     d["meshes"][0]["primitives"][0]["material"] = json!(5);
     cases.push((write(&dir, "bad-index.gltf", &d), "invalid glTF"));
+    // Indices the gltf crate's own validation would follow without a bounds check.
+    let mut d = quad.clone();
+    d["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(255);
+    cases.push((
+        write(&dir, "position-past-accessors.gltf", &d),
+        "meshes[0].primitives[0].attributes.POSITION names accessor 255, but the file has 3 accessors",
+    ));
+    let mut d = quad.clone();
+    d.as_object_mut().unwrap().remove("accessors");
+    cases.push((write(&dir, "no-accessors.gltf", &d), "names accessor 0, but the file has 0 accessors"));
+    // A data URI of multi-byte characters (its message quotes the start, on a character boundary).
+    let mut d = quad.clone();
+    d["buffers"][0]["uri"] = json!("data:é€𝄞 and more than forty characters of multi-byte text ✓✓✓;plain,AAAA");
+    cases.push((write(&dir, "data-uri-multibyte.gltf", &d), "is not base64-encoded"));
+    // Zeros from nothing: an accessor with no bufferView may not ask for more than the file has.
+    let mut d = quad.clone();
+    d["accessors"][0] = json!({"componentType": 5126, "count": 100_000_000, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 0],
+        "sparse": {"count": 1, "indices": {"bufferView": 2, "componentType": 5123}, "values": {"bufferView": 0}}});
+    cases.push((
+        write(&dir, "unbacked-count.gltf", &d),
+        "accessor 0 has count 100000000 and no bufferView; more than 65536",
+    ));
     let mut d = quad.clone();
     d["nodes"] = json!([{"mesh": 0, "children": [1]}, {"children": [0]}]);
     cases.push((write(&dir, "cycle.gltf", &d), "reached twice"));
@@ -335,12 +357,27 @@ fn bad_input_is_a_clear_error() {
         "data:image/png;base64,{}",
         base64::engine::general_purpose::STANDARD.encode(b"\x89PNG\r\n\x1a\nnot really")
     );
-    cases.push((write(&dir, "bad-image.gltf", &textured(json!({"uri": junk}))), "image 0 cannot be decoded"));
+    cases.push((write(&dir, "bad-image.gltf", &textured(json!({"uri": junk}))), "image 0 cannot be read"));
     let bomb = format!(
         "data:image/png;base64,{}",
         base64::engine::general_purpose::STANDARD.encode(png_header(100_000, 100_000))
     );
-    cases.push((write(&dir, "image-bomb.gltf", &textured(json!({"uri": bomb}))), "image 0 cannot be decoded"));
+    cases.push((write(&dir, "image-bomb.gltf", &textured(json!({"uri": bomb}))), "images must be 1 to 16384 pixels"));
+    // A decompression bomb within the hard limit: refused on its header, before any decoding.
+    let bomb =
+        format!("data:image/png;base64,{}", base64::engine::general_purpose::STANDARD.encode(png_header(16384, 16384)));
+    cases.push((
+        write(&dir, "texture-bomb.gltf", &textured(json!({"uri": bomb}))),
+        "image 0 is 16384x16384, more than twice the texture budget of 4096 texels per side; refused before decoding",
+    ));
+    cases.push((
+        write(&dir, "image-neither.gltf", &textured(json!({"name": "nothing"}))),
+        "images[0] must have exactly one of uri and bufferView",
+    ));
+    cases.push((
+        write(&dir, "image-view-no-mime.gltf", &textured(json!({"bufferView": 0}))),
+        "images[0] has a bufferView but no mimeType",
+    ));
     let gif = format!(
         "data:image/gif;base64,{}",
         base64::engine::general_purpose::STANDARD.encode(b"GIF89a\x01\x00\x01\x00")
@@ -445,6 +482,53 @@ fn bad_input_is_a_clear_error() {
     let path = write(&dir, "allowed.gltf", &d);
     assert!(load_gltf(&path, &ImportOptions::default().with_allow_outside(true)).is_ok());
     assert!(load_gltf(&path, &ImportOptions::default()).is_err());
+}
+
+#[test]
+fn budgets_bound_what_a_small_file_can_take() {
+    let dir = temp_dir("budgets");
+    // An 8192×2 texture of black and white columns, twice the default budget of 4096: decoded,
+    // then halved to 4096×1 with a warning. Each pair of sRGB texels 0 and 255 averages to linear
+    // 0.5, sRGB byte 188 (0.5 → 0.7354 → 187.5, rounded as the mips are).
+    let mut doc = Doc::new();
+    let columns: Vec<u8> = (0..8192 * 2).flat_map(|i| if i % 2 == 0 { [0, 0, 0, 255] } else { [255; 4] }).collect();
+    let texture = doc.texture(8192, 2, &columns, json!({}));
+    let m = doc.material(json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": texture}}}));
+    let position = doc.floats(&QUAD_POSITIONS, 3);
+    let uv = doc.floats(&QUAD_UVS, 2);
+    let indices = doc.indices(&QUAD_INDICES);
+    let mesh =
+        doc.mesh(json!({"attributes": {"POSITION": position, "TEXCOORD_0": uv}, "indices": indices, "material": m}));
+    doc.node(json!({"mesh": mesh}));
+    let path = write(&dir, "wide.gltf", &doc.finish());
+    let imported = load(&path);
+    let t = &imported.scene.textures[0];
+    assert_eq!((t.width, t.height), (4096, 1));
+    assert_eq!(&t.levels[0][..8], &[188, 188, 188, 255, 188, 188, 188, 255]);
+    assert!(
+        imported.warnings.iter().any(|w| w.contains("image 0: 8192x2 is larger than the texture budget of 4096")),
+        "{:?}",
+        imported.warnings
+    );
+    // A looser budget keeps it whole; one less than half its size refuses it before decoding.
+    let with = |max| load_gltf(&path, &ImportOptions::default().with_max_texture_size(max));
+    assert_eq!(with(8192).unwrap().scene.textures[0].width, 8192);
+    let err = with(2047).unwrap_err().to_string();
+    assert!(err.contains("image 0 is 8192x2, more than twice the texture budget of 2047"), "{err}");
+    // The budget of decoded bytes over all images, checked on the headers.
+    let mut options = ImportOptions::default();
+    options.max_texture_bytes = 65535;
+    let err = load_gltf(&path, &options).unwrap_err().to_string();
+    assert!(
+        err.contains("wide.gltf")
+            && err.contains("would take 65536 bytes decoded, more than the budget of 65535 bytes"),
+        "{err}"
+    );
+    // The budget of triangles over all instances.
+    let mut options = ImportOptions::default();
+    options.max_triangles = 1;
+    let err = load_gltf(&path, &options).unwrap_err().to_string();
+    assert!(err.contains("the scene draws 2 triangles over its instances, more than the budget of 1"), "{err}");
 }
 
 /// A PNG signature and IHDR chunk claiming `width × height` RGBA8, then an empty IDAT and IEND:

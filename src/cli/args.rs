@@ -134,6 +134,10 @@ pub struct InfoArgs {
     /// Let the file's URIs reach files outside its own folder.
     #[arg(long)]
     pub allow_outside: bool,
+    /// The largest texture side kept (see `halfway render --help`).
+    #[arg(long, value_name = "TEXELS", default_value_t = halfway::ImportOptions::MAX_TEXTURE_SIZE,
+          value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub max_texture_size: u32,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -255,6 +259,12 @@ pub struct RenderArgs {
     /// Let the file's URIs reach files outside its own folder.
     #[arg(long)]
     pub allow_outside: bool,
+
+    /// The largest texture side kept; larger images are downscaled (with a warning), and those
+    /// more than twice as large are refused before decoding.
+    #[arg(long, value_name = "TEXELS", default_value_t = halfway::ImportOptions::MAX_TEXTURE_SIZE,
+          value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub max_texture_size: u32,
 
     /// The renderer: the GPU pipeline (wgpu, on the chosen adapter) or the CPU reference.
     #[arg(long, value_enum, default_value_t = BackendArg::Gpu)]

@@ -26,7 +26,10 @@ pub struct RenderJob {
 
 impl RenderJob {
     pub fn resolve(args: RenderArgs) -> Result<Self> {
-        let import = ImportOptions::default().with_scene(args.scene.clone()).with_allow_outside(args.allow_outside);
+        let import = ImportOptions::default()
+            .with_scene(args.scene.clone())
+            .with_allow_outside(args.allow_outside)
+            .with_max_texture_size(args.max_texture_size);
         let imported = load_gltf(&args.file, &import)?;
         if !args.quiet {
             for w in &imported.warnings {

@@ -401,9 +401,18 @@ impl CaseEntry {
 
 /// Reads and checks a manifest.
 pub fn load_manifest(path: &Path) -> Result<Manifest, HarnessError> {
+    let text = std::fs::read_to_string(path).map_err(|e| HarnessError::Manifest {
+        path: path.to_path_buf(),
+        problem: format!("cannot read the file: {e}"),
+    })?;
+    parse_manifest(&text, path)
+}
+
+/// Checks a manifest's text; `path` is where it came from (errors name it, and scenes and goldens
+/// resolve against its folder).
+pub fn parse_manifest(text: &str, path: &Path) -> Result<Manifest, HarnessError> {
     let err = |problem: String| HarnessError::Manifest { path: path.to_path_buf(), problem };
-    let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read the file: {e}")))?;
-    let json: Value = serde_json::from_str(&text).map_err(|e| err(format!("not valid JSON: {e}")))?;
+    let json: Value = serde_json::from_str(text).map_err(|e| err(format!("not valid JSON: {e}")))?;
     let Value::Object(mut top) = json else { return Err(err("the manifest must be a JSON object".into())) };
     // Each case on its own, so that an error names the case it is in.
     let Some(Value::Array(entries)) = top.remove("cases") else {

@@ -23,6 +23,7 @@ pub(crate) use material::N_S_RANGE;
 pub(crate) use material::blinn_phong_from_metallic_roughness;
 pub use material::{AlphaMode, Material, MaterialTextures, MetallicRoughness, Preset, SpecularModel};
 pub use mesh::{Bounds, Instance, Mesh};
+pub(crate) use texture::halve_rgba8;
 pub use texture::{Filter, Sampler, Texture, TextureRef, Wrap, level_size, texture_transform};
 pub use validate::{SceneError, validate_ambient, validate_camera, validate_lights};
 

@@ -110,6 +110,16 @@ impl Texture {
     }
 }
 
+/// A `w × h` RGBA8 image halved (2×2 box average, in linear light for sRGB data, as the mips
+/// are made): the image's next mip level.
+pub(crate) fn halve_rgba8(w: u32, h: u32, rgba8: &[u8], srgb: bool) -> Vec<u8> {
+    use crate::color::{quantize, srgb_decode_u8, srgb_encode_u8};
+    let color = |i: usize| srgb && i % 4 < 3;
+    let next =
+        halve(w as usize, h as usize, |i| if color(i) { srgb_decode_u8(rgba8[i]) } else { rgba8[i] as f32 / 255.0 });
+    next.iter().enumerate().map(|(i, &v)| if color(i) { srgb_encode_u8(v) } else { quantize(v) }).collect()
+}
+
 /// The 2×2 box average of a `w × h` RGBA level whose channel value at flat index `i` is
 /// `at(i)`; an odd last row or column is paired with itself.
 fn halve(w: usize, h: usize, at: impl Fn(usize) -> f32) -> Vec<f32> {

@@ -8,8 +8,10 @@
 
 use gltf::accessor::{DataType, Dimensions};
 
-/// Sparse accessors without a bufferView allocate their zeros; this many elements at most.
-const MAX_UNBACKED_ELEMENTS: usize = 1 << 26;
+/// Accessors without a bufferView (zeros, usually under sparse values) allocate their elements
+/// from nothing: at most this many, or as many as the file has bytes of buffers, so that no count
+/// in the JSON makes the importer allocate far more than the file holds.
+const MIN_UNBACKED_ELEMENTS: usize = 1 << 16;
 
 fn components(dims: Dimensions) -> usize {
     dims.multiplicity()
@@ -132,9 +134,10 @@ pub fn read_f32_as(
             out
         }
         None => {
-            if count > MAX_UNBACKED_ELEMENTS {
+            let limit = MIN_UNBACKED_ELEMENTS.max(buffers.iter().map(Vec::len).sum());
+            if count > limit {
                 return Err(format!(
-                    "{what} has count {count} and no bufferView; more than {MAX_UNBACKED_ELEMENTS} is refused"
+                    "{what} has count {count} and no bufferView; more than {limit} (the file's bytes of buffers) is refused"
                 ));
             }
             vec![0.0; count * n]

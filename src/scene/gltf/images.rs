@@ -5,14 +5,12 @@
 use std::io::Cursor;
 use std::path::Path;
 
-use crate::scene::{Filter, Sampler, Texture, Wrap};
+use crate::scene::{Filter, Sampler, Texture, Wrap, halve_rgba8};
 
 use super::source;
 
-/// The largest image side accepted (the GPU limit on most adapters).
+/// The largest image side accepted at all (the GPU limit on most adapters).
 pub const MAX_IMAGE_SIDE: u32 = 16384;
-/// The most memory one decoded image may take.
-const MAX_IMAGE_BYTES: u64 = 1 << 30;
 
 /// A decoded image: width, height, RGBA8 rows top to bottom.
 pub struct Decoded {
@@ -21,8 +19,31 @@ pub struct Decoded {
     pub rgba8: Vec<u8>,
 }
 
-/// Reads and decodes one image of the document.
-pub fn decode(image: &gltf::Image, buffers: &[Vec<u8>], folder: &Path, allow_outside: bool) -> Result<Decoded, String> {
+/// An image's encoded bytes, with its size as its header states it (read without decoding).
+pub struct Encoded<'b> {
+    /// `image N "name"`, for messages.
+    pub what: String,
+    pub bytes: std::borrow::Cow<'b, [u8]>,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Encoded<'_> {
+    /// The bytes its RGBA8 pixels take once decoded.
+    pub fn decoded_bytes(&self) -> u64 {
+        self.width as u64 * self.height as u64 * 4
+    }
+}
+
+/// Reads one image's bytes (from a bufferView, a `data:` URI or a file beside the glTF) and its
+/// header: PNG or JPEG, and its size. Nothing is decoded yet, so a decompression bomb is seen for
+/// what it is before it takes any memory.
+pub fn read<'b>(
+    image: &gltf::Image,
+    buffers: &'b [Vec<u8>],
+    folder: &Path,
+    allow_outside: bool,
+) -> Result<Encoded<'b>, String> {
     let what = match image.name() {
         Some(n) => format!("image {} \"{n}\"", image.index()),
         None => format!("image {}", image.index()),
@@ -42,18 +63,38 @@ pub fn decode(image: &gltf::Image, buffers: &[Vec<u8>], folder: &Path, allow_out
             std::fs::read(&path).map_err(|e| format!("{what}: cannot read '{}': {e}", path.display()))?.into()
         }
     };
-    let mut reader =
-        image::ImageReader::new(Cursor::new(&bytes[..])).with_guessed_format().map_err(|e| format!("{what}: {e}"))?;
+    let reader = reader(&what, &bytes)?;
+    let (width, height) = reader.into_dimensions().map_err(|e| format!("{what} cannot be read: {e}"))?;
+    if width == 0 || height == 0 || width > MAX_IMAGE_SIDE || height > MAX_IMAGE_SIDE {
+        return Err(format!("{what} is {width}x{height}; images must be 1 to {MAX_IMAGE_SIDE} pixels per side"));
+    }
+    Ok(Encoded { what, bytes, width, height })
+}
+
+fn reader<'a>(what: &str, bytes: &'a [u8]) -> Result<image::ImageReader<Cursor<&'a [u8]>>, String> {
+    let reader =
+        image::ImageReader::new(Cursor::new(bytes)).with_guessed_format().map_err(|e| format!("{what}: {e}"))?;
     if !matches!(reader.format(), Some(image::ImageFormat::Png | image::ImageFormat::Jpeg)) {
         return Err(format!("{what} is neither PNG nor JPEG (the formats glTF 2.0 core allows)"));
     }
+    Ok(reader)
+}
+
+/// Decodes an image whose header [`read`] checked.
+pub fn decode(encoded: &Encoded) -> Result<Decoded, String> {
+    let what = &encoded.what;
+    let mut reader = reader(what, &encoded.bytes)?;
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_IMAGE_SIDE);
     limits.max_image_height = Some(MAX_IMAGE_SIDE);
-    limits.max_alloc = Some(MAX_IMAGE_BYTES);
+    // The header's size, with room for the decoder's own buffers, and no more.
+    limits.max_alloc = Some(2 * encoded.decoded_bytes() + (1 << 20));
     reader.limits(limits);
     let decoded = reader.decode().map_err(|e| format!("{what} cannot be decoded: {e}"))?;
-    let rgba = decoded.to_rgba8();
+    let rgba = decoded.into_rgba8();
+    if (rgba.width(), rgba.height()) != (encoded.width, encoded.height) {
+        return Err(format!("{what} decodes to another size than its header states"));
+    }
     Ok(Decoded { width: rgba.width(), height: rgba.height(), rgba8: rgba.into_raw() })
 }
 
@@ -81,9 +122,16 @@ pub fn sampler(s: &gltf::texture::Sampler) -> Sampler {
     Sampler { wrap_s: wrap(s.wrap_s()), wrap_t: wrap(s.wrap_t()), mag_filter, min_filter, mipmap_filter }
 }
 
-/// A texture from a decoded image, in `srgb` or linear (its mips come later, see [`add_mips`]).
-pub fn texture(name: Option<&str>, image: &Decoded, srgb: bool, sampler: Sampler) -> Texture {
-    let mut t = Texture::new(image.width, image.height, image.rgba8.clone(), srgb, sampler);
+/// A texture from a decoded image, in `srgb` or linear, halved until neither side exceeds
+/// `max_side` (without a full-size copy); its mips come later ([`add_mips`]).
+pub fn texture(name: Option<&str>, image: &Decoded, srgb: bool, sampler: Sampler, max_side: u32) -> Texture {
+    let (mut w, mut h) = (image.width, image.height);
+    let mut level = std::borrow::Cow::Borrowed(&image.rgba8[..]);
+    while w > max_side.max(1) || h > max_side.max(1) {
+        level = halve_rgba8(w, h, &level, srgb).into();
+        (w, h) = ((w / 2).max(1), (h / 2).max(1));
+    }
+    let mut t = Texture::new(w, h, level.into_owned(), srgb, sampler);
     t.name = name.map(str::to_string);
     t
 }

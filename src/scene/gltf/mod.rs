@@ -66,17 +66,56 @@ pub struct ImportError {
     pub problem: String,
 }
 
-/// How to import.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+/// How to import, and the budgets that keep a small file from taking a large machine.
+#[derive(Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub struct ImportOptions {
     /// The scene to import, by index or name; `None` is the file's default scene.
     pub scene: Option<String>,
     /// Let URIs reach files outside the glTF file's folder.
     pub allow_outside: bool,
+    /// The largest texture side kept, in texels ([`Self::MAX_TEXTURE_SIZE`] by default). A larger
+    /// image is halved (box-filtered, as its mips are) until it fits, with a warning; one more
+    /// than twice as large on a side is refused before it is decoded, so a small file that
+    /// decompresses to gigabytes (a PNG of 16384² zeros is 782 KB) is an error, not an
+    /// allocation.
+    pub max_texture_size: u32,
+    /// The most bytes all of a file's images may take decoded, as their headers state
+    /// ([`Self::MAX_TEXTURE_BYTES`] by default); more is refused before anything is decoded.
+    pub max_texture_bytes: u64,
+    /// The most triangles the scene may draw, over all its instances ([`Self::MAX_TRIANGLES`]
+    /// by default): a file of a few kilobytes can place one large mesh at thousands of nodes.
+    pub max_triangles: usize,
+}
+
+impl Default for ImportOptions {
+    fn default() -> Self {
+        ImportOptions {
+            scene: None,
+            allow_outside: false,
+            max_texture_size: Self::MAX_TEXTURE_SIZE,
+            max_texture_bytes: Self::MAX_TEXTURE_BYTES,
+            max_triangles: Self::MAX_TRIANGLES,
+        }
+    }
 }
 
 impl ImportOptions {
+    /// The default [`Self::max_texture_size`]: 4096 texels, twice the largest texture of the
+    /// Khronos samples (2048²), more than a frame of 1024² can show.
+    pub const MAX_TEXTURE_SIZE: u32 = 4096;
+    /// The default [`Self::max_texture_bytes`]: 2 GiB (the samples' largest, DamagedHelmet,
+    /// decodes to 80 MiB).
+    pub const MAX_TEXTURE_BYTES: u64 = 2 << 30;
+    /// The default [`Self::max_triangles`]: 2²⁸ (268 million; the samples' largest draws 1 M).
+    pub const MAX_TRIANGLES: usize = 1 << 28;
+
+    /// The same options with the texture budget `max_side` texels per side (at least 1).
+    pub fn with_max_texture_size(mut self, max_side: u32) -> Self {
+        self.max_texture_size = max_side.max(1);
+        self
+    }
+
     /// The same options for the scene `scene` (an index or a name; `None`: the default scene).
     pub fn with_scene(mut self, scene: Option<String>) -> Self {
         self.scene = scene;
@@ -106,13 +145,20 @@ pub fn load_gltf(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Impo
     let path = path.as_ref();
     let err = |problem: String| ImportError { path: path.to_path_buf(), problem };
     let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read the file: {e}")))?;
+    load_gltf_bytes(&bytes, path, options)
+}
+
+/// Imports glTF or GLB bytes already in memory (a download, an archive member). `path` says
+/// where they came from: errors name it, and relative URIs resolve against its folder as for
+/// [`load_gltf`] (the file itself need not exist).
+pub fn load_gltf_bytes(bytes: &[u8], path: &Path, options: &ImportOptions) -> Result<Imported, ImportError> {
     let folder = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    import_slice(&bytes, folder, options).map_err(err)
+    import_slice(bytes, folder, options).map_err(|problem| ImportError { path: path.to_path_buf(), problem })
 }
 
 /// Imports glTF or GLB bytes; relative URIs resolve against `folder`. `Err` is the problem,
 /// without the file's name.
-pub fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Result<Imported, String> {
+fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Result<Imported, String> {
     let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| describe_parse_error(bytes, e))?;
     // Extensions first: a file that needs one halfway lacks is refused by its name, not by the
     // missing data its extension would have supplied.
@@ -124,6 +170,7 @@ pub fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Res
         doc: &gltf.document,
         folder,
         allow_outside: options.allow_outside,
+        max_texture_size: options.max_texture_size,
         buffers,
         images: (0..gltf.document.images().len()).map(|_| None).collect(),
         textures: HashMap::new(),
@@ -134,11 +181,18 @@ pub fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Res
         material_warned: vec![false; gltf.document.materials().len()],
         nodes: 0,
     };
-    importer.decode_images()?;
+    importer.decode_images(options)?;
     importer.materials()?;
     images::add_mips(&mut importer.scene.textures);
     importer.nodes(options.scene.as_deref())?;
     let Importer { scene, mut warnings, nodes, .. } = importer;
+    let triangles = scene.triangle_count();
+    if triangles > options.max_triangles {
+        return Err(format!(
+            "the scene draws {triangles} triangles over its instances, more than the budget of {} (ImportOptions::max_triangles)",
+            options.max_triangles
+        ));
+    }
     scene.validate().map_err(|e| e.to_string())?;
     warnings.dedup();
     Ok(Imported { scene, warnings, nodes })
@@ -159,6 +213,35 @@ fn describe_parse_error(bytes: &[u8], e: gltf::Error) -> String {
 fn validate(doc: &gltf::Document) -> Result<(), String> {
     use gltf::json::validation::{Error, Validate};
     let root = doc.as_json();
+    // gltf 1.4's `Image::source` unwraps a missing uri (with no bufferView) and a missing
+    // mimeType (with one), and its validation checks neither: refuse both here.
+    for (i, image) in root.images.iter().enumerate() {
+        match (&image.uri, &image.buffer_view, &image.mime_type) {
+            (Some(_), None, _) | (None, Some(_), Some(_)) => {}
+            (None, Some(_), None) => {
+                return Err(format!(
+                    "invalid glTF: images[{i}] has a bufferView but no mimeType (glTF 2.0 requires one)"
+                ));
+            }
+            _ => return Err(format!("invalid glTF: images[{i}] must have exactly one of uri and bufferView")),
+        }
+    }
+    // gltf-json 1.4's check of POSITION's min and max indexes the accessors without a bounds
+    // check (mesh.rs, primitive_validate_hook): check that index first.
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let position = gltf::json::validation::Checked::Valid(gltf::Semantic::Positions);
+            if let Some(index) = primitive.attributes.get(&position)
+                && index.value() >= root.accessors.len()
+            {
+                return Err(format!(
+                    "invalid glTF: meshes[{m}].primitives[{p}].attributes.POSITION names accessor {}, but the file has {} accessors",
+                    index.value(),
+                    root.accessors.len()
+                ));
+            }
+        }
+    }
     let mut errors = Vec::new();
     root.validate(root, gltf::json::Path::new, &mut |path, error| {
         let path = path().to_string();
@@ -232,6 +315,8 @@ struct Importer<'a> {
     doc: &'a gltf::Document,
     folder: &'a Path,
     allow_outside: bool,
+    /// Textures are halved down to this many texels per side.
+    max_texture_size: u32,
     buffers: Vec<Vec<u8>>,
     /// Decoded images, by glTF index, decoded on first use.
     images: Vec<Option<images::Decoded>>,
@@ -314,7 +399,7 @@ impl Importer<'_> {
     }
 
     /// Decodes, on every core, each image a material's texture uses.
-    fn decode_images(&mut self) -> Result<(), String> {
+    fn decode_images(&mut self, options: &ImportOptions) -> Result<(), String> {
         let mut used = vec![false; self.doc.images().len()];
         for m in self.doc.materials() {
             let pbr = m.pbr_metallic_roughness();
@@ -325,9 +410,37 @@ impl Importer<'_> {
         }
         let wanted: Vec<gltf::Image> = self.doc.images().filter(|i| used[i.index()]).collect();
         let (buffers, folder, allow) = (&self.buffers, self.folder, self.allow_outside);
-        let decoded = images::parallel_map(&wanted, |image| images::decode(image, buffers, folder, allow));
+        // Headers first, and the budgets checked on them, before anything is decoded.
+        let encoded =
+            wanted.iter().map(|image| images::read(image, buffers, folder, allow)).collect::<Result<Vec<_>, _>>()?;
+        let limit = options.max_texture_size as u64 * 2;
+        if let Some(e) = encoded.iter().find(|e| e.width as u64 > limit || e.height as u64 > limit) {
+            return Err(format!(
+                "{} is {}x{}, more than twice the texture budget of {} texels per side; refused before decoding (raise it with --max-texture-size)",
+                e.what, e.width, e.height, options.max_texture_size
+            ));
+        }
+        let total: u64 = encoded.iter().map(images::Encoded::decoded_bytes).sum();
+        if total > options.max_texture_bytes {
+            return Err(format!(
+                "the file's {} images would take {total} bytes decoded, more than the budget of {} bytes; refused before decoding",
+                encoded.len(),
+                options.max_texture_bytes
+            ));
+        }
+        let decoded = images::parallel_map(&encoded, images::decode);
         for (image, result) in wanted.iter().zip(decoded) {
-            self.images[image.index()] = Some(result?);
+            let result = result?;
+            if result.width > options.max_texture_size || result.height > options.max_texture_size {
+                self.warnings.push(format!(
+                    "{}: {}x{} is larger than the texture budget of {} texels per side; downscaled (see --max-texture-size)",
+                    item_label("image", image.index(), image.name()),
+                    result.width,
+                    result.height,
+                    options.max_texture_size
+                ));
+            }
+            self.images[image.index()] = Some(result);
         }
         Ok(())
     }
@@ -345,13 +458,12 @@ impl Importer<'_> {
             Some(&i) => i,
             None => {
                 let image = texture.source();
-                if self.images[image.index()].is_none() {
-                    self.images[image.index()] =
-                        Some(images::decode(&image, &self.buffers, self.folder, self.allow_outside)?);
-                }
-                let decoded = self.images[image.index()].as_ref().expect("decoded above");
+                let decoded = self.images[image.index()]
+                    .as_ref()
+                    .expect("decode_images decodes every image a material's texture uses");
                 let name = texture.name().or(image.name());
-                self.scene.textures.push(images::texture(name, decoded, srgb, images::sampler(&texture.sampler())));
+                let sampler = images::sampler(&texture.sampler());
+                self.scene.textures.push(images::texture(name, decoded, srgb, sampler, self.max_texture_size));
                 self.textures.insert(key, self.scene.textures.len() - 1);
                 self.scene.textures.len() - 1
             }

@@ -35,7 +35,8 @@ pub fn data_uri(uri: &str) -> Result<Vec<u8>, String> {
     let rest = &uri["data:".len()..];
     let (header, payload) = rest.split_once(',').ok_or("data URI has no ',' before its payload")?;
     if !header.ends_with(";base64") {
-        return Err(format!("data URI '{}…' is not base64-encoded", &uri[..uri.len().min(40)]));
+        let start: String = uri.chars().take(40).collect();
+        return Err(format!("data URI '{start}…' is not base64-encoded"));
     }
     base64::engine::general_purpose::STANDARD
         .decode(payload.trim())
