@@ -13,7 +13,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use halfway::{CpuRenderer, ImportOptions, Renderer, View, ViewSpec, load_gltf_bytes};
+use halfway::{CpuRenderer, ImportOptions, View, ViewSpec, load_gltf_bytes};
 use serde_json::Value;
 
 /// splitmix64: small, fast, and the same on every machine.
@@ -142,11 +142,11 @@ fn split_glb(bytes: &[u8]) -> Option<(Value, Vec<u8>)> {
 
 fn glb(json: &Value, bin: &[u8]) -> Vec<u8> {
     let mut text = serde_json::to_vec(json).unwrap();
-    while text.len() % 4 != 0 {
+    while !text.len().is_multiple_of(4) {
         text.push(b' ');
     }
     let mut bin = bin.to_vec();
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let total = 12 + 8 + text.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
@@ -247,7 +247,7 @@ fn no_mutated_sample_panics() {
             (serde_json::from_slice::<Value>(&bytes).unwrap(), Vec::new())
         };
         // A seed per file, from its name, so each sample's mutations replay on their own.
-        let seed = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x1_0000_0001_b3));
+        let seed = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3));
         let mut rng = Rng(seed);
         // Heavy samples (many textures or a million triangles) get fewer mutants, so the whole
         // run stays within about a minute; every sample gets at least 20.
