@@ -182,7 +182,10 @@ fn info_describes_the_import_as_text_and_json() {
     let json: serde_json::Value = serde_json::from_slice(&run.stdout).expect("valid JSON");
     assert_eq!(json["materials"].as_array().unwrap().len(), 4);
     assert_eq!(json["lights"][1]["name"], "warm point");
-    assert_eq!(json["triangles"], 6626);
+    // Worked out from the asset's generator: three UV spheres of 48 segments and 24 rings have
+    // 48 × (2 · 24 − 2) triangles each (one per segment in the first and last ring, two in the
+    // others), and the floor quad has 2.
+    assert_eq!(json["triangles"], 3 * 48 * (2 * 24 - 2) + 2);
     let run = halfway(&["info", "/nonexistent.glb"]);
     assert_eq!(run.status.code(), Some(2));
 }

@@ -383,3 +383,49 @@ fn halfway_golden_exits_1_on_failures_and_blesses_on_request() {
     assert_eq!(run.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&run.stderr).contains("nope.json: cannot read the file"));
 }
+
+#[test]
+fn goldens_are_held_tightly() {
+    // A frame against its own golden: the same frame passes; a golden 1 or 2 levels off
+    // everywhere, or 8 levels off in a 4×4 block, fails. (The GPU-versus-CPU tolerance, 8 levels
+    // for textures, would let all of these through; it is for the second opinion only.)
+    let scene = load_gltf(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/spheres.gltf"), &ImportOptions::default())
+        .unwrap()
+        .scene;
+    let view = View::new(scene.cameras[0].clone(), 128, 72);
+    let cpu = CpuRenderer::new();
+    let frame = cpu.render(&cpu.prepare(&scene).unwrap(), &view).unwrap();
+    let tight = Criteria::new(halfway::golden::SAME_RENDERER_8BIT);
+    assert!(evaluate(&frame, &frame, &tight).unwrap().passed);
+    let shifted = |f: &dyn Fn(u32, u32) -> i32| {
+        let Color::Srgb8(bytes) = &frame.color else { panic!() };
+        let mut out = bytes.clone();
+        for (i, b) in out.iter_mut().enumerate() {
+            let (p, c) = (i / 4, i % 4);
+            if c < 3 {
+                *b = (*b as i32 + f(p as u32 % 128, p as u32 / 128)).clamp(0, 255) as u8;
+            }
+        }
+        Frame { color: Color::Srgb8(out), ..frame.clone() }
+    };
+    for (what, golden) in [
+        ("1 level everywhere", shifted(&|_, _| 1)),
+        ("2 levels everywhere", shifted(&|_, _| 2)),
+        (
+            "8 levels in a 4x4 block",
+            shifted(&|x, y| if (60..64).contains(&x) && (30..34).contains(&y) { 8 } else { 0 }),
+        ),
+    ] {
+        let outcome = evaluate(&frame, &golden, &tight).unwrap();
+        assert!(!outcome.passed, "{what} passed: {}", outcome.verdict());
+        let loose = Criteria::new(halfway::golden::GPU_VS_REFERENCE_TEXTURED_8BIT);
+        if what != "2 levels everywhere" {
+            assert!(evaluate(&frame, &golden, &loose).unwrap().passed, "{what}: the loose tolerance would let it pass");
+        }
+    }
+    // halfway's own suite holds every case to it.
+    let manifest = load_manifest(&Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/manifest.json")).unwrap();
+    for case in &manifest.cases {
+        assert_eq!(case.criteria, tight, "{}", case.name);
+    }
+}

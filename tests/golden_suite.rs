@@ -20,8 +20,20 @@ fn the_golden_suite_passes() {
         .map(|c| format!("{}: {}", c.name, c.verdict))
         .collect();
     assert!(bad.is_empty(), "{} cases fail (report: {}):\n{}", bad.len(), summary.report.display(), bad.join("\n"));
-    let skipped = summary.cases.iter().filter(|c| c.status == Status::Skipped).count();
-    if skipped > 0 {
-        eprintln!("note: {skipped} cases skipped (their scenes are absent on this machine)");
+    let skipped: Vec<&str> =
+        summary.cases.iter().filter(|c| c.status == Status::Skipped).map(|c| c.name.as_str()).collect();
+    let in_ci = std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"));
+    assert!(
+        skipped.is_empty() || !in_ci,
+        "CI must not skip golden cases; {} were skipped (their scenes are absent): {}",
+        skipped.len(),
+        skipped.join(", ")
+    );
+    if !skipped.is_empty() {
+        eprintln!(
+            "note: {} cases skipped (their scenes are absent on this machine): {}",
+            skipped.len(),
+            skipped.join(", ")
+        );
     }
 }

@@ -119,18 +119,55 @@ fn orientation_test_arrows_point_at_their_targets() {
     }
 }
 
+/// A camera on +Z looking down −Z at the scene's bounds, far enough back for all of it: the
+/// view these samples' READMEs show (they have no camera of their own). Stated here rather than
+/// taken from halfway's default view, which may change.
+fn front_camera(scene: &Scene) -> Camera {
+    let b = scene.bounds().unwrap();
+    let eye = b.center() + Vec3::new(0.0, 0.0, 3.0 * b.radius());
+    Camera::look_at(eye, b.center(), Vec3::Y, Camera::perspective(0.8, 0.1 * b.radius()))
+}
+
+/// The pixel box (x0, y0, x1, y1) that the world bounds of the instances of meshes named `name`
+/// cover in `view`, from the projection of their corners.
+fn screen_box(scene: &Scene, view: &View, name: &str) -> (u32, u32, u32, u32) {
+    let clip_from_world = view.camera.clip_from_world(view.aspect());
+    let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+    for inst in scene.instances.iter().filter(|i| scene.meshes[i.mesh].name.as_deref() == Some(name)) {
+        let b = scene.meshes[inst.mesh].bounds().unwrap().transformed(inst.world_from_model);
+        for k in 0..8 {
+            let pick = |bit: u32, l: f32, h: f32| if k & bit == 0 { l } else { h };
+            let p = Vec3::new(pick(1, b.min.x, b.max.x), pick(2, b.min.y, b.max.y), pick(4, b.min.z, b.max.z));
+            let c = clip_from_world * p.extend(1.0);
+            let ndc = Vec2::new(c.x / c.w, c.y / c.w);
+            // Pixel coordinates, rows top down (the crate's conventions).
+            let px = Vec2::new((ndc.x + 1.0) * 0.5 * view.width as f32, (1.0 - ndc.y) * 0.5 * view.height as f32);
+            (lo, hi) = (lo.min(px), hi.max(px));
+        }
+    }
+    assert!(lo.x.is_finite(), "no mesh named {name}");
+    let clamp = |v: f32, max: u32| v.clamp(0.0, max as f32) as u32;
+    (clamp(lo.x, view.width), clamp(lo.y, view.height), clamp(hi.x, view.width), clamp(hi.y, view.height))
+}
+
 #[test]
 fn texture_coordinate_test_puts_each_label_in_its_corner() {
     // Four squares, each textured with its own corner's label color: yellow top left, red
     // (orange) top right, blue bottom left, green bottom right — glTF's UV origin is the top left.
+    // Each square is sampled at the center of the box its own geometry projects to.
     let path = sample!("TextureCoordinateTest/glTF/TextureCoordinateTest.gltf");
     let mut scene = load(&path);
-    let camera = halfway::defaults::framing_camera(&scene, 1.0);
-    scene.lights.push(halfway::defaults::headlight(&camera));
-    for (backend, frame) in render(&scene, &View::new(camera, 64, 64)).each() {
-        let at = |x, y| frame.rgba8(x, y).unwrap();
-        // The centers of the four squares (the squares fill about a third of the view each).
-        let (tl, tr, bl, br) = (at(20, 20), at(44, 20), at(20, 44), at(44, 44));
+    let view = View::new(front_camera(&scene), 96, 96);
+    halfway::defaults::light_if_unlit(&mut scene, &view.camera);
+    let center = |name: &str| {
+        let (x0, y0, x1, y1) = screen_box(&scene, &view, name);
+        ((x0 + x1) / 2, (y0 + y1) / 2)
+    };
+    let squares = ["TopLeftMesh", "TopRightMesh", "BottomLeftMesh", "BottomRightMesh"].map(center);
+    // The squares are where their names say, on the picture.
+    assert!(squares[0].0 < squares[1].0 && squares[0].1 < squares[2].1, "{squares:?}");
+    for (backend, frame) in render(&scene, &view).each() {
+        let [tl, tr, bl, br] = squares.map(|(x, y)| frame.rgba8(x, y).unwrap());
         assert!(tl[0] > 150 && tl[1] > 150 && tl[2] < 100, "{backend}: top left is yellow: {tl:?}");
         assert!(tr[0] > 150 && tr[1] < 140 && tr[2] < 100, "{backend}: top right is orange-red: {tr:?}");
         assert!(bl[2] > 150 && bl[0] < 100, "{backend}: bottom left is blue: {bl:?}");
@@ -140,7 +177,7 @@ fn texture_coordinate_test_puts_each_label_in_its_corner() {
 
 /// How many of `frame`'s pixels in the box (x0, y0)–(x1, y1) are check-mark green, and how
 /// many cross red.
-fn green_and_red(frame: &Frame, x0: u32, y0: u32, x1: u32, y1: u32) -> (usize, usize) {
+fn green_and_red(frame: &Frame, (x0, y0, x1, y1): (u32, u32, u32, u32)) -> (usize, usize) {
     let (mut green, mut red) = (0, 0);
     for y in y0..y1 {
         for x in x0..x1 {
@@ -156,50 +193,72 @@ fn green_and_red(frame: &Frame, x0: u32, y0: u32, x1: u32, y1: u32) -> (usize, u
     (green, red)
 }
 
+/// The scene with the winding of every mesh a mirroring instance uses reversed: what a renderer
+/// that forgot to flip the front face for a negative determinant would draw.
+fn with_mirroring_ignored(scene: &Scene) -> Scene {
+    let mut wrong = scene.clone();
+    for inst in scene.instances.iter().filter(|i| i.is_mirrored()) {
+        for tri in wrong.meshes[inst.mesh].indices.chunks_exact_mut(3) {
+            tri.swap(1, 2);
+        }
+    }
+    wrong
+}
+
 #[test]
 fn negative_scale_test_shows_check_marks_not_crosses() {
-    // NegativeScaleTest shows a green check mark where mirrored geometry keeps its winding and
-    // normals, and a red cross where it does not: six boxes (front, back, sample × scale ±1).
+    // NegativeScaleTest shows a green check mark on each test mesh where mirrored geometry keeps
+    // its winding and normals, and a red cross where it does not (its README). In the box each
+    // test mesh projects to: some green, no red.
     let path = sample!("NegativeScaleTest/glTF/NegativeScaleTest.gltf");
     let mut scene = load(&path);
-    let camera = halfway::defaults::framing_camera(&scene, 1.0);
-    scene.lights.push(halfway::defaults::headlight(&camera));
-    for (backend, frame) in render(&scene, &View::new(camera, 256, 256)).each() {
-        // The six boxes (front, back, sample × scale 1, −1), centerd as measured on the picture.
-        for (x, y) in [(128, 82), (161, 82), (194, 82), (128, 102), (161, 102), (194, 102)] {
-            let (green, red) = green_and_red(frame, x - 7, y - 7, x + 7, y + 7);
-            assert!(green > 20 && red == 0, "{backend}: box at ({x}, {y}): {green} green, {red} red pixels");
+    let view = View::new(front_camera(&scene), 256, 256);
+    halfway::defaults::light_if_unlit(&mut scene, &view.camera);
+    let tests = ["NegativeScaleBackMesh", "PositiveScaleTestMesh", "NegativeScaleFrontMesh"];
+    for (backend, frame) in render(&scene, &view).each() {
+        for name in tests {
+            let (green, red) = green_and_red(frame, screen_box(&scene, &view, name));
+            assert!(green > 0 && red == 0, "{backend}: {name}: {green} green, {red} red pixels");
         }
+    }
+    // It has teeth: a renderer that ignored mirroring shows red crosses.
+    let wrong = with_mirroring_ignored(&scene);
+    for (backend, frame) in render(&wrong, &view).each() {
+        let red: usize = tests.iter().map(|name| green_and_red(frame, screen_box(&scene, &view, name)).1).sum();
+        assert!(red > 0, "{backend}: ignoring mirroring went unnoticed");
     }
 }
 
 #[test]
 fn alpha_blend_mode_test_shows_its_check_marks() {
     // AlphaBlendModeTest hides a red cross behind a green check for each mode: the cross shows
-    // where OPAQUE used alpha or BLEND did not blend. Its labels row must show green, no red.
+    // where OPAQUE used alpha or BLEND did not blend (its README). In the boxes the two decals
+    // project to: some green, no red.
     let path = sample!("AlphaBlendModeTest/glTF/AlphaBlendModeTest.gltf");
     let mut scene = load(&path);
-    let camera = halfway::defaults::framing_camera(&scene, 1.0);
-    scene.lights.push(halfway::defaults::headlight(&camera));
-    let labels = |scene: &Scene| -> Vec<(&'static str, usize, usize)> {
-        let frames = render(scene, &View::new(camera.clone(), 512, 512));
-        frames
-            .each()
-            .into_iter()
-            .map(|(backend, f)| {
-                // The label strip along the front of the stand.
-                let (green, red) = green_and_red(f, 20, 300, 500, 340);
-                (backend, green, red)
-            })
-            .collect()
+    let view = View::new(front_camera(&scene), 512, 512);
+    halfway::defaults::light_if_unlit(&mut scene, &view.camera);
+    let decals = ["DecalOpaqueMesh", "DecalBlendMesh"].map(|name| (name, screen_box(&scene, &view, name)));
+    let counts = |scene: &Scene| -> Vec<(&'static str, &'static str, usize, usize)> {
+        let frames = render(scene, &view);
+        let mut out = Vec::new();
+        for (backend, f) in frames.each() {
+            for (name, rect) in decals {
+                let (green, red) = green_and_red(f, rect);
+                out.push((backend, name, green, red));
+            }
+        }
+        out
     };
-    for (backend, green, red) in labels(&scene) {
-        assert!(green >= 8 && red == 0, "{backend}: {green} green, {red} red pixels in the labels");
+    for (backend, name, green, red) in counts(&scene) {
+        assert!(green > 0 && red == 0, "{backend}: {name}: {green} green, {red} red pixels");
     }
     // With BLEND drawn opaque, the cross that blending should hide appears.
     let mut opaque = scene.clone();
     opaque.materials.iter_mut().for_each(|m| m.alpha_mode = halfway::AlphaMode::Opaque);
-    for (backend, _, red) in labels(&opaque) {
-        assert!(red > 0, "{backend}: ignoring alpha should show a red cross");
+    for (backend, name, _, red) in counts(&opaque) {
+        if name == "DecalBlendMesh" {
+            assert!(red > 0, "{backend}: ignoring alpha should show a red cross");
+        }
     }
 }

@@ -416,11 +416,24 @@ fn many_views_of_one_upload<R: Renderer>(name: &str, r: &R) {
         assert_eq!((frame.width, frame.height), (size, size));
         assert_frame_rgb(name, &frame, size / 2, size / 2, [0.5; 3]);
     }
-    // A non-square view keeps ymag and widens x by the aspect: 7×5 at ymag 1 shows x in ±1.4.
-    let frame = r.render(&uploaded, &float_view(ortho_front(1.0), 7, 5)).unwrap();
-    assert_frame_rgb(name, &frame, 0, 2, [0.5; 3]);
+    // A non-square view keeps ymag and widens x by the aspect: 7×5 at ymag 1 shows x in ±1.4,
+    // pixel centers at x = −1.2, −0.8, …, 1.2 and y = 0.8, …, −0.8. A 2×2 quad (x, y in ±1) then
+    // covers columns 1 to 5 of every row and leaves columns 0 and 6 empty; a projection that
+    // stretched the image to the quad (x in ±1) would cover column 0 too (its center at −6/7).
+    let mut small = quad_scene(Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0));
+    small.meshes[0] = halfway::shapes::quad(1.0, 0.0, 0);
+    small.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE));
+    let small = r.prepare(&small).unwrap();
+    let frame = r.render(&small, &float_view(ortho_front(1.0), 7, 5)).unwrap();
+    for y in 0..5 {
+        for x in 0..7 {
+            let covered = (1..=5).contains(&x);
+            assert_eq!(frame.linear(x, y)[3], if covered { 1.0 } else { 0.0 }, "{name}: pixel ({x}, {y})");
+        }
+        assert_frame_rgb(name, &frame, 1, y, [0.5; 3]);
+    }
     // Bit-identical when rendered again.
-    let again = r.render(&uploaded, &float_view(ortho_front(1.0), 7, 5)).unwrap();
+    let again = r.render(&small, &float_view(ortho_front(1.0), 7, 5)).unwrap();
     assert_eq!(frame, again, "{name}");
 }
 

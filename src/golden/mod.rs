@@ -15,6 +15,23 @@ pub use metrics::{Criteria, FlipCriteria, Mask, Outcome, evaluate, flip_map, psn
 pub use report::{CaseReport, Status, write_report};
 pub use store::{GoldenError, bless_requested, read_golden, read_golden_for, write_golden};
 
+/// A renderer against its own golden, 8-bit frames: both renderers are deterministic (the
+/// verification suite checks that they are bit-identical from run to run), so a golden is held
+/// almost exactly. 1 level per channel and a mean of 0.1 levels leave room only for the last bit
+/// of float arithmetic on another CPU (llvmpipe compiles the shaders for the host's vector
+/// units); a budget of 1 pixel in 10,000 for a sample on a shared edge changing owner. A uniform
+/// shift of 1 level (mean 1), of 2 levels (every pixel beyond the threshold) or an 8-level block
+/// of 2 or more pixels in 10,000 each fails.
+pub const SAME_RENDERER_8BIT: Tolerance = Tolerance {
+    threshold: 1.0,
+    relative: 0.0,
+    neighborhood: 0,
+    edge_contrast: 0.0,
+    depth: 0.0,
+    mean: 0.1,
+    budget: 1e-4,
+};
+
 /// The GPU renderer against the CPU reference, 8-bit frames (levels of the stored bytes).
 ///
 /// - 1 level: both evaluate the same f32 equation, but in other orders, with lavapipe's `pow`

@@ -192,6 +192,8 @@ pub enum ToleranceEntry {
 pub enum PresetName {
     /// `"exact"`: [`Tolerance::EXACT`].
     Exact,
+    /// `"same-renderer"`: [`golden::SAME_RENDERER_8BIT`], a renderer against its own golden.
+    SameRenderer,
     /// `"gpu-vs-reference"`: [`golden::GPU_VS_REFERENCE_8BIT`], the verification suite's.
     GpuVsReference,
     /// `"textured"`: [`golden::GPU_VS_REFERENCE_TEXTURED_8BIT`].
@@ -202,6 +204,7 @@ impl PresetName {
     fn tolerance(self) -> Tolerance {
         match self {
             PresetName::Exact => Tolerance::EXACT,
+            PresetName::SameRenderer => golden::SAME_RENDERER_8BIT,
             PresetName::GpuVsReference => golden::GPU_VS_REFERENCE_8BIT,
             PresetName::Textured => golden::GPU_VS_REFERENCE_TEXTURED_8BIT,
         }
@@ -258,9 +261,11 @@ impl TryFrom<Value> for ToleranceEntry {
     type Error = String;
     fn try_from(value: Value) -> Result<Self, String> {
         match value {
-            Value::String(name) => serde_json::from_value(Value::String(name.clone()))
-                .map(ToleranceEntry::Preset)
-                .map_err(|_| format!("unknown tolerance preset \"{name}\" (exact, gpu-vs-reference, textured)")),
+            Value::String(name) => {
+                serde_json::from_value(Value::String(name.clone())).map(ToleranceEntry::Preset).map_err(|_| {
+                    format!("unknown tolerance preset \"{name}\" (exact, same-renderer, gpu-vs-reference, textured)")
+                })
+            }
             Value::Object(_) => {
                 serde_json::from_value(value).map(ToleranceEntry::Fields).map_err(|e| format!("tolerance: {e}"))
             }

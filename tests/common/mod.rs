@@ -116,16 +116,29 @@ pub fn assert_frame_rgb(name: &str, frame: &Frame, x: u32, y: u32, expected: [f3
 }
 pub mod gltf_files;
 
-/// `../shared/gltf-samples/<path>`, or `None` (with a note on stderr) on a machine without the
-/// shared samples, where tests that need them stop early instead of failing for the machine.
+/// Whether this run is CI's (`CI` set, as CI services and `.ci/run` set it): there, nothing may
+/// be skipped for want of the machine.
+pub fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"))
+}
+
+/// `../shared/gltf-samples/<path>`, or `None` on a machine without the shared samples, where
+/// tests that need them stop early (saying what they skip) instead of failing for the machine.
+/// In CI a missing folder fails the test: a skipped check is not a passed one.
+#[track_caller]
 pub fn sample_path(path: &str) -> Option<std::path::PathBuf> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples");
     if root.is_dir() {
-        Some(root.join(path))
-    } else {
-        eprintln!("note: {} is missing; this test's sample checks are skipped", root.display());
-        None
+        return Some(root.join(path));
     }
+    let caller = std::panic::Location::caller();
+    assert!(
+        !in_ci(),
+        "{} is missing, and CI must not skip the Khronos sample checks ({caller} needs {path:?})",
+        root.display()
+    );
+    eprintln!("note: {} is missing; skipped: the sample checks at {caller} ({path:?})", root.display());
+    None
 }
 
 /// Every .gltf and .glb file of the Khronos samples (none where the samples are absent), sorted.
