@@ -64,7 +64,8 @@ struct Material {
     roughness: f32,
     converted: u32,
     alpha_cutoff: f32,
-    _pad0: u32,
+    // For a converted material, which coefficients are stated instead (STATED_* bits).
+    stated: u32,
     base_texture: TextureSlot,
     metallic_roughness_texture: TextureSlot,
     emissive_texture: TextureSlot,
@@ -98,6 +99,10 @@ const CONE_SMOOTH: u32 = 1u;
 const ALPHA_OPAQUE: u32 = 0u;
 const ALPHA_MASK: u32 = 1u;
 const ALPHA_BLEND: u32 = 2u;
+const STATED_K_A: u32 = 1u;
+const STATED_K_D: u32 = 2u;
+const STATED_K_S: u32 = 4u;
+const STATED_N_S: u32 = 8u;
 // n_s range of the roughness conversion (N_S_RANGE in Rust).
 const N_S_MIN: f32 = 1.0;
 const N_S_MAX: f32 = 1024.0;
@@ -213,6 +218,19 @@ fn coefficients(material: Material, samples: SurfaceSamples) -> Coefficients {
         var c = blinn_phong_from_metallic_roughness(material.base_color * base, metallic, roughness);
         c.k_e = k_e;
         c.alpha = alpha;
+        // Stated coefficients win over the conversion (SHADING.md).
+        if (material.stated & STATED_K_A) != 0u {
+            c.k_a = material.k_a * base;
+        }
+        if (material.stated & STATED_K_D) != 0u {
+            c.k_d = material.k_d * base;
+        }
+        if (material.stated & STATED_K_S) != 0u {
+            c.k_s = material.k_s;
+        }
+        if (material.stated & STATED_N_S) != 0u {
+            c.n_s = material.n_s;
+        }
         return c;
     }
     return Coefficients(k_e, material.k_a * base, material.k_d * base, material.k_s, material.n_s, alpha);

@@ -160,8 +160,8 @@ pub use render::{Renderer, View, ViewError, ViewSpec};
 pub use scene::gltf::{ImportError, ImportOptions, Imported, WriteError, load_gltf, load_gltf_bytes, write_gltf};
 pub use scene::{
     AlphaMode, Attenuation, Bounds, Camera, Filter, Instance, Light, LightKind, Material, MaterialTextures, Mesh,
-    MetallicRoughness, Preset, Projection, Sampler, Scene, SceneError, SpecularModel, SpotCone, Texture, TextureRef,
-    Wrap, defaults, shapes,
+    MetallicRoughness, Preset, Projection, Sampler, Scene, SceneError, SpecularModel, SpotCone, Stated, Texture,
+    TextureRef, Wrap, defaults, shapes,
 };
 
 /// Deliberate mistakes of the CPU reference, for proving that a verification suite notices them

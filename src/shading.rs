@@ -63,7 +63,16 @@ pub fn coefficients(material: &Material, samples: &SurfaceSamples) -> Coefficien
             let roughness = mr.roughness * samples.roughness_metallic.x;
             let metallic = mr.metallic * samples.roughness_metallic.y;
             let r = blinn_phong_from_metallic_roughness(mr.base_color * base, metallic, roughness);
-            Coefficients { k_e, k_a: r.k_a, k_d: r.k_d, k_s: r.k_s, n_s: r.n_s, alpha }
+            // Stated coefficients win over the conversion (SHADING.md).
+            let s = mr.stated;
+            Coefficients {
+                k_e,
+                k_a: if s.k_a { material.k_a * base } else { r.k_a },
+                k_d: if s.k_d { material.k_d * base } else { r.k_d },
+                k_s: if s.k_s { material.k_s } else { r.k_s },
+                n_s: if s.n_s { material.n_s } else { r.n_s },
+                alpha,
+            }
         }
         None => Coefficients {
             k_e,

@@ -364,6 +364,20 @@ fn compare_exits_0_1_or_2_and_writes_the_diff() {
     assert_eq!(run.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&run.stderr).contains("sizes differ"), "{}", String::from_utf8_lossy(&run.stderr));
     assert_eq!(halfway_cli(&["compare", "/nope.png", a.to_str().unwrap()]).status.code(), Some(2));
+    // A neighborhood of four billion pixels once never returned: now it is refused at once.
+    let start = std::time::Instant::now();
+    let run = halfway_cli(&["compare", b.to_str().unwrap(), a.to_str().unwrap(), "--neighbourhood", "4000000000"]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&run.stderr).contains("--neighborhood"),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(start.elapsed().as_secs() < 10);
+    // And through the library, for any caller of compare.
+    let wide = Tolerance { neighborhood: 4_000_000_000, ..Tolerance::EXACT };
+    let golden = read_golden(&a, ColorFormat::Srgb8).unwrap();
+    assert!(halfway::golden::compare(&golden, &golden, &wide).is_err());
 }
 
 #[test]

@@ -182,7 +182,10 @@ fn extras_blinn_phong_forms_of_shading_md() {
         (m.k_e, m.k_d, m.k_s, m.n_s, m.model),
         (Vec3::new(0.1, 0.2, 0.3), Vec3::new(0.5, 0.25, 0.125), Vec3::splat(0.9), 64.0, SpecularModel::Phong)
     );
-    assert_eq!(m.k_a, m.k_d, "a stated kd sets ka too unless ka is stated");
+    // ka is not stated, so it is converted from glTF's factors (base 1, metallic 0: k_a = 1),
+    // while the stated kd, ks and ns win over the conversion (SHADING.md).
+    let mr = m.metallic_roughness.expect("still converted where not stated");
+    assert_eq!(mr.stated, halfway::Stated { k_a: false, k_d: true, k_s: true, n_s: true });
     assert!(matches!(
         scene.lights[0].kind,
         LightKind::Point { attenuation: Attenuation { a: 1.0, b: 0.5, c: 0.25 }, .. }
@@ -195,12 +198,12 @@ fn extras_blinn_phong_forms_of_shading_md() {
 
     // And through the renderer: the point light at (0, 0, 2) over P = 0, r = 2, N·L = 1:
     // diffuse = k_d / (1 + 1 + 1) = (0.5, 0.25, 0.125) / 3. Phong with V = L = +Z: R·V = 1, spec
-    // = 1, so + k_s / 3 = 0.3. Plus k_e and k_a ⊙ I_La = (0.005, 0.005, 0.00375). The spot at the
-    // origin points down −Z, away from the quad: N·L = 0 there, so B = 0.
+    // = 1, so + k_s / 3 = 0.3. Plus k_e and k_a ⊙ I_La with the converted k_a = 1:
+    // (0.01, 0.02, 0.03). The spot at the origin points down −Z, away from the quad: N·L = 0
+    // there, so B = 0.
     let frame = render(&scene, &float_view(ortho_front(1.0), 1, 1));
-    let expected = Vec3::new(0.1, 0.2, 0.3)
-        + Vec3::new(0.005, 0.005, 0.003_75)
-        + (Vec3::new(0.5, 0.25, 0.125) + Vec3::splat(0.9)) / 3.0;
+    let expected =
+        Vec3::new(0.1, 0.2, 0.3) + Vec3::new(0.01, 0.02, 0.03) + (Vec3::new(0.5, 0.25, 0.125) + Vec3::splat(0.9)) / 3.0;
     assert_rgb(&frame, 0, 0, expected.into());
 }
 

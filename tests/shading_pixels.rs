@@ -164,6 +164,43 @@ fn spot_inside_outside_and_at_a_known_angle() {
 }
 
 #[test]
+fn directions_of_any_length_shade_as_unit_ones() {
+    // The public enum lets a light state a direction of any length; both renderers read it as
+    // the unit vector (normalized once, for both, in scene::shading_order).
+    // The worked check: directional light along (0, 0, −2), N·L = 1, k_d = 1: I = 1 (not 2).
+    let mut scene = quad_scene(diffuse_white());
+    scene.lights.push(Light {
+        name: None,
+        intensity: Vec3::ONE,
+        kind: halfway::LightKind::Directional { direction: Vec3::new(0.0, 0.0, -2.0) },
+    });
+    assert_rgb(&render(&scene, &float_view(ortho_front(0.5), 1, 1)), 0, 0, [1.0; 3]);
+    // The lecture's spot of the test above with its axis stated as (0, 0, −3): cos α = 0.970143
+    // as before, not three times it, so the same 0.913075 at P = (±0.5, 0, 0).
+    let mut scene = spot_scene(SpotCone::Lecture { cutoff: 20f32.to_radians(), exponent: 2.0 });
+    if let halfway::LightKind::Spot { direction, .. } = &mut scene.lights[0].kind {
+        *direction = Vec3::new(0.0, 0.0, -3.0);
+    }
+    let frame = render(&scene, &float_view(ortho_front(0.5), 2, 1));
+    assert_rgb(&frame, 0, 0, [0.913_075_3; 3]);
+}
+
+#[test]
+fn a_spot_cutoff_beyond_ninety_degrees_is_an_error_naming_the_light() {
+    let mut scene = spot_scene(SpotCone::Lecture { cutoff: 100f32.to_radians(), exponent: 1.0 });
+    scene.lights[0].name = Some("floodlight".into());
+    for (name, error) in [
+        ("gpu", renderer().prepare(&scene).err().map(|e| e.to_string())),
+        ("cpu", halfway::CpuRenderer::new().prepare(&scene).err().map(|e| e.to_string())),
+    ] {
+        let error = error.unwrap_or_else(|| panic!("{name}: a cutoff of 100° was accepted"));
+        assert!(error.contains("light 0 \"floodlight\"") && error.contains("at most 90°"), "{name}: {error}");
+    }
+    // 90° itself is the widest cone, and valid.
+    assert!(renderer().prepare(&spot_scene(SpotCone::Lecture { cutoff: 90f32.to_radians(), exponent: 1.0 })).is_ok());
+}
+
+#[test]
 fn blinn_phong_and_phong_highlights_at_a_known_geometry() {
     // N = V = +Z, L = (0.6, 0, 0.8) (light travelling (−0.6, 0, −0.8)), k_d = 0, k_s = 1, n_s = 10.
     // Blinn-Phong: H = normalize(0.6, 0, 1.8), (N·H)² = 1.8² / 3.6 = 0.9, spec = 0.9⁵ = 0.59049.

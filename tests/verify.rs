@@ -90,6 +90,17 @@ fn scenes() -> Vec<(&'static str, Scene)> {
             sphere_on_floor(m, vec![key()])
         }),
         ("metal", sphere_on_floor(Material::metal(Vec3::new(1.0, 0.8, 0.4)), vec![key()])),
+        ("converted, k_s and n_s stated", {
+            // glTF's conversion for k_a and k_d, the stated k_s and n_s for the highlight: the
+            // WGSL's STATED_* bits against the reference's Stated.
+            let mut m = Material::from_metallic_roughness(Vec3::new(0.9, 0.5, 0.2), 0.3, 0.6, Vec3::ZERO);
+            m.k_s = Vec3::new(0.2, 0.6, 0.9);
+            m.n_s = 60.0;
+            if let Some(mr) = &mut m.metallic_roughness {
+                mr.stated = halfway::Stated { k_s: true, n_s: true, ..Default::default() };
+            }
+            sphere_on_floor(m, vec![key()])
+        }),
         ("plastic", sphere_on_floor(Material::plastic(Vec3::new(0.9, 0.1, 0.1)), vec![key()])),
         ("planet", sphere_on_floor(Material::planet(Vec3::new(0.3, 0.5, 0.9)), vec![key()])),
         ("emissive only", {
@@ -327,6 +338,99 @@ fn the_comparison_catches_each_deliberate_fault() {
     let report = compare(&gpu, &bad, &Tolerance::EXACT).unwrap();
     assert!(!report.passed(), "a reversed fill rule went unnoticed: {report}");
     eprintln!("ReversedFillRule: {report}");
+}
+
+/// A scene for the texture faults: a tiled, receding floor (minified through its mips) of a
+/// converted material with a colorful sRGB checker and a metallic-roughness texture, and a
+/// sphere with a transformed base color texture, an emissive texture and stated k_s and n_s.
+fn texture_lab() -> Scene {
+    use halfway::{Filter, Sampler, Texture, TextureRef, Wrap};
+    let mut scene = Scene::new();
+    scene.ambient = Vec3::splat(0.1);
+    let trilinear = Sampler { mipmap_filter: Some(Filter::Linear), ..Sampler::default() };
+    let palette = [[230, 40, 40], [40, 200, 60], [50, 70, 230], [240, 220, 60]];
+    let checker: Vec<u8> = (0..16 * 16)
+        .flat_map(|i: usize| {
+            let [r, g, b] = palette[(i % 16 / 2 + i / 16 / 2) % 4];
+            [r, g, b, 255]
+        })
+        .collect();
+    let base = scene.textures.len();
+    scene.textures.push(Texture::new(16, 16, checker, true, trilinear).with_mips());
+    // G = roughness from 0.1 to 1 across, B = metallic from 0 to 1 down.
+    let mr: Vec<u8> = (0..8 * 8).flat_map(|i| [0, 25 + (i % 8) as u8 * 32, (i / 8) as u8 * 36, 255]).collect();
+    let mr_texture = scene.textures.len();
+    scene.textures.push(Texture::new(8, 8, mr, false, trilinear).with_mips());
+    let stripes: Vec<u8> =
+        (0..8 * 8).flat_map(|i| if i % 8 < 4 { [255, 160, 40, 255] } else { [0, 0, 0, 255] }).collect();
+    let emissive_texture = scene.textures.len();
+    let clamp = Sampler { wrap_s: Wrap::ClampToEdge, wrap_t: Wrap::MirroredRepeat, ..Sampler::default() };
+    scene.textures.push(Texture::new(8, 8, stripes, true, clamp));
+
+    let mut floor = Material::from_metallic_roughness(Vec3::ONE, 1.0, 1.0, Vec3::ZERO);
+    floor.textures.base_color = Some(TextureRef::new(base));
+    floor.textures.metallic_roughness = Some(TextureRef::new(mr_texture));
+    let floor = scene.add_material(floor);
+    let mut tiled = shapes::quad(6.0, 0.0, floor);
+    tiled.tex_coords.iter_mut().for_each(|uv| *uv *= 6.0);
+    let tiled = scene.add_mesh(tiled);
+    scene.add_instance(tiled, Mat4::from_translation(Vec3::new(0.0, -1.0, 0.0)) * Mat4::from_rotation_x(-FRAC_PI_2));
+
+    let mut ball = Material::from_metallic_roughness(Vec3::new(0.9, 0.8, 0.7), 0.4, 0.5, Vec3::splat(0.6));
+    // u' = 2 cos(0.5) u + 2 sin(0.5) v + 0.25, v' = −2 sin(0.5) u + 2 cos(0.5) v (T · R · S).
+    let (sin, cos) = 0.5f32.sin_cos();
+    let transform = glam::Mat3::from_cols(
+        Vec3::new(2.0 * cos, -2.0 * sin, 0.0),
+        Vec3::new(2.0 * sin, 2.0 * cos, 0.0),
+        Vec3::new(0.25, 0.0, 1.0),
+    );
+    ball.textures.base_color = Some(TextureRef { transform, ..TextureRef::new(base) });
+    ball.textures.emissive = Some(TextureRef::new(emissive_texture));
+    ball.k_s = Vec3::new(0.7, 0.7, 0.3);
+    ball.n_s = 40.0;
+    if let Some(mr) = &mut ball.metallic_roughness {
+        mr.stated = halfway::Stated { k_s: true, n_s: true, ..Default::default() };
+    }
+    let ball = scene.add_material(ball);
+    let sphere = scene.add_mesh(shapes::uv_sphere(0.8, 48, 24, ball));
+    scene.add_instance(sphere, Mat4::from_translation(Vec3::new(0.6, -0.2, 0.5)));
+    scene.lights.push(Light::directional(Vec3::new(-0.3, -1.0, -0.6), Vec3::splat(0.9)));
+    scene.lights.push(Light::point(Vec3::new(-1.5, 1.5, 2.0), Vec3::splat(4.0), Attenuation::INVERSE_SQUARE));
+    scene
+}
+
+#[cfg(feature = "fault-injection")]
+#[test]
+fn the_comparison_catches_each_texture_and_conversion_fault() {
+    use halfway::Fault;
+    let scene = texture_lab();
+    let camera =
+        Camera::look_at(Vec3::new(0.0, 1.2, 5.0), Vec3::new(0.0, -0.6, 0.0), Vec3::Y, Camera::perspective(0.8, 0.1));
+    for format in [ColorFormat::Srgb8, ColorFormat::LinearF32] {
+        let mut view = View::new(camera.clone(), 160, 90);
+        view.format = format;
+        let tolerance = halfway::golden::gpu_vs_reference_for(format, true);
+        let gpu = render_gpu(&scene, &view);
+        let good = compare(&gpu, &render_cpu(&scene, &view), &tolerance).unwrap();
+        assert!(good.passed(), "{format:?}: the faultless reference must pass first: {good}");
+        for fault in [
+            Fault::MetallicIgnored,
+            Fault::StatedIgnored,
+            Fault::BaseColorTextureIgnored,
+            Fault::MetallicRoughnessTextureIgnored,
+            Fault::EmissiveTextureIgnored,
+            Fault::WrapClamps,
+            Fault::MipLevelOffByOne,
+            Fault::SrgbNotDecoded,
+            Fault::TextureTransformIgnored,
+        ] {
+            let bad_renderer = CpuRenderer::new().with_fault(fault);
+            let bad = bad_renderer.render(&bad_renderer.prepare(&scene).unwrap(), &view).unwrap();
+            let report = compare(&gpu, &bad, &tolerance).unwrap();
+            assert!(!report.passed(), "{fault:?} ({format:?}) went unnoticed: {report}");
+            eprintln!("{fault:?} ({format:?}): {report}");
+        }
+    }
 }
 
 #[test]

@@ -1,13 +1,15 @@
 //! Deliberate mistakes for the verification suite to catch (feature `fault-injection`).
 //!
-//! Each fault perturbs the reference in one way the issue names — a term dropped, the B term
-//! missing, b and c of the attenuation swapped, the spot cutoff compared in degrees, n_s off by
-//! one, the fill rule reversed — so a test can show that the GPU-versus-reference comparison
-//! fails when one side is wrong.
+//! Each fault perturbs the reference in one way — a term dropped, the B term missing, b and c of
+//! the attenuation swapped, the spot cutoff compared in degrees, n_s off by one, the fill rule
+//! reversed; the conversion's metallic input or stated coefficients lost, a texture slot
+//! ignored, wrap modes clamped, the mip level off by one, sRGB not decoded, the texture transform
+//! ignored — so a test can show that the GPU-versus-reference comparison fails when one side is
+//! wrong.
 
 use glam::Vec3;
 
-use crate::scene::{Attenuation, Light, LightKind, Material, Scene, SpecularModel, SpotCone};
+use crate::scene::{Attenuation, Light, LightKind, Material, Scene, SpecularModel, SpotCone, Stated, Wrap};
 use crate::shading::{Coefficients, ambient, diffuse, emissive, light_sample, specular};
 
 /// One deliberate mistake.
@@ -31,6 +33,24 @@ pub enum Fault {
     ShininessPlusOne,
     /// The fill rule reversed (bottom-right instead of top-left).
     ReversedFillRule,
+    /// Converted materials read metallic as 0 (the conversion's metallic input lost).
+    MetallicIgnored,
+    /// Coefficients a converted material states (`extras.blinn_phong`) are converted instead.
+    StatedIgnored,
+    /// Base color textures ignored.
+    BaseColorTextureIgnored,
+    /// Metallic-roughness textures ignored.
+    MetallicRoughnessTextureIgnored,
+    /// Emissive textures ignored.
+    EmissiveTextureIgnored,
+    /// Every texture clamps to its edge, whatever its sampler's wrap mode.
+    WrapClamps,
+    /// Every texture read one mip level too coarse (level 0 dropped).
+    MipLevelOffByOne,
+    /// sRGB textures read as linear (no decode before filtering).
+    SrgbNotDecoded,
+    /// KHR_texture_transform ignored.
+    TextureTransformIgnored,
 }
 
 impl Fault {
@@ -54,6 +74,47 @@ impl Fault {
                     *cutoff = cutoff.to_degrees();
                 }
             }),
+            Fault::MetallicIgnored => materials(
+                &|m| {
+                    if let Some(mr) = &mut m.metallic_roughness {
+                        mr.metallic = 0.0;
+                    }
+                },
+                &mut scene,
+            ),
+            Fault::StatedIgnored => materials(
+                &|m| {
+                    if let Some(mr) = &mut m.metallic_roughness {
+                        mr.stated = Stated::default();
+                    }
+                },
+                &mut scene,
+            ),
+            Fault::BaseColorTextureIgnored => materials(&|m| m.textures.base_color = None, &mut scene),
+            Fault::MetallicRoughnessTextureIgnored => materials(&|m| m.textures.metallic_roughness = None, &mut scene),
+            Fault::EmissiveTextureIgnored => materials(&|m| m.textures.emissive = None, &mut scene),
+            Fault::WrapClamps => scene.textures.iter_mut().for_each(|t| {
+                t.sampler.wrap_s = Wrap::ClampToEdge;
+                t.sampler.wrap_t = Wrap::ClampToEdge;
+            }),
+            Fault::MipLevelOffByOne => scene.textures.iter_mut().for_each(|t| {
+                if t.levels.len() > 1 {
+                    t.levels.remove(0);
+                    (t.width, t.height) = ((t.width / 2).max(1), (t.height / 2).max(1));
+                }
+            }),
+            Fault::SrgbNotDecoded => scene.textures.iter_mut().for_each(|t| t.srgb = false),
+            Fault::TextureTransformIgnored => materials(
+                &|m| {
+                    for r in [&mut m.textures.base_color, &mut m.textures.metallic_roughness, &mut m.textures.emissive]
+                        .into_iter()
+                        .flatten()
+                    {
+                        r.transform = glam::Mat3::IDENTITY;
+                    }
+                },
+                &mut scene,
+            ),
             Fault::NoBTerm | Fault::ReversedFillRule => {}
         }
         scene

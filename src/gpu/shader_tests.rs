@@ -86,7 +86,7 @@ fn uniform_structs_match_the_shader() {
             roughness,
             converted,
             alpha_cutoff,
-            _pad0,
+            stated,
             base_texture,
             metallic_roughness_texture,
             emissive_texture
@@ -117,7 +117,7 @@ fn wgsl_constant(name: &str) -> f64 {
 
 #[test]
 fn every_mirrored_constant_has_the_shaders_value() {
-    let twins: [(&str, f64); 10] = [
+    let twins: [(&str, f64); 14] = [
         ("MAX_LIGHTS", MAX_LIGHTS as f64),
         ("SPECULAR_BLINN_PHONG", uniforms::SPECULAR_BLINN_PHONG as f64),
         ("SPECULAR_PHONG", uniforms::SPECULAR_PHONG as f64),
@@ -126,6 +126,10 @@ fn every_mirrored_constant_has_the_shaders_value() {
         ("ALPHA_OPAQUE", uniforms::ALPHA_OPAQUE as f64),
         ("ALPHA_MASK", uniforms::ALPHA_MASK as f64),
         ("ALPHA_BLEND", uniforms::ALPHA_BLEND as f64),
+        ("STATED_K_A", uniforms::STATED_K_A as f64),
+        ("STATED_K_D", uniforms::STATED_K_D as f64),
+        ("STATED_K_S", uniforms::STATED_K_S as f64),
+        ("STATED_N_S", uniforms::STATED_N_S as f64),
         ("N_S_MIN", crate::scene::N_S_RANGE.0 as f64),
         ("N_S_MAX", crate::scene::N_S_RANGE.1 as f64),
     ];

@@ -76,6 +76,11 @@ impl InstanceRaw {
 /// WGSL `SPECULAR_*`.
 pub(crate) const SPECULAR_BLINN_PHONG: u32 = 0;
 pub(crate) const SPECULAR_PHONG: u32 = 1;
+/// WGSL `STATED_*`.
+pub(crate) const STATED_K_A: u32 = 1;
+pub(crate) const STATED_K_D: u32 = 2;
+pub(crate) const STATED_K_S: u32 = 4;
+pub(crate) const STATED_N_S: u32 = 8;
 /// WGSL `ALPHA_*`.
 pub(crate) const ALPHA_OPAQUE: u32 = 0;
 pub(crate) const ALPHA_MASK: u32 = 1;
@@ -138,8 +143,8 @@ pub struct MaterialRaw {
     pub converted: u32,
     /// glTF's alphaCutoff (MASK).
     pub alpha_cutoff: f32,
-    /// Padding.
-    pub _pad0: u32,
+    /// `STATED_*` bits: a converted material's coefficients stated instead.
+    pub stated: u32,
     /// Base color texture.
     pub base_texture: TextureSlotRaw,
     /// Metallic-roughness texture.
@@ -173,7 +178,13 @@ impl From<&Material> for MaterialRaw {
             roughness: mr.map_or(0.0, |mr| mr.roughness),
             converted: mr.is_some() as u32,
             alpha_cutoff,
-            _pad0: 0,
+            stated: mr.map_or(0, |mr| {
+                let s = mr.stated;
+                [(s.k_a, STATED_K_A), (s.k_d, STATED_K_D), (s.k_s, STATED_K_S), (s.n_s, STATED_N_S)]
+                    .iter()
+                    .filter(|(on, _)| *on)
+                    .fold(0, |bits, (_, bit)| bits | bit)
+            }),
             base_texture: TextureSlotRaw::new(m.textures.base_color.as_ref()),
             metallic_roughness_texture: TextureSlotRaw::new(m.textures.metallic_roughness.as_ref()),
             emissive_texture: TextureSlotRaw::new(m.textures.emissive.as_ref()),
@@ -225,15 +236,16 @@ impl From<&Light> for LightRaw {
             raw.range = range.unwrap_or(0.0);
         };
         match &light.kind {
+            // Directions arrive normalized (scene::shading_order, for both renderers).
             LightKind::Directional { direction } => {
-                raw.direction = direction.normalize().into();
+                raw.direction = (*direction).into();
             }
             LightKind::Point { position, attenuation, range } => {
                 point(&mut raw, *position, *attenuation, *range);
             }
             LightKind::Spot { position, direction, attenuation, range, cone } => {
                 point(&mut raw, *position, *attenuation, *range);
-                raw.direction = direction.normalize().into();
+                raw.direction = (*direction).into();
                 match *cone {
                     SpotCone::Lecture { cutoff, exponent } => {
                         raw.cone = CONE_LECTURE;

@@ -137,12 +137,21 @@ impl Light {
     }
 }
 
-/// The lights in the order both renderers sum them: directional, then point, then spot lights,
-/// each kind in scene order. The GPU shades each kind in a loop of its own (a software
-/// rasterizer pays for every side of a branch), and the CPU reference adds in the same order so
-/// that the two sums round alike.
+/// The lights as both renderers shade them, made in this one place:
+///
+/// - in the order both sum them: directional, then point, then spot lights, each kind in scene
+///   order. The GPU shades each kind in a loop of its own (a software rasterizer pays for every
+///   side of a branch), and the CPU reference adds in the same order so the sums round alike;
+/// - with every direction normalized: the public enum lets a light state a direction of any
+///   length (validation refuses only zero and non-finite ones), and both renderers must read
+///   the same unit vector.
 pub fn shading_order(lights: &[Light]) -> Vec<Light> {
     let mut sorted = lights.to_vec();
     sorted.sort_by_key(Light::kind_rank); // stable: scene order within a kind
+    for light in &mut sorted {
+        if let LightKind::Directional { direction } | LightKind::Spot { direction, .. } = &mut light.kind {
+            *direction = direction.normalize();
+        }
+    }
     sorted
 }

@@ -51,7 +51,9 @@ pub struct Material {
     pub textures: MaterialTextures,
 }
 
-/// glTF's metallic-roughness factors, the inputs of [`Material::from_metallic_roughness`]'s conversion.
+/// glTF's metallic-roughness factors, the inputs of [`Material::from_metallic_roughness`]'s
+/// conversion, and which coefficients the file states instead (SHADING.md: "stated fields win
+/// over the conversion").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MetallicRoughness {
     /// `baseColorFactor.rgb`.
@@ -60,6 +62,31 @@ pub struct MetallicRoughness {
     pub metallic: f32,
     /// `roughnessFactor`.
     pub roughness: f32,
+    /// The coefficients the material's own fields state (from `extras.blinn_phong`); the others
+    /// come from the conversion, per fragment.
+    pub stated: Stated,
+}
+
+/// Which of a converted material's coefficients are stated rather than converted. A stated
+/// k_a or k_d is still multiplied by the base color texture and COLOR_0, as a lecture
+/// material's are.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stated {
+    /// [`Material::k_a`] is stated.
+    pub k_a: bool,
+    /// [`Material::k_d`] is stated.
+    pub k_d: bool,
+    /// [`Material::k_s`] is stated.
+    pub k_s: bool,
+    /// [`Material::n_s`] is stated.
+    pub n_s: bool,
+}
+
+impl Stated {
+    /// Every coefficient stated: nothing is left to convert.
+    pub fn all(self) -> bool {
+        self.k_a && self.k_d && self.k_s && self.n_s
+    }
 }
 
 /// glTF's alphaMode.
@@ -176,7 +203,7 @@ impl Material {
     /// Both renderers apply the same conversion per fragment when textures or vertex colors
     /// vary its inputs.
     pub fn from_metallic_roughness(base: Vec3, metallic: f32, roughness: f32, emissive: Vec3) -> Self {
-        let inputs = MetallicRoughness { base_color: base, metallic, roughness };
+        let inputs = MetallicRoughness { base_color: base, metallic, roughness, stated: Stated::default() };
         let c = blinn_phong_from_metallic_roughness(base, metallic, roughness);
         Material {
             k_e: emissive,

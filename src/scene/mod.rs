@@ -21,7 +21,7 @@ pub use light::{Attenuation, Light, LightKind, SpotCone, shading_order};
 #[cfg(test)]
 pub(crate) use material::N_S_RANGE;
 pub(crate) use material::blinn_phong_from_metallic_roughness;
-pub use material::{AlphaMode, Material, MaterialTextures, MetallicRoughness, Preset, SpecularModel};
+pub use material::{AlphaMode, Material, MaterialTextures, MetallicRoughness, Preset, SpecularModel, Stated};
 pub use mesh::{Bounds, Instance, Mesh};
 pub(crate) use texture::halve_rgba8;
 pub use texture::{Filter, Sampler, Texture, TextureRef, Wrap, level_size, texture_transform};

@@ -191,8 +191,13 @@ fn check_light(l: &Light) -> Result<(), String> {
             check_direction(*direction)?;
             match *cone {
                 SpotCone::Lecture { cutoff, exponent } => {
-                    if !(cutoff > 0.0 && cutoff <= PI) {
-                        return Err(format!("cutoff {cutoff} rad must be in (0, π]"));
+                    // Beyond 90° the "cone" would light points behind the spot, which neither
+                    // the lecture's model nor glTF's (outerConeAngle <= π/2) means.
+                    if !(cutoff > 0.0 && cutoff <= FRAC_PI_2 + 1e-6) {
+                        return Err(format!(
+                            "cutoff {cutoff} rad ({:.1}°) must be in (0, π/2], at most 90°",
+                            cutoff.to_degrees()
+                        ));
                     }
                     if !(exponent.is_finite() && exponent >= 0.0) {
                         return Err(format!("exponent {exponent} must be finite and >= 0"));

@@ -13,9 +13,9 @@
 //!   absent, glTF's rule; zero-length ones repaired with a warning), TEXCOORD_0;
 //! - materials through [`Material::from_metallic_roughness`], converted per fragment where
 //!   textures or vertex colors vary the base color, metallic or roughness; then
-//!   `extras.blinn_phong`: a stated kd, ka, ks or ns makes the material the lecture's (constants,
-//!   multiplied by the base color texture and COLOR_0, and no conversion); a stated `kd` also
-//!   sets `ka` unless `ka` is stated, keeping the classic k_a = k_d;
+//!   `extras.blinn_phong`: each stated kd, ka, ks or ns wins over the conversion (k_a and k_d still
+//!   multiplied by the base color texture and COLOR_0), the others are converted (per fragment
+//!   where textures vary them); stating all four makes the material the lecture's alone;
 //! - cameras (perspective and orthographic; scale is stripped from their nodes), in the order
 //!   of the file's `cameras` array;
 //! - KHR_lights_punctual lights at their nodes, pointing down the node's −Z; I_L = color ×
@@ -348,14 +348,22 @@ impl Importer<'_> {
                 emissive,
             );
             let stated = extras::material(m.extras(), &item, &mut self.warnings).map_err(|e| format!("{item}: {e}"))?;
-            // Any stated reflectance makes the material the lecture's: constants (times the base
-            // color texture), no per-fragment conversion.
-            if stated.kd.is_some() || stated.ka.is_some() || stated.ks.is_some() || stated.ns.is_some() {
-                material.metallic_roughness = None;
+            // Stated reflectances win, the others are converted from glTF's factors (per
+            // fragment, where textures vary them); a material that states all four is the
+            // lecture's alone.
+            if let Some(mr) = &mut material.metallic_roughness {
+                mr.stated = crate::scene::Stated {
+                    k_a: stated.ka.is_some(),
+                    k_d: stated.kd.is_some(),
+                    k_s: stated.ks.is_some(),
+                    n_s: stated.ns.is_some(),
+                };
+                if mr.stated.all() {
+                    material.metallic_roughness = None;
+                }
             }
             if let Some(kd) = stated.kd {
                 material.k_d = kd;
-                material.k_a = kd;
             }
             if let Some(ka) = stated.ka {
                 material.k_a = ka;
