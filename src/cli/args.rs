@@ -52,6 +52,11 @@ pub struct BenchArgs {
     /// Internal: the memory section's child process for one mesh size.
     #[arg(long, hide = true, value_name = "TRIANGLES:FRAMES")]
     pub worker: Option<String>,
+    /// Instead of the sections: a soak of this many frames (e.g. 10000) in one process, on both
+    /// renderers' scenes in turn, alternating scenes and sizes, reporting resident memory at
+    /// frames 100, 1,000, 10,000 and the last.
+    #[arg(long, value_name = "FRAMES")]
+    pub soak: Option<usize>,
 }
 
 #[derive(Debug, Args)]

@@ -168,6 +168,48 @@ fn largest_sample() -> Option<PathBuf> {
     best.map(|(_, p)| p)
 }
 
+/// The soak: `frames` frames in one process, cycling through scenes (2 k and 100 k triangles
+/// with 8 lights, and a textured Khronos sample where present) and sizes (256², 640×480,
+/// 1024², 97×61), each scene uploaded once; prints resident memory at frames 100, 1,000, 10,000
+/// and the last. Memory must grow with the scenes, not with the frames.
+fn soak(renderer: &GpuRenderer, frames: usize) -> Result<()> {
+    let mut scenes = vec![scene(2_000, 8), scene(100_000, 8)];
+    if let Some(path) = largest_sample() {
+        let mut s = load_gltf(&path, &ImportOptions::default())?.scene;
+        let view = View::resolve(&s, &halfway::ViewSpec::default())?;
+        defaults::light_if_unlit(&mut s, &view.camera);
+        scenes.push(s);
+    }
+    let prepared = scenes.iter().map(|s| renderer.prepare(s)).collect::<Result<Vec<_>, _>>()?;
+    let sizes = [(256, 256), (640, 480), (1024, 1024), (97, 61)];
+    println!(
+        "soak: {frames} frames on {}, cycling {} scenes and {} sizes; resident memory (VmRSS)",
+        renderer.context().adapter_summary().map_or_else(|| "unknown".into(), |a| a.to_string()),
+        scenes.len(),
+        sizes.len()
+    );
+    let start = Instant::now();
+    let mut marks = vec![100, 1_000, 10_000, frames];
+    marks.retain(|&m| m <= frames);
+    marks.dedup();
+    for i in 0..frames {
+        let k = i % scenes.len();
+        let (w, h) = sizes[(i / scenes.len()) % sizes.len()];
+        std::hint::black_box(renderer.render(&prepared[k], &turntable_view(&scenes[k], i, w, h))?);
+        if marks.contains(&(i + 1)) {
+            let (rss, peak) = memory_kib();
+            println!(
+                "  after frame {:>6}: resident {:>6.1} MiB (peak {:>6.1} MiB), {:.1} s",
+                i + 1,
+                rss as f64 / 1024.0,
+                peak as f64 / 1024.0,
+                start.elapsed().as_secs_f64()
+            );
+        }
+    }
+    Ok(())
+}
+
 /// What the sections share: the plan, the renderer, this executable (for child processes) and
 /// a scratch folder.
 struct Bench<'a> {
@@ -184,6 +226,9 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         return worker(spec, &gpu_options);
     }
     let renderer = GpuRenderer::new(&gpu_options)?;
+    if let Some(frames) = args.soak {
+        return soak(&renderer, frames);
+    }
     let adapter = renderer.context().adapter_summary().map_or_else(|| "unknown".into(), |a| a.to_string());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let profile = if cfg!(debug_assertions) { "dev (debug assertions on)" } else { "release" };
