@@ -34,6 +34,8 @@ struct Instance {
     world_from_model: mat4x4<f32>,
     // Inverse-transpose of the upper 3x3 of world_from_model.
     normal_from_model: mat3x3<f32>,
+    // -1 where world_from_model mirrors (the bitangent's sign flips with it), else 1.
+    tangent_sign: f32,
 }
 
 // One texture of a material: which texture coordinates, and KHR_texture_transform's matrix as
@@ -66,9 +68,18 @@ struct Material {
     alpha_cutoff: f32,
     // For a converted material, which coefficients are stated instead (STATED_* bits).
     stated: u32,
+    // glTF's normalTexture.scale and occlusionTexture.strength.
+    normal_scale: f32,
+    occlusion_strength: f32,
+    // 1 for KHR_materials_unlit: I = base color.
+    unlit: u32,
+    // 1 where the material has a normal texture (and its meshes have tangents).
+    normal_mapped: u32,
     base_texture: TextureSlot,
     metallic_roughness_texture: TextureSlot,
     emissive_texture: TextureSlot,
+    normal_texture: TextureSlot,
+    occlusion_texture: TextureSlot,
 }
 
 struct Light {
@@ -124,6 +135,10 @@ const MAX_LIGHTS: u32 = 512u;
 @group(1) @binding(4) var metallic_roughness_sampler: sampler;
 @group(1) @binding(5) var emissive_texture: texture_2d<f32>;
 @group(1) @binding(6) var emissive_sampler: sampler;
+@group(1) @binding(7) var normal_texture: texture_2d<f32>;
+@group(1) @binding(8) var normal_sampler: sampler;
+@group(1) @binding(9) var occlusion_texture: texture_2d<f32>;
+@group(1) @binding(10) var occlusion_sampler: sampler;
 
 struct VertexInput {
     @location(0) position: vec3<f32>,
@@ -132,6 +147,8 @@ struct VertexInput {
     @location(3) tex_coord1: vec2<f32>,
     // COLOR_0, linear RGBA; white where the mesh has none.
     @location(4) color: vec4<f32>,
+    // TANGENT: xyz along the normal texture's +u, w the bitangent's sign; zero where none.
+    @location(5) tangent: vec4<f32>,
 }
 
 // Texture coordinates leave the vertex stage already chosen and transformed per slot: the
@@ -146,6 +163,10 @@ struct VertexOutput {
     @location(3) metallic_roughness_uv: vec2<f32>,
     @location(4) emissive_uv: vec2<f32>,
     @location(5) color: vec4<f32>,
+    // World-space tangent, w the bitangent's sign times the instance's mirroring.
+    @location(6) tangent_world: vec4<f32>,
+    @location(7) normal_uv: vec2<f32>,
+    @location(8) occlusion_uv: vec2<f32>,
 }
 
 // A slot's texture coordinates: TEXCOORD_0 or _1, through its transform.
@@ -164,7 +185,12 @@ fn vs_main(vertex: VertexInput) -> VertexOutput {
     out.base_uv = slot_uv(material.base_texture, vertex.tex_coord0, vertex.tex_coord1);
     out.metallic_roughness_uv = slot_uv(material.metallic_roughness_texture, vertex.tex_coord0, vertex.tex_coord1);
     out.emissive_uv = slot_uv(material.emissive_texture, vertex.tex_coord0, vertex.tex_coord1);
+    out.normal_uv = slot_uv(material.normal_texture, vertex.tex_coord0, vertex.tex_coord1);
+    out.occlusion_uv = slot_uv(material.occlusion_texture, vertex.tex_coord0, vertex.tex_coord1);
     out.color = vertex.color;
+    // A tangent is a direction along the surface: it goes through the model matrix itself.
+    let t = (instance.world_from_model * vec4<f32>(vertex.tangent.xyz, 0.0)).xyz;
+    out.tangent_world = vec4<f32>(t, vertex.tangent.w * instance.tangent_sign);
     return out;
 }
 
@@ -176,6 +202,15 @@ struct SurfaceSamples {
     roughness_metallic: vec2<f32>,
     // Emissive texture, linear RGB.
     emissive: vec3<f32>,
+    // The occlusion texture's red channel.
+    occlusion: f32,
+    // The normal texture's RGB.
+    normal: vec3<f32>,
+}
+
+// ao = 1 + strength (o - 1)
+fn occlusion(o: f32, strength: f32) -> f32 {
+    return 1.0 + strength * (o - 1.0);
 }
 
 // The material's coefficients at one surface point, and its alpha.
@@ -207,15 +242,22 @@ fn blinn_phong_from_metallic_roughness(base: vec3<f32>, metallic: f32, roughness
 }
 
 // The constants times what the textures and vertex color say, or, for a converted material,
-// the conversion of its factors times them.
+// the conversion of its factors times them. Occlusion darkens k_a alone; an unlit material is
+// k_e = base color and nothing else.
 fn coefficients(material: Material, samples: SurfaceSamples) -> Coefficients {
     let base = samples.base.rgb;
     let alpha = material.alpha * samples.base.a;
+    if material.unlit == 1u {
+        let factor = select(material.k_d, material.base_color, material.converted == 1u);
+        return Coefficients(factor * base, vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), 1.0, alpha);
+    }
     let k_e = material.k_e * samples.emissive;
+    let ao = occlusion(samples.occlusion, material.occlusion_strength);
+    var c: Coefficients;
     if material.converted == 1u {
         let roughness = material.roughness * samples.roughness_metallic.x;
         let metallic = material.metallic * samples.roughness_metallic.y;
-        var c = blinn_phong_from_metallic_roughness(material.base_color * base, metallic, roughness);
+        c = blinn_phong_from_metallic_roughness(material.base_color * base, metallic, roughness);
         c.k_e = k_e;
         c.alpha = alpha;
         // Stated coefficients win over the conversion (SHADING.md).
@@ -231,9 +273,32 @@ fn coefficients(material: Material, samples: SurfaceSamples) -> Coefficients {
         if (material.stated & STATED_N_S) != 0u {
             c.n_s = material.n_s;
         }
-        return c;
+    } else {
+        c = Coefficients(k_e, material.k_a * base, material.k_d * base, material.k_s, material.n_s, alpha);
     }
-    return Coefficients(k_e, material.k_a * base, material.k_d * base, material.k_s, material.n_s, alpha);
+    c.k_a = c.k_a * ao;
+    return c;
+}
+
+// The shading normal of a normal-mapped surface:
+//   T = normalize(T - (N_g.T) N_g), B = cross(N_g, T) w,
+//   n = (2 texel - 1) * (scale, scale, 1), N = normalize(n.x T + n.y B + n.z N_g);
+// N_g where the tangent is parallel to it or the result has no length.
+fn mapped_normal(n_g: vec3<f32>, tangent: vec4<f32>, texel: vec3<f32>, scale: f32) -> vec3<f32> {
+    let t = tangent.xyz - n_g * dot(n_g, tangent.xyz);
+    let len = length(t);
+    if !(len > 0.0) {
+        return n_g;
+    }
+    let t_unit = t / len;
+    let b = cross(n_g, t_unit) * tangent.w;
+    let n = (2.0 * texel - vec3<f32>(1.0)) * vec3<f32>(scale, scale, 1.0);
+    let mapped = n.x * t_unit + n.y * b + n.z * n_g;
+    let mapped_len = length(mapped);
+    if mapped_len > 0.0 {
+        return mapped / mapped_len;
+    }
+    return n_g;
 }
 
 // k_e
@@ -392,20 +457,26 @@ fn view_direction(p: vec3<f32>) -> vec3<f32> {
     return normalize(view.eye - p);
 }
 
-// The coefficients at this fragment. Every texture is sampled first, in uniform control flow
-// (for the implicit derivatives).
-fn surface(in: VertexOutput) -> Coefficients {
+// What the textures and the vertex color say at this fragment. Every texture is sampled, in
+// uniform control flow (for the implicit derivatives).
+fn surface(in: VertexOutput) -> SurfaceSamples {
     let base = textureSample(base_texture, base_sampler, in.base_uv);
     let mr = textureSample(metallic_roughness_texture, metallic_roughness_sampler, in.metallic_roughness_uv);
     let e = textureSample(emissive_texture, emissive_sampler, in.emissive_uv);
-    return coefficients(material, SurfaceSamples(base * in.color, mr.gb, e.rgb));
+    let normal = textureSample(normal_texture, normal_sampler, in.normal_uv);
+    let o = textureSample(occlusion_texture, occlusion_sampler, in.occlusion_uv);
+    return SurfaceSamples(base * in.color, mr.gb, e.rgb, o.r, normal.rgb);
 }
 
 // The shaded color and the alpha written: 1 for opaque and masked surfaces, the coverage for
 // blended ones.
-fn lit(in: VertexOutput, front_facing: bool, c: Coefficients) -> vec4<f32> {
+fn lit(in: VertexOutput, front_facing: bool, samples: SurfaceSamples, c: Coefficients) -> vec4<f32> {
     var n = normalize(in.normal_world);
-    // Only double-sided materials reach the fragment stage with a back face: turn N to the viewer.
+    if material.normal_mapped == 1u {
+        n = mapped_normal(n, in.tangent_world, samples.normal, material.normal_scale);
+    }
+    // Only double-sided materials reach the fragment stage with a back face: turn N to the
+    // viewer (the mapped N whole, as if its whole tangent frame were flipped).
     if !front_facing {
         n = -n;
     }
@@ -418,15 +489,17 @@ fn lit(in: VertexOutput, front_facing: bool, c: Coefficients) -> vec4<f32> {
 // before the shading.
 @fragment
 fn fs_main(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    return lit(in, front_facing, surface(in));
+    let samples = surface(in);
+    return lit(in, front_facing, samples, coefficients(material, samples));
 }
 
 // MASK materials: nothing below the cutoff.
 @fragment
 fn fs_mask(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
-    let c = surface(in);
+    let samples = surface(in);
+    let c = coefficients(material, samples);
     if c.alpha < material.alpha_cutoff {
         discard;
     }
-    return lit(in, front_facing, c);
+    return lit(in, front_facing, samples, c);
 }

@@ -26,12 +26,31 @@ pub struct SurfaceSamples {
     pub roughness_metallic: Vec2,
     /// Emissive texture, linear RGB.
     pub emissive: Vec3,
+    /// The occlusion texture's red channel.
+    pub occlusion: f32,
+    /// The normal texture's RGB (linear; (0.5, 0.5, 1) is the unperturbed normal).
+    pub normal: Vec3,
 }
 
 impl SurfaceSamples {
     /// No textures, no vertex color.
-    pub const NONE: SurfaceSamples =
-        SurfaceSamples { base: Vec4::ONE, roughness_metallic: Vec2::ONE, emissive: Vec3::ONE };
+    pub const NONE: SurfaceSamples = SurfaceSamples {
+        base: Vec4::ONE,
+        roughness_metallic: Vec2::ONE,
+        emissive: Vec3::ONE,
+        occlusion: 1.0,
+        normal: Vec3::new(0.5, 0.5, 1.0),
+    };
+}
+
+/// Ambient occlusion's factor on the ambient term (glTF's occlusionTexture): o is the texel's
+/// red channel, `strength` in [0, 1].
+///
+/// ```text
+/// ao = 1 + strength · (o − 1)
+/// ```
+pub fn occlusion(o: f32, strength: f32) -> f32 {
+    1.0 + strength * (o - 1.0)
 }
 
 /// The material's coefficients at one surface point, and its alpha.
@@ -53,12 +72,18 @@ pub struct Coefficients {
 
 /// The material's coefficients at a surface point: its constants times what the textures and
 /// vertex color say there, or, for a converted material, the conversion of its factors times
-/// them.
+/// them. Occlusion darkens k_a alone (so only the ambient term, SHADING.md); an unlit material
+/// (KHR_materials_unlit) is k_e = base color and nothing else, the lecture's iteration zero.
 pub fn coefficients(material: &Material, samples: &SurfaceSamples) -> Coefficients {
     let base = samples.base.truncate();
     let alpha = material.alpha * samples.base.w;
+    if material.unlit {
+        let factor = material.metallic_roughness.map_or(material.k_d, |mr| mr.base_color);
+        return Coefficients { k_e: factor * base, k_a: Vec3::ZERO, k_d: Vec3::ZERO, k_s: Vec3::ZERO, n_s: 1.0, alpha };
+    }
     let k_e = material.k_e * samples.emissive;
-    match &material.metallic_roughness {
+    let ao = occlusion(samples.occlusion, material.occlusion_strength);
+    let c = match &material.metallic_roughness {
         Some(mr) => {
             let roughness = mr.roughness * samples.roughness_metallic.x;
             let metallic = mr.metallic * samples.roughness_metallic.y;
@@ -82,7 +107,34 @@ pub fn coefficients(material: &Material, samples: &SurfaceSamples) -> Coefficien
             n_s: material.n_s,
             alpha,
         },
+    };
+    Coefficients { k_a: c.k_a * ao, ..c }
+}
+
+/// The shading normal N of a normal-mapped surface (SHADING.md, glTF's tangent space): `n_g`
+/// the unit interpolated normal, `tangent` the interpolated tangent (xyz, w the bitangent's
+/// sign), `texel` the normal texture's RGB, `scale` glTF's normalTexture.scale.
+///
+/// ```text
+/// T = normalize(T − (N_g·T) N_g)        (re-orthogonalized against N_g)
+/// B = cross(N_g, T) · w
+/// n = (2·texel − 1) ⊙ (scale, scale, 1)
+/// N = normalize(n.x T + n.y B + n.z N_g)
+/// ```
+///
+/// N_g itself where the tangent is parallel to it or the result has no length.
+pub fn mapped_normal(n_g: Vec3, tangent: Vec4, texel: Vec3, scale: f32) -> Vec3 {
+    let t = tangent.truncate() - n_g * n_g.dot(tangent.truncate());
+    let len = t.length();
+    if !(len > 0.0) {
+        return n_g;
     }
+    let t = t / len;
+    let b = n_g.cross(t) * tangent.w;
+    let n = (2.0 * texel - Vec3::ONE) * Vec3::new(scale, scale, 1.0);
+    let mapped = n.x * t + n.y * b + n.z * n_g;
+    let len = mapped.length();
+    if len > 0.0 { mapped / len } else { n_g }
 }
 
 /// The emissive term.

@@ -119,9 +119,11 @@ fn bad_input_fails_with_a_clear_message_and_keeps_earlier_output() {
     let noise = dir.join("noise.glb");
     std::fs::write(&noise, b"this is not glTF").unwrap();
     assert_fails(&["render", noise.to_str().unwrap(), "-o", o], "not a glTF file");
-    if let Some(unlit) = common::sample_path("UnlitTest/glTF/UnlitTest.gltf") {
-        assert_fails(&["render", unlit.to_str().unwrap(), "-o", o], "requires extension KHR_materials_unlit");
-    }
+    let mut basisu = common::gltf_files::quad_doc();
+    basisu["extensionsRequired"] = serde_json::json!(["KHR_texture_basisu"]);
+    basisu["extensionsUsed"] = serde_json::json!(["KHR_texture_basisu"]);
+    let basisu = common::gltf_files::write(&dir, "basisu.gltf", &basisu);
+    assert_fails(&["render", basisu.to_str().unwrap(), "-o", o], "requires extension KHR_texture_basisu");
     assert_fails(&["render", &spheres, "-o", o, "--size", "0x10"], "at least 1 pixel");
     assert_fails(&["render", &spheres, "-o", o, "--size", "100000x100000", "-q"], "exceeds the adapter's limit");
     assert_fails(&["render", &spheres, "-o", o, "--light", "point:at=0,1,0:attenuation=0,0,0", "-q"], "all zero");
@@ -155,7 +157,7 @@ fn the_cpu_backend_renders_every_asset_and_sample() {
             "48x48",
             "-q",
         ]);
-        if file.to_string_lossy().contains("UnlitTest") || file.to_string_lossy().contains("Draco") {
+        if file.to_string_lossy().contains("Draco") {
             assert_eq!(run.status.code(), Some(2), "{}", file.display());
             continue;
         }

@@ -87,25 +87,51 @@ fn an_emissive_texture_is_sampled_at_the_right_texel_and_decoded_from_srgb() {
     assert_texel(&frames, 3, 3, [1.0, 1.0, 1.0]);
 }
 
+/// sRGB byte `b` decoded to linear, by the exact function (IEC 61966-2-1).
+fn srgb(b: u8) -> f32 {
+    let x = b as f32 / 255.0;
+    if x <= 0.040_45 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
+}
+
 #[test]
-fn texture_transform_offsets_and_scales_the_coordinates() {
-    // Offset (0.5, 0): pixel (0, 0)'s uv (0.125, 0.125) becomes (0.625, 0.125), the top-right
-    // texel. Scale 0.5 instead: pixel (3, 3)'s (0.875, 0.875) becomes (0.4375, 0.4375), top-left.
-    for (transform, pixel, expected) in [
-        (json!({"offset": [0.5, 0.0]}), (0, 0), [0.0, S128, 0.0]),
-        (json!({"scale": [0.5, 0.5]}), (3, 3), [S128, 0.0, 0.0]),
-        // Rotation π/2 about the origin maps (u, v) to (−v, u): pixel (0, 3)'s (0.125, 0.875)
-        // goes to (−0.875, 0.125), which repeats to (0.125, 0.125): top-left.
-        (json!({"rotation": std::f32::consts::FRAC_PI_2}), (0, 3), [S128, 0.0, 0.0]),
-    ] {
+fn texture_transform_follows_the_extensions_own_example() {
+    // KHR_texture_transform's example: offset [0, 1], rotation π/2, scale [0.5, 0.5] "utilizes
+    // only the lower left quadrant of the source image, rotated clockwise 90°". Worked out:
+    // u' = cos·0.5u + sin·0.5v + 0 = 0.5v, v' = −sin·0.5u + cos·0.5v + 1 = 1 − 0.5u.
+    // A 4×4 texture whose texel (i, j) has red 20 + 40 i and green 20 + 40 j, nearest filtering;
+    // a 4×4 view of the quad puts pixel (x, y) at uv ((x + ½)/4, (y + ½)/4), so it reads texel
+    // i = ⌊4u'⌋ = ⌊(y + ½)/2⌋, j = ⌊4v'⌋ = ⌊4 − (x + ½)/2⌋ = 3 − ⌊x/2⌋: only i in {0, 1} and
+    // j in {2, 3}, the lower-left quadrant. (The README's transposed listing would read
+    // u' = −0.5v, wrapping to the right half.)
+    let texels: Vec<u8> = (0..16).flat_map(|k| [20 + 40 * (k % 4) as u8, 20 + 40 * (k / 4) as u8, 0, 255]).collect();
+    let mut doc = Doc::new();
+    let t = doc.texture(4, 4, &texels, nearest(10497));
+    let uv = doc.floats(&QUAD_UVS, 2);
+    let transform = json!({"offset": [0.0, 1.0], "rotation": std::f32::consts::FRAC_PI_2, "scale": [0.5, 0.5]});
+    let texture = json!({"index": t, "extensions": {"KHR_texture_transform": transform}});
+    quad(&mut doc, emissive(texture), &[("TEXCOORD_0", uv)], [0.0; 3]);
+    doc.json["extensionsUsed"] = json!(["KHR_texture_transform"]);
+    let scene = import("texture-transform", doc.finish()).scene;
+    let frames = float_frames(&scene, 4, 2.0);
+    for y in 0..4u32 {
+        for x in 0..4u32 {
+            let (i, j) = ((y as u8 * 2 + 1) / 4, 3 - x as u8 / 2);
+            assert_texel(&frames, x, y, [srgb(20 + 40 * i), srgb(20 + 40 * j), 0.0]);
+        }
+    }
+    // Offset alone moves and scale alone shrinks, as before: offset (0.5, 0) reads pixel (0, 0)'s
+    // (0.125, 0.125) at (0.625, 0.125), texel (2, 0); scale 0.5 reads pixel (3, 3)'s
+    // (0.875, 0.875) at (0.4375, 0.4375), texel (1, 1).
+    for (transform, (x, y), (i, j)) in
+        [(json!({"offset": [0.5, 0.0]}), (0, 0), (2u8, 0u8)), (json!({"scale": [0.5, 0.5]}), (3, 3), (1, 1))]
+    {
         let mut doc = Doc::new();
-        let t = doc.texture(2, 2, &TEXELS, nearest(10497));
+        let t = doc.texture(4, 4, &texels, nearest(10497));
         let uv = doc.floats(&QUAD_UVS, 2);
         let texture = json!({"index": t, "extensions": {"KHR_texture_transform": transform}});
         quad(&mut doc, emissive(texture), &[("TEXCOORD_0", uv)], [0.0; 3]);
-        doc.json["extensionsUsed"] = json!(["KHR_texture_transform"]);
         let scene = import("texture-transform", doc.finish()).scene;
-        assert_texel(&float_frames(&scene, 4, 2.0), pixel.0, pixel.1, expected);
+        assert_texel(&float_frames(&scene, 4, 2.0), x, y, [srgb(20 + 40 * i), srgb(20 + 40 * j), 0.0]);
     }
 }
 

@@ -248,8 +248,12 @@ fn unsupported_required_extensions_refuse_the_file() {
     doc["extensionsRequired"] = json!(["EXT_made_up"]);
     let err = load_err(write(&dir, "made-up.gltf", &doc));
     assert!(err.contains("made-up.gltf") && err.contains("requires extension EXT_made_up"), "{err}");
-    let err = load_err(sample!("UnlitTest/glTF/UnlitTest.gltf"));
-    assert!(err.contains("UnlitTest.gltf") && err.contains("requires extension KHR_materials_unlit"), "{err}");
+    doc["extensionsRequired"] = json!(["KHR_texture_basisu"]);
+    let err = load_err(write(&dir, "basisu.gltf", &doc));
+    assert!(err.contains("basisu.gltf") && err.contains("requires extension KHR_texture_basisu"), "{err}");
+    // KHR_materials_unlit is supported now: UnlitTest imports, its materials unlit.
+    let unlit = load(sample!("UnlitTest/glTF/UnlitTest.gltf")).scene;
+    assert!(unlit.materials.iter().all(|m| m.unlit), "{:?}", unlit.materials);
 }
 
 #[test]
@@ -263,7 +267,7 @@ fn every_khronos_sample_imports_or_says_why_not() {
         match load_gltf(&file, &ImportOptions::default()) {
             Ok(imported) => assert!(imported.scene.triangle_count() > 0, "{}", file.display()),
             Err(e) => assert!(
-                ["KHR_materials_unlit", "KHR_draco_mesh_compression"]
+                ["KHR_draco_mesh_compression"]
                     .iter()
                     .any(|ext| e.to_string().contains(&format!("requires extension {ext}"))),
                 "{e}"

@@ -262,3 +262,96 @@ fn alpha_blend_mode_test_shows_its_check_marks() {
         }
     }
 }
+
+/// The mean linear RGB of each cell of a 6×6 grid over the middle 80% of the box `b`: coarse
+/// enough that tiles whose boxes round to pixels a little differently still line up.
+fn tile_samples(frame: &Frame, (x0, y0, x1, y1): (u32, u32, u32, u32)) -> Vec<[f32; 3]> {
+    let (w, h) = ((x1 - x0) as f32, (y1 - y0) as f32);
+    let mut out = Vec::new();
+    for gy in 0..6 {
+        for gx in 0..6 {
+            let cell = |g: u32, len: f32, origin: u32, k: f32| origin as f32 + (0.1 + 0.8 * (g as f32 + k) / 6.0) * len;
+            let (cx0, cx1) = (cell(gx, w, x0, 0.0) as u32, cell(gx, w, x0, 1.0) as u32);
+            let (cy0, cy1) = (cell(gy, h, y0, 0.0) as u32, cell(gy, h, y0, 1.0) as u32);
+            let mut sum = [0.0f32; 3];
+            let mut n = 0.0;
+            for y in cy0..cy1.max(cy0 + 1) {
+                for x in cx0..cx1.max(cx0 + 1) {
+                    let p = frame.linear(x, y);
+                    (0..3).for_each(|c| sum[c] += p[c]);
+                    n += 1.0;
+                }
+            }
+            out.push(sum.map(|v| v / n));
+        }
+    }
+    out
+}
+
+fn mean_difference(a: &[[f32; 3]], b: &[[f32; 3]]) -> f32 {
+    let sum: f32 = a.iter().zip(b).map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).abs()).sum::<f32>()).sum();
+    sum / (3 * a.len()) as f32
+}
+
+/// The scene with every texture transform's rotation reversed (the README's "wrong math"):
+/// T · R(r) · S becomes T · R(−r) · S.
+fn with_rotation_reversed(scene: &Scene) -> Scene {
+    let mut wrong = scene.clone();
+    for m in &mut wrong.materials {
+        let t = &mut m.textures;
+        for r in [&mut t.base_color, &mut t.metallic_roughness, &mut t.emissive, &mut t.normal, &mut t.occlusion]
+            .into_iter()
+            .flatten()
+        {
+            let (c0, c1, c2) = (r.transform.x_axis, r.transform.y_axis, r.transform.z_axis);
+            let (sx, sy) = (c0.truncate().length(), c1.truncate().length());
+            let rotation = (-c0.y).atan2(c0.x);
+            *r = r.with_transform(Vec2::new(c2.x, c2.y), -rotation, Vec2::new(sx, sy));
+        }
+    }
+    wrong
+}
+
+#[test]
+fn texture_transform_multi_test_tiles_match_their_sample() {
+    // TextureTransformMultiTest: in each row, the tiles that read TEXCOORD_0 and TEXCOORD_1
+    // through KHR_texture_transform must look like the "Sample" tile, which needs no transform
+    // (its README: "each of the three tiles in a row look virtually identical").
+    let path = sample!("TextureTransformMultiTest/glTF/TextureTransformMultiTest.gltf");
+    let mut scene = load(&path);
+    let view = View::new(front_camera(&scene), 768, 768);
+    halfway::defaults::light_if_unlit(&mut scene, &view.camera);
+    let rows = ["BaseColor", "Emission", "Unlit", "Normal", "Occlusion", "MetalRough"];
+    let differences = |scene: &Scene| {
+        let frames = render(scene, &view);
+        let mut out = Vec::new();
+        for (backend, frame) in frames.each() {
+            for row in rows {
+                let tile = |column: &str| tile_samples(frame, screen_box(scene, &view, &format!("{row}{column}")));
+                let sample = tile("Sample");
+                out.push((
+                    backend,
+                    row,
+                    mean_difference(&tile("UV0"), &sample),
+                    mean_difference(&tile("UV1"), &sample),
+                ));
+            }
+        }
+        out
+    };
+    let right = differences(&scene);
+    let wrong = differences(&with_rotation_reversed(&scene));
+    for ((backend, row, uv0, uv1), (_, _, wrong0, wrong1)) in right.iter().zip(&wrong) {
+        eprintln!("{backend} {row}: UV0 {uv0:.4}, UV1 {uv1:.4}; rotation reversed: {wrong0:.4}, {wrong1:.4}");
+    }
+    // The tiles are ~40 pixels wide and their boxes round to pixels differently, so even right
+    // tiles differ where a stroke of the check mark crosses a cell edge; what the test holds is
+    // relative: each transformed tile is at least 2.5 times closer to its sample than the
+    // README's "wrong math" (the rotation reversed) makes it, on every row, on both renderers.
+    for ((backend, row, uv0, uv1), (_, _, wrong0, wrong1)) in right.iter().zip(&wrong) {
+        assert!(
+            *uv0 < 0.4 * wrong0 && *uv1 < 0.4 * wrong1,
+            "{backend}: {row}: the transformed tiles are not nearer their sample ({uv0}, {uv1}) than a reversed rotation makes them ({wrong0}, {wrong1})"
+        );
+    }
+}

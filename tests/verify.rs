@@ -443,7 +443,7 @@ fn every_khronos_sample_agrees_on_both_renderers() {
     let files = sample_files();
     for file in &files {
         let Ok(imported) = halfway::load_gltf(file, &halfway::ImportOptions::default()) else {
-            let refused = ["UnlitTest", "Draco"].iter().any(|n| file.to_string_lossy().contains(n));
+            let refused = file.to_string_lossy().contains("Draco");
             assert!(refused, "{} does not import", file.display());
             continue;
         };

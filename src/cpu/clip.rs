@@ -27,6 +27,8 @@ pub struct ClipVertex {
     pub uv1: Vec2,
     /// COLOR_0, linear RGBA.
     pub color: Vec4,
+    /// World-space tangent (xyz, not normalized) and the bitangent's sign (w).
+    pub tangent: Vec4,
 }
 
 impl ClipVertex {
@@ -38,6 +40,7 @@ impl ClipVertex {
             uv0: a.uv0 + (b.uv0 - a.uv0) * t,
             uv1: a.uv1 + (b.uv1 - a.uv1) * t,
             color: a.color + (b.color - a.color) * t,
+            tangent: a.tangent + (b.tangent - a.tangent) * t,
         }
     }
 }
@@ -117,6 +120,7 @@ mod tests {
             uv0: Vec2::ZERO,
             uv1: Vec2::ZERO,
             color: Vec4::ONE,
+            tangent: Vec4::ZERO,
         }
     }
 

@@ -61,6 +61,8 @@ struct WorldMesh {
     uv0: Vec<Vec2>,
     uv1: Vec<Vec2>,
     colors: Vec<Vec4>,
+    /// World-space tangents, w the bitangent's sign times the instance's mirroring (±1).
+    tangents: Vec<Vec4>,
     indices: Vec<u32>,
     material: usize,
     cull_back: bool,
@@ -99,6 +101,7 @@ struct ScreenTriangle {
     uv0: [Vec2; 3],
     uv1: [Vec2; 3],
     color: [Vec4; 3],
+    tangent: [Vec4; 3],
     material: u32,
     /// Front-facing, after the instance's mirroring.
     front: bool,
@@ -179,6 +182,7 @@ impl CpuRenderer {
                     uv0: or(&mesh.tex_coords),
                     uv1: or(&mesh.tex_coords1),
                     colors: if mesh.colors.is_empty() { vec![Vec4::ONE; n] } else { mesh.colors.clone() },
+                    tangents: world_tangents(mesh, inst),
                     indices: mesh.indices.clone(),
                     material: mesh.material,
                     cull_back: !scene.materials[mesh.material].double_sided,
@@ -225,6 +229,7 @@ impl CpuRenderer {
                     uv0: mesh.uv0[i],
                     uv1: mesh.uv1[i],
                     color: mesh.colors[i],
+                    tangent: mesh.tangents[i],
                 }
             };
             let polygon = clip_triangle([corner(tri[0]), corner(tri[1]), corner(tri[2])]);
@@ -256,6 +261,7 @@ impl CpuRenderer {
                     uv0: order.map(|i| fan[i].uv0),
                     uv1: order.map(|i| fan[i].uv1),
                     color: order.map(|i| fan[i].color),
+                    tangent: order.map(|i| fan[i].tangent),
                     material: mesh.material as u32,
                     front,
                 });
@@ -347,7 +353,7 @@ impl CpuRenderer {
         let center = tri.weights(x as f64 + 0.5, y as f64 + 0.5);
         let mut samples = SurfaceSamples { base: mix(&tri.color, center), ..SurfaceSamples::NONE };
         let t = &material.textures;
-        if t.base_color.is_none() && t.metallic_roughness.is_none() && t.emissive.is_none() {
+        if [t.base_color, t.metallic_roughness, t.emissive, t.normal, t.occlusion].iter().all(Option::is_none) {
             return samples;
         }
         // The quad's top-left, top-right and bottom-left pixel centers, for the derivatives.
@@ -369,17 +375,28 @@ impl CpuRenderer {
         if let Some(r) = &t.emissive {
             samples.emissive = sample(r).truncate();
         }
+        if let Some(r) = &t.normal {
+            samples.normal = sample(r).truncate();
+        }
+        if let Some(r) = &t.occlusion {
+            samples.occlusion = sample(r).x;
+        }
         samples
     }
 
     /// The shaded color and coverage of `tri` at pixel (x, y).
     fn fragment(&self, scene: &CpuScene, view: &View, tri: &ScreenTriangle, x: i64, y: i64) -> Vec4 {
         let material = &scene.materials[tri.material as usize];
-        let c = shading::coefficients(material, &self.surface_samples(scene, tri, x, y));
+        let samples = self.surface_samples(scene, tri, x, y);
+        let c = shading::coefficients(material, &samples);
         let k = tri.weights(x as f64 + 0.5, y as f64 + 0.5);
         let p = mix(&tri.world, k);
         let mut n = mix(&tri.normal, k).normalize();
-        // Only double-sided materials get here with a back face: turn N to the viewer.
+        if material.textures.normal.is_some() {
+            n = shading::mapped_normal(n, mix(&tri.tangent, k), samples.normal, material.normal_scale);
+        }
+        // Only double-sided materials get here with a back face: turn N to the viewer (the
+        // mapped N whole, as if its whole tangent frame were flipped).
         if !tri.front {
             n = -n;
         }
@@ -476,6 +493,19 @@ impl CpuRenderer {
         }
         shading::shade(c, model, n, v, p, lights, i_la)
     }
+}
+
+/// An instance's tangents in world space: xyz through the model matrix (a tangent is a
+/// direction along the surface, not a normal), w times the sign of the matrix's determinant, so
+/// that B = cross(N, T) · w still follows the texture's +v on a mirroring instance. Zero where the
+/// mesh has none (a mesh without a normal texture never reads them).
+fn world_tangents(mesh: &crate::scene::Mesh, instance: &crate::scene::Instance) -> Vec<Vec4> {
+    if mesh.tangents.is_empty() {
+        return vec![Vec4::ZERO; mesh.positions.len()];
+    }
+    let sign = if instance.is_mirrored() { -1.0 } else { 1.0 };
+    let m = Mat3::from_mat4(instance.world_from_model);
+    mesh.tangents.iter().map(|t| (m * t.truncate()).extend(t.w * sign)).collect()
 }
 
 /// What an 8-bit target holds after writing `v` (linear), read back as linear: the value

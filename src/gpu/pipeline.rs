@@ -36,10 +36,12 @@ pub struct VertexRaw {
     pub tex_coord1: [f32; 2],
     /// COLOR_0, linear RGBA (white when the mesh has none).
     pub color: [f32; 4],
+    /// TANGENT (zero when the mesh has none).
+    pub tangent: [f32; 4],
 }
 
-const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
-    0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x2, 4 => Float32x4
+const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![
+    0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x2, 4 => Float32x4, 5 => Float32x4
 ];
 
 /// Which fixed-function state a draw needs.
@@ -88,7 +90,7 @@ pub struct Pipelines {
     flat: wgpu::ShaderModule,
     /// Group 0: frame uniform, instances, lights.
     pub bind_group_layout: wgpu::BindGroupLayout,
-    /// Group 1: one material's uniforms, its three textures and their samplers.
+    /// Group 1: one material's uniforms, its five textures and their samplers.
     pub material_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     built: Mutex<HashMap<(TextureFormat, Variant), wgpu::RenderPipeline>>,
@@ -150,6 +152,10 @@ impl Pipelines {
                 sampler(4),
                 texture(5),
                 sampler(6),
+                texture(7),
+                sampler(8),
+                texture(9),
+                sampler(10),
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

@@ -221,6 +221,7 @@ fn mesh_buffers(ctx: &GpuContext, scene: &Scene) -> Vec<Option<MeshBuffers>> {
                 tex_coord0: mesh.tex_coords.get(i).copied().unwrap_or_default().into(),
                 tex_coord1: mesh.tex_coords1.get(i).copied().unwrap_or_default().into(),
                 color: mesh.colors.get(i).copied().unwrap_or(Vec4::ONE).into(),
+                tangent: mesh.tangents.get(i).copied().unwrap_or(Vec4::ZERO).into(),
             })
             .collect();
         let buffer = |contents: &[u8], usage| {
@@ -320,7 +321,7 @@ impl UploadedTextures {
     }
 }
 
-/// Each material's bind group: its record in `materials` and its three textures.
+/// Each material's bind group: its record in `materials` and its five textures.
 fn material_groups(
     ctx: &GpuContext,
     pipelines: &Pipelines,
@@ -334,6 +335,8 @@ fn material_groups(
             textures.slot(m.textures.base_color, true),
             textures.slot(m.textures.metallic_roughness, false),
             textures.slot(m.textures.emissive, true),
+            textures.slot(m.textures.normal, false),
+            textures.slot(m.textures.occlusion, false),
         ];
         let mut entries = vec![wgpu::BindGroupEntry {
             binding: 0,

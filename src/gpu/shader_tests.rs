@@ -67,7 +67,7 @@ fn uniform_structs_match_the_shader() {
         ViewUniforms,
         [clip_from_world, eye, orthographic, view_forward, directional_lights, ambient, point_lights, spot_lights]
     );
-    assert_layout!("Instance", InstanceRaw, [world_from_model, normal_from_model]);
+    assert_layout!("Instance", InstanceRaw, [world_from_model, normal_from_model, tangent_sign]);
     assert_layout!("TextureSlot", TextureSlotRaw, [row0, row1, tex_coord]);
     assert_layout!(
         "Material",
@@ -87,9 +87,15 @@ fn uniform_structs_match_the_shader() {
             converted,
             alpha_cutoff,
             stated,
+            normal_scale,
+            occlusion_strength,
+            unlit,
+            normal_mapped,
             base_texture,
             metallic_roughness_texture,
-            emissive_texture
+            emissive_texture,
+            normal_texture,
+            occlusion_texture
         ]
     );
     assert_layout!(
@@ -142,9 +148,10 @@ fn every_mirrored_constant_has_the_shaders_value() {
 fn vertex_layout_matches_the_shader_inputs() {
     let (_, members) = wgsl_layout("VertexInput");
     let names: Vec<&str> = members.iter().map(|(n, _)| n.as_str()).collect();
-    assert_eq!(names, ["position", "normal", "tex_coord0", "tex_coord1", "color"]);
+    assert_eq!(names, ["position", "normal", "tex_coord0", "tex_coord1", "color", "tangent"]);
     // The pipeline's vertex_attr_array packs them in this order, without padding.
-    assert_eq!(size_of::<VertexRaw>(), 56);
+    assert_eq!(size_of::<VertexRaw>(), 72);
+    assert_eq!(offset_of!(VertexRaw, tangent), 56);
     assert_eq!(offset_of!(VertexRaw, normal), 12);
     assert_eq!(offset_of!(VertexRaw, tex_coord0), 24);
     assert_eq!(offset_of!(VertexRaw, tex_coord1), 32);

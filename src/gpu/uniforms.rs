@@ -59,6 +59,10 @@ pub struct InstanceRaw {
     pub world_from_model: [[f32; 4]; 4],
     /// `normal_from_model` as WGSL's mat3x3 (three columns padded to 16 bytes).
     pub normal_from_model: [[f32; 4]; 3],
+    /// −1 where the instance mirrors, else 1.
+    pub tangent_sign: f32,
+    /// Padding.
+    pub _pad: [f32; 3],
 }
 
 impl InstanceRaw {
@@ -69,6 +73,8 @@ impl InstanceRaw {
         InstanceRaw {
             world_from_model: instance.world_from_model.to_cols_array_2d(),
             normal_from_model: [col(n.x_axis), col(n.y_axis), col(n.z_axis)],
+            tangent_sign: if instance.is_mirrored() { -1.0 } else { 1.0 },
+            _pad: [0.0; 3],
         }
     }
 }
@@ -145,12 +151,24 @@ pub struct MaterialRaw {
     pub alpha_cutoff: f32,
     /// `STATED_*` bits: a converted material's coefficients stated instead.
     pub stated: u32,
+    /// glTF's normalTexture.scale.
+    pub normal_scale: f32,
+    /// glTF's occlusionTexture.strength.
+    pub occlusion_strength: f32,
+    /// 1 for KHR_materials_unlit.
+    pub unlit: u32,
+    /// 1 where the material has a normal texture.
+    pub normal_mapped: u32,
     /// Base color texture.
     pub base_texture: TextureSlotRaw,
     /// Metallic-roughness texture.
     pub metallic_roughness_texture: TextureSlotRaw,
     /// Emissive texture.
     pub emissive_texture: TextureSlotRaw,
+    /// Normal texture.
+    pub normal_texture: TextureSlotRaw,
+    /// Occlusion texture.
+    pub occlusion_texture: TextureSlotRaw,
 }
 
 impl From<&Material> for MaterialRaw {
@@ -185,9 +203,15 @@ impl From<&Material> for MaterialRaw {
                     .filter(|(on, _)| *on)
                     .fold(0, |bits, (_, bit)| bits | bit)
             }),
+            normal_scale: m.normal_scale,
+            occlusion_strength: m.occlusion_strength,
+            unlit: m.unlit as u32,
+            normal_mapped: m.textures.normal.is_some() as u32,
             base_texture: TextureSlotRaw::new(m.textures.base_color.as_ref()),
             metallic_roughness_texture: TextureSlotRaw::new(m.textures.metallic_roughness.as_ref()),
             emissive_texture: TextureSlotRaw::new(m.textures.emissive.as_ref()),
+            normal_texture: TextureSlotRaw::new(m.textures.normal.as_ref()),
+            occlusion_texture: TextureSlotRaw::new(m.textures.occlusion.as_ref()),
         }
     }
 }

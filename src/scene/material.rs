@@ -47,8 +47,16 @@ pub struct Material {
     pub alpha: f32,
     /// How alpha is used.
     pub alpha_mode: AlphaMode,
-    /// Textures that multiply the material's colors.
+    /// Textures that multiply the material's colors, and the normal and occlusion maps.
     pub textures: MaterialTextures,
+    /// glTF's `normalTexture.scale`: the normal texture's x and y are scaled by it.
+    pub normal_scale: f32,
+    /// glTF's `occlusionTexture.strength`, in [0, 1].
+    pub occlusion_strength: f32,
+    /// KHR_materials_unlit: `I = base color` — the base color factor (k_d for a material stated
+    /// directly), times the base color texture and COLOR_0 — and nothing else: no light, no
+    /// ambient, no emission. The lecture's iteration zero, I = k_e, with k_e the base color.
+    pub unlit: bool,
 }
 
 /// glTF's metallic-roughness factors, the inputs of [`Material::from_metallic_roughness`]'s
@@ -117,6 +125,11 @@ pub struct MaterialTextures {
     pub metallic_roughness: Option<TextureRef>,
     /// Emissive (sRGB): multiplies k_e.
     pub emissive: Option<TextureRef>,
+    /// Normal (linear, tangent space): perturbs the shading normal (SHADING.md); needs the
+    /// mesh's tangents.
+    pub normal: Option<TextureRef>,
+    /// Occlusion (linear, its red channel): darkens the ambient term only.
+    pub occlusion: Option<TextureRef>,
 }
 
 /// The range that [`Material::from_metallic_roughness`] clamps n_s to.
@@ -187,6 +200,9 @@ impl Material {
             alpha: 1.0,
             alpha_mode: AlphaMode::Opaque,
             textures: MaterialTextures::default(),
+            normal_scale: 1.0,
+            occlusion_strength: 1.0,
+            unlit: false,
         }
     }
 

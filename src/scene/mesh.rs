@@ -22,6 +22,10 @@ pub struct Mesh {
     /// Vertex colors (COLOR_0), linear RGBA, multiplying the base color; empty, or one per
     /// position.
     pub colors: Vec<Vec4>,
+    /// Tangents (TANGENT, or MikkTSpace-generated for a normal texture): xyz a unit vector along
+    /// the normal texture's +u, w = ±1 the bitangent's sign (glTF's B = cross(N, T) · w); empty,
+    /// or one per position.
+    pub tangents: Vec<Vec4>,
     /// A triangle list; counter-clockwise is the front face.
     pub indices: Vec<u32>,
     /// Index into [`crate::Scene::materials`].
@@ -130,6 +134,9 @@ impl Mesh {
                 copy(&mut mesh.tex_coords1, &shared.tex_coords1, i);
                 if !shared.colors.is_empty() {
                     mesh.colors.push(shared.colors[i]);
+                }
+                if !shared.tangents.is_empty() {
+                    mesh.tangents.push(shared.tangents[i]);
                 }
             }
         }

@@ -13,6 +13,7 @@ mod light;
 mod material;
 mod mesh;
 pub mod shapes;
+mod tangents;
 mod texture;
 mod validate;
 

@@ -156,21 +156,33 @@ impl TextureRef {
     }
 }
 
-/// KHR_texture_transform's matrix, exactly as the extension's reference GLSL builds it:
-/// translation × rotation × scale.
+/// KHR_texture_transform's matrix on (u, v, 1): translation × rotation × scale, with the
+/// rotation as the extension's own example requires (offset [0, 1], rotation π/2, scale 0.5
+/// "utilizes only the lower left quadrant of the source image"), which is also what
+/// glTF-Sample-Viewer, three.js, Babylon.js and Blender do. (The GLSL listing in the extension's
+/// README has the transpose, KhronosGroup/glTF#1563; it is not followed.)
 ///
 /// ```text
-/// | sx cos r   −sy sin r   ox |
-/// | sx sin r    sy cos r   oy |
-/// | 0           0          1  |
+/// u' = cos r · sx u + sin r · sy v + ox        | sx cos r    sy sin r   ox |
+/// v' = −sin r · sx u + cos r · sy v + oy       | −sx sin r   sy cos r   oy |
+///                                              | 0           0          1  |
 /// ```
 pub fn texture_transform(offset: Vec2, rotation: f32, scale: Vec2) -> Mat3 {
     let (s, c) = rotation.sin_cos();
     Mat3::from_cols(
-        glam::Vec3::new(scale.x * c, scale.x * s, 0.0),
-        glam::Vec3::new(-scale.y * s, scale.y * c, 0.0),
+        glam::Vec3::new(scale.x * c, -scale.x * s, 0.0),
+        glam::Vec3::new(scale.y * s, scale.y * c, 0.0),
         glam::Vec3::new(offset.x, offset.y, 1.0),
     )
+}
+
+impl TextureRef {
+    /// The same reference through KHR_texture_transform's `offset`, `rotation` (radians) and
+    /// `scale` ([`texture_transform`]).
+    pub fn with_transform(mut self, offset: Vec2, rotation: f32, scale: Vec2) -> Self {
+        self.transform = texture_transform(offset, rotation, scale);
+        self
+    }
 }
 
 #[cfg(test)]
@@ -192,12 +204,21 @@ mod tests {
     }
 
     #[test]
-    fn the_transform_maps_like_the_extension_says() {
+    fn the_transform_maps_like_the_extensions_own_example() {
         // Offset (0.5, 0), no rotation, scale 2: (0.25, 0.25) → (1.0, 0.5).
         let m = texture_transform(Vec2::new(0.5, 0.0), 0.0, Vec2::splat(2.0));
         assert!((m.transform_point2(Vec2::splat(0.25)) - Vec2::new(1.0, 0.5)).length() < 1e-6);
-        // Rotation by 90°, the extension's matrix (columns (cos, sin), (−sin, cos)): (1, 0) → (0, 1).
-        let m = texture_transform(Vec2::ZERO, std::f32::consts::FRAC_PI_2, Vec2::ONE);
-        assert!((m.transform_point2(Vec2::X) - Vec2::new(0.0, 1.0)).length() < 1e-6);
+        // The extension's example: offset [0, 1], rotation π/2, scale [0.5, 0.5] uses only the
+        // lower-left quadrant (u in [0, 0.5], v in [0.5, 1], v down): the corners of the unit
+        // square land on (0, 1), (0, 0.5), (0.5, 1), (0.5, 0.5).
+        let m = texture_transform(Vec2::new(0.0, 1.0), std::f32::consts::FRAC_PI_2, Vec2::splat(0.5));
+        for (uv, expected) in [
+            (Vec2::new(0.0, 0.0), Vec2::new(0.0, 1.0)),
+            (Vec2::new(1.0, 0.0), Vec2::new(0.0, 0.5)),
+            (Vec2::new(0.0, 1.0), Vec2::new(0.5, 1.0)),
+            (Vec2::new(1.0, 1.0), Vec2::new(0.5, 0.5)),
+        ] {
+            assert!((m.transform_point2(uv) - expected).length() < 1e-6, "{uv} → {}", m.transform_point2(uv));
+        }
     }
 }

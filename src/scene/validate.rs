@@ -135,10 +135,18 @@ fn check_material(m: &Material, textures: &[Texture]) -> Result<(), String> {
     {
         return Err(format!("metallic-roughness inputs {mr:?} must be finite and >= 0"));
     }
+    if !(m.normal_scale.is_finite() && (0.0..=1.0).contains(&m.occlusion_strength)) {
+        return Err(format!(
+            "normal scale {} must be finite and occlusion strength {} in [0, 1]",
+            m.normal_scale, m.occlusion_strength
+        ));
+    }
     let slots = [
         ("base color", m.textures.base_color),
         ("metallic-roughness", m.textures.metallic_roughness),
         ("emissive", m.textures.emissive),
+        ("normal", m.textures.normal),
+        ("occlusion", m.textures.occlusion),
     ];
     for (slot, r) in slots {
         let Some(r) = r else { continue };
@@ -224,9 +232,12 @@ fn check_mesh(m: &Mesh, materials: usize) -> Result<(), String> {
     if m.normals.len() != m.positions.len() {
         return Err(format!("{} normals for {} positions", m.normals.len(), m.positions.len()));
     }
-    for (what, len) in
-        [("TEXCOORD_0", m.tex_coords.len()), ("TEXCOORD_1", m.tex_coords1.len()), ("COLOR_0", m.colors.len())]
-    {
+    for (what, len) in [
+        ("TEXCOORD_0", m.tex_coords.len()),
+        ("TEXCOORD_1", m.tex_coords1.len()),
+        ("COLOR_0", m.colors.len()),
+        ("TANGENT", m.tangents.len()),
+    ] {
         if len != 0 && len != m.positions.len() {
             return Err(format!("{len} {what} values for {} positions", m.positions.len()));
         }
@@ -236,6 +247,14 @@ fn check_mesh(m: &Mesh, materials: usize) -> Result<(), String> {
     }
     if let Some((i, c)) = m.colors.iter().enumerate().find(|(_, c)| !c.is_finite()) {
         return Err(format!("vertex color {i} {c} is not finite"));
+    }
+    if let Some((i, t)) = m
+        .tangents
+        .iter()
+        .enumerate()
+        .find(|(_, t)| !(t.is_finite() && t.truncate().length_squared() > 0.0 && t.w.abs() == 1.0))
+    {
+        return Err(format!("tangent {i} {t} must be a finite non-zero xyz with w = ±1"));
     }
     if !m.indices.len().is_multiple_of(3) {
         return Err(format!("{} indices is not a whole number of triangles", m.indices.len()));

@@ -1,0 +1,260 @@
+//! glTF materials into Blinn-Phong ones: the conversion of metallic-roughness, the stated
+//! `extras.blinn_phong` coefficients, alpha modes, KHR_materials_unlit and
+//! KHR_materials_emissive_strength, and the five texture slots (base color, metallic-roughness,
+//! emissive, normal, occlusion) with their samplers, texture coordinates and
+//! KHR_texture_transform. Images are decoded once for every slot that uses them (EXT_texture_webp's
+//! WebP source preferred where a texture has one).
+
+use glam::{Mat3, Vec2, Vec3};
+use serde_json::Value;
+
+use super::{ImportOptions, Importer, extras, images, item_label};
+use crate::scene::{AlphaMode, Material, MaterialTextures, Stated, TextureRef, texture_transform};
+
+/// One use of a texture by a material: which texture, which coordinates, which transform.
+struct Slot<'a> {
+    texture: gltf::Texture<'a>,
+    tex_coord: u32,
+    /// KHR_texture_transform as (offset, rotation, scale, texCoord override), if present.
+    transform: Option<(Vec2, f32, Vec2, Option<u32>)>,
+}
+
+impl<'a> Slot<'a> {
+    /// A base color, metallic-roughness or emissive texture (the crate reads their transform).
+    fn of_info(info: gltf::texture::Info<'a>) -> Self {
+        let transform = info
+            .texture_transform()
+            .map(|t| (Vec2::from(t.offset()), t.rotation(), Vec2::from(t.scale()), t.tex_coord()));
+        Slot { texture: info.texture(), tex_coord: info.tex_coord(), transform }
+    }
+
+    /// A normal or occlusion texture, whose KHR_texture_transform the crate leaves as JSON.
+    fn of_raw(texture: gltf::Texture<'a>, tex_coord: u32, extension: Option<&Value>) -> Result<Self, String> {
+        let transform = extension.map(raw_transform).transpose()?;
+        Ok(Slot { texture, tex_coord, transform })
+    }
+}
+
+/// KHR_texture_transform's fields from its JSON: `offset` [0, 0], `rotation` 0, `scale` [1, 1],
+/// `texCoord` (an override) — each checked.
+fn raw_transform(v: &Value) -> Result<(Vec2, f32, Vec2, Option<u32>), String> {
+    let pair = |key: &str, default: Vec2| -> Result<Vec2, String> {
+        match v.get(key) {
+            None => Ok(default),
+            Some(a) => a
+                .as_array()
+                .filter(|a| a.len() == 2)
+                .and_then(|a| Some(Vec2::new(a[0].as_f64()? as f32, a[1].as_f64()? as f32)))
+                .filter(|p| p.is_finite())
+                .ok_or_else(|| format!("KHR_texture_transform.{key} must be two finite numbers, got {a}")),
+        }
+    };
+    let rotation = match v.get("rotation") {
+        None => 0.0,
+        Some(r) => r
+            .as_f64()
+            .map(|r| r as f32)
+            .filter(|r| r.is_finite())
+            .ok_or_else(|| format!("KHR_texture_transform.rotation must be a finite number, got {r}"))?,
+    };
+    let tex_coord = match v.get("texCoord") {
+        None => None,
+        Some(t) => Some(
+            t.as_u64()
+                .and_then(|t| u32::try_from(t).ok())
+                .ok_or_else(|| format!("KHR_texture_transform.texCoord must be a whole number, got {t}"))?,
+        ),
+    };
+    Ok((pair("offset", Vec2::ZERO)?, rotation, pair("scale", Vec2::ONE)?, tex_coord))
+}
+
+/// The image a texture samples: EXT_texture_webp's source where the texture has one (the
+/// extension's WebP is the better image; glTF 2.0 makes `source` its fallback), else `source`.
+fn image_of<'a>(texture: &gltf::Texture<'a>, doc: &'a gltf::Document) -> Result<gltf::Image<'a>, String> {
+    match texture.extension_value("EXT_texture_webp").and_then(|w| w.get("source")) {
+        Some(source) => {
+            let index = source.as_u64().map(|i| i as usize).filter(|&i| i < doc.images().len()).ok_or_else(|| {
+                format!("texture {}: EXT_texture_webp.source {source} is not an image of the file", texture.index())
+            })?;
+            Ok(doc.images().nth(index).expect("index checked"))
+        }
+        None => Ok(texture.source()),
+    }
+}
+
+/// The five slots of a material, in the order of [`MaterialTextures`]' fields, with whether each
+/// is sRGB-encoded (base color and emissive) or linear.
+fn slots<'a>(m: &gltf::Material<'a>) -> Result<[(Option<Slot<'a>>, bool); 5], String> {
+    let pbr = m.pbr_metallic_roughness();
+    let normal = match m.normal_texture() {
+        Some(n) => Some(Slot::of_raw(n.texture(), n.tex_coord(), n.extension_value("KHR_texture_transform"))?),
+        None => None,
+    };
+    let occlusion = match m.occlusion_texture() {
+        Some(o) => Some(Slot::of_raw(o.texture(), o.tex_coord(), o.extension_value("KHR_texture_transform"))?),
+        None => None,
+    };
+    Ok([
+        (pbr.base_color_texture().map(Slot::of_info), true),
+        (pbr.metallic_roughness_texture().map(Slot::of_info), false),
+        (m.emissive_texture().map(Slot::of_info), true),
+        (normal, false),
+        (occlusion, false),
+    ])
+}
+
+impl Importer<'_> {
+    /// Converts every material, keeping glTF's indices.
+    pub(super) fn materials(&mut self) -> Result<(), String> {
+        for m in self.doc.materials() {
+            let index = m.index().expect("materials() yields indexed materials");
+            let item = item_label("material", index, m.name());
+            let material = self.material(&m, &item).map_err(|e| format!("{item}: {e}"))?;
+            self.scene.materials.push(material);
+        }
+        Ok(())
+    }
+
+    fn material(&mut self, m: &gltf::Material, item: &str) -> Result<Material, String> {
+        let pbr = m.pbr_metallic_roughness();
+        let [r, g, b, alpha] = pbr.base_color_factor();
+        let emissive = Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
+        let mut material = Material::from_metallic_roughness(
+            Vec3::new(r, g, b),
+            pbr.metallic_factor(),
+            pbr.roughness_factor(),
+            emissive,
+        );
+        let stated = extras::material(m.extras(), item, &mut self.warnings)?;
+        // Stated reflectances win, the others are converted from glTF's factors (per fragment,
+        // where textures vary them); a material that states all four is the lecture's alone.
+        if let Some(mr) = &mut material.metallic_roughness {
+            mr.stated = Stated {
+                k_a: stated.ka.is_some(),
+                k_d: stated.kd.is_some(),
+                k_s: stated.ks.is_some(),
+                n_s: stated.ns.is_some(),
+            };
+            if mr.stated.all() {
+                material.metallic_roughness = None;
+            }
+        }
+        material.k_d = stated.kd.unwrap_or(material.k_d);
+        material.k_a = stated.ka.unwrap_or(material.k_a);
+        material.k_s = stated.ks.unwrap_or(material.k_s);
+        material.k_e = stated.ke.unwrap_or(material.k_e);
+        material.n_s = stated.ns.unwrap_or(material.n_s);
+        material.model = stated.model.unwrap_or(material.model);
+        material.double_sided = m.double_sided();
+        material.name = m.name().map(str::to_string);
+        material.alpha = alpha.clamp(0.0, 1.0);
+        material.alpha_mode = match m.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+            gltf::material::AlphaMode::Mask => AlphaMode::Mask { cutoff: m.alpha_cutoff().unwrap_or(0.5) },
+            gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+        };
+        material.unlit = m.unlit();
+        if let Some(n) = m.normal_texture() {
+            material.normal_scale = n.scale();
+        }
+        if let Some(o) = m.occlusion_texture() {
+            material.occlusion_strength = o.strength().clamp(0.0, 1.0);
+        }
+        let mut refs = [None; 5];
+        for (r, (slot, srgb)) in refs.iter_mut().zip(slots(m)?) {
+            *r = slot.map(|s| self.texture_ref(&s, srgb)).transpose()?;
+        }
+        let [base_color, metallic_roughness, emissive, normal, occlusion] = refs;
+        material.textures = MaterialTextures { base_color, metallic_roughness, emissive, normal, occlusion };
+        Ok(material)
+    }
+
+    /// Decodes, on every core, each image a material's texture uses.
+    pub(super) fn decode_images(&mut self, options: &ImportOptions) -> Result<(), String> {
+        let mut used = vec![false; self.doc.images().len()];
+        for m in self.doc.materials() {
+            let item = item_label("material", m.index().unwrap_or(0), m.name());
+            for (slot, _) in slots(&m).map_err(|e| format!("{item}: {e}"))? {
+                if let Some(slot) = slot {
+                    used[image_of(&slot.texture, self.doc)?.index()] = true;
+                }
+            }
+        }
+        let wanted: Vec<gltf::Image> = self.doc.images().filter(|i| used[i.index()]).collect();
+        let (buffers, folder, allow) = (&self.buffers, self.folder, self.allow_outside);
+        // Headers first, and the budgets checked on them, before anything is decoded.
+        let encoded =
+            wanted.iter().map(|image| images::read(image, buffers, folder, allow)).collect::<Result<Vec<_>, _>>()?;
+        let limit = options.max_texture_size as u64 * 2;
+        if let Some(e) = encoded.iter().find(|e| e.width as u64 > limit || e.height as u64 > limit) {
+            return Err(format!(
+                "{} is {}x{}, more than twice the texture budget of {} texels per side; refused before decoding (raise it with --max-texture-size)",
+                e.what, e.width, e.height, options.max_texture_size
+            ));
+        }
+        let total: u64 = encoded.iter().map(images::Encoded::decoded_bytes).sum();
+        if total > options.max_texture_bytes {
+            return Err(format!(
+                "the file's {} images would take {total} bytes decoded, more than the budget of {} bytes; refused before decoding",
+                encoded.len(),
+                options.max_texture_bytes
+            ));
+        }
+        let decoded = images::parallel_map(&encoded, images::decode);
+        for (image, result) in wanted.iter().zip(decoded) {
+            let result = result?;
+            if result.width > options.max_texture_size || result.height > options.max_texture_size {
+                self.warnings.push(format!(
+                    "{}: {}x{} is larger than the texture budget of {} texels per side; downscaled (see --max-texture-size)",
+                    item_label("image", image.index(), image.name()),
+                    result.width,
+                    result.height,
+                    options.max_texture_size
+                ));
+            }
+            self.images[image.index()] = Some(result);
+        }
+        Ok(())
+    }
+
+    /// Our texture for a glTF texture in one color space, made once, and the reference to it
+    /// with its coordinates and transform.
+    fn texture_ref(&mut self, slot: &Slot, srgb: bool) -> Result<TextureRef, String> {
+        let texture = &slot.texture;
+        let key = (texture.index(), srgb);
+        let index = match self.textures.get(&key) {
+            Some(&i) => i,
+            None => {
+                let image = image_of(texture, self.doc)?;
+                let decoded = self.images[image.index()]
+                    .as_ref()
+                    .expect("decode_images decodes every image a material's texture uses");
+                let name = texture.name().or(image.name());
+                let sampler = images::sampler(&texture.sampler());
+                self.scene.textures.push(images::texture(name, decoded, srgb, sampler, self.max_texture_size));
+                self.textures.insert(key, self.scene.textures.len() - 1);
+                self.scene.textures.len() - 1
+            }
+        };
+        let (tex_coord, matrix) = match slot.transform {
+            Some((offset, rotation, scale, tex_coord)) => {
+                (tex_coord.unwrap_or(slot.tex_coord), texture_transform(offset, rotation, scale))
+            }
+            None => (slot.tex_coord, Mat3::IDENTITY),
+        };
+        if tex_coord > 1 {
+            return Err(format!(
+                "texture {} uses TEXCOORD_{tex_coord}; halfway reads TEXCOORD_0 and TEXCOORD_1",
+                texture.index()
+            ));
+        }
+        Ok(TextureRef { texture: index, tex_coord, transform: matrix })
+    }
+
+    pub(super) fn default_material(&mut self) -> usize {
+        *self.default_material.get_or_insert_with(|| {
+            self.scene.materials.push(Material::default().named("glTF default"));
+            self.scene.materials.len() - 1
+        })
+    }
+}
