@@ -287,7 +287,8 @@ fn coefficients(material: Material, samples: SurfaceSamples) -> Coefficients {
 fn mapped_normal(n_g: vec3<f32>, tangent: vec4<f32>, texel: vec3<f32>, scale: f32) -> vec3<f32> {
     let t = tangent.xyz - n_g * dot(n_g, tangent.xyz);
     let len = length(t);
-    if !(len > 0.0) {
+    // Also where the length is NaN (a degenerate tangent).
+    if len != len || len <= 0.0 {
         return n_g;
     }
     let t_unit = t / len;

@@ -126,7 +126,8 @@ pub fn coefficients(material: &Material, samples: &SurfaceSamples) -> Coefficien
 pub fn mapped_normal(n_g: Vec3, tangent: Vec4, texel: Vec3, scale: f32) -> Vec3 {
     let t = tangent.truncate() - n_g * n_g.dot(tangent.truncate());
     let len = t.length();
-    if !(len > 0.0) {
+    // Also where the length is NaN (a degenerate tangent).
+    if len.is_nan() || len <= 0.0 {
         return n_g;
     }
     let t = t / len;
