@@ -25,9 +25,11 @@ struct ViewUniforms {
     ambient: vec3<f32>,
     point_lights: u32,
     spot_lights: u32,
+    // 2^EV, the view's exposure.
+    exposure: f32,
+    // TONEMAP_NONE, TONEMAP_ACES or TONEMAP_KHRONOS_NEUTRAL.
+    tonemap: u32,
     _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
 }
 
 struct Instance {
@@ -110,6 +112,9 @@ const CONE_SMOOTH: u32 = 1u;
 const ALPHA_OPAQUE: u32 = 0u;
 const ALPHA_MASK: u32 = 1u;
 const ALPHA_BLEND: u32 = 2u;
+const TONEMAP_NONE: u32 = 0u;
+const TONEMAP_ACES: u32 = 1u;
+const TONEMAP_KHRONOS_NEUTRAL: u32 = 2u;
 const STATED_K_A: u32 = 1u;
 const STATED_K_D: u32 = 2u;
 const STATED_K_S: u32 = 4u;
@@ -233,12 +238,13 @@ fn n_s_from_roughness(roughness: f32) -> f32 {
     return N_S_MAX;
 }
 
-// k_d = base (1 - metallic), k_s = mix(0.04, base, metallic), n_s = n_s(roughness); k_a = k_d
+// k_d = base (1 - metallic), k_s = mix(0.04, base, metallic), n_s = n_s(roughness);
+// k_a = min(k_d + k_s, 1)
 fn blinn_phong_from_metallic_roughness(base: vec3<f32>, metallic: f32, roughness: f32) -> Coefficients {
     let m = clamp(metallic, 0.0, 1.0);
     let k_d = base * (1.0 - m);
     let k_s = vec3<f32>(0.04) * (1.0 - m) + base * m;
-    return Coefficients(vec3<f32>(0.0), k_d, k_d, k_s, n_s_from_roughness(roughness), 1.0);
+    return Coefficients(vec3<f32>(0.0), min(k_d + k_s, vec3<f32>(1.0)), k_d, k_s, n_s_from_roughness(roughness), 1.0);
 }
 
 // The constants times what the textures and vertex color say, or, for a converted material,
@@ -450,6 +456,45 @@ fn shade(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>, 
     return color;
 }
 
+// out = tonemap(scale * I): the exposure 2^EV, then the tone map; the target's encoding after.
+fn exposed(i: vec3<f32>, scale: f32, tonemap: u32) -> vec3<f32> {
+    let x = i * scale;
+    if tonemap == TONEMAP_ACES {
+        return vec3<f32>(aces(x.r), aces(x.g), aces(x.b));
+    }
+    if tonemap == TONEMAP_KHRONOS_NEUTRAL {
+        return khronos_neutral(x);
+    }
+    return x;
+}
+
+// clamp(x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14), 0, 1)
+fn aces(x_in: f32) -> f32 {
+    let x = max(x_in, 0.0);
+    return clamp(x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
+}
+
+// Khronos PBR Neutral.
+fn khronos_neutral(c_in: vec3<f32>) -> vec3<f32> {
+    let start = 0.8 - 0.04;
+    let desaturation = 0.15;
+    let x = min(c_in.r, min(c_in.g, c_in.b));
+    var offset = 0.04;
+    if x < 0.08 {
+        offset = x - 6.25 * x * x;
+    }
+    let c = c_in - vec3<f32>(offset);
+    let peak = max(c.r, max(c.g, c.b));
+    if peak < start {
+        return c;
+    }
+    let d = 1.0 - start;
+    let new_peak = 1.0 - d * d / (peak + d - start);
+    let compressed = c * (new_peak / peak);
+    let g = 1.0 - 1.0 / (desaturation * (peak - new_peak) + 1.0);
+    return mix(compressed, vec3<f32>(new_peak), g);
+}
+
 // V: towards the eye, or against the view direction for an orthographic camera.
 fn view_direction(p: vec3<f32>) -> vec3<f32> {
     if view.orthographic == 1u {
@@ -482,7 +527,7 @@ fn lit(in: VertexOutput, front_facing: bool, samples: SurfaceSamples, c: Coeffic
         n = -n;
     }
     let v = view_direction(in.position_world);
-    let color = shade(c, material.model, n, v, in.position_world, view.ambient);
+    let color = exposed(shade(c, material.model, n, v, in.position_world, view.ambient), view.exposure, view.tonemap);
     return vec4<f32>(color, select(1.0, c.alpha, material.alpha_mode == ALPHA_BLEND));
 }
 

@@ -113,9 +113,11 @@
 //! ## Defaults
 //!
 //! [`View::resolve`] is the one default-view rule: the camera a [`ViewSpec`] names, else the
-//! file's first, else [`defaults::framing_camera`], which frames the scene's bounds from +Z;
+//! file's first, else [`defaults::framing_camera`], which frames the scene's bounds from the
+//! front-right and above (or from a [`defaults::Orbit`] the spec gives);
 //! the camera's default size. When a scene has no light, [`defaults::light_if_unlit`] adds
 //! [`defaults::headlight`], from over the viewer's left shoulder; I_La is [`defaults::AMBIENT`]
+//! (or [`defaults::AMBIENT_WITHOUT_LIGHTS`] for a file without lights)
 //! unless the file states one.
 //!
 //! ## Map of the crate
@@ -156,7 +158,7 @@ pub use error::Error;
 pub use frame::{Color, ColorFormat, Frame, write_png};
 pub use gpu::{AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, list_adapters};
 pub use output::OutputError;
-pub use render::{Renderer, View, ViewError, ViewSpec};
+pub use render::{Renderer, Tonemap, View, ViewError, ViewSpec};
 pub use scene::gltf::{ImportError, ImportOptions, Imported, WriteError, load_gltf, load_gltf_bytes, write_gltf};
 pub use scene::{
     AlphaMode, Attenuation, Bounds, Camera, Filter, Instance, Light, LightKind, Material, MaterialTextures, Mesh,

@@ -8,6 +8,9 @@ use crate::scene::{Camera, Light, Scene, SceneError, defaults};
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ViewError {
+    /// An exposure that is not a finite number of EV within ±64.
+    #[error("exposure {0} EV must be a finite number within ±64")]
+    Exposure(f32),
     /// A side of zero pixels.
     #[error("image size {width}x{height} is empty; both sides must be at least 1")]
     EmptySize {
@@ -46,12 +49,51 @@ pub struct View {
     pub format: ColorFormat,
     /// Read back the depth buffer too, into [`Frame::depth`].
     pub read_depth: bool,
+    /// Exposure in EV: every surface's I is multiplied by 2^EV before the tone map and the
+    /// output encoding (float frames too). 0 by default. The background is stored as given.
+    pub exposure: f32,
+    /// The tone map applied after the exposure ([`Tonemap::None`] by default: the lecture's
+    /// clamp).
+    pub tonemap: Tonemap,
+}
+
+/// A tone map from linear I (after exposure) to displayable values, per channel or per color.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Tonemap {
+    /// None: I as it is (8-bit outputs clamp it to [0, 1]).
+    #[default]
+    None,
+    /// The ACES filmic curve in Krzysztof Narkowicz's fit, per channel:
+    /// `x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14)`, clamped to [0, 1].
+    Aces,
+    /// Khronos PBR Neutral (Khronos, 2024): identity below 0.76, then a highlight compression
+    /// that keeps hue and desaturates towards white.
+    KhronosNeutral,
 }
 
 impl View {
-    /// A view with a transparent black background, sRGB 8-bit color and no depth readback.
+    /// A view with a transparent black background, sRGB 8-bit color, no depth readback, no
+    /// exposure or tone map.
     pub fn new(camera: Camera, width: u32, height: u32) -> Self {
-        View { camera, width, height, background: [0.0; 4], format: ColorFormat::Srgb8, read_depth: false }
+        View {
+            camera,
+            width,
+            height,
+            background: [0.0; 4],
+            format: ColorFormat::Srgb8,
+            read_depth: false,
+            exposure: 0.0,
+            tonemap: Tonemap::None,
+        }
+    }
+
+    /// Checks the exposure (finite, within ±64 EV) and the size against a renderer's largest side.
+    pub(crate) fn check(&self, limit: u32, renderer: &'static str) -> Result<(), ViewError> {
+        if !(self.exposure.is_finite() && self.exposure.abs() <= 64.0) {
+            return Err(ViewError::Exposure(self.exposure));
+        }
+        self.check_size(limit, renderer)
     }
 
     /// Checks the size against a renderer's largest side.
@@ -80,6 +122,8 @@ pub struct ViewSpec {
     pub camera: Option<String>,
     /// The image size; `None` takes the camera's default.
     pub size: Option<(u32, u32)>,
+    /// A viewpoint about the framing target instead of the scene's cameras; not with `camera`.
+    pub orbit: Option<defaults::Orbit>,
 }
 
 impl ViewSpec {
@@ -94,20 +138,47 @@ impl ViewSpec {
         self.size = size;
         self
     }
+
+    /// The same, from `orbit` about the framing target.
+    pub fn with_orbit(mut self, orbit: Option<defaults::Orbit>) -> Self {
+        self.orbit = orbit;
+        self
+    }
 }
 
 impl View {
     /// The view of `scene` that `spec` asks for, completed by halfway's one default-view rule,
     /// which the command line, the golden harness, the bench and the tests all use:
     ///
-    /// - camera: the one `spec` names, else the scene's first camera, else
-    ///   [`defaults::framing_camera`] for the image's aspect (square when no size is given);
+    /// - camera: the one `spec` names, else [`defaults::framing_camera_at`] its orbit if it gives
+    ///   one, else the scene's first camera, else [`defaults::framing_camera`] for the image's
+    ///   aspect (square when no size is given);
     /// - size: `spec.size`, else [`Camera::default_size`] (1024 on the longer side);
     /// - the rest as [`View::new`]: sRGB 8-bit, transparent black, no depth readback.
     ///
     /// The scene's lights are not touched: [`defaults::light_if_unlit`] adds the headlight.
     pub fn resolve(scene: &Scene, spec: &ViewSpec) -> Result<View, SceneError> {
         let aspect = spec.size.map_or(1.0, |(w, h)| w as f32 / h as f32);
+        if let Some(orbit) = spec.orbit {
+            if spec.camera.is_some() {
+                return Err(SceneError {
+                    item: "view".into(),
+                    problem: "a camera and an orbit cannot both be chosen; an orbit places a framing camera".into(),
+                });
+            }
+            if !(orbit.azimuth.is_finite() && orbit.elevation.is_finite() && orbit.elevation.abs() < 90.0) {
+                return Err(SceneError {
+                    item: "view".into(),
+                    problem: format!(
+                        "orbit {}°, {}°: the azimuth must be finite and the elevation within ±90° (exclusive)",
+                        orbit.azimuth, orbit.elevation
+                    ),
+                });
+            }
+            let camera = defaults::framing_camera_at(scene, aspect, orbit);
+            let (width, height) = spec.size.unwrap_or_else(|| camera.default_size());
+            return Ok(View::new(camera, width, height));
+        }
         let camera = match &spec.camera {
             Some(key) => scene.find_camera(key).cloned().ok_or_else(|| {
                 let names: Vec<String> = scene

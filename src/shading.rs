@@ -13,6 +13,8 @@
 
 use glam::{Vec2, Vec3, Vec4};
 
+use crate::render::Tonemap;
+
 use crate::scene::{
     Attenuation, Camera, Light, LightKind, Material, SpecularModel, SpotCone, blinn_phong_from_metallic_roughness,
 };
@@ -337,6 +339,56 @@ pub fn shade(c: &Coefficients, model: SpecularModel, n: Vec3, v: Vec3, p: Vec3, 
         color += light_term(c, model, n, v, light.intensity, light_sample(light, p));
     }
     color
+}
+
+/// What the output stores of I: exposed by `2^EV` (`scale` = 2^EV), then tone mapped. The
+/// output encoding (clamp, sRGB) comes after, in the frame's format.
+///
+/// ```text
+/// out = tonemap(scale · I)
+/// ```
+pub fn exposed(i: Vec3, scale: f32, tonemap: Tonemap) -> Vec3 {
+    let x = i * scale;
+    match tonemap {
+        Tonemap::None => x,
+        Tonemap::Aces => x.map(aces),
+        Tonemap::KhronosNeutral => khronos_neutral(x),
+    }
+}
+
+/// The ACES filmic curve, Narkowicz's fit, on one channel.
+///
+/// ```text
+/// aces(x) = clamp(x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14), 0, 1)
+/// ```
+pub fn aces(x: f32) -> f32 {
+    let x = x.max(0.0);
+    (x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0)
+}
+
+/// Khronos PBR Neutral, on a color (Khronos's reference formulation).
+///
+/// ```text
+/// x = min(r, g, b);  offset = x − 6.25 x² if x < 0.08, else 0.04;  c = c − offset
+/// peak = max(r, g, b); if peak < 0.76: c
+/// d = 0.24;  new = 1 − d² / (peak + d − 0.76);  c = c · new / peak
+/// g = 1 − 1 / (0.15 (peak − new) + 1);  mix(c, (new, new, new), g)
+/// ```
+pub fn khronos_neutral(c: Vec3) -> Vec3 {
+    const START: f32 = 0.8 - 0.04;
+    const DESATURATION: f32 = 0.15;
+    let x = c.min_element();
+    let offset = if x < 0.08 { x - 6.25 * x * x } else { 0.04 };
+    let c = c - Vec3::splat(offset);
+    let peak = c.max_element();
+    if peak < START {
+        return c;
+    }
+    let d = 1.0 - START;
+    let new_peak = 1.0 - d * d / (peak + d - START);
+    let c = c * (new_peak / peak);
+    let g = 1.0 - 1.0 / (DESATURATION * (peak - new_peak) + 1.0);
+    c.lerp(Vec3::splat(new_peak), g)
 }
 
 /// V at `p`: the unit direction towards the eye, or against the view direction for an

@@ -36,11 +36,11 @@ fn box_in_three_containers_is_the_same_scene() {
     assert_eq!(gltf, load(sample!("Box/glTF-Embedded/Box.gltf")).scene);
     assert_eq!(gltf.meshes.len(), 1);
     assert_eq!(gltf.triangle_count(), 12);
-    // Material "Red": base 0.8, metallic 0, roughness 1 (default): k_d = k_a = 0.8 red,
-    // k_s = 0.04, n_s = clamp(2 − 2, 1, 1024) = 1.
+    // Material "Red": base 0.8, metallic 0, roughness 1 (default): k_d = 0.8 red, k_s = 0.04,
+    // k_a = k_d + k_s = (0.84, 0.04, 0.04), n_s = clamp(2 − 2, 1, 1024) = 1.
     let m = &gltf.materials[0];
     assert_eq!(m.name.as_deref(), Some("Red"));
-    assert!(close(m.k_d, Vec3::new(0.8, 0.0, 0.0)) && m.k_a == m.k_d);
+    assert!(close(m.k_d, Vec3::new(0.8, 0.0, 0.0)) && close(m.k_a, Vec3::new(0.84, 0.04, 0.04)));
     assert!(close(m.k_s, Vec3::splat(0.04)));
     assert_eq!(m.n_s, 1.0);
     // The parent's matrix (Z-up to Y-up) places the child's mesh.
@@ -48,7 +48,7 @@ fn box_in_three_containers_is_the_same_scene() {
         Mat4::from_cols_array(&[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
     assert_eq!(gltf.instances[0].world_from_model, expected);
     // No extras: the default ambient; no camera, no light in the file.
-    assert_eq!(gltf.ambient, defaults::AMBIENT);
+    assert_eq!(gltf.ambient, defaults::AMBIENT_WITHOUT_LIGHTS);
     assert!(gltf.cameras.is_empty() && gltf.lights.is_empty());
 }
 

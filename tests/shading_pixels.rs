@@ -164,6 +164,49 @@ fn spot_inside_outside_and_at_a_known_angle() {
 }
 
 #[test]
+fn exposure_and_tone_maps_at_hand_computed_values() {
+    // The worked check's I = 0.5 (k_d 0.5, N·L = 1), then the output stage:
+    //   +1 EV: 1.0; −1 EV: 0.25;
+    //   ACES (Narkowicz): 0.5 (2.51·0.5 + 0.03) / (0.5 (2.43·0.5 + 0.59) + 0.14) = 0.6425 / 1.0425
+    //   = 0.616307; at +1 EV (x = 1): 2.54 / 3.16 = 0.803797;
+    //   Khronos PBR Neutral, gray 0.5: min 0.5 ≥ 0.08, offset 0.04: 0.46, below 0.76: 0.46;
+    //   at +1 EV (x = 1): 0.96, peak ≥ 0.76: new = 1 − 0.24² / (0.96 + 0.24 − 0.76) = 0.869091,
+    //   a gray stays gray: 0.869091.
+    let mut scene = quad_scene(Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0));
+    scene.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE));
+    for (exposure, tonemap, expected) in [
+        (1.0, halfway::Tonemap::None, 1.0),
+        (-1.0, halfway::Tonemap::None, 0.25),
+        (0.0, halfway::Tonemap::Aces, 0.616_307),
+        (1.0, halfway::Tonemap::Aces, 0.803_797),
+        (0.0, halfway::Tonemap::KhronosNeutral, 0.46),
+        (1.0, halfway::Tonemap::KhronosNeutral, 0.869_091),
+    ] {
+        let mut view = float_view(ortho_front(0.5), 1, 1);
+        view.exposure = exposure;
+        view.tonemap = tonemap;
+        assert_rgb(&render(&scene, &view), 0, 0, [expected; 3]);
+    }
+    // In 8 bits, −1 EV stores sRGB(0.25) = 0.537 → byte 137; the background is not exposed.
+    let mut view = View::new(ortho_front(0.5), 2, 1);
+    view.exposure = -1.0;
+    view.background = [1.0, 0.0, 0.0, 1.0];
+    let mut one = quad_scene(Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0));
+    one.meshes[0] = shapes::quad(0.2, 0.0, 0);
+    one.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE));
+    let mut narrow = view.clone();
+    narrow.width = 1;
+    for (name, frame) in render(&one, &narrow).each() {
+        assert_eq!(frame.rgba8(0, 0).unwrap(), [137, 137, 137, 255], "{name}");
+    }
+    let mut empty = Scene::new();
+    empty.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE));
+    for (name, frame) in render(&empty, &view).each() {
+        assert_eq!(frame.rgba8(0, 0).unwrap(), [255, 0, 0, 255], "{name}: the background as given");
+    }
+}
+
+#[test]
 fn directions_of_any_length_shade_as_unit_ones() {
     // The public enum lets a light state a direction of any length; both renderers read it as
     // the unit vector (normalized once, for both, in scene::shading_order).

@@ -340,9 +340,16 @@ fn the_comparison_catches_each_deliberate_fault() {
     eprintln!("ReversedFillRule: {report}");
 }
 
+fn floor_material_normal(scene: &mut Scene, material: usize, texture: usize) {
+    scene.materials[material].textures.normal = Some(halfway::TextureRef::new(texture));
+    scene.materials[material].normal_scale = 1.5;
+}
+
 /// A scene for the texture faults: a tiled, receding floor (minified through its mips) of a
 /// converted material with a colorful sRGB checker and a metallic-roughness texture, and a
-/// sphere with a transformed base color texture, an emissive texture and stated k_s and n_s.
+/// sphere with a transformed base color texture, an emissive texture and stated k_s and n_s;
+/// the floor has a normal texture, the sphere an occlusion texture, and the scene ambient
+/// light.
 fn texture_lab() -> Scene {
     use halfway::{Filter, Sampler, Texture, TextureRef, Wrap};
     let mut scene = Scene::new();
@@ -371,9 +378,20 @@ fn texture_lab() -> Scene {
     floor.textures.base_color = Some(TextureRef::new(base));
     floor.textures.metallic_roughness = Some(TextureRef::new(mr_texture));
     let floor = scene.add_material(floor);
+    // Its normal texture: stripes tilted ±35° along u and ±20° along v, with MikkTSpace tangents.
+    let tilt = |i: usize| -> [u8; 4] {
+        let (a, b) = (if i % 8 < 4 { 0.6f32 } else { -0.6 }, if (i / 8) % 4 < 2 { 0.35f32 } else { -0.35 });
+        let n = Vec3::new(a.sin(), b.sin(), 1.0).normalize();
+        let byte = |x: f32| ((x * 0.5 + 0.5) * 255.0).round() as u8;
+        [byte(n.x), byte(n.y), byte(n.z), 255]
+    };
+    let normal_texels: Vec<u8> = (0..8 * 8).flat_map(tilt).collect();
+    let normal_texture = scene.textures.len();
+    scene.textures.push(Texture::new(8, 8, normal_texels, false, trilinear).with_mips());
+    floor_material_normal(&mut scene, floor, normal_texture);
     let mut tiled = shapes::quad(6.0, 0.0, floor);
     tiled.tex_coords.iter_mut().for_each(|uv| *uv *= 6.0);
-    let tiled = scene.add_mesh(tiled);
+    let tiled = scene.add_mesh(tiled.with_generated_tangents(0, glam::Mat3::IDENTITY));
     scene.add_instance(tiled, Mat4::from_translation(Vec3::new(0.0, -1.0, 0.0)) * Mat4::from_rotation_x(-FRAC_PI_2));
 
     let mut ball = Material::from_metallic_roughness(Vec3::new(0.9, 0.8, 0.7), 0.4, 0.5, Vec3::splat(0.6));
@@ -386,6 +404,12 @@ fn texture_lab() -> Scene {
     );
     ball.textures.base_color = Some(TextureRef { transform, ..TextureRef::new(base) });
     ball.textures.emissive = Some(TextureRef::new(emissive_texture));
+    // An occlusion texture on the ball: red from 0.2 to 1 in bands along v.
+    let occlusion: Vec<u8> = (0..8 * 8).flat_map(|i| [50 + (i / 8) as u8 * 29, 0, 0, 255]).collect();
+    let occlusion_texture = scene.textures.len();
+    scene.textures.push(Texture::new(8, 8, occlusion, false, Sampler::default()));
+    ball.textures.occlusion = Some(TextureRef::new(occlusion_texture));
+    ball.occlusion_strength = 0.8;
     ball.k_s = Vec3::new(0.7, 0.7, 0.3);
     ball.n_s = 40.0;
     if let Some(mr) = &mut ball.metallic_roughness {
@@ -423,6 +447,10 @@ fn the_comparison_catches_each_texture_and_conversion_fault() {
             Fault::MipLevelOffByOne,
             Fault::SrgbNotDecoded,
             Fault::TextureTransformIgnored,
+            Fault::TextureRotationReversed,
+            Fault::NormalTextureIgnored,
+            Fault::BitangentFlipped,
+            Fault::OcclusionOnDirectLight,
         ] {
             let bad_renderer = CpuRenderer::new().with_fault(fault);
             let bad = bad_renderer.render(&bad_renderer.prepare(&scene).unwrap(), &view).unwrap();

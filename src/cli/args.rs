@@ -201,6 +201,26 @@ pub enum BackendArg {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TonemapArg {
+    /// No tone map: 8-bit outputs clamp to [0, 1].
+    None,
+    /// ACES filmic, Narkowicz's fit.
+    Aces,
+    /// Khronos PBR Neutral.
+    KhronosNeutral,
+}
+
+impl From<TonemapArg> for halfway::Tonemap {
+    fn from(t: TonemapArg) -> halfway::Tonemap {
+        match t {
+            TonemapArg::None => halfway::Tonemap::None,
+            TonemapArg::Aces => halfway::Tonemap::Aces,
+            TonemapArg::KhronosNeutral => halfway::Tonemap::KhronosNeutral,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum SpecularArg {
     /// Blinn-Phong: (N·H)^n_s.
     Blinn,
@@ -224,9 +244,15 @@ pub struct RenderArgs {
     pub size: Option<(u32, u32)>,
 
     /// The camera: an index into the file's cameras or a camera's name [default: the file's first
-    /// camera; with none, one that frames the scene from +Z].
-    #[arg(long, value_name = "N|NAME")]
+    /// camera; with none, one that frames the scene from the front-right and above].
+    #[arg(long, value_name = "N|NAME", conflicts_with = "orbit")]
     pub camera: Option<String>,
+
+    /// Frame the scene from this viewpoint instead of the file's camera: degrees about the
+    /// vertical axis from the front (+Z, positive to the right) and above the horizon (within
+    /// ±90); e.g. 0,0 is glTF's own front view, 90,0 the right side [default view: 35,25].
+    #[arg(long, value_name = "AZIMUTH,ELEVATION", value_parser = values::orbit, allow_hyphen_values = true)]
+    pub orbit: Option<halfway::defaults::Orbit>,
 
     /// The glTF scene to render, by index or name [default: the file's default scene].
     #[arg(long, value_name = "N|NAME")]
@@ -260,6 +286,16 @@ pub struct RenderArgs {
     /// Store linear values instead of sRGB-encoded ones.
     #[arg(long)]
     pub linear: bool,
+
+    /// Exposure in EV: every surface's color is multiplied by 2^EV before the tone map and the
+    /// output encoding (e.g. -2 brings a lamp four times too bright back into range).
+    #[arg(long, value_name = "EV", default_value_t = 0.0, allow_negative_numbers = true)]
+    pub exposure: f32,
+
+    /// The tone map after the exposure: none (the lecture's clamp), aces (Narkowicz's ACES
+    /// filmic fit) or khronos-neutral (Khronos PBR Neutral).
+    #[arg(long, value_enum, default_value_t = TonemapArg::None)]
+    pub tonemap: TonemapArg,
 
     /// Let the file's URIs reach files outside its own folder.
     #[arg(long)]

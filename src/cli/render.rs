@@ -57,7 +57,7 @@ impl RenderJob {
             }
         }
 
-        let spec = ViewSpec::default().with_camera(args.camera.clone()).with_size(args.size);
+        let spec = ViewSpec::default().with_camera(args.camera.clone()).with_size(args.size).with_orbit(args.orbit);
         let mut view = View::resolve(&scene, &spec).with_context(|| format!("--camera: {}", args.file.display()))?;
         let camera = &view.camera;
 
@@ -74,6 +74,8 @@ impl RenderJob {
 
         view.background = args.background.unwrap_or([0.0; 4]);
         view.format = if args.linear { ColorFormat::Linear8 } else { ColorFormat::Srgb8 };
+        view.exposure = args.exposure;
+        view.tonemap = args.tonemap.into();
         Ok(RenderJob {
             scene,
             view,

@@ -29,6 +29,15 @@ fn numbers(s: &str, counts: &[usize]) -> Result<Vec<f32>, String> {
     Ok(values)
 }
 
+/// `AZIMUTH,ELEVATION` in degrees, the elevation within ±90 (exclusive).
+pub fn orbit(s: &str) -> Result<halfway::defaults::Orbit, String> {
+    let v = numbers(s, &[2])?;
+    if v[1].abs() >= 90.0 {
+        return Err(format!("'{s}': the elevation must be within ±90 degrees (exclusive)"));
+    }
+    Ok(halfway::defaults::Orbit { azimuth: v[0], elevation: v[1] })
+}
+
 /// `R,G,B`, linear, each >= 0.
 pub fn rgb(s: &str) -> Result<Vec3, String> {
     let v = numbers(s, &[3])?;
@@ -189,6 +198,14 @@ mod tests {
         assert!(size("10").is_err());
         assert!(size("-1x5").is_err());
         assert!(size("99999999999x5").is_err());
+    }
+
+    #[test]
+    fn orbits() {
+        assert_eq!(orbit("35,25"), Ok(halfway::defaults::Orbit { azimuth: 35.0, elevation: 25.0 }));
+        assert_eq!(orbit("-90,-10"), Ok(halfway::defaults::Orbit { azimuth: -90.0, elevation: -10.0 }));
+        assert!(orbit("0,90").unwrap_err().contains("within ±90"));
+        assert!(orbit("1").is_err() && orbit("a,b").is_err() && orbit("inf,0").is_err());
     }
 
     #[test]

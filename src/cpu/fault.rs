@@ -51,6 +51,14 @@ pub enum Fault {
     SrgbNotDecoded,
     /// KHR_texture_transform ignored.
     TextureTransformIgnored,
+    /// KHR_texture_transform's rotation reversed (its README's GLSL listing, the "wrong math").
+    TextureRotationReversed,
+    /// Normal textures ignored.
+    NormalTextureIgnored,
+    /// The bitangent's sign flipped (every tangent's w negated).
+    BitangentFlipped,
+    /// Occlusion applied to the direct light too, not only to the ambient term.
+    OcclusionOnDirectLight,
 }
 
 impl Fault {
@@ -115,7 +123,30 @@ impl Fault {
                 },
                 &mut scene,
             ),
-            Fault::NoBTerm | Fault::ReversedFillRule => {}
+            Fault::TextureRotationReversed => materials(
+                &|m| {
+                    let t = &mut m.textures;
+                    for r in
+                        [&mut t.base_color, &mut t.metallic_roughness, &mut t.emissive, &mut t.normal, &mut t.occlusion]
+                            .into_iter()
+                            .flatten()
+                    {
+                        // T · R(r) · S has columns (sx cos, −sx sin), (sy sin, sy cos): the
+                        // transpose of its 2×2 is T · R(−r) · S.
+                        let (c0, c1) = (r.transform.x_axis, r.transform.y_axis);
+                        let (sx, sy) = (c0.truncate().length(), c1.truncate().length());
+                        let (cos, sin) = (c0.x / sx.max(1e-30), -c0.y / sx.max(1e-30));
+                        r.transform.x_axis = glam::Vec3::new(sx * cos, sx * sin, 0.0);
+                        r.transform.y_axis = glam::Vec3::new(-sy * sin, sy * cos, 0.0);
+                    }
+                },
+                &mut scene,
+            ),
+            Fault::NormalTextureIgnored => materials(&|m| m.textures.normal = None, &mut scene),
+            Fault::BitangentFlipped => {
+                scene.meshes.iter_mut().for_each(|m| m.tangents.iter_mut().for_each(|t| t.w = -t.w))
+            }
+            Fault::NoBTerm | Fault::ReversedFillRule | Fault::OcclusionOnDirectLight => {}
         }
         scene
     }

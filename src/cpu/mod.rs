@@ -310,7 +310,7 @@ impl CpuRenderer {
     /// Renders `view` of `scene`.
     pub fn render(&self, scene: &CpuScene, view: &View) -> Result<Frame, Error> {
         let (width, height) = (view.width, view.height);
-        view.check_size(MAX_SIDE, "CPU renderer")?;
+        view.check(MAX_SIDE, "CPU renderer")?;
         crate::scene::validate_camera(&view.camera)?;
         let triangles = self.triangles(scene, view);
         let w = width as usize;
@@ -402,6 +402,16 @@ impl CpuRenderer {
         }
         let v = shading::view_direction(&view.camera, p);
         let color = self.shade(&c, material.model, n, v, p, &scene.lights, scene.ambient);
+        #[cfg(feature = "fault-injection")]
+        let color = if self.fault == Some(Fault::OcclusionOnDirectLight) {
+            // Occlusion on everything but emission: the ambient term is occluded once already.
+            let ao = shading::occlusion(samples.occlusion, material.occlusion_strength);
+            let ambient = shading::ambient(c.k_a, scene.ambient);
+            c.k_e + ambient + (color - c.k_e - ambient) * ao
+        } else {
+            color
+        };
+        let color = shading::exposed(color, view.exposure.exp2(), view.tonemap);
         // Opaque and masked surfaces write alpha 1; blended ones their coverage.
         color.extend(if material.alpha_mode == AlphaMode::Blend { c.alpha } else { 1.0 })
     }

@@ -150,7 +150,7 @@ impl GpuRenderer {
     }
 
     fn check_view(&self, scene: &GpuScene, view: &View) -> Result<(), Error> {
-        view.check_size(self.context.device.limits().max_texture_dimension_2d, "adapter")?;
+        view.check(self.context.device.limits().max_texture_dimension_2d, "adapter")?;
         crate::scene::validate_camera(&view.camera)?;
         let blendable = self.context.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE);
         if view.format == ColorFormat::LinearF32 && scene.has_blending() && !blendable {
@@ -260,7 +260,7 @@ impl GpuRenderer {
         Targets { color, format, depth }: Targets<'_>,
         what: Pass,
     ) {
-        let uniforms = scene.view_uniforms(&view.camera, view.aspect());
+        let uniforms = scene.view_uniforms(view);
         self.context.queue.write_buffer(&scene.view_uniform, 0, bytemuck::bytes_of(&uniforms));
         let [r, g, b, a] = view.background.map(f64::from);
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

@@ -418,9 +418,9 @@ impl GpuScene {
         Ok(())
     }
 
-    /// The per-view uniform for `camera` on an image of `aspect`.
-    pub(crate) fn view_uniforms(&self, camera: &crate::Camera, aspect: f32) -> ViewUniforms {
-        ViewUniforms::new(camera, aspect, self.light_counts, self.ambient)
+    /// The per-view uniform for `view`.
+    pub(crate) fn view_uniforms(&self, view: &crate::View) -> ViewUniforms {
+        ViewUniforms::new(view, self.light_counts, self.ambient)
     }
 
     /// The number of triangles drawn per view.

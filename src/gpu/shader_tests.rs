@@ -65,7 +65,18 @@ fn uniform_structs_match_the_shader() {
     assert_layout!(
         "ViewUniforms",
         ViewUniforms,
-        [clip_from_world, eye, orthographic, view_forward, directional_lights, ambient, point_lights, spot_lights]
+        [
+            clip_from_world,
+            eye,
+            orthographic,
+            view_forward,
+            directional_lights,
+            ambient,
+            point_lights,
+            spot_lights,
+            exposure,
+            tonemap
+        ]
     );
     assert_layout!("Instance", InstanceRaw, [world_from_model, normal_from_model, tangent_sign]);
     assert_layout!("TextureSlot", TextureSlotRaw, [row0, row1, tex_coord]);
@@ -123,7 +134,7 @@ fn wgsl_constant(name: &str) -> f64 {
 
 #[test]
 fn every_mirrored_constant_has_the_shaders_value() {
-    let twins: [(&str, f64); 14] = [
+    let twins: [(&str, f64); 17] = [
         ("MAX_LIGHTS", MAX_LIGHTS as f64),
         ("SPECULAR_BLINN_PHONG", uniforms::SPECULAR_BLINN_PHONG as f64),
         ("SPECULAR_PHONG", uniforms::SPECULAR_PHONG as f64),
@@ -132,6 +143,9 @@ fn every_mirrored_constant_has_the_shaders_value() {
         ("ALPHA_OPAQUE", uniforms::ALPHA_OPAQUE as f64),
         ("ALPHA_MASK", uniforms::ALPHA_MASK as f64),
         ("ALPHA_BLEND", uniforms::ALPHA_BLEND as f64),
+        ("TONEMAP_NONE", uniforms::TONEMAP_NONE as f64),
+        ("TONEMAP_ACES", uniforms::TONEMAP_ACES as f64),
+        ("TONEMAP_KHRONOS_NEUTRAL", uniforms::TONEMAP_KHRONOS_NEUTRAL as f64),
         ("STATED_K_A", uniforms::STATED_K_A as f64),
         ("STATED_K_D", uniforms::STATED_K_D as f64),
         ("STATED_K_S", uniforms::STATED_K_S as f64),

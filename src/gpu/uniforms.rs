@@ -7,7 +7,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Vec3};
 
-use crate::scene::{AlphaMode, Camera, Instance, Light, LightKind, Material, SpecularModel, SpotCone, TextureRef};
+use crate::scene::{AlphaMode, Instance, Light, LightKind, Material, SpecularModel, SpotCone, TextureRef};
 
 /// WGSL `ViewUniforms`: the per-view uniform.
 #[repr(C)]
@@ -29,14 +29,25 @@ pub struct ViewUniforms {
     pub point_lights: u32,
     /// How many spot lights follow those.
     pub spot_lights: u32,
+    /// 2^EV.
+    pub exposure: f32,
+    /// `TONEMAP_*`.
+    pub tonemap: u32,
     /// Padding.
-    pub _pad: [u32; 3],
+    pub _pad: u32,
 }
 
+/// WGSL `TONEMAP_*`.
+pub(crate) const TONEMAP_NONE: u32 = 0;
+pub(crate) const TONEMAP_ACES: u32 = 1;
+pub(crate) const TONEMAP_KHRONOS_NEUTRAL: u32 = 2;
+
 impl ViewUniforms {
-    /// The uniform for `camera` on an image of `aspect`, with I_La and `lights` of each kind
-    /// (directional, point, spot), in the light buffer in that order.
-    pub fn new(camera: &Camera, aspect: f32, lights: [u32; 3], ambient: Vec3) -> Self {
+    /// The uniform for `view` (camera, aspect, exposure, tone map), with I_La and `lights` of
+    /// each kind (directional, point, spot), in the light buffer in that order.
+    pub fn new(view: &crate::View, lights: [u32; 3], ambient: Vec3) -> Self {
+        let camera = &view.camera;
+        let aspect = view.aspect();
         ViewUniforms {
             clip_from_world: camera.clip_from_world(aspect).to_cols_array_2d(),
             eye: camera.eye().into(),
@@ -46,7 +57,13 @@ impl ViewUniforms {
             ambient: ambient.into(),
             point_lights: lights[1],
             spot_lights: lights[2],
-            _pad: [0; 3],
+            exposure: view.exposure.exp2(),
+            tonemap: match view.tonemap {
+                crate::Tonemap::None => TONEMAP_NONE,
+                crate::Tonemap::Aces => TONEMAP_ACES,
+                crate::Tonemap::KhronosNeutral => TONEMAP_KHRONOS_NEUTRAL,
+            },
+            _pad: 0,
         }
     }
 }

@@ -58,6 +58,10 @@ pub struct Case {
     pub format: ColorFormat,
     /// I_La instead of the file's.
     pub ambient: Option<Vec3>,
+    /// Exposure, EV.
+    pub exposure: f32,
+    /// The tone map.
+    pub tonemap: crate::Tonemap,
     /// Linear RGBA.
     pub background: [f32; 4],
     /// Add the default headlight where the scene has no light.
@@ -128,6 +132,12 @@ pub struct CaseEntry {
     /// `[r, g, b, a]`, linear; default transparent black.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub background: Option<[f32; 4]>,
+    /// Exposure in EV; default 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exposure: Option<f32>,
+    /// `"none"` (the default), `"aces"` or `"khronos-neutral"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tonemap: Option<TonemapName>,
     /// Add the default headlight where the scene has no light; default true.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub headlight: Option<bool>,
@@ -163,6 +173,18 @@ impl IndexOrName {
             IndexOrName::Name(n) => n.clone(),
         }
     }
+}
+
+/// A case's tone map.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TonemapName {
+    /// `"none"`.
+    None,
+    /// `"aces"`.
+    Aces,
+    /// `"khronos-neutral"`.
+    KhronosNeutral,
 }
 
 /// The stored format of a case's frames.
@@ -394,6 +416,15 @@ impl CaseEntry {
                 Some(FormatName::Linear8) => ColorFormat::Linear8,
             },
             ambient: ambient.map(Vec3::from),
+            exposure: match self.exposure.or(d.exposure) {
+                Some(ev) if !ev.is_finite() => return Err(format!("\"exposure\" must be finite, got {ev}")),
+                ev => ev.unwrap_or(0.0),
+            },
+            tonemap: match self.tonemap.or(d.tonemap) {
+                None | Some(TonemapName::None) => crate::Tonemap::None,
+                Some(TonemapName::Aces) => crate::Tonemap::Aces,
+                Some(TonemapName::KhronosNeutral) => crate::Tonemap::KhronosNeutral,
+            },
             background,
             headlight: self.headlight.or(d.headlight).unwrap_or(true),
             criteria,

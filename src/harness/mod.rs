@@ -20,7 +20,7 @@ mod suite;
 
 pub use manifest::{
     Backend, Case, CaseEntry, FormatName, IndexOrName, Manifest, ManifestFile, PresetName, ToleranceEntry,
-    ToleranceFields, load_manifest, parse_manifest,
+    ToleranceFields, TonemapName, load_manifest, parse_manifest,
 };
 pub use suite::{SuiteOptions, SuiteSummary, run_suite};
 

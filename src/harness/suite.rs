@@ -100,6 +100,8 @@ fn prepare(case: &Case) -> Result<(Scene, View), String> {
     }
     view.format = case.format;
     view.background = case.background;
+    view.exposure = case.exposure;
+    view.tonemap = case.tonemap;
     Ok((scene, view))
 }
 

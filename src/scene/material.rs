@@ -166,15 +166,17 @@ pub(crate) struct Reflectances {
 ///
 /// ```text
 /// k_d = base × (1 − metallic)      k_s = mix(0.04, base, metallic)      n_s = n_s(roughness)
-/// k_a = k_d
+/// k_a = min(k_d + k_s, 1)
 /// ```
 ///
-/// Inputs are clamped to [0, 1].
+/// k_a is what the surface reflects of a uniform white surround (SHADING.md): I_La stands in
+/// for the environment PBR viewers light with, so metals (k_d ≈ 0) are not black. Inputs are
+/// clamped to [0, 1].
 pub(crate) fn blinn_phong_from_metallic_roughness(base: Vec3, metallic: f32, roughness: f32) -> Reflectances {
     let m = metallic.clamp(0.0, 1.0);
     let k_d = base * (1.0 - m);
     let k_s = Vec3::splat(0.04) * (1.0 - m) + base * m;
-    Reflectances { k_a: k_d, k_d, k_s, n_s: n_s_from_roughness(roughness) }
+    Reflectances { k_a: (k_d + k_s).min(Vec3::ONE), k_d, k_s, n_s: n_s_from_roughness(roughness) }
 }
 
 impl Default for Material {
@@ -209,7 +211,7 @@ impl Material {
     /// glTF metallic-roughness to Blinn-Phong, the one conversion of the importer:
     ///
     /// ```text
-    /// k_d = base.rgb × (1 − metallic)        k_a = k_d (the classic convention)
+    /// k_d = base.rgb × (1 − metallic)        k_a = min(k_d + k_s, 1)
     /// k_s = mix(0.04, base.rgb, metallic)    k_e = emissive (factor × strength)
     /// n_s = clamp(2 / roughness⁴ − 2, 1, 1024)   (the Beckmann match, α = roughness²)
     /// ```
@@ -293,7 +295,8 @@ mod tests {
         // base 0.8, metallic 0, roughness 0.5: k_d = 0.8, k_s = 0.04, n_s = 2/0.0625 − 2 = 30.
         let m = Material::from_metallic_roughness(Vec3::splat(0.8), 0.0, 0.5, Vec3::ZERO);
         assert_eq!(m.k_d, Vec3::splat(0.8));
-        assert_eq!(m.k_a, m.k_d);
+        // k_a = k_d + k_s = 0.8 + 0.04.
+        assert!((m.k_a - Vec3::splat(0.84)).abs().max_element() < 1e-6);
         assert!((m.k_s - Vec3::splat(0.04)).abs().max_element() < 1e-7);
         assert!((m.n_s - 30.0).abs() < 1e-4);
     }
@@ -303,6 +306,8 @@ mod tests {
         let m = Material::from_metallic_roughness(Vec3::new(1.0, 0.5, 0.0), 1.0, 0.0, Vec3::ZERO);
         assert_eq!(m.k_d, Vec3::ZERO);
         assert_eq!(m.k_s, Vec3::new(1.0, 0.5, 0.0));
+        // A metal reflects its environment in its own color: k_a = k_s, not black.
+        assert_eq!(m.k_a, m.k_s);
         assert_eq!(m.n_s, 1024.0);
         // glTF's default material: roughness 1 gives 2/1 − 2 = 0, clamped up to 1.
         assert_eq!(Material::default().n_s, 1.0);

@@ -24,7 +24,8 @@
 //!   intensity; attenuation (0, 0, 1) unless `extras.blinn_phong.attenuation`; a spot uses glTF's
 //!   smooth cone unless `extras.blinn_phong.exponent` selects the lecture's model with
 //!   β = outerConeAngle;
-//! - I_La from the scene's `extras.blinn_phong.ambient`, else [`defaults::AMBIENT`].
+//! - I_La from the scene's `extras.blinn_phong.ambient`, else [`defaults::AMBIENT`] for a scene
+//!   with lights of its own and [`defaults::AMBIENT_WITHOUT_LIGHTS`] for one without.
 //!
 //! - base color, metallic-roughness, emissive, normal and occlusion textures (PNG, JPEG, or WebP
 //!   through EXT_texture_webp; in a bufferView, a `data:` URI or a file beside the glTF) with
@@ -239,12 +240,11 @@ impl Importer<'_> {
                     (doc.nodes().filter(|n| !is_child[n.index()]).collect(), None)
                 }
             };
-        self.scene.ambient = match scene_extras {
+        let stated_ambient = match scene_extras {
             Some((item, extras)) => {
-                let stated = extras::scene(extras, &item, &mut self.warnings).map_err(|e| format!("{item}: {e}"))?;
-                stated.ambient.unwrap_or(defaults::AMBIENT)
+                extras::scene(extras, &item, &mut self.warnings).map_err(|e| format!("{item}: {e}"))?.ambient
             }
-            None => defaults::AMBIENT,
+            None => None,
         };
         if doc.animations().len() > 0 {
             self.warnings
@@ -284,6 +284,12 @@ impl Importer<'_> {
             }
         }
         cameras.sort_by_key(|(i, _)| *i);
+        // I_La: the file's, else the default for a file with lights of its own or without.
+        self.scene.ambient = stated_ambient.unwrap_or(if self.scene.lights.is_empty() {
+            defaults::AMBIENT_WITHOUT_LIGHTS
+        } else {
+            defaults::AMBIENT
+        });
         self.scene.cameras = cameras.into_iter().map(|(_, c)| c).collect();
         Ok(())
     }
