@@ -11,6 +11,9 @@ pub enum ViewError {
     /// An exposure that is not a finite number of EV within ±64.
     #[error("exposure {0} EV must be a finite number within ±64")]
     Exposure(f32),
+    /// A sample count other than 1 or 4.
+    #[error("{0} samples per pixel: halfway takes 1 or 4")]
+    Samples(u32),
     /// A side of zero pixels.
     #[error("image size {width}x{height} is empty; both sides must be at least 1")]
     EmptySize {
@@ -55,6 +58,11 @@ pub struct View {
     /// The tone map applied after the exposure ([`Tonemap::None`] by default: the lecture's
     /// clamp).
     pub tonemap: Tonemap,
+    /// Samples per pixel: 1 (the default here; the command line takes 4) or 4, multisampling
+    /// at Vulkan's standard positions. Coverage and depth are per sample; each covered pixel is
+    /// shaded once per triangle (at its center), and the samples are averaged. Depth read back
+    /// from a view of 4 samples is that of 1 sample at the pixel centers.
+    pub samples: u32,
 }
 
 /// A tone map from linear I (after exposure) to displayable values, per channel or per color.
@@ -85,6 +93,7 @@ impl View {
             read_depth: false,
             exposure: 0.0,
             tonemap: Tonemap::None,
+            samples: 1,
         }
     }
 
@@ -92,6 +101,9 @@ impl View {
     pub(crate) fn check(&self, limit: u32, renderer: &'static str) -> Result<(), ViewError> {
         if !(self.exposure.is_finite() && self.exposure.abs() <= 64.0) {
             return Err(ViewError::Exposure(self.exposure));
+        }
+        if !matches!(self.samples, 1 | 4) {
+            return Err(ViewError::Samples(self.samples));
         }
         self.check_size(limit, renderer)
     }

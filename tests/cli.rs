@@ -47,7 +47,7 @@ fn renders_a_bundled_asset_in_the_cameras_aspect() {
 #[test]
 fn a_hand_computed_pixel_through_the_command_line() {
     // The test quad (white, metallic 0, roughness 1: k_d = 1, k_s = 0.04, n_s = 1) with no
-    // camera (the framing camera looks down −Z at its center) and one light from the command
+    // camera, framed from the front (--orbit 0,0: looking down −Z at its center) and one light from the command
     // line travelling −Z with intensity 0.5, no ambient. At the center N = V = L = +Z:
     // I = 0.5 (1 · 1 + 0.04 · 1) = 0.52; --linear stores 0.52 × 255 = 132.6 → 132 or 133.
     let dir = temp_dir("cli-pixel");
@@ -55,8 +55,17 @@ fn a_hand_computed_pixel_through_the_command_line() {
     let out = dir.join("quad.png");
     // The center pixel's red byte, rendered with the options above and `extra`.
     let center = |extra: &[&str]| {
-        let mut args =
-            vec!["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "9x9", "--linear"];
+        let mut args = vec![
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--size",
+            "9x9",
+            "--linear",
+            "--orbit",
+            "0,0",
+        ];
         args.extend(["--ambient", "0,0,0", "--light", "directional:dir=0,0,-1:intensity=0.5", "-q"]);
         args.extend(extra);
         let run = halfway(&args);

@@ -164,6 +164,43 @@ fn spot_inside_outside_and_at_a_known_angle() {
 }
 
 #[test]
+fn four_samples_cover_at_vulkans_standard_positions() {
+    // A black quad from x = −4 to an edge inside pixel 0 of a 2×2 view of x, y in [−1, 1] (pixel
+    // 0 spans x in [−1, 0]), on a white background, 4 samples per pixel at Vulkan's standard
+    // positions, x offsets 0.375, 0.875, 0.125, 0.625 (y offsets 0.125, 0.375, 0.625, 0.875).
+    // An edge 0.5 px into the pixel covers the samples left of it, x 0.375 and 0.125: 2 of 4,
+    // so the pixel resolves to (2 · 0 + 2 · 1) / 4 = 0.5; at 0.4 px, the same 2; at 0.7 px,
+    // 3 (0.375, 0.125, 0.625): 0.25. The slanted edge x = 0.5 + (y − 0.5) · 0.5 (in pixel
+    // units): at the samples' y, x < 0.3125, 0.4375, 0.5625, 0.6875: covers samples 2 (0.125 <
+    // 0.5625) and 3 (0.625 < 0.6875) only: 0.5 again, but through the other two samples.
+    for (edge_top, edge_bottom, expected) in [(0.5, 0.5, 0.5), (0.4, 0.4, 0.5), (0.7, 0.7, 0.25), (0.25, 0.75, 0.5)] {
+        let mut scene = Scene::new();
+        let m = scene.add_material(black());
+        // Pixel 0's x from −1 to 0: a fraction f of the pixel is at x = −1 + f. Rows: pixel row
+        // 0 spans y in [0, 1] (top down), so its top is y = 1 and bottom y = 0.
+        let x_at = |f: f32| -1.0 + f;
+        let mesh = halfway::Mesh {
+            positions: vec![
+                Vec3::new(-4.0, 0.0, 0.0),
+                Vec3::new(x_at(edge_bottom), 0.0, 0.0),
+                Vec3::new(x_at(edge_top), 1.0, 0.0),
+                Vec3::new(-4.0, 1.0, 0.0),
+            ],
+            normals: vec![Vec3::Z; 4],
+            indices: vec![0, 1, 2, 0, 2, 3],
+            material: m,
+            ..Default::default()
+        };
+        let mesh = scene.add_mesh(mesh);
+        scene.add_instance(mesh, glam::Mat4::IDENTITY);
+        let mut view = float_view(ortho_front(1.0), 2, 2);
+        view.samples = 4;
+        view.background = [1.0, 1.0, 1.0, 1.0];
+        assert_rgb(&render(&scene, &view), 0, 0, [expected; 3]);
+    }
+}
+
+#[test]
 fn exposure_and_tone_maps_at_hand_computed_values() {
     // The worked check's I = 0.5 (k_d 0.5, N·L = 1), then the output stage:
     //   +1 EV: 1.0; −1 EV: 0.25;

@@ -181,7 +181,18 @@ fn cameras() -> [(&'static str, Camera); 2] {
 const SIZES: [(u32, u32); 4] = [(1, 1), (7, 5), (160, 90), (641, 479)];
 
 fn both(scene: &Scene, camera: &Camera, (w, h): (u32, u32), format: ColorFormat) -> (Frame, Frame) {
+    both_sampled(scene, camera, (w, h), format, 1)
+}
+
+fn both_sampled(
+    scene: &Scene,
+    camera: &Camera,
+    (w, h): (u32, u32),
+    format: ColorFormat,
+    samples: u32,
+) -> (Frame, Frame) {
     let mut view = View::new(camera.clone(), w, h);
+    view.samples = samples;
     view.format = format;
     view.read_depth = true;
     view.background = [0.1, 0.1, 0.15, 1.0];
@@ -196,14 +207,21 @@ fn the_gpu_matches_the_reference_over_the_matrix() {
         let mut worst_8bit: (f32, usize) = (0.0, 0);
         let mut worst_float: (f32, usize) = (0.0, 0);
         for (camera_name, camera) in cameras() {
-            for size in SIZES {
+            // One sample at every size; four samples (with depth from one sample) at the sizes
+            // where edges are many.
+            let cases = SIZES.iter().map(|&s| (s, 1)).chain([(SIZES[2], 4), (SIZES[3], 4)]);
+            for (size, samples) in cases {
                 for format in [ColorFormat::Srgb8, ColorFormat::LinearF32] {
-                    let (gpu, cpu) = both(&scene, &camera, size, format);
-                    let report = compare(&gpu, &cpu, &gpu_vs_reference(format)).unwrap();
+                    let (gpu, cpu) = both_sampled(&scene, &camera, size, format, samples);
+                    let tolerance = halfway::golden::gpu_vs_reference_sampled(format, false, samples);
+                    let report = compare(&gpu, &cpu, &tolerance).unwrap();
                     let worst = if format == ColorFormat::Srgb8 { &mut worst_8bit } else { &mut worst_float };
                     *worst = (worst.0.max(report.max_error), worst.1.max(report.failing));
                     if !report.passed() {
-                        failures.push(format!("{name}, {camera_name}, {}x{}, {format:?}: {report}", size.0, size.1));
+                        failures.push(format!(
+                            "{name}, {camera_name}, {}x{}, {samples} samples, {format:?}: {report}",
+                            size.0, size.1
+                        ));
                     }
                 }
             }
@@ -246,7 +264,17 @@ fn fill_rule_scene() -> Scene {
 }
 
 fn fill_rule_frames(cpu: &CpuRenderer) -> (Frame, Frame) {
-    let view = View::new(ortho_front(4.0), 8, 8);
+    fill_rule_frames_sampled(cpu, 1)
+}
+
+/// The fill-rule scene in float frames of `samples` samples: with 4, each resolved pixel is a
+/// quarter per covered sample, exactly.
+fn fill_rule_frames_sampled(cpu: &CpuRenderer, samples: u32) -> (Frame, Frame) {
+    let mut view = View::new(ortho_front(4.0), 8, 8);
+    view.samples = samples;
+    if samples > 1 {
+        view.format = ColorFormat::LinearF32;
+    }
     let gpu = render_gpu(&fill_rule_scene(), &view);
     let cpu = cpu.render(&cpu.prepare(&fill_rule_scene()).unwrap(), &view).unwrap();
     (gpu, cpu)
@@ -269,6 +297,42 @@ fn coverage_on_pixel_centers_matches_exactly() {
         assert_eq!(frame.rgba8(4, 5).unwrap(), [0, 255, 0, 255], "{name}");
         assert_eq!(frame.rgba8(3, 5).unwrap(), [255, 0, 0, 255], "{name}");
     }
+}
+
+#[test]
+fn coverage_at_four_samples_matches_exactly() {
+    // The same quads at 4 samples, and a fan of slanted edges: every sample on an edge is
+    // decided by the fill rule at Vulkan's standard positions, so the float frames (colors 0
+    // or 1, resolved to multiples of a quarter) must be identical.
+    let (gpu, cpu) = fill_rule_frames_sampled(&CpuRenderer::new(), 4);
+    let report = compare(&gpu, &cpu, &Tolerance::EXACT).unwrap();
+    assert!(report.passed(), "{report}");
+    let mut fan = Scene::new();
+    let white = {
+        let mut m = black();
+        m.k_e = Vec3::ONE;
+        fan.add_material(m)
+    };
+    for k in 0..7 {
+        let a = k as f32 * 0.9;
+        let mesh = halfway::Mesh {
+            positions: vec![
+                Vec3::ZERO,
+                Vec3::new(3.7 * a.cos(), 3.7 * a.sin(), 0.0),
+                Vec3::new(3.7 * (a + 0.45).cos(), 3.7 * (a + 0.45).sin(), 0.0),
+            ],
+            normals: vec![Vec3::Z; 3],
+            indices: vec![0, 1, 2],
+            material: white,
+            ..Default::default()
+        };
+        let mesh = fan.add_mesh(mesh);
+        fan.add_instance(mesh, Mat4::IDENTITY);
+    }
+    let mut view = float_view(ortho_front(4.0), 31, 29);
+    view.samples = 4;
+    let report = compare(&render_gpu(&fan, &view), &render_cpu(&fan, &view), &Tolerance::EXACT).unwrap();
+    assert!(report.passed(), "{report}");
 }
 
 #[test]
@@ -338,6 +402,23 @@ fn the_comparison_catches_each_deliberate_fault() {
     let report = compare(&gpu, &bad, &Tolerance::EXACT).unwrap();
     assert!(!report.passed(), "a reversed fill rule went unnoticed: {report}");
     eprintln!("ReversedFillRule: {report}");
+    // The sample pattern, at 4 samples, with the verification's own tolerance.
+    let [(_, camera), _] = cameras();
+    let scene = by_name("intersecting");
+    for format in [ColorFormat::Srgb8, ColorFormat::LinearF32] {
+        let mut view = View::new(camera.clone(), 160, 90);
+        view.samples = 4;
+        view.format = format;
+        let gpu = render_gpu(&scene, &view);
+        let good = render_cpu(&scene, &view);
+        let bad_renderer = CpuRenderer::new().with_fault(Fault::SamplePatternShifted);
+        let bad = bad_renderer.render(&bad_renderer.prepare(&scene).unwrap(), &view).unwrap();
+        let tolerance = halfway::golden::gpu_vs_reference_sampled(format, false, 4);
+        assert!(compare(&gpu, &good, &tolerance).unwrap().passed());
+        let report = compare(&gpu, &bad, &tolerance).unwrap();
+        assert!(!report.passed(), "a shifted sample pattern went unnoticed ({format:?}): {report}");
+        eprintln!("SamplePatternShifted ({format:?}): {report}");
+    }
 }
 
 fn floor_material_normal(scene: &mut Scene, material: usize, texture: usize) {
@@ -464,7 +545,7 @@ fn the_comparison_catches_each_texture_and_conversion_fault() {
 #[test]
 fn every_khronos_sample_agrees_on_both_renderers() {
     // Each sample from its own first camera (or the framing one), with the headlight where it
-    // has no light, at 256² in sRGB 8-bit and in float; textured samples with the textured
+    // has no light, at 256² in sRGB 8-bit (1 and 4 samples) and in float; textured samples with the textured
     // tolerance. (At 96², LightsPunctualLamp's lights of intensity up to 180 over minified
     // textures put 1% of its pixels beyond it; the tolerance's docs say how it was measured.)
     let mut failures = Vec::new();
@@ -480,16 +561,18 @@ fn every_khronos_sample_agrees_on_both_renderers() {
         halfway::defaults::light_if_unlit(&mut scene, &view.camera);
         view.read_depth = true;
         let textured = !scene.textures.is_empty();
-        for format in [ColorFormat::Srgb8, ColorFormat::LinearF32] {
+        // One sample in both formats, and four in sRGB (the command line's default).
+        for (format, samples) in [(ColorFormat::Srgb8, 1), (ColorFormat::LinearF32, 1), (ColorFormat::Srgb8, 4)] {
             view.format = format;
+            view.samples = samples;
             let report = compare(
                 &render_gpu(&scene, &view),
                 &render_cpu(&scene, &view),
-                &halfway::golden::gpu_vs_reference_for(format, textured),
+                &halfway::golden::gpu_vs_reference_sampled(format, textured, samples),
             )
             .unwrap();
             if !report.passed() {
-                failures.push(format!("{} ({format:?}): {report}", file.display()));
+                failures.push(format!("{} ({format:?}, {samples} samples): {report}", file.display()));
             }
         }
     }

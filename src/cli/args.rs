@@ -200,6 +200,14 @@ pub enum BackendArg {
     Cpu,
 }
 
+fn samples(s: &str) -> Result<u32, String> {
+    match s {
+        "1" => Ok(1),
+        "4" => Ok(4),
+        _ => Err(format!("'{s}': halfway takes 1 or 4 samples per pixel")),
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum TonemapArg {
     /// No tone map: 8-bit outputs clamp to [0, 1].
@@ -291,6 +299,10 @@ pub struct RenderArgs {
     /// output encoding (e.g. -2 brings a lamp four times too bright back into range).
     #[arg(long, value_name = "EV", default_value_t = 0.0, allow_negative_numbers = true)]
     pub exposure: f32,
+
+    /// Samples per pixel: 4 (multisampled antialiasing at Vulkan's standard positions) or 1.
+    #[arg(long, value_name = "1|4", default_value_t = 4, value_parser = samples)]
+    pub samples: u32,
 
     /// The tone map after the exposure: none (the lecture's clamp), aces (Narkowicz's ACES
     /// filmic fit) or khronos-neutral (Khronos PBR Neutral).

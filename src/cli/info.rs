@@ -35,10 +35,16 @@ fn model(m: SpecularModel) -> &'static str {
 
 fn texture_refs(m: &Material) -> Vec<(&'static str, TextureRef)> {
     let t = &m.textures;
-    [("base color", t.base_color), ("metallic-roughness", t.metallic_roughness), ("emissive", t.emissive)]
-        .into_iter()
-        .filter_map(|(slot, r)| r.map(|r| (slot, r)))
-        .collect()
+    [
+        ("base color", t.base_color),
+        ("metallic-roughness", t.metallic_roughness),
+        ("emissive", t.emissive),
+        ("normal", t.normal),
+        ("occlusion", t.occlusion),
+    ]
+    .into_iter()
+    .filter_map(|(slot, r)| r.map(|r| (slot, r)))
+    .collect()
 }
 
 fn light_kind(l: &Light) -> String {
@@ -133,15 +139,30 @@ pub fn text(path: &Path, imported: &Imported) -> String {
             alpha_mode(m),
             if m.double_sided { "double" } else { "single" }
         );
+        if m.unlit {
+            let _ = writeln!(out, "      unlit (KHR_materials_unlit): I = base color");
+        }
         if let Some(mr) = &m.metallic_roughness {
+            let s = mr.stated;
+            let stated: Vec<&str> = [("k_a", s.k_a), ("k_d", s.k_d), ("k_s", s.k_s), ("n_s", s.n_s)]
+                .into_iter()
+                .filter_map(|(n, on)| on.then_some(n))
+                .collect();
             let _ = writeln!(
                 out,
-                "      from metallic-roughness: base {}, metallic {}, roughness {}, alpha {}",
+                "      from metallic-roughness: base {}, metallic {}, roughness {}, alpha {}{}",
                 v3(mr.base_color),
                 mr.metallic,
                 mr.roughness,
-                m.alpha
+                m.alpha,
+                if stated.is_empty() { String::new() } else { format!("; stated instead: {}", stated.join(", ")) }
             );
+        }
+        if m.textures.normal.is_some() {
+            let _ = writeln!(out, "      normal scale {}", m.normal_scale);
+        }
+        if m.textures.occlusion.is_some() {
+            let _ = writeln!(out, "      occlusion strength {}", m.occlusion_strength);
         }
         for (slot, r) in texture_refs(m) {
             let _ = writeln!(out, "      {slot} texture {} (TEXCOORD_{})", r.texture, r.tex_coord);
@@ -194,8 +215,12 @@ pub fn json(path: &Path, imported: &Imported) -> Value {
             "alpha_mode": alpha_mode(m),
             "alpha": m.alpha,
             "double_sided": m.double_sided,
+            "unlit": m.unlit,
+            "normal_scale": m.normal_scale,
+            "occlusion_strength": m.occlusion_strength,
             "metallic_roughness": m.metallic_roughness.map(|mr| json!({
                 "base_color": arr(mr.base_color), "metallic": mr.metallic, "roughness": mr.roughness,
+                "stated": {"k_a": mr.stated.k_a, "k_d": mr.stated.k_d, "k_s": mr.stated.k_s, "n_s": mr.stated.n_s},
             })),
             "textures": texture_refs(m).into_iter().map(|(slot, r)| json!({
                 "slot": slot, "texture": r.texture, "tex_coord": r.tex_coord,

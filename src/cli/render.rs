@@ -75,6 +75,7 @@ impl RenderJob {
         view.background = args.background.unwrap_or([0.0; 4]);
         view.format = if args.linear { ColorFormat::Linear8 } else { ColorFormat::Srgb8 };
         view.exposure = args.exposure;
+        view.samples = args.samples;
         view.tonemap = args.tonemap.into();
         Ok(RenderJob {
             scene,

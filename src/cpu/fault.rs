@@ -59,6 +59,9 @@ pub enum Fault {
     BitangentFlipped,
     /// Occlusion applied to the direct light too, not only to the ambient term.
     OcclusionOnDirectLight,
+    /// The four sample positions mirrored left to right ((0.625, 0.125), … instead of Vulkan's
+    /// (0.375, 0.125), …).
+    SamplePatternShifted,
 }
 
 impl Fault {
@@ -146,7 +149,7 @@ impl Fault {
             Fault::BitangentFlipped => {
                 scene.meshes.iter_mut().for_each(|m| m.tangents.iter_mut().for_each(|t| t.w = -t.w))
             }
-            Fault::NoBTerm | Fault::ReversedFillRule | Fault::OcclusionOnDirectLight => {}
+            Fault::NoBTerm | Fault::ReversedFillRule | Fault::OcclusionOnDirectLight | Fault::SamplePatternShifted => {}
         }
         scene
     }

@@ -122,10 +122,11 @@ impl ScreenTriangle {
         interpolate::perspective_weights(lambda, self.inv_w)
     }
 
-    /// Depth at the center of pixel (x, y).
-    fn depth(&self, x: i64, y: i64) -> f32 {
-        let lambda = interpolate::barycentrics(&self.fb, DVec2::new(x as f64 + 0.5, y as f64 + 0.5));
-        interpolate::depth(lambda, self.z)
+    /// Depth at the point `offset` (1/256 of a pixel) into pixel (x, y).
+    fn depth_at(&self, x: i64, y: i64, offset: [i64; 2]) -> f32 {
+        let scale = (1 << raster::SUBPIXEL_BITS) as f64;
+        let p = DVec2::new(x as f64 + offset[0] as f64 / scale, y as f64 + offset[1] as f64 / scale);
+        interpolate::depth(interpolate::barycentrics(&self.fb, p), self.z)
     }
 }
 
@@ -198,6 +199,15 @@ impl CpuRenderer {
             lights: crate::scene::shading_order(&scene.lights),
             ambient: scene.ambient,
         })
+    }
+
+    /// The sample positions of `samples` per pixel ([`raster::sample_offsets`]).
+    fn sample_offsets(&self, samples: u32) -> &'static [[i64; 2]] {
+        #[cfg(feature = "fault-injection")]
+        if self.fault == Some(Fault::SamplePatternShifted) && samples == 4 {
+            return &[[160, 32], [32, 96], [224, 160], [96, 224]];
+        }
+        raster::sample_offsets(samples)
     }
 
     fn reversed_fill_rule(&self) -> bool {
@@ -427,62 +437,98 @@ impl CpuRenderer {
         }
     }
 
+    /// The nearest opaque or kept masked triangle at each of `offsets` in each pixel of rows
+    /// `y0..=y1` (`u32::MAX` for none), and its depth there (0 where none): reversed Z, `Greater`
+    /// wins, ties keep the first drawn. A masked fragment is kept or discarded whole, by its
+    /// alpha at the pixel center, as the GPU's fragment shader discards.
+    fn visibility(
+        &self,
+        scene: &CpuScene,
+        triangles: &ViewTriangles,
+        (w, y0, y1): (usize, i64, i64),
+        offsets: &[[i64; 2]],
+    ) -> (Vec<u32>, Vec<f32>) {
+        let s = offsets.len();
+        let pixels = w * (y1 - y0 + 1) as usize;
+        let (mut visible, mut depth) = (vec![u32::MAX; pixels * s], vec![0f32; pixels * s]);
+        for (t, tri) in triangles.opaque.iter().enumerate() {
+            for (x, y, mask) in covered(tri, y0, y1, w, offsets) {
+                let i = ((y - y0) as usize * w + x as usize) * s;
+                let mut kept = None;
+                for (k, &offset) in offsets.iter().enumerate().filter(|&(k, _)| mask & (1 << k) != 0) {
+                    let z = tri.depth_at(x, y, offset);
+                    if z > depth[i + k] && *kept.get_or_insert_with(|| self.kept(scene, tri, x, y)) {
+                        depth[i + k] = z;
+                        visible[i + k] = t as u32;
+                    }
+                }
+            }
+        }
+        (visible, depth)
+    }
+
     fn render_band(&self, scene: &CpuScene, view: &View, triangles: &ViewTriangles, band: Band) {
         let Band { y0, color, depth } = band;
         let w = view.width as usize;
         let rows = depth.len() / w;
         let (y0, y1) = (y0 as i64, (y0 + rows) as i64 - 1);
-        fn pixels_of(tri: &ScreenTriangle, y0: i64, y1: i64, w: usize) -> impl Iterator<Item = (i64, i64)> + '_ {
-            let [bx0, by0, bx1, by1] = tri.setup.bounds;
-            let (ys, ye) = (by0.max(y0), by1.min(y1));
-            let (xs, xe) = (bx0.max(0), bx1.min(w as i64 - 1));
-            (ys..=ye).flat_map(move |y| (xs..=xe).map(move |x| (x, y))).filter(|&(x, y)| tri.setup.covers(x, y))
+        let offsets = self.sample_offsets(view.samples);
+        let s = offsets.len();
+        let (visible, sample_depth) = self.visibility(scene, triangles, (w, y0, y1), offsets);
+        // Depth is read back at the pixel centers, from one sample, as on the GPU.
+        if s == 1 {
+            depth.copy_from_slice(&sample_depth);
+        } else if view.read_depth {
+            depth.copy_from_slice(&self.visibility(scene, triangles, (w, y0, y1), raster::sample_offsets(1)).1);
         }
-        // Visibility: the nearest opaque or kept masked triangle per pixel.
-        let mut visible = vec![u32::MAX; depth.len()];
-        depth.fill(0.0);
-        for (t, tri) in triangles.opaque.iter().enumerate() {
-            for (x, y) in pixels_of(tri, y0, y1, w) {
-                let z = tri.depth(x, y);
-                let i = (y - y0) as usize * w + x as usize;
-                if z > depth[i] && self.kept(scene, tri, x, y) {
-                    depth[i] = z;
-                    visible[i] = t as u32;
-                }
+        // Shading: each pixel once per triangle visible at any of its samples, at the pixel
+        // center (the GPU's interpolation, not centroid); each sample takes its triangle's color.
+        let mut samples = vec![Vec4::ZERO; w * rows * s];
+        let background = Vec4::from_array(view.background);
+        for p in 0..w * rows {
+            let (x, y) = ((p % w) as i64, (p / w) as i64 + y0);
+            let mut shaded: [(u32, Vec4); 4] = [(u32::MAX, background); 4];
+            for k in 0..s {
+                let t = visible[p * s + k];
+                samples[p * s + k] = match shaded.iter().find(|(u, _)| *u == t) {
+                    Some(&(_, c)) => c,
+                    None => {
+                        let c = self.fragment(scene, view, &triangles.opaque[t as usize], x, y);
+                        shaded[k] = (t, c);
+                        c
+                    }
+                };
             }
         }
-        // Shading: each visible pixel once.
-        for (i, &t) in visible.iter().enumerate() {
-            let out = &mut color[i * 4..i * 4 + 4];
-            if t == u32::MAX {
-                out.copy_from_slice(&view.background);
-                continue;
-            }
-            let (x, y) = ((i % w) as i64, (i / w) as i64 + y0);
-            out.copy_from_slice(&self.fragment(scene, view, &triangles.opaque[t as usize], x, y).to_array());
+        // An 8-bit target stores each sample in 8 bits: blending starts from what it stored,
+        // and the resolve averages what it stored.
+        let quantized = view.format != ColorFormat::LinearF32 && (s > 1 || !triangles.blended.is_empty());
+        if quantized {
+            samples.iter_mut().for_each(|v| *v = stored_value(view.format, *v));
         }
-        // Blending, back to front, testing depth without writing it. An 8-bit target stores
-        // every intermediate result in 8 bits (and blends what it stored), as the GPU's does.
-        if triangles.blended.is_empty() {
-            return;
-        }
-        let stored = |v: Vec4| stored_value(view.format, v);
-        for px in color.chunks_exact_mut(4) {
-            px.copy_from_slice(&stored(Vec4::from_slice(px)).to_array());
-        }
+        // Blending, back to front, testing each sample's depth without writing it; the fragment
+        // is shaded once per pixel.
         for tri in triangles.blended.iter().flatten() {
-            for (x, y) in pixels_of(tri, y0, y1, w) {
-                let i = (y - y0) as usize * w + x as usize;
-                if tri.depth(x, y) <= depth[i] {
-                    continue;
+            for (x, y, mask) in covered(tri, y0, y1, w, offsets) {
+                let p = (y - y0) as usize * w + x as usize;
+                let mut src = None;
+                for (k, &offset) in offsets.iter().enumerate().filter(|&(k, _)| mask & (1 << k) != 0) {
+                    if tri.depth_at(x, y, offset) <= sample_depth[p * s + k] {
+                        continue;
+                    }
+                    let src = *src.get_or_insert_with(|| self.fragment(scene, view, tri, x, y));
+                    let dst = samples[p * s + k];
+                    let a = src.w;
+                    let rgb = src.truncate() * a + dst.truncate() * (1.0 - a);
+                    samples[p * s + k] = stored_value(view.format, rgb.extend(a + dst.w * (1.0 - a)));
                 }
-                let src = self.fragment(scene, view, tri, x, y);
-                let dst = Vec4::from_slice(&color[i * 4..i * 4 + 4]);
-                let a = src.w;
-                let rgb = src.truncate() * a + dst.truncate() * (1.0 - a);
-                let out = stored(rgb.extend(a + dst.w * (1.0 - a)));
-                color[i * 4..i * 4 + 4].copy_from_slice(&out.to_array());
             }
+        }
+        // The resolve: the mean of the samples, in linear light (lavapipe's, measured: 2 black and
+        // 2 white samples of an sRGB target resolve to sRGB 187/188, linear 0.5, not 128).
+        for p in 0..w * rows {
+            let mean = samples[p * s..(p + 1) * s].iter().copied().sum::<Vec4>() / s as f32;
+            color[p * 4..p * 4 + 4].copy_from_slice(&mean.to_array());
         }
     }
 
@@ -516,6 +562,31 @@ fn world_tangents(mesh: &crate::scene::Mesh, instance: &crate::scene::Instance) 
     let sign = if instance.is_mirrored() { -1.0 } else { 1.0 };
     let m = Mat3::from_mat4(instance.world_from_model);
     mesh.tangents.iter().map(|t| (m * t.truncate()).extend(t.w * sign)).collect()
+}
+
+/// The pixels of rows `y0..=y1` (clamped to the width `w`) where `tri` covers any of `offsets`,
+/// with the bit mask of the samples it covers there.
+fn covered<'a>(
+    tri: &'a ScreenTriangle,
+    y0: i64,
+    y1: i64,
+    w: usize,
+    offsets: &'a [[i64; 2]],
+) -> impl Iterator<Item = (i64, i64, u32)> + 'a {
+    // The setup's bounds hold the pixel centers it may cover; a sample off the center may lie
+    // one pixel further.
+    let margin = i64::from(offsets.len() > 1);
+    let [bx0, by0, bx1, by1] = tri.setup.bounds;
+    let (ys, ye) = ((by0 - margin).max(y0), (by1 + margin).min(y1));
+    let (xs, xe) = ((bx0 - margin).max(0), (bx1 + margin).min(w as i64 - 1));
+    (ys..=ye).flat_map(move |y| (xs..=xe).map(move |x| (x, y))).filter_map(move |(x, y)| {
+        let mask = offsets
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| tri.setup.covers_at(x, y, **o))
+            .fold(0u32, |m, (k, _)| m | 1 << k);
+        (mask != 0).then_some((x, y, mask))
+    })
 }
 
 /// What an 8-bit target holds after writing `v` (linear), read back as linear: the value

@@ -72,11 +72,27 @@ pub fn setup(fb: [[f64; 2]; 3], reversed_fill_rule: bool) -> Option<Setup> {
     Some(Setup { v, bias, bounds, swapped })
 }
 
+/// Where a pixel's samples lie, in 1/256 of a pixel from its top-left corner: its center for
+/// one sample, and Vulkan's standard positions for four (the specification's table of standard
+/// sample locations: (0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875); lavapipe
+/// covers exactly these, measured on edges crossing a pixel at 0.4, 0.5 and 0.7 of its width).
+pub fn sample_offsets(samples: u32) -> &'static [[i64; 2]] {
+    const CENTER: [[i64; 2]; 1] = [[HALF, HALF]];
+    const FOUR: [[i64; 2]; 4] = [[96, 32], [224, 96], [32, 160], [160, 224]];
+    if samples == 4 { &FOUR } else { &CENTER }
+}
+
 impl Setup {
     /// Whether the triangle covers the center of pixel (x, y).
-    #[inline]
+    #[cfg(test)]
     pub fn covers(&self, x: i64, y: i64) -> bool {
-        let p = [(x << SUBPIXEL_BITS) + HALF, (y << SUBPIXEL_BITS) + HALF];
+        self.covers_at(x, y, [HALF, HALF])
+    }
+
+    /// Whether the triangle covers the point `offset` (1/256 of a pixel) into pixel (x, y).
+    #[inline]
+    pub fn covers_at(&self, x: i64, y: i64, offset: [i64; 2]) -> bool {
+        let p = [(x << SUBPIXEL_BITS) + offset[0], (y << SUBPIXEL_BITS) + offset[1]];
         (0..3).all(|i| edge(self.v[i], self.v[(i + 1) % 3], p) + self.bias[i] >= 0)
     }
 }

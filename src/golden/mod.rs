@@ -56,6 +56,12 @@ pub const GPU_VS_REFERENCE_8BIT: Tolerance = Tolerance {
     budget: 1e-4,
 };
 
+/// [`GPU_VS_REFERENCE_8BIT`] for sRGB frames of 4 samples: 2 levels. Each sample is stored in 8
+/// bits before the resolve averages them (in linear light), and lavapipe's sRGB encoding, which
+/// differs from the exact function by a level now and then, applies twice: to the samples and to
+/// the resolved value. Measured: at most 2 levels, on a few edge pixels of each scene.
+pub const GPU_VS_REFERENCE_MSAA_8BIT: Tolerance = Tolerance { threshold: 2.0, ..GPU_VS_REFERENCE_8BIT };
+
 /// The GPU renderer against the CPU reference, float frames (linear values, unclamped).
 ///
 /// 1e-4 plus 2e-4 of the value: the f32 evaluation differs in order and in `pow`; the error grows
@@ -107,6 +113,17 @@ pub const GPU_VS_REFERENCE_TEXTURED_FLOAT: Tolerance = Tolerance {
     mean: 0.004,
     budget: 2e-3,
 };
+
+/// The tolerance of the verification suite for frames of `format` of a scene with or without
+/// textures, rendered with `samples` samples per pixel.
+pub fn gpu_vs_reference_sampled(format: crate::ColorFormat, textured: bool, samples: u32) -> Tolerance {
+    match (format, textured, samples > 1) {
+        (crate::ColorFormat::LinearF32, _, _) | (_, true, _) | (_, false, false) => {
+            gpu_vs_reference_for(format, textured)
+        }
+        (_, false, true) => GPU_VS_REFERENCE_MSAA_8BIT,
+    }
+}
 
 /// The tolerance of the verification suite for frames of `format` of a scene with or without
 /// textures.

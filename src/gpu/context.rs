@@ -12,6 +12,7 @@ use std::sync::Arc;
 use wgpu::{AdapterInfo, Backend, Backends, DeviceType};
 
 use super::GpuError;
+use crate::frame::ColorFormat;
 
 /// A graphics API, to restrict which adapters are considered.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -187,6 +188,8 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     /// The adapter's description (`None` for a borrowed device whose adapter was not given).
     pub adapter: Option<AdapterInfo>,
+    /// Which color formats (Srgb8, Linear8, LinearF32) the device renders with 4 samples.
+    multisample: [bool; 3],
 }
 
 impl GpuContext {
@@ -214,8 +217,16 @@ impl GpuContext {
             }
         };
         let info = adapter.get_info();
-        // Blending into float frames (BLEND materials in LinearF32 views), where the adapter can.
-        let features = adapter.features() & wgpu::Features::FLOAT32_BLENDABLE;
+        // Blending into float frames (BLEND materials in LinearF32 views), and multisampling
+        // formats beyond WebGPU's guaranteed ones (float frames), where the adapter can.
+        let features = adapter.features()
+            & (wgpu::Features::FLOAT32_BLENDABLE | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES);
+        let adapter_specific = features.contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES);
+        let multisample = [ColorFormat::Srgb8, ColorFormat::Linear8, ColorFormat::LinearF32].map(|f| {
+            let format = super::target::texture_format(f);
+            let four = adapter.get_texture_format_features(format).flags.sample_count_supported(4);
+            four && (adapter_specific || f != ColorFormat::LinearF32)
+        });
         let desc = wgpu::DeviceDescriptor {
             label: Some("halfway"),
             required_features: features,
@@ -224,7 +235,9 @@ impl GpuContext {
         };
         let (device, queue) = pollster::block_on(adapter.request_device(&desc))
             .map_err(|e| GpuError::RequestDevice { adapter: info.name.clone(), reason: e.to_string() })?;
-        Ok(GpuContext::from_device(device, queue, Some(info)))
+        let mut context = GpuContext::from_device(device, queue, Some(info));
+        context.multisample = multisample;
+        Ok(context)
     }
 
     /// Wraps an embedder's device and queue. halfway renders into its own textures on it, or into
@@ -233,7 +246,18 @@ impl GpuContext {
         // Errors are captured by error scopes around each operation; anything that escapes them
         // is a halfway bug, reported rather than turned into a panic inside the embedder.
         device.on_uncaptured_error(Arc::new(|e| eprintln!("halfway: uncaptured wgpu error: {e}")));
-        GpuContext { device, queue, adapter }
+        // WebGPU guarantees 4 samples for the 8-bit formats; a borrowed device's float support
+        // is not known.
+        GpuContext { device, queue, adapter, multisample: [true, true, false] }
+    }
+
+    /// Whether frames of `format` can be rendered with 4 samples.
+    pub fn can_multisample(&self, format: ColorFormat) -> bool {
+        self.multisample[match format {
+            ColorFormat::Srgb8 => 0,
+            ColorFormat::Linear8 => 1,
+            ColorFormat::LinearF32 => 2,
+        }]
     }
 
     /// The adapter in use, as `halfway adapters` would print it.

@@ -23,7 +23,7 @@ use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View};
 use crate::scene::{Light, Scene};
 use pipeline::{Fragment, Pipelines, Variant};
-use target::{ColorTarget, DepthTarget};
+use target::{ColorTarget, DepthTarget, SamplesTarget};
 
 /// What can go wrong on the GPU side.
 #[derive(Debug, thiserror::Error)]
@@ -87,11 +87,29 @@ enum Pass {
     ClearOnly,
 }
 
-/// What a pass draws into.
+/// What a pass draws into: a color attachment (resolved into `resolve` when it has several
+/// samples) of `format` and a depth attachment, both of `samples` samples.
 struct Targets<'a> {
     color: &'a wgpu::TextureView,
+    resolve: Option<&'a wgpu::TextureView>,
     format: wgpu::TextureFormat,
     depth: &'a wgpu::TextureView,
+    samples: u32,
+}
+
+/// The depth target in `slot`, made anew unless it fits.
+fn fitting_depth<'a>(
+    device: &wgpu::Device,
+    slot: &'a mut Option<DepthTarget>,
+    width: u32,
+    height: u32,
+    samples: u32,
+) -> Result<&'a DepthTarget, GpuError> {
+    if !slot.as_ref().is_some_and(|t| t.fits(width, height, samples)) {
+        *slot = None;
+        *slot = Some(DepthTarget::new(device, width, height, samples)?);
+    }
+    Ok(slot.as_ref().expect("set above"))
 }
 
 /// The wgpu renderer.
@@ -100,6 +118,10 @@ pub struct GpuRenderer {
     pipelines: Pipelines,
     color: Mutex<Option<ColorTarget>>,
     depth: Mutex<Option<DepthTarget>>,
+    /// One-sample depth, for reading depth back from a multisampled view.
+    depth_single: Mutex<Option<DepthTarget>>,
+    /// The multisampled attachment of `render_into`.
+    samples_into: Mutex<Option<SamplesTarget>>,
 }
 
 impl GpuRenderer {
@@ -115,7 +137,14 @@ impl GpuRenderer {
     /// Uses an existing device (owned or an embedder's).
     pub fn from_context(context: GpuContext) -> Self {
         let pipelines = Pipelines::new(&context.device);
-        GpuRenderer { context, pipelines, color: Mutex::new(None), depth: Mutex::new(None) }
+        GpuRenderer {
+            context,
+            pipelines,
+            color: Mutex::new(None),
+            depth: Mutex::new(None),
+            depth_single: Mutex::new(None),
+            samples_into: Mutex::new(None),
+        }
     }
 
     /// The device, queue and adapter in use.
@@ -152,6 +181,13 @@ impl GpuRenderer {
     fn check_view(&self, scene: &GpuScene, view: &View) -> Result<(), Error> {
         view.check(self.context.device.limits().max_texture_dimension_2d, "adapter")?;
         crate::scene::validate_camera(&view.camera)?;
+        if view.samples > 1 && !self.context.can_multisample(view.format) {
+            return Err(GpuError::Unsupported(format!(
+                "this adapter cannot render {:?} frames with {} samples; render with 1 sample or an 8-bit frame",
+                view.format, view.samples
+            ))
+            .into());
+        }
         let blendable = self.context.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE);
         if view.format == ColorFormat::LinearF32 && scene.has_blending() && !blendable {
             return Err(GpuError::Unsupported(
@@ -181,28 +217,43 @@ impl GpuRenderer {
     fn render_pass(&self, scene: &GpuScene, view: &View, pass: Pass) -> Result<Frame, Error> {
         self.check_view(scene, view)?;
         let device = &self.context.device;
+        let (w, h, samples) = (view.width, view.height, view.samples);
         let mut color_slot = self.color.lock().unwrap_or_else(|e| e.into_inner());
         let mut depth_slot = self.depth.lock().unwrap_or_else(|e| e.into_inner());
+        let mut single_slot = self.depth_single.lock().unwrap_or_else(|e| e.into_inner());
         let scope = self.scopes();
-        let fits = |t: &ColorTarget| t.width == view.width && t.height == view.height && t.format == view.format;
-        if !color_slot.as_ref().is_some_and(fits) {
+        if !color_slot.as_ref().is_some_and(|t| t.fits(w, h, view.format, samples)) {
             *color_slot = None; // free the old one before allocating
-            *color_slot = Some(ColorTarget::new(device, view.width, view.height, view.format)?);
+            *color_slot = Some(ColorTarget::new(device, w, h, view.format, samples)?);
         }
-        if !depth_slot.as_ref().is_some_and(|t| t.width == view.width && t.height == view.height) {
-            *depth_slot = None;
-            *depth_slot = Some(DepthTarget::new(device, view.width, view.height)?);
-        }
-        let (color, depth) = (color_slot.as_ref().expect("set above"), depth_slot.as_ref().expect("set above"));
+        let depth = fitting_depth(device, &mut depth_slot, w, h, samples)?;
+        let color = color_slot.as_ref().expect("set above");
+        let format = texture_format(view.format);
 
         let mut encoder = device.create_command_encoder(&Default::default());
         let guard = scene.in_flight.lock().unwrap_or_else(|e| e.into_inner());
-        let targets = Targets { color: &color.view, format: texture_format(view.format), depth: &depth.view };
+        // Depth with several samples cannot be copied out: it comes from a pass of one sample,
+        // at pixel centers, drawn first (its color is then overwritten by the resolve).
+        let single = if view.read_depth && samples > 1 {
+            let single = fitting_depth(device, &mut single_slot, w, h, 1)?;
+            let targets = Targets { color: &color.view, resolve: None, format, depth: &single.view, samples: 1 };
+            self.encode_pass(&mut encoder, scene, view, targets, pass);
+            Some(single)
+        } else {
+            None
+        };
+        let (attachment, resolve) = color.attachments();
+        let targets = Targets { color: attachment, resolve, format, depth: &depth.view, samples };
         self.encode_pass(&mut encoder, scene, view, targets, pass);
         color.readback.copy_from(&mut encoder, &color.texture, wgpu::TextureAspect::All);
-        if view.read_depth {
-            depth.readback.copy_from(&mut encoder, &depth.texture, wgpu::TextureAspect::DepthOnly);
-        }
+        let depth_readback = if view.read_depth {
+            let target = single.unwrap_or(depth);
+            let readback = target.readback.as_ref().expect("a one-sample depth target has a readback");
+            readback.copy_from(&mut encoder, &target.texture, wgpu::TextureAspect::DepthOnly);
+            Some(readback)
+        } else {
+            None
+        };
         self.context.queue.submit([encoder.finish()]);
         drop(guard);
         self.check(scope)?;
@@ -214,13 +265,14 @@ impl GpuRenderer {
             ColorFormat::LinearF32 => Color::LinearF32(bytemuck::pod_collect_to_vec(&bytes)),
         };
         let depth_data =
-            if view.read_depth { Some(bytemuck::pod_collect_to_vec(&depth.readback.read(device)?)) } else { None };
+            depth_readback.map(|r| r.read(device).map(|b| bytemuck::pod_collect_to_vec(&b))).transpose()?;
         Ok(Frame { width: view.width, height: view.height, color: color_data, depth: depth_data })
     }
 
     /// Renders `view` of `scene` into `target`, a texture view of this renderer's device of
-    /// `format` (any renderable color format) and of the view's size. Nothing is read back;
-    /// `view.format` and `view.read_depth` are ignored.
+    /// `format` (any renderable color format) and of the view's size. With `view.samples` above
+    /// 1, halfway draws into its own multisampled texture and resolves into `target`. Nothing is
+    /// read back; `view.format` and `view.read_depth` are ignored.
     pub fn render_into(
         &self,
         scene: &GpuScene,
@@ -230,22 +282,24 @@ impl GpuRenderer {
     ) -> Result<(), Error> {
         self.check_view(scene, view)?;
         let device = &self.context.device;
+        let (w, h, samples) = (view.width, view.height, view.samples);
         let mut depth_slot = self.depth.lock().unwrap_or_else(|e| e.into_inner());
+        let mut samples_slot = self.samples_into.lock().unwrap_or_else(|e| e.into_inner());
         let scope = self.scopes();
-        if !depth_slot.as_ref().is_some_and(|t| t.width == view.width && t.height == view.height) {
-            *depth_slot = None;
-            *depth_slot = Some(DepthTarget::new(device, view.width, view.height)?);
-        }
-        let depth = depth_slot.as_ref().expect("set above");
+        let depth = fitting_depth(device, &mut depth_slot, w, h, samples)?;
+        let (color, resolve) = if samples > 1 {
+            if !samples_slot.as_ref().is_some_and(|t| t.fits(w, h, format, samples)) {
+                *samples_slot = None;
+                *samples_slot = Some(SamplesTarget::new(device, w, h, format, samples));
+            }
+            (&samples_slot.as_ref().expect("set above").view, Some(target))
+        } else {
+            (target, None)
+        };
         let mut encoder = device.create_command_encoder(&Default::default());
         let guard = scene.in_flight.lock().unwrap_or_else(|e| e.into_inner());
-        self.encode_pass(
-            &mut encoder,
-            scene,
-            view,
-            Targets { color: target, format, depth: &depth.view },
-            Pass::Draw(None),
-        );
+        let targets = Targets { color, resolve, format, depth: &depth.view, samples };
+        self.encode_pass(&mut encoder, scene, view, targets, Pass::Draw(None));
         self.context.queue.submit([encoder.finish()]);
         drop(guard);
         self.check(scope)?;
@@ -257,7 +311,7 @@ impl GpuRenderer {
         encoder: &mut wgpu::CommandEncoder,
         scene: &GpuScene,
         view: &View,
-        Targets { color, format, depth }: Targets<'_>,
+        Targets { color, resolve, format, depth, samples }: Targets<'_>,
         what: Pass,
     ) {
         let uniforms = scene.view_uniforms(view);
@@ -268,7 +322,7 @@ impl GpuRenderer {
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                 view: color,
                 depth_slice: None,
-                resolve_target: None,
+                resolve_target: resolve,
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
                     store: wgpu::StoreOp::Store,
@@ -294,7 +348,7 @@ impl GpuRenderer {
         let blended = crate::render::back_to_front(&centers, &view.camera).into_iter().map(|i| &scene.blended[i].0);
         let (mut variant, mut material) = (None, None);
         for draw in scene.draws.iter().chain(blended) {
-            let wanted = Variant { fragment: fragment.unwrap_or(draw.variant.fragment), ..draw.variant };
+            let wanted = Variant { fragment: fragment.unwrap_or(draw.variant.fragment), samples, ..draw.variant };
             if variant != Some(wanted) {
                 pass.set_pipeline(&self.pipelines.get(&self.context.device, format, wanted));
                 variant = Some(wanted);

@@ -55,6 +55,8 @@ pub struct Variant {
     pub blend: bool,
     /// Which fragment entry point runs.
     pub fragment: Fragment,
+    /// Samples per pixel of the targets (1 or 4).
+    pub samples: u32,
 }
 
 /// The fragment stage of a variant. Only MASK materials get the entry point with `discard`: a
@@ -220,7 +222,7 @@ impl Pipelines {
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
-            multisample: Default::default(),
+            multisample: wgpu::MultisampleState { count: variant.samples, ..Default::default() },
             fragment: Some(wgpu::FragmentState {
                 module: self.fragment_module(variant.fragment),
                 entry_point: Some(variant.fragment.entry_point()),

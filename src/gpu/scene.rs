@@ -261,7 +261,13 @@ fn draws(
         let fragment =
             if matches!(material.alpha_mode, AlphaMode::Mask { .. }) { Fragment::Masked } else { Fragment::Shaded };
         let draw = Draw {
-            variant: Variant { cull_back: !material.double_sided, mirrored: inst.is_mirrored(), blend, fragment },
+            variant: Variant {
+                cull_back: !material.double_sided,
+                mirrored: inst.is_mirrored(),
+                blend,
+                fragment,
+                samples: 1,
+            },
             mesh: inst.mesh,
             material: mesh.material,
             instance_offset: u32::try_from(i as u64 * instance_stride).map_err(|_| {

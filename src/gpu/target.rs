@@ -92,59 +92,116 @@ impl Readback {
     }
 }
 
-/// A render attachment that can be copied out.
+/// A render attachment of `samples` samples; one of one sample can also be copied out.
 fn attachment(
     device: &wgpu::Device,
     width: u32,
     height: u32,
     format: wgpu::TextureFormat,
+    samples: u32,
     label: &str,
 ) -> wgpu::Texture {
+    let copy = if samples == 1 { wgpu::TextureUsages::COPY_SRC } else { wgpu::TextureUsages::empty() };
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
         mip_level_count: 1,
-        sample_count: 1,
+        sample_count: samples,
         dimension: wgpu::TextureDimension::D2,
         format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | copy,
         view_formats: &[],
     })
 }
 
-/// A depth buffer of one size.
+/// A depth buffer of one size and sample count (read back only with one sample).
 pub struct DepthTarget {
     pub width: u32,
     pub height: u32,
+    pub samples: u32,
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
-    pub readback: Readback,
+    pub readback: Option<Readback>,
 }
 
 impl DepthTarget {
-    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Result<Self, GpuError> {
-        let texture = attachment(device, width, height, DEPTH_FORMAT, "halfway depth");
+    pub fn new(device: &wgpu::Device, width: u32, height: u32, samples: u32) -> Result<Self, GpuError> {
+        let texture = attachment(device, width, height, DEPTH_FORMAT, samples, "halfway depth");
         let view = texture.create_view(&Default::default());
-        let readback = Readback::new(device, width, height, 4, "depth")?;
-        Ok(DepthTarget { width, height, texture, view, readback })
+        let readback = if samples == 1 { Some(Readback::new(device, width, height, 4, "depth")?) } else { None };
+        Ok(DepthTarget { width, height, samples, texture, view, readback })
+    }
+
+    pub fn fits(&self, width: u32, height: u32, samples: u32) -> bool {
+        (self.width, self.height, self.samples) == (width, height, samples)
     }
 }
 
-/// A color target of one size and format, with its readback buffer.
+/// A color target of one size, format and sample count, with its readback buffer: the samples
+/// in a multisampled texture, resolved into a one-sample one that is read back.
 pub struct ColorTarget {
     pub width: u32,
     pub height: u32,
     pub format: ColorFormat,
+    pub samples: u32,
+    /// The one-sample texture: the attachment itself, or the resolve target of `multisampled`.
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
+    pub multisampled: Option<(wgpu::Texture, wgpu::TextureView)>,
     pub readback: Readback,
 }
 
 impl ColorTarget {
-    pub fn new(device: &wgpu::Device, width: u32, height: u32, format: ColorFormat) -> Result<Self, GpuError> {
-        let texture = attachment(device, width, height, texture_format(format), "halfway color");
+    pub fn new(
+        device: &wgpu::Device,
+        width: u32,
+        height: u32,
+        format: ColorFormat,
+        samples: u32,
+    ) -> Result<Self, GpuError> {
+        let texture = attachment(device, width, height, texture_format(format), 1, "halfway color");
         let view = texture.create_view(&Default::default());
+        let multisampled = (samples > 1).then(|| {
+            let t = attachment(device, width, height, texture_format(format), samples, "halfway color samples");
+            let v = t.create_view(&Default::default());
+            (t, v)
+        });
         let readback = Readback::new(device, width, height, bytes_per_pixel(format), "color")?;
-        Ok(ColorTarget { width, height, format, texture, view, readback })
+        Ok(ColorTarget { width, height, format, samples, texture, view, multisampled, readback })
+    }
+
+    pub fn fits(&self, width: u32, height: u32, format: ColorFormat, samples: u32) -> bool {
+        (self.width, self.height, self.format, self.samples) == (width, height, format, samples)
+    }
+
+    /// The attachment a pass draws into and the texture it resolves into, if any.
+    pub fn attachments(&self) -> (&wgpu::TextureView, Option<&wgpu::TextureView>) {
+        match &self.multisampled {
+            Some((_, samples)) => (samples, Some(&self.view)),
+            None => (&self.view, None),
+        }
+    }
+}
+
+/// A multisampled color attachment for an embedder's texture (`render_into`), which receives
+/// the resolve.
+pub struct SamplesTarget {
+    pub width: u32,
+    pub height: u32,
+    pub format: wgpu::TextureFormat,
+    pub samples: u32,
+    pub view: wgpu::TextureView,
+    _texture: wgpu::Texture,
+}
+
+impl SamplesTarget {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32, format: wgpu::TextureFormat, samples: u32) -> Self {
+        let texture = attachment(device, width, height, format, samples, "halfway color samples");
+        let view = texture.create_view(&Default::default());
+        SamplesTarget { width, height, format, samples, view, _texture: texture }
+    }
+
+    pub fn fits(&self, width: u32, height: u32, format: wgpu::TextureFormat, samples: u32) -> bool {
+        (self.width, self.height, self.format, self.samples) == (width, height, format, samples)
     }
 }

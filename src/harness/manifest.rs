@@ -60,6 +60,8 @@ pub struct Case {
     pub ambient: Option<Vec3>,
     /// Exposure, EV.
     pub exposure: f32,
+    /// Samples per pixel.
+    pub samples: u32,
     /// The tone map.
     pub tonemap: crate::Tonemap,
     /// Linear RGBA.
@@ -135,6 +137,9 @@ pub struct CaseEntry {
     /// Exposure in EV; default 0.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub exposure: Option<f32>,
+    /// Samples per pixel, 1 (the default) or 4.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub samples: Option<u32>,
     /// `"none"` (the default), `"aces"` or `"khronos-neutral"`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tonemap: Option<TonemapName>,
@@ -419,6 +424,11 @@ impl CaseEntry {
             exposure: match self.exposure.or(d.exposure) {
                 Some(ev) if !ev.is_finite() => return Err(format!("\"exposure\" must be finite, got {ev}")),
                 ev => ev.unwrap_or(0.0),
+            },
+            samples: match self.samples.or(d.samples) {
+                None => 1,
+                Some(n @ (1 | 4)) => n,
+                Some(n) => return Err(format!("\"samples\" must be 1 or 4, got {n}")),
             },
             tonemap: match self.tonemap.or(d.tonemap) {
                 None | Some(TonemapName::None) => crate::Tonemap::None,

@@ -4,9 +4,7 @@
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
-use crate::golden::{
-    self, CaseReport, GoldenError, Status, evaluate, gpu_vs_reference_for, read_golden_for, write_golden,
-};
+use crate::golden::{self, CaseReport, GoldenError, Status, evaluate, read_golden_for, write_golden};
 use crate::{
     CpuRenderer, Frame, GpuOptions, GpuRenderer, ImportOptions, Renderer, Scene, View, ViewSpec, defaults, load_gltf,
     write_png,
@@ -101,6 +99,7 @@ fn prepare(case: &Case) -> Result<(Scene, View), String> {
     view.format = case.format;
     view.background = case.background;
     view.exposure = case.exposure;
+    view.samples = case.samples;
     view.tonemap = case.tonemap;
     Ok((scene, view))
 }
@@ -196,7 +195,7 @@ fn run_case(case: &Case, renderers: &mut Renderers, options: &SuiteOptions) -> C
         if case.second_opinion {
             let other = if case.backend == Backend::Gpu { Backend::Cpu } else { Backend::Gpu };
             let second = renderers.render(other, &scene, &view)?;
-            let tolerance = gpu_vs_reference_for(case.format, !scene.textures.is_empty());
+            let tolerance = golden::gpu_vs_reference_sampled(case.format, !scene.textures.is_empty(), case.samples);
             let r = golden::compare(&frame, &second, &tolerance).map_err(|e| e.to_string())?;
             report.images.push(("second opinion".into(), save(&second, "second.png")?));
             report.verdict += &format!("; second opinion ({other:?}): {r}");

@@ -178,7 +178,8 @@ pub fn texture_transform(offset: Vec2, rotation: f32, scale: Vec2) -> Mat3 {
 
 impl TextureRef {
     /// The same reference through KHR_texture_transform's `offset`, `rotation` (radians) and
-    /// `scale` ([`texture_transform`]).
+    /// `scale`: `uv' = T(offset) · R(−rotation) · S(scale) · uv`, the matrix the extension's
+    /// own example builds.
     pub fn with_transform(mut self, offset: Vec2, rotation: f32, scale: Vec2) -> Self {
         self.transform = texture_transform(offset, rotation, scale);
         self
