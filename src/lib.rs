@@ -92,6 +92,17 @@
 //!   alpha below the cutoff; BLEND draws after all opaque surfaces, back to front along the view
 //!   direction by the center of each instance's bounds (ties in scene order), without writing
 //!   depth.
+//! - Normal textures are in glTF's tangent space: B = cross(N, T.xyz) · T.w, with the
+//!   primitive's TANGENT or, where it has none, MikkTSpace tangents generated on import from the
+//!   normal texture's own (transformed) coordinates. A back face of a double-sided material
+//!   negates the whole mapped normal (as glTF-Sample-Viewer does).
+//! - Samples: 1 at the pixel center, or 4 at Vulkan's standard positions (1/8 units: (3, 1),
+//!   (7, 3), (1, 5), (5, 7)) with coverage and depth per sample. A pixel is shaded once per
+//!   triangle that covers any of its samples, with attributes at the pixel center (not
+//!   centroid); sRGB outputs resolve by averaging in linear light. Depth read back from a
+//!   4-sample view comes from a one-sample pass: the depth at the pixel center.
+//! - Output: I · 2^exposure, then the tone map ([`Tonemap`]), then the clamp and encoding of the
+//!   format. The background is a color, not light: it is neither exposed nor tone-mapped.
 //!
 //! ## Lights and their falloff (one place for both spot models)
 //!

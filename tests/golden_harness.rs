@@ -156,6 +156,10 @@ fn the_workflow_writes_goldens_only_when_blessing_and_only_those_that_need_it() 
     assert!(!dir.join("plain.png").exists(), "a run without --bless wrote a golden");
     // Each missing case has its candidate in the report folder.
     assert!(dir.join("report/plain/actual.png").exists());
+    // The report says what each case rendered, sample count included.
+    assert_eq!(first.cases[0].settings, "cpu reference · 24×24 · 1 sample · Srgb8");
+    let html = std::fs::read_to_string(dir.join("report/index.html")).unwrap();
+    assert!(html.contains("cpu reference · 24×24 · 1 sample · Srgb8"), "{html}");
     // Bless: all three are written; then a run passes.
     let blessed = run_suite(&manifest, &options(&dir, true)).unwrap();
     assert_eq!(blessed.exit_code(), 0, "{:?}", blessed.cases);

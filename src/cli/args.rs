@@ -266,7 +266,7 @@ pub struct RenderArgs {
     #[arg(long, value_name = "N|NAME")]
     pub scene: Option<String>,
 
-    /// The ambient intensity I_La, linear [default: the file's extras.blinn_phong.ambient, else 0.1,0.1,0.1].
+    /// The ambient intensity I_La, linear [default: the file's extras.blinn_phong.ambient, else 0.1,0.1,0.1 where the file has lights and 0.3,0.3,0.3 where it has none].
     #[arg(long, value_name = "R,G,B", value_parser = values::rgb)]
     pub ambient: Option<Vec3>,
 

@@ -237,7 +237,8 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         if args.smoke { " --smoke" } else { "" },
         std::env::consts::OS
     );
-    let mut out = json!({"adapter": adapter, "profile": profile, "cores": cores, "smoke": args.smoke});
+    println!("frames: 1 sample per pixel, sRGB 8-bit; cold starts: `halfway render` as it defaults (4 samples)");
+    let mut out = json!({"adapter": adapter, "profile": profile, "cores": cores, "smoke": args.smoke, "samples": 1});
     let tmp = std::env::temp_dir().join(format!("halfway-bench-{}", std::process::id()));
     std::fs::create_dir_all(&tmp)?;
     let b = Bench { plan: plan(args.smoke, args.frames), renderer, args: &args, exe: std::env::current_exe()?, tmp };

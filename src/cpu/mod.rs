@@ -3,13 +3,16 @@
 //! It shares `scene/` and `shading.rs` (the CPU twin of the WGSL) with the GPU path and nothing
 //! of `gpu/`. Per view: vertices go to clip space, triangles are clipped (`clip.rs`), divided by
 //! w, mapped to the framebuffer and snapped to the sub-pixel grid, culled by their winding, and
-//! rasterized at pixel centers with the top-left rule (`raster.rs`). A first pass keeps, per
-//! pixel, the nearest opaque or masked triangle by reversed-Z depth (`Greater` wins, ties keep
-//! the first drawn, in scene order as on the GPU; a masked sample whose alpha is below the
-//! cutoff is no sample at all); a second pass shades each visible pixel once, with
-//! perspective-correct attributes (`interpolate.rs`) and textures sampled as Vulkan does
-//! (`texture.rs`); a third blends the BLEND instances back to front, testing depth without
-//! writing it. Rows are split into bands over threads.
+//! rasterized with the top-left rule (`raster.rs`) at the pixel centers, or with 4 samples at
+//! Vulkan's standard sample positions. A first pass keeps, per sample, the nearest opaque or
+//! masked triangle by reversed-Z depth (`Greater` wins, ties keep the first drawn, in scene order
+//! as on the GPU; a masked sample whose alpha is below the cutoff is no sample at all); a second
+//! pass shades each pixel once per triangle visible at any of its samples, with
+//! perspective-correct attributes at the pixel center (`interpolate.rs`; the GPU's default
+//! interpolation, not centroid) and textures sampled as Vulkan does (`texture.rs`); a third
+//! blends the BLEND instances back to front, testing depth without writing it. Samples are stored
+//! in the output's 8 bits and resolved by averaging in linear light, as lavapipe resolves sRGB
+//! targets. Rows are split into bands over threads.
 //!
 //! Texture derivatives come from the 2×2 pixel quad, as on a GPU: the attribute at the quad's
 //! top-left, top-right and bottom-left pixels, evaluated on the triangle's own plane.

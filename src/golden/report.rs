@@ -42,6 +42,9 @@ pub struct CaseReport {
     pub name: String,
     /// How it ended.
     pub status: Status,
+    /// What was rendered: renderer, size, samples, format and the settings that differ from
+    /// the defaults (empty where not known).
+    pub settings: String,
     /// The one-line verdict with its figures.
     pub verdict: String,
     /// For sorting within a status: larger is worse.
@@ -65,6 +68,7 @@ pub fn write_report(dir: &Path, title: &str, cases: &[CaseReport]) -> Result<Pat
          .case {{ border: 1px solid #ccc; background: #fff; margin: 1em 0; padding: 0.8em; }}\n\
          .status {{ font-weight: bold; text-transform: uppercase; padding: 0 0.4em; }}\n\
          .pass {{ color: #fff; background: #2a7; }} .fail, .error {{ color: #fff; background: #c33; }}\n\
+         .settings {{ color: #555; font-size: 90%; }}\n\
          .missing {{ color: #000; background: #fc3; }} .skipped {{ color: #000; background: #ccc; }}\n\
          figure {{ display: inline-block; margin: 0.5em 1em 0 0; }}\n\
          img {{ image-rendering: pixelated; border: 1px solid #999; max-width: 360px; \
@@ -80,10 +84,11 @@ pub fn write_report(dir: &Path, title: &str, cases: &[CaseReport]) -> Result<Pat
     );
     for c in sorted {
         html += &format!(
-            "<div class=\"case\" id=\"{id}\"><h2><span class=\"status {cls}\">{cls}</span> {name}</h2>\n<p>{verdict}</p>\n",
+            "<div class=\"case\" id=\"{id}\"><h2><span class=\"status {cls}\">{cls}</span> {name}</h2>\n<p class=\"settings\">{settings}</p>\n<p>{verdict}</p>\n",
             id = escape(&c.name),
             cls = c.status.label(),
             name = escape(&c.name),
+            settings = escape(&c.settings),
             verdict = escape(&c.verdict)
         );
         for (label, path) in &c.images {

@@ -131,10 +131,38 @@ impl Renderers {
     }
 }
 
+/// The report's line of what `case` renders: the renderer, size, samples and format always, the
+/// rest where it differs from the defaults.
+fn settings(case: &Case) -> String {
+    let mut parts = vec![
+        match case.backend {
+            Backend::Gpu => "gpu".to_string(),
+            Backend::Cpu => "cpu reference".to_string(),
+        },
+        format!("{}×{}", case.size.0, case.size.1),
+        format!("{} sample{}", case.samples, if case.samples == 1 { "" } else { "s" }),
+        format!("{:?}", case.format),
+    ];
+    if let Some(camera) = &case.camera {
+        parts.push(format!("camera {camera}"));
+    }
+    if case.exposure != 0.0 {
+        parts.push(format!("exposure {} EV", case.exposure));
+    }
+    if case.tonemap != crate::Tonemap::None {
+        parts.push(format!("tone map {:?}", case.tonemap));
+    }
+    if case.second_opinion {
+        parts.push("with a second opinion".into());
+    }
+    parts.join(" · ")
+}
+
 fn run_case(case: &Case, renderers: &mut Renderers, options: &SuiteOptions) -> CaseReport {
     let mut report = CaseReport {
         name: case.name.clone(),
         status: Status::Error,
+        settings: settings(case),
         verdict: String::new(),
         badness: 0.0,
         images: Vec::new(),

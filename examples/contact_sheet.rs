@@ -1,0 +1,126 @@
+//! Renders every Khronos sample in `../shared/gltf-samples` with the command line's defaults (no
+//! options: the default view, the headlight where a file has no lights, 4 samples) into one
+//! contact sheet, and a before/after of antialiasing:
+//! `cargo run --release --example contact_sheet -- [SAMPLES_DIR] [OUT_DIR]`
+//! (defaults: ../shared/gltf-samples, docs). Writes `contact-sheet.png` and `antialiasing.png`,
+//! and prints the samples in sheet order (left to right, top to bottom) with any it skipped.
+
+use std::path::{Path, PathBuf};
+
+use halfway::{Color, Frame, GpuOptions, GpuRenderer, ImportOptions, View, ViewSpec, defaults, load_gltf, write_png};
+
+/// Tile size and sheet width in tiles.
+const TILE: u32 = 160;
+const COLUMNS: u32 = 8;
+/// Backdrop between tiles, so that a model that fills its tile keeps its edge.
+const GAP: u32 = 4;
+/// A neutral gray backdrop (linear 0.2), so dark and light models both read.
+const BACKDROP: [f32; 4] = [0.2, 0.2, 0.2, 1.0];
+
+/// The model file of a sample folder: the plain glTF variant, else the binary one.
+fn model_file(dir: &Path) -> Option<PathBuf> {
+    ["glTF", "glTF-Binary"].iter().find_map(|variant| {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(dir.join(variant))
+            .ok()?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "gltf" || e == "glb"))
+            .collect();
+        files.sort();
+        files.into_iter().next()
+    })
+}
+
+/// One picture of `file` as `halfway render FILE` makes it, at `size` pixels and `samples`.
+fn render(renderer: &GpuRenderer, file: &Path, size: u32, samples: u32) -> Result<Frame, halfway::Error> {
+    let mut scene = load_gltf(file, &ImportOptions::default())?.scene;
+    let mut view = View::resolve(&scene, &ViewSpec::default().with_size(Some((size, size))))?;
+    defaults::light_if_unlit(&mut scene, &view.camera);
+    view.samples = samples;
+    view.background = BACKDROP;
+    let prepared = renderer.prepare(&scene)?;
+    renderer.render(&prepared, &view)
+}
+
+/// Copies `tile` (an 8-bit frame) into `sheet` at (x0, y0), each pixel as a `zoom`² block.
+fn paste(sheet: &mut Frame, tile: &Frame, x0: u32, y0: u32, zoom: u32) {
+    let Color::Srgb8(dst) = &mut sheet.color else { unreachable!("the sheet is sRGB 8-bit") };
+    for y in 0..tile.height * zoom {
+        for x in 0..tile.width * zoom {
+            let px = tile.rgba8(x / zoom, y / zoom).expect("tiles are 8-bit");
+            let at = (((y0 + y) * sheet.width + x0 + x) * 4) as usize;
+            dst[at..at + 4].copy_from_slice(&px);
+        }
+    }
+}
+
+/// A blank sRGB frame, darker than the backdrop, so that tiles show as tiles.
+fn blank(width: u32, height: u32) -> Frame {
+    let gray = 60u8;
+    let pixels = [gray, gray, gray, 255].repeat((width * height) as usize);
+    Frame { width, height, color: Color::Srgb8(pixels), depth: None }
+}
+
+/// The crop of `frame` at (x, y), `w` × `h` pixels.
+fn crop(frame: &Frame, x: u32, y: u32, w: u32, h: u32) -> Frame {
+    let mut out = Vec::with_capacity((w * h * 4) as usize);
+    for row in y..y + h {
+        for col in x..x + w {
+            out.extend_from_slice(&frame.rgba8(col, row).expect("8-bit frame"));
+        }
+    }
+    Frame { width: w, height: h, color: Color::Srgb8(out), depth: None }
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let samples_dir = PathBuf::from(args.next().unwrap_or_else(|| "../shared/gltf-samples".into()));
+    let out_dir = PathBuf::from(args.next().unwrap_or_else(|| "docs".into()));
+    std::fs::create_dir_all(&out_dir)?;
+    let renderer = GpuRenderer::new(&GpuOptions::default())?;
+
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&samples_dir)
+        .map_err(|e| format!("{}: {e}", samples_dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_dir())
+        .collect();
+    dirs.sort();
+
+    let mut tiles = Vec::new();
+    for dir in &dirs {
+        let name = dir.file_name().unwrap_or_default().to_string_lossy().into_owned();
+        let Some(file) = model_file(dir) else {
+            println!("skipped {name}: no glTF or glTF-Binary variant");
+            continue;
+        };
+        match render(&renderer, &file, TILE, 4) {
+            Ok(frame) => tiles.push((name, frame)),
+            Err(e) => println!("skipped {name}: {e}"),
+        }
+    }
+
+    let rows = (tiles.len() as u32).div_ceil(COLUMNS);
+    let pitch = TILE + GAP;
+    let mut sheet = blank(COLUMNS * pitch + GAP, rows * pitch + GAP);
+    for (i, (name, tile)) in tiles.iter().enumerate() {
+        let (col, row) = (i as u32 % COLUMNS, i as u32 / COLUMNS);
+        paste(&mut sheet, tile, GAP + col * pitch, GAP + row * pitch, 1);
+        println!("{:>2} row {} col {}: {name}", i + 1, row + 1, col + 1);
+    }
+    let sheet_path = out_dir.join("contact-sheet.png");
+    write_png(&sheet, &sheet_path, halfway::ColorFormat::Srgb8)?;
+    println!("wrote {} ({} samples)", sheet_path.display(), tiles.len());
+
+    // Antialiasing: the same corner of Box at 1 and 4 samples, each pixel shown 6 × 6.
+    let box_file = model_file(&samples_dir.join("Box")).ok_or("no Box sample")?;
+    let (size, x, y, w, h, zoom) = (256, 176, 38, 56, 56, 6);
+    let aliased = crop(&render(&renderer, &box_file, size, 1)?, x, y, w, h);
+    let smooth = crop(&render(&renderer, &box_file, size, 4)?, x, y, w, h);
+    let gap = 6;
+    let mut pair = blank(2 * w * zoom + gap, h * zoom);
+    paste(&mut pair, &aliased, 0, 0, zoom);
+    paste(&mut pair, &smooth, w * zoom + gap, 0, zoom);
+    let pair_path = out_dir.join("antialiasing.png");
+    write_png(&pair, &pair_path, halfway::ColorFormat::Srgb8)?;
+    println!("wrote {} (left: --samples 1, right: --samples 4)", pair_path.display());
+    Ok(())
+}
