@@ -3,9 +3,11 @@
 //! flipped, data truncated — must import to a scene that renders, or fail with an error that
 //! names the file. Never a panic.
 //!
-//! The mutations are deterministic (a fixed seed per sample), so a failure names a mutation that
-//! replays: `ROBUSTNESS_SAMPLE=Box cargo test --test robustness -- --nocapture` runs one sample
-//! and prints every mutation. `ROBUSTNESS_MUTANTS=N` changes how many each sample gets.
+//! The mutations are deterministic (a seed per sample, from its path inside the samples folder),
+//! so a failure names a mutation that replays on any machine:
+//! `ROBUSTNESS_SAMPLE=Box cargo test --test robustness -- --nocapture` runs one sample and prints
+//! every mutation. `ROBUSTNESS_MUTANTS=N` changes how many each sample gets, `ROBUSTNESS_SALT=N`
+//! draws a different set.
 
 mod common;
 
@@ -230,6 +232,8 @@ fn no_mutated_sample_panics() {
     let only = std::env::var("ROBUSTNESS_SAMPLE").ok();
     let verbose = only.is_some();
     let mutants: usize = std::env::var("ROBUSTNESS_MUTANTS").ok().and_then(|n| n.parse().ok()).unwrap_or(200);
+    // ROBUSTNESS_SALT=N draws another set of mutants (a longer hunt than CI's, by hand).
+    let salt: u64 = std::env::var("ROBUSTNESS_SALT").ok().and_then(|n| n.parse().ok()).unwrap_or(0);
     let scratch = common::gltf_files::temp_dir("robustness");
     let start = Instant::now();
     let (mut total, mut imported, mut panics) = (0, 0, Vec::new());
@@ -246,8 +250,11 @@ fn no_mutated_sample_panics() {
         } else {
             (serde_json::from_slice::<Value>(&bytes).unwrap(), Vec::new())
         };
-        // A seed per file, from its name, so each sample's mutations replay on their own.
-        let seed = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3));
+        // A seed per file, from its path inside the samples folder (not the checkout's place on
+        // disk), so each sample's mutations replay on their own, the same on every machine.
+        let key = name.rsplit_once("gltf-samples").map_or(name.as_str(), |(_, rest)| rest);
+        let seed =
+            key.bytes().fold(0xcbf2_9ce4_8422_2325u64 ^ salt, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3));
         let mut rng = Rng(seed);
         // Heavy samples (many textures or a million triangles) get fewer mutants, so the whole
         // run stays within about a minute; every sample gets at least 20.

@@ -105,6 +105,15 @@ pub fn clip_triangle(triangle: [ClipVertex; 3]) -> Polygon {
             break;
         }
     }
+    // In exact arithmetic every vertex is now inside the band; in f32 a cut through an edge
+    // with coordinates near f32::MAX can land far outside it (the lerp cancels catastrophically),
+    // which would overflow the rasterizer's fixed-point edge functions. Clamping only corrects
+    // that rounding: it moves no vertex that the clip left inside.
+    for v in &mut poly.vertices[..poly.len] {
+        let band = GUARD_BAND * v.clip.w.max(0.0);
+        v.clip.x = v.clip.x.clamp(-band, band);
+        v.clip.y = v.clip.y.clamp(-band, band);
+    }
     poly
 }
 
@@ -141,6 +150,22 @@ mod tests {
         }
         // The cut point on the edge from (0,0,0.5) to (0,0,1.5) is halfway: z = 1, world z = 1.
         assert!(poly.vertices().iter().any(|p| (p.world.z - 1.0).abs() < 1e-6));
+    }
+
+    #[test]
+    fn cuts_through_huge_coordinates_stay_in_the_band() {
+        // A mutated file's triangle (bits flipped in POSITION): x near ±f32::MAX, so the cut at
+        // x = ±64 w computed in f32 lands at x ≈ −1e31 without the final clamp.
+        let tri = [
+            v(-1.3581729e38, 3.3523376, 0.8065629, 1.8440645),
+            v(1.3581731e38, 2.6158402, 0.8065629, 1.7237177),
+            v(1.3581731e38, 2.5533967, 0.8065629, 1.6659244),
+        ];
+        let poly = clip_triangle(tri);
+        assert!(!poly.vertices().is_empty());
+        for p in poly.vertices() {
+            assert!(p.clip.x.abs() <= GUARD_BAND * p.clip.w && p.clip.y.abs() <= GUARD_BAND * p.clip.w, "{p:?}");
+        }
     }
 
     #[test]
