@@ -1,9 +1,10 @@
 //! Renders every Khronos sample in `../shared/gltf-samples` with the command line's defaults (no
 //! options: the default view, the headlight where a file has no lights, 4 samples) into one
-//! contact sheet, and a before/after of antialiasing:
+//! contact sheet, a before/after of antialiasing, and a strip of posed models:
 //! `cargo run --release --example contact_sheet -- [SAMPLES_DIR] [OUT_DIR]`
-//! (defaults: ../shared/gltf-samples, docs). Writes `contact-sheet.png` and `antialiasing.png`,
-//! and prints the samples in sheet order (left to right, top to bottom) with any it skipped.
+//! (defaults: ../shared/gltf-samples, docs). Writes `contact-sheet.png`, `antialiasing.png` and
+//! `posed.png`, and prints the samples in sheet order (left to right, top to bottom) with any it
+//! skipped.
 
 use std::path::{Path, PathBuf};
 
@@ -122,5 +123,36 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let pair_path = out_dir.join("antialiasing.png");
     write_png(&pair, &pair_path, halfway::ColorFormat::Srgb8)?;
     println!("wrote {} (left: --samples 1, right: --samples 4)", pair_path.display());
+
+    // Posed: each model imported once, posed at several times (as `--animation A --time T`).
+    let poses: [(&str, &str, &[f32], defaults::Orbit); 2] = [
+        ("Fox", "Walk", &[0.0, 0.18, 0.36, 0.54], defaults::Orbit { azimuth: 90.0, elevation: 10.0 }),
+        ("CesiumMan", "0", &[0.0, 0.5, 1.0], defaults::Orbit { azimuth: 60.0, elevation: 10.0 }),
+    ];
+    let tiles: usize = poses.iter().map(|(_, _, times, _)| times.len()).sum();
+    let mut strip = blank(tiles as u32 * pitch + GAP, pitch + GAP);
+    let mut at = 0;
+    for (name, animation, times, orbit) in poses {
+        let file = model_file(&samples_dir.join(name)).ok_or(format!("no {name} sample"))?;
+        let imported = load_gltf(&file, &ImportOptions::default())?;
+        let mut scene = imported.scene.clone();
+        // One view for every time, framed on the first pose, so the model moves within it.
+        let mut view =
+            View::resolve(&scene, &ViewSpec::default().with_size(Some((TILE, TILE))).with_orbit(Some(orbit)))?;
+        defaults::light_if_unlit(&mut scene, &view.camera);
+        view.samples = 4;
+        view.background = BACKDROP;
+        let mut prepared = renderer.prepare(&scene)?;
+        for &t in times {
+            imported.motion.pose_by_key(&mut scene, Some(animation), t)?;
+            renderer.update_pose(&mut prepared, &scene)?;
+            paste(&mut strip, &renderer.render(&prepared, &view)?, GAP + at * pitch, GAP, 1);
+            println!("posed tile {}: {name}, animation {animation}, {t} s", at + 1);
+            at += 1;
+        }
+    }
+    let strip_path = out_dir.join("posed.png");
+    write_png(&strip, &strip_path, halfway::ColorFormat::Srgb8)?;
+    println!("wrote {}", strip_path.display());
     Ok(())
 }

@@ -10,25 +10,73 @@
 //
 // Struct layouts are mirrored field for field by the #[repr(C)] *Raw types of
 // src/gpu/uniforms.rs; a test reflects this module with naga and compares sizes and offsets.
+//
+// Each pipeline is specialized (the override constants below; src/gpu/specialize.rs) for its
+// scene's lights, its draw's material and its view: llvmpipe runs both sides of every branch
+// and cannot unroll a loop over a uniform count, so a branch decided here is code it never
+// runs. A specialization only removes code whose result it knows; the equation is unchanged.
+
+// Values a pipeline may bake in (src/gpu/specialize.rs writes this block for each one; these
+// are the defaults, nothing baked). llvmpipe reads every uniform lane by lane, with a bounds
+// check each; a value written here is an immediate of the code instead. The scene's lights and
+// ambient light are baked while they stay as uploaded, a plain draw's material always.
+// #baked
+const BAKED_LIGHTS: bool = false;
+fn baked_light_sum(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(0.0);
+}
+const BAKED_AMBIENT: bool = false;
+const baked_ambient = vec3<f32>(0.0f, 0.0f, 0.0f);
+const BAKED_MATERIAL: bool = false;
+const baked_material = PlainMaterial(vec3<f32>(0.0f, 0.0f, 0.0f), 0.0f, vec3<f32>(0.0f, 0.0f, 0.0f), 0u, vec3<f32>(0.0f, 0.0f, 0.0f), 0u, vec3<f32>(0.0f, 0.0f, 0.0f), 0u);
+// #end baked
+
+// The lights: how many of each kind (the light buffer holds the directional ones first, then
+// the point and the spot ones: scene::shading_order), whether any point or spot light has a
+// range or an attenuation other than glTF's (0, 0, 1), and which spot cones there are.
+override DIRECTIONAL_LIGHTS: u32;
+override POINT_LIGHTS: u32;
+override SPOT_LIGHTS: u32;
+override RANGED_LIGHTS: bool;
+override GENERAL_ATTENUATION: bool;
+// CONES_LECTURE, CONES_SMOOTH or CONES_BOTH.
+override SPOT_CONES: u32;
+// The material: which textures it has (TEXTURE_* bits), how its coefficients come about
+// (KIND_*), its specular model (SPECULAR_*), and whether the mesh has vertex colors.
+override TEXTURES: u32;
+override KIND: u32;
+override SPECULAR_MODEL: u32;
+override VERTEX_COLOR: bool;
+// The view: its tone map (TONEMAP_*) and whether its camera is orthographic.
+override TONEMAP: u32;
+override ORTHOGRAPHIC: bool;
 
 // Per view: written once before each render.
 struct ViewUniforms {
     clip_from_world: mat4x4<f32>,
     eye: vec3<f32>,
-    // 1 for an orthographic camera: then V = -view_forward everywhere.
-    orthographic: u32,
-    view_forward: vec3<f32>,
-    // How many lights of each kind: `lights` holds the directional ones first, then the point
-    // and the spot ones (scene::shading_order).
-    directional_lights: u32,
-    // I_La, the scene's ambient intensity.
-    ambient: vec3<f32>,
-    point_lights: u32,
-    spot_lights: u32,
     // 2^EV, the view's exposure.
     exposure: f32,
-    // TONEMAP_NONE, TONEMAP_ACES or TONEMAP_KHRONOS_NEUTRAL.
-    tonemap: u32,
+    // V = -view_forward everywhere for an orthographic camera.
+    view_forward: vec3<f32>,
+    _pad0: f32,
+    // I_La, the scene's ambient intensity.
+    ambient: vec3<f32>,
+    _pad1: f32,
+}
+
+// A plain material: no textures and no vertex colors, so its coefficients are the same at
+// every surface point and are worked out once, on the CPU (shading::coefficients).
+struct PlainMaterial {
+    k_e: vec3<f32>,
+    n_s: f32,
+    k_a: vec3<f32>,
+    // SPECULAR_BLINN_PHONG or SPECULAR_PHONG.
+    model: u32,
+    k_d: vec3<f32>,
+    // 1 for KHR_materials_unlit: I = k_e.
+    unlit: u32,
+    k_s: vec3<f32>,
     _pad0: u32,
 }
 
@@ -38,6 +86,11 @@ struct Instance {
     normal_from_model: mat3x3<f32>,
     // -1 where world_from_model mirrors (the bitangent's sign flips with it), else 1.
     tangent_sign: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
+    // Its mesh's material's coefficients, for a plain draw (unless the pipeline bakes them in).
+    plain: PlainMaterial,
 }
 
 // One texture of a material: which texture coordinates, and KHR_texture_transform's matrix as
@@ -107,6 +160,19 @@ struct Light {
 
 const SPECULAR_BLINN_PHONG: u32 = 0u;
 const SPECULAR_PHONG: u32 = 1u;
+const CONES_LECTURE: u32 = 0u;
+const CONES_SMOOTH: u32 = 1u;
+const CONES_BOTH: u32 = 2u;
+const TEXTURE_BASE: u32 = 1u;
+const TEXTURE_METALLIC_ROUGHNESS: u32 = 2u;
+const TEXTURE_EMISSIVE: u32 = 4u;
+const TEXTURE_NORMAL: u32 = 8u;
+const TEXTURE_OCCLUSION: u32 = 16u;
+// The stated constants times what the textures say; the metallic-roughness conversion per
+// fragment; KHR_materials_unlit.
+const KIND_CONSTANT: u32 = 0u;
+const KIND_CONVERTED: u32 = 1u;
+const KIND_UNLIT: u32 = 2u;
 const CONE_LECTURE: u32 = 0u;
 const CONE_SMOOTH: u32 = 1u;
 const ALPHA_OPAQUE: u32 = 0u;
@@ -180,6 +246,10 @@ fn slot_uv(slot: TextureSlot, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(dot(slot.row0.xyz, uv), dot(slot.row1.xyz, uv));
 }
 
+fn has_texture(bit: u32) -> bool {
+    return (TEXTURES & bit) != 0u;
+}
+
 @vertex
 fn vs_main(vertex: VertexInput) -> VertexOutput {
     let position_world = (instance.world_from_model * vec4<f32>(vertex.position, 1.0)).xyz;
@@ -187,17 +257,51 @@ fn vs_main(vertex: VertexInput) -> VertexOutput {
     out.clip_position = view.clip_from_world * vec4<f32>(position_world, 1.0);
     out.position_world = position_world;
     out.normal_world = instance.normal_from_model * vertex.normal;
-    out.base_uv = slot_uv(material.base_texture, vertex.tex_coord0, vertex.tex_coord1);
-    out.metallic_roughness_uv = slot_uv(material.metallic_roughness_texture, vertex.tex_coord0, vertex.tex_coord1);
-    out.emissive_uv = slot_uv(material.emissive_texture, vertex.tex_coord0, vertex.tex_coord1);
-    out.normal_uv = slot_uv(material.normal_texture, vertex.tex_coord0, vertex.tex_coord1);
-    out.occlusion_uv = slot_uv(material.occlusion_texture, vertex.tex_coord0, vertex.tex_coord1);
+    if has_texture(TEXTURE_BASE) {
+        out.base_uv = slot_uv(material.base_texture, vertex.tex_coord0, vertex.tex_coord1);
+    }
+    if has_texture(TEXTURE_METALLIC_ROUGHNESS) {
+        out.metallic_roughness_uv = slot_uv(material.metallic_roughness_texture, vertex.tex_coord0, vertex.tex_coord1);
+    }
+    if has_texture(TEXTURE_EMISSIVE) {
+        out.emissive_uv = slot_uv(material.emissive_texture, vertex.tex_coord0, vertex.tex_coord1);
+    }
+    if has_texture(TEXTURE_NORMAL) {
+        out.normal_uv = slot_uv(material.normal_texture, vertex.tex_coord0, vertex.tex_coord1);
+        // A tangent is a direction along the surface: it goes through the model matrix itself.
+        let t = (instance.world_from_model * vec4<f32>(vertex.tangent.xyz, 0.0)).xyz;
+        out.tangent_world = vec4<f32>(t, vertex.tangent.w * instance.tangent_sign);
+    }
+    if has_texture(TEXTURE_OCCLUSION) {
+        out.occlusion_uv = slot_uv(material.occlusion_texture, vertex.tex_coord0, vertex.tex_coord1);
+    }
     out.color = vertex.color;
-    // A tangent is a direction along the surface: it goes through the model matrix itself.
-    let t = (instance.world_from_model * vec4<f32>(vertex.tangent.xyz, 0.0)).xyz;
-    out.tangent_world = vec4<f32>(t, vertex.tangent.w * instance.tangent_sign);
     return out;
 }
+
+// A plain draw (no textures, no vertex colors) needs the position and the normal only: fewer
+// attributes to fetch and fewer to interpolate, which on llvmpipe is a cost per triangle.
+struct PlainVertex {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+}
+
+struct PlainOutput {
+    @builtin(position) clip_position: vec4<f32>,
+    @location(0) position_world: vec3<f32>,
+    @location(1) normal_world: vec3<f32>,
+}
+
+@vertex
+fn vs_plain(vertex: PlainVertex) -> PlainOutput {
+    let position_world = (instance.world_from_model * vec4<f32>(vertex.position, 1.0)).xyz;
+    return PlainOutput(
+        view.clip_from_world * vec4<f32>(position_world, 1.0),
+        position_world,
+        instance.normal_from_model * vertex.normal,
+    );
+}
+
 
 // What the textures and the vertex color say at a surface point; 1 where there is none.
 struct SurfaceSamples {
@@ -253,14 +357,14 @@ fn blinn_phong_from_metallic_roughness(base: vec3<f32>, metallic: f32, roughness
 fn coefficients(material: Material, samples: SurfaceSamples) -> Coefficients {
     let base = samples.base.rgb;
     let alpha = material.alpha * samples.base.a;
-    if material.unlit == 1u {
+    if KIND == KIND_UNLIT {
         let factor = select(material.k_d, material.base_color, material.converted == 1u);
         return Coefficients(factor * base, vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), 1.0, alpha);
     }
     let k_e = material.k_e * samples.emissive;
     let ao = occlusion(samples.occlusion, material.occlusion_strength);
     var c: Coefficients;
-    if material.converted == 1u {
+    if KIND == KIND_CONVERTED {
         let roughness = material.roughness * samples.roughness_metallic.x;
         let metallic = material.metallic * samples.roughness_metallic.y;
         c = blinn_phong_from_metallic_roughness(material.base_color * base, metallic, roughness);
@@ -331,12 +435,13 @@ fn positive_pow(x: f32, e: f32) -> f32 {
     return 0.0;
 }
 
-// H = normalize(L + V); zero if they cancel.
+// H = normalize(L + V); zero if they cancel. (A multiply by 1/|L + V| rather than three
+// divides: llvmpipe divides at a fraction of the rate it multiplies.)
 fn halfway(l: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     let sum = l + v;
-    let len = length(sum);
-    if len > 0.0 {
-        return sum / len;
+    let len2 = dot(sum, sum);
+    if len2 > 0.0 {
+        return sum * inverseSqrt(len2);
     }
     return vec3<f32>(0.0);
 }
@@ -406,24 +511,42 @@ fn directional_sample(light: Light) -> LightSample {
     return LightSample(-light.direction, 1.0);
 }
 
+// s_j's distance falloff: attenuation times the range window. With no light of the scene
+// ranged, the window is 1; with every attenuation glTF's (0, 0, 1), it is 1 / r^2 exactly.
+fn falloff(light: Light, r: f32) -> f32 {
+    var s = 1.0 / (r * r);
+    if GENERAL_ATTENUATION {
+        s = attenuation(light.attenuation, r);
+    }
+    if RANGED_LIGHTS {
+        s *= range_window(r, light.range);
+    }
+    return s;
+}
+
+// L = (Q - P) / r with 1/r once, r = |Q - P|.
 fn point_sample(light: Light, p: vec3<f32>) -> LightSample {
     let to_light = light.position - p;
-    let r = length(to_light);
-    return LightSample(to_light / r, attenuation(light.attenuation, r) * range_window(r, light.range));
+    let r2 = dot(to_light, to_light);
+    let inv_r = inverseSqrt(r2);
+    return LightSample(to_light * inv_r, falloff(light, r2 * inv_r));
 }
 
 fn spot_sample(light: Light, p: vec3<f32>) -> LightSample {
     let to_light = light.position - p;
-    let r = length(to_light);
-    let l = to_light / r;
+    let r2 = dot(to_light, to_light);
+    let inv_r = inverseSqrt(r2);
+    let r = r2 * inv_r;
+    let l = to_light * inv_r;
     let cos_alpha = dot(-l, light.direction);
+    let lecture = SPOT_CONES == CONES_LECTURE || (SPOT_CONES == CONES_BOTH && light.cone == CONE_LECTURE);
     var spot: f32;
-    if light.cone == CONE_LECTURE {
+    if lecture {
         spot = spot_lecture(cos_alpha, light.cos_outer, light.exponent);
     } else {
         spot = spot_smooth(cos_alpha, light.cos_inner, light.cos_outer);
     }
-    return LightSample(l, spot * attenuation(light.attenuation, r) * range_window(r, light.range));
+    return LightSample(l, spot * falloff(light, r));
 }
 
 // s_j * I_L,j * B_j * [k_d (N.L_j) + k_s * spec_j]
@@ -437,35 +560,51 @@ fn light_term(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, i_l: vec3
     return vec3<f32>(0.0);
 }
 
+// I_La: baked, or the view's.
+fn ambient_light() -> vec3<f32> {
+    if BAKED_AMBIENT {
+        return baked_ambient;
+    }
+    return view.ambient;
+}
+
 // One loop per kind of light, where Rust's light_sample asks each light its kind: lavapipe
-// would pay for all three kinds on every light.
+// would pay for all three kinds on every light. The counts are the pipeline's, so the loops
+// unroll where they are short. Baked lights are a generated sum of the same terms instead
+// (baked_light_sum, in the #baked block).
 fn shade(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>, i_la: vec3<f32>) -> vec3<f32> {
     var color = emissive(c.k_e) + ambient(c.k_a, i_la);
-    let points = view.directional_lights;
-    let spots = points + view.point_lights;
-    let end = spots + view.spot_lights;
+    if BAKED_LIGHTS {
+        return color + baked_light_sum(c, model, n, v, p);
+    }
+    let points = DIRECTIONAL_LIGHTS;
+    let spots = points + POINT_LIGHTS;
+    let end = spots + SPOT_LIGHTS;
     for (var j = 0u; j < points; j++) {
-        color += light_term(c, model, n, v, lights[j].intensity, directional_sample(lights[j]));
+        let light = lights[j];
+        color += light_term(c, model, n, v, light.intensity, directional_sample(light));
     }
     for (var j = points; j < spots; j++) {
-        color += light_term(c, model, n, v, lights[j].intensity, point_sample(lights[j], p));
+        let light = lights[j];
+        color += light_term(c, model, n, v, light.intensity, point_sample(light, p));
     }
     for (var j = spots; j < end; j++) {
-        color += light_term(c, model, n, v, lights[j].intensity, spot_sample(lights[j], p));
+        let light = lights[j];
+        color += light_term(c, model, n, v, light.intensity, spot_sample(light, p));
     }
     return color;
 }
 
 // out = tonemap(scale * I): the exposure 2^EV, then the tone map; the target's encoding after.
-fn exposed(i: vec3<f32>, scale: f32, tonemap: u32) -> vec3<f32> {
+fn exposed(i: vec3<f32>, scale: f32) -> vec3<f32> {
     let x = i * scale;
-    if tonemap == TONEMAP_ACES {
-        return vec3<f32>(aces(x.r), aces(x.g), aces(x.b));
+    var out = x;
+    if TONEMAP == TONEMAP_ACES {
+        out = vec3<f32>(aces(x.r), aces(x.g), aces(x.b));
+    } else if TONEMAP == TONEMAP_KHRONOS_NEUTRAL {
+        out = khronos_neutral(x);
     }
-    if tonemap == TONEMAP_KHRONOS_NEUTRAL {
-        return khronos_neutral(x);
-    }
-    return x;
+    return out;
 }
 
 // clamp(x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14), 0, 1)
@@ -497,28 +636,43 @@ fn khronos_neutral(c_in: vec3<f32>) -> vec3<f32> {
 
 // V: towards the eye, or against the view direction for an orthographic camera.
 fn view_direction(p: vec3<f32>) -> vec3<f32> {
-    if view.orthographic == 1u {
+    if ORTHOGRAPHIC {
         return -view.view_forward;
     }
     return normalize(view.eye - p);
 }
 
-// What the textures and the vertex color say at this fragment. Every texture is sampled, in
-// uniform control flow (for the implicit derivatives).
+// What the textures and the vertex color say at this fragment: the material's textures are
+// sampled (in uniform control flow, for the implicit derivatives), the others read as 1 (the
+// normal texture as the unperturbed (0.5, 0.5, 1)).
 fn surface(in: VertexOutput) -> SurfaceSamples {
-    let base = textureSample(base_texture, base_sampler, in.base_uv);
-    let mr = textureSample(metallic_roughness_texture, metallic_roughness_sampler, in.metallic_roughness_uv);
-    let e = textureSample(emissive_texture, emissive_sampler, in.emissive_uv);
-    let normal = textureSample(normal_texture, normal_sampler, in.normal_uv);
-    let o = textureSample(occlusion_texture, occlusion_sampler, in.occlusion_uv);
-    return SurfaceSamples(base * in.color, mr.gb, e.rgb, o.r, normal.rgb);
+    var samples = SurfaceSamples(vec4<f32>(1.0), vec2<f32>(1.0), vec3<f32>(1.0), 1.0, vec3<f32>(0.5, 0.5, 1.0));
+    if has_texture(TEXTURE_BASE) {
+        samples.base = textureSample(base_texture, base_sampler, in.base_uv);
+    }
+    if has_texture(TEXTURE_METALLIC_ROUGHNESS) {
+        samples.roughness_metallic = textureSample(metallic_roughness_texture, metallic_roughness_sampler, in.metallic_roughness_uv).gb;
+    }
+    if has_texture(TEXTURE_EMISSIVE) {
+        samples.emissive = textureSample(emissive_texture, emissive_sampler, in.emissive_uv).rgb;
+    }
+    if has_texture(TEXTURE_NORMAL) {
+        samples.normal = textureSample(normal_texture, normal_sampler, in.normal_uv).rgb;
+    }
+    if has_texture(TEXTURE_OCCLUSION) {
+        samples.occlusion = textureSample(occlusion_texture, occlusion_sampler, in.occlusion_uv).r;
+    }
+    if VERTEX_COLOR {
+        samples.base *= in.color;
+    }
+    return samples;
 }
 
 // The shaded color and the alpha written: 1 for opaque and masked surfaces, the coverage for
 // blended ones.
 fn lit(in: VertexOutput, front_facing: bool, samples: SurfaceSamples, c: Coefficients) -> vec4<f32> {
     var n = normalize(in.normal_world);
-    if material.normal_mapped == 1u {
+    if has_texture(TEXTURE_NORMAL) {
         n = mapped_normal(n, in.tangent_world, samples.normal, material.normal_scale);
     }
     // Only double-sided materials reach the fragment stage with a back face: turn N to the
@@ -526,9 +680,27 @@ fn lit(in: VertexOutput, front_facing: bool, samples: SurfaceSamples, c: Coeffic
     if !front_facing {
         n = -n;
     }
-    let v = view_direction(in.position_world);
-    let color = exposed(shade(c, material.model, n, v, in.position_world, view.ambient), view.exposure, view.tonemap);
+    let color = shaded_color(c, SPECULAR_MODEL, n, in.position_world);
     return vec4<f32>(color, select(1.0, c.alpha, material.alpha_mode == ALPHA_BLEND));
+}
+
+// The equation at a surface point with unit normal N, exposed and tone mapped.
+fn shaded_color(c: Coefficients, model: u32, n: vec3<f32>, p: vec3<f32>) -> vec3<f32> {
+    return exposed(shade(c, model, n, view_direction(p), p, ambient_light()), view.exposure);
+}
+
+// A plain material's coefficients (the same at every point) and its unlit color.
+fn plain_coefficients(m: PlainMaterial) -> Coefficients {
+    return Coefficients(m.k_e, m.k_a, m.k_d, m.k_s, m.n_s, 1.0);
+}
+
+// A plain surface point: unlit, I = k_e (no light, ambient or specular term); else the equation.
+fn plain_color(m: PlainMaterial, unlit: bool, n: vec3<f32>, p: vec3<f32>) -> vec3<f32> {
+    var i = m.k_e;
+    if !unlit {
+        i = shade(plain_coefficients(m), SPECULAR_MODEL, n, view_direction(p), p, ambient_light());
+    }
+    return exposed(i, view.exposure);
 }
 
 // OPAQUE and BLEND materials. No discard here: it would keep the depth test from running
@@ -549,3 +721,20 @@ fn fs_mask(in: VertexOutput, @builtin(front_facing) front_facing: bool) -> @loca
     }
     return lit(in, front_facing, samples, c);
 }
+
+// Plain OPAQUE and BLEND draws (a plain MASK draw is opaque or not drawn: its alpha is one
+// constant). Unlit is the pipeline's KIND.
+@fragment
+fn fs_plain(in: PlainOutput, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    var m = instance.plain;
+    if BAKED_MATERIAL {
+        m = baked_material;
+    }
+    var n = normalize(in.normal_world);
+    if !front_facing {
+        n = -n;
+    }
+    let color = plain_color(m, KIND == KIND_UNLIT, n, in.position_world);
+    return vec4<f32>(color, select(1.0, material.alpha, material.alpha_mode == ALPHA_BLEND));
+}
+

@@ -69,6 +69,28 @@
 //! # Ok(()) }
 //! ```
 //!
+//! An animated file is imported once and posed at any time without reading it again; the
+//! prepared scene's buffers are written in place:
+//!
+//! ```no_run
+//! # fn main() -> Result<(), halfway::Error> {
+//! use halfway::{GpuOptions, GpuRenderer, ImportOptions, Renderer, View, ViewSpec, load_gltf};
+//!
+//! let imported = load_gltf("Fox.gltf", &ImportOptions::default())?; // posed at 0 s of its first animation
+//! let walk = imported.motion.find_animation("Walk").expect("Fox has a Walk");
+//! let mut scene = imported.scene.clone();
+//! let renderer = GpuRenderer::new(&GpuOptions::default())?;
+//! let mut prepared = renderer.prepare(&scene)?;
+//! let view = View::resolve(&scene, &ViewSpec::default())?;
+//! for i in 0..24 {
+//!     imported.motion.pose(&mut scene, Some(walk), i as f32 / 24.0)?;
+//!     renderer.update_pose(&mut prepared, &scene)?;
+//!     let frame = renderer.render(&prepared, &view)?;
+//!     halfway::write_png(&frame, format!("fox-{i:02}.png").as_ref(), frame.color.format())?;
+//! }
+//! # Ok(()) }
+//! ```
+//!
 //! ## Conventions
 //!
 //! Both renderers, and every module, follow these; other docs refer here.
@@ -136,6 +158,7 @@
 //! | what | where (in `src/`) | public face |
 //! | --- | --- | --- |
 //! | the scene model, validation, defaults, shapes | `scene/` | [`Scene`], [`Mesh`], [`Material`], [`Light`], [`Camera`], [`Texture`], [`defaults`], [`shapes`] |
+//! | animations, skins and morph targets, posed at a time | `scene/motion.rs`, `scene/gltf/motion.rs` | [`Motion`], [`Animation`] |
 //! | glTF import and export (the only code that knows the gltf crate) | `scene/gltf/` | [`load_gltf`], [`write_gltf`] |
 //! | the equation on the CPU, twin of `shaders/blinn_phong.wgsl` | `shading.rs` | (internal) |
 //! | sRGB encoding and quantization | `color.rs` | (internal) |
@@ -172,9 +195,9 @@ pub use output::OutputError;
 pub use render::{Renderer, Tonemap, View, ViewError, ViewSpec};
 pub use scene::gltf::{ImportError, ImportOptions, Imported, WriteError, load_gltf, load_gltf_bytes, write_gltf};
 pub use scene::{
-    AlphaMode, Attenuation, Bounds, Camera, Filter, Instance, Light, LightKind, Material, MaterialTextures, Mesh,
-    MetallicRoughness, Preset, Projection, Sampler, Scene, SceneError, SpecularModel, SpotCone, Stated, Texture,
-    TextureRef, Wrap, defaults, shapes,
+    AlphaMode, Animation, Attenuation, Bounds, Camera, Deformation, Filter, Instance, Interpolation, Light, LightKind,
+    Material, MaterialTextures, Mesh, MetallicRoughness, Motion, Preset, Projection, Sampler, Scene, SceneError,
+    SpecularModel, SpotCone, Stated, Texture, TextureRef, Wrap, defaults, shapes,
 };
 
 /// Deliberate mistakes of the CPU reference, for proving that a verification suite notices them

@@ -11,6 +11,7 @@ use clap::Parser;
 use cli::args::{Cli, Command};
 
 fn main() -> ExitCode {
+    keep_freed_memory();
     let runtime_dir = quiet_vulkan_loader();
     let result = run(Cli::parse());
     if let Some(dir) = runtime_dir {
@@ -21,6 +22,30 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("halfway: error: {e:#}");
             ExitCode::from(2)
+        }
+    }
+}
+
+/// Tells glibc's allocator to keep freed memory for reuse instead of handing it back to the
+/// kernel at once. llvmpipe allocates and frees its binning memory (tens of MB for a large
+/// mesh) every frame; returned to the kernel, every page of it faults in again on the next
+/// frame (measured: 13% of a 1M-triangle frame in page faults; `halfway bench
+/// --peer-turntable`). The process keeps its peak, which a renderer reaches on its first frame
+/// anyway. Environment variables (`MALLOC_TRIM_THRESHOLD_`, `MALLOC_MMAP_THRESHOLD_`) do the same
+/// for any program that embeds halfway.
+fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        unsafe extern "C" {
+            fn mallopt(param: std::ffi::c_int, value: std::ffi::c_int) -> std::ffi::c_int;
+        }
+        // glibc's <malloc.h>: M_TRIM_THRESHOLD -1, M_MMAP_THRESHOLD -3.
+        const M_TRIM_THRESHOLD: std::ffi::c_int = -1;
+        const M_MMAP_THRESHOLD: std::ffi::c_int = -3;
+        // SAFETY: mallopt only sets allocator parameters; it is called before any thread exists.
+        unsafe {
+            mallopt(M_TRIM_THRESHOLD, 1 << 30);
+            mallopt(M_MMAP_THRESHOLD, 64 << 20);
         }
     }
 }

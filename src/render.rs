@@ -231,6 +231,11 @@ pub trait Renderer {
     /// Sets the ambient intensity I_La of a prepared scene (validated).
     fn set_ambient(&self, prepared: &mut Self::Prepared, ambient: glam::Vec3) -> Result<(), Error>;
 
+    /// Replaces the geometry and instance transforms of a prepared scene with those of
+    /// `scene`, a new pose of the scene it was prepared from ([`crate::Motion::pose`]); textures
+    /// and materials stay as prepared, lights are [`Self::set_lights`]'s.
+    fn update_pose(&self, prepared: &mut Self::Prepared, scene: &Scene) -> Result<(), Error>;
+
     /// Renders one view of a prepared scene.
     fn render(&self, prepared: &Self::Prepared, view: &View) -> Result<Frame, Error>;
 }

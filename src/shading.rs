@@ -175,12 +175,12 @@ pub fn positive_pow(x: f32, e: f32) -> f32 {
 /// Blinn's halfway vector between the light and view directions; zero if they cancel.
 ///
 /// ```text
-/// H = normalize(L + V)
+/// H = normalize(L + V) = (L + V) · 1/|L + V|
 /// ```
 pub fn halfway(l: Vec3, v: Vec3) -> Vec3 {
     let sum = l + v;
-    let len = sum.length();
-    if len > 0.0 { sum / len } else { Vec3::ZERO }
+    let len2 = sum.dot(sum);
+    if len2 > 0.0 { sum * (1.0 / len2.sqrt()) } else { Vec3::ZERO }
 }
 
 /// The cosine Blinn-Phong raises to `n_s` (Blinn 1977).
@@ -276,11 +276,13 @@ pub fn directional_sample(direction: Vec3) -> LightSample {
     LightSample { l: -direction, s: 1.0 }
 }
 
-/// `L_j` and `s_j` of a point light at `position`, seen from `p`.
+/// `L_j` and `s_j` of a point light at `position`, seen from `p`: `L = (Q − P) · 1/r`.
 pub fn point_sample(position: Vec3, abc: Attenuation, range: Option<f32>, p: Vec3) -> LightSample {
     let to_light = position - p;
-    let r = to_light.length();
-    LightSample { l: to_light / r, s: attenuation(abc, r) * range_window(r, range) }
+    let r2 = to_light.dot(to_light);
+    let inv_r = 1.0 / r2.sqrt();
+    let r = r2 * inv_r;
+    LightSample { l: to_light * inv_r, s: attenuation(abc, r) * range_window(r, range) }
 }
 
 /// `L_j` and `s_j` of a spot light at `position` with axis `direction`, seen from `p`.
@@ -293,8 +295,10 @@ pub fn spot_sample(
     p: Vec3,
 ) -> LightSample {
     let to_light = position - p;
-    let r = to_light.length();
-    let l = to_light / r;
+    let r2 = to_light.dot(to_light);
+    let inv_r = 1.0 / r2.sqrt();
+    let r = r2 * inv_r;
+    let l = to_light * inv_r;
     let cos_alpha = (-l).dot(direction);
     let spot = match cone {
         SpotCone::Lecture { cutoff, exponent } => spot_lecture(cos_alpha, cutoff.cos(), exponent),

@@ -237,7 +237,17 @@ fn no_mutated_sample_panics() {
     let scratch = common::gltf_files::temp_dir("robustness");
     let start = Instant::now();
     let (mut total, mut imported, mut panics) = (0, 0, Vec::new());
-    for file in common::sample_files() {
+    // The Khronos samples, and halfway's compressed test files (meshopt streams mutated reach
+    // meshoptimizer's decoders).
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshopt");
+    let mut files = common::sample_files();
+    files.extend(
+        std::fs::read_dir(&data)
+            .unwrap()
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "glb")),
+    );
+    for file in files {
         let name = file.to_string_lossy().into_owned();
         if only.as_ref().is_some_and(|o| !name.contains(o.as_str())) {
             continue;
@@ -252,7 +262,10 @@ fn no_mutated_sample_panics() {
         };
         // A seed per file, from its path inside the samples folder (not the checkout's place on
         // disk), so each sample's mutations replay on their own, the same on every machine.
-        let key = name.rsplit_once("gltf-samples").map_or(name.as_str(), |(_, rest)| rest);
+        let key = ["gltf-samples", "tests/data"]
+            .iter()
+            .find_map(|root| name.rsplit_once(root).map(|(_, rest)| rest))
+            .unwrap_or(name.as_str());
         let seed =
             key.bytes().fold(0xcbf2_9ce4_8422_2325u64 ^ salt, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3));
         let mut rng = Rng(seed);

@@ -57,6 +57,22 @@ pub struct BenchArgs {
     /// frames 100, 1,000, 10,000 and the last.
     #[arg(long, value_name = "FRAMES")]
     pub soak: Option<usize>,
+    /// Instead of the sections: the peer turntable of ../shared/peers on the meshes that its
+    /// gen_scenes.py wrote into DIR (sphere_2k, sphere_100k, sphere_1m .glb).
+    #[arg(long, value_name = "DIR")]
+    pub peer_turntable: Option<PathBuf>,
+    /// With --peer-turntable: also run three.js's side from PEERS, a writable copy of
+    /// ../shared/peers where `npm ci` was run in threejs/ (needs node and chromium), alternating
+    /// with halfway's.
+    #[arg(long, value_name = "PEERS", requires = "peer_turntable")]
+    pub three: Option<PathBuf>,
+    /// With --peer-turntable: how many times each side measures each mesh.
+    #[arg(long, value_name = "N", default_value_t = 3, requires = "peer_turntable",
+          value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub rounds: u32,
+    /// With --peer-turntable: the image size [default: 1024x1024].
+    #[arg(long, value_name = "WxH", value_parser = values::size, requires = "peer_turntable")]
+    pub size: Option<(u32, u32)>,
 }
 
 #[derive(Debug, Args)]
@@ -265,6 +281,17 @@ pub struct RenderArgs {
     /// The glTF scene to render, by index or name [default: the file's default scene].
     #[arg(long, value_name = "N|NAME")]
     pub scene: Option<String>,
+
+    /// The animation to pose the scene with, by index or name; `all` for every animation at
+    /// once (a file that animates each object on its own); `none` for the rest pose (skins and
+    /// morph weights still apply) [default: the file's first animation].
+    #[arg(long, value_name = "N|NAME|all|none")]
+    pub animation: Option<String>,
+
+    /// The time in the animation, seconds; before its first key the pose is the first key's,
+    /// after its last the last's [default: 0].
+    #[arg(long, value_name = "SECONDS", value_parser = values::time, allow_hyphen_values = true)]
+    pub time: Option<f32>,
 
     /// The ambient intensity I_La, linear [default: the file's extras.blinn_phong.ambient, else 0.1,0.1,0.1 where the file has lights and 0.3,0.3,0.3 where it has none].
     #[arg(long, value_name = "R,G,B", value_parser = values::rgb)]

@@ -190,6 +190,32 @@ pub fn text(path: &Path, imported: &Imported) -> String {
         let _ =
             writeln!(out, "  {i}{}: {}, at {} looking {}", name(&c.name), projection(c), v3(c.eye()), v3(c.forward()));
     }
+    let motion = &imported.motion;
+    let _ = writeln!(out, "animations ({}):", motion.animations().len());
+    for (i, a) in motion.animations().iter().enumerate() {
+        let _ = writeln!(out, "  {i}{}: {} channels, {} s", name(&a.name), a.channel_count(), a.duration());
+    }
+    let joints = motion.skin_joints();
+    let _ = writeln!(out, "skins ({}):", joints.len());
+    for (i, j) in joints.iter().enumerate() {
+        let _ = writeln!(out, "  {i}: {j} joints");
+    }
+    let deformations = motion.deformations();
+    let _ = writeln!(out, "deforming meshes ({}):", deformations.len());
+    for d in &deformations {
+        let skin = d.skin.map_or("not skinned".to_string(), |k| format!("skin {k}"));
+        let _ = writeln!(
+            out,
+            "  mesh {}{}: {skin}, {} morph targets",
+            d.mesh,
+            name(&s.meshes[d.mesh].name),
+            d.morph_targets
+        );
+    }
+    let _ = writeln!(out, "compressed geometry ({}):", imported.compression.len());
+    for c in &imported.compression {
+        let _ = writeln!(out, "  {c}");
+    }
     let _ = writeln!(out, "warnings ({}):", imported.warnings.len());
     for w in &imported.warnings {
         let _ = writeln!(out, "  {w}");
@@ -236,6 +262,14 @@ pub fn json(path: &Path, imported: &Imported) -> Value {
         "cameras": s.cameras.iter().map(|c| json!({
             "name": c.name, "projection": projection(c), "eye": arr(c.eye()), "forward": arr(c.forward()),
         })).collect::<Vec<_>>(),
+        "animations": imported.motion.animations().iter().map(|a| json!({
+            "name": a.name, "channels": a.channel_count(), "duration": a.duration(),
+        })).collect::<Vec<_>>(),
+        "skins": imported.motion.skin_joints().iter().map(|j| json!({"joints": j})).collect::<Vec<_>>(),
+        "deforming_meshes": imported.motion.deformations().iter().map(|d| json!({
+            "mesh": d.mesh, "skin": d.skin, "morph_targets": d.morph_targets,
+        })).collect::<Vec<_>>(),
+        "compression": imported.compression,
         "warnings": imported.warnings,
     })
 }

@@ -7,8 +7,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use halfway::{
-    ColorFormat, CpuRenderer, Frame, GpuOptions, GpuRenderer, ImportOptions, Renderer, Scene, SpecularModel, View,
-    ViewSpec, defaults, load_gltf, write_png,
+    ColorFormat, CpuRenderer, Frame, GpuOptions, GpuRenderer, ImportOptions, Motion, Renderer, Scene, SpecularModel,
+    View, ViewSpec, defaults, load_gltf, write_png,
 };
 
 use super::args::{BackendArg, RenderArgs, SpecularArg};
@@ -37,6 +37,8 @@ impl RenderJob {
             }
         }
         let mut scene = imported.scene;
+        pose(&imported.motion, &mut scene, args.animation.as_deref(), args.time)
+            .with_context(|| format!("{}", args.file.display()))?;
 
         if let Some(ambient) = args.ambient {
             scene.ambient = ambient;
@@ -104,6 +106,15 @@ impl RenderJob {
         write_png(&frame, &self.output, self.view.format)?;
         Ok(())
     }
+}
+
+/// Poses `scene` as `--animation` and `--time` say. The importer already posed it with the
+/// first animation at 0 s, so only another choice poses it again.
+fn pose(motion: &Motion, scene: &mut Scene, animation: Option<&str>, time: Option<f32>) -> Result<()> {
+    if animation.is_some() || time.is_some() {
+        motion.pose_by_key(scene, animation, time.unwrap_or(0.0)).context("--animation")?;
+    }
+    Ok(())
 }
 
 fn render<R: Renderer>(renderer: &R, scene: &Scene, view: &View) -> Result<Frame> {

@@ -38,6 +38,14 @@ pub fn orbit(s: &str) -> Result<halfway::defaults::Orbit, String> {
     Ok(halfway::defaults::Orbit { azimuth: v[0], elevation: v[1] })
 }
 
+/// A time in seconds: a finite number.
+pub fn time(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(t) if t.is_finite() => Ok(t),
+        _ => Err(format!("'{s}' is not a finite number of seconds")),
+    }
+}
+
 /// `R,G,B`, linear, each >= 0.
 pub fn rgb(s: &str) -> Result<Vec3, String> {
     let v = numbers(s, &[3])?;

@@ -172,29 +172,7 @@ impl CpuRenderer {
             scene_copy = std::borrow::Cow::Owned(fault.perturb_scene(scene));
         }
         let scene = scene_copy.as_ref();
-        let meshes = scene
-            .instances
-            .iter()
-            .map(|inst| {
-                let mesh = &scene.meshes[inst.mesh];
-                let normal_from_model: Mat3 = inst.normal_from_model();
-                let n = mesh.positions.len();
-                let or = |v: &Vec<Vec2>| if v.is_empty() { vec![Vec2::ZERO; n] } else { v.clone() };
-                WorldMesh {
-                    positions: mesh.positions.iter().map(|&p| inst.world_from_model.transform_point3(p)).collect(),
-                    normals: mesh.normals.iter().map(|&n| normal_from_model * n).collect(),
-                    uv0: or(&mesh.tex_coords),
-                    uv1: or(&mesh.tex_coords1),
-                    colors: if mesh.colors.is_empty() { vec![Vec4::ONE; n] } else { mesh.colors.clone() },
-                    tangents: world_tangents(mesh, inst),
-                    indices: mesh.indices.clone(),
-                    material: mesh.material,
-                    cull_back: !scene.materials[mesh.material].double_sided,
-                    mirrored: inst.is_mirrored(),
-                    center: mesh.bounds().map_or(Vec3::ZERO, |b| b.transformed(inst.world_from_model).center()),
-                }
-            })
-            .collect();
+        let meshes = world_meshes(scene);
         Ok(CpuScene {
             meshes,
             materials: scene.materials.clone(),
@@ -304,6 +282,26 @@ impl CpuRenderer {
             })
             .collect();
         ViewTriangles { opaque, blended }
+    }
+
+    /// Replaces a prepared scene's geometry and instance transforms with those of `scene`, a
+    /// new pose of the scene it was prepared from (see [`crate::Motion::pose`]).
+    pub fn update_pose(&self, prepared: &mut CpuScene, scene: &Scene) -> Result<(), Error> {
+        scene.validate()?;
+        if scene.materials.len() != prepared.materials.len() {
+            return Err(crate::scene::SceneError {
+                item: "pose".into(),
+                problem: "the scene does not have the prepared scene's materials".into(),
+            }
+            .into());
+        }
+        #[cfg(feature = "fault-injection")]
+        if let Some(fault) = self.fault {
+            prepared.meshes = world_meshes(&fault.perturb_scene(scene));
+            return Ok(());
+        }
+        prepared.meshes = world_meshes(scene);
+        Ok(())
     }
 
     /// Replaces a prepared scene's lights, after validating them.
@@ -554,6 +552,34 @@ impl CpuRenderer {
     }
 }
 
+/// Every instance not hidden, transformed to world space, in scene order.
+fn world_meshes(scene: &Scene) -> Vec<WorldMesh> {
+    scene
+        .instances
+        .iter()
+        .filter(|inst| !inst.is_hidden())
+        .map(|inst| {
+            let mesh = &scene.meshes[inst.mesh];
+            let normal_from_model: Mat3 = inst.normal_from_model();
+            let n = mesh.positions.len();
+            let or = |v: &Vec<Vec2>| if v.is_empty() { vec![Vec2::ZERO; n] } else { v.clone() };
+            WorldMesh {
+                positions: mesh.positions.iter().map(|&p| inst.world_from_model.transform_point3(p)).collect(),
+                normals: mesh.normals.iter().map(|&n| normal_from_model * n).collect(),
+                uv0: or(&mesh.tex_coords),
+                uv1: or(&mesh.tex_coords1),
+                colors: if mesh.colors.is_empty() { vec![Vec4::ONE; n] } else { mesh.colors.clone() },
+                tangents: world_tangents(mesh, inst),
+                indices: mesh.indices.clone(),
+                material: mesh.material,
+                cull_back: !scene.materials[mesh.material].double_sided,
+                mirrored: inst.is_mirrored(),
+                center: mesh.bounds().map_or(Vec3::ZERO, |b| b.transformed(inst.world_from_model).center()),
+            }
+        })
+        .collect()
+}
+
 /// An instance's tangents in world space: xyz through the model matrix (a tangent is a
 /// direction along the surface, not a normal), w times the sign of the matrix's determinant, so
 /// that B = cross(N, T) · w still follows the texture's +v on a mirroring instance. Zero where the
@@ -629,6 +655,10 @@ impl Renderer for CpuRenderer {
 
     fn set_ambient(&self, prepared: &mut CpuScene, ambient: Vec3) -> Result<(), Error> {
         CpuRenderer::set_ambient(self, prepared, ambient)
+    }
+
+    fn update_pose(&self, prepared: &mut CpuScene, scene: &Scene) -> Result<(), Error> {
+        CpuRenderer::update_pose(self, prepared, scene)
     }
 
     fn render(&self, prepared: &CpuScene, view: &View) -> Result<Frame, Error> {

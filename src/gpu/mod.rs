@@ -9,10 +9,12 @@ mod pipeline;
 mod scene;
 #[cfg(test)]
 mod shader_tests;
+mod specialize;
 mod target;
 mod uniforms;
 
 pub use context::{AdapterSummary, Api, GpuContext, GpuOptions, list_adapters};
+use scene::Draw;
 pub use scene::GpuScene;
 use target::texture_format;
 
@@ -23,6 +25,7 @@ use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View};
 use crate::scene::{Light, Scene};
 use pipeline::{Fragment, Pipelines, Variant};
+use specialize::{Specialization, ViewKey};
 use target::{ColorTarget, DepthTarget, SamplesTarget};
 
 /// What can go wrong on the GPU side.
@@ -89,12 +92,19 @@ enum Pass {
 
 /// What a pass draws into: a color attachment (resolved into `resolve` when it has several
 /// samples) of `format` and a depth attachment, both of `samples` samples.
+#[derive(Clone, Copy)]
 struct Targets<'a> {
     color: &'a wgpu::TextureView,
     resolve: Option<&'a wgpu::TextureView>,
     format: wgpu::TextureFormat,
     depth: &'a wgpu::TextureView,
     samples: u32,
+}
+
+/// The blended draws of `scene`, back to front for `view`.
+fn blended<'s>(scene: &'s GpuScene, view: &View) -> impl Iterator<Item = &'s Draw> {
+    let centers: Vec<glam::Vec3> = scene.blended.iter().map(|(_, c)| *c).collect();
+    crate::render::back_to_front(&centers, &view.camera).into_iter().map(|i| &scene.blended[i].0)
 }
 
 /// The depth target in `slot`, made anew unless it fits.
@@ -161,10 +171,28 @@ impl GpuRenderer {
         Ok(uploaded?)
     }
 
+    /// Replaces a prepared scene's geometry and instance transforms with those of `scene`, a
+    /// new pose of the scene it was prepared from (see [`crate::Motion::pose`]): vertex and
+    /// instance buffers are written in place; textures, materials and pipelines stay.
+    pub fn update_pose(&self, prepared: &mut GpuScene, scene: &Scene) -> Result<(), Error> {
+        scene.validate()?;
+        if !prepared.same_shape(scene) {
+            return Err(crate::scene::SceneError {
+                item: "pose".into(),
+                problem: "the scene does not have the prepared scene's meshes and instances".into(),
+            }
+            .into());
+        }
+        let scope = self.scopes();
+        let result = prepared.replace_pose(&self.context, &self.pipelines, scene);
+        self.check(scope)?;
+        Ok(result?)
+    }
+
     /// Sets I_La of a prepared scene for the following views.
     pub fn set_ambient(&self, scene: &mut GpuScene, ambient: glam::Vec3) -> Result<(), Error> {
         crate::scene::validate_ambient(ambient)?;
-        scene.ambient = ambient;
+        scene.replace_ambient(&self.pipelines, ambient);
         Ok(())
     }
 
@@ -173,7 +201,7 @@ impl GpuRenderer {
     pub fn set_lights(&self, scene: &mut GpuScene, lights: &[Light]) -> Result<(), Error> {
         crate::scene::validate_lights(lights)?;
         let scope = self.scopes();
-        let result = scene.replace_lights(&self.context, lights);
+        let result = scene.replace_lights(&self.context, &self.pipelines, lights);
         self.check(scope)?;
         Ok(result?)
     }
@@ -311,47 +339,81 @@ impl GpuRenderer {
         encoder: &mut wgpu::CommandEncoder,
         scene: &GpuScene,
         view: &View,
-        Targets { color, resolve, format, depth, samples }: Targets<'_>,
+        targets: Targets<'_>,
         what: Pass,
     ) {
         let uniforms = scene.view_uniforms(view);
         self.context.queue.write_buffer(&scene.view_uniform, 0, bytemuck::bytes_of(&uniforms));
+        let fragment = match what {
+            Pass::Draw(fragment) => fragment,
+            #[cfg(feature = "bench")]
+            Pass::ClearOnly => {
+                drop(self.begin(encoder, view, &targets));
+                return;
+            }
+        };
+        let view_key = ViewKey::of(view);
+        let mut pass = self.begin(encoder, view, &targets);
+        let draws = scene.draws.iter().chain(blended(scene, view));
+        self.draw(&mut pass, scene, targets.format, view_key, draws, |variant| Variant {
+            fragment: fragment.unwrap_or(variant.fragment),
+            samples: targets.samples,
+            ..variant
+        });
+    }
+
+    /// Begins a pass into `targets`: color cleared to the background, depth to the far value.
+    fn begin<'e>(
+        &self,
+        encoder: &'e mut wgpu::CommandEncoder,
+        view: &View,
+        targets: &Targets<'_>,
+    ) -> wgpu::RenderPass<'e> {
         let [r, g, b, a] = view.background.map(f64::from);
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        // Reversed Z: clear to the far value, 0.
+        let depth_ops = Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store });
+        encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("halfway"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: color,
+                view: targets.color,
                 depth_slice: None,
-                resolve_target: resolve,
+                resolve_target: targets.resolve,
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
                     store: wgpu::StoreOp::Store,
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: depth,
-                // Reversed Z: clear to the far value, 0.
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
+                view: targets.depth,
+                depth_ops,
                 stencil_ops: None,
             }),
             timestamp_writes: None,
             occlusion_query_set: None,
             multiview_mask: None,
-        });
-        let fragment = match what {
-            Pass::Draw(fragment) => fragment,
-            #[cfg(feature = "bench")]
-            Pass::ClearOnly => return,
-        };
-        // Opaque and masked surfaces in scene order, then blended ones back to front.
-        let centers: Vec<glam::Vec3> = scene.blended.iter().map(|(_, c)| *c).collect();
-        let blended = crate::render::back_to_front(&centers, &view.camera).into_iter().map(|i| &scene.blended[i].0);
-        let (mut variant, mut material) = (None, None);
-        for draw in scene.draws.iter().chain(blended) {
-            let wanted = Variant { fragment: fragment.unwrap_or(draw.variant.fragment), samples, ..draw.variant };
-            if variant != Some(wanted) {
-                pass.set_pipeline(&self.pipelines.get(&self.context.device, format, wanted));
-                variant = Some(wanted);
+        })
+    }
+
+    /// Records `draws` into `pass`, each with the variant `variant` makes of its own, switching
+    /// pipelines and bind groups only where they change.
+    fn draw<'d>(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        scene: &GpuScene,
+        format: wgpu::TextureFormat,
+        view_key: ViewKey,
+        draws: impl Iterator<Item = &'d Draw>,
+        variant: impl Fn(Variant) -> Variant,
+    ) {
+        let device = &self.context.device;
+        let (mut current, mut material) = (None, None);
+        for draw in draws {
+            let specialization =
+                Specialization { module: draw.module, lights: scene.light_key, material: draw.key, view: view_key };
+            let wanted = (variant(draw.variant), specialization);
+            if current != Some(wanted) {
+                pass.set_pipeline(&self.pipelines.get(device, format, wanted.0, wanted.1));
+                current = Some(wanted);
             }
             pass.set_bind_group(0, &scene.bind_group, &[draw.instance_offset]);
             if material != Some(draw.material) {
@@ -398,6 +460,10 @@ impl Renderer for GpuRenderer {
 
     fn set_ambient(&self, prepared: &mut GpuScene, ambient: glam::Vec3) -> Result<(), Error> {
         GpuRenderer::set_ambient(self, prepared, ambient)
+    }
+
+    fn update_pose(&self, prepared: &mut GpuScene, scene: &Scene) -> Result<(), Error> {
+        GpuRenderer::update_pose(self, prepared, scene)
     }
 
     fn render(&self, prepared: &GpuScene, view: &View) -> Result<Frame, Error> {

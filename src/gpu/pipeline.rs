@@ -1,15 +1,20 @@
-//! The render pipelines: one shader, a few fixed-function variants.
+//! The render pipelines: one shader, its entry points, fixed-function variants and
+//! specializations.
 //!
-//! A variant is (color format, culling, front face). Culling is per material (single-sided
-//! culls back faces); the front face is per instance (a mirroring transform turns
-//! counter-clockwise into clockwise). Variants are built on first use and kept, so a view never
-//! rebuilds a pipeline and a process that renders one format pays for one.
+//! A pipeline is (color format, [`Variant`], [`Specialization`]). The variant is the
+//! fixed-function state and the entry points: culling is per material (single-sided culls back
+//! faces), the front face per instance (a mirroring transform turns counter-clockwise into
+//! clockwise), blending and samples per draw and view, the entry points per path (full or
+//! plain). The specialization is the shader's override constants and baked values
+//! (`specialize.rs`). Pipelines are built on first use and kept, so a view never
+//! rebuilds one, and a process that renders one kind of scene pays for a few.
 
 use std::collections::HashMap;
 use std::sync::Mutex;
 
 use wgpu::{FrontFace, TextureFormat};
 
+use super::specialize::Specialization;
 use super::uniforms::InstanceRaw;
 
 /// The WGSL source, validated by naga in the tests.
@@ -40,6 +45,17 @@ pub struct VertexRaw {
     pub tangent: [f32; 4],
 }
 
+/// The vertex layout of a plain mesh (one whose draws are all plain): what `vs_plain` reads,
+/// and no more (a third of the bytes to fetch per vertex).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct PlainVertexRaw {
+    /// Model-space position.
+    pub position: [f32; 3],
+    /// Model-space unit normal.
+    pub normal: [f32; 3],
+}
+
 const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![
     0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x2, 4 => Float32x4, 5 => Float32x4
 ];
@@ -53,10 +69,46 @@ pub struct Variant {
     pub mirrored: bool,
     /// Alpha-blended over what is behind, without writing depth (BLEND materials).
     pub blend: bool,
+    /// Which vertex entry point runs.
+    pub vertex: Vertex,
     /// Which fragment entry point runs.
     pub fragment: Fragment,
     /// Samples per pixel of the targets (1 or 4).
     pub samples: u32,
+}
+
+/// The vertex stage of a variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Vertex {
+    /// `vs_main`: every attribute, for materials with textures or vertex colors.
+    Main,
+    /// `vs_plain`: position and normal, for plain draws.
+    Plain,
+}
+
+impl Vertex {
+    fn entry_point(self) -> &'static str {
+        match self {
+            Vertex::Main => "vs_main",
+            Vertex::Plain => "vs_plain",
+        }
+    }
+
+    /// The stride of the vertices it reads: [`VertexRaw`] or [`PlainVertexRaw`].
+    fn stride(self) -> u64 {
+        match self {
+            Vertex::Main => size_of::<VertexRaw>() as u64,
+            Vertex::Plain => size_of::<PlainVertexRaw>() as u64,
+        }
+    }
+
+    /// The attributes it reads.
+    fn attributes(self) -> &'static [wgpu::VertexAttribute] {
+        match self {
+            Vertex::Main => &VERTEX_ATTRIBUTES,
+            Vertex::Plain => &VERTEX_ATTRIBUTES[..2],
+        }
+    }
 }
 
 /// The fragment stage of a variant. Only MASK materials get the entry point with `discard`: a
@@ -68,6 +120,8 @@ pub enum Fragment {
     Shaded,
     /// `fs_mask`: MASK materials, discarding below the cutoff.
     Masked,
+    /// `fs_plain`: plain draws.
+    Plain,
     /// `fs_flat` of `shaders/flat.wgsl`: the benchmarks' floor, one flat color and no shading.
     #[cfg(feature = "bench")]
     Flat,
@@ -78,15 +132,24 @@ impl Fragment {
         match self {
             Fragment::Shaded => "fs_main",
             Fragment::Masked => "fs_mask",
+            Fragment::Plain => "fs_plain",
             #[cfg(feature = "bench")]
             Fragment::Flat => "fs_flat",
         }
     }
 }
 
-/// The shader module, layouts and the variants built so far.
+/// The shader's modules: one per distinct `// #baked` block, each compiled on first use.
+#[derive(Default)]
+struct Modules {
+    ids: HashMap<String, u32>,
+    blocks: Vec<String>,
+    built: Vec<Option<wgpu::ShaderModule>>,
+}
+
+/// The shader modules, layouts and the variants built so far.
 pub struct Pipelines {
-    module: wgpu::ShaderModule,
+    modules: Mutex<Modules>,
     /// `shaders/flat.wgsl`, the benchmarks' floor.
     #[cfg(feature = "bench")]
     flat: wgpu::ShaderModule,
@@ -95,16 +158,16 @@ pub struct Pipelines {
     /// Group 1: one material's uniforms, its five textures and their samplers.
     pub material_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    built: Mutex<HashMap<(TextureFormat, Variant), wgpu::RenderPipeline>>,
+    built: Mutex<HashMap<(TextureFormat, Variant, Specialization), wgpu::RenderPipeline>>,
 }
+
+/// More pipelines than this and the cache starts again (a process that renders ever new kinds
+/// of scenes must not grow without bound).
+const MOST_PIPELINES: usize = 256;
 
 impl Pipelines {
     /// Compiles the shader and makes the layouts.
     pub fn new(device: &wgpu::Device) -> Self {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("blinn_phong.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
-        });
         let buffer = |binding, ty, visibility| wgpu::BindGroupLayoutEntry {
             binding,
             visibility,
@@ -116,7 +179,8 @@ impl Pipelines {
         // The instance's record, at a dynamic offset per draw.
         let instance = wgpu::BindGroupLayoutEntry {
             binding: 1,
-            visibility: wgpu::ShaderStages::VERTEX,
+            // The fragment stage of a plain draw reads its material's coefficients there.
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
             ty: wgpu::BindingType::Buffer {
                 ty: uniform,
                 has_dynamic_offset: true,
@@ -124,9 +188,10 @@ impl Pipelines {
             },
             count: None,
         };
+        let fragment = wgpu::ShaderStages::FRAGMENT;
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("halfway scene"),
-            entries: &[buffer(0, uniform, both), instance, buffer(2, uniform, wgpu::ShaderStages::FRAGMENT)],
+            entries: &[buffer(0, uniform, both), instance, buffer(2, uniform, fragment)],
         });
         let texture = |binding| wgpu::BindGroupLayoutEntry {
             binding,
@@ -165,13 +230,14 @@ impl Pipelines {
             bind_group_layouts: &[Some(&bind_group_layout), Some(&material_layout)],
             immediate_size: 0,
         });
+
         #[cfg(feature = "bench")]
         let flat = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("flat.wgsl"),
             source: wgpu::ShaderSource::Wgsl(FLAT_SHADER_SOURCE.into()),
         });
         Pipelines {
-            module,
+            modules: Mutex::new(Modules::default()),
             #[cfg(feature = "bench")]
             flat,
             bind_group_layout,
@@ -181,33 +247,87 @@ impl Pipelines {
         }
     }
 
-    /// The pipeline for `format` and `variant`, built on first use.
-    pub fn get(&self, device: &wgpu::Device, format: TextureFormat, variant: Variant) -> wgpu::RenderPipeline {
+    /// The pipeline for `format`, `variant` and `specialization`, built on first use.
+    pub fn get(
+        &self,
+        device: &wgpu::Device,
+        format: TextureFormat,
+        variant: Variant,
+        specialization: Specialization,
+    ) -> wgpu::RenderPipeline {
         let mut built = self.built.lock().unwrap_or_else(|e| e.into_inner());
-        built.entry((format, variant)).or_insert_with(|| self.build(device, format, variant)).clone()
+        if built.len() >= MOST_PIPELINES && !built.contains_key(&(format, variant, specialization)) {
+            built.clear();
+        }
+        built
+            .entry((format, variant, specialization))
+            .or_insert_with(|| self.build(device, format, variant, specialization))
+            .clone()
     }
 
-    fn fragment_module(&self, fragment: Fragment) -> &wgpu::ShaderModule {
+    /// The id of the module with `block` as its `// #baked` block (made on first use).
+    pub fn module_id(&self, block: String) -> u32 {
+        let mut modules = self.modules.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(&id) = modules.ids.get(&block) {
+            return id;
+        }
+        let id = modules.blocks.len() as u32;
+        modules.ids.insert(block.clone(), id);
+        modules.blocks.push(block);
+        modules.built.push(None);
+        id
+    }
+
+    /// Module `id`, compiled on first use.
+    fn module(&self, device: &wgpu::Device, id: u32) -> wgpu::ShaderModule {
+        let mut modules = self.modules.lock().unwrap_or_else(|e| e.into_inner());
+        let Modules { blocks, built, .. } = &mut *modules;
+        built[id as usize]
+            .get_or_insert_with(|| {
+                let source = super::specialize::with_baked(SHADER_SOURCE, &blocks[id as usize]);
+                device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some("blinn_phong.wgsl"),
+                    source: wgpu::ShaderSource::Wgsl(source.into()),
+                })
+            })
+            .clone()
+    }
+
+    /// The module of `fragment`: blinn_phong.wgsl's (`main`), or the benchmarks' flat one.
+    fn fragment_module(&self, fragment: Fragment, main: &wgpu::ShaderModule) -> (wgpu::ShaderModule, bool) {
         match fragment {
-            Fragment::Shaded | Fragment::Masked => &self.module,
+            Fragment::Shaded | Fragment::Masked | Fragment::Plain => (main.clone(), true),
             #[cfg(feature = "bench")]
-            Fragment::Flat => &self.flat,
+            Fragment::Flat => (self.flat.clone(), false),
         }
     }
 
-    fn build(&self, device: &wgpu::Device, format: TextureFormat, variant: Variant) -> wgpu::RenderPipeline {
+    fn build(
+        &self,
+        device: &wgpu::Device,
+        format: TextureFormat,
+        variant: Variant,
+        specialization: Specialization,
+    ) -> wgpu::RenderPipeline {
+        let constants = specialization.constants();
+        let module = self.module(device, specialization.module);
+        let (fragment_module, main) = self.fragment_module(variant.fragment, &module);
+        let compilation_options =
+            || wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
+        let vertex_buffer = wgpu::VertexBufferLayout {
+            array_stride: variant.vertex.stride(),
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: variant.vertex.attributes(),
+        };
+        let buffers = [Some(vertex_buffer)];
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("halfway blinn-phong"),
             layout: Some(&self.layout),
             vertex: wgpu::VertexState {
-                module: &self.module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<VertexRaw>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &VERTEX_ATTRIBUTES,
-                })],
+                module: &module,
+                entry_point: Some(variant.vertex.entry_point()),
+                compilation_options: compilation_options(),
+                buffers: &buffers,
             },
             primitive: wgpu::PrimitiveState {
                 topology: wgpu::PrimitiveTopology::TriangleList,
@@ -224,9 +344,9 @@ impl Pipelines {
             }),
             multisample: wgpu::MultisampleState { count: variant.samples, ..Default::default() },
             fragment: Some(wgpu::FragmentState {
-                module: self.fragment_module(variant.fragment),
+                module: &fragment_module,
                 entry_point: Some(variant.fragment.entry_point()),
-                compilation_options: Default::default(),
+                compilation_options: if main { compilation_options() } else { Default::default() },
                 // BLEND: color = src · a + dst · (1 − a), alpha = a + dst.a · (1 − a).
                 targets: &[Some(wgpu::ColorTargetState {
                     format,

@@ -14,8 +14,9 @@ use std::sync::Mutex;
 use glam::{Vec3, Vec4};
 use wgpu::util::DeviceExt;
 
-use super::pipeline::{Fragment, Pipelines, Variant, VertexRaw};
-use super::uniforms::{InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, ViewUniforms};
+use super::pipeline::{Fragment, Pipelines, PlainVertexRaw, Variant, Vertex, VertexRaw};
+use super::specialize::{LightKey, MAX_BAKED_LIGHTS, MAX_BAKED_MATERIALS, MaterialKey, baked_block};
+use super::uniforms::{InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, PlainMaterialRaw, ViewUniforms};
 use super::{GpuContext, GpuError};
 use crate::scene::{AlphaMode, Filter, Light, Sampler, Scene, Texture, TextureRef, Wrap, level_size, shading_order};
 
@@ -23,12 +24,17 @@ pub(crate) struct MeshBuffers {
     pub vertices: wgpu::Buffer,
     pub indices: wgpu::Buffer,
     pub index_count: u32,
+    pub vertex_count: usize,
 }
 
-/// One draw call: a mesh with one instance's transform and the pipeline variant it needs.
+/// One draw call: a mesh with one instance's transform, the pipeline variant it needs and what
+/// its shader is specialized for.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Draw {
     pub variant: Variant,
+    pub key: MaterialKey,
+    /// The shader module: what it has baked in (`specialize::baked_block`).
+    pub module: u32,
     pub mesh: usize,
     pub material: usize,
     /// Where the instance's record starts in the instance buffer (the bind group's dynamic offset).
@@ -47,16 +53,26 @@ pub struct GpuScene {
     pub(crate) draws: Vec<Draw>,
     /// Blended draws and the centers of their instances' bounds, sorted per view.
     pub(crate) blended: Vec<BlendedDraw>,
-    _instances: wgpu::Buffer,
+    instances: wgpu::Buffer,
+    instance_stride: u64,
     _materials: wgpu::Buffer,
     lights: wgpu::Buffer,
-    /// Directional, point and spot lights in the light buffer, in that order.
-    light_counts: [u32; 3],
+    /// What the shader is specialized for of the lights.
+    pub(crate) light_key: LightKey,
+    /// The lights and I_La baked into the pipelines, while they are as uploaded.
+    baked_lights: Option<Vec<LightRaw>>,
+    baked_ambient: Option<[f32; 3]>,
+    /// Each material's coefficients where its draws are plain, for baking.
+    plain_raw: Vec<PlainMaterialRaw>,
+    /// Whether plain draws bake their material in (a scene with only a few).
+    bake_materials: bool,
     pub(crate) view_uniform: wgpu::Buffer,
     pub(crate) bind_group: wgpu::BindGroup,
     pub(crate) material_groups: Vec<wgpu::BindGroup>,
     _textures: Vec<wgpu::Texture>,
     pub(crate) ambient: Vec3,
+    /// The mesh of each instance, to check that a new pose has the same shape.
+    instance_meshes: Vec<usize>,
     /// Held from writing the frame uniform to submitting the pass that reads it.
     pub(crate) in_flight: Mutex<()>,
     triangles: usize,
@@ -78,16 +94,22 @@ fn uniform_records<T: bytemuck::Pod>(
             records.len()
         )));
     }
-    let mut contents = vec![0u8; size as usize];
+    Ok(ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: &strided(records, stride),
+        // Written again by a new pose (the instances).
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+    }))
+}
+
+/// `records` at a multiple of `stride` each (at least one record's room).
+fn strided<T: bytemuck::Pod>(records: &[T], stride: u64) -> Vec<u8> {
+    let mut contents = vec![0u8; stride as usize * records.len().max(1)];
     for (i, record) in records.iter().enumerate() {
         let at = i * stride as usize;
         contents[at..at + size_of::<T>()].copy_from_slice(bytemuck::bytes_of(record));
     }
-    Ok(ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(label),
-        contents: &contents,
-        usage: wgpu::BufferUsages::UNIFORM,
-    }))
+    contents
 }
 
 /// The distance between records of `T` in a buffer of [`uniform_records`].
@@ -95,9 +117,9 @@ fn uniform_stride<T>(ctx: &GpuContext) -> u64 {
     (size_of::<T>() as u64).next_multiple_of(ctx.device.limits().min_uniform_buffer_offset_alignment as u64)
 }
 
-/// The light buffer's contents: the lights in shading order, padded to [`MAX_LIGHTS`], and how
-/// many there are of each kind.
-fn light_records(lights: &[Light]) -> Result<(Vec<LightRaw>, [u32; 3]), GpuError> {
+/// The light buffer's contents: the lights in shading order, padded to [`MAX_LIGHTS`], and
+/// their key.
+fn light_records(lights: &[Light]) -> Result<(Vec<LightRaw>, LightKey), GpuError> {
     if lights.len() > MAX_LIGHTS {
         return Err(GpuError::TooLarge(format!(
             "the scene has {} lights; the GPU renderer shades at most {MAX_LIGHTS} (the CPU renderer has no limit)",
@@ -105,13 +127,9 @@ fn light_records(lights: &[Light]) -> Result<(Vec<LightRaw>, [u32; 3]), GpuError
         )));
     }
     let sorted = shading_order(lights);
-    let mut counts = [0u32; 3];
-    for light in &sorted {
-        counts[light.kind_rank() as usize] += 1;
-    }
     let mut raw: Vec<LightRaw> = sorted.iter().map(LightRaw::from).collect();
     raw.resize(MAX_LIGHTS, bytemuck::Zeroable::zeroed());
-    Ok((raw, counts))
+    Ok((raw, LightKey::of(&sorted)))
 }
 
 fn bind_group(
@@ -207,14 +225,44 @@ fn sampler(ctx: &GpuContext, s: &Sampler) -> wgpu::Sampler {
     })
 }
 
-/// Each mesh's vertex and index buffers (`None` for a mesh with no triangles).
+/// Each mesh's vertex and index buffers (`None` for a mesh with no triangles): plain meshes
+/// (whose material makes every draw of them plain) with positions and normals only.
 fn mesh_buffers(ctx: &GpuContext, scene: &Scene) -> Vec<Option<MeshBuffers>> {
     let device = &ctx.device;
     let upload = |mesh: &crate::scene::Mesh| {
         if mesh.indices.is_empty() {
             return None;
         }
-        let vertices: Vec<VertexRaw> = (0..mesh.positions.len())
+        let vertices = vertex_bytes(scene, mesh);
+        let buffer = |contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: mesh.name.as_deref(),
+                contents,
+                usage,
+            })
+        };
+        Some(MeshBuffers {
+            // Written again by a new pose.
+            vertices: buffer(&vertices, wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST),
+            indices: buffer(bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
+            index_count: mesh.indices.len() as u32,
+            vertex_count: mesh.positions.len(),
+        })
+    };
+    scene.meshes.iter().map(upload).collect()
+}
+
+/// A mesh's vertex buffer contents: positions and normals only where its material makes every
+/// draw of it plain, every attribute otherwise.
+fn vertex_bytes(scene: &Scene, mesh: &crate::scene::Mesh) -> Vec<u8> {
+    let material = &scene.materials[mesh.material];
+    if MaterialKey::of(material, mesh).is_plain() {
+        let plain: Vec<PlainVertexRaw> = (0..mesh.positions.len())
+            .map(|i| PlainVertexRaw { position: mesh.positions[i].into(), normal: mesh.normals[i].into() })
+            .collect();
+        bytemuck::cast_slice(&plain).to_vec()
+    } else {
+        let full: Vec<VertexRaw> = (0..mesh.positions.len())
             .map(|i| VertexRaw {
                 position: mesh.positions[i].into(),
                 normal: mesh.normals[i].into(),
@@ -224,20 +272,21 @@ fn mesh_buffers(ctx: &GpuContext, scene: &Scene) -> Vec<Option<MeshBuffers>> {
                 tangent: mesh.tangents.get(i).copied().unwrap_or(Vec4::ZERO).into(),
             })
             .collect();
-        let buffer = |contents: &[u8], usage| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: mesh.name.as_deref(),
-                contents,
-                usage,
-            })
-        };
-        Some(MeshBuffers {
-            vertices: buffer(bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX),
-            indices: buffer(bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
-            index_count: mesh.indices.len() as u32,
+        bytemuck::cast_slice(&full).to_vec()
+    }
+}
+
+/// Each instance's uniform record.
+fn instance_records(scene: &Scene) -> Vec<InstanceRaw> {
+    scene
+        .instances
+        .iter()
+        .map(|inst| {
+            let mesh = &scene.meshes[inst.mesh];
+            let material = &scene.materials[mesh.material];
+            InstanceRaw::new(inst, MaterialKey::of(material, mesh).is_plain().then_some(material))
         })
-    };
-    scene.meshes.iter().map(upload).collect()
+        .collect()
 }
 
 /// The draws of every instance whose mesh has triangles: opaque and masked ones in scene order,
@@ -252,22 +301,32 @@ fn draws(
     let mut draws = Vec::new();
     let mut blended = Vec::new();
     for (i, inst) in scene.instances.iter().enumerate() {
-        if meshes[inst.mesh].is_none() {
+        if meshes[inst.mesh].is_none() || inst.is_hidden() {
             continue;
         }
         let mesh = &scene.meshes[inst.mesh];
         let material = &scene.materials[mesh.material];
         let blend = material.alpha_mode == AlphaMode::Blend;
-        let fragment =
-            if matches!(material.alpha_mode, AlphaMode::Mask { .. }) { Fragment::Masked } else { Fragment::Shaded };
+        let key = MaterialKey::of(material, mesh);
+        let plain = key.is_plain();
+        let (vertex, fragment, key) = match material.alpha_mode {
+            // A plain MASK draw has one alpha: below the cutoff it is never seen, else opaque.
+            AlphaMode::Mask { cutoff } if plain && material.alpha < cutoff => continue,
+            _ if plain => (Vertex::Plain, Fragment::Plain, key.plain()),
+            AlphaMode::Mask { .. } => (Vertex::Main, Fragment::Masked, key),
+            _ => (Vertex::Main, Fragment::Shaded, key),
+        };
         let draw = Draw {
             variant: Variant {
                 cull_back: !material.double_sided,
                 mirrored: inst.is_mirrored(),
                 blend,
+                vertex,
                 fragment,
                 samples: 1,
             },
+            key,
+            module: 0,
             mesh: inst.mesh,
             material: mesh.material,
             instance_offset: u32::try_from(i as u64 * instance_stride).map_err(|_| {
@@ -376,12 +435,20 @@ impl GpuScene {
         let instance_stride = uniform_stride::<InstanceRaw>(ctx);
         let (draws, blended) = draws(scene, &meshes, instance_stride)?;
 
-        let instances_raw: Vec<InstanceRaw> = scene.instances.iter().map(InstanceRaw::new).collect();
-        let instances = uniform_records(ctx, "instances", &instances_raw, instance_stride)?;
+        let instances = uniform_records(ctx, "instances", &instance_records(scene), instance_stride)?;
         let material_stride = uniform_stride::<MaterialRaw>(ctx);
         let materials_raw: Vec<MaterialRaw> = scene.materials.iter().map(MaterialRaw::from).collect();
         let materials = uniform_records(ctx, "materials", &materials_raw, material_stride)?;
-        let (lights_raw, light_counts) = light_records(&scene.lights)?;
+        let plain_raw: Vec<PlainMaterialRaw> = scene.materials.iter().map(PlainMaterialRaw::from).collect();
+        let (lights_raw, light_key) = light_records(&scene.lights)?;
+        let mut plain_materials_used: Vec<usize> = draws
+            .iter()
+            .chain(blended.iter().map(|(d, _)| d))
+            .filter(|d| d.variant.fragment == Fragment::Plain)
+            .map(|d| d.material)
+            .collect();
+        plain_materials_used.sort_unstable();
+        plain_materials_used.dedup();
         let lights = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("lights"),
             contents: bytemuck::cast_slice(&lights_raw),
@@ -397,36 +464,118 @@ impl GpuScene {
 
         let textures = UploadedTextures::new(ctx, scene)?;
         let material_groups = material_groups(ctx, pipelines, scene, &materials, material_stride, &textures);
-        Ok(GpuScene {
+        let mut uploaded = GpuScene {
             meshes,
             draws,
             blended,
-            _instances: instances,
+            instances,
+            instance_stride,
             _materials: materials,
             lights,
-            light_counts,
+            light_key,
+            baked_lights: (scene.lights.len() <= MAX_BAKED_LIGHTS).then(|| lights_raw[..scene.lights.len()].to_vec()),
+            baked_ambient: Some(scene.ambient.into()),
+            plain_raw,
+            bake_materials: plain_materials_used.len() <= MAX_BAKED_MATERIALS,
             view_uniform,
             bind_group,
             material_groups,
             _textures: textures.textures,
             ambient: scene.ambient,
+            instance_meshes: scene.instances.iter().map(|i| i.mesh).collect(),
             in_flight: Mutex::new(()),
             triangles: scene.triangle_count(),
-        })
+        };
+        uploaded.assign_modules(pipelines);
+        Ok(uploaded)
+    }
+
+    /// Each draw's shader module, by what it bakes in: the lights and I_La while baked, and a
+    /// plain draw's coefficients in a scene of few plain materials.
+    fn assign_modules(&mut self, pipelines: &Pipelines) {
+        let (lights, ambient) = (self.baked_lights.as_deref().map(|l| (l, self.light_key.counts)), self.baked_ambient);
+        let module = |material: Option<&PlainMaterialRaw>| pipelines.module_id(baked_block(lights, ambient, material));
+        let bake = self.bake_materials;
+        let plain_raw = &self.plain_raw;
+        let of = |d: &Draw| {
+            let baked = (bake && d.variant.fragment == Fragment::Plain).then(|| &plain_raw[d.material]);
+            module(baked)
+        };
+        let modules: Vec<u32> = self.draws.iter().map(of).collect();
+        let blended_modules: Vec<u32> = self.blended.iter().map(|(d, _)| of(d)).collect();
+        for (d, m) in self.draws.iter_mut().zip(modules) {
+            d.module = m;
+        }
+        for ((d, _), m) in self.blended.iter_mut().zip(blended_modules) {
+            d.module = m;
+        }
     }
 
     /// Replaces the lights (e.g. a headlight that follows the camera), without re-uploading
     /// the geometry.
-    pub(crate) fn replace_lights(&mut self, ctx: &GpuContext, lights: &[Light]) -> Result<(), GpuError> {
-        let (raw, counts) = light_records(lights)?;
+    pub(crate) fn replace_lights(
+        &mut self,
+        ctx: &GpuContext,
+        pipelines: &Pipelines,
+        lights: &[Light],
+    ) -> Result<(), GpuError> {
+        let (raw, key) = light_records(lights)?;
         ctx.queue.write_buffer(&self.lights, 0, bytemuck::cast_slice(&raw));
-        self.light_counts = counts;
+        self.light_key = key;
+        // Lights that change are read from the buffer from now on: baking them would compile
+        // pipelines per change.
+        if self.baked_lights.take().is_some() {
+            self.assign_modules(pipelines);
+        }
         Ok(())
+    }
+
+    /// Whether `scene` has this scene's shape: the same meshes (vertex and index counts),
+    /// instances of the same meshes, and as many materials.
+    pub(crate) fn same_shape(&self, scene: &Scene) -> bool {
+        let meshes = self.meshes.len() == scene.meshes.len()
+            && self.meshes.iter().zip(&scene.meshes).all(|(b, m)| match b {
+                Some(b) => b.vertex_count == m.positions.len() && b.index_count as usize == m.indices.len(),
+                None => m.indices.is_empty(),
+            });
+        meshes
+            && self.instance_meshes == scene.instances.iter().map(|i| i.mesh).collect::<Vec<_>>()
+            && self.plain_raw.len() == scene.materials.len()
+    }
+
+    /// Writes a new pose of the scene (same shape, see [`Self::same_shape`]): every mesh's
+    /// vertices and every instance's transform; the draws follow what is hidden or mirrored now.
+    pub(crate) fn replace_pose(
+        &mut self,
+        ctx: &GpuContext,
+        pipelines: &Pipelines,
+        scene: &Scene,
+    ) -> Result<(), GpuError> {
+        for (buffers, mesh) in self.meshes.iter().zip(&scene.meshes) {
+            if let Some(b) = buffers {
+                ctx.queue.write_buffer(&b.vertices, 0, &vertex_bytes(scene, mesh));
+            }
+        }
+        ctx.queue.write_buffer(&self.instances, 0, &strided(&instance_records(scene), self.instance_stride));
+        let (draws, blended) = draws(scene, &self.meshes, self.instance_stride)?;
+        self.draws = draws;
+        self.blended = blended;
+        self.triangles = scene.triangle_count();
+        self.assign_modules(pipelines);
+        Ok(())
+    }
+
+    /// Sets I_La; read from the view uniform from now on.
+    pub(crate) fn replace_ambient(&mut self, pipelines: &Pipelines, ambient: Vec3) {
+        self.ambient = ambient;
+        if self.baked_ambient.take().is_some() {
+            self.assign_modules(pipelines);
+        }
     }
 
     /// The per-view uniform for `view`.
     pub(crate) fn view_uniforms(&self, view: &crate::View) -> ViewUniforms {
-        ViewUniforms::new(view, self.light_counts, self.ambient)
+        ViewUniforms::new(view, self.ambient)
     }
 
     /// The number of triangles drawn per view.

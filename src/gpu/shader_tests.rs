@@ -5,7 +5,9 @@
 use std::mem::{offset_of, size_of};
 
 use super::pipeline::{SHADER_SOURCE, VertexRaw};
-use super::uniforms::{self, InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, TextureSlotRaw, ViewUniforms};
+use super::uniforms::{
+    self, InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, PlainMaterialRaw, TextureSlotRaw, ViewUniforms,
+};
 
 fn module() -> naga::Module {
     naga::front::wgsl::parse_str(SHADER_SOURCE).unwrap_or_else(|e| panic!("{}", e.emit_to_string(SHADER_SOURCE)))
@@ -62,23 +64,9 @@ macro_rules! assert_layout {
 
 #[test]
 fn uniform_structs_match_the_shader() {
-    assert_layout!(
-        "ViewUniforms",
-        ViewUniforms,
-        [
-            clip_from_world,
-            eye,
-            orthographic,
-            view_forward,
-            directional_lights,
-            ambient,
-            point_lights,
-            spot_lights,
-            exposure,
-            tonemap
-        ]
-    );
-    assert_layout!("Instance", InstanceRaw, [world_from_model, normal_from_model, tangent_sign]);
+    assert_layout!("ViewUniforms", ViewUniforms, [clip_from_world, eye, exposure, view_forward, ambient]);
+    assert_layout!("Instance", InstanceRaw, [world_from_model, normal_from_model, tangent_sign, plain]);
+    assert_layout!("PlainMaterial", PlainMaterialRaw, [k_e, n_s, k_a, model, k_d, unlit, k_s]);
     assert_layout!("TextureSlot", TextureSlotRaw, [row0, row1, tex_coord]);
     assert_layout!(
         "Material",
@@ -134,10 +122,21 @@ fn wgsl_constant(name: &str) -> f64 {
 
 #[test]
 fn every_mirrored_constant_has_the_shaders_value() {
-    let twins: [(&str, f64); 17] = [
+    let twins: [(&str, f64); 28] = [
         ("MAX_LIGHTS", MAX_LIGHTS as f64),
         ("SPECULAR_BLINN_PHONG", uniforms::SPECULAR_BLINN_PHONG as f64),
         ("SPECULAR_PHONG", uniforms::SPECULAR_PHONG as f64),
+        ("CONES_LECTURE", uniforms::CONES_LECTURE as f64),
+        ("CONES_SMOOTH", uniforms::CONES_SMOOTH as f64),
+        ("CONES_BOTH", uniforms::CONES_BOTH as f64),
+        ("TEXTURE_BASE", uniforms::TEXTURE_BASE as f64),
+        ("TEXTURE_METALLIC_ROUGHNESS", uniforms::TEXTURE_METALLIC_ROUGHNESS as f64),
+        ("TEXTURE_EMISSIVE", uniforms::TEXTURE_EMISSIVE as f64),
+        ("TEXTURE_NORMAL", uniforms::TEXTURE_NORMAL as f64),
+        ("TEXTURE_OCCLUSION", uniforms::TEXTURE_OCCLUSION as f64),
+        ("KIND_CONSTANT", uniforms::KIND_CONSTANT as f64),
+        ("KIND_CONVERTED", uniforms::KIND_CONVERTED as f64),
+        ("KIND_UNLIT", uniforms::KIND_UNLIT as f64),
         ("CONE_LECTURE", uniforms::CONE_LECTURE as f64),
         ("CONE_SMOOTH", uniforms::CONE_SMOOTH as f64),
         ("ALPHA_OPAQUE", uniforms::ALPHA_OPAQUE as f64),
@@ -156,6 +155,73 @@ fn every_mirrored_constant_has_the_shaders_value() {
     for (name, rust) in twins {
         assert_eq!(wgsl_constant(name), rust, "{name}: WGSL against Rust");
     }
+}
+
+#[test]
+fn every_override_is_specialized_and_nothing_else() {
+    // The pipeline gives each of the shader's override constants a value (none has a default
+    // to fall back on), and no constant the shader lacks.
+    let module = module();
+    let mut wgsl: Vec<String> = module.overrides.iter().map(|(_, o)| o.name.clone().unwrap()).collect();
+    assert!(module.overrides.iter().all(|(_, o)| o.init.is_none()), "an override has a default");
+    let key = super::specialize::Specialization {
+        module: 0,
+        lights: super::specialize::LightKey::default(),
+        material: super::specialize::MaterialKey::of(&crate::Material::default(), &crate::Mesh::default()),
+        view: super::specialize::ViewKey { tonemap: 0, orthographic: false },
+    };
+    let mut rust: Vec<String> = key.constants().iter().map(|(n, _)| n.to_string()).collect();
+    wgsl.sort();
+    rust.sort();
+    assert_eq!(wgsl, rust);
+}
+
+#[test]
+fn a_shader_with_values_baked_in_validates_and_holds_them() {
+    use super::specialize::{baked_block, with_baked};
+    let lights: Vec<LightRaw> = [
+        crate::Light::directional(glam::Vec3::new(-0.4, -0.6, -0.7).normalize(), glam::Vec3::splat(1.5)),
+        crate::Light::point(
+            glam::Vec3::new(2.5, 1.5, 2.0),
+            glam::Vec3::new(3.0, 2.7, 2.4),
+            crate::Attenuation::INVERSE_SQUARE,
+        ),
+    ]
+    .iter()
+    .map(LightRaw::from)
+    .collect();
+    let material = PlainMaterialRaw::from(&crate::Material::plastic(glam::Vec3::new(0.8, 0.3, 0.2)));
+    let spot = LightRaw::from(&crate::Light::spot(
+        glam::Vec3::new(0.0, 3.0, 0.0),
+        glam::Vec3::NEG_Y,
+        glam::Vec3::ONE,
+        crate::Attenuation::INVERSE_SQUARE,
+        crate::SpotCone::Smooth { inner: 0.2, outer: 0.4 },
+    ));
+    let with_spot = [lights.clone(), vec![spot]].concat();
+    for (lights, ambient, material) in [
+        (Some((&lights[..], [1, 1, 0])), Some([0.03, 0.03, 0.03]), Some(&material)),
+        (None, None, None),
+        (Some((&lights[..1], [1, 0, 0])), None, Some(&material)),
+        (Some((&with_spot[..], [1, 1, 1])), None, None),
+    ] {
+        let source = with_baked(SHADER_SOURCE, &baked_block(lights, ambient, material));
+        let module = naga::front::wgsl::parse_str(&source).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+        // The baked values are the module's constants, bit for bit.
+        if let Some((lights, [directional, point, spot])) = lights {
+            let x = lights[0].direction[0];
+            assert!(source.contains(&format!("{x:?}f")), "{x} is not in the baked block");
+            // One term per light, each with its kind's sample.
+            assert_eq!(source.matches("directional_sample(baked_light_").count() as u32, directional);
+            assert_eq!(source.matches("point_sample(baked_light_").count() as u32, point);
+            assert_eq!(source.matches("spot_sample(baked_light_").count() as u32, spot);
+        }
+    }
+    // The shader's own block is what the generator writes for nothing baked.
+    assert_eq!(with_baked(SHADER_SOURCE, &baked_block(None, None, None)), SHADER_SOURCE);
 }
 
 #[test]

@@ -17,24 +17,16 @@ pub struct ViewUniforms {
     pub clip_from_world: [[f32; 4]; 4],
     /// The eye point.
     pub eye: [f32; 3],
-    /// 1 for an orthographic camera.
-    pub orthographic: u32,
-    /// The camera's forward axis.
-    pub view_forward: [f32; 3],
-    /// How many directional lights the light buffer starts with.
-    pub directional_lights: u32,
-    /// I_La.
-    pub ambient: [f32; 3],
-    /// How many point lights follow them.
-    pub point_lights: u32,
-    /// How many spot lights follow those.
-    pub spot_lights: u32,
     /// 2^EV.
     pub exposure: f32,
-    /// `TONEMAP_*`.
-    pub tonemap: u32,
+    /// The camera's forward axis.
+    pub view_forward: [f32; 3],
     /// Padding.
-    pub _pad: u32,
+    pub _pad0: f32,
+    /// I_La.
+    pub ambient: [f32; 3],
+    /// Padding.
+    pub _pad1: f32,
 }
 
 /// WGSL `TONEMAP_*`.
@@ -43,28 +35,28 @@ pub(crate) const TONEMAP_ACES: u32 = 1;
 pub(crate) const TONEMAP_KHRONOS_NEUTRAL: u32 = 2;
 
 impl ViewUniforms {
-    /// The uniform for `view` (camera, aspect, exposure, tone map), with I_La and `lights` of
-    /// each kind (directional, point, spot), in the light buffer in that order.
-    pub fn new(view: &crate::View, lights: [u32; 3], ambient: Vec3) -> Self {
+    /// The uniform for `view` (camera, aspect, exposure), with I_La. (The tone map and the
+    /// projection's kind are the pipeline's: `specialize.rs`.)
+    pub fn new(view: &crate::View, ambient: Vec3) -> Self {
         let camera = &view.camera;
-        let aspect = view.aspect();
         ViewUniforms {
-            clip_from_world: camera.clip_from_world(aspect).to_cols_array_2d(),
+            clip_from_world: camera.clip_from_world(view.aspect()).to_cols_array_2d(),
             eye: camera.eye().into(),
-            orthographic: camera.is_orthographic() as u32,
-            view_forward: camera.forward().into(),
-            directional_lights: lights[0],
-            ambient: ambient.into(),
-            point_lights: lights[1],
-            spot_lights: lights[2],
             exposure: view.exposure.exp2(),
-            tonemap: match view.tonemap {
-                crate::Tonemap::None => TONEMAP_NONE,
-                crate::Tonemap::Aces => TONEMAP_ACES,
-                crate::Tonemap::KhronosNeutral => TONEMAP_KHRONOS_NEUTRAL,
-            },
-            _pad: 0,
+            view_forward: camera.forward().into(),
+            _pad0: 0.0,
+            ambient: ambient.into(),
+            _pad1: 0.0,
         }
+    }
+}
+
+/// The WGSL `TONEMAP_*` of a tone map.
+pub(crate) fn tonemap_constant(tonemap: crate::Tonemap) -> u32 {
+    match tonemap {
+        crate::Tonemap::None => TONEMAP_NONE,
+        crate::Tonemap::Aces => TONEMAP_ACES,
+        crate::Tonemap::KhronosNeutral => TONEMAP_KHRONOS_NEUTRAL,
     }
 }
 
@@ -80,11 +72,13 @@ pub struct InstanceRaw {
     pub tangent_sign: f32,
     /// Padding.
     pub _pad: [f32; 3],
+    /// Its mesh's material's coefficients where the draw is plain (else zero).
+    pub plain: PlainMaterialRaw,
 }
 
 impl InstanceRaw {
-    /// The instance's transforms.
-    pub fn new(instance: &Instance) -> Self {
+    /// The instance's transforms and, for a plain draw, its material's coefficients.
+    pub fn new(instance: &Instance, plain: Option<&Material>) -> Self {
         let n = instance.normal_from_model();
         let col = |c: Vec3| [c.x, c.y, c.z, 0.0];
         InstanceRaw {
@@ -92,13 +86,76 @@ impl InstanceRaw {
             normal_from_model: [col(n.x_axis), col(n.y_axis), col(n.z_axis)],
             tangent_sign: if instance.is_mirrored() { -1.0 } else { 1.0 },
             _pad: [0.0; 3],
+            plain: plain.map_or(PlainMaterialRaw::zeroed(), PlainMaterialRaw::from),
         }
+    }
+}
+
+/// WGSL `PlainMaterial`: a material's coefficients where they are the same at every point.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct PlainMaterialRaw {
+    /// k_e.
+    pub k_e: [f32; 3],
+    /// n_s.
+    pub n_s: f32,
+    /// k_a.
+    pub k_a: [f32; 3],
+    /// `SPECULAR_*`.
+    pub model: u32,
+    /// k_d.
+    pub k_d: [f32; 3],
+    /// 1 for KHR_materials_unlit.
+    pub unlit: u32,
+    /// k_s.
+    pub k_s: [f32; 3],
+    /// Padding.
+    pub _pad0: u32,
+}
+
+impl From<&Material> for PlainMaterialRaw {
+    /// The coefficients with no texture and no vertex color: the reference's own function,
+    /// evaluated once.
+    fn from(m: &Material) -> Self {
+        let c = crate::shading::coefficients(m, &crate::shading::SurfaceSamples::NONE);
+        PlainMaterialRaw {
+            k_e: c.k_e.into(),
+            n_s: c.n_s,
+            k_a: c.k_a.into(),
+            model: specular_constant(m.model),
+            k_d: c.k_d.into(),
+            unlit: m.unlit as u32,
+            k_s: c.k_s.into(),
+            _pad0: 0,
+        }
+    }
+}
+
+/// The WGSL `SPECULAR_*` of a model.
+pub(crate) fn specular_constant(model: SpecularModel) -> u32 {
+    match model {
+        SpecularModel::BlinnPhong => SPECULAR_BLINN_PHONG,
+        SpecularModel::Phong => SPECULAR_PHONG,
     }
 }
 
 /// WGSL `SPECULAR_*`.
 pub(crate) const SPECULAR_BLINN_PHONG: u32 = 0;
 pub(crate) const SPECULAR_PHONG: u32 = 1;
+/// WGSL `CONES_*`.
+pub(crate) const CONES_LECTURE: u32 = 0;
+pub(crate) const CONES_SMOOTH: u32 = 1;
+pub(crate) const CONES_BOTH: u32 = 2;
+/// WGSL `TEXTURE_*`.
+pub(crate) const TEXTURE_BASE: u32 = 1;
+pub(crate) const TEXTURE_METALLIC_ROUGHNESS: u32 = 2;
+pub(crate) const TEXTURE_EMISSIVE: u32 = 4;
+pub(crate) const TEXTURE_NORMAL: u32 = 8;
+pub(crate) const TEXTURE_OCCLUSION: u32 = 16;
+/// WGSL `KIND_*`.
+pub(crate) const KIND_CONSTANT: u32 = 0;
+pub(crate) const KIND_CONVERTED: u32 = 1;
+pub(crate) const KIND_UNLIT: u32 = 2;
 /// WGSL `STATED_*`.
 pub(crate) const STATED_K_A: u32 = 1;
 pub(crate) const STATED_K_D: u32 = 2;
@@ -200,10 +257,7 @@ impl From<&Material> for MaterialRaw {
             k_e: m.k_e.into(),
             n_s: m.n_s,
             k_a: m.k_a.into(),
-            model: match m.model {
-                SpecularModel::BlinnPhong => SPECULAR_BLINN_PHONG,
-                SpecularModel::Phong => SPECULAR_PHONG,
-            },
+            model: specular_constant(m.model),
             k_d: m.k_d.into(),
             alpha: m.alpha,
             k_s: m.k_s.into(),

@@ -48,6 +48,11 @@ pub struct Case {
     pub scene_name: Option<String>,
     /// The camera, by index or name.
     pub camera: Option<String>,
+    /// The animation, by index or name, `"all"` or `"none"` ([`crate::Motion::pose_by_key`]);
+    /// `None` is the first.
+    pub animation: Option<String>,
+    /// The time in the animation, seconds.
+    pub time: f32,
     /// Image size.
     pub size: (u32, u32),
     /// The renderer.
@@ -115,6 +120,13 @@ pub struct CaseEntry {
     /// (`View::resolve`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub camera: Option<IndexOrName>,
+    /// The animation to pose the scene with: an index or name, `"all"` (every animation at
+    /// once) or `"none"` (the rest pose); default: the file's first.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub animation: Option<IndexOrName>,
+    /// The time in the animation, seconds; default 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time: Option<f32>,
     /// `[width, height]`, each at least 1; default `[256, 256]`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub size: Option<[u32; 2]>,
@@ -413,6 +425,11 @@ impl CaseEntry {
             scene: dir.join(scene),
             scene_name: self.scene_name.or(d.scene_name).map(|k| k.key()),
             camera: self.camera.or(d.camera).map(|k| k.key()),
+            animation: self.animation.or(d.animation).map(|k| k.key()),
+            time: match self.time.or(d.time) {
+                Some(t) if !t.is_finite() => return Err(format!("\"time\" must be finite, got {t}")),
+                t => t.unwrap_or(0.0),
+            },
             size,
             backend: self.backend.or(d.backend).unwrap_or(Backend::Gpu),
             second_opinion: self.second_opinion.or(d.second_opinion).unwrap_or(false),

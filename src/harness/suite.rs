@@ -87,7 +87,14 @@ impl SuiteSummary {
 /// The scene and view of a case, ready to render.
 fn prepare(case: &Case) -> Result<(Scene, View), String> {
     let options = ImportOptions::default().with_scene(case.scene_name.clone());
-    let mut scene = load_gltf(&case.scene, &options).map_err(|e| e.to_string())?.scene;
+    let imported = load_gltf(&case.scene, &options).map_err(|e| e.to_string())?;
+    let mut scene = imported.scene;
+    if case.animation.is_some() || case.time != 0.0 {
+        imported
+            .motion
+            .pose_by_key(&mut scene, case.animation.as_deref(), case.time)
+            .map_err(|e| format!("{}: {e}", case.scene.display()))?;
+    }
     if let Some(a) = case.ambient {
         scene.ambient = a;
     }
@@ -145,6 +152,9 @@ fn settings(case: &Case) -> String {
     ];
     if let Some(camera) = &case.camera {
         parts.push(format!("camera {camera}"));
+    }
+    if case.animation.is_some() || case.time != 0.0 {
+        parts.push(format!("animation {} at {} s", case.animation.as_deref().unwrap_or("0"), case.time));
     }
     if case.exposure != 0.0 {
         parts.push(format!("exposure {} EV", case.exposure));

@@ -47,6 +47,12 @@ impl Instance {
         Mat3::from_mat4(self.world_from_model).inverse().transpose()
     }
 
+    /// Whether the transform has a zero scale (a zero determinant): glTF's way of hiding a node,
+    /// often animated. A hidden instance is drawn nowhere (its normals would be undefined).
+    pub fn is_hidden(&self) -> bool {
+        Mat3::from_mat4(self.world_from_model).determinant() == 0.0
+    }
+
     /// Whether the transform mirrors (negative determinant), which swaps the front face.
     pub fn is_mirrored(&self) -> bool {
         Mat3::from_mat4(self.world_from_model).determinant() < 0.0
@@ -117,6 +123,11 @@ impl Mesh {
     /// NORMAL): each triangle gets its own three vertices carrying its face normal.
     /// The vertex attributes other than the normal are carried over from `shared`.
     pub fn flat(shared: &Mesh) -> Mesh {
+        Mesh::flat_with_origin(shared).0
+    }
+
+    /// [`Self::flat`], and for each of the result's vertices the vertex of `shared` it came from.
+    pub(crate) fn flat_with_origin(shared: &Mesh) -> (Mesh, Vec<u32>) {
         let mut mesh = Mesh { name: shared.name.clone(), material: shared.material, ..Mesh::default() };
         let copy = |dst: &mut Vec<Vec2>, src: &[Vec2], i: usize| {
             if !src.is_empty() {
@@ -140,7 +151,7 @@ impl Mesh {
                 }
             }
         }
-        mesh
+        (mesh, shared.indices[..shared.indices.len() / 3 * 3].to_vec())
     }
 
     /// Replaces zero-length or non-finite normals by the area-weighted normal of the triangles

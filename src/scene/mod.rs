@@ -12,6 +12,7 @@ pub mod gltf;
 mod light;
 mod material;
 mod mesh;
+mod motion;
 pub mod shapes;
 mod tangents;
 mod texture;
@@ -24,6 +25,7 @@ pub(crate) use material::N_S_RANGE;
 pub(crate) use material::blinn_phong_from_metallic_roughness;
 pub use material::{AlphaMode, Material, MaterialTextures, MetallicRoughness, Preset, SpecularModel, Stated};
 pub use mesh::{Bounds, Instance, Mesh};
+pub use motion::{Animation, Deformation, Interpolation, Motion};
 pub(crate) use texture::halve_rgba8;
 pub use texture::{Filter, Sampler, Texture, TextureRef, Wrap, level_size, texture_transform};
 pub use validate::{SceneError, validate_ambient, validate_camera, validate_lights};
@@ -72,10 +74,12 @@ impl Scene {
         self.instances.push(Instance { mesh, world_from_model });
     }
 
-    /// The world-space bounds of every instance, or `None` for a scene with no geometry.
+    /// The world-space bounds of every instance not hidden, or `None` for a scene with no
+    /// geometry.
     pub fn bounds(&self) -> Option<Bounds> {
         self.instances
             .iter()
+            .filter(|inst| !inst.is_hidden())
             .filter_map(|inst| {
                 let mesh = self.meshes.get(inst.mesh)?;
                 Some(mesh.bounds()?.transformed(inst.world_from_model))
@@ -83,9 +87,14 @@ impl Scene {
             .reduce(Bounds::union)
     }
 
-    /// The number of triangles drawn (over all instances).
+    /// The number of triangles drawn (over all instances not hidden).
     pub fn triangle_count(&self) -> usize {
-        self.instances.iter().filter_map(|inst| self.meshes.get(inst.mesh)).map(Mesh::triangle_count).sum()
+        self.instances
+            .iter()
+            .filter(|inst| !inst.is_hidden())
+            .filter_map(|inst| self.meshes.get(inst.mesh))
+            .map(Mesh::triangle_count)
+            .sum()
     }
 
     /// Finds a camera by index (`"0"`, `"1"`, …) or by name.

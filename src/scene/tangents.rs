@@ -81,6 +81,14 @@ impl Mesh {
     /// vertices split where a vertex's tangents differ between its triangles. The mesh must have
     /// those coordinates and its normals.
     pub fn with_generated_tangents(&self, tex_coord: u32, transform: Mat3) -> Mesh {
+        self.generated_tangents_with_origin(tex_coord, transform).0
+    }
+
+    /// [`Self::with_generated_tangents`], and for each of the result's vertices the vertex of
+    /// `self` it came from (a posed mesh deforms them from the file's vertices). Corners of two
+    /// vertices are never welded into one, even where their attributes agree: a skin may move
+    /// them apart.
+    pub(crate) fn generated_tangents_with_origin(&self, tex_coord: u32, transform: Mat3) -> (Mesh, Vec<u32>) {
         let uv = if tex_coord == 1 { &self.tex_coords1 } else { &self.tex_coords };
         let tangents = vec![Vec4::new(1.0, 0.0, 0.0, 1.0); self.indices.len()];
         let mut corners = Corners { mesh: self, uv, transform, tangents };
@@ -90,10 +98,12 @@ impl Mesh {
 
         let mut out = Mesh { name: self.name.clone(), material: self.material, ..Mesh::default() };
         let mut welded: HashMap<Vec<u32>, u32> = HashMap::new();
+        let mut origin = Vec::new();
         for (corner, &v) in self.indices.iter().enumerate() {
             let v = v as usize;
             let t = tangents[corner];
-            let mut key: Vec<u32> = Vec::with_capacity(20);
+            let mut key: Vec<u32> = Vec::with_capacity(21);
+            key.push(v as u32);
             key.extend(self.positions[v].to_array().map(f32::to_bits));
             key.extend(self.normals[v].to_array().map(f32::to_bits));
             key.extend(t.to_array().map(f32::to_bits));
@@ -106,6 +116,7 @@ impl Mesh {
                 key.extend(c.to_array().map(f32::to_bits));
             }
             let index = *welded.entry(key).or_insert_with(|| {
+                origin.push(v as u32);
                 out.positions.push(self.positions[v]);
                 out.normals.push(self.normals[v]);
                 out.tangents.push(t);
@@ -122,7 +133,7 @@ impl Mesh {
             });
             out.indices.push(index);
         }
-        out
+        (out, origin)
     }
 
     /// Makes every tangent a unit xyz with w = ±1: a zero-length xyz becomes a unit vector

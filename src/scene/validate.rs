@@ -59,9 +59,10 @@ impl Scene {
             if !inst.world_from_model.is_finite() {
                 return Err(fail(&item, "transform is not finite"));
             }
+            // A zero determinant (a zero scale) hides the instance; see Instance::is_hidden.
             let det = Mat3::from_mat4(inst.world_from_model).determinant();
-            if det == 0.0 || !det.is_finite() {
-                return Err(fail(&item, "transform is singular (a zero scale); normals are undefined"));
+            if !det.is_finite() {
+                return Err(fail(&item, "transform's determinant is not finite"));
             }
         }
         for (i, c) in self.cameras.iter().enumerate() {

@@ -4,8 +4,8 @@
 //! Sections: cold start of `halfway render` (child processes), steady state of a turntable with
 //! readback on generated meshes (2 k, 100 k, 1 M triangles) × lights (1, 8, 64) × sizes (512²,
 //! 1024², 1920×1080), its floors (the same with one flat color; a clear and readback alone), the
-//! CPU reference on the smaller cases, import and upload, and peak memory per mesh size (child
-//! processes). `--smoke` runs the smallest of each in seconds, for CI.
+//! CPU reference on the smaller cases, import and upload, animated models posed at a changing
+//! time against the same at rest, and peak memory per mesh size (child processes). `--smoke` runs the smallest of each in seconds, for CI.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -20,6 +20,9 @@ use halfway::{
 use serde_json::{Value, json};
 
 use super::args::BenchArgs;
+
+mod peer;
+mod posed;
 
 /// A sphere of about `triangles` triangles with `lights` point lights around it.
 fn scene(triangles: usize, lights: usize) -> Scene {
@@ -237,8 +240,13 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         if args.smoke { " --smoke" } else { "" },
         std::env::consts::OS
     );
-    println!("frames: 1 sample per pixel, sRGB 8-bit; cold starts: `halfway render` as it defaults (4 samples)");
     let mut out = json!({"adapter": adapter, "profile": profile, "cores": cores, "smoke": args.smoke, "samples": 1});
+    if let Some(dir) = &args.peer_turntable {
+        let size = args.size.unwrap_or((1024, 1024));
+        out["peer_turntable"] = peer::peer_turntable(&renderer, dir, args.three.as_deref(), size, args.rounds)?;
+        return write_json(&args, &out);
+    }
+    println!("frames: 1 sample per pixel, sRGB 8-bit; cold starts: `halfway render` as it defaults (4 samples)");
     let tmp = std::env::temp_dir().join(format!("halfway-bench-{}", std::process::id()));
     std::fs::create_dir_all(&tmp)?;
     let b = Bench { plan: plan(args.smoke, args.frames), renderer, args: &args, exe: std::env::current_exe()?, tmp };
@@ -251,11 +259,17 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     out["cpu_reference"] = b.cpu_reference(&steady)?;
     out["steady_state"] = Value::Array(steady);
     out["import"] = b.import_and_upload()?;
+    let posed_size = if args.smoke { (64, 64) } else { (1024, 1024) };
+    out["posed"] = posed::posed(&b.renderer, posed_size, if args.smoke { 2 } else { 30 })?;
     out["memory"] = b.memory()?;
     let _ = std::fs::remove_dir_all(&b.tmp);
+    write_json(&args, &out)
+}
 
+/// `--json FILE`: the figures, written to a temporary file renamed into place, so an earlier
+/// file is never left half-overwritten.
+fn write_json(args: &BenchArgs, out: &Value) -> Result<()> {
     if let Some(path) = &args.json {
-        // A temporary file renamed into place: an earlier file is never left half-overwritten.
         let tmp = path.with_extension("json.tmp");
         std::fs::write(&tmp, format!("{out:#}\n")).with_context(|| format!("{}", tmp.display()))?;
         std::fs::rename(&tmp, path).with_context(|| format!("{}", path.display()))?;

@@ -27,19 +27,27 @@
 //! - I_La from the scene's `extras.blinn_phong.ambient`, else [`defaults::AMBIENT`] for a scene
 //!   with lights of its own and [`defaults::AMBIENT_WITHOUT_LIGHTS`] for one without.
 //!
+//! - EXT_meshopt_compression (its buffer views decoded by meshoptimizer, with the octahedral,
+//!   quaternion and exponential filters; `meshopt.rs`) and KHR_mesh_quantization;
 //! - base color, metallic-roughness, emissive, normal and occlusion textures (PNG, JPEG, or WebP
 //!   through EXT_texture_webp; in a bufferView, a `data:` URI or a file beside the glTF) with
 //!   their samplers, texture coordinates and KHR_texture_transform, mip chains built on import
 //!   where the sampler filters between levels; alphaMode OPAQUE, MASK and BLEND;
 //!   KHR_materials_unlit and KHR_materials_emissive_strength (`materials.rs`).
 //!
-//! Not supported, and reported as warnings rather than drawn wrong in silence: skins, morph
-//! targets, animations, points and lines.
+//! - animations (translation, rotation, scale and morph weights; STEP, LINEAR, CUBICSPLINE),
+//!   skins (JOINTS_0/1, WEIGHTS_0/1, inverse bind matrices) and morph targets (POSITION, NORMAL,
+//!   TANGENT), kept as a [`Motion`] (`motion.rs`); the scene comes posed with the first
+//!   animation at t = 0 (the rest pose where there is none).
+//!
+//! Not supported, and reported as warnings rather than drawn wrong in silence: points and lines.
 
 mod accessor;
 mod extras;
 mod images;
 mod materials;
+mod meshopt;
+mod motion;
 mod parse;
 mod primitives;
 mod source;
@@ -52,7 +60,8 @@ use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Quat, Vec3};
 
-use super::{Attenuation, Camera, Light, LightKind, Projection, Scene, SpotCone, defaults};
+use super::motion::place_camera;
+use super::{Attenuation, Camera, Light, LightKind, Motion, Projection, Scene, SpotCone, defaults};
 
 /// A glTF file that could not be imported: the file and what is wrong with it.
 #[derive(Debug, thiserror::Error)]
@@ -136,6 +145,12 @@ pub struct Imported {
     pub warnings: Vec<String>,
     /// How many nodes the chosen scene's hierarchy has.
     pub nodes: usize,
+    /// The file's animations, skins and morph targets, to pose [`Self::scene`] at other times
+    /// ([`Motion::pose`]) without importing again.
+    pub motion: Motion,
+    /// One line per primitive whose geometry came compressed, naming the compression, e.g.
+    /// `mesh 0 "fox" primitive 0: EXT_meshopt_compression`.
+    pub compression: Vec<String>,
 }
 
 /// Imports the glTF file at `path`.
@@ -163,7 +178,8 @@ fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Result<
     let mut warnings = Vec::new();
     parse::check_extensions(&parsed.document, &mut warnings)?;
     parse::validate(&parsed.document)?;
-    let buffers = parse::load_buffers(&parsed, folder, options.allow_outside)?;
+    let mut buffers = parse::load_buffers(&parsed, folder, options.allow_outside)?;
+    let compressed_views = meshopt::decode_views(&parsed.document, &mut buffers)?;
     let gltf = &parsed;
     let mut importer = Importer {
         doc: &gltf.document,
@@ -178,13 +194,26 @@ fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Result<
         meshes: HashMap::new(),
         default_material: None,
         nodes: 0,
+        motion: Motion::default(),
+        rig_index: vec![None; gltf.document.nodes().len()],
+        compressed_views,
+        compression: Vec::new(),
+        skin_index: HashMap::new(),
     };
     importer.decode_images(options)?;
     importer.materials()?;
     images::add_mips(&mut importer.scene.textures);
     importer.nodes(options.scene.as_deref())?;
-    let Importer { scene, mut warnings, nodes, .. } = importer;
-    let triangles = scene.triangle_count();
+    importer.finish_motion()?;
+    let Importer { mut scene, mut warnings, nodes, motion, compression, .. } = importer;
+    // What the CLI draws by default: the first animation at t = 0, else the rest pose (skins
+    // and morph weights apply even at rest).
+    if motion.moves() {
+        let first = (!motion.animations().is_empty()).then_some(0);
+        motion.pose(&mut scene, first, 0.0).map_err(|e| e.to_string())?;
+    }
+    // Hidden instances count too: an animation may show them.
+    let triangles: usize = scene.instances.iter().map(|i| scene.meshes[i.mesh].triangle_count()).sum();
     if triangles > options.max_triangles {
         return Err(format!(
             "the scene draws {triangles} triangles over its instances, more than the budget of {} (ImportOptions::max_triangles)",
@@ -193,7 +222,7 @@ fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Result<
     }
     scene.validate().map_err(|e| e.to_string())?;
     warnings.dedup();
-    Ok(Imported { scene, warnings, nodes })
+    Ok(Imported { scene, warnings, nodes, motion, compression })
 }
 
 fn item_label(kind: &str, index: usize, name: Option<&str>) -> String {
@@ -221,6 +250,15 @@ struct Importer<'a> {
     default_material: Option<usize>,
     /// Nodes visited in the chosen scene.
     nodes: usize,
+    motion: Motion,
+    /// glTF node → index in the motion's tree (`None`: not in the chosen scene).
+    rig_index: Vec<Option<usize>>,
+    /// glTF skin → index in the motion's skins.
+    skin_index: HashMap<usize, usize>,
+    /// The bufferViews decoded from EXT_meshopt_compression.
+    compressed_views: Vec<usize>,
+    /// One line per primitive whose geometry was compressed.
+    compression: Vec<String>,
 }
 
 impl Importer<'_> {
@@ -246,51 +284,48 @@ impl Importer<'_> {
             }
             None => None,
         };
-        if doc.animations().len() > 0 {
-            self.warnings
-                .push(format!("{} animations are not supported; the scene is drawn at rest", doc.animations().len()));
-        }
-
-        let mut cameras: Vec<(usize, Camera)> = Vec::new();
+        let mut cameras: Vec<(usize, Camera, usize)> = Vec::new();
         let mut seen = vec![false; doc.nodes().len()];
-        let mut stack: Vec<(gltf::Node, Mat4)> = roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY)).collect();
-        while let Some((node, parent)) = stack.pop() {
+        let mut stack: Vec<(gltf::Node, Mat4, Option<usize>)> =
+            roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, None)).collect();
+        while let Some((node, parent, parent_rig)) = stack.pop() {
             let item = item_label("node", node.index(), node.name());
             if std::mem::replace(&mut seen[node.index()], true) {
                 return Err(format!("{item} is reached twice; the node hierarchy must be a tree"));
             }
             self.nodes += 1;
-            let world = parent * local_transform(&node).map_err(|e| format!("{item}: {e}"))?;
+            let local = local_transform(&node).map_err(|e| format!("{item}: {e}"))?;
+            let world = parent * local;
             if !world.is_finite() {
                 return Err(format!("{item}: its global transform is not finite"));
             }
+            let rig = self.rig_node(&node, parent_rig, local)?;
             if let Some(mesh) = node.mesh() {
-                if node.skin().is_some() {
-                    self.warnings.push(format!("{item}: skinning is not supported; drawn in bind pose"));
-                }
-                self.place_mesh(&mesh, world)?;
+                self.place_mesh(&node, &mesh, world, rig)?;
             }
             if let Some(camera) = node.camera()
-                && !cameras.iter().any(|(i, _)| *i == camera.index())
+                && !cameras.iter().any(|(i, _, _)| *i == camera.index())
             {
-                cameras.push((camera.index(), convert_camera(&camera, world)));
+                cameras.push((camera.index(), convert_camera(&camera, world), rig));
             }
             if let Some(light) = node.light() {
                 let light = self.convert_light(&light, world)?;
                 self.scene.lights.push(light);
+                self.motion.lights.push(rig);
             }
             for child in node.children().collect::<Vec<_>>().into_iter().rev() {
-                stack.push((child, world));
+                stack.push((child, world, Some(rig)));
             }
         }
-        cameras.sort_by_key(|(i, _)| *i);
+        cameras.sort_by_key(|(i, _, _)| *i);
         // I_La: the file's, else the default for a file with lights of its own or without.
         self.scene.ambient = stated_ambient.unwrap_or(if self.scene.lights.is_empty() {
             defaults::AMBIENT_WITHOUT_LIGHTS
         } else {
             defaults::AMBIENT
         });
-        self.scene.cameras = cameras.into_iter().map(|(_, c)| c).collect();
+        self.motion.cameras = cameras.iter().map(|(_, _, rig)| *rig).collect();
+        self.scene.cameras = cameras.into_iter().map(|(_, c, _)| c).collect();
         Ok(())
     }
 
@@ -364,10 +399,6 @@ fn local_transform(node: &gltf::Node) -> Result<Mat4, String> {
 }
 
 fn convert_camera(camera: &gltf::Camera, world: Mat4) -> Camera {
-    // A camera's placement is rigid: strip any scale (glTF leaves scaled cameras undefined),
-    // but keep an already rigid matrix bit for bit.
-    let (scale, rotation, translation) = world.to_scale_rotation_translation();
-    let rigid = (scale - Vec3::ONE).abs().max_element() <= 1e-5;
     let projection = match camera.projection() {
         gltf::camera::Projection::Perspective(p) => {
             Projection::Perspective { yfov: p.yfov(), aspect_ratio: p.aspect_ratio(), znear: p.znear(), zfar: p.zfar() }
@@ -376,9 +407,7 @@ fn convert_camera(camera: &gltf::Camera, world: Mat4) -> Camera {
             Projection::Orthographic { xmag: o.xmag(), ymag: o.ymag(), znear: o.znear(), zfar: o.zfar() }
         }
     };
-    Camera {
-        name: camera.name().map(str::to_string),
-        projection,
-        world_from_view: if rigid { world } else { Mat4::from_rotation_translation(rotation.normalize(), translation) },
-    }
+    let mut camera = Camera { name: camera.name().map(str::to_string), projection, world_from_view: Mat4::IDENTITY };
+    place_camera(&mut camera, world);
+    camera
 }

@@ -11,6 +11,7 @@ use super::source;
 
 /// Required extensions halfway implements. Any other entry of `extensionsRequired` refuses the file.
 pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
+    "EXT_meshopt_compression",
     "EXT_texture_webp",
     "KHR_lights_punctual",
     "KHR_materials_emissive_strength",
@@ -99,6 +100,23 @@ pub fn validate(doc: &gltf::Document) -> Result<(), String> {
             }
         }
     }
+    // gltf-json 1.4 does not check an animation channel's target, and gltf's `Target::node`
+    // and `property` unwrap it: check both here.
+    for (a, animation) in root.animations.iter().enumerate() {
+        for (c, channel) in animation.channels.iter().enumerate() {
+            let at = format!("animations[{a}].channels[{c}].target");
+            if channel.target.node.value() >= root.nodes.len() {
+                return Err(format!(
+                    "invalid glTF: {at}.node is {}, but the file has {} nodes",
+                    channel.target.node.value(),
+                    root.nodes.len()
+                ));
+            }
+            if !matches!(channel.target.path, gltf::json::validation::Checked::Valid(_)) {
+                return Err(format!("invalid glTF: {at}.path must be translation, rotation, scale or weights"));
+            }
+        }
+    }
     let mut errors = Vec::new();
     root.validate(root, gltf::json::Path::new, &mut |path, error| {
         let path = path().to_string();
@@ -138,6 +156,9 @@ pub fn load_buffers(parsed: &Parsed, folder: &Path, allow_outside: bool) -> Resu
         .buffers()
         .map(|buffer| {
             let what = format!("buffer {}", buffer.index());
+            if let Some(zeros) = super::meshopt::fallback(&buffer) {
+                return zeros;
+            }
             let data = match buffer.source() {
                 gltf::buffer::Source::Bin => {
                     blob.take().ok_or_else(|| format!("{what} refers to the GLB binary chunk, which is missing"))?

@@ -9,30 +9,66 @@ use gltf::mesh::Mode;
 use super::{Importer, accessor};
 use crate::scene::Mesh;
 
+/// A primitive converted into a mesh, with what posing it needs.
+pub(super) struct Converted {
+    pub mesh: Mesh,
+    /// The file's vertex each of the mesh's vertices came from.
+    pub origin: Vec<u32>,
+    /// The normals are flat (the file had none).
+    pub flat: bool,
+    /// The tangents are the file's TANGENT (not MikkTSpace's).
+    pub tangents_from_file: bool,
+}
+
 impl Importer<'_> {
-    pub(super) fn place_mesh(&mut self, mesh: &gltf::Mesh, world: Mat4) -> Result<(), String> {
+    /// Places each primitive of `mesh` at `node` (index `rig` in the motion's nodes). A
+    /// primitive that deforms (its node has a skin, or it has morph targets) gets a mesh of its
+    /// own per node; the others are shared between the nodes that use them.
+    pub(super) fn place_mesh(
+        &mut self,
+        node: &gltf::Node,
+        mesh: &gltf::Mesh,
+        world: Mat4,
+        rig: usize,
+    ) -> Result<(), String> {
         // A zero scale hides a node (glTF allows it); it has no area and no defined normals.
-        if glam::Mat3::from_mat4(world).determinant() == 0.0 {
+        // An animation may scale it up, so a file with animations keeps it, hidden.
+        if glam::Mat3::from_mat4(world).determinant() == 0.0 && self.doc.animations().len() == 0 {
             return Ok(());
         }
         for primitive in mesh.primitives() {
+            let deforms = node.skin().is_some() || primitive.morph_targets().len() > 0;
+            if deforms {
+                let Some(converted) = self.convert_primitive(mesh, &primitive)? else { continue };
+                let mesh_index = self.scene.add_mesh(converted.mesh.clone());
+                self.scene.add_instance(mesh_index, world);
+                self.motion.instances.push(rig);
+                let deformer = self.deformer(node, mesh, &primitive, converted, mesh_index, rig)?;
+                self.motion.deformers.push(deformer);
+                continue;
+            }
             let key = (mesh.index(), primitive.index());
             let ours = match self.meshes.get(&key) {
                 Some(&ours) => ours,
                 None => {
-                    let ours = self.convert_primitive(mesh, &primitive)?.map(|m| self.scene.add_mesh(m));
+                    let ours = self.convert_primitive(mesh, &primitive)?.map(|c| self.scene.add_mesh(c.mesh));
                     self.meshes.insert(key, ours);
                     ours
                 }
             };
             if let Some(ours) = ours {
                 self.scene.add_instance(ours, world);
+                self.motion.instances.push(rig);
             }
         }
         Ok(())
     }
 
-    fn convert_primitive(&mut self, mesh: &gltf::Mesh, primitive: &gltf::Primitive) -> Result<Option<Mesh>, String> {
+    fn convert_primitive(
+        &mut self,
+        mesh: &gltf::Mesh,
+        primitive: &gltf::Primitive,
+    ) -> Result<Option<Converted>, String> {
         // A one-primitive mesh keeps its name; several primitives are told apart by index.
         let name = match (mesh.name(), mesh.primitives().len()) {
             (Some(n), 1) => Some(n.to_string()),
@@ -51,6 +87,14 @@ impl Importer<'_> {
             self.warnings.push(format!("{item}: no POSITION attribute; skipped"));
             return Ok(None);
         };
+        let compressed = primitive
+            .attributes()
+            .map(|(_, a)| a)
+            .chain(primitive.indices())
+            .any(|a| a.view().is_some_and(|v| self.compressed_views.contains(&v.index())));
+        if compressed {
+            self.compression.push(format!("{item}: {}", super::meshopt::EXTENSION));
+        }
         let (flat, _) = accessor::read_f32(&positions_acc, &self.buffers, &[Dimensions::Vec3]).map_err(fail)?;
         let positions: Vec<Vec3> = flat.chunks_exact(3).map(Vec3::from_slice).collect();
         if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
@@ -90,10 +134,6 @@ impl Importer<'_> {
         let tangents: Vec<Vec4> = attribute(gltf::Semantic::Tangents, &[Dimensions::Vec4])?
             .map(|(v, _)| v.chunks_exact(4).map(Vec4::from_slice).collect())
             .unwrap_or_default();
-        if primitive.morph_targets().len() > 0 {
-            self.warnings.push(format!("{item}: morph targets are not supported; drawn at rest"));
-        }
-
         let vertex_order: Vec<u32> = match primitive.indices() {
             Some(acc) => accessor::read_indices(&acc, &self.buffers).map_err(fail)?,
             None => (0..count as u32).collect(),
@@ -117,31 +157,44 @@ impl Importer<'_> {
         let has_normals = normals.is_some();
         let mesh =
             Mesh { name, positions, normals: Vec::new(), tex_coords, tex_coords1, colors, tangents, indices, material };
-        let mut mesh = match normals {
+        let (mut mesh, origin) = match normals {
             // Flat normals; glTF 2.0 §3.7.2.1: "the provided tangents (if present) MUST be ignored".
-            None => Mesh::flat(&Mesh { tangents: Vec::new(), ..mesh }),
+            None => Mesh::flat_with_origin(&Mesh { tangents: Vec::new(), ..mesh }),
             Some(normals) => {
                 let mut mesh = Mesh { normals, ..mesh };
                 let repaired = mesh.repair_normals();
                 if repaired > 0 {
                     self.warnings.push(format!("{item}: {repaired} zero-length or non-finite normals replaced by the normals of their triangles"));
                 }
-                mesh
+                (mesh, (0..count as u32).collect())
             }
         };
-        self.tangents_for_normal_map(&mut mesh, &item, has_normals)?;
-        Ok(Some(mesh))
+        let (tangents_from_file, regenerated) = self.tangents_for_normal_map(&mut mesh, &item, has_normals)?;
+        // MikkTSpace splits vertices: compose its origins with the ones before.
+        let origin = match regenerated {
+            Some(split) => split.iter().map(|&v| origin[v as usize]).collect(),
+            None => origin,
+        };
+        Ok(Some(Converted { mesh, origin, flat: !has_normals, tangents_from_file }))
     }
 
     /// A mesh whose material has a normal texture needs tangents: the file's TANGENT (checked),
     /// else MikkTSpace's from the positions, normals and the normal texture's coordinates, as
     /// glTF 2.0 asks. Without those coordinates the normal texture cannot apply: a warning, and
     /// the material's normal map is dropped for this mesh only by leaving it without tangents.
-    fn tangents_for_normal_map(&mut self, mesh: &mut Mesh, item: &str, has_normals: bool) -> Result<(), String> {
+    ///
+    /// Returns whether the tangents are the file's, and where MikkTSpace split the vertices, the
+    /// vertex each new one came from.
+    fn tangents_for_normal_map(
+        &mut self,
+        mesh: &mut Mesh,
+        item: &str,
+        has_normals: bool,
+    ) -> Result<(bool, Option<Vec<u32>>), String> {
         let material = &self.scene.materials[mesh.material];
         let Some(normal) = material.textures.normal else {
             mesh.tangents.clear();
-            return Ok(());
+            return Ok((false, None));
         };
         if has_normals && !mesh.tangents.is_empty() {
             if let Some((i, t)) = mesh.tangents.iter().enumerate().find(|(_, t)| !t.is_finite()) {
@@ -152,7 +205,7 @@ impl Importer<'_> {
                 self.warnings
                     .push(format!("{item}: {fixed} tangents of zero length or with w neither 1 nor −1 repaired"));
             }
-            return Ok(());
+            return Ok((true, None));
         }
         let uv = if normal.tex_coord == 1 { &mesh.tex_coords1 } else { &mesh.tex_coords };
         if uv.is_empty() {
@@ -161,10 +214,11 @@ impl Importer<'_> {
                 normal.tex_coord
             ));
             mesh.tangents.clear();
-            return Ok(());
+            return Ok((false, None));
         }
-        *mesh = mesh.with_generated_tangents(normal.tex_coord, normal.transform);
-        Ok(())
+        let (generated, origin) = mesh.generated_tangents_with_origin(normal.tex_coord, normal.transform);
+        *mesh = generated;
+        Ok((false, Some(origin)))
     }
 }
 

@@ -1,0 +1,162 @@
+//! The peer turntable of `../shared/peers/README.md`: halfway's side, measured exactly as
+//! three.js's is, and, given the peers' folder, three.js's side run in the same session,
+//! alternating, so the two are compared as a ratio.
+//!
+//! Both sides: one sphere mesh (`gen_scenes.py`'s `sphere_2k/100k/1m.glb`), one directional and
+//! four point lights fixed in the world (1/d²), ambient 0.03, a 45° camera at distance 3.5 and
+//! height 0.6 orbiting the origin, one sample per pixel, 5 warm-up frames, then 100 frames each
+//! read back into host memory before the next starts; the figure is the median frame.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use glam::Vec3;
+use halfway::{Attenuation, Camera, Floor, GpuRenderer, ImportOptions, Light, Scene, View, load_gltf};
+use serde_json::{Value, json};
+
+use super::median;
+
+/// The meshes, in the order measured.
+const MESHES: [&str; 3] = ["sphere_2k", "sphere_100k", "sphere_1m"];
+const WARM_UP: usize = 5;
+const FRAMES: usize = 100;
+
+/// The peers' lights and ambient, added to the mesh file's scene.
+fn peer_scene(file: &Path) -> Result<Scene> {
+    let mut scene = load_gltf(file, &ImportOptions::default())?.scene;
+    scene.ambient = Vec3::splat(0.03);
+    scene.lights = vec![Light::directional(Vec3::new(-0.4, -0.6, -0.7), Vec3::splat(1.5))];
+    let inverse_square = Attenuation::new(0.0, 0.0, 1.0);
+    for (at, color) in [
+        (Vec3::new(2.5, 1.5, 2.0), Vec3::new(1.0, 0.9, 0.8)),
+        (Vec3::new(-2.5, 1.0, 2.0), Vec3::new(0.6, 0.7, 1.0)),
+        (Vec3::new(0.0, -2.5, 1.5), Vec3::new(0.8, 1.0, 0.8)),
+        (Vec3::new(0.0, 2.5, -2.5), Vec3::ONE),
+    ] {
+        scene.lights.push(Light::point(at, color * 3.0, inverse_square));
+    }
+    Ok(scene)
+}
+
+/// The view at orbit angle `a` (radians): from (3.5 sin a, 0.6, 3.5 cos a) at the origin.
+fn peer_view(a: f32, width: u32, height: u32) -> View {
+    let eye = Vec3::new(3.5 * a.sin(), 0.6, 3.5 * a.cos());
+    let camera = Camera::look_at(eye, Vec3::ZERO, Vec3::Y, Camera::perspective(45f32.to_radians(), 0.1));
+    let mut view = View::new(camera, width, height);
+    // three.js's background, sRGB (0.1, 0.1, 0.12), in linear light.
+    view.background = [0.010, 0.010, 0.0137, 1.0];
+    view
+}
+
+/// halfway's median frame (ms) on the peer turntable, and its floors': the same frames with one
+/// flat color, and a clear with readback alone.
+fn halfway_side(renderer: &GpuRenderer, file: &Path, (w, h): (u32, u32)) -> Result<(f64, f64, f64)> {
+    let scene = peer_scene(file)?;
+    let prepared = renderer.prepare(&scene)?;
+    let measure = |floor: Option<Floor>| -> Result<f64> {
+        let render = |view: &View| match floor {
+            None => renderer.render(&prepared, view),
+            Some(f) => renderer.render_floor(&prepared, view, f),
+        };
+        for i in 0..WARM_UP {
+            std::hint::black_box(render(&peer_view(0.1 * i as f32, w, h))?);
+        }
+        let mut times = Vec::with_capacity(FRAMES);
+        for i in 0..FRAMES {
+            let view = peer_view(std::f32::consts::TAU * i as f32 / FRAMES as f32, w, h);
+            let t = Instant::now();
+            std::hint::black_box(render(&view)?);
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        Ok(median(times))
+    };
+    Ok((measure(None)?, measure(Some(Floor::FlatColor))?, measure(Some(Floor::ClearOnly))?))
+}
+
+/// three.js's median frame (ms): `bench_three.mjs steady` in a child process, on ANGLE → GL
+/// (llvmpipe), its fastest configuration on a machine without a GPU.
+fn three_side(peers: &Path, file: &Path, (w, h): (u32, u32)) -> Result<f64> {
+    let script = peers.join("threejs/bench_three.mjs");
+    let run = Command::new("node")
+        .arg(&script)
+        .args(["steady", &file.to_string_lossy(), &w.to_string(), &h.to_string(), &FRAMES.to_string()])
+        .env("BENCH_CHROME_GL", "angle-gl")
+        .output()
+        .with_context(|| format!("running node {}", script.display()))?;
+    if !run.status.success() {
+        bail!("{} failed: {}", script.display(), String::from_utf8_lossy(&run.stderr).trim());
+    }
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    let line = stdout.lines().rev().find(|l| l.starts_with('{')).context("bench_three.mjs printed no JSON")?;
+    let result: Value = serde_json::from_str(line).context("bench_three.mjs's JSON")?;
+    result["frame_median_ms"].as_f64().context("bench_three.mjs's JSON has no frame_median_ms")
+}
+
+/// The section: every mesh of `dir` on halfway, and on three.js where `peers` (a copy of
+/// `../shared/peers` with `npm ci` done in `threejs/`) is given, `rounds` times, alternating
+/// which side goes first. Prints a table and returns the figures.
+pub fn peer_turntable(
+    renderer: &GpuRenderer,
+    dir: &Path,
+    peers: Option<&Path>,
+    size: (u32, u32),
+    rounds: u32,
+) -> Result<Value> {
+    let meshes: Vec<(&str, PathBuf)> =
+        MESHES.iter().map(|m| (*m, dir.join(format!("{m}.glb")))).filter(|(_, p)| p.exists()).collect();
+    if meshes.is_empty() {
+        bail!(
+            "{}: no sphere_2k.glb, sphere_100k.glb or sphere_1m.glb; write them with ../shared/peers/gen_scenes.py DIR",
+            dir.display()
+        );
+    }
+    println!(
+        "\npeer turntable ({}), {}x{}, 1 sample, median of {FRAMES} frames with readback after {WARM_UP}; \
+         {rounds} round(s), alternating",
+        dir.display(),
+        size.0,
+        size.1
+    );
+    let mut rows = Vec::new();
+    for (name, file) in &meshes {
+        let (mut ours, mut flat, mut clear, mut theirs) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for round in 0..rounds {
+            let three_first = round % 2 == 1;
+            if let (true, Some(p)) = (three_first, peers) {
+                theirs.push(three_side(p, file, size)?);
+            }
+            let (frame, flat_floor, clear_floor) = halfway_side(renderer, file, size)?;
+            ours.push(frame);
+            flat.push(flat_floor);
+            clear.push(clear_floor);
+            if let (false, Some(p)) = (three_first, peers) {
+                theirs.push(three_side(p, file, size)?);
+            }
+        }
+        let ratios: Vec<f64> = ours.iter().zip(&theirs).map(|(o, t)| o / t).collect();
+        let (ours_m, flat_m, clear_m) = (median(ours.clone()), median(flat.clone()), median(clear.clone()));
+        let mut row = json!({"mesh": name, "halfway_ms": ours, "flat_ms": flat, "clear_ms": clear,
+                             "halfway_median_ms": ours_m, "flat_median_ms": flat_m, "clear_median_ms": clear_m});
+        let three = if theirs.is_empty() {
+            String::new()
+        } else {
+            let (three_m, ratio_m) = (median(theirs.clone()), median(ratios.clone()));
+            row["three_ms"] = json!(theirs);
+            row["three_median_ms"] = json!(three_m);
+            row["halfway_over_three"] = json!(ratios);
+            format!(
+                "   three.js {three_m:>7.1} ms   halfway ÷ three.js {ratio_m:.2} ({:.2}x {})",
+                if ratio_m < 1.0 { 1.0 / ratio_m } else { ratio_m },
+                if ratio_m < 1.0 { "faster" } else { "slower" }
+            )
+        };
+        println!(
+            "  {name:<12} halfway {ours_m:>7.1} ms (floors: flat {flat_m:>5.1} ms, clear {clear_m:>4.1} ms; ÷flat {:.2}){three}",
+            ours_m / flat_m
+        );
+        rows.push(row);
+    }
+    Ok(Value::Array(rows))
+}

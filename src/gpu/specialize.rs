@@ -1,0 +1,322 @@
+//! What each pipeline's shader is specialized for: the values of the WGSL's override constants.
+//!
+//! llvmpipe runs both sides of every branch and unrolls only loops of a known count, so a
+//! shader that asks a uniform "is there a normal texture?", "which tone map?" or "how many
+//! lights?" pays for every answer on every pixel. A pipeline is built instead for one
+//! [`Specialization`]: its scene's lights ([`LightKey`]), its draw's material ([`MaterialKey`])
+//! and its view ([`ViewKey`]). Each key holds only what changes the code, not the values the
+//! code reads (those stay uniforms), so scenes, materials and views that look alike share
+//! pipelines, and the cache of built ones stays small. A specialization removes only code whose
+//! result it knows: the equation, and every pixel, are as before.
+//!
+//! Some values are baked in as well ([`baked_block`]): llvmpipe reads every uniform lane by
+//! lane with a bounds check, so a pipeline that has the scene's lights, its ambient light and
+//! a plain draw's coefficients as constants of its code runs without those loads. Their text
+//! replaces the `// #baked` block of the WGSL, one shader module per distinct block. The
+//! lights and the ambient light are baked while they are as uploaded (a scene whose lights
+//! change per view, through `set_lights`, reads them from the buffer instead of compiling a
+//! pipeline per view), and only up to a number of lights and materials ([`MAX_BAKED_LIGHTS`],
+//! [`MAX_BAKED_MATERIALS`]), so that the pipelines stay few.
+
+use crate::render::View;
+use crate::scene::{Attenuation, Light, LightKind, Material, Mesh, SpotCone};
+
+use bytemuck::Zeroable;
+
+use super::uniforms::{
+    CONES_BOTH, CONES_LECTURE, CONES_SMOOTH, KIND_CONSTANT, KIND_CONVERTED, KIND_UNLIT, LightRaw, PlainMaterialRaw,
+    TEXTURE_BASE, TEXTURE_EMISSIVE, TEXTURE_METALLIC_ROUGHNESS, TEXTURE_NORMAL, TEXTURE_OCCLUSION, specular_constant,
+    tonemap_constant,
+};
+
+/// The most lights a pipeline bakes in; a scene with more reads them from the buffer. Baked
+/// lights cost compile time once (measured on lavapipe, 2 k triangles at 1024²: first frame
+/// 44 ms at 8 lights, 124 ms at 16, 550 ms at 64, against 28, 76 and 99 ms read from the
+/// buffer) and save it on every frame (9.2, 11.6 and 34 ms against 14, 29 and 90 ms).
+pub const MAX_BAKED_LIGHTS: usize = 64;
+
+/// The most distinct plain materials a scene bakes in (a pipeline each); past that they are
+/// read from the draw's record.
+pub const MAX_BAKED_MATERIALS: usize = 16;
+
+/// An f32 as a WGSL literal that parses back to the same bits (Rust's shortest round-trip
+/// form, typed f32).
+fn f32_literal(x: f32) -> String {
+    format!("{x:?}f")
+}
+
+fn vec3_literal(v: [f32; 3]) -> String {
+    format!("vec3<f32>({}, {}, {})", f32_literal(v[0]), f32_literal(v[1]), f32_literal(v[2]))
+}
+
+fn light_literal(l: &LightRaw) -> String {
+    format!(
+        "Light({}, {}, {}, {}, {}, {}, {}, {}, {}u, 0u, 0u, 0u)",
+        vec3_literal(l.position),
+        f32_literal(l.range),
+        vec3_literal(l.direction),
+        f32_literal(l.exponent),
+        vec3_literal(l.intensity),
+        f32_literal(l.cos_outer),
+        vec3_literal(l.attenuation),
+        f32_literal(l.cos_inner),
+        l.cone
+    )
+}
+
+fn material_literal(m: &PlainMaterialRaw) -> String {
+    format!(
+        "PlainMaterial({}, {}, {}, {}u, {}, {}u, {}, 0u)",
+        vec3_literal(m.k_e),
+        f32_literal(m.n_s),
+        vec3_literal(m.k_a),
+        m.model,
+        vec3_literal(m.k_d),
+        m.unlit,
+        vec3_literal(m.k_s)
+    )
+}
+
+/// The text of the WGSL's `// #baked` block: `lights` (in shading order) and `ambient` where
+/// the scene's are baked, `material` where the draw's is.
+pub fn baked_block(
+    lights: Option<(&[LightRaw], [u32; 3])>,
+    ambient: Option<[f32; 3]>,
+    material: Option<&PlainMaterialRaw>,
+) -> String {
+    const SIGNATURE: &str =
+        "fn baked_light_sum(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>) -> vec3<f32> {\n";
+    let mut block = String::new();
+    match lights {
+        Some((lights, [directional, point, _])) if !lights.is_empty() => {
+            // One constant and one line of the sum per light, in shading order: straight-line
+            // code. (A constant array indexed in the light loops compiles 20 times slower on
+            // llvmpipe from 6 lights on, where the loops stop being unrolled.)
+            block += "const BAKED_LIGHTS: bool = true;\n";
+            for (i, l) in lights.iter().enumerate() {
+                block += &format!("const baked_light_{i} = {};\n", light_literal(l));
+            }
+            block += SIGNATURE;
+            block += "    var sum = vec3<f32>(0.0);\n";
+            for i in 0..lights.len() {
+                let sample = if i < directional as usize {
+                    format!("directional_sample(baked_light_{i})")
+                } else if i < (directional + point) as usize {
+                    format!("point_sample(baked_light_{i}, p)")
+                } else {
+                    format!("spot_sample(baked_light_{i}, p)")
+                };
+                block += &format!("    sum += light_term(c, model, n, v, baked_light_{i}.intensity, {sample});\n");
+            }
+            block += "    return sum;\n}\n";
+        }
+        _ => {
+            block += "const BAKED_LIGHTS: bool = false;\n";
+            block += SIGNATURE;
+            block += "    return vec3<f32>(0.0);\n}\n";
+        }
+    }
+    block += &format!(
+        "const BAKED_AMBIENT: bool = {};\nconst baked_ambient = {};\n",
+        ambient.is_some(),
+        vec3_literal(ambient.unwrap_or_default())
+    );
+    block += &format!(
+        "const BAKED_MATERIAL: bool = {};\nconst baked_material = {};\n",
+        material.is_some(),
+        material_literal(&material.copied().unwrap_or_else(PlainMaterialRaw::zeroed))
+    );
+    block
+}
+
+/// `source` with its `// #baked` block replaced by `block`.
+pub fn with_baked(source: &str, block: &str) -> String {
+    const START: &str = "// #baked\n";
+    const END: &str = "// #end baked";
+    let (Some(start), Some(end)) = (source.find(START), source.find(END)) else {
+        unreachable!("the shader has a // #baked block");
+    };
+    format!("{}{START}{block}{}", &source[..start], &source[end..])
+}
+
+/// What the shader needs to know of a scene's lights.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LightKey {
+    /// How many directional, point and spot lights (in the light buffer in that order).
+    pub counts: [u32; 3],
+    /// Some point or spot light has a range.
+    pub ranged: bool,
+    /// Some point or spot light's attenuation is not glTF's (0, 0, 1).
+    pub general_attenuation: bool,
+    /// `CONES_*`: the spot lights' cones.
+    pub cones: u32,
+}
+
+impl LightKey {
+    /// The key of `lights` (in any order).
+    pub fn of(lights: &[Light]) -> Self {
+        let mut key = LightKey { cones: CONES_LECTURE, ..Default::default() };
+        let (mut lecture, mut smooth) = (false, false);
+        let falloff = |key: &mut LightKey, attenuation: &Attenuation, range: &Option<f32>| {
+            key.ranged |= range.is_some();
+            key.general_attenuation |= *attenuation != Attenuation::INVERSE_SQUARE;
+        };
+        for light in lights {
+            key.counts[light.kind_rank() as usize] += 1;
+            match &light.kind {
+                LightKind::Directional { .. } => {}
+                LightKind::Point { attenuation, range, .. } => falloff(&mut key, attenuation, range),
+                LightKind::Spot { attenuation, range, cone, .. } => {
+                    falloff(&mut key, attenuation, range);
+                    match cone {
+                        SpotCone::Lecture { .. } => lecture = true,
+                        SpotCone::Smooth { .. } => smooth = true,
+                    }
+                }
+            }
+        }
+        key.cones = match (lecture, smooth) {
+            (true, true) => CONES_BOTH,
+            (false, true) => CONES_SMOOTH,
+            _ => CONES_LECTURE,
+        };
+        key
+    }
+}
+
+/// What the shader needs to know of a draw's material (and its mesh).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct MaterialKey {
+    /// `TEXTURE_*` bits: the textures it has.
+    pub textures: u32,
+    /// `KIND_*`.
+    pub kind: u32,
+    /// `SPECULAR_*`.
+    pub specular: u32,
+    /// The mesh has COLOR_0.
+    pub vertex_color: bool,
+}
+
+impl MaterialKey {
+    /// The key of a draw of `mesh` with `material`, on the full path.
+    pub fn of(material: &Material, mesh: &Mesh) -> Self {
+        let t = &material.textures;
+        let textures = [
+            (t.base_color.is_some(), TEXTURE_BASE),
+            (t.metallic_roughness.is_some(), TEXTURE_METALLIC_ROUGHNESS),
+            (t.emissive.is_some(), TEXTURE_EMISSIVE),
+            (t.normal.is_some(), TEXTURE_NORMAL),
+            (t.occlusion.is_some(), TEXTURE_OCCLUSION),
+        ]
+        .iter()
+        .filter(|(has, _)| *has)
+        .fold(0, |bits, (_, bit)| bits | bit);
+        let kind = if material.unlit {
+            KIND_UNLIT
+        } else if material.metallic_roughness.is_some() {
+            KIND_CONVERTED
+        } else {
+            KIND_CONSTANT
+        };
+        MaterialKey {
+            textures,
+            kind,
+            specular: specular_constant(material.model),
+            vertex_color: !mesh.colors.is_empty(),
+        }
+    }
+
+    /// Whether a draw with this key is plain: no textures and no vertex colors, so the
+    /// material's coefficients are the same everywhere (they are worked out on upload), and
+    /// the draw needs only positions and normals.
+    pub fn is_plain(&self) -> bool {
+        self.textures == 0 && !self.vertex_color
+    }
+
+    /// The key of the plain path: the coefficients are constants (unlit stays unlit).
+    pub fn plain(self) -> Self {
+        let kind = if self.kind == KIND_UNLIT { KIND_UNLIT } else { KIND_CONSTANT };
+        MaterialKey { kind, ..self }
+    }
+}
+
+/// What the shader needs to know of a view.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ViewKey {
+    /// `TONEMAP_*`.
+    pub tonemap: u32,
+    /// The camera is orthographic.
+    pub orthographic: bool,
+}
+
+impl ViewKey {
+    /// The key of `view`.
+    pub fn of(view: &View) -> Self {
+        ViewKey { tonemap: tonemap_constant(view.tonemap), orthographic: view.camera.is_orthographic() }
+    }
+}
+
+/// One pipeline's override constants, and its shader module (the baked block's, interned by
+/// `Pipelines::module_id`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Specialization {
+    /// The module whose `// #baked` block the pipeline uses.
+    pub module: u32,
+    /// The scene's lights.
+    pub lights: LightKey,
+    /// The draw's material.
+    pub material: MaterialKey,
+    /// The view.
+    pub view: ViewKey,
+}
+
+impl Specialization {
+    /// The constants, by their WGSL names.
+    pub fn constants(&self) -> [(&'static str, f64); 12] {
+        let (l, m, v) = (&self.lights, &self.material, &self.view);
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        [
+            ("DIRECTIONAL_LIGHTS", l.counts[0].into()),
+            ("POINT_LIGHTS", l.counts[1].into()),
+            ("SPOT_LIGHTS", l.counts[2].into()),
+            ("RANGED_LIGHTS", flag(l.ranged)),
+            ("GENERAL_ATTENUATION", flag(l.general_attenuation)),
+            ("SPOT_CONES", l.cones.into()),
+            ("TEXTURES", m.textures.into()),
+            ("KIND", m.kind.into()),
+            ("SPECULAR_MODEL", m.specular.into()),
+            ("VERTEX_COLOR", flag(m.vertex_color)),
+            ("TONEMAP", v.tonemap.into()),
+            ("ORTHOGRAPHIC", flag(v.orthographic)),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn baked_values_parse_back_to_the_same_bits() {
+        for x in [0.1f32, 1.0 / 3.0, -2.5e-7, 1024.0, 0.0, -0.0, f32::MIN_POSITIVE, 3.4e38] {
+            let parsed: f32 = f32_literal(x).trim_end_matches('f').parse().unwrap();
+            assert_eq!(parsed.to_bits(), x.to_bits(), "{x}");
+        }
+    }
+
+    #[test]
+    fn a_light_key_holds_what_changes_the_code_not_the_values() {
+        let a =
+            [Light::directional(Vec3::NEG_Y, Vec3::ONE), Light::point(Vec3::Y, Vec3::ONE, Attenuation::INVERSE_SQUARE)];
+        let b = [
+            Light::point(Vec3::X, Vec3::splat(3.0), Attenuation::INVERSE_SQUARE),
+            Light::directional(Vec3::X, Vec3::ONE),
+        ];
+        assert_eq!(LightKey::of(&a), LightKey::of(&b));
+        assert_eq!(LightKey::of(&a).counts, [1, 1, 0]);
+        assert!(!LightKey::of(&a).general_attenuation && !LightKey::of(&a).ranged);
+        let lecture = Light::point(Vec3::Y, Vec3::ONE, Attenuation::new(1.0, 0.0, 0.0));
+        assert!(LightKey::of(&[lecture]).general_attenuation);
+    }
+}
