@@ -275,6 +275,12 @@ impl Pipelines {
         modules.ids.insert(block.clone(), id);
         modules.blocks.push(block);
         modules.built.push(None);
+        // A long-lived renderer that prepares many scenes would keep a compiled module per
+        // distinct baked block: past a bound, the compiled ones are dropped (and compiled again
+        // if a live scene draws with one); the blocks themselves are a few KB each.
+        if modules.built.iter().filter(|m| m.is_some()).count() >= MOST_PIPELINES {
+            modules.built.iter_mut().for_each(|m| *m = None);
+        }
         id
     }
 
