@@ -251,6 +251,7 @@ fn the_benchmark_smoke_run_produces_every_figure() {
         ("cpu_reference", &["frame_ms", "ratio_gpu"][..]),
         ("import", &["import_ms", "ms_per_mb", "upload_ms"][..]),
         ("memory", &["peak_kib", "rss_early_kib", "rss_late_kib"][..]),
+        ("posed", &["rest_ms", "posed_ms", "pose_ms", "ratio"][..]),
     ] {
         let rows = json[section].as_array().unwrap_or_else(|| panic!("no {section}"));
         assert!(!rows.is_empty(), "{section} is empty");
@@ -266,4 +267,41 @@ fn the_benchmark_smoke_run_produces_every_figure() {
     for key in ["ms_per_light_1_to_8", "ms_per_light_8_to_64", "growth"] {
         assert!(scaling.iter().all(|row| row[key].as_f64().is_some_and(f64::is_finite)), "light_scaling: {key}");
     }
+}
+
+#[test]
+fn animation_and_time_pose_the_scene() {
+    let fox = sample!("Fox/glTF/Fox.gltf");
+    let fox = fox.to_str().unwrap();
+    let dir = temp_dir("cli-animation");
+    let render = |name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        let mut args = vec!["render", fox, "-o", out.to_str().unwrap(), "--size", "64x64", "--samples", "1", "-q"];
+        args.extend_from_slice(extra);
+        let run = halfway(&args);
+        assert!(run.status.success(), "{extra:?}: {}", stderr(&run));
+        png(&out)
+    };
+    // The default is the first animation at 0 s; naming it and its time gives the same picture,
+    // another time of another animation (by name or by index) a different one, and so does the
+    // rest pose.
+    let default = render("default.png", &[]);
+    assert_eq!(render("survey.png", &["--animation", "Survey", "--time", "0"]), default);
+    let walk = render("walk.png", &["--animation", "Walk", "--time", "0.3"]);
+    assert_ne!(walk, default);
+    assert_eq!(render("walk1.png", &["--animation", "1", "--time", "0.3"]), walk);
+    assert_ne!(render("rest.png", &["--animation", "none"]), default);
+    // Unknown animations and times that are not numbers fail clearly.
+    let o = dir.join("x.png");
+    let o = o.to_str().unwrap();
+    assert_fails(
+        &["render", fox, "-o", o, "--animation", "Dance"],
+        "no animation is named or numbered 'Dance' (the file has 0 \"Survey\", 1 \"Walk\", 2 \"Run\")",
+    );
+    assert_fails(&["render", fox, "-o", o, "--time", "soon"], "'soon' is not a finite number of seconds");
+    // info lists what moves.
+    let run = halfway(&["info", fox]);
+    let text = String::from_utf8_lossy(&run.stdout);
+    assert!(text.contains("animations (3):") && text.contains("1 \"Walk\": 21 channels"), "{text}");
+    assert!(text.contains("skins (1):\n  0: 24 joints"), "{text}");
 }

@@ -309,7 +309,10 @@ impl Motion {
                         })
                         .collect();
                     let has = if names.is_empty() { "none".to_string() } else { names.join(", ") };
-                    return Err(fail(format!("animation '{key}'"), format!("is not in the file (it has {has})")));
+                    return Err(fail(
+                        "animations".into(),
+                        format!("no animation is named or numbered '{key}' (the file has {has})"),
+                    ));
                 };
                 self.pose(scene, Some(i), time)
             }
