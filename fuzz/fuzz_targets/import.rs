@@ -1,5 +1,6 @@
-//! The importer on arbitrary bytes (JSON or GLB), then, where they import, the CPU reference on
-//! a tiny view: every input must give a scene or an error, never a panic or a hang.
+//! The importer on arbitrary bytes (JSON or GLB), then, where they import, posing with their
+//! animations and the CPU reference on a tiny view: every input must give a scene or an error,
+//! never a panic or a hang.
 //! Relative URIs resolve against `fuzz/resources/`, which holds a small buffer and image.
 #![no_main]
 
@@ -14,6 +15,13 @@ fuzz_target!(|data: &[u8]| {
     let mut scene = imported.scene;
     if scene.triangle_count() > 100_000 {
         return;
+    }
+    // Posing: every animation (at most 3) before, inside and far after its keys.
+    let motion = &imported.motion;
+    for animation in 0..motion.animations().len().min(3) {
+        for time in [-1.0, 0.37, 1e6] {
+            let _ = motion.pose(&mut scene, Some(animation), time);
+        }
     }
     let Ok(view) = View::resolve(&scene, &ViewSpec::default().with_size(Some((4, 4)))) else { return };
     halfway::defaults::light_if_unlit(&mut scene, &view.camera);
