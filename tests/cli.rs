@@ -166,10 +166,6 @@ fn the_cpu_backend_renders_every_asset_and_sample() {
             "48x48",
             "-q",
         ]);
-        if file.to_string_lossy().contains("Draco") {
-            assert_eq!(run.status.code(), Some(2), "{}", file.display());
-            continue;
-        }
         assert!(run.status.success(), "{}: {}", file.display(), stderr(&run));
         assert_eq!(png(&out).dimensions(), (48, 48));
     }

@@ -1,6 +1,7 @@
 //! Compressed geometry: EXT_meshopt_compression files (made from the Khronos samples by
-//! gltfpack; see `tests/data/meshopt/README.md`) decode to their originals' geometry and render
-//! like them; a malformed stream is a clear error.
+//! gltfpack; see `tests/data/meshopt/README.md`) and the Khronos samples' own
+//! KHR_draco_mesh_compression variants decode to their originals' geometry and render like
+//! them; a malformed stream is a clear error.
 
 mod common;
 
@@ -170,4 +171,95 @@ fn malformed_meshopt_data_is_a_clear_error() {
     let mut outside = doc.clone();
     ext(&mut outside, v)["byteOffset"] = json!(1u64 << 40);
     assert!(reimport(&outside, &bin).unwrap_err().contains("are outside buffer"));
+}
+
+/// How far two pictures of twins differ: silhouette pixels that differ, pixels covered, and the
+/// mean 8-bit error.
+fn twin_difference(a: &Frame, b: &Frame) -> (usize, usize, f64) {
+    let (ma, mb) = (alpha_mask(a), alpha_mask(b));
+    let covered = mb.iter().filter(|&&m| m).count();
+    let differ = ma.iter().zip(&mb).filter(|(x, y)| x != y).count();
+    let (ra, rb) = (a.to_rgba8(ColorFormat::Srgb8), b.to_rgba8(ColorFormat::Srgb8));
+    let mean = ra.iter().zip(&rb).map(|(x, y)| x.abs_diff(*y) as f64).sum::<f64>() / ra.len() as f64;
+    (differ, covered, mean)
+}
+
+#[test]
+fn the_draco_variants_render_like_their_originals() {
+    // The Khronos samples' glTF-Draco variants (quantized positions, normals, UVs, joints and
+    // weights; MorphPrimitivesTest's morph targets stay uncompressed beside the stream), posed
+    // at 0.7 s of their first animation where they have one, against the plain glTF. Held as
+    // the meshopt twins are: 0.5% of the covered pixels and a mean under one level.
+    for name in ["Box", "Duck", "Avocado", "CesiumMan", "CesiumMilkTruck", "RiggedSimple", "MorphPrimitivesTest"] {
+        let original = sample!(&format!("{name}/glTF/{name}.gltf"));
+        let packed = sample!(&format!("{name}/glTF-Draco/{name}.gltf"));
+        let (packed, original) = (import(&packed), import(&original));
+        assert!(
+            !packed.compression.is_empty()
+                && packed.compression.iter().all(|c| c.contains("KHR_draco_mesh_compression")),
+            "{name}: {:?}",
+            packed.compression
+        );
+        let pose = |imported: &Imported| {
+            let mut scene = imported.scene.clone();
+            let first = (!imported.motion.animations().is_empty()).then_some(0);
+            imported.motion.pose(&mut scene, first, 0.7).unwrap();
+            scene
+        };
+        let (a, b) = (pose(&packed), pose(&original));
+        assert_eq!(a.triangle_count(), b.triangle_count(), "{name}");
+        let view = View::resolve(&b, &ViewSpec::default().with_size(Some((200, 200)))).unwrap();
+        let (differ, covered, mean) = twin_difference(&picture(a, &view), &picture(b, &view));
+        eprintln!("{name}: {differ} of {covered} silhouette pixels differ, mean error {mean:.3} levels");
+        assert!(covered > 1000, "{name}: the original covers only {covered} pixels");
+        assert!(differ * 200 <= covered, "{name}: {differ} of {covered} silhouette pixels differ");
+        assert!(mean < 1.0, "{name}: mean error {mean:.3} levels");
+    }
+}
+
+#[test]
+fn a_draco_box_decodes_to_the_boxs_vertices() {
+    // Box's corners (±0.5) lie on the Draco quantization grid of its unit extent, so decoding
+    // and dequantizing must give them back to within 1/2^14 (a bound finer than the encoder's
+    // position step, so it checks the dequantization, not only the shape); as many of them.
+    let (packed, original) = (import(&sample!("Box/glTF-Draco/Box.gltf")), import(&sample!("Box/glTF/Box.gltf")));
+    let (a, b) = (world_points(&packed.scene), world_points(&original.scene));
+    assert_eq!(a.len(), b.len());
+    for p in &a {
+        let near = b.iter().map(|q| (Vec3::from(*p) - Vec3::from(*q)).abs().max_element()).fold(f32::MAX, f32::min);
+        assert!(near <= 1.0 / 16384.0 + 1e-6, "{p:?} is {near} from every original vertex");
+    }
+}
+
+#[test]
+fn a_malformed_draco_stream_is_a_clear_error() {
+    let original = sample!("Box/glTF-Draco/Box.gltf");
+    let folder = original.parent().unwrap();
+    let doc: Value = serde_json::from_slice(&std::fs::read(&original).unwrap()).unwrap();
+    let view = doc["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"]["bufferView"]
+        .as_u64()
+        .unwrap() as usize;
+    let load = |doc: &Value| {
+        load_gltf_bytes(&serde_json::to_vec(doc).unwrap(), &folder.join("mutated.gltf"), &ImportOptions::default())
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    assert!(load(&doc).is_ok());
+    // The stream cut in half.
+    let mut cut = doc.clone();
+    let length = cut["bufferViews"][view]["byteLength"].as_u64().unwrap();
+    cut["bufferViews"][view]["byteLength"] = json!(length / 2);
+    let e = load(&cut).unwrap_err();
+    assert!(e.contains("mesh 0 \"Mesh\" primitive 0: KHR_draco_mesh_compression: the stream does not decode"), "{e}");
+    // The stream starting in the wrong place.
+    let mut shifted = doc.clone();
+    let offset = shifted["bufferViews"][view]["byteOffset"].as_u64().unwrap_or(0);
+    shifted["bufferViews"][view]["byteOffset"] = json!(offset + 4);
+    shifted["bufferViews"][view]["byteLength"] = json!(length - 4);
+    assert!(load(&shifted).unwrap_err().contains("KHR_draco_mesh_compression"));
+    // An attribute id the stream does not have.
+    let mut missing = doc.clone();
+    missing["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"]["attributes"]["NORMAL"] =
+        json!(9);
+    assert!(load(&missing).unwrap_err().contains("NORMAL names Draco attribute 9, which the stream lacks"));
 }

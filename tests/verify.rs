@@ -551,11 +551,8 @@ fn every_khronos_sample_agrees_on_both_renderers() {
     let mut failures = Vec::new();
     let files = sample_files();
     for file in &files {
-        let Ok(imported) = halfway::load_gltf(file, &halfway::ImportOptions::default()) else {
-            let refused = file.to_string_lossy().contains("Draco");
-            assert!(refused, "{} does not import", file.display());
-            continue;
-        };
+        let imported = halfway::load_gltf(file, &halfway::ImportOptions::default())
+            .unwrap_or_else(|e| panic!("{} does not import: {e}", file.display()));
         let mut scene = imported.scene;
         let mut view = View::resolve(&scene, &ViewSpec::default().with_size(Some((256, 256)))).unwrap();
         halfway::defaults::light_if_unlit(&mut scene, &view.camera);

@@ -422,7 +422,7 @@ impl GpuRenderer {
             }
             let Some(mesh) = &scene.meshes[draw.mesh] else { continue };
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.set_index_buffer(mesh.indices.slice(..), mesh.index_format);
             pass.draw_indexed(0..mesh.index_count, 0, 0..1);
         }
     }

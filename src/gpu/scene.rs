@@ -25,6 +25,8 @@ pub(crate) struct MeshBuffers {
     pub indices: wgpu::Buffer,
     pub index_count: u32,
     pub vertex_count: usize,
+    /// 16-bit where the mesh has at most 65,536 vertices (half the index reads), else 32-bit.
+    pub index_format: wgpu::IndexFormat,
 }
 
 /// One draw call: a mesh with one instance's transform, the pipeline variant it needs and what
@@ -241,12 +243,19 @@ fn mesh_buffers(ctx: &GpuContext, scene: &Scene) -> Vec<Option<MeshBuffers>> {
                 usage,
             })
         };
+        let (indices, index_format) = if mesh.positions.len() <= 1 << 16 {
+            let short: Vec<u16> = mesh.indices.iter().map(|&i| i as u16).collect();
+            (buffer(bytemuck::cast_slice(&short), wgpu::BufferUsages::INDEX), wgpu::IndexFormat::Uint16)
+        } else {
+            (buffer(bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX), wgpu::IndexFormat::Uint32)
+        };
         Some(MeshBuffers {
             // Written again by a new pose.
             vertices: buffer(&vertices, wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST),
-            indices: buffer(bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
+            indices,
             index_count: mesh.indices.len() as u32,
             vertex_count: mesh.positions.len(),
+            index_format,
         })
     };
     scene.meshes.iter().map(upload).collect()

@@ -28,7 +28,9 @@
 //!   with lights of its own and [`defaults::AMBIENT_WITHOUT_LIGHTS`] for one without.
 //!
 //! - EXT_meshopt_compression (its buffer views decoded by meshoptimizer, with the octahedral,
-//!   quaternion and exponential filters; `meshopt.rs`) and KHR_mesh_quantization;
+//!   quaternion and exponential filters; `meshopt.rs`), KHR_draco_mesh_compression (each
+//!   primitive's stream decoded into its accessors' values; `draco.rs`) and
+//!   KHR_mesh_quantization;
 //! - base color, metallic-roughness, emissive, normal and occlusion textures (PNG, JPEG, or WebP
 //!   through EXT_texture_webp; in a bufferView, a `data:` URI or a file beside the glTF) with
 //!   their samplers, texture coordinates and KHR_texture_transform, mip chains built on import
@@ -43,6 +45,7 @@
 //! Not supported, and reported as warnings rather than drawn wrong in silence: points and lines.
 
 mod accessor;
+mod draco;
 mod extras;
 mod images;
 mod materials;
@@ -198,6 +201,7 @@ fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Result<
         rig_index: vec![None; gltf.document.nodes().len()],
         compressed_views,
         compression: Vec::new(),
+        draco_values: HashMap::new(),
         skin_index: HashMap::new(),
     };
     importer.decode_images(options)?;
@@ -259,6 +263,8 @@ struct Importer<'a> {
     compressed_views: Vec<usize>,
     /// One line per primitive whose geometry was compressed.
     compression: Vec<String>,
+    /// Accessor values decoded from KHR_draco_mesh_compression streams, by accessor index.
+    draco_values: HashMap<usize, (Vec<f32>, usize)>,
 }
 
 impl Importer<'_> {

@@ -117,7 +117,8 @@ impl Importer<'_> {
                             return Err(format!("{item}: {semantic:?} without its pair"));
                         };
                         let normalized = normalized.unwrap_or(acc.normalized());
-                        let (v, _) = accessor::read_f32_as(&acc, &self.buffers, &[Dimensions::Vec4], normalized)
+                        let (v, _) = self
+                            .read_accessor(&acc, &[Dimensions::Vec4], normalized)
                             .map_err(|e| format!("{item}: {semantic:?}: {e}"))?;
                         if v.len() / 4 < count {
                             return Err(format!(

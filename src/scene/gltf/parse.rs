@@ -12,6 +12,7 @@ use super::source;
 /// Required extensions halfway implements. Any other entry of `extensionsRequired` refuses the file.
 pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
     "EXT_meshopt_compression",
+    "KHR_draco_mesh_compression",
     "EXT_texture_webp",
     "KHR_lights_punctual",
     "KHR_materials_emissive_strength",
@@ -120,7 +121,11 @@ pub fn validate(doc: &gltf::Document) -> Result<(), String> {
     let mut errors = Vec::new();
     root.validate(root, gltf::json::Path::new, &mut |path, error| {
         let path = path().to_string();
-        if !(error == Error::Unsupported && path.starts_with("extensionsRequired")) {
+        // glTF 2.0 allows an accessor without a bufferView (zeros, or a Draco stream's values);
+        // gltf-json 1.4 calls it missing.
+        let viewless = error == Error::Missing && path.starts_with("accessors[") && path.ends_with("].bufferView");
+        let ours = error == Error::Unsupported && path.starts_with("extensionsRequired");
+        if !(viewless || ours) {
             errors.push(format!("{path}: {error}"));
         }
     });

@@ -20,7 +20,27 @@ pub(super) struct Converted {
     pub tangents_from_file: bool,
 }
 
+/// The most bytes one primitive's Draco stream may decode to.
+const DRACO_MAX_BYTES: u64 = 2 << 30;
+
 impl Importer<'_> {
+    /// An accessor's elements as f32: decoded from its primitive's Draco stream where it has
+    /// one, else read from its bufferView ([`accessor::read_f32_as`]).
+    pub(super) fn read_accessor(
+        &self,
+        acc: &gltf::Accessor,
+        dims: &[Dimensions],
+        normalized: bool,
+    ) -> Result<(Vec<f32>, usize), String> {
+        match self.draco_values.get(&acc.index()) {
+            Some(_) if !dims.contains(&acc.dimensions()) => {
+                Err(format!("accessor {} has type {:?}, expected one of {dims:?}", acc.index(), acc.dimensions()))
+            }
+            Some((values, n)) => Ok((values.clone(), *n)),
+            None => accessor::read_f32_as(acc, &self.buffers, dims, normalized),
+        }
+    }
+
     /// Places each primitive of `mesh` at `node` (index `rig` in the motion's nodes). A
     /// primitive that deforms (its node has a skin, or it has morph targets) gets a mesh of its
     /// own per node; the others are shared between the nodes that use them.
@@ -95,7 +115,14 @@ impl Importer<'_> {
         if compressed {
             self.compression.push(format!("{item}: {}", super::meshopt::EXTENSION));
         }
-        let (flat, _) = accessor::read_f32(&positions_acc, &self.buffers, &[Dimensions::Vec3]).map_err(fail)?;
+        let draco = super::draco::decode(self.doc, primitive, &self.buffers, DRACO_MAX_BYTES).map_err(fail)?;
+        let draco_indices = draco.map(|d| {
+            self.compression.push(format!("{item}: {} ({} vertices)", super::draco::EXTENSION, d.points));
+            self.draco_values.extend(d.values);
+            d.indices
+        });
+        let (flat, _) =
+            self.read_accessor(&positions_acc, &[Dimensions::Vec3], positions_acc.normalized()).map_err(fail)?;
         let positions: Vec<Vec3> = flat.chunks_exact(3).map(Vec3::from_slice).collect();
         if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
             return Err(fail(format!("POSITION {i} is not finite")));
@@ -107,7 +134,7 @@ impl Importer<'_> {
                 Some(acc) => {
                     // COLOR_0's integers are normalized by definition (glTF 2.0 §3.7.2.1).
                     let normalized = acc.normalized() || matches!(semantic, gltf::Semantic::Colors(_));
-                    let (values, n) = accessor::read_f32_as(&acc, &self.buffers, dims, normalized).map_err(fail)?;
+                    let (values, n) = self.read_accessor(&acc, dims, normalized).map_err(fail)?;
                     if values.len() / n != count {
                         return Err(fail(format!(
                             "{semantic:?} has {} elements but POSITION has {count}",
@@ -134,9 +161,10 @@ impl Importer<'_> {
         let tangents: Vec<Vec4> = attribute(gltf::Semantic::Tangents, &[Dimensions::Vec4])?
             .map(|(v, _)| v.chunks_exact(4).map(Vec4::from_slice).collect())
             .unwrap_or_default();
-        let vertex_order: Vec<u32> = match primitive.indices() {
-            Some(acc) => accessor::read_indices(&acc, &self.buffers).map_err(fail)?,
-            None => (0..count as u32).collect(),
+        let vertex_order: Vec<u32> = match (draco_indices, primitive.indices()) {
+            (Some(decoded), _) => decoded,
+            (None, Some(acc)) => accessor::read_indices(&acc, &self.buffers).map_err(fail)?,
+            (None, None) => (0..count as u32).collect(),
         };
         if let Some((k, &i)) = vertex_order.iter().enumerate().find(|&(_, &i)| i as usize >= count) {
             return Err(fail(format!("index {k} is {i}, past the {count} vertices")));
