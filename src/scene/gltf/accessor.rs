@@ -55,7 +55,7 @@ fn to_u32(bytes: &[u8], ty: DataType) -> Option<u32> {
 }
 
 /// The bytes a buffer view covers, checked against its buffer.
-fn view_bytes<'b>(view: &gltf::buffer::View, buffers: &'b [Vec<u8>]) -> Result<&'b [u8], String> {
+pub(super) fn view_bytes<'b>(view: &gltf::buffer::View, buffers: &'b [Vec<u8>]) -> Result<&'b [u8], String> {
     let data = &buffers[view.buffer().index()];
     let end = view.offset().checked_add(view.length());
     match end {

@@ -98,12 +98,5 @@ fn stream_bytes<'b>(doc: &gltf::Document, view: usize, buffers: &'b [Vec<u8>]) -
         .views()
         .nth(view)
         .ok_or_else(|| format!("{EXTENSION}: bufferView {view} does not exist ({} views)", doc.views().len()))?;
-    let data = &buffers[v.buffer().index()];
-    v.offset().checked_add(v.length()).and_then(|end| data.get(v.offset()..end)).ok_or_else(|| {
-        format!(
-            "{EXTENSION}: bufferView {view}'s bytes are outside buffer {} ({} bytes)",
-            v.buffer().index(),
-            data.len()
-        )
-    })
+    super::accessor::view_bytes(&v, buffers).map_err(|e| format!("{EXTENSION}: {e}"))
 }

@@ -100,7 +100,7 @@ pub fn decode_views(doc: &gltf::Document, buffers: &mut [Vec<u8>]) -> Result<Vec
         debug_assert_eq!(bytes.len(), size);
         let target = &mut buffers[view.buffer().index()];
         let place = target
-            .get_mut(view.offset()..view.offset() + size)
+            .get_mut(view.offset()..view.offset().saturating_add(size))
             .ok_or_else(|| format!("{what}: the view's bytes are outside buffer {}", view.buffer().index()))?;
         place.copy_from_slice(&bytes);
         decoded.push(view.index());
