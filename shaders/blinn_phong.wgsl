@@ -50,6 +50,8 @@ override VERTEX_COLOR: bool;
 // The view: its tone map (TONEMAP_*) and whether its camera is orthographic.
 override TONEMAP: u32;
 override ORTHOGRAPHIC: bool;
+// What the pass writes (AOV_*): the picture, one term of the equation, or a surface AOV.
+override AOV: u32;
 
 // Per view: written once before each render.
 struct ViewUniforms {
@@ -86,9 +88,10 @@ struct Instance {
     normal_from_model: mat3x3<f32>,
     // -1 where world_from_model mirrors (the bitangent's sign flips with it), else 1.
     tangent_sign: f32,
+    // Its index in the scene's instances, and its material's (the instance and material AOVs).
+    instance_index: u32,
+    material_index: u32,
     _pad0: f32,
-    _pad1: f32,
-    _pad2: f32,
     // Its mesh's material's coefficients, for a plain draw (unless the pipeline bakes them in).
     plain: PlainMaterial,
 }
@@ -181,6 +184,17 @@ const ALPHA_BLEND: u32 = 2u;
 const TONEMAP_NONE: u32 = 0u;
 const TONEMAP_ACES: u32 = 1u;
 const TONEMAP_KHRONOS_NEUTRAL: u32 = 2u;
+// The picture; the terms of its sum (before exposure); the surface at the pixel center.
+const AOV_COLOR: u32 = 0u;
+const AOV_EMISSIVE: u32 = 1u;
+const AOV_AMBIENT: u32 = 2u;
+const AOV_DIFFUSE: u32 = 3u;
+const AOV_SPECULAR: u32 = 4u;
+const AOV_DEPTH: u32 = 5u;
+const AOV_NORMAL: u32 = 6u;
+const AOV_POSITION: u32 = 7u;
+const AOV_INSTANCE: u32 = 8u;
+const AOV_MATERIAL: u32 = 9u;
 const STATED_K_A: u32 = 1u;
 const STATED_K_D: u32 = 2u;
 const STATED_K_S: u32 = 4u;
@@ -549,13 +563,24 @@ fn spot_sample(light: Light, p: vec3<f32>) -> LightSample {
     return LightSample(l, spot * falloff(light, r));
 }
 
-// s_j * I_L,j * B_j * [k_d (N.L_j) + k_s * spec_j]
+// Whether the pass sums this term (AOV_EMISSIVE ... AOV_SPECULAR): the picture sums all four.
+fn keeps(term: u32) -> bool {
+    return AOV == AOV_COLOR || AOV == term;
+}
+
+// s_j * I_L,j * B_j * [k_d (N.L_j) + k_s * spec_j], of the terms the pass keeps
 fn light_term(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, i_l: vec3<f32>, sample: LightSample) -> vec3<f32> {
     let n_dot_l = dot(n, sample.l);
     // B_j: no light from below the surface, on both terms.
     if n_dot_l > 0.0 {
-        let spec = specular(model, n, sample.l, v, c.n_s);
-        return sample.s * i_l * (diffuse(c.k_d, n_dot_l) + c.k_s * spec);
+        var terms = vec3<f32>(0.0);
+        if keeps(AOV_DIFFUSE) {
+            terms += diffuse(c.k_d, n_dot_l);
+        }
+        if keeps(AOV_SPECULAR) {
+            terms += c.k_s * specular(model, n, sample.l, v, c.n_s);
+        }
+        return sample.s * i_l * terms;
     }
     return vec3<f32>(0.0);
 }
@@ -573,7 +598,13 @@ fn ambient_light() -> vec3<f32> {
 // unroll where they are short. Baked lights are a generated sum of the same terms instead
 // (baked_light_sum, in the #baked block).
 fn shade(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>, i_la: vec3<f32>) -> vec3<f32> {
-    var color = emissive(c.k_e) + ambient(c.k_a, i_la);
+    var color = vec3<f32>(0.0);
+    if keeps(AOV_EMISSIVE) {
+        color += emissive(c.k_e);
+    }
+    if keeps(AOV_AMBIENT) {
+        color += ambient(c.k_a, i_la);
+    }
     if BAKED_LIGHTS {
         return color + baked_light_sum(c, model, n, v, p);
     }
@@ -593,6 +624,14 @@ fn shade(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>, 
         color += light_term(c, model, n, v, light.intensity, spot_sample(light, p));
     }
     return color;
+}
+
+// What the pass stores of I: the picture exposed, a term of it as it is.
+fn output(i: vec3<f32>) -> vec3<f32> {
+    if AOV == AOV_COLOR {
+        return exposed(i, view.exposure);
+    }
+    return i;
 }
 
 // out = tonemap(scale * I): the exposure 2^EV, then the tone map; the target's encoding after.
@@ -681,12 +720,30 @@ fn lit(in: VertexOutput, front_facing: bool, samples: SurfaceSamples, c: Coeffic
         n = -n;
     }
     let color = shaded_color(c, SPECULAR_MODEL, n, in.position_world);
-    return vec4<f32>(color, select(1.0, c.alpha, material.alpha_mode == ALPHA_BLEND));
+    return written(color, select(1.0, c.alpha, material.alpha_mode == ALPHA_BLEND), n, in.position_world);
 }
 
-// The equation at a surface point with unit normal N, exposed and tone mapped.
+// The equation at a surface point with unit normal N, as the pass stores it.
 fn shaded_color(c: Coefficients, model: u32, n: vec3<f32>, p: vec3<f32>) -> vec3<f32> {
-    return exposed(shade(c, model, n, view_direction(p), p, ambient_light()), view.exposure);
+    return output(shade(c, model, n, view_direction(p), p, ambient_light()));
+}
+
+// What a pass writes at a surface point: the color it stores (the picture or a term) and its
+// alpha, or one of the point's surface AOVs with alpha 1 (the coverage; 0 is the background).
+// Depth is along the camera's forward axis, for both projections.
+fn written(color: vec3<f32>, alpha: f32, n: vec3<f32>, p: vec3<f32>) -> vec4<f32> {
+    if AOV == AOV_DEPTH {
+        return vec4<f32>(dot(p - view.eye, view.view_forward), 0.0, 0.0, 1.0);
+    } else if AOV == AOV_NORMAL {
+        return vec4<f32>(n, 1.0);
+    } else if AOV == AOV_POSITION {
+        return vec4<f32>(p, 1.0);
+    } else if AOV == AOV_INSTANCE {
+        return vec4<f32>(f32(instance.instance_index), 0.0, 0.0, 1.0);
+    } else if AOV == AOV_MATERIAL {
+        return vec4<f32>(f32(instance.material_index), 0.0, 0.0, 1.0);
+    }
+    return vec4<f32>(color, alpha);
 }
 
 // A plain material's coefficients (the same at every point) and its unlit color.
@@ -696,11 +753,11 @@ fn plain_coefficients(m: PlainMaterial) -> Coefficients {
 
 // A plain surface point: unlit, I = k_e (no light, ambient or specular term); else the equation.
 fn plain_color(m: PlainMaterial, unlit: bool, n: vec3<f32>, p: vec3<f32>) -> vec3<f32> {
-    var i = m.k_e;
+    var i = select(vec3<f32>(0.0), m.k_e, keeps(AOV_EMISSIVE));
     if !unlit {
         i = shade(plain_coefficients(m), SPECULAR_MODEL, n, view_direction(p), p, ambient_light());
     }
-    return exposed(i, view.exposure);
+    return output(i);
 }
 
 // OPAQUE and BLEND materials. No discard here: it would keep the depth test from running
@@ -735,6 +792,6 @@ fn fs_plain(in: PlainOutput, @builtin(front_facing) front_facing: bool) -> @loca
         n = -n;
     }
     let color = plain_color(m, KIND == KIND_UNLIT, n, in.position_world);
-    return vec4<f32>(color, select(1.0, material.alpha, material.alpha_mode == ALPHA_BLEND));
+    return written(color, select(1.0, material.alpha, material.alpha_mode == ALPHA_BLEND), n, in.position_world);
 }
 

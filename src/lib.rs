@@ -175,6 +175,7 @@
 
 #![warn(missing_docs)]
 
+mod aov;
 mod color;
 mod cpu;
 mod error;
@@ -187,6 +188,7 @@ mod render;
 mod scene;
 mod shading;
 
+pub use aov::{Aov, AovData, AovFrame};
 pub use cpu::{CpuRenderer, CpuScene};
 pub use error::Error;
 pub use frame::{Color, ColorFormat, Frame, write_png};

@@ -238,6 +238,10 @@ pub trait Renderer {
 
     /// Renders one view of a prepared scene.
     fn render(&self, prepared: &Self::Prepared, view: &View) -> Result<Frame, Error>;
+
+    /// Renders one AOV of a view of a prepared scene ([`Aov`]): the same draws as
+    /// [`Self::render`], writing that output instead of the picture.
+    fn render_aov(&self, prepared: &Self::Prepared, view: &View, aov: crate::Aov) -> Result<crate::AovFrame, Error>;
 }
 
 /// The order in which BLEND instances are drawn, after everything opaque: back to front along

@@ -13,6 +13,7 @@
 
 use glam::{Vec2, Vec3, Vec4};
 
+use crate::aov::Aov;
 use crate::render::Tonemap;
 
 use crate::scene::{
@@ -318,17 +319,36 @@ pub fn light_sample(light: &Light, p: Vec3) -> LightSample {
     }
 }
 
-/// One light's share of the sum, with `i_l` its intensity:
+/// Whether a render of `aov` (the picture for `None`) sums `term`: the picture sums all four.
+pub fn keeps(aov: Option<Aov>, term: Aov) -> bool {
+    aov.is_none() || aov == Some(term)
+}
+
+/// One light's share of the sum, with `i_l` its intensity, of the terms `aov` keeps:
 ///
 /// ```text
 /// s_j · I_L,j · B_j · [k_d (N·L_j) + k_s · spec_j],   B_j = 1 where N·L_j > 0, else 0
 /// ```
-pub fn light_term(c: &Coefficients, model: SpecularModel, n: Vec3, v: Vec3, i_l: Vec3, sample: LightSample) -> Vec3 {
+pub fn light_term(
+    c: &Coefficients,
+    model: SpecularModel,
+    n: Vec3,
+    v: Vec3,
+    i_l: Vec3,
+    sample: LightSample,
+    aov: Option<Aov>,
+) -> Vec3 {
     let n_dot_l = n.dot(sample.l);
     // B_j: no light from below the surface, on both terms.
     if n_dot_l > 0.0 {
-        let spec = specular(model, n, sample.l, v, c.n_s);
-        return sample.s * i_l * (diffuse(c.k_d, n_dot_l) + c.k_s * spec);
+        let mut terms = Vec3::ZERO;
+        if keeps(aov, Aov::Diffuse) {
+            terms += diffuse(c.k_d, n_dot_l);
+        }
+        if keeps(aov, Aov::Specular) {
+            terms += c.k_s * specular(model, n, sample.l, v, c.n_s);
+        }
+        return sample.s * i_l * terms;
     }
     Vec3::ZERO
 }
@@ -337,12 +357,38 @@ pub fn light_term(c: &Coefficients, model: SpecularModel, n: Vec3, v: Vec3, i_l:
 /// (already turned to the viewer on a back face), `v` the unit direction to the eye, `p` the
 /// world position. `lights` are summed in the order given; the renderers give them in
 /// [`shading_order`](crate::scene::shading_order), as the WGSL's three loops (one per kind) do.
-pub fn shade(c: &Coefficients, model: SpecularModel, n: Vec3, v: Vec3, p: Vec3, lights: &[Light], i_la: Vec3) -> Vec3 {
-    let mut color = emissive(c.k_e) + ambient(c.k_a, i_la);
+/// `aov` names the one term to sum instead of all ([`keeps`]).
+#[allow(clippy::too_many_arguments)]
+pub fn shade(
+    c: &Coefficients,
+    model: SpecularModel,
+    n: Vec3,
+    v: Vec3,
+    p: Vec3,
+    lights: &[Light],
+    i_la: Vec3,
+    aov: Option<Aov>,
+) -> Vec3 {
+    let mut color = Vec3::ZERO;
+    if keeps(aov, Aov::Emissive) {
+        color += emissive(c.k_e);
+    }
+    if keeps(aov, Aov::Ambient) {
+        color += ambient(c.k_a, i_la);
+    }
     for light in lights {
-        color += light_term(c, model, n, v, light.intensity, light_sample(light, p));
+        color += light_term(c, model, n, v, light.intensity, light_sample(light, p), aov);
     }
     color
+}
+
+/// What a render stores of I: the picture exposed and tone mapped ([`exposed`]), a term of it
+/// as it is.
+pub fn output(i: Vec3, aov: Option<Aov>, scale: f32, tonemap: Tonemap) -> Vec3 {
+    match aov {
+        None => exposed(i, scale, tonemap),
+        Some(_) => i,
+    }
 }
 
 /// What the output stores of I: exposed by `2^EV` (`scale` = 2^EV), then tone mapped. The
@@ -404,6 +450,34 @@ pub fn view_direction(camera: &Camera, p: Vec3) -> Vec3 {
     (camera.eye() - p).normalize()
 }
 
+/// The surface point a render of a surface AOV writes about: where, its unit normal N (as the
+/// equation used it), and whose it is.
+pub struct SurfacePoint {
+    /// World position.
+    pub p: Vec3,
+    /// The shading normal.
+    pub n: Vec3,
+    /// Its instance's index in the scene.
+    pub instance: u32,
+    /// Its material's index in the scene.
+    pub material: u32,
+}
+
+/// What a render writes at a surface point: `color` (the picture or a term, as stored) with
+/// its alpha, or one of the point's surface AOVs with alpha 1 (the coverage; 0 is the
+/// background). Depth is along the camera's forward axis, for both projections.
+pub fn written(color: Vec4, aov: Option<Aov>, point: &SurfacePoint, camera: &Camera) -> Vec4 {
+    let at = |x: f32| Vec4::new(x, 0.0, 0.0, 1.0);
+    match aov {
+        Some(Aov::Depth) => at((point.p - camera.eye()).dot(camera.forward())),
+        Some(Aov::Normal) => point.n.extend(1.0),
+        Some(Aov::Position) => point.p.extend(1.0),
+        Some(Aov::Instance) => at(point.instance as f32),
+        Some(Aov::Material) => at(point.material as f32),
+        _ => color,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -416,7 +490,7 @@ mod tests {
         let m = Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0);
         let light = Light::directional(Vec3::NEG_Z, Vec3::ONE);
         let c = coefficients(&m, &SurfaceSamples::NONE);
-        let i = shade(&c, m.model, Vec3::Z, Vec3::Z, Vec3::Z, &[light], Vec3::ZERO);
+        let i = shade(&c, m.model, Vec3::Z, Vec3::Z, Vec3::Z, &[light], Vec3::ZERO, None);
         assert!((i - Vec3::splat(0.5)).abs().max_element() < EPS);
         assert!((crate::color::srgb_encode(0.5) * 255.0 - 187.516).abs() < 1e-2);
     }
@@ -426,7 +500,7 @@ mod tests {
         let m = Material::new(Vec3::ONE, Vec3::ONE, 0.0);
         let below = Light::directional(Vec3::Z, Vec3::ONE);
         let c = coefficients(&m, &SurfaceSamples::NONE);
-        assert_eq!(shade(&c, m.model, Vec3::Z, Vec3::Z, Vec3::ZERO, &[below], Vec3::ZERO), Vec3::ZERO);
+        assert_eq!(shade(&c, m.model, Vec3::Z, Vec3::Z, Vec3::ZERO, &[below], Vec3::ZERO, None), Vec3::ZERO);
         // n_s = 0: spec is 1 where the dot product is positive and 0 elsewhere, never pow(0, 0).
         assert_eq!(positive_pow(0.0, 0.0), 0.0);
         assert_eq!(positive_pow(-0.5, 3.0), 0.0);

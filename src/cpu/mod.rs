@@ -32,6 +32,7 @@ pub use fault::Fault;
 use glam::{DVec2, Mat3, Vec2, Vec3, Vec4};
 
 use crate::Error;
+use crate::aov::{Aov, AovFrame};
 use crate::color::{quantize, srgb_decode, srgb_encode};
 use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View, back_to_front};
@@ -68,6 +69,8 @@ struct WorldMesh {
     tangents: Vec<Vec4>,
     indices: Vec<u32>,
     material: usize,
+    /// The instance's index in the scene (the `instance` AOV).
+    instance: u32,
     cull_back: bool,
     mirrored: bool,
     /// The center of the instance's world bounds (the blending order's key).
@@ -106,6 +109,7 @@ struct ScreenTriangle {
     color: [Vec4; 3],
     tangent: [Vec4; 3],
     material: u32,
+    instance: u32,
     /// Front-facing, after the instance's mirroring.
     front: bool,
 }
@@ -254,13 +258,16 @@ impl CpuRenderer {
                     color: order.map(|i| fan[i].color),
                     tangent: order.map(|i| fan[i].tangent),
                     material: mesh.material as u32,
+                    instance: mesh.instance,
                     front,
                 });
             }
         }
     }
 
-    fn triangles(&self, scene: &CpuScene, view: &View) -> ViewTriangles {
+    /// The triangles of `view`; for a surface AOV, the blended ones (still back to front) after
+    /// the opaque ones, as surfaces that hide what is behind them.
+    fn triangles(&self, scene: &CpuScene, view: &View, aov: Option<Aov>) -> ViewTriangles {
         let clip_from_world = view.camera.clip_from_world(view.aspect());
         let (w, h) = (view.width as f64, view.height as f64);
         let mut opaque = Vec::new();
@@ -273,7 +280,7 @@ impl CpuRenderer {
             }
         }
         let centers: Vec<Vec3> = blend_meshes.iter().map(|m| m.center).collect();
-        let blended = back_to_front(&centers, &view.camera)
+        let blended: Vec<Vec<ScreenTriangle>> = back_to_front(&centers, &view.camera)
             .into_iter()
             .map(|i| {
                 let mut tris = Vec::new();
@@ -281,6 +288,10 @@ impl CpuRenderer {
                 tris
             })
             .collect();
+        if aov.is_some_and(|a| !a.is_term()) {
+            opaque.extend(blended.into_iter().flatten());
+            return ViewTriangles { opaque, blended: Vec::new() };
+        }
         ViewTriangles { opaque, blended }
     }
 
@@ -320,10 +331,22 @@ impl CpuRenderer {
 
     /// Renders `view` of `scene`.
     pub fn render(&self, scene: &CpuScene, view: &View) -> Result<Frame, Error> {
+        self.render_output(scene, view, None)
+    }
+
+    /// Renders one AOV of `view` of `scene` (see [`Aov`]).
+    pub fn render_aov(&self, scene: &CpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
+        let frame = self.render_output(scene, &aov.view(view), Some(aov))?;
+        let Color::LinearF32(rgba) = &frame.color else { unreachable!("an AOV's view is float") };
+        Ok(AovFrame::from_rgba(aov, frame.width, frame.height, rgba))
+    }
+
+    /// Renders the picture of `view` (`aov` = `None`) or one of its AOVs.
+    fn render_output(&self, scene: &CpuScene, view: &View, aov: Option<Aov>) -> Result<Frame, Error> {
         let (width, height) = (view.width, view.height);
         view.check(MAX_SIDE, "CPU renderer")?;
         crate::scene::validate_camera(&view.camera)?;
-        let triangles = self.triangles(scene, view);
+        let triangles = self.triangles(scene, view, aov);
         let w = width as usize;
         let pixels = w * height as usize;
         let mut color = vec![0f32; pixels * 4];
@@ -344,7 +367,7 @@ impl CpuRenderer {
                 let triangles = &triangles;
                 s.spawn(move || {
                     for band in bands {
-                        self.render_band(scene, view, triangles, band);
+                        self.render_band(scene, (view, aov), triangles, band);
                     }
                 });
             }
@@ -395,8 +418,15 @@ impl CpuRenderer {
         samples
     }
 
-    /// The shaded color and coverage of `tri` at pixel (x, y).
-    fn fragment(&self, scene: &CpuScene, view: &View, tri: &ScreenTriangle, x: i64, y: i64) -> Vec4 {
+    /// What `tri` writes at pixel (x, y): its shaded color and coverage, or the AOV `aov`.
+    fn fragment(
+        &self,
+        scene: &CpuScene,
+        (view, aov): (&View, Option<Aov>),
+        tri: &ScreenTriangle,
+        x: i64,
+        y: i64,
+    ) -> Vec4 {
         let material = &scene.materials[tri.material as usize];
         let samples = self.surface_samples(scene, tri, x, y);
         let c = shading::coefficients(material, &samples);
@@ -412,7 +442,7 @@ impl CpuRenderer {
             n = -n;
         }
         let v = shading::view_direction(&view.camera, p);
-        let color = self.shade(&c, material.model, n, v, p, &scene.lights, scene.ambient);
+        let color = self.shade(&c, material.model, n, v, p, &scene.lights, scene.ambient, aov);
         #[cfg(feature = "fault-injection")]
         let color = if self.fault == Some(Fault::OcclusionOnDirectLight) {
             // Occlusion on everything but emission: the ambient term is occluded once already.
@@ -422,9 +452,11 @@ impl CpuRenderer {
         } else {
             color
         };
-        let color = shading::exposed(color, view.exposure.exp2(), view.tonemap);
+        let color = shading::output(color, aov, view.exposure.exp2(), view.tonemap);
         // Opaque and masked surfaces write alpha 1; blended ones their coverage.
-        color.extend(if material.alpha_mode == AlphaMode::Blend { c.alpha } else { 1.0 })
+        let color = color.extend(if material.alpha_mode == AlphaMode::Blend { c.alpha } else { 1.0 });
+        let point = shading::SurfacePoint { p, n, instance: tri.instance, material: tri.material };
+        shading::written(color, aov, &point, &view.camera)
     }
 
     /// Whether a masked material keeps the sample at (x, y): alpha at or above the cutoff.
@@ -468,7 +500,8 @@ impl CpuRenderer {
         (visible, depth)
     }
 
-    fn render_band(&self, scene: &CpuScene, view: &View, triangles: &ViewTriangles, band: Band) {
+    fn render_band(&self, scene: &CpuScene, output: (&View, Option<Aov>), triangles: &ViewTriangles, band: Band) {
+        let view = output.0;
         let Band { y0, color, depth } = band;
         let w = view.width as usize;
         let rows = depth.len() / w;
@@ -494,7 +527,7 @@ impl CpuRenderer {
                 samples[p * s + k] = match shaded.iter().find(|(u, _)| *u == t) {
                     Some(&(_, c)) => c,
                     None => {
-                        let c = self.fragment(scene, view, &triangles.opaque[t as usize], x, y);
+                        let c = self.fragment(scene, output, &triangles.opaque[t as usize], x, y);
                         shaded[k] = (t, c);
                         c
                     }
@@ -517,7 +550,7 @@ impl CpuRenderer {
                     if tri.depth_at(x, y, offset) <= sample_depth[p * s + k] {
                         continue;
                     }
-                    let src = *src.get_or_insert_with(|| self.fragment(scene, view, tri, x, y));
+                    let src = *src.get_or_insert_with(|| self.fragment(scene, output, tri, x, y));
                     let dst = samples[p * s + k];
                     let a = src.w;
                     let rgb = src.truncate() * a + dst.truncate() * (1.0 - a);
@@ -543,12 +576,13 @@ impl CpuRenderer {
         p: Vec3,
         lights: &[Light],
         i_la: Vec3,
+        aov: Option<Aov>,
     ) -> Vec3 {
         #[cfg(feature = "fault-injection")]
         if self.fault == Some(Fault::NoBTerm) {
             return fault::shade_without_b(c, model, n, v, p, lights, i_la);
         }
-        shading::shade(c, model, n, v, p, lights, i_la)
+        shading::shade(c, model, n, v, p, lights, i_la, aov)
     }
 }
 
@@ -557,8 +591,9 @@ fn world_meshes(scene: &Scene) -> Vec<WorldMesh> {
     scene
         .instances
         .iter()
-        .filter(|inst| !inst.is_hidden())
-        .map(|inst| {
+        .enumerate()
+        .filter(|(_, inst)| !inst.is_hidden())
+        .map(|(i, inst)| {
             let mesh = &scene.meshes[inst.mesh];
             let normal_from_model: Mat3 = inst.normal_from_model();
             let n = mesh.positions.len();
@@ -572,6 +607,7 @@ fn world_meshes(scene: &Scene) -> Vec<WorldMesh> {
                 tangents: world_tangents(mesh, inst),
                 indices: mesh.indices.clone(),
                 material: mesh.material,
+                instance: i as u32,
                 cull_back: !scene.materials[mesh.material].double_sided,
                 mirrored: inst.is_mirrored(),
                 center: mesh.bounds().map_or(Vec3::ZERO, |b| b.transformed(inst.world_from_model).center()),
@@ -663,5 +699,9 @@ impl Renderer for CpuRenderer {
 
     fn render(&self, prepared: &CpuScene, view: &View) -> Result<Frame, Error> {
         CpuRenderer::render(self, prepared, view)
+    }
+
+    fn render_aov(&self, prepared: &CpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
+        CpuRenderer::render_aov(self, prepared, view, aov)
     }
 }

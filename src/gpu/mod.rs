@@ -21,6 +21,7 @@ use target::texture_format;
 use std::sync::Mutex;
 
 use crate::Error;
+use crate::aov::{Aov, AovFrame};
 use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View};
 use crate::scene::{Light, Scene};
@@ -81,11 +82,12 @@ pub enum Floor {
     ClearOnly,
 }
 
-/// What a pass draws: every draw with its own fragment stage or with the one given, or (for a
-/// benchmark's floor) nothing at all.
+/// What a pass draws: every draw with its own fragment stage or with the one given, every draw
+/// writing an AOV, or (for a benchmark's floor) nothing at all.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Pass {
     Draw(Option<Fragment>),
+    Aov(Aov),
     #[cfg(feature = "bench")]
     ClearOnly,
 }
@@ -206,7 +208,7 @@ impl GpuRenderer {
         Ok(result?)
     }
 
-    fn check_view(&self, scene: &GpuScene, view: &View) -> Result<(), Error> {
+    fn check_view(&self, scene: &GpuScene, view: &View, pass: Pass) -> Result<(), Error> {
         view.check(self.context.device.limits().max_texture_dimension_2d, "adapter")?;
         crate::scene::validate_camera(&view.camera)?;
         if view.samples > 1 && !self.context.can_multisample(view.format) {
@@ -217,7 +219,8 @@ impl GpuRenderer {
             .into());
         }
         let blendable = self.context.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE);
-        if view.format == ColorFormat::LinearF32 && scene.has_blending() && !blendable {
+        let blends = scene.has_blending() && !matches!(pass, Pass::Aov(aov) if !aov.is_term());
+        if view.format == ColorFormat::LinearF32 && blends && !blendable {
             return Err(GpuError::Unsupported(
                 "the scene has BLEND materials, and this adapter cannot blend into float frames (FLOAT32_BLENDABLE); render an 8-bit frame".into(),
             )
@@ -229,6 +232,13 @@ impl GpuRenderer {
     /// Renders `view` of `scene` and reads the frame back.
     pub fn render(&self, scene: &GpuScene, view: &View) -> Result<Frame, Error> {
         self.render_pass(scene, view, Pass::Draw(None))
+    }
+
+    /// Renders one AOV of `view` of `scene` (see [`Aov`]) and reads it back.
+    pub fn render_aov(&self, scene: &GpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
+        let frame = self.render_pass(scene, &aov.view(view), Pass::Aov(aov))?;
+        let Color::LinearF32(rgba) = &frame.color else { unreachable!("an AOV's view is float") };
+        Ok(AovFrame::from_rgba(aov, frame.width, frame.height, rgba))
     }
 
     /// Renders one of the benchmarks' floors: what a frame costs without the shading
@@ -243,7 +253,7 @@ impl GpuRenderer {
     }
 
     fn render_pass(&self, scene: &GpuScene, view: &View, pass: Pass) -> Result<Frame, Error> {
-        self.check_view(scene, view)?;
+        self.check_view(scene, view, pass)?;
         let device = &self.context.device;
         let (w, h, samples) = (view.width, view.height, view.samples);
         let mut color_slot = self.color.lock().unwrap_or_else(|e| e.into_inner());
@@ -308,7 +318,7 @@ impl GpuRenderer {
         target: &wgpu::TextureView,
         format: wgpu::TextureFormat,
     ) -> Result<(), Error> {
-        self.check_view(scene, view)?;
+        self.check_view(scene, view, Pass::Draw(None))?;
         let device = &self.context.device;
         let (w, h, samples) = (view.width, view.height, view.samples);
         let mut depth_slot = self.depth.lock().unwrap_or_else(|e| e.into_inner());
@@ -344,20 +354,24 @@ impl GpuRenderer {
     ) {
         let uniforms = scene.view_uniforms(view);
         self.context.queue.write_buffer(&scene.view_uniform, 0, bytemuck::bytes_of(&uniforms));
-        let fragment = match what {
-            Pass::Draw(fragment) => fragment,
+        let (fragment, aov) = match what {
+            Pass::Draw(fragment) => (fragment, None),
+            Pass::Aov(aov) => (None, Some(aov)),
             #[cfg(feature = "bench")]
             Pass::ClearOnly => {
                 drop(self.begin(encoder, view, &targets));
                 return;
             }
         };
-        let view_key = ViewKey::of(view);
+        let view_key = ViewKey::of(view, aov);
+        // A surface AOV records the nearest surface, blended ones too: nothing blends.
+        let surface = aov.is_some_and(|a| !a.is_term());
         let mut pass = self.begin(encoder, view, &targets);
         let draws = scene.draws.iter().chain(blended(scene, view));
         self.draw(&mut pass, scene, targets.format, view_key, draws, |variant| Variant {
             fragment: fragment.unwrap_or(variant.fragment),
             samples: targets.samples,
+            blend: variant.blend && !surface,
             ..variant
         });
     }
@@ -468,5 +482,9 @@ impl Renderer for GpuRenderer {
 
     fn render(&self, prepared: &GpuScene, view: &View) -> Result<Frame, Error> {
         GpuRenderer::render(self, prepared, view)
+    }
+
+    fn render_aov(&self, prepared: &GpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
+        GpuRenderer::render_aov(self, prepared, view, aov)
     }
 }

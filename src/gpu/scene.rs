@@ -290,10 +290,12 @@ fn instance_records(scene: &Scene) -> Vec<InstanceRaw> {
     scene
         .instances
         .iter()
-        .map(|inst| {
+        .enumerate()
+        .map(|(i, inst)| {
             let mesh = &scene.meshes[inst.mesh];
             let material = &scene.materials[mesh.material];
-            InstanceRaw::new(inst, MaterialKey::of(material, mesh).is_plain().then_some(material))
+            let plain = MaterialKey::of(material, mesh).is_plain().then_some(material);
+            InstanceRaw::new(inst, (i as u32, mesh.material as u32), plain)
         })
         .collect()
 }

@@ -65,7 +65,11 @@ macro_rules! assert_layout {
 #[test]
 fn uniform_structs_match_the_shader() {
     assert_layout!("ViewUniforms", ViewUniforms, [clip_from_world, eye, exposure, view_forward, ambient]);
-    assert_layout!("Instance", InstanceRaw, [world_from_model, normal_from_model, tangent_sign, plain]);
+    assert_layout!(
+        "Instance",
+        InstanceRaw,
+        [world_from_model, normal_from_model, tangent_sign, instance_index, material_index, plain]
+    );
     assert_layout!("PlainMaterial", PlainMaterialRaw, [k_e, n_s, k_a, model, k_d, unlit, k_s]);
     assert_layout!("TextureSlot", TextureSlotRaw, [row0, row1, tex_coord]);
     assert_layout!(
@@ -122,8 +126,18 @@ fn wgsl_constant(name: &str) -> f64 {
 
 #[test]
 fn every_mirrored_constant_has_the_shaders_value() {
-    let twins: [(&str, f64); 28] = [
+    let twins: [(&str, f64); 38] = [
         ("MAX_LIGHTS", MAX_LIGHTS as f64),
+        ("AOV_COLOR", uniforms::AOV_COLOR as f64),
+        ("AOV_EMISSIVE", uniforms::AOV_EMISSIVE as f64),
+        ("AOV_AMBIENT", uniforms::AOV_AMBIENT as f64),
+        ("AOV_DIFFUSE", uniforms::AOV_DIFFUSE as f64),
+        ("AOV_SPECULAR", uniforms::AOV_SPECULAR as f64),
+        ("AOV_DEPTH", uniforms::AOV_DEPTH as f64),
+        ("AOV_NORMAL", uniforms::AOV_NORMAL as f64),
+        ("AOV_POSITION", uniforms::AOV_POSITION as f64),
+        ("AOV_INSTANCE", uniforms::AOV_INSTANCE as f64),
+        ("AOV_MATERIAL", uniforms::AOV_MATERIAL as f64),
         ("SPECULAR_BLINN_PHONG", uniforms::SPECULAR_BLINN_PHONG as f64),
         ("SPECULAR_PHONG", uniforms::SPECULAR_PHONG as f64),
         ("CONES_LECTURE", uniforms::CONES_LECTURE as f64),
@@ -168,7 +182,7 @@ fn every_override_is_specialized_and_nothing_else() {
         module: 0,
         lights: super::specialize::LightKey::default(),
         material: super::specialize::MaterialKey::of(&crate::Material::default(), &crate::Mesh::default()),
-        view: super::specialize::ViewKey { tonemap: 0, orthographic: false },
+        view: super::specialize::ViewKey { tonemap: 0, orthographic: false, aov: 0 },
     };
     let mut rust: Vec<String> = key.constants().iter().map(|(n, _)| n.to_string()).collect();
     wgsl.sort();

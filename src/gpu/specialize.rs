@@ -25,8 +25,8 @@ use bytemuck::Zeroable;
 
 use super::uniforms::{
     CONES_BOTH, CONES_LECTURE, CONES_SMOOTH, KIND_CONSTANT, KIND_CONVERTED, KIND_UNLIT, LightRaw, PlainMaterialRaw,
-    TEXTURE_BASE, TEXTURE_EMISSIVE, TEXTURE_METALLIC_ROUGHNESS, TEXTURE_NORMAL, TEXTURE_OCCLUSION, specular_constant,
-    tonemap_constant,
+    TEXTURE_BASE, TEXTURE_EMISSIVE, TEXTURE_METALLIC_ROUGHNESS, TEXTURE_NORMAL, TEXTURE_OCCLUSION, aov_constant,
+    specular_constant, tonemap_constant,
 };
 
 /// The most lights a pipeline bakes in; a scene with more reads them from the buffer. Baked
@@ -247,12 +247,18 @@ pub struct ViewKey {
     pub tonemap: u32,
     /// The camera is orthographic.
     pub orthographic: bool,
+    /// `AOV_*`: what the pass writes.
+    pub aov: u32,
 }
 
 impl ViewKey {
-    /// The key of `view`.
-    pub fn of(view: &View) -> Self {
-        ViewKey { tonemap: tonemap_constant(view.tonemap), orthographic: view.camera.is_orthographic() }
+    /// The key of a pass of `view` that writes `aov` (the picture for `None`).
+    pub fn of(view: &View, aov: Option<crate::Aov>) -> Self {
+        ViewKey {
+            tonemap: tonemap_constant(view.tonemap),
+            orthographic: view.camera.is_orthographic(),
+            aov: aov_constant(aov),
+        }
     }
 }
 
@@ -272,7 +278,7 @@ pub struct Specialization {
 
 impl Specialization {
     /// The constants, by their WGSL names.
-    pub fn constants(&self) -> [(&'static str, f64); 12] {
+    pub fn constants(&self) -> [(&'static str, f64); 13] {
         let (l, m, v) = (&self.lights, &self.material, &self.view);
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         [
@@ -288,6 +294,7 @@ impl Specialization {
             ("VERTEX_COLOR", flag(m.vertex_color)),
             ("TONEMAP", v.tonemap.into()),
             ("ORTHOGRAPHIC", flag(v.orthographic)),
+            ("AOV", v.aov.into()),
         ]
     }
 }

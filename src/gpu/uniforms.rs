@@ -60,6 +60,35 @@ pub(crate) fn tonemap_constant(tonemap: crate::Tonemap) -> u32 {
     }
 }
 
+/// WGSL `AOV_*`: what a pass writes (the picture, one of its terms, or a surface AOV).
+pub(crate) const AOV_COLOR: u32 = 0;
+pub(crate) const AOV_EMISSIVE: u32 = 1;
+pub(crate) const AOV_AMBIENT: u32 = 2;
+pub(crate) const AOV_DIFFUSE: u32 = 3;
+pub(crate) const AOV_SPECULAR: u32 = 4;
+pub(crate) const AOV_DEPTH: u32 = 5;
+pub(crate) const AOV_NORMAL: u32 = 6;
+pub(crate) const AOV_POSITION: u32 = 7;
+pub(crate) const AOV_INSTANCE: u32 = 8;
+pub(crate) const AOV_MATERIAL: u32 = 9;
+
+/// The WGSL `AOV_*` of a pass that writes `aov` (the picture for `None`).
+pub(crate) fn aov_constant(aov: Option<crate::Aov>) -> u32 {
+    use crate::Aov;
+    match aov {
+        None => AOV_COLOR,
+        Some(Aov::Emissive) => AOV_EMISSIVE,
+        Some(Aov::Ambient) => AOV_AMBIENT,
+        Some(Aov::Diffuse) => AOV_DIFFUSE,
+        Some(Aov::Specular) => AOV_SPECULAR,
+        Some(Aov::Depth) => AOV_DEPTH,
+        Some(Aov::Normal) => AOV_NORMAL,
+        Some(Aov::Position) => AOV_POSITION,
+        Some(Aov::Instance) => AOV_INSTANCE,
+        Some(Aov::Material) => AOV_MATERIAL,
+    }
+}
+
 /// WGSL `Instance`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -70,22 +99,29 @@ pub struct InstanceRaw {
     pub normal_from_model: [[f32; 4]; 3],
     /// −1 where the instance mirrors, else 1.
     pub tangent_sign: f32,
+    /// Its index in the scene's instances (the `instance` AOV).
+    pub instance_index: u32,
+    /// Its mesh's material's index in the scene (the `material` AOV).
+    pub material_index: u32,
     /// Padding.
-    pub _pad: [f32; 3],
+    pub _pad: f32,
     /// Its mesh's material's coefficients where the draw is plain (else zero).
     pub plain: PlainMaterialRaw,
 }
 
 impl InstanceRaw {
-    /// The instance's transforms and, for a plain draw, its material's coefficients.
-    pub fn new(instance: &Instance, plain: Option<&Material>) -> Self {
+    /// The instance's transforms, its index and its material's (`index`, `material_index`) and,
+    /// for a plain draw, its material's coefficients.
+    pub fn new(instance: &Instance, (index, material_index): (u32, u32), plain: Option<&Material>) -> Self {
         let n = instance.normal_from_model();
         let col = |c: Vec3| [c.x, c.y, c.z, 0.0];
         InstanceRaw {
             world_from_model: instance.world_from_model.to_cols_array_2d(),
             normal_from_model: [col(n.x_axis), col(n.y_axis), col(n.z_axis)],
             tangent_sign: if instance.is_mirrored() { -1.0 } else { 1.0 },
-            _pad: [0.0; 3],
+            instance_index: index,
+            material_index,
+            _pad: 0.0,
             plain: plain.map_or(PlainMaterialRaw::zeroed(), PlainMaterialRaw::from),
         }
     }
