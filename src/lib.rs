@@ -191,9 +191,9 @@ mod shading;
 pub use aov::{Aov, AovData, AovFrame};
 pub use cpu::{CpuRenderer, CpuScene};
 pub use error::Error;
-pub use frame::{Color, ColorFormat, Frame, write_png};
+pub use frame::{Color, ColorFormat, Frame, write_aov_exr, write_exr, write_png};
 pub use gpu::{AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, list_adapters};
-pub use output::OutputError;
+pub use output::{OutputError, write_atomic};
 pub use render::{Renderer, Tonemap, View, ViewError, ViewSpec};
 pub use scene::gltf::{ImportError, ImportOptions, Imported, WriteError, load_gltf, load_gltf_bytes, write_gltf};
 pub use scene::{

@@ -52,7 +52,7 @@ fn keep_freed_memory() {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Render(args) => cli::render::RenderJob::resolve(*args)?.run().map(|()| ExitCode::SUCCESS),
+        Command::Render(args) => cli::render::render(*args),
         Command::Golden(args) => cli::golden::golden(args),
         Command::Compare(args) => cli::golden::compare(args),
         #[cfg(feature = "bench")]

@@ -18,7 +18,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Render a glTF scene (.gltf or .glb) to a PNG.
+    /// Render glTF scenes (.gltf or .glb) to PNG or OpenEXR: one picture, or a batch of many
+    /// scenes and views in one process, with AOVs and camera sidecars.
     Render(Box<RenderArgs>),
     /// List the graphics adapters, best first (the first is the default choice).
     Adapters(AdapterArgs),
@@ -254,14 +255,56 @@ pub enum SpecularArg {
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// The glTF file (.gltf with its buffers beside it, or .glb).
-    #[arg(value_name = "SCENE")]
-    pub file: PathBuf,
+    /// The glTF files (.gltf with its buffers beside it, or .glb); `@LIST.txt` reads more paths
+    /// from a file, one per line (blank lines and lines starting with # skipped; relative paths
+    /// are relative to the list's folder).
+    #[arg(value_name = "SCENE", required = true)]
+    pub files: Vec<String>,
 
-    /// The PNG to write. Written to a temporary file first and renamed, so a failed render never
-    /// leaves a half-written or clobbered file.
-    #[arg(short, long, value_name = "OUT.png")]
-    pub output: PathBuf,
+    /// The file to write, .png (8-bit) or .exr (linear float, OpenEXR); for a batch, a pattern
+    /// with {scene} (the file's stem), {view} (the view's number; {view:03} pads it to 3
+    /// digits) and {camera} (the --cameras entry's name, or --camera's value), e.g.
+    /// out/{scene}_{view:03}.png. Written to a temporary file first and renamed, so a failed
+    /// render never leaves a half-written or clobbered file, and an existing one is complete.
+    #[arg(short, long, value_name = "OUT.png|OUT.exr|PATTERN")]
+    pub output: String,
+
+    /// A turntable of N views about the framing target, at the elevation of --orbit (first view
+    /// at its azimuth, then every 360/N degrees to the right).
+    #[arg(long, value_name = "N", conflicts_with_all = ["camera", "cameras"],
+          value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub views: Option<u32>,
+
+    /// A JSON file of cameras, one view each (see README "Pipelines": eye, target, up, yfov or
+    /// ymag, znear, zfar, or a world_from_camera matrix).
+    #[arg(long, value_name = "FILE.json", conflicts_with_all = ["camera", "orbit"])]
+    pub cameras: Option<PathBuf>,
+
+    /// Also write these AOVs beside each picture, as <stem>.<name>.exr: depth, normal,
+    /// position, instance, material, emissive, ambient, diffuse, specular (comma-separated, or
+    /// `all`).
+    #[arg(long, value_name = "NAME,...", value_parser = values::aovs)]
+    pub aov: Option<values::AovList>,
+
+    /// Also write <stem>.json beside each picture: the image size, projection, intrinsics in
+    /// pixels, world_from_camera and camera_from_world, the scene file, scene and time.
+    #[arg(long)]
+    pub sidecar: bool,
+
+    /// Render jobs whose outputs already exist too (by default they are skipped, so a batch
+    /// that stopped resumes where it was).
+    #[arg(long)]
+    pub force: bool,
+
+    /// Append one JSON line per job to FILE: scene, view, outputs, camera, milliseconds, error.
+    #[arg(long, value_name = "FILE.jsonl")]
+    pub log: Option<PathBuf>,
+
+    /// Render only the I-th of N parts of the job list (0-based), e.g. 3/8 from a Slurm array
+    /// or a Kubernetes Indexed Job: the same parts on every machine, disjoint, covering every
+    /// job once.
+    #[arg(long, value_name = "I/N", value_parser = values::shard)]
+    pub shard: Option<(u32, u32)>,
 
     /// Image size in pixels [default: 1024x1024, or 1024 on the longer side in the camera's aspect].
     #[arg(long, value_name = "WxH", value_parser = values::size)]
@@ -353,7 +396,7 @@ pub struct RenderArgs {
     #[command(flatten)]
     pub adapter: AdapterChoice,
 
-    /// Print nothing but errors (no software-adapter note, no import warnings).
+    /// Print nothing but errors (no software-adapter note, no import warnings, no progress).
     #[arg(short, long)]
     pub quiet: bool,
 }

@@ -1,45 +1,286 @@
-//! `halfway render`: raw options → a resolved job → the library → a PNG.
+//! `halfway render`: raw options → a job list → the library → files.
 //!
-//! Settings resolve in one place ([`RenderJob::resolve`]): an option given on the command line
-//! wins over the file, and the file over halfway's defaults.
+//! Settings resolve in one place per scene ([`SceneSettings::scene`]) and per view
+//! ([`SceneSettings::view`]): an option given on the command line wins over the file, and the
+//! file over halfway's defaults. The device and pipelines are made once for the whole batch,
+//! each scene is imported and uploaded once for all its views, and files are encoded and written
+//! on a second thread while the next view renders.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::mpsc;
+use std::time::Instant;
 
 use anyhow::{Context, Result};
 use halfway::{
-    ColorFormat, CpuRenderer, Frame, GpuOptions, GpuRenderer, ImportOptions, Motion, Renderer, Scene, SpecularModel,
-    View, ViewSpec, defaults, load_gltf, write_png,
+    AovFrame, Camera, ColorFormat, CpuRenderer, Frame, GpuRenderer, ImportOptions, Light, Motion, Renderer, Scene,
+    SpecularModel, View, ViewSpec, defaults, load_gltf, write_aov_exr, write_exr, write_png,
 };
+use serde_json::{Value, json};
 
 use super::args::{BackendArg, RenderArgs, SpecularArg};
+use super::batch::{self, Job, Pattern, Views};
+use super::progress::{Outcome, Record, Reporter};
+use super::sidecar::{Origin, sidecar};
 use super::values::LightArg;
 
-/// Everything a render needs, resolved from the options and the file.
-pub struct RenderJob {
-    pub scene: Scene,
-    pub view: View,
-    pub output: PathBuf,
-    pub backend: BackendArg,
-    pub gpu: GpuOptions,
-    pub quiet: bool,
+/// Renders what `args` ask for; the exit code is 2 if any job failed.
+pub fn render(args: RenderArgs) -> Result<ExitCode> {
+    let scenes = batch::scene_paths(&args.files)?;
+    let cameras = args.cameras.as_deref().map(super::cameras::load).transpose()?;
+    let views = match (&args.views, &cameras) {
+        (Some(n), _) => Views::Turntable(*n),
+        (None, Some(cameras)) => Views::Listed(cameras.iter().map(|c| c.name.clone().unwrap_or_default()).collect()),
+        (None, None) => Views::One { camera: args.camera.clone() },
+    };
+    let pattern = Pattern::parse(&args.output)?;
+    let aovs = args.aov.clone().map(|a| a.0).unwrap_or_default();
+    let mut jobs = batch::jobs(&scenes, &views, &pattern, &aovs, args.sidecar)?;
+    // A single picture is always written, as a plain command would; a batch resumes.
+    let is_batch = jobs.len() > 1;
+    if let Some(shard) = args.shard {
+        jobs = batch::shard(jobs, shard);
+    }
+    let settings = SceneSettings { args: &args, cameras: cameras.unwrap_or_default(), views };
+    let mut reporter = Reporter::new(jobs.len(), is_batch, args.quiet, args.log.as_deref())?;
+    let (todo, done): (Vec<Job>, Vec<Job>) = jobs.into_iter().partition(|j| args.force || !is_batch || !j.done());
+    for job in done {
+        let outputs = job.outputs().cloned().collect();
+        let record = Record {
+            scene: scenes[job.scene].clone(),
+            view: job.view,
+            outputs,
+            camera: None,
+            ms: 0.0,
+            outcome: Outcome::Skipped,
+        };
+        reporter.report(record);
+    }
+    if !todo.is_empty() {
+        reporter = match args.backend {
+            BackendArg::Gpu => {
+                let renderer = GpuRenderer::new(&args.adapter.options())?;
+                if renderer.context().is_software()
+                    && let Some(adapter) = renderer.context().adapter_summary()
+                {
+                    reporter
+                        .note(&format!("halfway: rendering on {adapter}: a software rasterizer on the CPU, not a GPU"));
+                }
+                run(&renderer, &settings, &scenes, todo, reporter)
+            }
+            BackendArg::Cpu => run(&CpuRenderer::new(), &settings, &scenes, todo, reporter),
+        };
+    }
+    let summary = reporter.finish();
+    Ok(if summary.failed > 0 { ExitCode::from(2) } else { ExitCode::SUCCESS })
 }
 
-impl RenderJob {
-    pub fn resolve(args: RenderArgs) -> Result<Self> {
+/// What one job hands the writer thread.
+struct Written {
+    job: Job,
+    scene: PathBuf,
+    frame: Frame,
+    format: ColorFormat,
+    aovs: Vec<AovFrame>,
+    sidecar: Option<Value>,
+    camera: Value,
+    render_ms: f64,
+}
+
+enum Message {
+    Write(Box<Written>),
+    Failed(Record),
+    Note(String),
+}
+
+/// Renders `jobs` (grouped by scene, each scene imported and uploaded once) while a second
+/// thread writes the files and reports.
+fn run<R: Renderer>(
+    renderer: &R,
+    settings: &SceneSettings,
+    scenes: &[PathBuf],
+    mut jobs: Vec<Job>,
+    reporter: Reporter,
+) -> Reporter {
+    jobs.sort_by_key(|j| (j.scene, j.view));
+    // Two jobs in flight at most: memory stays bounded when writing is slower than rendering.
+    let (send, receive) = mpsc::sync_channel::<Message>(2);
+    std::thread::scope(|s| {
+        let writer = s.spawn(move || write_all(receive, reporter));
+        let mut rest = jobs.as_slice();
+        while let Some(first) = rest.first() {
+            let count = rest.iter().take_while(|j| j.scene == first.scene).count();
+            let (group, later) = rest.split_at(count);
+            rest = later;
+            render_scene(renderer, settings, &scenes[first.scene], group, &send);
+        }
+        drop(send);
+        writer.join().expect("the writer thread does not panic")
+    })
+}
+
+fn failed(job: &Job, scene: &Path, camera: Option<Value>, ms: f64, error: &anyhow::Error) -> Message {
+    Message::Failed(Record {
+        scene: scene.to_path_buf(),
+        view: job.view,
+        outputs: job.outputs().cloned().collect(),
+        camera,
+        ms,
+        outcome: Outcome::Failed(format!("{error:#}")),
+    })
+}
+
+/// Imports one scene, uploads it, renders each of its jobs.
+fn render_scene<R: Renderer>(
+    renderer: &R,
+    settings: &SceneSettings,
+    path: &Path,
+    jobs: &[Job],
+    send: &mpsc::SyncSender<Message>,
+) {
+    let start = Instant::now();
+    let fail_all = |e: &anyhow::Error| {
+        for job in jobs {
+            let _ = send.send(failed(job, path, None, start.elapsed().as_secs_f64() * 1e3, e));
+        }
+    };
+    let (scene, notes) = match settings.scene(path) {
+        Ok(scene) => scene,
+        Err(e) => return fail_all(&e),
+    };
+    for note in notes {
+        let _ = send.send(Message::Note(note));
+    }
+    let mut prepared = None;
+    let mut lights: Option<Vec<Light>> = None;
+    for job in jobs {
+        let start = Instant::now();
+        let result = (|| -> Result<Written> {
+            let (view, view_lights) = settings.view(&scene, job).with_context(|| format!("{}", path.display()))?;
+            // Uploaded once with the first view's lights; later views change them only where
+            // they differ (a headlight follows the camera).
+            match &mut prepared {
+                None => prepared = Some(renderer.prepare(&Scene { lights: view_lights.clone(), ..scene.clone() })?),
+                Some(p) if lights.as_ref() != Some(&view_lights) => renderer.set_lights(p, &view_lights)?,
+                Some(_) => {}
+            }
+            lights = Some(view_lights);
+            let prepared = prepared.as_ref().expect("prepared above");
+            let frame = renderer.render(prepared, &view)?;
+            let aovs =
+                job.aovs.iter().map(|(aov, _)| renderer.render_aov(prepared, &view, *aov)).collect::<Result<_, _>>()?;
+            let outputs: Vec<(String, String)> = std::iter::once(("color".to_string(), file_name(&job.color)))
+                .chain(job.aovs.iter().map(|(a, p)| (a.name().to_string(), file_name(p))))
+                .collect();
+            let ids = job.aovs.iter().any(|(a, _)| matches!(a, halfway::Aov::Instance | halfway::Aov::Material));
+            let origin = settings.origin(path);
+            let sidecar = job.sidecar.as_ref().map(|_| sidecar(&view, &scene, &origin, &outputs, ids));
+            Ok(Written {
+                job: job.clone(),
+                scene: path.to_path_buf(),
+                format: view.format,
+                frame,
+                aovs,
+                sidecar,
+                camera: camera_json(&view.camera),
+                render_ms: start.elapsed().as_secs_f64() * 1e3,
+            })
+        })();
+        let message = match result {
+            Ok(written) => Message::Write(Box::new(written)),
+            Err(e) => failed(job, path, None, start.elapsed().as_secs_f64() * 1e3, &e),
+        };
+        if send.send(message).is_err() {
+            return;
+        }
+    }
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+}
+
+fn camera_json(camera: &Camera) -> Value {
+    let rows: Vec<[f32; 4]> = (0..4).map(|r| camera.world_from_view.row(r).to_array()).collect();
+    json!({"name": camera.name, "world_from_camera": rows})
+}
+
+/// The writer thread: encodes and writes each job's files, then reports it.
+fn write_all(receive: mpsc::Receiver<Message>, mut reporter: Reporter) -> Reporter {
+    for message in receive {
+        match message {
+            Message::Note(line) => reporter.note(&line),
+            Message::Failed(record) => reporter.report(record),
+            Message::Write(w) => {
+                let start = Instant::now();
+                let result = write(&w);
+                let outcome = match result {
+                    Ok(()) => Outcome::Rendered,
+                    Err(e) => Outcome::Failed(format!("{e:#}")),
+                };
+                let ms = w.render_ms + start.elapsed().as_secs_f64() * 1e3;
+                let outputs = w.job.outputs().cloned().collect();
+                reporter.report(Record {
+                    scene: w.scene,
+                    view: w.job.view,
+                    outputs,
+                    camera: Some(w.camera),
+                    ms,
+                    outcome,
+                });
+            }
+        }
+    }
+    reporter
+}
+
+/// Writes the picture, the AOVs and the sidecar of one job, each atomically, the sidecar last.
+fn write(w: &Written) -> Result<()> {
+    if is_exr(&w.job.color) {
+        write_exr(&w.frame, &w.job.color)?;
+    } else {
+        write_png(&w.frame, &w.job.color, w.format)?;
+    }
+    for ((_, path), aov) in w.job.aovs.iter().zip(&w.aovs) {
+        write_aov_exr(aov, path)?;
+    }
+    if let (Some(path), Some(value)) = (&w.job.sidecar, &w.sidecar) {
+        let text = format!("{value:#}\n");
+        halfway::write_atomic(path, text.as_bytes())?;
+    }
+    Ok(())
+}
+
+fn is_exr(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+}
+
+/// The options that shape each scene and view.
+struct SceneSettings<'a> {
+    args: &'a RenderArgs,
+    cameras: Vec<Camera>,
+    views: Views,
+}
+
+impl SceneSettings<'_> {
+    /// The scene of `path`, imported, posed and overridden as the options say (its lights are
+    /// the file's, or none with --replace-lights: [`Self::view`] adds the rest), and the import
+    /// warnings to print.
+    fn scene(&self, path: &Path) -> Result<(Scene, Vec<String>)> {
+        let args = self.args;
         let import = ImportOptions::default()
             .with_scene(args.scene.clone())
             .with_allow_outside(args.allow_outside)
             .with_max_texture_size(args.max_texture_size);
-        let imported = load_gltf(&args.file, &import)?;
-        if !args.quiet {
-            for w in &imported.warnings {
-                eprintln!("halfway: warning: {}: {w}", args.file.display());
-            }
-        }
+        let imported = load_gltf(path, &import)?;
+        let notes = if args.quiet {
+            Vec::new()
+        } else {
+            imported.warnings.iter().map(|w| format!("halfway: warning: {}: {w}", path.display())).collect()
+        };
         let mut scene = imported.scene;
         pose(&imported.motion, &mut scene, args.animation.as_deref(), args.time)
-            .with_context(|| format!("{}", args.file.display()))?;
-
+            .with_context(|| format!("{}", path.display()))?;
         if let Some(ambient) = args.ambient {
             scene.ambient = ambient;
         }
@@ -58,53 +299,59 @@ impl RenderJob {
                 *m = replaced;
             }
         }
-
-        let spec = ViewSpec::default().with_camera(args.camera.clone()).with_size(args.size).with_orbit(args.orbit);
-        let mut view = View::resolve(&scene, &spec).with_context(|| format!("--camera: {}", args.file.display()))?;
-        let camera = &view.camera;
-
         if args.replace_lights {
             scene.lights.clear();
         }
+        Ok((scene, notes))
+    }
+
+    /// The view of `job` of `scene`, and the scene's lights for it (a headlight follows the
+    /// camera).
+    fn view(&self, scene: &Scene, job: &Job) -> Result<(View, Vec<Light>)> {
+        let (args, i) = (self.args, job.view);
+        let mut view = match &self.views {
+            Views::One { camera } => {
+                let spec = ViewSpec::default().with_camera(camera.clone()).with_size(args.size).with_orbit(args.orbit);
+                View::resolve(scene, &spec).context("--camera")?
+            }
+            Views::Turntable(n) => {
+                let mut orbit = args.orbit.unwrap_or(defaults::DEFAULT_ORBIT);
+                orbit.azimuth += 360.0 * i as f32 / *n as f32;
+                View::resolve(scene, &ViewSpec::default().with_size(args.size).with_orbit(Some(orbit)))?
+            }
+            Views::Listed(_) => {
+                let camera = self.cameras[i].clone();
+                let (w, h) = args.size.unwrap_or_else(|| camera.default_size());
+                View::new(camera, w, h)
+            }
+        };
+        let mut lit = Scene { lights: scene.lights.clone(), ..Scene::new() };
         for light in &args.lights {
-            scene.lights.push(match light {
+            lit.lights.push(match light {
                 LightArg::Light(l) => l.clone(),
-                LightArg::Headlight => defaults::headlight(camera),
+                LightArg::Headlight => defaults::headlight(&view.camera),
             });
         }
-        defaults::light_if_unlit(&mut scene, camera);
-
+        defaults::light_if_unlit(&mut lit, &view.camera);
         view.background = args.background.unwrap_or([0.0; 4]);
-        view.format = if args.linear { ColorFormat::Linear8 } else { ColorFormat::Srgb8 };
+        view.format = match () {
+            _ if is_exr(&job.color) => ColorFormat::LinearF32,
+            _ if args.linear => ColorFormat::Linear8,
+            _ => ColorFormat::Srgb8,
+        };
         view.exposure = args.exposure;
         view.samples = args.samples;
         view.tonemap = args.tonemap.into();
-        Ok(RenderJob {
-            scene,
-            view,
-            output: args.output,
-            backend: args.backend,
-            gpu: args.adapter.options(),
-            quiet: args.quiet,
-        })
+        Ok((view, lit.lights))
     }
 
-    pub fn run(self) -> Result<()> {
-        let frame = match self.backend {
-            BackendArg::Gpu => {
-                let renderer = GpuRenderer::new(&self.gpu)?;
-                if !self.quiet
-                    && renderer.context().is_software()
-                    && let Some(adapter) = renderer.context().adapter_summary()
-                {
-                    eprintln!("halfway: rendering on {adapter}: a software rasterizer on the CPU, not a GPU");
-                }
-                render(&renderer, &self.scene, &self.view)?
-            }
-            BackendArg::Cpu => render(&CpuRenderer::new(), &self.scene, &self.view)?,
-        };
-        write_png(&frame, &self.output, self.view.format)?;
-        Ok(())
+    fn origin<'p>(&'p self, path: &'p Path) -> Origin<'p> {
+        Origin {
+            file: path,
+            scene: self.args.scene.as_deref(),
+            animation: self.args.animation.as_deref(),
+            time: self.args.time.unwrap_or(0.0),
+        }
     }
 }
 
@@ -115,9 +362,4 @@ fn pose(motion: &Motion, scene: &mut Scene, animation: Option<&str>, time: Optio
         motion.pose_by_key(scene, animation, time.unwrap_or(0.0)).context("--animation")?;
     }
     Ok(())
-}
-
-fn render<R: Renderer>(renderer: &R, scene: &Scene, view: &View) -> Result<Frame> {
-    let prepared = renderer.prepare(scene)?;
-    Ok(renderer.render(&prepared, view)?)
 }

@@ -38,6 +38,38 @@ pub fn orbit(s: &str) -> Result<halfway::defaults::Orbit, String> {
     Ok(halfway::defaults::Orbit { azimuth: v[0], elevation: v[1] })
 }
 
+/// The AOVs `--aov` names, in order, each once.
+#[derive(Clone, Debug)]
+pub struct AovList(pub Vec<halfway::Aov>);
+
+/// AOV names, comma-separated, or `all`.
+pub fn aovs(s: &str) -> Result<AovList, String> {
+    if s.trim() == "all" {
+        return Ok(AovList(halfway::Aov::ALL.to_vec()));
+    }
+    let names: Vec<&str> = halfway::Aov::ALL.iter().map(|a| a.name()).collect();
+    let mut out = Vec::new();
+    for name in s.split(',').map(str::trim) {
+        let aov = halfway::Aov::from_name(name)
+            .ok_or_else(|| format!("'{name}' is not an AOV (they are: {}, or all)", names.join(", ")))?;
+        if !out.contains(&aov) {
+            out.push(aov);
+        }
+    }
+    Ok(AovList(out))
+}
+
+/// A shard I/N: 0 <= I < N.
+pub fn shard(s: &str) -> Result<(u32, u32), String> {
+    let (i, n) = s.split_once('/').ok_or_else(|| format!("'{s}' is not I/N (e.g. 0/4)"))?;
+    let number = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("'{s}': '{v}' is not a whole number"));
+    let (i, n) = (number(i)?, number(n)?);
+    if n == 0 || i >= n {
+        return Err(format!("'{s}': I must be at least 0 and less than N (0/{n} to {}/{n})", n.saturating_sub(1)));
+    }
+    Ok((i, n))
+}
+
 /// A time in seconds: a finite number.
 pub fn time(s: &str) -> Result<f32, String> {
     match s.trim().parse::<f32>() {

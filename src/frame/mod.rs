@@ -4,8 +4,10 @@
 //! (RGBA). Color is in one of three formats ([`ColorFormat`]); depth is the value the depth test
 //! compared (0 where nothing was drawn).
 
+mod exr;
 mod png;
 
+pub use exr::{write_aov_exr, write_exr};
 pub use png::write_png;
 
 use crate::color::{quantize, srgb_decode, srgb_encode};

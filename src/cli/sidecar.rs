@@ -1,0 +1,74 @@
+//! `--sidecar`: what a reconstruction or learning pipeline needs to use a view's pixels.
+
+use std::path::Path;
+
+use glam::Mat4;
+use halfway::{Projection, Scene, View};
+use serde_json::{Value, json};
+
+/// A 4×4 matrix as four rows.
+fn rows(m: Mat4) -> Value {
+    json!((0..4).map(|r| m.row(r).to_array()).collect::<Vec<_>>())
+}
+
+/// Where the scene came from and when: the file, the glTF scene chosen, the animation time.
+pub struct Origin<'a> {
+    pub file: &'a Path,
+    pub scene: Option<&'a str>,
+    pub animation: Option<&'a str>,
+    pub time: f32,
+}
+
+/// The sidecar of one view: the image, the projection and intrinsics, the camera's placement,
+/// its origin, the files written, and (with id AOVs) the legend of the ids.
+pub fn sidecar(view: &View, scene: &Scene, origin: &Origin, outputs: &[(String, String)], ids: bool) -> Value {
+    let camera = &view.camera;
+    let (w, h) = (view.width as f32, view.height as f32);
+    let aspect = w / h;
+    let projection = match camera.projection {
+        Projection::Perspective { yfov, znear, zfar, .. } => {
+            json!({"type": "perspective", "yfov": yfov, "aspect": aspect, "znear": znear, "zfar": zfar})
+        }
+        Projection::Orthographic { ymag, znear, zfar, .. } => {
+            json!({"type": "orthographic", "xmag": ymag * aspect, "ymag": ymag, "znear": znear, "zfar": zfar})
+        }
+    };
+    // Pixel units, origin at the image's top-left corner, x right and y down; pixel centers at
+    // half-integers, so the principal point of a centered projection is (w/2, h/2).
+    let intrinsics = match camera.projection {
+        Projection::Perspective { yfov, .. } => {
+            let f = 0.5 * h / (0.5 * yfov).tan();
+            json!({"fx": f, "fy": f, "cx": 0.5 * w, "cy": 0.5 * h})
+        }
+        Projection::Orthographic { ymag, .. } => {
+            let s = 0.5 * h / ymag;
+            json!({"pixels_per_meter_x": s, "pixels_per_meter_y": s, "cx": 0.5 * w, "cy": 0.5 * h})
+        }
+    };
+    let mut out = json!({
+        "image": {"width": view.width, "height": view.height},
+        "projection": projection,
+        "intrinsics": intrinsics,
+        "convention": "glTF: right-handed, meters; the camera looks down its -Z with +Y up and +X right. Matrices are rows of 4; world_from_camera maps camera-space points to world space. Pixels: x right, y down from the top-left corner, centers at half-integers. A perspective pixel (u, v) sees the camera-space direction ((u - cx) / fx, -(v - cy) / fy, -1).",
+        "world_from_camera": rows(camera.world_from_view),
+        "camera_from_world": rows(camera.view_from_world()),
+        "camera": camera.name,
+        "scene_file": origin.file.display().to_string(),
+        "scene": origin.scene,
+        "animation": origin.animation,
+        "time": origin.time,
+        "outputs": outputs.iter().map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+    });
+    if ids {
+        let instances: Vec<Value> = scene
+            .instances
+            .iter()
+            .enumerate()
+            .map(|(i, inst)| json!({"id": i, "mesh": inst.mesh, "mesh_name": scene.meshes[inst.mesh].name}))
+            .collect();
+        let materials: Vec<Value> =
+            scene.materials.iter().enumerate().map(|(i, m)| json!({"id": i, "name": m.name})).collect();
+        out["legend"] = json!({"no_id": halfway::AovFrame::NO_ID, "instances": instances, "materials": materials});
+    }
+    out
+}

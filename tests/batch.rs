@@ -1,0 +1,264 @@
+//! `halfway render` as a batch: many scenes and views in one process, resumable, sharded, with
+//! EXR pictures, AOVs, camera sidecars, a log, and progress on a terminal only.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::{Command, Output};
+
+use common::gltf_files::{quad_doc, temp_dir, write};
+use exr::prelude::{FlatSamples, ReadChannels, ReadLayers, read};
+
+fn halfway(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_halfway")).args(args).output().expect("run halfway")
+}
+
+fn asset(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(name).to_string_lossy().into_owned()
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Every file under `dir` with its bytes, by name.
+fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
+        .collect()
+}
+
+/// The channels of an EXR file, by name.
+fn exr_channels(path: &Path) -> BTreeMap<String, FlatSamples> {
+    let image = read().no_deep_data().largest_resolution_level().all_channels().all_layers().all_attributes();
+    let image = image.from_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    image.layer_data[0].channel_data.list.iter().map(|c| (c.name.to_string(), c.sample_data.clone())).collect()
+}
+
+/// Two bundled assets with a broken file between them.
+fn three_scenes(dir: &Path) -> [String; 3] {
+    let broken = dir.join("broken.gltf");
+    std::fs::write(&broken, b"{ not json").unwrap();
+    [asset("spheres.gltf"), broken.to_string_lossy().into_owned(), asset("highlights.gltf")]
+}
+
+#[test]
+fn a_batch_renders_each_job_once_resumes_and_goes_past_a_broken_scene() {
+    let dir = temp_dir("batch");
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let pattern = out.join("{scene}_{view:02}.png");
+    let log = dir.join("log.jsonl");
+    let [a, broken, b] = three_scenes(&dir);
+    let args = |extra: &[&str]| {
+        let mut v = vec!["render", &a, &broken, &b, "-o", pattern.to_str().unwrap(), "--views", "2", "--size", "16x12"];
+        v.extend_from_slice(&["--samples", "1", "--log", log.to_str().unwrap()]);
+        v.extend_from_slice(extra);
+        v.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let run = |extra: &[&str]| {
+        let args = args(extra);
+        halfway(&args.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+
+    let first = run(&[]);
+    assert_eq!(first.status.code(), Some(2), "a failed job makes the exit status 2: {}", stderr(&first));
+    let err = stderr(&first);
+    assert!(err.contains("broken.gltf view 0:") && err.contains("not a valid glTF file"), "{err}");
+    assert!(err.contains("6 jobs: 4 rendered, 0 skipped (outputs exist), 2 failed"), "{err}");
+    let names: Vec<String> = files(&out).into_keys().collect();
+    assert_eq!(names, ["highlights_00.png", "highlights_01.png", "spheres_00.png", "spheres_01.png"]);
+    // The two views of a turntable differ.
+    let written = files(&out);
+    assert_ne!(written["spheres_00.png"], written["spheres_01.png"]);
+
+    // Again: everything that exists is skipped, nothing is rewritten; the broken scene fails again.
+    let mtimes = |dir: &Path| -> Vec<std::time::SystemTime> {
+        let mut v: Vec<_> =
+            std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().metadata().unwrap().modified().unwrap()).collect();
+        v.sort();
+        v
+    };
+    let before = mtimes(&out);
+    let second = run(&[]);
+    assert!(stderr(&second).contains("6 jobs: 0 rendered, 4 skipped (outputs exist), 2 failed"), "{}", stderr(&second));
+    assert_eq!(mtimes(&out), before);
+    assert_eq!(files(&out), written);
+
+    // --force renders them again, to the same bytes.
+    let forced = run(&["--force"]);
+    assert!(stderr(&forced).contains("6 jobs: 4 rendered, 0 skipped (outputs exist), 2 failed"), "{}", stderr(&forced));
+    assert_ne!(mtimes(&out), before);
+    assert_eq!(files(&out), written);
+
+    // One log line per job and run: 3 runs of 6 jobs.
+    let lines: Vec<serde_json::Value> =
+        std::fs::read_to_string(&log).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 18);
+    let statuses: Vec<&str> = lines.iter().map(|l| l["status"].as_str().unwrap()).collect();
+    assert_eq!(statuses.iter().filter(|s| **s == "rendered").count(), 8);
+    assert_eq!(statuses.iter().filter(|s| **s == "skipped").count(), 4);
+    let failure = lines.iter().find(|l| l["status"] == "failed").unwrap();
+    assert!(failure["error"].as_str().unwrap().contains("not a valid glTF file"));
+    let rendered = lines.iter().find(|l| l["status"] == "rendered").unwrap();
+    assert!(rendered["ms"].as_f64().unwrap() > 0.0);
+    assert_eq!(rendered["camera"]["world_from_camera"].as_array().unwrap().len(), 4);
+    assert!(
+        rendered["outputs"][0].as_str().unwrap().ends_with("_00.png")
+            || rendered["outputs"][0].as_str().unwrap().ends_with("_01.png")
+    );
+}
+
+#[test]
+fn shards_together_make_exactly_the_unsharded_set() {
+    let dir = temp_dir("shards");
+    let scenes = [asset("spheres.gltf"), asset("highlights.gltf"), asset("spots.gltf")];
+    let render = |out: &Path, shard: Option<&str>| {
+        std::fs::create_dir_all(out).unwrap();
+        let pattern = out.join("{scene}-{view}.png");
+        let mut args = vec!["render", &scenes[0], &scenes[1], &scenes[2], "-o", pattern.to_str().unwrap()];
+        args.extend_from_slice(&["--views", "3", "--size", "12x8", "--samples", "1", "-q"]);
+        if let Some(s) = shard {
+            args.extend_from_slice(&["--shard", s]);
+        }
+        let run = halfway(&args);
+        assert!(run.status.success(), "{}", stderr(&run));
+        assert!(run.stderr.is_empty(), "--quiet: {}", stderr(&run));
+    };
+    render(&dir.join("all"), None);
+    let mut union = BTreeMap::new();
+    for i in 0..3 {
+        let part = dir.join(format!("part{i}"));
+        render(&part, Some(&format!("{i}/3")));
+        let got = files(&part);
+        assert_eq!(got.len(), 3, "9 jobs in 3 shards");
+        for (name, bytes) in got {
+            assert!(union.insert(name.clone(), bytes).is_none(), "{name} is in two shards");
+        }
+    }
+    assert_eq!(union, files(&dir.join("all")));
+    let bad = halfway(&["render", &scenes[0], "-o", "x.png", "--shard", "3/3"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(stderr(&bad).contains("less than N"), "{}", stderr(&bad));
+}
+
+#[test]
+fn exr_pictures_aovs_and_sidecars_of_a_known_view() {
+    // The glTF quad (4×4 in z = 0, facing +Z) seen from 5 m by a camera of --cameras, 8×6
+    // pixels, yfov 0.5: the depth is 5 everywhere the quad covers, the normal +Z, and the
+    // sidecar's focal length (h / 2) / tan(yfov / 2) = 3 / tan(0.25) = 12.2405 pixels.
+    let dir = temp_dir("exr");
+    let scene = write(&dir, "quad.gltf", &quad_doc());
+    let cameras = dir.join("cameras.json");
+    std::fs::write(
+        &cameras,
+        r#"[{"name": "front", "eye": [0, 0, 5], "target": [0, 0, 0], "yfov": 0.5},
+            {"name": "side", "world_from_camera": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,6,1], "ymag": 1.5, "zfar": 20}]"#,
+    )
+    .unwrap();
+    let pattern = dir.join("{scene}-{camera}.exr");
+    let run = halfway(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        pattern.to_str().unwrap(),
+        "--cameras",
+        cameras.to_str().unwrap(),
+        "--size",
+        "8x6",
+        "--aov",
+        "depth,normal,instance,diffuse",
+        "--sidecar",
+        "-q",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let picture = exr_channels(&dir.join("quad-front.exr"));
+    assert_eq!(picture.keys().collect::<Vec<_>>(), ["A", "B", "G", "R"]);
+    let FlatSamples::F32(alpha) = &picture["A"] else { panic!("float alpha") };
+    assert_eq!(alpha.len(), 48);
+    assert!(alpha.iter().all(|&a| a == 1.0), "the quad fills the view: {alpha:?}");
+    for (camera, distance) in [("front", 5.0), ("side", 6.0)] {
+        let depth = exr_channels(&dir.join(format!("quad-{camera}.depth.exr")));
+        let FlatSamples::F32(z) = &depth["Z"] else { panic!("float depth") };
+        assert!(z.iter().all(|d| (d - distance).abs() < 1e-4), "{camera}: {z:?}");
+        let FlatSamples::F32(nz) = &exr_channels(&dir.join(format!("quad-{camera}.normal.exr")))["B"] else { panic!() };
+        assert!(nz.iter().all(|n| (n - 1.0).abs() < 1e-5));
+        let ids = exr_channels(&dir.join(format!("quad-{camera}.instance.exr")));
+        assert_eq!(ids["id"], FlatSamples::U32(vec![0; 48]));
+    }
+    let sidecar: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("quad-front.json")).unwrap()).unwrap();
+    let fy = sidecar["intrinsics"]["fy"].as_f64().unwrap();
+    assert!((fy - 3.0 / 0.25f64.tan()).abs() < 1e-3, "{fy}");
+    assert_eq!(sidecar["intrinsics"]["cx"], 4.0);
+    assert_eq!(sidecar["intrinsics"]["cy"], 3.0);
+    assert_eq!(sidecar["image"]["width"], 8);
+    assert_eq!(sidecar["world_from_camera"][2][3], 5.0);
+    assert_eq!(sidecar["camera_from_world"][2][3], -5.0);
+    assert_eq!(sidecar["outputs"]["depth"], "quad-front.depth.exr");
+    assert_eq!(sidecar["legend"]["instances"][0]["mesh_name"], "quad");
+    let side: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("quad-side.json")).unwrap()).unwrap();
+    assert_eq!(side["projection"]["type"], "orthographic");
+    assert_eq!(side["projection"]["xmag"], 2.0);
+}
+
+#[test]
+fn batch_mistakes_stop_before_anything_is_rendered() {
+    let dir = temp_dir("batch-mistakes");
+    let spheres = asset("spheres.gltf");
+    let out = |p: &str| dir.join(p).to_string_lossy().into_owned();
+    let fails = |args: &[&str], expected: &str| {
+        let run = halfway(args);
+        assert_eq!(run.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&run).contains(expected), "{args:?}: {}", stderr(&run));
+    };
+    fails(&["render", &spheres, &spheres, "-o", &out("x.png")], "need {scene}");
+    fails(&["render", &spheres, "-o", &out("x.png"), "--views", "3"], "need {view}");
+    fails(&["render", &spheres, &spheres, "-o", &out("{scene}.png")], "would be written twice");
+    fails(&["render", &spheres, "-o", &out("{sceen}.png")], "is not a placeholder");
+    fails(&["render", &spheres, "-o", &out("x.png"), "--aov", "depth,colour"], "'colour' is not an AOV");
+    fails(&["render", "@/nonexistent/list.txt", "-o", &out("x.png")], "cannot read the scene list");
+    fails(&["render", &spheres, "-o", &out("x.png"), "--cameras", "/nonexistent/cameras.json"], "--cameras");
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "nothing written");
+    // A list file: paths relative to it, comments and blank lines skipped.
+    let list = dir.join("list.txt");
+    std::fs::write(&list, format!("# scenes\n{spheres}\n\n{}\n", asset("spots.gltf"))).unwrap();
+    let at = format!("@{}", list.display());
+    let run = halfway(&["render", &at, "-o", &out("{scene}.png"), "--size", "8x8", "-q"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(dir.join("spheres.png").is_file() && dir.join("spots.png").is_file());
+}
+
+#[test]
+fn progress_is_a_bar_on_a_terminal_and_plain_lines_in_a_pipe() {
+    let dir = temp_dir("progress");
+    let pattern = dir.join("{view}.png").to_string_lossy().into_owned();
+    let spheres = asset("spheres.gltf");
+    let args = ["render", &spheres, "-o", &pattern, "--views", "4", "--size", "8x8", "--force"];
+    // In a pipe: one plain line per job and the summary, no bar, no escape sequences.
+    let piped = halfway(&args);
+    let err = stderr(&piped);
+    assert!(piped.status.success(), "{err}");
+    assert!(err.contains("[4/4]") && err.contains("4 jobs: 4 rendered"), "{err}");
+    assert!(!err.contains('\x1b') && !err.contains('\r') && !err.contains(" jobs  "), "{err:?}");
+    // On a terminal (script(1) gives the command a pseudo-terminal): the bar, and no plain lines.
+    if Path::new("/usr/bin/script").exists() {
+        let command = std::iter::once(env!("CARGO_BIN_EXE_halfway").to_string())
+            .chain(args.iter().map(|a| format!("'{a}'")))
+            .collect::<Vec<_>>()
+            .join(" ");
+        let tty = Command::new("script").args(["-qec", &command, "/dev/null"]).output().unwrap();
+        let text = String::from_utf8_lossy(&tty.stdout);
+        assert!(tty.status.success(), "{text}");
+        assert!(text.contains("/4 jobs"), "the bar: {text:?}");
+        assert!(!text.contains("[1/4]"), "no plain lines on a terminal: {text:?}");
+        assert!(text.contains("4 jobs: 4 rendered"), "{text:?}");
+    } else {
+        assert!(!common::in_ci(), "CI has script(1) (bsdutils)");
+    }
+}
