@@ -184,6 +184,7 @@ pub mod golden;
 mod gpu;
 pub mod harness;
 mod output;
+mod probe;
 mod render;
 mod scene;
 mod shading;
@@ -194,6 +195,7 @@ pub use error::Error;
 pub use frame::{Color, ColorFormat, Frame, write_aov_exr, write_exr, write_png};
 pub use gpu::{AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, list_adapters};
 pub use output::{OutputError, write_atomic};
+pub use probe::{LightProbe, Probe};
 pub use render::{Renderer, Tonemap, View, ViewError, ViewSpec};
 pub use scene::gltf::{ImportError, ImportOptions, Imported, WriteError, load_gltf, load_gltf_bytes, write_gltf};
 pub use scene::{

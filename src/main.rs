@@ -53,6 +53,7 @@ fn keep_freed_memory() {
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Render(args) => cli::render::render(*args),
+        Command::Probe(args) => cli::probe::probe(*args),
         Command::Golden(args) => cli::golden::golden(args),
         Command::Compare(args) => cli::golden::compare(args),
         #[cfg(feature = "bench")]

@@ -301,3 +301,71 @@ fn animation_and_time_pose_the_scene() {
     assert!(text.contains("animations (3):") && text.contains("1 \"Walk\": 21 channels"), "{text}");
     assert!(text.contains("skins (1):\n  0: 24 joints"), "{text}");
 }
+
+#[test]
+fn probe_prints_the_hand_computed_terms_of_a_pixel() {
+    // The glTF quad (white, metallic 0, roughness 1: k_d = 1, k_s = 0.04, n_s = 1, k_a = 1) seen
+    // head-on (orbit 0,0) at its center pixel: N = V = +Z. Ambient 0.2; a directional light
+    // along −Z (N·L = N·H = 1): diffuse 1, specular 0.04; a point light of intensity 2 at
+    // (0, 0, 2) with attenuation 1 / (1 + r²), r = 2: s = 0.2, diffuse 0.4, specular 0.016.
+    // I = 0.2 + 1.04 + 0.416 = 1.656.
+    let dir = temp_dir("cli-probe");
+    let scene = write(&dir, "quad.gltf", &quad_doc());
+    let run = halfway(&[
+        "probe",
+        scene.to_str().unwrap(),
+        "--pixel",
+        "4,4",
+        "--size",
+        "9x9",
+        "--orbit",
+        "0,0",
+        "--ambient",
+        "0.2,0.2,0.2",
+        "--light",
+        "directional:dir=0,0,-1",
+        "--light",
+        "point:at=0,0,2:attenuation=1,0,1:intensity=2",
+        "--json",
+        "-q",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let s = &v["surface"];
+    let close = |value: &serde_json::Value, expected: f64| {
+        let got: Vec<f64> = match value.as_array() {
+            Some(a) => a.iter().map(|x| x.as_f64().unwrap()).collect(),
+            None => vec![value.as_f64().unwrap(); 3],
+        };
+        assert!(got.iter().all(|g| (g - expected).abs() < 1e-4), "{value} is not {expected}");
+    };
+    close(&s["n"][2], 1.0);
+    close(&s["k_d"], 1.0);
+    close(&s["k_s"], 0.04);
+    close(&s["ambient"], 0.2);
+    close(&s["emissive"], 0.0);
+    let [sun, point] = [&s["lights"][0], &s["lights"][1]];
+    assert_eq!(sun["kind"], "directional");
+    close(&sun["n_dot_l"], 1.0);
+    assert_eq!(sun["b"], true);
+    close(&sun["diffuse"], 1.0);
+    close(&sun["specular"], 0.04);
+    close(&point["distance"], 2.0);
+    close(&point["falloff"], 0.2);
+    close(&point["s"], 0.2);
+    close(&point["diffuse"], 0.4);
+    close(&point["specular"], 0.016);
+    close(&s["sum"], 1.656);
+    let rendered: Vec<f64> = v["rendered"]["rgba"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!(rendered[..3].iter().all(|r| (r - 1.656).abs() < 1e-3), "the GPU's pixel: {rendered:?}");
+    // Text, and the background.
+    let text = halfway(&["probe", scene.to_str().unwrap(), "--pixel", "0,0", "--size", "9x9", "--orbit", "0,0", "-q"]);
+    assert!(
+        String::from_utf8_lossy(&text.stdout).contains("nothing drawn"),
+        "{}",
+        String::from_utf8_lossy(&text.stdout)
+    );
+    let outside = halfway(&["probe", scene.to_str().unwrap(), "--pixel", "9,0", "--size", "9x9", "-q"]);
+    assert_eq!(outside.status.code(), Some(2));
+    assert!(stderr(&outside).contains("outside the 9x9 image"), "{}", stderr(&outside));
+}

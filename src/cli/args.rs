@@ -21,6 +21,10 @@ pub enum Command {
     /// Render glTF scenes (.gltf or .glb) to PNG or OpenEXR: one picture, or a batch of many
     /// scenes and views in one process, with AOVs and camera sidecars.
     Render(Box<RenderArgs>),
+    /// Show one pixel's shading term by term: the surface hit (instance, material, P, N, V,
+    /// depth), then k_e, k_a·I_La and, per light, N·L, B, the falloff and spot factors, the
+    /// diffuse and specular shares, and their sum next to the rendered value.
+    Probe(Box<ProbeArgs>),
     /// List the graphics adapters, best first (the first is the default choice).
     Adapters(AdapterArgs),
     /// Show what was imported from a glTF file: nodes, meshes, triangles, materials with their
@@ -74,6 +78,21 @@ pub struct BenchArgs {
     /// With --peer-turntable: the image size [default: 1024x1024].
     #[arg(long, value_name = "WxH", value_parser = values::size, requires = "peer_turntable")]
     pub size: Option<(u32, u32)>,
+}
+
+#[derive(Debug, Args)]
+pub struct ProbeArgs {
+    /// The glTF file (.gltf or .glb).
+    #[arg(value_name = "SCENE")]
+    pub file: PathBuf,
+    /// The pixel, X,Y from the top-left corner (0-based).
+    #[arg(long, value_name = "X,Y", value_parser = values::pixel)]
+    pub pixel: (u32, u32),
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub options: SceneOptions,
 }
 
 #[derive(Debug, Args)]
@@ -306,6 +325,13 @@ pub struct RenderArgs {
     #[arg(long, value_name = "I/N", value_parser = values::shard)]
     pub shard: Option<(u32, u32)>,
 
+    #[command(flatten)]
+    pub options: SceneOptions,
+}
+
+/// The options that shape a scene and its views: `halfway render`'s and `halfway probe`'s.
+#[derive(Debug, Args)]
+pub struct SceneOptions {
     /// Image size in pixels [default: 1024x1024, or 1024 on the longer side in the camera's aspect].
     #[arg(long, value_name = "WxH", value_parser = values::size)]
     pub size: Option<(u32, u32)>,

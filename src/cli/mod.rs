@@ -7,6 +7,7 @@ pub mod bench;
 pub mod cameras;
 pub mod golden;
 pub mod info;
+pub mod probe;
 pub mod progress;
 pub mod render;
 pub mod sidecar;

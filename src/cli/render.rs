@@ -18,7 +18,7 @@ use halfway::{
 };
 use serde_json::{Value, json};
 
-use super::args::{BackendArg, RenderArgs, SpecularArg};
+use super::args::{BackendArg, RenderArgs, SceneOptions, SpecularArg};
 use super::batch::{self, Job, Pattern, Views};
 use super::progress::{Outcome, Record, Reporter};
 use super::sidecar::{Origin, sidecar};
@@ -31,7 +31,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode> {
     let views = match (&args.views, &cameras) {
         (Some(n), _) => Views::Turntable(*n),
         (None, Some(cameras)) => Views::Listed(cameras.iter().map(|c| c.name.clone().unwrap_or_default()).collect()),
-        (None, None) => Views::One { camera: args.camera.clone() },
+        (None, None) => Views::One { camera: args.options.camera.clone() },
     };
     let pattern = Pattern::parse(&args.output)?;
     let aovs = args.aov.clone().map(|a| a.0).unwrap_or_default();
@@ -41,8 +41,8 @@ pub fn render(args: RenderArgs) -> Result<ExitCode> {
     if let Some(shard) = args.shard {
         jobs = batch::shard(jobs, shard);
     }
-    let settings = SceneSettings { args: &args, cameras: cameras.unwrap_or_default(), views };
-    let mut reporter = Reporter::new(jobs.len(), is_batch, args.quiet, args.log.as_deref())?;
+    let settings = SceneSettings { options: &args.options, cameras: cameras.unwrap_or_default(), views };
+    let mut reporter = Reporter::new(jobs.len(), is_batch, args.options.quiet, args.log.as_deref())?;
     let (todo, done): (Vec<Job>, Vec<Job>) = jobs.into_iter().partition(|j| args.force || !is_batch || !j.done());
     for job in done {
         let outputs = job.outputs().cloned().collect();
@@ -57,9 +57,9 @@ pub fn render(args: RenderArgs) -> Result<ExitCode> {
         reporter.report(record);
     }
     if !todo.is_empty() {
-        reporter = match args.backend {
+        reporter = match args.options.backend {
             BackendArg::Gpu => {
-                let renderer = GpuRenderer::new(&args.adapter.options())?;
+                let renderer = GpuRenderer::new(&args.options.adapter.options())?;
                 if renderer.context().is_software()
                     && let Some(adapter) = renderer.context().adapter_summary()
                 {
@@ -156,7 +156,8 @@ fn render_scene<R: Renderer>(
     for job in jobs {
         let start = Instant::now();
         let result = (|| -> Result<Written> {
-            let (view, view_lights) = settings.view(&scene, job).with_context(|| format!("{}", path.display()))?;
+            let (view, view_lights) =
+                settings.view(&scene, job.view, is_exr(&job.color)).with_context(|| format!("{}", path.display()))?;
             // Uploaded once with the first view's lights; later views change them only where
             // they differ (a headlight follows the camera).
             match &mut prepared {
@@ -256,18 +257,18 @@ fn is_exr(path: &Path) -> bool {
 }
 
 /// The options that shape each scene and view.
-struct SceneSettings<'a> {
-    args: &'a RenderArgs,
-    cameras: Vec<Camera>,
-    views: Views,
+pub struct SceneSettings<'a> {
+    pub options: &'a SceneOptions,
+    pub cameras: Vec<Camera>,
+    pub views: Views,
 }
 
 impl SceneSettings<'_> {
     /// The scene of `path`, imported, posed and overridden as the options say (its lights are
     /// the file's, or none with --replace-lights: [`Self::view`] adds the rest), and the import
     /// warnings to print.
-    fn scene(&self, path: &Path) -> Result<(Scene, Vec<String>)> {
-        let args = self.args;
+    pub fn scene(&self, path: &Path) -> Result<(Scene, Vec<String>)> {
+        let args = self.options;
         let import = ImportOptions::default()
             .with_scene(args.scene.clone())
             .with_allow_outside(args.allow_outside)
@@ -305,10 +306,10 @@ impl SceneSettings<'_> {
         Ok((scene, notes))
     }
 
-    /// The view of `job` of `scene`, and the scene's lights for it (a headlight follows the
-    /// camera).
-    fn view(&self, scene: &Scene, job: &Job) -> Result<(View, Vec<Light>)> {
-        let (args, i) = (self.args, job.view);
+    /// View `i` of `scene` (float where `exr`), and the scene's lights for it (a headlight
+    /// follows the camera).
+    pub fn view(&self, scene: &Scene, i: usize, exr: bool) -> Result<(View, Vec<Light>)> {
+        let args = self.options;
         let mut view = match &self.views {
             Views::One { camera } => {
                 let spec = ViewSpec::default().with_camera(camera.clone()).with_size(args.size).with_orbit(args.orbit);
@@ -335,7 +336,7 @@ impl SceneSettings<'_> {
         defaults::light_if_unlit(&mut lit, &view.camera);
         view.background = args.background.unwrap_or([0.0; 4]);
         view.format = match () {
-            _ if is_exr(&job.color) => ColorFormat::LinearF32,
+            _ if exr => ColorFormat::LinearF32,
             _ if args.linear => ColorFormat::Linear8,
             _ => ColorFormat::Srgb8,
         };
@@ -348,9 +349,9 @@ impl SceneSettings<'_> {
     fn origin<'p>(&'p self, path: &'p Path) -> Origin<'p> {
         Origin {
             file: path,
-            scene: self.args.scene.as_deref(),
-            animation: self.args.animation.as_deref(),
-            time: self.args.time.unwrap_or(0.0),
+            scene: self.options.scene.as_deref(),
+            animation: self.options.animation.as_deref(),
+            time: self.options.time.unwrap_or(0.0),
         }
     }
 }

@@ -59,6 +59,13 @@ pub fn aovs(s: &str) -> Result<AovList, String> {
     Ok(AovList(out))
 }
 
+/// A pixel X,Y: two whole numbers.
+pub fn pixel(s: &str) -> Result<(u32, u32), String> {
+    let (x, y) = s.split_once(',').ok_or_else(|| format!("'{s}' is not X,Y (e.g. 512,300)"))?;
+    let number = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("'{s}': '{v}' is not a whole number of pixels"));
+    Ok((number(x)?, number(y)?))
+}
+
 /// A shard I/N: 0 <= I < N.
 pub fn shard(s: &str) -> Result<(u32, u32), String> {
     let (i, n) = s.split_once('/').ok_or_else(|| format!("'{s}' is not I/N (e.g. 0/4)"))?;

@@ -77,14 +77,26 @@ struct WorldMesh {
     center: Vec3,
 }
 
+/// What the equation takes at a surface point (the shading's inputs).
+pub(crate) struct Surface {
+    /// Read again only by a deliberate fault.
+    #[cfg_attr(not(feature = "fault-injection"), allow(dead_code))]
+    pub samples: SurfaceSamples,
+    pub c: Coefficients,
+    pub p: Vec3,
+    pub n: Vec3,
+    pub v: Vec3,
+}
+
 /// A scene prepared for the CPU renderer: every instance transformed to world space once.
 #[derive(Clone, Debug)]
 pub struct CpuScene {
     meshes: Vec<WorldMesh>,
-    materials: Vec<Material>,
+    pub(crate) materials: Vec<Material>,
     textures: Vec<Texture>,
-    lights: Vec<Light>,
-    ambient: Vec3,
+    /// In shading order.
+    pub(crate) lights: Vec<Light>,
+    pub(crate) ambient: Vec3,
 }
 
 /// Rows `y0..` of the frame, owned by one thread while it renders them.
@@ -428,6 +440,28 @@ impl CpuRenderer {
         y: i64,
     ) -> Vec4 {
         let material = &scene.materials[tri.material as usize];
+        let surface = self.surface(scene, view, tri, x, y);
+        let Surface { c, p, n, v, .. } = surface;
+        let color = self.shade(&c, material.model, n, v, p, &scene.lights, scene.ambient, aov);
+        #[cfg(feature = "fault-injection")]
+        let color = if self.fault == Some(Fault::OcclusionOnDirectLight) {
+            // Occlusion on everything but emission: the ambient term is occluded once already.
+            let ao = shading::occlusion(surface.samples.occlusion, material.occlusion_strength);
+            let ambient = shading::ambient(c.k_a, scene.ambient);
+            c.k_e + ambient + (color - c.k_e - ambient) * ao
+        } else {
+            color
+        };
+        let color = shading::output(color, aov, view.exposure.exp2(), view.tonemap);
+        // Opaque and masked surfaces write alpha 1; blended ones their coverage.
+        let color = color.extend(if material.alpha_mode == AlphaMode::Blend { c.alpha } else { 1.0 });
+        let point = shading::SurfacePoint { p, n, instance: tri.instance, material: tri.material };
+        shading::written(color, aov, &point, &view.camera)
+    }
+
+    /// The surface of `tri` at the center of pixel (x, y): what the equation takes there.
+    fn surface(&self, scene: &CpuScene, view: &View, tri: &ScreenTriangle, x: i64, y: i64) -> Surface {
+        let material = &scene.materials[tri.material as usize];
         let samples = self.surface_samples(scene, tri, x, y);
         let c = shading::coefficients(material, &samples);
         let k = tri.weights(x as f64 + 0.5, y as f64 + 0.5);
@@ -442,21 +476,18 @@ impl CpuRenderer {
             n = -n;
         }
         let v = shading::view_direction(&view.camera, p);
-        let color = self.shade(&c, material.model, n, v, p, &scene.lights, scene.ambient, aov);
-        #[cfg(feature = "fault-injection")]
-        let color = if self.fault == Some(Fault::OcclusionOnDirectLight) {
-            // Occlusion on everything but emission: the ambient term is occluded once already.
-            let ao = shading::occlusion(samples.occlusion, material.occlusion_strength);
-            let ambient = shading::ambient(c.k_a, scene.ambient);
-            c.k_e + ambient + (color - c.k_e - ambient) * ao
-        } else {
-            color
-        };
-        let color = shading::output(color, aov, view.exposure.exp2(), view.tonemap);
-        // Opaque and masked surfaces write alpha 1; blended ones their coverage.
-        let color = color.extend(if material.alpha_mode == AlphaMode::Blend { c.alpha } else { 1.0 });
-        let point = shading::SurfacePoint { p, n, instance: tri.instance, material: tri.material };
-        shading::written(color, aov, &point, &view.camera)
+        Surface { samples, c, p, n, v }
+    }
+
+    /// The nearest surface at the center of pixel (x, y) of `view`, of any alpha mode (as the
+    /// surface AOVs see it), for [`crate::probe`]: its instance and material, and the surface
+    /// point. `None` where nothing is drawn.
+    pub(crate) fn surface_at(&self, scene: &CpuScene, view: &View, x: u32, y: u32) -> Option<(u32, u32, Surface)> {
+        let triangles = self.triangles(scene, view, Some(Aov::Depth));
+        let (w, y) = (view.width as usize, y as i64);
+        let (visible, _) = self.visibility(scene, &triangles, (w, y, y), raster::sample_offsets(1));
+        let tri = triangles.opaque.get(visible[x as usize] as usize)?;
+        Some((tri.instance, tri.material, self.surface(scene, view, tri, x as i64, y)))
     }
 
     /// Whether a masked material keeps the sample at (x, y): alpha at or above the cutoff.
