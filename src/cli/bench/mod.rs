@@ -21,6 +21,7 @@ use serde_json::{Value, json};
 
 use super::args::BenchArgs;
 
+mod batch;
 mod peer;
 mod posed;
 
@@ -262,6 +263,8 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     let posed_size = if args.smoke { (64, 64) } else { (1024, 1024) };
     out["posed"] = posed::posed(&b.renderer, posed_size, if args.smoke { 2 } else { 30 })?;
     out["memory"] = b.memory()?;
+    let (views, side) = if args.smoke { (3, 64) } else { (100, 512) };
+    out["batch"] = batch::batch(&b.exe, &b.tmp, views, side)?;
     let _ = std::fs::remove_dir_all(&b.tmp);
     write_json(&args, &out)
 }
