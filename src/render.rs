@@ -239,7 +239,7 @@ pub trait Renderer {
     /// Renders one view of a prepared scene.
     fn render(&self, prepared: &Self::Prepared, view: &View) -> Result<Frame, Error>;
 
-    /// Renders one AOV of a view of a prepared scene ([`Aov`]): the same draws as
+    /// Renders one AOV of a view of a prepared scene ([`crate::Aov`]): the same draws as
     /// [`Self::render`], writing that output instead of the picture.
     fn render_aov(&self, prepared: &Self::Prepared, view: &View, aov: crate::Aov) -> Result<crate::AovFrame, Error>;
 }
