@@ -141,10 +141,12 @@ impl AovFrame {
     /// The id of "nothing drawn here" in [`Aov::Instance`] and [`Aov::Material`] frames.
     pub const NO_ID: u32 = u32::MAX;
 
-    /// The AOV from what a renderer wrote for it: RGBA floats per pixel, the value in RGB (or
-    /// R) and the coverage in A, 0 where nothing was drawn. Both renderers end here, so they
-    /// mark the background alike.
-    pub(crate) fn from_rgba(aov: Aov, width: u32, height: u32, rgba: &[f32]) -> AovFrame {
+    /// The AOV from the float frame a renderer drew for it ([`Aov::view`]): the value in RGB
+    /// (or R) and the coverage in A, 0 where nothing was drawn. Both renderers end here, so
+    /// they mark the background alike.
+    pub(crate) fn from_frame(aov: Aov, frame: &Frame) -> AovFrame {
+        let Color::LinearF32(rgba) = &frame.color else { unreachable!("an AOV's view is float") };
+        let (width, height) = (frame.width, frame.height);
         let pixels = rgba.chunks_exact(4);
         let data = match aov {
             Aov::Instance | Aov::Material => {

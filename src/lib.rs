@@ -165,7 +165,9 @@
 //! | views and the renderer interface | `render.rs` | [`View`], [`ViewSpec`], [`Renderer`] |
 //! | the GPU renderer: context, pipelines, GPU scene, targets | `gpu/` | [`GpuRenderer`], [`GpuScene`], [`GpuContext`] |
 //! | the CPU reference: clipping, raster, interpolation, textures | `cpu/` | [`CpuRenderer`], [`CpuScene`] |
-//! | frames and PNG output, atomic writes | `frame/`, `output.rs` | [`Frame`], [`write_png`] |
+//! | frames and PNG and OpenEXR output, atomic writes | `frame/`, `output.rs` | [`Frame`], [`write_png`], [`write_exr`], [`write_atomic`] |
+//! | AOVs: the equation's terms and the surface per pixel | `aov.rs` | [`Aov`], [`AovFrame`], [`Renderer::render_aov`] |
+//! | one pixel's shading term by term | `probe.rs` | [`Probe`], [`CpuRenderer::probe`] |
 //! | comparison metrics, goldens, reports | `golden/` | [`golden`] |
 //! | manifests, suites, goldens in users' tests | `harness/` | [`harness`] |
 //! | errors | `error.rs` | [`Error`] |

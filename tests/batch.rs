@@ -5,22 +5,11 @@ mod common;
 
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 
+use common::cli::{asset, halfway, stderr};
 use common::gltf_files::{quad_doc, temp_dir, write};
 use exr::prelude::{FlatSamples, ReadChannels, ReadLayers, read};
-
-fn halfway(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_halfway")).args(args).output().expect("run halfway")
-}
-
-fn asset(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(name).to_string_lossy().into_owned()
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
 
 /// Every file under `dir` with its bytes, by name.
 fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
@@ -260,5 +249,29 @@ fn progress_is_a_bar_on_a_terminal_and_plain_lines_in_a_pipe() {
         assert!(text.contains("4 jobs: 4 rendered"), "{text:?}");
     } else {
         assert!(!common::in_ci(), "CI has script(1) (bsdutils)");
+    }
+}
+
+#[test]
+fn each_view_of_a_batch_is_the_picture_of_its_own_command() {
+    // A scene without lights gets a headlight per view, following each camera: a turntable's
+    // views must be byte for byte the separate renders from the same orbits.
+    let dir = temp_dir("batch-views");
+    let quad = write(&dir, "quad.gltf", &quad_doc()).to_string_lossy().into_owned();
+    let pattern = dir.join("turn-{view}.png").to_string_lossy().into_owned();
+    let common = ["--size", "24x16", "--samples", "1", "-q"];
+    let mut args = vec!["render", &quad, "-o", &pattern, "--views", "3", "--orbit", "-40,20"];
+    args.extend_from_slice(&common);
+    let run = halfway(&args);
+    assert!(run.status.success(), "{}", stderr(&run));
+    for (i, azimuth) in [-40.0f32, 80.0, 200.0].iter().enumerate() {
+        let single = dir.join(format!("single-{i}.png")).to_string_lossy().into_owned();
+        let orbit = format!("{azimuth},20");
+        let mut args = vec!["render", &quad, "-o", &single, "--orbit", &orbit];
+        args.extend_from_slice(&common);
+        let run = halfway(&args);
+        assert!(run.status.success(), "{}", stderr(&run));
+        let (a, b) = (std::fs::read(dir.join(format!("turn-{i}.png"))).unwrap(), std::fs::read(&single).unwrap());
+        assert!(a == b, "view {i} differs from its own render");
     }
 }

@@ -3,21 +3,9 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
+use common::cli::{asset, halfway, stderr};
 use common::gltf_files::{quad_doc, temp_dir, write};
-
-fn halfway(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_halfway")).args(args).output().expect("run halfway")
-}
-
-fn asset(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(name).to_string_lossy().into_owned()
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
 
 fn png(path: &Path) -> image::RgbaImage {
     image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgba8()

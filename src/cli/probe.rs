@@ -19,7 +19,7 @@ pub fn probe(args: ProbeArgs) -> Result<ExitCode> {
     let (scene, notes) = settings.scene(&args.file)?;
     notes.iter().for_each(|n| eprintln!("{n}"));
     // Float and one sample: the value the equation gives at the pixel center, unencoded.
-    let (mut view, lights) = settings.view(&scene, 0, true)?;
+    let (mut view, lights) = settings.view(&scene, &scene.lights, 0, true)?;
     view.samples = 1;
     let scene = Scene { lights, ..scene };
     let (x, y) = args.pixel;

@@ -144,24 +144,30 @@ fn render_scene<R: Renderer>(
             let _ = send.send(failed(job, path, None, start.elapsed().as_secs_f64() * 1e3, e));
         }
     };
-    let (scene, notes) = match settings.scene(path) {
+    let (mut scene, notes) = match settings.scene(path) {
         Ok(scene) => scene,
         Err(e) => return fail_all(&e),
     };
     for note in notes {
         let _ = send.send(Message::Note(note));
     }
+    // The file's own lights: each view adds the command line's and the headlight to these.
+    let own_lights = scene.lights.clone();
     let mut prepared = None;
     let mut lights: Option<Vec<Light>> = None;
     for job in jobs {
         let start = Instant::now();
         let result = (|| -> Result<Written> {
-            let (view, view_lights) =
-                settings.view(&scene, job.view, is_exr(&job.color)).with_context(|| format!("{}", path.display()))?;
+            let (view, view_lights) = settings
+                .view(&scene, &own_lights, job.view, is_exr(&job.color))
+                .with_context(|| format!("{}", path.display()))?;
             // Uploaded once with the first view's lights; later views change them only where
             // they differ (a headlight follows the camera).
             match &mut prepared {
-                None => prepared = Some(renderer.prepare(&Scene { lights: view_lights.clone(), ..scene.clone() })?),
+                None => {
+                    scene.lights = view_lights.clone();
+                    prepared = Some(renderer.prepare(&scene)?);
+                }
                 Some(p) if lights.as_ref() != Some(&view_lights) => renderer.set_lights(p, &view_lights)?,
                 Some(_) => {}
             }
@@ -306,9 +312,10 @@ impl SceneSettings<'_> {
         Ok((scene, notes))
     }
 
-    /// View `i` of `scene` (float where `exr`), and the scene's lights for it (a headlight
-    /// follows the camera).
-    pub fn view(&self, scene: &Scene, i: usize, exr: bool) -> Result<(View, Vec<Light>)> {
+    /// View `i` of `scene` (float where `exr`), and the scene's lights for it: `own` (the
+    /// file's), the command line's, and the headlight where there are none (a headlight follows
+    /// the camera).
+    pub fn view(&self, scene: &Scene, own: &[Light], i: usize, exr: bool) -> Result<(View, Vec<Light>)> {
         let args = self.options;
         let mut view = match &self.views {
             Views::One { camera } => {
@@ -326,7 +333,7 @@ impl SceneSettings<'_> {
                 View::new(camera, w, h)
             }
         };
-        let mut lit = Scene { lights: scene.lights.clone(), ..Scene::new() };
+        let mut lit = Scene { lights: own.to_vec(), ..Scene::new() };
         for light in &args.lights {
             lit.lights.push(match light {
                 LightArg::Light(l) => l.clone(),

@@ -277,9 +277,10 @@ impl CpuRenderer {
         }
     }
 
-    /// The triangles of `view`; for a surface AOV, the blended ones (still back to front) after
-    /// the opaque ones, as surfaces that hide what is behind them.
-    fn triangles(&self, scene: &CpuScene, view: &View, aov: Option<Aov>) -> ViewTriangles {
+    /// The triangles of `view`. Where BLEND surfaces do not `blend` (the surface AOVs), the
+    /// blended ones come (still back to front) after the opaque ones, as surfaces that hide what
+    /// is behind them.
+    fn triangles(&self, scene: &CpuScene, view: &View, blend: bool) -> ViewTriangles {
         let clip_from_world = view.camera.clip_from_world(view.aspect());
         let (w, h) = (view.width as f64, view.height as f64);
         let mut opaque = Vec::new();
@@ -300,7 +301,7 @@ impl CpuRenderer {
                 tris
             })
             .collect();
-        if aov.is_some_and(|a| !a.is_term()) {
+        if !blend {
             opaque.extend(blended.into_iter().flatten());
             return ViewTriangles { opaque, blended: Vec::new() };
         }
@@ -349,8 +350,7 @@ impl CpuRenderer {
     /// Renders one AOV of `view` of `scene` (see [`Aov`]).
     pub fn render_aov(&self, scene: &CpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
         let frame = self.render_output(scene, &aov.view(view), Some(aov))?;
-        let Color::LinearF32(rgba) = &frame.color else { unreachable!("an AOV's view is float") };
-        Ok(AovFrame::from_rgba(aov, frame.width, frame.height, rgba))
+        Ok(AovFrame::from_frame(aov, &frame))
     }
 
     /// Renders the picture of `view` (`aov` = `None`) or one of its AOVs.
@@ -358,7 +358,7 @@ impl CpuRenderer {
         let (width, height) = (view.width, view.height);
         view.check(MAX_SIDE, "CPU renderer")?;
         crate::scene::validate_camera(&view.camera)?;
-        let triangles = self.triangles(scene, view, aov);
+        let triangles = self.triangles(scene, view, aov.is_none_or(|a| a.is_term()));
         let w = width as usize;
         let pixels = w * height as usize;
         let mut color = vec![0f32; pixels * 4];
@@ -483,7 +483,7 @@ impl CpuRenderer {
     /// surface AOVs see it), for [`crate::probe`]: its instance and material, and the surface
     /// point. `None` where nothing is drawn.
     pub(crate) fn surface_at(&self, scene: &CpuScene, view: &View, x: u32, y: u32) -> Option<(u32, u32, Surface)> {
-        let triangles = self.triangles(scene, view, Some(Aov::Depth));
+        let triangles = self.triangles(scene, view, false);
         let (w, y) = (view.width as usize, y as i64);
         let (visible, _) = self.visibility(scene, &triangles, (w, y, y), raster::sample_offsets(1));
         let tri = triangles.opaque.get(visible[x as usize] as usize)?;

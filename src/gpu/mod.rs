@@ -237,8 +237,7 @@ impl GpuRenderer {
     /// Renders one AOV of `view` of `scene` (see [`Aov`]) and reads it back.
     pub fn render_aov(&self, scene: &GpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
         let frame = self.render_pass(scene, &aov.view(view), Pass::Aov(aov))?;
-        let Color::LinearF32(rgba) = &frame.color else { unreachable!("an AOV's view is float") };
-        Ok(AovFrame::from_rgba(aov, frame.width, frame.height, rgba))
+        Ok(AovFrame::from_frame(aov, &frame))
     }
 
     /// Renders one of the benchmarks' floors: what a frame costs without the shading

@@ -114,6 +114,7 @@ pub fn assert_frame_rgb(name: &str, frame: &Frame, x: u32, y: u32, expected: [f3
         );
     }
 }
+pub mod cli;
 pub mod gltf_files;
 
 /// Whether this run is CI's (`CI` set, as CI services and `.ci/run` set it): there, nothing may
