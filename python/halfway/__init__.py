@@ -1,0 +1,29 @@
+"""halfway: a headless Blinn-Phong renderer for glTF scenes, with numpy arrays out.
+
+No GL and no display: wgpu on the machine's Vulkan driver (a GPU's, or Mesa's lavapipe on a
+CPU-only machine), or the CPU reference renderer.
+
+    import halfway
+    scene = halfway.load("model.glb")
+    r = halfway.Renderer()                                  # device and pipelines, once
+    img = r.render(scene, size=(640, 480))                  # (480, 640, 4) uint8, sRGB
+    out = r.render(scene, size=(640, 480), float=True, aovs=["depth", "normal"])
+    out.color, out.depth, out.normal                        # float32 arrays
+"""
+
+from ._halfway import (
+    Camera,
+    HalfwayError,
+    Light,
+    Material,
+    Output,
+    Renderer,
+    Scene,
+    Uploaded,
+    load,
+)
+
+AOVS = ("depth", "normal", "position", "instance", "material", "emissive", "ambient", "diffuse", "specular")
+"""The AOV names `Renderer.render` takes (the same as `halfway render --aov`)."""
+
+__all__ = ["AOVS", "Camera", "HalfwayError", "Light", "Material", "Output", "Renderer", "Scene", "Uploaded", "load"]
