@@ -82,6 +82,7 @@ class Scene:
     """A scene from a glTF file or built in code."""
     def __init__(self) -> None: ...
     ambient: RGB
+    # Copies: assign a whole list to change them (scene.lights = [...]).
     lights: list[Light]
     materials: list[Material]
     cameras: list[Camera]
@@ -100,7 +101,8 @@ class Scene:
     def add_instance(self, mesh: int, world_from_model: Optional[npt.NDArray[np.float32]] = None) -> None: ...
 
 class Uploaded:
-    """A scene uploaded to a renderer, for many renders."""
+    """A scene uploaded to a renderer, for many renders: a snapshot (changes to the Scene
+    afterwards need a new upload)."""
 
 class Output:
     """A render's color and AOVs (attributes by AOV name)."""

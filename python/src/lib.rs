@@ -435,7 +435,8 @@ enum Prepared {
 }
 
 /// A scene uploaded to a renderer (`Renderer.upload`): render it many times without uploading
-/// again. Its lights follow the view where the scene has none (the headlight).
+/// again. It is a snapshot: later changes to the Scene need a new upload. Where the scene has no
+/// lights, each view gets the headlight for its camera.
 #[pyclass(module = "halfway")]
 struct Uploaded {
     prepared: Mutex<(Prepared, Vec<RsLight>)>,

@@ -2,7 +2,9 @@
 
 import os
 import subprocess
+import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -150,22 +152,31 @@ def test_bad_input_raises_clear_exceptions(gpu, tmp_path):
 
 
 def test_the_gil_is_released_while_rendering(gpu):
+    # The main thread keeps stamping the time while another thread renders: with the GIL held
+    # through a render, no stamp could fall inside the render call.
     scene = gpu.upload(halfway.load(SPHERES))
+    calls = []
     done = threading.Event()
 
     def render():
-        for _ in range(3):
-            gpu.render(scene, size=(512, 512))
+        for _ in range(2):
+            start = time.perf_counter()
+            gpu.render(scene, size=(2048, 2048))
+            calls.append((start, time.perf_counter()))
         done.set()
 
     thread = threading.Thread(target=render)
     thread.start()
-    count = 0
+    stamps = []
     while not done.is_set():
-        count += 1
+        for _ in range(1000):
+            pass
+        stamps.append(time.perf_counter())
     thread.join()
-    # With the GIL held for each frame, this loop would not run while the frames render.
-    assert count > 10_000, count
+    # Away from the calls' ends, where the threads hand the GIL over (every 5 ms by default).
+    margin = 4 * sys.getswitchinterval()
+    inside = [s for s in stamps for (start, end) in calls if start + margin < s < end - margin]
+    assert len(inside) > 1000, (len(inside), calls)
 
 
 def resident_bytes():
