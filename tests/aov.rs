@@ -245,3 +245,34 @@ fn an_aov_of_an_impossible_view_is_an_error() {
     view.camera.projection = Projection::Orthographic { xmag: 0.0, ymag: 1.0, znear: 1.0, zfar: 9.0 };
     assert!(CpuRenderer::new().render_aov(&CpuRenderer::new().prepare(&scene).unwrap(), &view, Aov::Normal).is_err());
 }
+
+#[test]
+fn the_aov_comparison_catches_faults_of_the_reference() {
+    // The same comparison as above, with a deliberate fault in the reference: each fault shows
+    // in the AOV it touches.
+    use halfway::Fault;
+    let spheres = load_gltf(format!("{}/assets/spheres.gltf", env!("CARGO_MANIFEST_DIR")), &ImportOptions::default())
+        .unwrap()
+        .scene;
+    let mut cases = vec![
+        (spheres.clone(), Fault::NoAmbient, Aov::Ambient),
+        (spheres.clone(), Fault::NoDiffuse, Aov::Diffuse),
+        (spheres.clone(), Fault::NoSpecular, Aov::Specular),
+        (spheres.clone(), Fault::ShininessPlusOne, Aov::Specular),
+    ];
+    if let Some(path) = sample_path("NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf") {
+        let mut scene = load_gltf(&path, &ImportOptions::default()).unwrap().scene;
+        scene.lights.push(Light::directional(Vec3::new(-0.3, -0.8, -0.5).normalize(), Vec3::splat(2.0)));
+        cases.push((scene.clone(), Fault::NormalTextureIgnored, Aov::Normal));
+        cases.push((scene, Fault::BitangentFlipped, Aov::Normal));
+    }
+    for (scene, fault, aov) in cases {
+        let view = View::resolve(&scene, &ViewSpec::default().with_size(Some((128, 96)))).unwrap();
+        let [gpu] = aovs(renderer(), &scene, &view, &[aov]).try_into().unwrap();
+        let [cpu] = aovs(&CpuRenderer::new().with_fault(fault), &scene, &view, &[aov]).try_into().unwrap();
+        let tolerance = golden::gpu_vs_reference_for(ColorFormat::LinearF32, !scene.textures.is_empty());
+        let report = golden::compare(&gpu.to_frame(), &cpu.to_frame(), &tolerance).unwrap();
+        eprintln!("{fault:?} on {aov}: {report}");
+        assert!(!report.passed(), "{fault:?} is not caught by the {aov} AOV: {report}");
+    }
+}
