@@ -28,7 +28,11 @@ fn baked_light_sum(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: v
 const BAKED_AMBIENT: bool = false;
 const baked_ambient = vec3<f32>(0.0f, 0.0f, 0.0f);
 const BAKED_MATERIAL: bool = false;
-const baked_material = PlainMaterial(vec3<f32>(0.0f, 0.0f, 0.0f), 0.0f, vec3<f32>(0.0f, 0.0f, 0.0f), 0u, vec3<f32>(0.0f, 0.0f, 0.0f), 0u, vec3<f32>(0.0f, 0.0f, 0.0f), 0u);
+const baked_material = PlainMaterial(vec3<f32>(0.0f, 0.0f, 0.0f), 0.0f, vec3<f32>(0.0f, 0.0f, 0.0f), 0u, vec3<f32>(0.0f, 0.0f, 0.0f), 0u, vec3<f32>(0.0f, 0.0f, 0.0f), 0.0f);
+const BAKED_POWER: bool = false;
+fn baked_power(x: f32) -> f32 {
+    return x;
+}
 // #end baked
 
 // The lights: how many of each kind (the light buffer holds the directional ones first, then
@@ -52,6 +56,8 @@ override TONEMAP: u32;
 override ORTHOGRAPHIC: bool;
 // What the pass writes (AOV_*): the picture, one term of the equation, or a surface AOV.
 override AOV: u32;
+// The view's exposure is not EV 0: the output is scaled by 2^EV.
+override EXPOSED: bool;
 
 // Per view: written once before each render.
 struct ViewUniforms {
@@ -79,7 +85,8 @@ struct PlainMaterial {
     // 1 for KHR_materials_unlit: I = k_e.
     unlit: u32,
     k_s: vec3<f32>,
-    _pad0: u32,
+    // The alpha written: the base color's alpha for BLEND, else 1.
+    alpha: f32,
 }
 
 struct Instance {
@@ -472,13 +479,17 @@ fn phong_cosine(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> f32 {
 }
 
 // spec = (N.H)_+^n_s or (R.V)_+^n_s: the model's cosine, then one power. (lavapipe runs both
-// sides of a branch, and the power is the dearest operation here.)
+// sides of a branch, and the power is the dearest operation here: where the baked material's
+// n_s is a whole number, baked_power raises to it by repeated squaring.)
 fn specular(model: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, n_s: f32) -> f32 {
     var cosine: f32;
     if model == SPECULAR_PHONG {
         cosine = phong_cosine(n, l, v);
     } else {
         cosine = blinn_phong_cosine(n, l, v);
+    }
+    if BAKED_POWER {
+        return select(0.0, baked_power(cosine), cosine > 0.0);
     }
     return positive_pow(cosine, n_s);
 }
@@ -626,10 +637,15 @@ fn shade(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>, 
     return color;
 }
 
-// What the pass stores of I: the picture exposed, a term of it as it is.
+// What the pass stores of I: the picture exposed (at EV 0 the scale is 1, and not read), a term
+// of it as it is.
 fn output(i: vec3<f32>) -> vec3<f32> {
     if AOV == AOV_COLOR {
-        return exposed(i, view.exposure);
+        var scale = 1.0;
+        if EXPOSED {
+            scale = view.exposure;
+        }
+        return exposed(i, scale);
     }
     return i;
 }
@@ -792,6 +808,6 @@ fn fs_plain(in: PlainOutput, @builtin(front_facing) front_facing: bool) -> @loca
         n = -n;
     }
     let color = plain_color(m, KIND == KIND_UNLIT, n, in.position_world);
-    return written(color, select(1.0, material.alpha, material.alpha_mode == ALPHA_BLEND), n, in.position_world);
+    return written(color, m.alpha, n, in.position_world);
 }
 

@@ -163,7 +163,7 @@
 //! | the equation on the CPU, twin of `shaders/blinn_phong.wgsl` | `shading.rs` | (internal) |
 //! | sRGB encoding and quantization | `color.rs` | (internal) |
 //! | views and the renderer interface | `render.rs` | [`View`], [`ViewSpec`], [`Renderer`] |
-//! | the GPU renderer: context, pipelines, GPU scene, targets | `gpu/` | [`GpuRenderer`], [`GpuScene`], [`GpuContext`] |
+//! | the GPU renderer: context, pipelines, GPU scene, cluster culling, targets | `gpu/` | [`GpuRenderer`], [`GpuScene`], [`GpuContext`] |
 //! | the CPU reference: clipping, raster, interpolation, textures | `cpu/` | [`CpuRenderer`], [`CpuScene`] |
 //! | frames and PNG and OpenEXR output, atomic writes | `frame/`, `output.rs` | [`Frame`], [`write_png`], [`write_exr`], [`write_atomic`] |
 //! | AOVs: the equation's terms and the surface per pixel | `aov.rs` | [`Aov`], [`AovFrame`], [`Renderer::render_aov`] |

@@ -5,6 +5,7 @@
 //! the frame back, or [`GpuRenderer::render_into`] draws into an embedder's texture.
 
 mod context;
+mod cull;
 mod pipeline;
 mod scene;
 #[cfg(test)]
@@ -103,6 +104,17 @@ struct Targets<'a> {
     samples: u32,
 }
 
+/// Where a draw of a pass takes its indices from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Indices {
+    /// Its mesh's index buffer, whole.
+    Whole,
+    /// `count` indices at `offset` (`bytes` long) of the pass's culled indices.
+    Culled { offset: u64, bytes: u64, count: u32 },
+    /// None: every triangle faces away.
+    Nothing,
+}
+
 /// The blended draws of `scene`, back to front for `view`.
 fn blended<'s>(scene: &'s GpuScene, view: &View) -> impl Iterator<Item = &'s Draw> {
     let centers: Vec<glam::Vec3> = scene.blended.iter().map(|(_, c)| *c).collect();
@@ -134,6 +146,8 @@ pub struct GpuRenderer {
     depth_single: Mutex<Option<DepthTarget>>,
     /// The multisampled attachment of `render_into`.
     samples_into: Mutex<Option<SamplesTarget>>,
+    /// Whether draws that cull back faces leave out the clusters that face away.
+    cluster_culling: bool,
 }
 
 impl GpuRenderer {
@@ -156,7 +170,17 @@ impl GpuRenderer {
             depth: Mutex::new(None),
             depth_single: Mutex::new(None),
             samples_into: Mutex::new(None),
+            cluster_culling: true,
         }
+    }
+
+    /// The same renderer, leaving out (the default) or drawing the clusters of triangles that
+    /// all face away from the camera in draws that cull back faces. Either way the frame is the
+    /// same, bit for bit: only the cost differs (on lavapipe, vertex processing and facing tests
+    /// are serial, ahead of any pixel).
+    pub fn with_cluster_culling(mut self, on: bool) -> Self {
+        self.cluster_culling = on;
+        self
     }
 
     /// The device, queue and adapter in use.
@@ -365,14 +389,89 @@ impl GpuRenderer {
         let view_key = ViewKey::of(view, aov);
         // A surface AOV records the nearest surface, blended ones too: nothing blends.
         let surface = aov.is_some_and(|a| !a.is_term());
+        let draws: Vec<&Draw> = scene.draws.iter().chain(blended(scene, view)).collect();
+        let mut culled = scene.culled_indices.lock().unwrap_or_else(|e| e.into_inner());
+        let indices = self.cull(encoder, scene, view, &draws, &mut culled);
         let mut pass = self.begin(encoder, view, &targets);
-        let draws = scene.draws.iter().chain(blended(scene, view));
+        let draws = draws.into_iter().zip(indices).filter_map(|(draw, indices)| match indices {
+            Indices::Whole => Some((draw, None)),
+            Indices::Culled { offset, bytes, count } => {
+                let culled = culled.as_ref().expect("cull made the buffer it copied into");
+                Some((draw, Some((culled.slice(offset..offset + bytes), count))))
+            }
+            Indices::Nothing => None,
+        });
         self.draw(&mut pass, scene, targets.format, view_key, draws, |variant| Variant {
             fragment: fragment.unwrap_or(variant.fragment),
             samples: targets.samples,
             blend: variant.blend && !surface,
             ..variant
         });
+    }
+
+    /// Where each of `draws` takes its indices from in a pass of `view`: for a draw that culls
+    /// back faces, only its clusters that do not all face away (see [`cull`]), copied into
+    /// `culled` (grown as needed) by copies recorded into `encoder`, ahead of the pass.
+    fn cull(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &GpuScene,
+        view: &View,
+        draws: &[&Draw],
+        culled: &mut Option<wgpu::Buffer>,
+    ) -> Vec<Indices> {
+        let limit = self.context.device.limits().max_buffer_size;
+        let (mut runs, mut copies) = (Vec::new(), Vec::new());
+        let mut end = 0u64;
+        let mut of = |draw: &Draw| {
+            let Some(mesh) = &scene.meshes[draw.mesh] else { return Indices::Whole };
+            let Some(clusters) = mesh.clusters.as_ref().filter(|_| self.cluster_culling && draw.variant.cull_back)
+            else {
+                return Indices::Whole;
+            };
+            let Some(viewpoint) = cull::Viewpoint::of(&view.camera, draw.model_from_world) else {
+                return Indices::Whole;
+            };
+            let count = clusters.visible_runs(viewpoint, &mut runs);
+            if count == 0 {
+                return Indices::Nothing;
+            }
+            let size = match mesh.index_format {
+                wgpu::IndexFormat::Uint16 => 2,
+                wgpu::IndexFormat::Uint32 => 4,
+            };
+            // Where nearly all of it is drawn, the copies would cost more than they save.
+            let bytes = (u64::from(count) * size).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
+            if u64::from(count) * 10 > u64::from(clusters.index_count()) * 9 || end + bytes > limit {
+                return Indices::Whole;
+            }
+            let offset = end;
+            for &(first, n) in &runs {
+                // Runs are whole clusters, of a multiple of 4 bytes, but for the mesh's last one,
+                // which pads into the buffer's own padding to 4 bytes.
+                let run_bytes = (u64::from(n) * size).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
+                copies.push((&mesh.indices, u64::from(first) * size, end, run_bytes));
+                end += run_bytes;
+            }
+            Indices::Culled { offset, bytes, count }
+        };
+        let indices: Vec<Indices> = draws.iter().map(|d| of(d)).collect();
+        if copies.is_empty() {
+            return indices;
+        }
+        if culled.as_ref().is_none_or(|b| b.size() < end) {
+            *culled = Some(self.context.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("culled indices"),
+                size: end.next_power_of_two().min(limit),
+                usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }));
+        }
+        let target = culled.as_ref().expect("set above");
+        for (source, from, to, bytes) in copies {
+            encoder.copy_buffer_to_buffer(source, from, target, to, bytes);
+        }
+        indices
     }
 
     /// Begins a pass into `targets`: color cleared to the background, depth to the far value.
@@ -408,19 +507,20 @@ impl GpuRenderer {
     }
 
     /// Records `draws` into `pass`, each with the variant `variant` makes of its own, switching
-    /// pipelines and bind groups only where they change.
-    fn draw<'d>(
+    /// pipelines and bind groups only where they change; a draw with culled indices (a slice and
+    /// their count) draws those instead of its mesh's.
+    fn draw<'d, 'b>(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         scene: &GpuScene,
         format: wgpu::TextureFormat,
         view_key: ViewKey,
-        draws: impl Iterator<Item = &'d Draw>,
+        draws: impl Iterator<Item = (&'d Draw, Option<(wgpu::BufferSlice<'b>, u32)>)>,
         variant: impl Fn(Variant) -> Variant,
     ) {
         let device = &self.context.device;
         let (mut current, mut material) = (None, None);
-        for draw in draws {
+        for (draw, culled) in draws {
             let specialization =
                 Specialization { module: draw.module, lights: scene.light_key, material: draw.key, view: view_key };
             let wanted = (variant(draw.variant), specialization);
@@ -435,8 +535,16 @@ impl GpuRenderer {
             }
             let Some(mesh) = &scene.meshes[draw.mesh] else { continue };
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-            pass.set_index_buffer(mesh.indices.slice(..), mesh.index_format);
-            pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+            match culled {
+                Some((indices, count)) => {
+                    pass.set_index_buffer(indices, mesh.index_format);
+                    pass.draw_indexed(0..count, 0, 0..1);
+                }
+                None => {
+                    pass.set_index_buffer(mesh.indices.slice(..), mesh.index_format);
+                    pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+                }
+            }
         }
     }
 

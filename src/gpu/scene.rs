@@ -11,9 +11,10 @@
 
 use std::sync::Mutex;
 
-use glam::{Vec3, Vec4};
+use glam::{Mat4, Vec3, Vec4};
 use wgpu::util::DeviceExt;
 
+use super::cull::Clusters;
 use super::pipeline::{Fragment, Pipelines, PlainVertexRaw, Variant, Vertex, VertexRaw};
 use super::specialize::{LightKey, MAX_BAKED_LIGHTS, MAX_BAKED_MATERIALS, MaterialKey, baked_block};
 use super::uniforms::{InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, PlainMaterialRaw, ViewUniforms};
@@ -27,6 +28,8 @@ pub(crate) struct MeshBuffers {
     pub vertex_count: usize,
     /// 16-bit where the mesh has at most 65,536 vertices (half the index reads), else 32-bit.
     pub index_format: wgpu::IndexFormat,
+    /// Its clusters, where some draw of it culls back faces and some cluster can be left out.
+    pub clusters: Option<Clusters>,
 }
 
 /// One draw call: a mesh with one instance's transform, the pipeline variant it needs and what
@@ -41,6 +44,8 @@ pub(crate) struct Draw {
     pub material: usize,
     /// Where the instance's record starts in the instance buffer (the bind group's dynamic offset).
     pub instance_offset: u32,
+    /// The inverse of the instance's transform, to take the eye into the mesh's space.
+    pub model_from_world: Mat4,
 }
 
 /// A blended draw and the center of its instance's world bounds (its key in the per-view sort).
@@ -77,6 +82,9 @@ pub struct GpuScene {
     instance_meshes: Vec<usize>,
     /// Held from writing the frame uniform to submitting the pass that reads it.
     pub(crate) in_flight: Mutex<()>,
+    /// The indices of the clusters a view draws, copied out of the meshes' index buffers per
+    /// pass (grown as needed; used under `in_flight`).
+    pub(crate) culled_indices: Mutex<Option<wgpu::Buffer>>,
     triangles: usize,
 }
 
@@ -236,6 +244,8 @@ fn mesh_buffers(ctx: &GpuContext, scene: &Scene) -> Vec<Option<MeshBuffers>> {
             return None;
         }
         let vertices = vertex_bytes(scene, mesh);
+        // Culled draws copy runs of it.
+        let index_usage = wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_SRC;
         let buffer = |contents: &[u8], usage| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: mesh.name.as_deref(),
@@ -245,9 +255,9 @@ fn mesh_buffers(ctx: &GpuContext, scene: &Scene) -> Vec<Option<MeshBuffers>> {
         };
         let (indices, index_format) = if mesh.positions.len() <= 1 << 16 {
             let short: Vec<u16> = mesh.indices.iter().map(|&i| i as u16).collect();
-            (buffer(bytemuck::cast_slice(&short), wgpu::BufferUsages::INDEX), wgpu::IndexFormat::Uint16)
+            (buffer(bytemuck::cast_slice(&short), index_usage), wgpu::IndexFormat::Uint16)
         } else {
-            (buffer(bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX), wgpu::IndexFormat::Uint32)
+            (buffer(bytemuck::cast_slice(&mesh.indices), index_usage), wgpu::IndexFormat::Uint32)
         };
         Some(MeshBuffers {
             // Written again by a new pose.
@@ -256,9 +266,22 @@ fn mesh_buffers(ctx: &GpuContext, scene: &Scene) -> Vec<Option<MeshBuffers>> {
             index_count: mesh.indices.len() as u32,
             vertex_count: mesh.positions.len(),
             index_format,
+            clusters: None,
         })
     };
     scene.meshes.iter().map(upload).collect()
+}
+
+/// The clusters of each mesh that some draw culls back faces of.
+fn cluster_meshes(scene: &Scene, meshes: &mut [Option<MeshBuffers>], draws: &[Draw], blended: &[BlendedDraw]) {
+    let culled: std::collections::BTreeSet<usize> =
+        draws.iter().chain(blended.iter().map(|(d, _)| d)).filter(|d| d.variant.cull_back).map(|d| d.mesh).collect();
+    for (i, buffers) in meshes.iter_mut().enumerate() {
+        if let Some(b) = buffers {
+            let mesh = &scene.meshes[i];
+            b.clusters = culled.contains(&i).then(|| Clusters::of(&mesh.positions, &mesh.indices)).flatten();
+        }
+    }
 }
 
 /// A mesh's vertex buffer contents: positions and normals only where its material makes every
@@ -346,6 +369,7 @@ fn draws(
                     scene.instances.len()
                 ))
             })?,
+            model_from_world: inst.world_from_model.inverse(),
         };
         if blend {
             let center = mesh.bounds().map_or(Vec3::ZERO, |b| b.transformed(inst.world_from_model).center());
@@ -442,9 +466,10 @@ impl GpuScene {
     /// lights, textures, and the bind groups that tie them together.
     pub(crate) fn upload(ctx: &GpuContext, pipelines: &Pipelines, scene: &Scene) -> Result<Self, GpuError> {
         let device = &ctx.device;
-        let meshes = mesh_buffers(ctx, scene);
+        let mut meshes = mesh_buffers(ctx, scene);
         let instance_stride = uniform_stride::<InstanceRaw>(ctx);
         let (draws, blended) = draws(scene, &meshes, instance_stride)?;
+        cluster_meshes(scene, &mut meshes, &draws, &blended);
 
         let instances = uniform_records(ctx, "instances", &instance_records(scene), instance_stride)?;
         let material_stride = uniform_stride::<MaterialRaw>(ctx);
@@ -495,6 +520,7 @@ impl GpuScene {
             ambient: scene.ambient,
             instance_meshes: scene.instances.iter().map(|i| i.mesh).collect(),
             in_flight: Mutex::new(()),
+            culled_indices: Mutex::new(None),
             triangles: scene.triangle_count(),
         };
         uploaded.assign_modules(pipelines);
@@ -569,6 +595,8 @@ impl GpuScene {
         }
         ctx.queue.write_buffer(&self.instances, 0, &strided(&instance_records(scene), self.instance_stride));
         let (draws, blended) = draws(scene, &self.meshes, self.instance_stride)?;
+        // The pose moved the vertices: new cones and bounds.
+        cluster_meshes(scene, &mut self.meshes, &draws, &blended);
         self.draws = draws;
         self.blended = blended;
         self.triangles = scene.triangle_count();

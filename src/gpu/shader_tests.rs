@@ -70,7 +70,7 @@ fn uniform_structs_match_the_shader() {
         InstanceRaw,
         [world_from_model, normal_from_model, tangent_sign, instance_index, material_index, plain]
     );
-    assert_layout!("PlainMaterial", PlainMaterialRaw, [k_e, n_s, k_a, model, k_d, unlit, k_s]);
+    assert_layout!("PlainMaterial", PlainMaterialRaw, [k_e, n_s, k_a, model, k_d, unlit, k_s, alpha]);
     assert_layout!("TextureSlot", TextureSlotRaw, [row0, row1, tex_coord]);
     assert_layout!(
         "Material",
@@ -182,7 +182,7 @@ fn every_override_is_specialized_and_nothing_else() {
         module: 0,
         lights: super::specialize::LightKey::default(),
         material: super::specialize::MaterialKey::of(&crate::Material::default(), &crate::Mesh::default()),
-        view: super::specialize::ViewKey { tonemap: 0, orthographic: false, aov: 0 },
+        view: super::specialize::ViewKey { tonemap: 0, orthographic: false, aov: 0, exposed: false },
     };
     let mut rust: Vec<String> = key.constants().iter().map(|(n, _)| n.to_string()).collect();
     wgsl.sort();

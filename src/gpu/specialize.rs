@@ -66,14 +66,15 @@ fn light_literal(l: &LightRaw) -> String {
 
 fn material_literal(m: &PlainMaterialRaw) -> String {
     format!(
-        "PlainMaterial({}, {}, {}, {}u, {}, {}u, {}, 0u)",
+        "PlainMaterial({}, {}, {}, {}u, {}, {}u, {}, {})",
         vec3_literal(m.k_e),
         f32_literal(m.n_s),
         vec3_literal(m.k_a),
         m.model,
         vec3_literal(m.k_d),
         m.unlit,
-        vec3_literal(m.k_s)
+        vec3_literal(m.k_s),
+        f32_literal(m.alpha)
     )
 }
 
@@ -126,7 +127,30 @@ pub fn baked_block(
         material.is_some(),
         material_literal(&material.copied().unwrap_or_else(PlainMaterialRaw::zeroed))
     );
+    block += &power_block(material.map(|m| m.n_s));
     block
+}
+
+/// The `baked_power` of the `// #baked` block: x^n_s by repeated squaring where the baked
+/// material's n_s is a whole number (as roughness 0.5's 30 is), so that llvmpipe runs a few
+/// multiplies instead of its exp2(n_s log2 x), the dearest operation in the shader. The result
+/// is x^n_s to a few ulps, as pow's is.
+fn power_block(n_s: Option<f32>) -> String {
+    let whole = n_s.filter(|n| n.fract() == 0.0 && (1.0..=1024.0).contains(n)).map(|n| n as u32);
+    let Some(n) = whole else {
+        return "const BAKED_POWER: bool = false;\nfn baked_power(x: f32) -> f32 {\n    return x;\n}\n".into();
+    };
+    // x^n = the product of x^(2^k) over the bits k of n.
+    let mut body = String::from("    let p0 = x;\n");
+    let top = 31 - n.leading_zeros();
+    for k in 1..=top {
+        body += &format!("    let p{k} = p{} * p{};\n", k - 1, k - 1);
+    }
+    let factors: Vec<String> = (0..=top).filter(|k| n & (1 << k) != 0).map(|k| format!("p{k}")).collect();
+    format!(
+        "const BAKED_POWER: bool = true;\n// x^{n}\nfn baked_power(x: f32) -> f32 {{\n{body}    return {};\n}}\n",
+        factors.join(" * ")
+    )
 }
 
 /// `source` with its `// #baked` block replaced by `block`.
@@ -249,6 +273,8 @@ pub struct ViewKey {
     pub orthographic: bool,
     /// `AOV_*`: what the pass writes.
     pub aov: u32,
+    /// The exposure is not 1 (EV 0), so the output is scaled.
+    pub exposed: bool,
 }
 
 impl ViewKey {
@@ -258,6 +284,7 @@ impl ViewKey {
             tonemap: tonemap_constant(view.tonemap),
             orthographic: view.camera.is_orthographic(),
             aov: aov_constant(aov),
+            exposed: view.exposure.exp2() != 1.0,
         }
     }
 }
@@ -278,7 +305,7 @@ pub struct Specialization {
 
 impl Specialization {
     /// The constants, by their WGSL names.
-    pub fn constants(&self) -> [(&'static str, f64); 13] {
+    pub fn constants(&self) -> [(&'static str, f64); 14] {
         let (l, m, v) = (&self.lights, &self.material, &self.view);
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         [
@@ -295,6 +322,7 @@ impl Specialization {
             ("TONEMAP", v.tonemap.into()),
             ("ORTHOGRAPHIC", flag(v.orthographic)),
             ("AOV", v.aov.into()),
+            ("EXPOSED", flag(v.exposed)),
         ]
     }
 }
@@ -309,6 +337,36 @@ mod tests {
         for x in [0.1f32, 1.0 / 3.0, -2.5e-7, 1024.0, 0.0, -0.0, f32::MIN_POSITIVE, 3.4e38] {
             let parsed: f32 = f32_literal(x).trim_end_matches('f').parse().unwrap();
             assert_eq!(parsed.to_bits(), x.to_bits(), "{x}");
+        }
+    }
+
+    #[test]
+    fn a_whole_n_s_is_baked_as_the_squares_its_bits_pick() {
+        // The generated chain: p0 = x, p_k = p_(k-1)^2 = x^(2^k), and the product of the p_k of
+        // n's bits, so x^n exactly in exponent.
+        for n in [1u32, 2, 3, 30, 32, 100, 1023, 1024] {
+            let block = power_block(Some(n as f32));
+            assert!(block.contains("const BAKED_POWER: bool = true;"));
+            let mut exponents = std::collections::HashMap::from([("p0".to_string(), 1u32)]);
+            for line in block.lines().map(str::trim) {
+                if let Some(rest) = line.strip_prefix("let ") {
+                    let (name, rhs) = rest.trim_end_matches(';').split_once(" = ").unwrap();
+                    if rhs == "x" {
+                        continue;
+                    }
+                    let (a, b) = rhs.split_once(" * ").unwrap();
+                    assert_eq!(a, b, "{line}: a square");
+                    let e = 2 * exponents[a];
+                    exponents.insert(name.to_string(), e);
+                } else if let Some(rhs) = line.strip_prefix("return ") {
+                    let total: u32 = rhs.trim_end_matches(';').split(" * ").map(|f| exponents[f]).sum();
+                    assert_eq!(total, n, "x^{n}");
+                }
+            }
+        }
+        // Not whole, or out of range, or not baked: pow as ever.
+        for n_s in [Some(30.5), Some(0.0), Some(2048.0), None] {
+            assert!(power_block(n_s).contains("const BAKED_POWER: bool = false;"), "{n_s:?}");
         }
     }
 

@@ -145,8 +145,8 @@ pub struct PlainMaterialRaw {
     pub unlit: u32,
     /// k_s.
     pub k_s: [f32; 3],
-    /// Padding.
-    pub _pad0: u32,
+    /// The alpha written: the base color's alpha for BLEND, else 1.
+    pub alpha: f32,
 }
 
 impl From<&Material> for PlainMaterialRaw {
@@ -162,7 +162,7 @@ impl From<&Material> for PlainMaterialRaw {
             k_d: c.k_d.into(),
             unlit: m.unlit as u32,
             k_s: c.k_s.into(),
-            _pad0: 0,
+            alpha: if m.alpha_mode == AlphaMode::Blend { m.alpha } else { 1.0 },
         }
     }
 }

@@ -6,6 +6,9 @@
 //! four point lights fixed in the world (1/d²), ambient 0.03, a 45° camera at distance 3.5 and
 //! height 0.6 orbiting the origin, one sample per pixel, 5 warm-up frames, then 100 frames each
 //! read back into host memory before the next starts; the figure is the median frame.
+//!
+//! halfway's side is also measured without cluster culling (the same frames, bit for bit), so
+//! that lever's saving shows on its own in every run.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -50,15 +53,26 @@ fn peer_view(a: f32, width: u32, height: u32) -> View {
     view
 }
 
-/// halfway's median frame (ms) on the peer turntable, and its floors': the same frames with one
-/// flat color, and a clear with readback alone.
-fn halfway_side(renderer: &GpuRenderer, file: &Path, (w, h): (u32, u32)) -> Result<(f64, f64, f64)> {
+/// halfway's median frames (ms) on the peer turntable.
+struct HalfwaySide {
+    frame: f64,
+    /// The same frames drawn whole (no cluster culling).
+    unculled: f64,
+    /// The floors: the same frames with one flat color, and a clear with readback alone.
+    flat: f64,
+    clear: f64,
+}
+
+fn halfway_side(renderer: &GpuRenderer, file: &Path, (w, h): (u32, u32)) -> Result<HalfwaySide> {
     let scene = peer_scene(file)?;
+    let unculled = GpuRenderer::from_context(renderer.context().clone()).with_cluster_culling(false);
     let prepared = renderer.prepare(&scene)?;
-    let measure = |floor: Option<Floor>| -> Result<f64> {
-        let render = |view: &View| match floor {
-            None => renderer.render(&prepared, view),
-            Some(f) => renderer.render_floor(&prepared, view, f),
+    let prepared_unculled = unculled.prepare(&scene)?;
+    let measure = |floor: Option<Floor>, culling: bool| -> Result<f64> {
+        let render = |view: &View| match (floor, culling) {
+            (None, true) => renderer.render(&prepared, view),
+            (None, false) => unculled.render(&prepared_unculled, view),
+            (Some(f), _) => renderer.render_floor(&prepared, view, f),
         };
         for i in 0..WARM_UP {
             std::hint::black_box(render(&peer_view(0.1 * i as f32, w, h))?);
@@ -72,7 +86,12 @@ fn halfway_side(renderer: &GpuRenderer, file: &Path, (w, h): (u32, u32)) -> Resu
         }
         Ok(median(times))
     };
-    Ok((measure(None)?, measure(Some(Floor::FlatColor))?, measure(Some(Floor::ClearOnly))?))
+    Ok(HalfwaySide {
+        frame: measure(None, true)?,
+        unculled: measure(None, false)?,
+        flat: measure(Some(Floor::FlatColor), true)?,
+        clear: measure(Some(Floor::ClearOnly), true)?,
+    })
 }
 
 /// three.js's median frame (ms): `bench_three.mjs steady` in a child process, on ANGLE → GL
@@ -121,24 +140,28 @@ pub fn peer_turntable(
     );
     let mut rows = Vec::new();
     for (name, file) in &meshes {
-        let (mut ours, mut flat, mut clear, mut theirs) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut ours, mut unculled, mut flat, mut clear, mut theirs) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for round in 0..rounds {
             let three_first = round % 2 == 1;
             if let (true, Some(p)) = (three_first, peers) {
                 theirs.push(three_side(p, file, size)?);
             }
-            let (frame, flat_floor, clear_floor) = halfway_side(renderer, file, size)?;
-            ours.push(frame);
-            flat.push(flat_floor);
-            clear.push(clear_floor);
+            let side = halfway_side(renderer, file, size)?;
+            ours.push(side.frame);
+            unculled.push(side.unculled);
+            flat.push(side.flat);
+            clear.push(side.clear);
             if let (false, Some(p)) = (three_first, peers) {
                 theirs.push(three_side(p, file, size)?);
             }
         }
         let ratios: Vec<f64> = ours.iter().zip(&theirs).map(|(o, t)| o / t).collect();
         let (ours_m, flat_m, clear_m) = (median(ours.clone()), median(flat.clone()), median(clear.clone()));
-        let mut row = json!({"mesh": name, "halfway_ms": ours, "flat_ms": flat, "clear_ms": clear,
-                             "halfway_median_ms": ours_m, "flat_median_ms": flat_m, "clear_median_ms": clear_m});
+        let unculled_m = median(unculled.clone());
+        let mut row = json!({"mesh": name, "halfway_ms": ours, "unculled_ms": unculled, "flat_ms": flat,
+                             "clear_ms": clear, "halfway_median_ms": ours_m, "unculled_median_ms": unculled_m,
+                             "flat_median_ms": flat_m, "clear_median_ms": clear_m});
         let three = if theirs.is_empty() {
             String::new()
         } else {
@@ -146,14 +169,18 @@ pub fn peer_turntable(
             row["three_ms"] = json!(theirs);
             row["three_median_ms"] = json!(three_m);
             row["halfway_over_three"] = json!(ratios);
+            let each: Vec<String> = ratios.iter().map(|r| format!("{r:.2}")).collect();
             format!(
-                "   three.js {three_m:>7.1} ms   halfway ÷ three.js {ratio_m:.2} ({:.2}x {})",
+                "\n  {:<12} three.js {three_m:>7.1} ms   halfway ÷ three.js {ratio_m:.2} ({:.2}x {}; rounds {})",
+                "",
                 if ratio_m < 1.0 { 1.0 / ratio_m } else { ratio_m },
-                if ratio_m < 1.0 { "faster" } else { "slower" }
+                if ratio_m < 1.0 { "faster" } else { "slower" },
+                each.join(", ")
             )
         };
         println!(
-            "  {name:<12} halfway {ours_m:>7.1} ms (floors: flat {flat_m:>5.1} ms, clear {clear_m:>4.1} ms; ÷flat {:.2}){three}",
+            "  {name:<12} halfway  {ours_m:>7.1} ms (without cluster culling {unculled_m:>5.1} ms; floors: flat {flat_m:>5.1} ms, \
+             clear {clear_m:>4.1} ms; ÷flat {:.2}){three}",
             ours_m / flat_m
         );
         rows.push(row);
