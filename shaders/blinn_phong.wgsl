@@ -56,8 +56,6 @@ override TONEMAP: u32;
 override ORTHOGRAPHIC: bool;
 // What the pass writes (AOV_*): the picture, one term of the equation, or a surface AOV.
 override AOV: u32;
-// The view's exposure is not EV 0: the output is scaled by 2^EV.
-override EXPOSED: bool;
 
 // Per view: written once before each render.
 struct ViewUniforms {
@@ -637,15 +635,10 @@ fn shade(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>, 
     return color;
 }
 
-// What the pass stores of I: the picture exposed (at EV 0 the scale is 1, and not read), a term
-// of it as it is.
+// What the pass stores of I: the picture exposed, a term of it as it is.
 fn output(i: vec3<f32>) -> vec3<f32> {
     if AOV == AOV_COLOR {
-        var scale = 1.0;
-        if EXPOSED {
-            scale = view.exposure;
-        }
-        return exposed(i, scale);
+        return exposed(i, view.exposure);
     }
     return i;
 }

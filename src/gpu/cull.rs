@@ -82,7 +82,7 @@ impl Cluster {
             let n = e1.cross(e2);
             // |e1 × e2| = |e1| |e2| sin(angle): below 1e-4 the triangle is a sliver whose
             // normal (and whose facing to the rasterizer) rounding may turn.
-            if !n.is_finite() || n.length() <= 1e-4 * e1.length() * e2.length() {
+            if !n.is_finite() || n.length_squared() <= 1e-8 * e1.length_squared() * e2.length_squared() {
                 return None;
             }
             *normal = n.normalize();
@@ -99,7 +99,8 @@ impl Cluster {
             return None;
         }
         let center = 0.5 * (lo + hi);
-        let radius = triangles.iter().map(|&i| positions[i as usize].distance(center)).fold(0.0f32, f32::max);
+        let radius =
+            triangles.iter().map(|&i| positions[i as usize].distance_squared(center)).fold(0.0f32, f32::max).sqrt();
         Some(Cluster {
             count: triangles.len() as u32,
             center,
@@ -151,8 +152,18 @@ impl Clusters {
         if indices.len() < FEWEST_CLUSTERS * per {
             return None;
         }
-        let clusters: Vec<Option<Cluster>> =
-            indices.chunks(per).map(|triangles| Cluster::of(positions, triangles)).collect();
+        // Built on every core: on a 1 M-triangle mesh this is most of the upload.
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(8);
+        let share = indices.len().div_ceil(per).div_ceil(threads) * per;
+        let clusters: Vec<Option<Cluster>> = std::thread::scope(|scope| {
+            let parts: Vec<_> = indices
+                .chunks(share)
+                .map(|part| {
+                    scope.spawn(move || part.chunks(per).map(|t| Cluster::of(positions, t)).collect::<Vec<_>>())
+                })
+                .collect();
+            parts.into_iter().flat_map(|p| p.join().expect("building clusters does not panic")).collect()
+        });
         clusters.iter().any(Option::is_some).then_some(Clusters { clusters, index_count: indices.len() as u32 })
     }
 

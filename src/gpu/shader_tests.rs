@@ -182,7 +182,7 @@ fn every_override_is_specialized_and_nothing_else() {
         module: 0,
         lights: super::specialize::LightKey::default(),
         material: super::specialize::MaterialKey::of(&crate::Material::default(), &crate::Mesh::default()),
-        view: super::specialize::ViewKey { tonemap: 0, orthographic: false, aov: 0, exposed: false },
+        view: super::specialize::ViewKey { tonemap: 0, orthographic: false, aov: 0 },
     };
     let mut rust: Vec<String> = key.constants().iter().map(|(n, _)| n.to_string()).collect();
     wgsl.sort();

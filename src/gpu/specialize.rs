@@ -273,8 +273,6 @@ pub struct ViewKey {
     pub orthographic: bool,
     /// `AOV_*`: what the pass writes.
     pub aov: u32,
-    /// The exposure is not 1 (EV 0), so the output is scaled.
-    pub exposed: bool,
 }
 
 impl ViewKey {
@@ -284,7 +282,6 @@ impl ViewKey {
             tonemap: tonemap_constant(view.tonemap),
             orthographic: view.camera.is_orthographic(),
             aov: aov_constant(aov),
-            exposed: view.exposure.exp2() != 1.0,
         }
     }
 }
@@ -305,7 +302,7 @@ pub struct Specialization {
 
 impl Specialization {
     /// The constants, by their WGSL names.
-    pub fn constants(&self) -> [(&'static str, f64); 14] {
+    pub fn constants(&self) -> [(&'static str, f64); 13] {
         let (l, m, v) = (&self.lights, &self.material, &self.view);
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         [
@@ -322,7 +319,6 @@ impl Specialization {
             ("TONEMAP", v.tonemap.into()),
             ("ORTHOGRAPHIC", flag(v.orthographic)),
             ("AOV", v.aov.into()),
-            ("EXPOSED", flag(v.exposed)),
         ]
     }
 }
