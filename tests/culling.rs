@@ -103,3 +103,24 @@ fn culled_and_unculled_frames_are_the_same_bit_for_bit() {
         assert!(drawn > 100, "{name}: only {drawn} pixels drawn");
     }
 }
+
+#[test]
+fn a_pose_that_moves_a_mesh_moves_its_clusters() {
+    // The same shape, turned half way about Y in its own space: clusters kept from the upload
+    // would leave out the half that now faces the eye.
+    let mut scene = scene();
+    let culling = common::renderer();
+    let drawing_all = GpuRenderer::new(&GpuOptions::default()).expect("a wgpu adapter").with_cluster_culling(false);
+    let (mut a, mut b) = (culling.prepare(&scene).unwrap(), drawing_all.prepare(&scene).unwrap());
+    let turn = Quat::from_rotation_y(std::f32::consts::PI);
+    for p in &mut scene.meshes[0].positions {
+        *p = turn * *p + Vec3::new(0.0, 0.0, 0.3);
+    }
+    culling.update_pose(&mut a, &scene).unwrap();
+    drawing_all.update_pose(&mut b, &scene).unwrap();
+    for (name, view) in views().into_iter().take(3) {
+        let culled = culling.render(&a, &view).unwrap();
+        let whole = drawing_all.render(&b, &view).unwrap();
+        assert!(culled.color == whole.color, "{name}: the colors differ after the pose");
+    }
+}

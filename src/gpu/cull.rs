@@ -142,6 +142,9 @@ impl Cluster {
 pub struct Clusters {
     clusters: Vec<Option<Cluster>>,
     index_count: u32,
+    /// The positions they were built from, so that a new pose rebuilds them only where the
+    /// mesh moved.
+    positions: Vec<Vec3>,
 }
 
 impl Clusters {
@@ -164,7 +167,11 @@ impl Clusters {
                 .collect();
             parts.into_iter().flat_map(|p| p.join().expect("building clusters does not panic")).collect()
         });
-        clusters.iter().any(Option::is_some).then_some(Clusters { clusters, index_count: indices.len() as u32 })
+        clusters.iter().any(Option::is_some).then(|| Clusters {
+            clusters,
+            index_count: indices.len() as u32,
+            positions: positions.to_vec(),
+        })
     }
 
     /// The runs of indices (first, count) to draw from `viewpoint`, in order, adjacent clusters
@@ -186,6 +193,12 @@ impl Clusters {
             }
         }
         total
+    }
+
+    /// Whether these are the clusters of a mesh at `positions` (the same indices): true where a
+    /// pose left the mesh where it was.
+    pub fn built_from(&self, positions: &[Vec3]) -> bool {
+        self.positions == positions
     }
 
     /// The number of indices of the whole mesh.

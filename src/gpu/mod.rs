@@ -105,7 +105,7 @@ struct Targets<'a> {
 }
 
 /// Where a draw of a pass takes its indices from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug)]
 enum Indices {
     /// Its mesh's index buffer, whole.
     Whole,

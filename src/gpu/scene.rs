@@ -272,14 +272,19 @@ fn mesh_buffers(ctx: &GpuContext, scene: &Scene) -> Vec<Option<MeshBuffers>> {
     scene.meshes.iter().map(upload).collect()
 }
 
-/// The clusters of each mesh that some draw culls back faces of.
+/// The clusters of each mesh that some draw culls back faces of, kept where the mesh has not
+/// moved since they were built (a pose moves only skinned and morphed meshes).
 fn cluster_meshes(scene: &Scene, meshes: &mut [Option<MeshBuffers>], draws: &[Draw], blended: &[BlendedDraw]) {
     let culled: std::collections::BTreeSet<usize> =
         draws.iter().chain(blended.iter().map(|(d, _)| d)).filter(|d| d.variant.cull_back).map(|d| d.mesh).collect();
     for (i, buffers) in meshes.iter_mut().enumerate() {
         if let Some(b) = buffers {
             let mesh = &scene.meshes[i];
-            b.clusters = culled.contains(&i).then(|| Clusters::of(&mesh.positions, &mesh.indices)).flatten();
+            if !culled.contains(&i) {
+                b.clusters = None;
+            } else if !b.clusters.as_ref().is_some_and(|c| c.built_from(&mesh.positions)) {
+                b.clusters = Clusters::of(&mesh.positions, &mesh.indices);
+            }
         }
     }
 }
@@ -595,7 +600,7 @@ impl GpuScene {
         }
         ctx.queue.write_buffer(&self.instances, 0, &strided(&instance_records(scene), self.instance_stride));
         let (draws, blended) = draws(scene, &self.meshes, self.instance_stride)?;
-        // The pose moved the vertices: new cones and bounds.
+        // New cones and bounds where the pose moved a mesh.
         cluster_meshes(scene, &mut self.meshes, &draws, &blended);
         self.draws = draws;
         self.blended = blended;
