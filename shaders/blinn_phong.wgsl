@@ -661,25 +661,22 @@ fn aces(x_in: f32) -> f32 {
     return clamp(x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
 }
 
-// Khronos PBR Neutral.
+// Khronos PBR Neutral, as src/shading.rs's twin, with both sides of its two tests computed and
+// one selected: llvmpipe (Mesa 22.3) aborts the process ("stack smashing detected") drawing the
+// general path's fragment shader when a branch of this size follows the light loops (seen on
+// every textured Khronos sample with --tonemap khronos-neutral; tests/shading_pixels.rs draws it).
 fn khronos_neutral(c_in: vec3<f32>) -> vec3<f32> {
     let start = 0.8 - 0.04;
     let desaturation = 0.15;
     let x = min(c_in.r, min(c_in.g, c_in.b));
-    var offset = 0.04;
-    if x < 0.08 {
-        offset = x - 6.25 * x * x;
-    }
+    let offset = select(0.04, x - 6.25 * x * x, x < 0.08);
     let c = c_in - vec3<f32>(offset);
     let peak = max(c.r, max(c.g, c.b));
-    if peak < start {
-        return c;
-    }
     let d = 1.0 - start;
     let new_peak = 1.0 - d * d / (peak + d - start);
     let compressed = c * (new_peak / peak);
     let g = 1.0 - 1.0 / (desaturation * (peak - new_peak) + 1.0);
-    return mix(compressed, vec3<f32>(new_peak), g);
+    return select(mix(compressed, vec3<f32>(new_peak), g), c, peak < start);
 }
 
 // V: towards the eye, or against the view direction for an orthographic camera.

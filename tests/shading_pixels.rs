@@ -224,6 +224,32 @@ fn exposure_and_tone_maps_at_hand_computed_values() {
         view.tonemap = tonemap;
         assert_rgb(&render(&scene, &view), 0, 0, [expected; 3]);
     }
+    // The same output stage on the general path (vertex colors: the pipeline that textured
+    // materials take, where a branch in the tone map made llvmpipe abort once ambient light was
+    // on), and a color that Khronos PBR Neutral compresses and desaturates.
+    //   k_d = k_a = 0.5 with I_La 0.2: I = 0.5 + 0.1 = 0.6; ACES: 0.6 · 1.536 / (0.6 · 2.048 +
+    //   0.14) = 0.9216 / 1.3688 = 0.673290; Khronos PBR Neutral: 0.6 − 0.04 = 0.56, below 0.76.
+    //   I = k_e = (2, 1, 0.5) (k_a = 0): min 0.5, offset 0.04: (1.96, 0.96, 0.46); peak 1.96:
+    //   new = 1 − 0.0576 / 1.44 = 0.96; × 0.96 / 1.96: (0.96, 0.470204, 0.225306);
+    //   g = 1 − 1 / (0.15 · 1.0 + 1) = 0.130435; mix towards 0.96: (0.96, 0.534090, 0.321136).
+    let mut white = quad_scene(Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0));
+    white.meshes[0].colors = vec![glam::Vec4::ONE; 4];
+    white.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE));
+    white.ambient = Vec3::splat(0.2);
+    let mut glowing = black();
+    glowing.k_e = Vec3::new(2.0, 1.0, 0.5);
+    let mut hot = quad_scene(glowing);
+    hot.meshes[0].colors = vec![glam::Vec4::ONE; 4];
+    hot.ambient = Vec3::splat(0.2);
+    for (scene, tonemap, expected) in [
+        (&white, halfway::Tonemap::Aces, [0.673_290; 3]),
+        (&white, halfway::Tonemap::KhronosNeutral, [0.56; 3]),
+        (&hot, halfway::Tonemap::KhronosNeutral, [0.96, 0.534_090, 0.321_136]),
+    ] {
+        let mut view = float_view(ortho_front(0.5), 1, 1);
+        view.tonemap = tonemap;
+        assert_rgb(&render(scene, &view), 0, 0, expected);
+    }
     // In 8 bits, −1 EV stores sRGB(0.25) = 0.537 → byte 137; the background is not exposed.
     let mut view = View::new(ortho_front(0.5), 2, 1);
     view.exposure = -1.0;
