@@ -195,7 +195,9 @@ pub use aov::{Aov, AovData, AovFrame};
 pub use cpu::{CpuRenderer, CpuScene};
 pub use error::Error;
 pub use frame::{Color, ColorFormat, Frame, write_aov_exr, write_exr, write_png};
-pub use gpu::{AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, list_adapters};
+pub use gpu::{
+    AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, LlvmpipeSampling, list_adapters,
+};
 pub use output::{OutputError, write_atomic};
 pub use probe::{LightProbe, Probe};
 pub use render::{Renderer, Tonemap, View, ViewError, ViewSpec};
@@ -213,3 +215,9 @@ pub use cpu::Fault;
 /// What the benchmarks' floors draw (feature `bench`).
 #[cfg(feature = "bench")]
 pub use gpu::Floor;
+
+/// README.md's Rust examples, compiled as doctests (and run, where they are not `no_run`), so
+/// that the page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

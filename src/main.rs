@@ -20,7 +20,7 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("halfway: error: {e:#}");
+            eprintln!("halfway: error: {}", cli::message(&e));
             ExitCode::from(2)
         }
     }

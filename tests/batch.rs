@@ -275,3 +275,62 @@ fn each_view_of_a_batch_is_the_picture_of_its_own_command() {
         assert!(a == b, "view {i} differs from its own render");
     }
 }
+
+#[test]
+fn outputs_make_their_folders_and_an_unwritable_one_stops_the_batch_with_one_reason() {
+    let dir = temp_dir("batch-folders");
+    // Every output in folders that do not exist yet: the pictures, their AOVs and sidecars, the log.
+    let pattern = dir.join("out/{scene}/{view:03}.png");
+    let log = dir.join("logs/deep/run.jsonl");
+    let (a, b) = (asset("spheres.gltf"), asset("highlights.gltf"));
+    let args = ["--views", "2", "--size", "16x12", "--samples", "1", "--aov", "depth", "--sidecar", "--log"];
+    let mut all = vec!["render", &a, &b, "-o", pattern.to_str().unwrap()];
+    all.extend(args);
+    all.push(log.to_str().unwrap());
+    let run = halfway(&all);
+    assert!(run.status.success(), "{}", stderr(&run));
+    for file in ["spheres/000.png", "spheres/001.depth.exr", "highlights/001.json"] {
+        assert!(dir.join("out").join(file).is_file(), "no out/{file}");
+    }
+    assert_eq!(std::fs::read_to_string(&log).unwrap().lines().count(), 4);
+
+    // A file where a folder must be: each of the first three jobs fails with one line that names
+    // the folder and the system's reason once, then the batch stops instead of failing the rest.
+    std::fs::write(dir.join("blocked"), b"a file").unwrap();
+    let blocked = dir.join("blocked/{scene}_{view:03}.png");
+    let run = halfway(&[
+        "render",
+        &a,
+        &b,
+        "-o",
+        blocked.to_str().unwrap(),
+        "--views",
+        "20",
+        "--size",
+        "8x8",
+        "--samples",
+        "1",
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    let err = stderr(&run);
+    let failures: Vec<&str> =
+        err.lines().filter(|l| l.starts_with("halfway: error:") && l.contains(" view ")).collect();
+    assert_eq!(failures.len(), 3, "{err}");
+    let reason = std::io::Error::from_raw_os_error(17).to_string();
+    for line in &failures {
+        assert!(line.contains(&format!("blocked: cannot create this folder: {reason}")), "{line}");
+        assert_eq!(line.matches(&reason).count(), 1, "the reason is said once: {line}");
+    }
+    assert!(err.contains("stopping the batch: the first 3 jobs could not write their files"), "{err}");
+    assert!(err.contains("40 jobs: 0 rendered, 0 skipped (outputs exist), 3 failed, 37 not run (stopped)"), "{err}");
+
+    // A batch whose early jobs fail for their own reasons (broken scenes) goes on.
+    let broken = dir.join("broken.gltf");
+    std::fs::write(&broken, b"{ not json").unwrap();
+    let fine = dir.join("fine/{scene}_{view}.png");
+    let b2 = broken.to_string_lossy().into_owned();
+    let run =
+        halfway(&["render", &b2, &a, "-o", fine.to_str().unwrap(), "--views", "4", "--size", "8x8", "--samples", "1"]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(stderr(&run).contains("8 jobs: 4 rendered, 0 skipped (outputs exist), 4 failed"), "{}", stderr(&run));
+}

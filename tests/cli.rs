@@ -129,8 +129,13 @@ fn bad_input_fails_with_a_clear_message_and_keeps_earlier_output() {
     assert_fails(&["render", &spheres, "-o", o, "--background", "1,0"], "expected 3 or 4");
     assert_eq!(std::fs::read(&out).unwrap(), b"earlier output", "a failed render leaves the old file");
     // A destination that cannot be written is an error too, and leaves no temporary file.
-    let missing = dir.join("no/such/folder/x.png");
-    assert_fails(&["render", &spheres, "-o", missing.to_str().unwrap(), "--size", "4x4", "-q"], "x.png");
+    // A missing folder is made; one that cannot be (a file is in the way) is an error naming it.
+    std::fs::write(dir.join("a-file"), b"").unwrap();
+    let blocked = dir.join("a-file/folder/x.png");
+    assert_fails(
+        &["render", &spheres, "-o", blocked.to_str().unwrap(), "--size", "4x4", "-q"],
+        "a-file/folder: cannot create this folder",
+    );
     let names: Vec<PathBuf> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
     assert!(names.iter().all(|p| !p.to_string_lossy().ends_with(".tmp")), "{names:?}");
 }
@@ -238,6 +243,10 @@ fn the_benchmark_smoke_run_produces_every_figure() {
         ("posed", &["rest_ms", "posed_ms", "pose_ms", "ratio"][..]),
     ] {
         let rows = json[section].as_array().unwrap_or_else(|| panic!("no {section}"));
+        // The posed section measures Fox and CesiumMan from the Khronos samples.
+        if section == "posed" && common::sample_path("Fox/glTF/Fox.gltf").is_none() {
+            continue;
+        }
         assert!(!rows.is_empty(), "{section} is empty");
         for row in rows {
             for key in keys {

@@ -37,3 +37,31 @@ fn the_golden_suite_passes() {
         );
     }
 }
+
+#[test]
+fn the_binary_gives_the_same_verdict_in_a_clean_environment() {
+    // As an installed binary runs: from tests/golden, outside cargo, with nothing of the
+    // environment but PATH (no GALLIVM_PERF, no CI, no HOME): the texture sampling path of
+    // llvmpipe is halfway's own choice, so the goldens hold whoever runs them.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let report = root.join("target/halfway-golden/clean-environment");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_halfway"))
+        .args(["golden", "manifest.json", "--report", report.to_str().unwrap(), "-q"])
+        .current_dir(root.join("tests/golden"))
+        .env_clear()
+        .env("PATH", std::env::var("PATH").unwrap_or_default())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&run.stderr));
+    let cases = load_manifest(&root.join("tests/golden/manifest.json")).unwrap().cases.len();
+    let passed = format!("{cases} cases: ");
+    assert!(stdout.contains(&passed), "{stdout}");
+    // The report says which path drew the GPU cases, where the adapter is llvmpipe.
+    let html = std::fs::read_to_string(report.join("index.html")).unwrap();
+    assert!(!html.contains("llvmpipe sampling fast"), "a case was drawn on llvmpipe's fast path");
+    let on_llvmpipe = halfway::list_adapters(None).first().is_some_and(|a| a.name.contains("llvmpipe"));
+    if on_llvmpipe {
+        assert!(html.contains("llvmpipe sampling exact"), "the report does not say which path drew the cases");
+    }
+}

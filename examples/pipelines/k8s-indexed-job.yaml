@@ -1,8 +1,15 @@
 # A Kubernetes Indexed Job: 16 pods, each rendering its shard of the same batch.
+#
+# The image: examples/pipelines/Dockerfile (Debian with lavapipe and halfway's release binary),
+# built from the repository's root and pushed where the cluster pulls from:
+#   docker build -f examples/pipelines/Dockerfile -t REGISTRY/halfway:0.1.0 .
+#   docker push REGISTRY/halfway:0.1.0
+# then put that name in `image:` below and run
 #   kubectl apply -f examples/pipelines/k8s-indexed-job.yaml
+#
 # Kubernetes sets JOB_COMPLETION_INDEX (0 to completions - 1) in each pod; /data is a shared
-# volume holding scenes.txt, the scenes, and the outputs. A failed pod is retried; the retry skips
-# what its shard already wrote.
+# volume holding scenes.txt and the scenes, where the outputs go (halfway creates out/ and logs/).
+# A failed pod is retried; the retry skips what its shard already wrote.
 apiVersion: batch/v1
 kind: Job
 metadata:
@@ -17,7 +24,7 @@ spec:
       restartPolicy: Never
       containers:
         - name: halfway
-          image: halfway:latest   # a Debian image with mesa-vulkan-drivers (or a GPU driver) and the binary
+          image: REGISTRY/halfway:0.1.0   # built by examples/pipelines/Dockerfile, as above
           workingDir: /data
           command: ["/bin/sh", "-c"]
           args:

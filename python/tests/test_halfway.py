@@ -54,6 +54,29 @@ def test_the_array_equals_the_command_lines_png(gpu, tmp_path):
     assert np.array_equal(img, expected)
 
 
+def readme_python_example():
+    """The README's one Python example, as printed there."""
+    text = (ROOT / "README.md").read_text()
+    blocks = text.split("```python\n")
+    assert len(blocks) == 2, "README.md has one Python example"
+    return blocks[1].split("```")[0]
+
+
+def test_the_readme_example_runs(tmp_path, monkeypatch):
+    # Run as a user would, from the checkout (it loads assets/spheres.gltf), then check what its
+    # comments promise of the arrays.
+    monkeypatch.chdir(ROOT)
+    names = {}
+    exec(compile(readme_python_example(), "README.md", "exec"), names)
+    img, out = names["img"], names["out"]
+    assert img.shape == (360, 640, 4) and img.dtype == np.uint8
+    assert out.color.shape == (360, 640, 4) and out.color.dtype == np.float32
+    assert out.depth.shape == (360, 640) and out.normal.shape == (360, 640, 3)
+    assert out.instance.shape == (360, 640) and out.instance.dtype == np.uint32
+    assert np.isfinite(out.depth).any() and (img[..., 3] == 255).any()
+    assert len(names["scene"].lights) == 1
+
+
 @pytest.mark.parametrize("backend", ["gpu", "cpu"])
 def test_shading_md_worked_check(backend):
     # A unit sphere, a camera 5 units away on +Z, one directional light along -Z, k_d = 0.5, no

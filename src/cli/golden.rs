@@ -60,6 +60,12 @@ pub fn golden(args: GoldenArgs) -> Result<ExitCode> {
             }
         }
     }
+    if summary.failed() > 0 && summary.llvmpipe_sampling == Some(halfway::LlvmpipeSampling::Fast) {
+        eprintln!(
+            "halfway: note: llvmpipe rendered with its fast texture sampling (GALLIVM_PERF is set without \
+             no_aos_sampling); goldens rendered on its exact path differ where textures are minified"
+        );
+    }
     let passed = summary.cases.iter().filter(|c| c.status == Status::Pass).count();
     println!(
         "{} cases: {passed} passed, {} failed or missing, {} errors; report: {}",

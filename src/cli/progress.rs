@@ -34,6 +34,8 @@ pub struct Summary {
     pub rendered: usize,
     pub skipped: usize,
     pub failed: usize,
+    /// Jobs left when the batch stopped.
+    pub not_run: usize,
 }
 
 /// Reports jobs as they end.
@@ -53,11 +55,12 @@ impl Reporter {
     pub fn new(total: usize, batch: bool, quiet: bool, log: Option<&Path>) -> anyhow::Result<Reporter> {
         let log = match log {
             Some(path) => {
-                let file = std::fs::OpenOptions::new()
-                    .create(true)
-                    .append(true)
-                    .open(path)
-                    .map_err(|e| anyhow::anyhow!("--log {}: {e}", path.display()))?;
+                let fail = |e: std::io::Error, at: &Path| anyhow::anyhow!("--log {}: {e}", at.display());
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(dir).map_err(|e| fail(e, dir))?;
+                }
+                let file =
+                    std::fs::OpenOptions::new().create(true).append(true).open(path).map_err(|e| fail(e, path))?;
                 Some((path.to_path_buf(), file))
             }
             None => None,
@@ -154,15 +157,23 @@ impl Reporter {
         }
     }
 
+    /// The batch stops before its end, for `reason`: said once, whatever `quiet` says; the jobs
+    /// not run are counted in the summary.
+    pub fn stop(&self, reason: &str) {
+        self.print(&format!("halfway: error: stopping the batch: {reason}"));
+    }
+
     /// Ends the batch: clears the bar and prints the summary line (a batch's, unless quiet).
     pub fn finish(self) -> Summary {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
         }
         let s = &self.summary;
+        let not_run = self.total - (s.rendered + s.skipped + s.failed);
         if self.batch && !self.quiet {
+            let stopped = if not_run > 0 { format!(", {not_run} not run (stopped)") } else { String::new() };
             eprintln!(
-                "halfway: {} job{}: {} rendered, {} skipped (outputs exist), {} failed",
+                "halfway: {} job{}: {} rendered, {} skipped (outputs exist), {} failed{stopped}",
                 self.total,
                 if self.total == 1 { "" } else { "s" },
                 s.rendered,
@@ -170,6 +181,8 @@ impl Reporter {
                 s.failed
             );
         }
-        self.summary
+        let mut summary = self.summary;
+        summary.not_run = not_run;
+        summary
     }
 }

@@ -72,7 +72,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode> {
         };
     }
     let summary = reporter.finish();
-    Ok(if summary.failed > 0 { ExitCode::from(2) } else { ExitCode::SUCCESS })
+    Ok(if summary.failed + summary.not_run > 0 { ExitCode::from(2) } else { ExitCode::SUCCESS })
 }
 
 /// What one job hands the writer thread.
@@ -112,7 +112,10 @@ fn run<R: Renderer>(
             let count = rest.iter().take_while(|j| j.scene == first.scene).count();
             let (group, later) = rest.split_at(count);
             rest = later;
-            render_scene(renderer, settings, &scenes[first.scene], group, &send);
+            // The writer hangs up when the batch must stop (see `Stop`).
+            if !render_scene(renderer, settings, &scenes[first.scene], group, &send) {
+                break;
+            }
         }
         drop(send);
         writer.join().expect("the writer thread does not panic")
@@ -126,30 +129,31 @@ fn failed(job: &Job, scene: &Path, camera: Option<Value>, ms: f64, error: &anyho
         outputs: job.outputs().cloned().collect(),
         camera,
         ms,
-        outcome: Outcome::Failed(format!("{error:#}")),
+        outcome: Outcome::Failed(super::message(error)),
     })
 }
 
-/// Imports one scene, uploads it, renders each of its jobs.
+/// Imports one scene, uploads it, renders each of its jobs; `false` when the writer has hung up
+/// (the batch stops).
 fn render_scene<R: Renderer>(
     renderer: &R,
     settings: &SceneSettings,
     path: &Path,
     jobs: &[Job],
     send: &mpsc::SyncSender<Message>,
-) {
+) -> bool {
     let start = Instant::now();
     let fail_all = |e: &anyhow::Error| {
-        for job in jobs {
-            let _ = send.send(failed(job, path, None, start.elapsed().as_secs_f64() * 1e3, e));
-        }
+        jobs.iter().all(|job| send.send(failed(job, path, None, start.elapsed().as_secs_f64() * 1e3, e)).is_ok())
     };
     let (mut scene, notes) = match settings.scene(path) {
         Ok(scene) => scene,
         Err(e) => return fail_all(&e),
     };
     for note in notes {
-        let _ = send.send(Message::Note(note));
+        if send.send(Message::Note(note)).is_err() {
+            return false;
+        }
     }
     // The file's own lights: each view adds the command line's and the headlight to these.
     let own_lights = scene.lights.clone();
@@ -198,9 +202,10 @@ fn render_scene<R: Renderer>(
             Err(e) => failed(job, path, None, start.elapsed().as_secs_f64() * 1e3, &e),
         };
         if send.send(message).is_err() {
-            return;
+            return false;
         }
     }
+    true
 }
 
 fn file_name(path: &Path) -> String {
@@ -212,8 +217,57 @@ fn camera_json(camera: &Camera) -> Value {
     json!({"name": camera.name, "world_from_camera": rows})
 }
 
-/// The writer thread: encodes and writes each job's files, then reports it.
+/// When a batch stops instead of failing every job the same way: a write that fails because
+/// the machine cannot take files at all (a full disk, a read-only file system, a quota), or the
+/// first [`Stop::SAME_FIRST`] jobs all failing to write for the same reason before any wrote
+/// (an unwritable folder). A failure after some jobs wrote (one scene's folder, say) does not
+/// stop the others.
+#[derive(Default)]
+struct Stop {
+    wrote_any: bool,
+    /// The reason of the write failures so far, while they have all been the same.
+    first: Option<((std::io::ErrorKind, Option<i32>), usize)>,
+}
+
+impl Stop {
+    const SAME_FIRST: usize = 3;
+
+    /// Records one job's write; the reason to stop the batch, if it must.
+    fn after(&mut self, result: &Result<()>) -> Option<String> {
+        let e = match result {
+            Ok(()) => {
+                self.wrote_any = true;
+                return None;
+            }
+            Err(e) => e,
+        };
+        let io = e.chain().find_map(|c| c.downcast_ref::<std::io::Error>())?;
+        use std::io::ErrorKind::{QuotaExceeded, ReadOnlyFilesystem, StorageFull};
+        if matches!(io.kind(), StorageFull | ReadOnlyFilesystem | QuotaExceeded) {
+            return Some(format!("{io}: the outputs cannot be written"));
+        }
+        if self.wrote_any {
+            return None;
+        }
+        let key = (io.kind(), io.raw_os_error());
+        let count = match self.first {
+            Some((k, n)) if k == key => n + 1,
+            Some(_) => {
+                // Two different reasons: the jobs fail for their own reasons, not the machine's.
+                self.wrote_any = true;
+                return None;
+            }
+            None => 1,
+        };
+        self.first = Some((key, count));
+        (count >= Self::SAME_FIRST).then(|| format!("the first {count} jobs could not write their files ({io})"))
+    }
+}
+
+/// The writer thread: encodes and writes each job's files, then reports it. It stops early (and
+/// so the batch) where [`Stop`] says.
 fn write_all(receive: mpsc::Receiver<Message>, mut reporter: Reporter) -> Reporter {
+    let mut stop = Stop::default();
     for message in receive {
         match message {
             Message::Note(line) => reporter.note(&line),
@@ -221,9 +275,10 @@ fn write_all(receive: mpsc::Receiver<Message>, mut reporter: Reporter) -> Report
             Message::Write(w) => {
                 let start = Instant::now();
                 let result = write(&w);
+                let reason = stop.after(&result);
                 let outcome = match result {
                     Ok(()) => Outcome::Rendered,
-                    Err(e) => Outcome::Failed(format!("{e:#}")),
+                    Err(e) => Outcome::Failed(super::message(&e)),
                 };
                 let ms = w.render_ms + start.elapsed().as_secs_f64() * 1e3;
                 let outputs = w.job.outputs().cloned().collect();
@@ -235,6 +290,10 @@ fn write_all(receive: mpsc::Receiver<Message>, mut reporter: Reporter) -> Report
                     ms,
                     outcome,
                 });
+                if let Some(reason) = reason {
+                    reporter.stop(&reason);
+                    break;
+                }
             }
         }
     }

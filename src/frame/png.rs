@@ -60,10 +60,13 @@ mod tests {
         // A frame whose size does not match its data makes the encoder fail.
         let bad = Frame { width: 3, height: 3, ..frame() };
         assert!(write_png(&bad, &path, ColorFormat::Srgb8).is_err());
-        // A destination in a folder that does not exist fails at the temporary file.
-        assert!(write_png(&frame(), &dir.join("missing/x.png"), ColorFormat::Srgb8).is_err());
+        // A destination whose folder cannot be made (a file is in the way) fails before any
+        // temporary file; a missing folder is made.
+        assert!(write_png(&frame(), &path.join("x.png"), ColorFormat::Srgb8).is_err());
         assert_eq!(fs::read(&path).unwrap(), b"old");
         assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
+        write_png(&frame(), &dir.join("made/deeper/x.png"), ColorFormat::Srgb8).unwrap();
+        assert!(dir.join("made/deeper/x.png").is_file());
         fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -5,6 +5,16 @@
 //! software (CPU) — and, between equals, by API: Vulkan, Metal, DX12, GL. On a machine with no GPU
 //! that picks lavapipe on Vulkan. The device asks for the adapter's own limits, so large images
 //! and buffers work wherever the hardware allows.
+//!
+//! llvmpipe (lavapipe's rasterizer) has two texture sampling paths, chosen once per process from
+//! `GALLIVM_PERF` when the driver first starts. Its default ("AoS") filters 8-bit textures in
+//! 8-bit fixed point; with `no_aos_sampling` it filters in f32 as Vulkan's rules, and the CPU
+//! reference, do. Measured on LightsPunctualLamp at 256² (a 2048² emissive texture, minified):
+//! 73 pixels beyond 8 levels of the reference by default, 0 (max error 1) on the exact path, and
+//! golden images rendered on one path fail on the other. So before halfway's first instance it
+//! sets `GALLIVM_PERF=no_aos_sampling` where the variable is unset, and a picture does not depend
+//! on an environment variable its user never heard of; a value the user set (even empty) is
+//! kept. [`GpuContext::llvmpipe_sampling`] says which path a context renders with.
 
 use std::fmt;
 use std::sync::Arc;
@@ -150,7 +160,54 @@ pub fn is_software(info: &AdapterInfo) -> bool {
             .any(|s| name.contains(s))
 }
 
+/// llvmpipe's texture sampling path (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LlvmpipeSampling {
+    /// f32 filtering, as Vulkan's rules and the CPU reference (`GALLIVM_PERF=no_aos_sampling`).
+    Exact,
+    /// The driver's default, 8-bit fixed-point filtering of 8-bit textures.
+    Fast,
+}
+
+impl LlvmpipeSampling {
+    /// The path `GALLIVM_PERF`'s value selects: a comma- or space-separated list of flags.
+    fn of(value: &str) -> Self {
+        if value.split([',', ' ', ':', ';']).any(|flag| flag.trim() == "no_aos_sampling") {
+            LlvmpipeSampling::Exact
+        } else {
+            LlvmpipeSampling::Fast
+        }
+    }
+}
+
+impl fmt::Display for LlvmpipeSampling {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            LlvmpipeSampling::Exact => "llvmpipe sampling exact (GALLIVM_PERF=no_aos_sampling)",
+            LlvmpipeSampling::Fast => "llvmpipe sampling fast (the driver's 8-bit AoS filtering)",
+        })
+    }
+}
+
+/// Chooses llvmpipe's exact sampling path where the user has not set `GALLIVM_PERF`, once,
+/// before the first instance (the driver reads the variable when it starts); the path in effect.
+fn choose_llvmpipe_sampling() -> LlvmpipeSampling {
+    static CHOSEN: std::sync::OnceLock<LlvmpipeSampling> = std::sync::OnceLock::new();
+    *CHOSEN.get_or_init(|| match std::env::var("GALLIVM_PERF") {
+        Ok(value) => LlvmpipeSampling::of(&value),
+        Err(_) => {
+            // SAFETY: the environment is written once, under the lock of the OnceLock, before
+            // halfway starts any driver; Rust's own readers of the environment take std's lock.
+            // A C library reading the environment on another thread at this instant could see
+            // it change, which is why an embedder that cares sets GALLIVM_PERF itself.
+            unsafe { std::env::set_var("GALLIVM_PERF", "no_aos_sampling") };
+            LlvmpipeSampling::Exact
+        }
+    })
+}
+
 fn instance(api: Option<Api>) -> wgpu::Instance {
+    choose_llvmpipe_sampling();
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
     desc.backends = api.map_or(Backends::all(), Api::backends);
     wgpu::Instance::new(desc)
@@ -268,5 +325,16 @@ impl GpuContext {
     /// Whether the adapter is a software rasterizer.
     pub fn is_software(&self) -> bool {
         self.adapter.as_ref().is_some_and(is_software)
+    }
+
+    /// Which texture sampling path llvmpipe renders with, where the adapter is llvmpipe
+    /// (lavapipe); `None` on any other adapter. It is read from the environment: a driver that an
+    /// embedder started before halfway made its first context keeps the path it started with.
+    pub fn llvmpipe_sampling(&self) -> Option<LlvmpipeSampling> {
+        let info = self.adapter.as_ref()?;
+        if !info.name.to_ascii_lowercase().contains("llvmpipe") {
+            return None;
+        }
+        Some(std::env::var("GALLIVM_PERF").map_or(LlvmpipeSampling::Fast, |v| LlvmpipeSampling::of(&v)))
     }
 }

@@ -14,7 +14,7 @@ mod specialize;
 mod target;
 mod uniforms;
 
-pub use context::{AdapterSummary, Api, GpuContext, GpuOptions, list_adapters};
+pub use context::{AdapterSummary, Api, GpuContext, GpuOptions, LlvmpipeSampling, list_adapters};
 use scene::Draw;
 pub use scene::GpuScene;
 use target::texture_format;

@@ -59,6 +59,8 @@ pub struct SuiteSummary {
     pub cases: Vec<CaseReport>,
     /// The HTML report.
     pub report: PathBuf,
+    /// llvmpipe's texture sampling path, where GPU cases ran on llvmpipe.
+    pub llvmpipe_sampling: Option<crate::LlvmpipeSampling>,
 }
 
 impl SuiteSummary {
@@ -135,6 +137,13 @@ impl Renderers {
                 }
             }
         }
+    }
+}
+
+impl Renderers {
+    /// llvmpipe's texture sampling path, once the GPU renderer exists and where it is llvmpipe.
+    fn llvmpipe_sampling(&self) -> Option<crate::LlvmpipeSampling> {
+        self.gpu.as_ref()?.as_ref().ok()?.context().llvmpipe_sampling()
     }
 }
 
@@ -258,6 +267,12 @@ fn run_case(case: &Case, renderers: &mut Renderers, options: &SuiteOptions) -> C
         report.status = Status::Error;
         report.verdict = e;
     }
+    // Which of llvmpipe's sampling paths drew it: goldens made on one fail on the other.
+    if (case.backend == Backend::Gpu || case.second_opinion)
+        && let Some(sampling) = renderers.llvmpipe_sampling()
+    {
+        report.settings += &format!(" · {sampling}");
+    }
     report
 }
 
@@ -282,5 +297,5 @@ pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSum
     let title = format!("halfway golden suite: {}", manifest.path.display());
     let report = golden::write_report(&options.report_dir, &title, &cases)
         .map_err(|e| HarnessError::Io { path: options.report_dir.clone(), reason: e.to_string() })?;
-    Ok(SuiteSummary { cases, report })
+    Ok(SuiteSummary { cases, report, llvmpipe_sampling: renderers.llvmpipe_sampling() })
 }
