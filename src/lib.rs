@@ -164,6 +164,7 @@
 //! | sRGB encoding and quantization | `color.rs` | (internal) |
 //! | views and the renderer interface | `render.rs` | [`View`], [`ViewSpec`], [`Renderer`] |
 //! | the GPU renderer: context, pipelines, GPU scene, cluster culling, targets | `gpu/` | [`GpuRenderer`], [`GpuScene`], [`GpuContext`] |
+//! | the two tiers of pipelines (generic per structure, a scene's own baked ones in the background) and the pipeline cache on disk | `gpu/tier.rs`, `gpu/cache.rs` | [`Tier`], [`GpuRenderer::bake`], [`GpuOptions`], [`PipelineCache`] |
 //! | the CPU reference: clipping, raster, interpolation, textures | `cpu/` | [`CpuRenderer`], [`CpuScene`] |
 //! | frames and PNG and OpenEXR output, atomic writes | `frame/`, `output.rs` | [`Frame`], [`write_png`], [`write_exr`], [`write_atomic`] |
 //! | AOVs: the equation's terms and the surface per pixel | `aov.rs` | [`Aov`], [`AovFrame`], [`Renderer::render_aov`] |
@@ -196,7 +197,8 @@ pub use cpu::{CpuRenderer, CpuScene};
 pub use error::Error;
 pub use frame::{Color, ColorFormat, Frame, write_aov_exr, write_exr, write_png};
 pub use gpu::{
-    AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, LlvmpipeSampling, list_adapters,
+    AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, LlvmpipeSampling, PipelineCache,
+    Tier, default_cache_folder, keep_freed_memory, list_adapters,
 };
 pub use output::{OutputError, write_atomic};
 pub use probe::{LightProbe, Probe};

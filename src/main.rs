@@ -11,9 +11,20 @@ use clap::Parser;
 use cli::args::{Cli, Command};
 
 fn main() -> ExitCode {
-    keep_freed_memory();
     let runtime_dir = quiet_vulkan_loader();
-    let result = run(Cli::parse());
+    let cli = Cli::parse();
+    if cli.command.adapter().is_some_and(|a| a.no_cache) {
+        // SAFETY: first thing in main, before any thread exists. Mesa reads it when its driver
+        // starts: --no-cache leaves nothing compiled on disk, the driver's cache included.
+        unsafe { std::env::set_var("MESA_SHADER_CACHE_DISABLE", "true") };
+    }
+    if matches!(cli.command, Command::Golden(_)) && std::env::var_os("GALLIVM_PERF").is_none() {
+        // SAFETY: as above. A suite renders each case once, so llvmpipe's compile is most of its
+        // GPU time: without LLVM's optimization passes it is a quarter of the suite faster, and
+        // the frames are bit for bit the same (tests/golden_suite.rs checks that).
+        unsafe { std::env::set_var("GALLIVM_PERF", "no_aos_sampling,nopt") };
+    }
+    let result = run(cli);
     if let Some(dir) = runtime_dir {
         let _ = std::fs::remove_dir(dir);
     }
@@ -22,30 +33,6 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("halfway: error: {}", cli::message(&e));
             ExitCode::from(2)
-        }
-    }
-}
-
-/// Tells glibc's allocator to keep freed memory for reuse instead of handing it back to the
-/// kernel at once. llvmpipe allocates and frees its binning memory (tens of MB for a large
-/// mesh) every frame; returned to the kernel, every page of it faults in again on the next
-/// frame (measured: 13% of a 1M-triangle frame in page faults; `halfway bench
-/// --peer-turntable`). The process keeps its peak, which a renderer reaches on its first frame
-/// anyway. Environment variables (`MALLOC_TRIM_THRESHOLD_`, `MALLOC_MMAP_THRESHOLD_`) do the same
-/// for any program that embeds halfway.
-fn keep_freed_memory() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    {
-        unsafe extern "C" {
-            fn mallopt(param: std::ffi::c_int, value: std::ffi::c_int) -> std::ffi::c_int;
-        }
-        // glibc's <malloc.h>: M_TRIM_THRESHOLD -1, M_MMAP_THRESHOLD -3.
-        const M_TRIM_THRESHOLD: std::ffi::c_int = -1;
-        const M_MMAP_THRESHOLD: std::ffi::c_int = -3;
-        // SAFETY: mallopt only sets allocator parameters; it is called before any thread exists.
-        unsafe {
-            mallopt(M_TRIM_THRESHOLD, 1 << 30);
-            mallopt(M_MMAP_THRESHOLD, 64 << 20);
         }
     }
 }

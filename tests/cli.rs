@@ -241,6 +241,7 @@ fn the_benchmark_smoke_run_produces_every_figure() {
         ("import", &["import_ms", "ms_per_mb", "upload_ms"][..]),
         ("memory", &["peak_kib", "rss_early_kib", "rss_late_kib"][..]),
         ("posed", &["rest_ms", "posed_ms", "pose_ms", "ratio"][..]),
+        ("tiers", &["generic_ms", "baked_ms", "ratio", "bake_ms", "first_baked_ms"][..]),
     ] {
         let rows = json[section].as_array().unwrap_or_else(|| panic!("no {section}"));
         // The posed section measures Fox and CesiumMan from the Khronos samples.
@@ -254,6 +255,17 @@ fn the_benchmark_smoke_run_produces_every_figure() {
             }
         }
     }
+    for (section, keys) in [
+        ("first_picture", &["new_ms", "seen_ms", "cpu_ms", "new_over_seen", "new_over_cpu"][..]),
+        ("cold_breakdown", &["wall_warm_ms", "wall_cache_empty_ms"][..]),
+        ("new_scenes_batch", &["distinct_s", "distinct_peak_kib", "one_scene_s", "one_scene_peak_kib"][..]),
+    ] {
+        for key in keys {
+            assert!(finite(&json[section], key), "{section}: {key} missing or not a positive number");
+        }
+    }
+    let phases = json["cold_breakdown"]["phases"].as_array().expect("the cold start's phases");
+    assert!(phases.len() >= 10, "{phases:?}");
     // Differences of small times may come out negative in a smoke run; they must exist.
     let scaling = json["light_scaling"].as_array().expect("no light_scaling");
     assert!(!scaling.is_empty());

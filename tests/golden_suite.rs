@@ -65,3 +65,41 @@ fn the_binary_gives_the_same_verdict_in_a_clean_environment() {
         assert!(html.contains("llvmpipe sampling exact"), "the report does not say which path drew the cases");
     }
 }
+
+#[test]
+fn llvmpipe_without_llvms_optimization_passes_draws_the_same_bits() {
+    // `halfway golden` compiles without LLVM's optimization passes (GALLIVM_PERF=nopt, where
+    // unset) because a suite renders each case once; that must not change one bit of a frame.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let on_llvmpipe = halfway::list_adapters(None).first().is_some_and(|a| a.name.contains("llvmpipe"));
+    if !on_llvmpipe {
+        eprintln!("note: not on llvmpipe; skipped");
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("halfway-nopt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenes = [root.join("assets/spheres.gltf"), root.join("assets/spots.gltf")];
+    let textured = ["DamagedHelmet/glTF-Binary/DamagedHelmet.glb", "VertexColorTest/glTF/VertexColorTest.gltf"];
+    let mut files: Vec<std::path::PathBuf> = scenes.to_vec();
+    let samples = root.join("../shared/gltf-samples");
+    if samples.is_dir() {
+        files.extend(textured.iter().map(|t| samples.join(t)));
+    }
+    for file in &files {
+        let render = |perf: &str, out: &str| {
+            let out = dir.join(out);
+            let run = std::process::Command::new(env!("CARGO_BIN_EXE_halfway"))
+                .args(["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "96x64", "-q"])
+                .args(["--aov", "normal", "--no-cache"])
+                .env("GALLIVM_PERF", perf)
+                .output()
+                .unwrap();
+            assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+            [std::fs::read(&out).unwrap(), std::fs::read(out.with_extension("normal.exr")).unwrap()]
+        };
+        let optimized = render("no_aos_sampling", "opt.exr");
+        let unoptimized = render("no_aos_sampling,nopt", "nopt.exr");
+        assert!(optimized == unoptimized, "{}: the frames differ without LLVM's optimization passes", file.display());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

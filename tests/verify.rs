@@ -200,36 +200,52 @@ fn both_sampled(
 }
 
 #[test]
-fn the_gpu_matches_the_reference_over_the_matrix() {
+fn the_gpu_matches_the_reference_over_the_matrix_on_both_tiers() {
     let mut failures = Vec::new();
     for (name, scene) in scenes() {
-        // Per scene, the worst case of all its cameras, sizes and formats.
-        let mut worst_8bit: (f32, usize) = (0.0, 0);
-        let mut worst_float: (f32, usize) = (0.0, 0);
+        // One sample at every size; four samples (with depth from one sample) at the sizes where
+        // edges are many; both formats; both cameras.
+        let mut cases = Vec::new();
         for (camera_name, camera) in cameras() {
-            // One sample at every size; four samples (with depth from one sample) at the sizes
-            // where edges are many.
-            let cases = SIZES.iter().map(|&s| (s, 1)).chain([(SIZES[2], 4), (SIZES[3], 4)]);
-            for (size, samples) in cases {
+            for (size, samples) in SIZES.iter().map(|&s| (s, 1)).chain([(SIZES[2], 4), (SIZES[3], 4)]) {
                 for format in [ColorFormat::Srgb8, ColorFormat::LinearF32] {
-                    let (gpu, cpu) = both_sampled(&scene, &camera, size, format, samples);
-                    let tolerance = halfway::golden::gpu_vs_reference_sampled(format, false, samples);
-                    let report = compare(&gpu, &cpu, &tolerance).unwrap();
-                    let worst = if format == ColorFormat::Srgb8 { &mut worst_8bit } else { &mut worst_float };
-                    *worst = (worst.0.max(report.max_error), worst.1.max(report.failing));
-                    if !report.passed() {
-                        failures.push(format!(
-                            "{name}, {camera_name}, {}x{}, {samples} samples, {format:?}: {report}",
-                            size.0, size.1
-                        ));
-                    }
+                    let mut view = View::new(camera.clone(), size.0, size.1);
+                    view.samples = samples;
+                    view.format = format;
+                    view.read_depth = true;
+                    view.background = [0.1, 0.1, 0.15, 1.0];
+                    cases.push((format!("{camera_name}, {}x{}, {samples} samples, {format:?}", size.0, size.1), view));
                 }
             }
         }
-        eprintln!(
-            "{name:28} 8-bit: max error {} levels, at most {} failing pixels | float: max error {:.2e}, at most {} failing pixels",
-            worst_8bit.0, worst_8bit.1, worst_float.0, worst_float.1
-        );
+        let views: Vec<View> = cases.iter().map(|(_, v)| v.clone()).collect();
+        let (generic, baked) = render_gpu_tiers(&scene, &views);
+        // Per scene and tier, the worst case of all its cameras, sizes and formats.
+        let mut worst = [[(0f32, 0usize); 2]; 2];
+        for (((case, view), generic), baked) in cases.iter().zip(&generic).zip(&baked) {
+            let cpu = render_cpu(&scene, view);
+            let tolerance = halfway::golden::gpu_vs_reference_sampled(view.format, false, view.samples);
+            for (t, (tier, gpu)) in [("generic", generic), ("baked", baked)].into_iter().enumerate() {
+                let report = compare(gpu, &cpu, &tolerance).unwrap();
+                let w = &mut worst[t][usize::from(view.format == ColorFormat::LinearF32)];
+                *w = (w.0.max(report.max_error), w.1.max(report.failing));
+                if !report.passed() {
+                    failures.push(format!("{name}, {case}, {tier} tier: {report}"));
+                }
+            }
+            // The tiers draw the same picture: the same tolerance holds between them.
+            let report = compare(baked, generic, &tolerance).unwrap();
+            if !report.passed() {
+                failures.push(format!("{name}, {case}: the baked tier against the generic one: {report}"));
+            }
+        }
+        for (t, tier) in ["generic", "baked"].iter().enumerate() {
+            let [w8, wf] = worst[t];
+            eprintln!(
+                "{name:28} {tier:7} 8-bit: max error {} levels, at most {} failing pixels | float: max error {:.2e}, at most {} failing pixels",
+                w8.0, w8.1, wf.0, wf.1
+            );
+        }
     }
     assert!(failures.is_empty(), "{} cases fail:\n{}", failures.len(), failures.join("\n"));
 }
@@ -558,18 +574,25 @@ fn every_khronos_sample_agrees_on_both_renderers() {
         halfway::defaults::light_if_unlit(&mut scene, &view.camera);
         view.read_depth = true;
         let textured = !scene.textures.is_empty();
-        // One sample in both formats, and four in sRGB (the command line's default).
-        for (format, samples) in [(ColorFormat::Srgb8, 1), (ColorFormat::LinearF32, 1), (ColorFormat::Srgb8, 4)] {
-            view.format = format;
-            view.samples = samples;
-            let report = compare(
-                &render_gpu(&scene, &view),
-                &render_cpu(&scene, &view),
-                &halfway::golden::gpu_vs_reference_sampled(format, textured, samples),
-            )
-            .unwrap();
-            if !report.passed() {
-                failures.push(format!("{} ({format:?}, {samples} samples): {report}", file.display()));
+        // One sample in both formats, and four in sRGB (the command line's default), on both
+        // tiers of pipelines.
+        let views: Vec<View> = [(ColorFormat::Srgb8, 1), (ColorFormat::LinearF32, 1), (ColorFormat::Srgb8, 4)]
+            .map(|(format, samples)| {
+                let mut v = view.clone();
+                (v.format, v.samples) = (format, samples);
+                v
+            })
+            .to_vec();
+        let (generic, baked) = render_gpu_tiers(&scene, &views);
+        for ((view, generic), baked) in views.iter().zip(&generic).zip(&baked) {
+            let (format, samples) = (view.format, view.samples);
+            let tolerance = halfway::golden::gpu_vs_reference_sampled(format, textured, samples);
+            let cpu = render_cpu(&scene, view);
+            for (tier, gpu) in [("generic", generic), ("baked", baked)] {
+                let report = compare(gpu, &cpu, &tolerance).unwrap();
+                if !report.passed() {
+                    failures.push(format!("{} ({format:?}, {samples} samples, {tier} tier): {report}", file.display()));
+                }
             }
         }
     }

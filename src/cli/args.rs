@@ -66,18 +66,28 @@ pub struct BenchArgs {
     /// gen_scenes.py wrote into DIR (sphere_2k, sphere_100k, sphere_1m .glb).
     #[arg(long, value_name = "DIR")]
     pub peer_turntable: Option<PathBuf>,
-    /// With --peer-turntable: also run three.js's side from PEERS, a writable copy of
-    /// ../shared/peers where `npm ci` was run in threejs/ (needs node and chromium), alternating
-    /// with halfway's.
-    #[arg(long, value_name = "PEERS", requires = "peer_turntable")]
+    /// Instead of the sections: the peers' "new objects, one view each" on fresh copies of
+    /// DIR/sphere_2k.glb (gen_scenes.py writes it), at 256² and 1024² (or --size).
+    #[arg(long, value_name = "DIR", conflicts_with = "peer_turntable")]
+    pub peer_new_objects: Option<PathBuf>,
+    /// With --peer-new-objects: how many objects per round.
+    #[arg(long, value_name = "N", default_value_t = 20, value_parser = clap::value_parser!(u32).range(2..=10000))]
+    pub objects: u32,
+    /// With --peer-turntable or --peer-new-objects: also run three.js's side from PEERS, a
+    /// writable copy of ../shared/peers where `npm ci` was run in threejs/ (needs node and
+    /// chromium), alternating with halfway's.
+    #[arg(long, value_name = "PEERS")]
     pub three: Option<PathBuf>,
-    /// With --peer-turntable: how many times each side measures each mesh.
-    #[arg(long, value_name = "N", default_value_t = 3, requires = "peer_turntable",
-          value_parser = clap::value_parser!(u32).range(1..=100))]
+    /// With --peer-turntable or --peer-new-objects: how many times each side measures each case.
+    #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
     pub rounds: u32,
-    /// With --peer-turntable: the image size [default: 1024x1024].
-    #[arg(long, value_name = "WxH", value_parser = values::size, requires = "peer_turntable")]
+    /// With --peer-turntable or --peer-new-objects: the image size [default: 1024x1024 for the
+    /// turntable, 256x256 and 1024x1024 for new objects].
+    #[arg(long, value_name = "WxH", value_parser = values::size)]
     pub size: Option<(u32, u32)>,
+    /// Internal: the cold-start breakdown's child process, SCENE:SIDE.
+    #[arg(long, hide = true, value_name = "SCENE:SIDE")]
+    pub cold_worker: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -193,12 +203,35 @@ pub struct AdapterChoice {
     /// Only consider adapters of this graphics API.
     #[arg(long, value_enum)]
     pub api: Option<ApiArg>,
+    /// Keep no compiled shaders on disk, read none: neither halfway's pipeline cache
+    /// ($XDG_CACHE_HOME/halfway, else ~/.cache/halfway) nor Mesa's shader cache
+    /// (MESA_SHADER_CACHE_DISABLE). Every process then compiles its shaders anew.
+    #[arg(long)]
+    pub no_cache: bool,
 }
 
 impl AdapterChoice {
     /// The library's options for this choice.
     pub fn options(&self) -> halfway::GpuOptions {
-        halfway::GpuOptions::default().with_adapter(self.adapter.clone()).with_api(self.api.map(Into::into))
+        let cache = if self.no_cache { halfway::PipelineCache::Off } else { halfway::PipelineCache::Default };
+        halfway::GpuOptions::default()
+            .with_adapter(self.adapter.clone())
+            .with_api(self.api.map(Into::into))
+            .with_cache(cache)
+    }
+}
+
+impl Command {
+    /// The adapter options of a command that renders on the GPU.
+    pub fn adapter(&self) -> Option<&AdapterChoice> {
+        match self {
+            Command::Render(args) => Some(&args.options.adapter),
+            Command::Probe(args) => Some(&args.options.adapter),
+            Command::Golden(args) => Some(&args.adapter),
+            #[cfg(feature = "bench")]
+            Command::Bench(args) => Some(&args.adapter),
+            Command::Adapters(_) | Command::Info(_) | Command::Compare(_) => None,
+        }
     }
 }
 

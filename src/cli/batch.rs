@@ -84,7 +84,8 @@ pub enum Views {
 }
 
 impl Views {
-    fn count(&self) -> usize {
+    /// How many views each scene gets.
+    pub fn count(&self) -> usize {
         match self {
             Views::One { .. } => 1,
             Views::Turntable(n) => *n as usize,

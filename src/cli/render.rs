@@ -59,7 +59,10 @@ pub fn render(args: RenderArgs) -> Result<ExitCode> {
     if !todo.is_empty() {
         reporter = match args.options.backend {
             BackendArg::Gpu => {
-                let renderer = GpuRenderer::new(&args.options.adapter.options())?;
+                let renderer = GpuRenderer::new(&gpu_options(&args.options, settings.views.count()))?;
+                for warning in renderer.warnings() {
+                    reporter.note(&format!("halfway: warning: {warning}"));
+                }
                 if renderer.context().is_software()
                     && let Some(adapter) = renderer.context().adapter_summary()
                 {
@@ -73,6 +76,19 @@ pub fn render(args: RenderArgs) -> Result<ExitCode> {
     }
     let summary = reporter.finish();
     Ok(if summary.failed + summary.not_run > 0 { ExitCode::from(2) } else { ExitCode::SUCCESS })
+}
+
+/// A scene's baked pipelines pay for their compile after about this many views of it: on two
+/// cores the bake takes 60–130 ms of one core in the background, beside the frames, and saves
+/// 4–13 ms a frame at 1024² (`halfway bench`, section "tiers"). A batch with fewer views per
+/// scene draws them all with the generic pipelines of their structure.
+const BAKE_FROM_VIEWS: usize = 24;
+
+/// The renderer's options: the adapter and cache the command line chose, and baking only where
+/// each scene has views enough to pay for it (after its second view, then).
+fn gpu_options(options: &SceneOptions, views_per_scene: usize) -> halfway::GpuOptions {
+    let bake_after = (views_per_scene >= BAKE_FROM_VIEWS).then_some(2);
+    options.adapter.options().with_bake_after(bake_after)
 }
 
 /// What one job hands the writer thread.

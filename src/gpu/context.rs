@@ -85,17 +85,75 @@ impl fmt::Display for Api {
     }
 }
 
-/// How to pick the adapter.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+/// How to pick the adapter, and how the renderer keeps its compiled pipelines.
+#[derive(Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub struct GpuOptions {
     /// A case-insensitive substring of the adapter's name; `None` takes the best one.
     pub adapter: Option<String>,
     /// Only adapters of this API; `None` considers all.
     pub api: Option<Api>,
+    /// Where the driver's compiled pipelines are kept between processes (see [`PipelineCache`]).
+    pub cache: PipelineCache,
+    /// After how many frames of a prepared scene its baked pipelines are compiled, in the
+    /// background (`None`: only when asked, [`crate::GpuRenderer::bake`]). A scene draws with
+    /// the generic pipelines of its structure until its own are ready.
+    pub bake_after: Option<u32>,
+    /// Set glibc's allocator to keep freed memory (see [`keep_freed_memory`]) when the device
+    /// is made.
+    pub keep_freed_memory: bool,
+}
+
+impl Default for GpuOptions {
+    fn default() -> Self {
+        GpuOptions {
+            adapter: None,
+            api: None,
+            cache: PipelineCache::Default,
+            bake_after: Some(GpuOptions::BAKE_AFTER),
+            keep_freed_memory: true,
+        }
+    }
+}
+
+/// Where the driver's compiled pipelines are kept from one process to the next.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum PipelineCache {
+    /// `$XDG_CACHE_HOME/halfway`, else `$HOME/.cache/halfway` (none where neither is set).
+    #[default]
+    Default,
+    /// In this folder.
+    At(std::path::PathBuf),
+    /// Nowhere: nothing is read or written.
+    Off,
 }
 
 impl GpuOptions {
+    /// The frames of a scene after which its baked pipelines are compiled by default: a scene
+    /// rendered once or twice (a picture, a dataset's view, a golden case) never pays for a
+    /// compile of its own; one rendered on and on (a turntable, an animation) soon draws with
+    /// its values as constants.
+    pub const BAKE_AFTER: u32 = 4;
+
+    /// The same options, keeping pipelines as `cache` says.
+    pub fn with_cache(mut self, cache: PipelineCache) -> Self {
+        self.cache = cache;
+        self
+    }
+
+    /// The same options, baking a scene's pipelines after `frames` frames of it (`None`: only
+    /// when asked).
+    pub fn with_bake_after(mut self, frames: Option<u32>) -> Self {
+        self.bake_after = frames;
+        self
+    }
+
+    /// The same options, setting glibc's allocator to keep freed memory or not.
+    pub fn with_keep_freed_memory(mut self, keep: bool) -> Self {
+        self.keep_freed_memory = keep;
+        self
+    }
+
     /// The same options, asking for the adapter whose name contains `adapter`.
     pub fn with_adapter(mut self, adapter: Option<String>) -> Self {
         self.adapter = adapter;
@@ -206,6 +264,36 @@ fn choose_llvmpipe_sampling() -> LlvmpipeSampling {
     })
 }
 
+/// Tells glibc's allocator (where it is the process's) to keep freed memory for reuse instead
+/// of handing it back to the kernel at once, for the life of the process. llvmpipe allocates
+/// and frees its binning memory (tens of MB for a large mesh) every frame; returned to the
+/// kernel, every page of it faults in again on the next frame (measured: 13% of a 1M-triangle
+/// frame in page faults, `halfway bench --peer-turntable`). The process keeps its peak, which a
+/// renderer reaches on its first frame anyway. [`GpuContext::new`] calls it unless
+/// [`GpuOptions::keep_freed_memory`] is false; it sets what `MALLOC_TRIM_THRESHOLD_=1073741824`
+/// and `MALLOC_MMAP_THRESHOLD_=67108864` in the environment would.
+pub fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        static ONCE: std::sync::Once = std::sync::Once::new();
+        ONCE.call_once(|| {
+            unsafe extern "C" {
+                fn mallopt(param: std::ffi::c_int, value: std::ffi::c_int) -> std::ffi::c_int;
+            }
+            // glibc's <malloc.h>: M_TRIM_THRESHOLD -1, M_MMAP_THRESHOLD -3.
+            const M_TRIM_THRESHOLD: std::ffi::c_int = -1;
+            const M_MMAP_THRESHOLD: std::ffi::c_int = -3;
+            // SAFETY: glibc's mallopt sets the thresholds under the main arena's lock, and may be
+            // called from any thread at any time; other threads' arenas read them as they next
+            // trim or map.
+            unsafe {
+                mallopt(M_TRIM_THRESHOLD, 1 << 30);
+                mallopt(M_MMAP_THRESHOLD, 64 << 20);
+            }
+        });
+    }
+}
+
 fn instance(api: Option<Api>) -> wgpu::Instance {
     choose_llvmpipe_sampling();
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
@@ -252,6 +340,9 @@ pub struct GpuContext {
 impl GpuContext {
     /// Picks an adapter as `options` say and creates a device on it.
     pub fn new(options: &GpuOptions) -> Result<Self, GpuError> {
+        if options.keep_freed_memory {
+            keep_freed_memory();
+        }
         let mut adapters = pollster::block_on(instance(options.api).enumerate_adapters(Backends::all()));
         if adapters.is_empty() {
             return Err(GpuError::NoAdapter { api: options.api });
@@ -273,11 +364,34 @@ impl GpuContext {
                 }
             }
         };
+        GpuContext::on(&adapter)
+    }
+
+    /// A second device on the adapter of this one, through an instance of its own (so that
+    /// dropping it flushes what its driver wrote to disk); `None` where the adapter is not
+    /// known or no longer found. The baked tier warms a software rasterizer's shaders on it.
+    pub(crate) fn twin(&self) -> Option<GpuContext> {
+        let info = self.adapter.as_ref()?;
+        let api = Api::of(info.backend)?;
+        let adapters = pollster::block_on(instance(Some(api)).enumerate_adapters(Backends::all()));
+        let same = |a: &wgpu::Adapter| {
+            let other = a.get_info();
+            other.name == info.name && other.driver == info.driver && other.device == info.device
+        };
+        let adapter = adapters.into_iter().find(same)?;
+        GpuContext::on(&adapter).ok()
+    }
+
+    /// A device on `adapter`, with the features halfway uses where the adapter has them.
+    fn on(adapter: &wgpu::Adapter) -> Result<Self, GpuError> {
         let info = adapter.get_info();
-        // Blending into float frames (BLEND materials in LinearF32 views), and multisampling
-        // formats beyond WebGPU's guaranteed ones (float frames), where the adapter can.
+        // Blending into float frames (BLEND materials in LinearF32 views), multisampling
+        // formats beyond WebGPU's guaranteed ones (float frames), and a pipeline cache to keep
+        // across processes, where the adapter can.
         let features = adapter.features()
-            & (wgpu::Features::FLOAT32_BLENDABLE | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES);
+            & (wgpu::Features::FLOAT32_BLENDABLE
+                | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
+                | wgpu::Features::PIPELINE_CACHE);
         let adapter_specific = features.contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES);
         let multisample = [ColorFormat::Srgb8, ColorFormat::Linear8, ColorFormat::LinearF32].map(|f| {
             let format = super::target::texture_format(f);

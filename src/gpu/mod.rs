@@ -4,6 +4,7 @@
 //! [`Scene`] into a [`GpuScene`] once; [`GpuRenderer::render`] draws a [`View`] of it and reads
 //! the frame back, or [`GpuRenderer::render_into`] draws into an embedder's texture.
 
+mod cache;
 mod context;
 mod cull;
 mod pipeline;
@@ -12,23 +13,30 @@ mod scene;
 mod shader_tests;
 mod specialize;
 mod target;
+mod tier;
 mod uniforms;
 
-pub use context::{AdapterSummary, Api, GpuContext, GpuOptions, LlvmpipeSampling, list_adapters};
+pub use cache::default_folder as default_cache_folder;
+pub use context::{
+    AdapterSummary, Api, GpuContext, GpuOptions, LlvmpipeSampling, PipelineCache, keep_freed_memory, list_adapters,
+};
 use scene::Draw;
 pub use scene::GpuScene;
 use target::texture_format;
 
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use crate::Error;
 use crate::aov::{Aov, AovFrame};
 use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View};
 use crate::scene::{Light, Scene};
+use cache::DiskCache;
 use pipeline::{Fragment, Pipelines, Variant};
 use specialize::{Specialization, ViewKey};
 use target::{ColorTarget, DepthTarget, SamplesTarget};
+use tier::Baker;
+pub use tier::Tier;
 
 /// What can go wrong on the GPU side.
 #[derive(Debug, thiserror::Error)]
@@ -104,6 +112,29 @@ struct Targets<'a> {
     samples: u32,
 }
 
+/// What a pass does to each draw's pipeline: the target's format and samples, the view's key,
+/// the fragment stage it draws with instead of the draw's own (a benchmark's floor), and
+/// whether it records surfaces (nothing blends).
+struct Style {
+    format: wgpu::TextureFormat,
+    view: ViewKey,
+    samples: u32,
+    fragment: Option<Fragment>,
+    surface: bool,
+}
+
+impl Style {
+    /// The variant a draw of `variant` takes in this pass.
+    fn variant(&self, variant: Variant) -> Variant {
+        Variant {
+            fragment: self.fragment.unwrap_or(variant.fragment),
+            samples: self.samples,
+            blend: variant.blend && !self.surface,
+            ..variant
+        }
+    }
+}
+
 /// Where a draw of a pass takes its indices from.
 #[derive(Clone, Copy, Debug)]
 enum Indices {
@@ -137,9 +168,20 @@ fn fitting_depth<'a>(
 }
 
 /// The wgpu renderer.
+///
+/// Its pipelines come in two tiers (`src/gpu/tier.rs`): every scene draws at once with the
+/// generic pipelines of its structure, compiled once for all scenes like it (and kept on disk,
+/// [`GpuOptions::cache`]); a scene rendered more than [`GpuOptions::bake_after`] times gets
+/// pipelines of its own with its values as constants, compiled in the background and used once
+/// ready. No frame waits for one, and the pictures are the same.
 pub struct GpuRenderer {
     context: GpuContext,
-    pipelines: Pipelines,
+    pipelines: Arc<Pipelines>,
+    baker: Baker,
+    /// Where the driver's pipeline cache is kept, and how many bytes it held when read.
+    disk_cache: Option<(DiskCache, usize)>,
+    /// What went wrong with the disk cache (it is then not used), for the caller to say.
+    warnings: Vec<String>,
     color: Mutex<Option<ColorTarget>>,
     depth: Mutex<Option<DepthTarget>>,
     /// One-sample depth, for reading depth back from a multisampled view.
@@ -157,15 +199,47 @@ impl GpuRenderer {
 
     /// Creates a device on the adapter `options` choose.
     pub fn new(options: &GpuOptions) -> Result<Self, GpuError> {
-        Ok(GpuRenderer::from_context(GpuContext::new(options)?))
+        Ok(GpuRenderer::with_options(GpuContext::new(options)?, options))
     }
 
-    /// Uses an existing device (owned or an embedder's).
+    /// Uses an existing device (owned or an embedder's), with the default cache and baking.
     pub fn from_context(context: GpuContext) -> Self {
-        let pipelines = Pipelines::new(&context.device);
+        GpuRenderer::with_options(context, &GpuOptions::default())
+    }
+
+    /// Uses an existing device, caching and baking as `options` say (their adapter choice is
+    /// the context's already).
+    pub fn with_options(context: GpuContext, options: &GpuOptions) -> Self {
+        let mut warnings = Vec::new();
+        let can_cache = context.device.features().contains(wgpu::Features::PIPELINE_CACHE);
+        let disk = context.adapter.as_ref().filter(|_| can_cache).and_then(|a| DiskCache::locate(&options.cache, a));
+        let mut disk_cache = None;
+        let cache = disk.map(|disk| {
+            let data = disk.load().unwrap_or_else(|why| {
+                warnings.push(format!("pipeline cache {why}"));
+                None
+            });
+            let loaded = data.as_ref().map_or(0, Vec::len);
+            disk_cache = Some((disk, loaded));
+            // SAFETY: the data is what `get_data` returned for this adapter and driver (the file's
+            // header and checksum say so; anything else was refused above), and wgpu checks its
+            // own header again, falling back to an empty cache where it does not match.
+            unsafe {
+                context.device.create_pipeline_cache(&wgpu::PipelineCacheDescriptor {
+                    label: Some("halfway"),
+                    data: data.as_deref(),
+                    fallback: true,
+                })
+            }
+        });
+        let pipelines = Arc::new(Pipelines::new(&context.device, cache));
+        let baker = Baker::new(&context, options.bake_after);
         GpuRenderer {
             context,
             pipelines,
+            baker,
+            disk_cache,
+            warnings,
             color: Mutex::new(None),
             depth: Mutex::new(None),
             depth_single: Mutex::new(None),
@@ -186,6 +260,44 @@ impl GpuRenderer {
     /// The device, queue and adapter in use.
     pub fn context(&self) -> &GpuContext {
         &self.context
+    }
+
+    /// What went wrong reading the pipeline cache (a corrupt or foreign file, which is then
+    /// ignored and replaced), for the caller to pass on.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// The pipeline cache file this renderer reads and writes, if any.
+    pub fn cache_file(&self) -> Option<&std::path::Path> {
+        self.disk_cache.as_ref().map(|(d, _)| d.path.as_path())
+    }
+
+    /// Starts compiling `scene`'s baked pipelines now, in the background, for the views
+    /// rendered of it so far and for `view` (whatever [`GpuOptions::bake_after`] says); frames
+    /// draw with them once they are ready ([`GpuScene::wait_for_bake`] waits for that).
+    pub fn bake(&self, scene: &GpuScene, view: &View) -> Result<(), Error> {
+        self.check_view(scene, view, Pass::Draw(None))?;
+        {
+            let mut frame = scene.tiers.frame();
+            let format = texture_format(view.format);
+            let view_key = ViewKey::of(view, None);
+            for draw in scene.draws.iter().chain(scene.blended.iter().map(|(d, _)| d)) {
+                if let Some(b) = draw.block {
+                    let spec = Specialization { lights: scene.light_key, material: draw.key, view: view_key };
+                    let key = (format, Variant { samples: view.samples, ..draw.variant }, spec);
+                    frame.baked(key, &scene.blocks[b as usize], &scene.material_slots[draw.material]);
+                }
+            }
+        }
+        self.baker.maybe_start(&self.context, &self.pipelines, &scene.tiers, true);
+        Ok(())
+    }
+
+    /// How many generic pipelines the renderer holds now (bounded; scenes of one structure
+    /// share theirs).
+    pub fn generic_pipelines(&self) -> usize {
+        self.pipelines.generic_count()
     }
 
     /// Validates `scene` and uploads it: its buffers, textures and bind groups, once.
@@ -210,7 +322,7 @@ impl GpuRenderer {
             .into());
         }
         let scope = self.scopes();
-        let result = prepared.replace_pose(&self.context, &self.pipelines, scene);
+        let result = prepared.replace_pose(&self.context, scene);
         self.check(scope)?;
         Ok(result?)
     }
@@ -218,7 +330,7 @@ impl GpuRenderer {
     /// Sets I_La of a prepared scene for the following views.
     pub fn set_ambient(&self, scene: &mut GpuScene, ambient: glam::Vec3) -> Result<(), Error> {
         crate::scene::validate_ambient(ambient)?;
-        scene.replace_ambient(&self.pipelines, ambient);
+        scene.replace_ambient(ambient);
         Ok(())
     }
 
@@ -227,7 +339,7 @@ impl GpuRenderer {
     pub fn set_lights(&self, scene: &mut GpuScene, lights: &[Light]) -> Result<(), Error> {
         crate::scene::validate_lights(lights)?;
         let scope = self.scopes();
-        let result = scene.replace_lights(&self.context, &self.pipelines, lights);
+        let result = scene.replace_lights(&self.context, lights);
         self.check(scope)?;
         Ok(result?)
     }
@@ -318,6 +430,7 @@ impl GpuRenderer {
         self.context.queue.submit([encoder.finish()]);
         drop(guard);
         self.check(scope)?;
+        self.baker.maybe_start(&self.context, &self.pipelines, &scene.tiers, false);
 
         let bytes = color.readback.read(device)?;
         let color_data = match view.format {
@@ -364,6 +477,7 @@ impl GpuRenderer {
         self.context.queue.submit([encoder.finish()]);
         drop(guard);
         self.check(scope)?;
+        self.baker.maybe_start(&self.context, &self.pipelines, &scene.tiers, false);
         Ok(())
     }
 
@@ -401,12 +515,8 @@ impl GpuRenderer {
             }
             Indices::Nothing => None,
         });
-        self.draw(&mut pass, scene, targets.format, view_key, draws, |variant| Variant {
-            fragment: fragment.unwrap_or(variant.fragment),
-            samples: targets.samples,
-            blend: variant.blend && !surface,
-            ..variant
-        });
+        let style = Style { format: targets.format, view: view_key, samples: targets.samples, fragment, surface };
+        self.draw(&mut pass, scene, &style, draws);
     }
 
     /// Where each of `draws` takes its indices from in a pass of `view`: for a draw that culls
@@ -506,27 +616,30 @@ impl GpuRenderer {
         })
     }
 
-    /// Records `draws` into `pass`, each with the variant `variant` makes of its own, switching
+    /// Records `draws` into `pass`, each with the variant `style` makes of its own, switching
     /// pipelines and bind groups only where they change; a draw with culled indices (a slice and
     /// their count) draws those instead of its mesh's.
     fn draw<'d, 'b>(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         scene: &GpuScene,
-        format: wgpu::TextureFormat,
-        view_key: ViewKey,
+        style: &Style,
         draws: impl Iterator<Item = (&'d Draw, Option<(wgpu::BufferSlice<'b>, u32)>)>,
-        variant: impl Fn(Variant) -> Variant,
     ) {
         let device = &self.context.device;
+        // A benchmark's floor draws with another fragment stage: nothing of it is baked.
+        let mut tiers = style.fragment.is_none().then(|| scene.tiers.frame());
         let (mut current, mut material) = (None, None);
         for (draw, culled) in draws {
-            let specialization =
-                Specialization { module: draw.module, lights: scene.light_key, material: draw.key, view: view_key };
-            let wanted = (variant(draw.variant), specialization);
-            if current != Some(wanted) {
-                pass.set_pipeline(&self.pipelines.get(device, format, wanted.0, wanted.1));
-                current = Some(wanted);
+            let specialization = Specialization { lights: scene.light_key, material: draw.key, view: style.view };
+            let key = (style.format, style.variant(draw.variant), specialization);
+            let block = draw.block.map(|b| &scene.blocks[b as usize]);
+            if current != Some((key, draw.block, draw.material)) {
+                // The scene's own pipeline where it is baked, else its structure's generic one.
+                let slots = &scene.material_slots[draw.material];
+                let baked = block.zip(tiers.as_mut()).and_then(|(b, t)| t.baked(key, b, slots));
+                pass.set_pipeline(&baked.unwrap_or_else(|| self.pipelines.generic(device, key)));
+                current = Some((key, draw.block, draw.material));
             }
             pass.set_bind_group(0, &scene.bind_group, &[draw.instance_offset]);
             if material != Some(draw.material) {
@@ -546,6 +659,9 @@ impl GpuRenderer {
                 }
             }
         }
+        if let Some(tiers) = tiers {
+            tiers.finish();
+        }
     }
 
     /// Opens validation and out-of-memory scopes; [`GpuRenderer::check`] closes them.
@@ -564,6 +680,19 @@ impl GpuRenderer {
         match validation.or(oom) {
             Some(e) => Err(GpuError::Wgpu(e.to_string())),
             None => Ok(()),
+        }
+    }
+}
+
+impl Drop for GpuRenderer {
+    /// Keeps what the driver compiled for the next process, where it grew (written atomically:
+    /// a failure leaves the old file, and is not worth a panic in a destructor).
+    fn drop(&mut self) {
+        if let Some((disk, loaded)) = &self.disk_cache
+            && let Some(data) = self.pipelines.cache_data()
+            && data.len() != *loaded
+        {
+            let _ = disk.store(&data);
         }
     }
 }

@@ -1,13 +1,19 @@
 //! The render pipelines: one shader, its entry points, fixed-function variants and
 //! specializations.
 //!
-//! A pipeline is (color format, [`Variant`], [`Specialization`]). The variant is the
-//! fixed-function state and the entry points: culling is per material (single-sided culls back
-//! faces), the front face per instance (a mirroring transform turns counter-clockwise into
+//! A pipeline is a [`PipelineKey`]: color format, [`Variant`] and [`Specialization`]. The variant
+//! is the fixed-function state and the entry points: culling is per material (single-sided culls
+//! back faces), the front face per instance (a mirroring transform turns counter-clockwise into
 //! clockwise), blending and samples per draw and view, the entry points per path (full or
-//! plain). The specialization is the shader's override constants and baked values
-//! (`specialize.rs`). Pipelines are built on first use and kept, so a view never
-//! rebuilds one, and a process that renders one kind of scene pays for a few.
+//! plain). The specialization is the shader's override constants (`specialize.rs`): what the
+//! draw's code needs to know of its structure, never a value it reads.
+//!
+//! Two tiers (see `tier.rs`): the generic pipelines, of the shader as written (every value read
+//! from buffers), are built here on first use and kept for every scene of the same structure, so
+//! a process meets a handful in its life; baked pipelines, whose module has a scene's values as
+//! constants, are built by [`Pipelines::build`] for one scene and belong to it. A wgpu
+//! [`wgpu::PipelineCache`] (`cache.rs`), where the adapter has one, carries what the driver
+//! compiled from one process to the next.
 
 use std::collections::HashMap;
 use std::sync::Mutex;
@@ -139,17 +145,22 @@ impl Fragment {
     }
 }
 
-/// The shader's modules: one per distinct `// #baked` block, each compiled on first use.
+/// Which pipeline: the target's format, the draw's fixed-function state, its specialization.
+pub type PipelineKey = (TextureFormat, Variant, Specialization);
+
+/// The generic pipelines built so far, each with when it was last used.
 #[derive(Default)]
-struct Modules {
-    ids: HashMap<String, u32>,
-    blocks: Vec<String>,
-    built: Vec<Option<wgpu::ShaderModule>>,
+struct Generic {
+    module: Option<wgpu::ShaderModule>,
+    built: HashMap<PipelineKey, (wgpu::RenderPipeline, u64)>,
+    clock: u64,
 }
 
-/// The shader modules, layouts and the variants built so far.
+/// The layouts, the generic shader module and its pipelines.
 pub struct Pipelines {
-    modules: Mutex<Modules>,
+    generic: Mutex<Generic>,
+    /// What the driver compiled, kept across processes where the adapter can (`cache.rs`).
+    cache: Option<wgpu::PipelineCache>,
     /// `shaders/flat.wgsl`, the benchmarks' floor.
     #[cfg(feature = "bench")]
     flat: wgpu::ShaderModule,
@@ -158,16 +169,17 @@ pub struct Pipelines {
     /// Group 1: one material's uniforms, its five textures and their samplers.
     pub material_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    built: Mutex<HashMap<(TextureFormat, Variant, Specialization), wgpu::RenderPipeline>>,
 }
 
-/// More pipelines than this and the cache starts again (a process that renders ever new kinds
-/// of scenes must not grow without bound).
-const MOST_PIPELINES: usize = 256;
+/// The most generic pipelines kept: past it the least recently used one goes (a process that
+/// renders ever new kinds of scenes holds what it uses, not all it has met). Scenes of one
+/// structure share theirs, so a batch uses a handful (the 38 cases of the golden suite: 23).
+const MOST_GENERIC: usize = 48;
 
 impl Pipelines {
-    /// Compiles the shader and makes the layouts.
-    pub fn new(device: &wgpu::Device) -> Self {
+    /// Makes the layouts; the shader is compiled on first use. `cache` is handed to every
+    /// pipeline built.
+    pub fn new(device: &wgpu::Device, cache: Option<wgpu::PipelineCache>) -> Self {
         let buffer = |binding, ty, visibility| wgpu::BindGroupLayoutEntry {
             binding,
             visibility,
@@ -237,66 +249,44 @@ impl Pipelines {
             source: wgpu::ShaderSource::Wgsl(FLAT_SHADER_SOURCE.into()),
         });
         Pipelines {
-            modules: Mutex::new(Modules::default()),
+            generic: Mutex::new(Generic::default()),
+            cache,
             #[cfg(feature = "bench")]
             flat,
             bind_group_layout,
             material_layout,
             layout,
-            built: Mutex::new(HashMap::new()),
         }
     }
 
-    /// The pipeline for `format`, `variant` and `specialization`, built on first use.
-    pub fn get(
-        &self,
-        device: &wgpu::Device,
-        format: TextureFormat,
-        variant: Variant,
-        specialization: Specialization,
-    ) -> wgpu::RenderPipeline {
-        let mut built = self.built.lock().unwrap_or_else(|e| e.into_inner());
-        if built.len() >= MOST_PIPELINES && !built.contains_key(&(format, variant, specialization)) {
-            built.clear();
+    /// The generic pipeline of `key`, built on first use.
+    pub fn generic(&self, device: &wgpu::Device, key: PipelineKey) -> wgpu::RenderPipeline {
+        let mut generic = self.generic.lock().unwrap_or_else(|e| e.into_inner());
+        generic.clock += 1;
+        let now = generic.clock;
+        if let Some((pipeline, used)) = generic.built.get_mut(&key) {
+            *used = now;
+            return pipeline.clone();
         }
-        built
-            .entry((format, variant, specialization))
-            .or_insert_with(|| self.build(device, format, variant, specialization))
-            .clone()
+        if generic.built.len() >= MOST_GENERIC
+            && let Some(oldest) = generic.built.iter().min_by_key(|(_, (_, used))| *used).map(|(k, _)| *k)
+        {
+            generic.built.remove(&oldest);
+        }
+        let module = generic.module.get_or_insert_with(|| module(device, SHADER_SOURCE.to_string())).clone();
+        let pipeline = self.build(device, key, &module);
+        generic.built.insert(key, (pipeline.clone(), now));
+        pipeline
     }
 
-    /// The id of the module with `block` as its `// #baked` block (made on first use).
-    pub fn module_id(&self, block: String) -> u32 {
-        let mut modules = self.modules.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(&id) = modules.ids.get(&block) {
-            return id;
-        }
-        let id = modules.blocks.len() as u32;
-        modules.ids.insert(block.clone(), id);
-        modules.blocks.push(block);
-        modules.built.push(None);
-        // A long-lived renderer that prepares many scenes would keep a compiled module per
-        // distinct baked block: past a bound, the compiled ones are dropped (and compiled again
-        // if a live scene draws with one); the blocks themselves are a few KB each.
-        if modules.built.iter().filter(|m| m.is_some()).count() >= MOST_PIPELINES {
-            modules.built.iter_mut().for_each(|m| *m = None);
-        }
-        id
+    /// How many generic pipelines are kept now.
+    pub fn generic_count(&self) -> usize {
+        self.generic.lock().unwrap_or_else(|e| e.into_inner()).built.len()
     }
 
-    /// Module `id`, compiled on first use.
-    fn module(&self, device: &wgpu::Device, id: u32) -> wgpu::ShaderModule {
-        let mut modules = self.modules.lock().unwrap_or_else(|e| e.into_inner());
-        let Modules { blocks, built, .. } = &mut *modules;
-        built[id as usize]
-            .get_or_insert_with(|| {
-                let source = super::specialize::with_baked(SHADER_SOURCE, &blocks[id as usize]);
-                device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some("blinn_phong.wgsl"),
-                    source: wgpu::ShaderSource::Wgsl(source.into()),
-                })
-            })
-            .clone()
+    /// What the driver's pipeline cache holds now, to keep for the next process.
+    pub fn cache_data(&self) -> Option<Vec<u8>> {
+        self.cache.as_ref()?.get_data()
     }
 
     /// The module of `fragment`: blinn_phong.wgsl's (`main`), or the benchmarks' flat one.
@@ -308,16 +298,11 @@ impl Pipelines {
         }
     }
 
-    fn build(
-        &self,
-        device: &wgpu::Device,
-        format: TextureFormat,
-        variant: Variant,
-        specialization: Specialization,
-    ) -> wgpu::RenderPipeline {
+    /// The pipeline of `key` with `module`'s code (the generic module, or a scene's baked one).
+    pub fn build(&self, device: &wgpu::Device, key: PipelineKey, module: &wgpu::ShaderModule) -> wgpu::RenderPipeline {
+        let (format, variant, specialization) = key;
         let constants = specialization.constants();
-        let module = self.module(device, specialization.module);
-        let (fragment_module, main) = self.fragment_module(variant.fragment, &module);
+        let (fragment_module, main) = self.fragment_module(variant.fragment, module);
         let compilation_options =
             || wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
         let vertex_buffer = wgpu::VertexBufferLayout {
@@ -330,7 +315,7 @@ impl Pipelines {
             label: Some("halfway blinn-phong"),
             layout: Some(&self.layout),
             vertex: wgpu::VertexState {
-                module: &module,
+                module,
                 entry_point: Some(variant.vertex.entry_point()),
                 compilation_options: compilation_options(),
                 buffers: &buffers,
@@ -361,7 +346,15 @@ impl Pipelines {
                 })],
             }),
             multiview_mask: None,
-            cache: None,
+            cache: self.cache.as_ref(),
         })
     }
+}
+
+/// The shader module of `source` (blinn_phong.wgsl, or it with a `// #baked` block).
+pub fn module(device: &wgpu::Device, source: String) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("blinn_phong.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    })
 }

@@ -9,14 +9,15 @@
 //! textures (a white 1×1 texture where it has none). The per-view uniform lives here too,
 //! guarded so that two threads rendering the same scene cannot swap each other's camera.
 
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use glam::{Mat4, Vec3, Vec4};
 use wgpu::util::DeviceExt;
 
 use super::cull::Clusters;
 use super::pipeline::{Fragment, Pipelines, PlainVertexRaw, Variant, Vertex, VertexRaw};
-use super::specialize::{LightKey, MAX_BAKED_LIGHTS, MAX_BAKED_MATERIALS, MaterialKey, baked_block};
+use super::specialize::{LightKey, MAX_BAKED_LIGHTS, MAX_BAKED_MATERIALS, MaterialKey, baked_block, bucket};
+use super::tier::{SRGB_SLOTS, SlotState, Slots, Tiers};
 use super::uniforms::{InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, PlainMaterialRaw, ViewUniforms};
 use super::{GpuContext, GpuError};
 use crate::scene::{AlphaMode, Filter, Light, Sampler, Scene, Texture, TextureRef, Wrap, level_size, shading_order};
@@ -38,8 +39,10 @@ pub(crate) struct MeshBuffers {
 pub(crate) struct Draw {
     pub variant: Variant,
     pub key: MaterialKey,
-    /// The shader module: what it has baked in (`specialize::baked_block`).
-    pub module: u32,
+    /// Its baked tier's `// #baked` block (`specialize::baked_block`), an index into
+    /// [`GpuScene::blocks`]; `None` where it has nothing to bake (its baked pipeline would be
+    /// the generic one).
+    pub block: Option<u32>,
     pub mesh: usize,
     pub material: usize,
     /// Where the instance's record starts in the instance buffer (the bind group's dynamic offset).
@@ -66,6 +69,8 @@ pub struct GpuScene {
     lights: wgpu::Buffer,
     /// What the shader is specialized for of the lights.
     pub(crate) light_key: LightKey,
+    /// How many directional, point and spot lights the scene has (the key's are in buckets).
+    light_counts: [u32; 3],
     /// The lights and I_La baked into the pipelines, while they are as uploaded.
     baked_lights: Option<Vec<LightRaw>>,
     baked_ambient: Option<[f32; 3]>,
@@ -73,6 +78,12 @@ pub struct GpuScene {
     plain_raw: Vec<PlainMaterialRaw>,
     /// Whether plain draws bake their material in (a scene with only a few).
     bake_materials: bool,
+    /// The distinct `// #baked` blocks of the draws' baked tier.
+    pub(crate) blocks: Vec<Arc<str>>,
+    /// Each material's texture slots, as the driver's compiled code depends on them.
+    pub(crate) material_slots: Vec<Slots>,
+    /// The baked tier: what the frames drew, what is ready.
+    pub(crate) tiers: Tiers,
     pub(crate) view_uniform: wgpu::Buffer,
     pub(crate) bind_group: wgpu::BindGroup,
     pub(crate) material_groups: Vec<wgpu::BindGroup>,
@@ -127,9 +138,10 @@ fn uniform_stride<T>(ctx: &GpuContext) -> u64 {
     (size_of::<T>() as u64).next_multiple_of(ctx.device.limits().min_uniform_buffer_offset_alignment as u64)
 }
 
-/// The light buffer's contents: the lights in shading order, padded to [`MAX_LIGHTS`], and
-/// their key.
-fn light_records(lights: &[Light]) -> Result<(Vec<LightRaw>, LightKey), GpuError> {
+/// The light buffer's contents: the lights in shading order, each kind padded to its
+/// [`bucket`] where the buckets fit the buffer (else as they are), then to [`MAX_LIGHTS`]; the
+/// key of that layout, and how many lights of each kind the scene has.
+fn light_records(lights: &[Light]) -> Result<(Vec<LightRaw>, LightKey, [u32; 3]), GpuError> {
     if lights.len() > MAX_LIGHTS {
         return Err(GpuError::TooLarge(format!(
             "the scene has {} lights; the GPU renderer shades at most {MAX_LIGHTS} (the CPU renderer has no limit)",
@@ -137,12 +149,23 @@ fn light_records(lights: &[Light]) -> Result<(Vec<LightRaw>, LightKey), GpuError
         )));
     }
     let sorted = shading_order(lights);
-    let mut raw: Vec<LightRaw> = sorted.iter().map(LightRaw::from).collect();
+    let mut key = LightKey::of(&sorted);
+    let counts = key.counts;
+    let buckets = counts.map(bucket);
+    if buckets.iter().sum::<u32>() as usize <= MAX_LIGHTS {
+        key.counts = buckets;
+    }
+    let mut raw = Vec::with_capacity(MAX_LIGHTS);
+    let mut next = sorted.iter();
+    for (count, padded) in counts.iter().zip(key.counts) {
+        raw.extend(next.by_ref().take(*count as usize).map(LightRaw::from));
+        raw.extend((*count..padded).map(|_| LightRaw::padding()));
+    }
     raw.resize(MAX_LIGHTS, bytemuck::Zeroable::zeroed());
-    Ok((raw, LightKey::of(&sorted)))
+    Ok((raw, key, counts))
 }
 
-fn bind_group(
+pub(crate) fn bind_group(
     ctx: &GpuContext,
     pipelines: &Pipelines,
     view_uniform: &wgpu::Buffer,
@@ -313,6 +336,11 @@ fn vertex_bytes(scene: &Scene, mesh: &crate::scene::Mesh) -> Vec<u8> {
     }
 }
 
+/// The lights' records in shading order, unpadded: what a baked block holds.
+fn baked_order(lights: &[Light]) -> Vec<LightRaw> {
+    shading_order(lights).iter().map(LightRaw::from).collect()
+}
+
 /// Each instance's uniform record.
 fn instance_records(scene: &Scene) -> Vec<InstanceRaw> {
     scene
@@ -365,7 +393,7 @@ fn draws(
                 samples: 1,
             },
             key,
-            module: 0,
+            block: None,
             mesh: inst.mesh,
             material: mesh.material,
             instance_offset: u32::try_from(i as u64 * instance_stride).map_err(|_| {
@@ -426,6 +454,36 @@ impl UploadedTextures {
     }
 }
 
+/// A material's bind group: its record at `offset` in `materials` and its five textures
+/// (view and sampler each).
+pub(crate) fn material_group(
+    ctx: &GpuContext,
+    pipelines: &Pipelines,
+    label: Option<&str>,
+    materials: &wgpu::Buffer,
+    offset: u64,
+    slots: &[(&wgpu::TextureView, &wgpu::Sampler)],
+) -> wgpu::BindGroup {
+    let mut entries = vec![wgpu::BindGroupEntry {
+        binding: 0,
+        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer: materials,
+            offset,
+            size: wgpu::BufferSize::new(size_of::<MaterialRaw>() as u64),
+        }),
+    }];
+    for (k, (view, sampler)) in slots.iter().enumerate() {
+        let binding = 1 + 2 * k as u32;
+        entries.push(wgpu::BindGroupEntry { binding, resource: wgpu::BindingResource::TextureView(view) });
+        entries.push(wgpu::BindGroupEntry { binding: binding + 1, resource: wgpu::BindingResource::Sampler(sampler) });
+    }
+    ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label,
+        layout: &pipelines.material_layout,
+        entries: &entries,
+    })
+}
+
 /// Each material's bind group: its record in `materials` and its five textures.
 fn material_groups(
     ctx: &GpuContext,
@@ -436,34 +494,58 @@ fn material_groups(
     textures: &UploadedTextures,
 ) -> Vec<wgpu::BindGroup> {
     let group = |(i, m): (usize, &crate::scene::Material)| {
-        let slots = [
-            textures.slot(m.textures.base_color, true),
-            textures.slot(m.textures.metallic_roughness, false),
-            textures.slot(m.textures.emissive, true),
-            textures.slot(m.textures.normal, false),
-            textures.slot(m.textures.occlusion, false),
-        ];
-        let mut entries = vec![wgpu::BindGroupEntry {
-            binding: 0,
-            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                buffer: materials,
-                offset: i as u64 * stride,
-                size: wgpu::BufferSize::new(size_of::<MaterialRaw>() as u64),
-            }),
-        }];
-        for (k, (view, sampler)) in slots.into_iter().enumerate() {
-            let binding = 1 + 2 * k as u32;
-            entries.push(wgpu::BindGroupEntry { binding, resource: wgpu::BindingResource::TextureView(view) });
-            entries
-                .push(wgpu::BindGroupEntry { binding: binding + 1, resource: wgpu::BindingResource::Sampler(sampler) });
-        }
-        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: m.name.as_deref(),
-            layout: &pipelines.material_layout,
-            entries: &entries,
-        })
+        let t = &m.textures;
+        let refs = [t.base_color, t.metallic_roughness, t.emissive, t.normal, t.occlusion];
+        let slots: Vec<_> = refs.iter().zip(SRGB_SLOTS).map(|(r, srgb)| textures.slot(*r, srgb)).collect();
+        material_group(ctx, pipelines, m.name.as_deref(), materials, i as u64 * stride, &slots)
     };
     scene.materials.iter().enumerate().map(group).collect()
+}
+
+/// Each material's texture slots, as the driver's compiled code depends on them.
+fn material_slots(scene: &Scene) -> Vec<Slots> {
+    let state = |r: Option<TextureRef>| {
+        r.map(|r| {
+            let t = &scene.textures[r.texture];
+            SlotState {
+                width: t.width,
+                height: t.height,
+                levels: t.levels.len() as u32,
+                srgb: t.srgb,
+                sampler: t.sampler,
+            }
+        })
+    };
+    scene
+        .materials
+        .iter()
+        .map(|m| {
+            let t = &m.textures;
+            [t.base_color, t.metallic_roughness, t.emissive, t.normal, t.occlusion].map(state)
+        })
+        .collect()
+}
+
+/// A texture of `slot`'s kind (its size, levels, format and sampler) with no content, or the
+/// white 1×1 stand-in of an empty slot: what the baked tier's warm-up draws bind.
+pub(crate) fn blank_texture(
+    ctx: &GpuContext,
+    slot: Option<SlotState>,
+    srgb: bool,
+) -> (wgpu::TextureView, wgpu::Sampler) {
+    let state = slot.unwrap_or(SlotState { width: 1, height: 1, levels: 1, srgb, sampler: Sampler::default() });
+    let format = if state.srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm };
+    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("warm-up"),
+        size: wgpu::Extent3d { width: state.width, height: state.height, depth_or_array_layers: 1 },
+        mip_level_count: state.levels,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    (texture.create_view(&Default::default()), sampler(ctx, &state.sampler))
 }
 
 impl GpuScene {
@@ -481,7 +563,7 @@ impl GpuScene {
         let materials_raw: Vec<MaterialRaw> = scene.materials.iter().map(MaterialRaw::from).collect();
         let materials = uniform_records(ctx, "materials", &materials_raw, material_stride)?;
         let plain_raw: Vec<PlainMaterialRaw> = scene.materials.iter().map(PlainMaterialRaw::from).collect();
-        let (lights_raw, light_key) = light_records(&scene.lights)?;
+        let (lights_raw, light_key, light_counts) = light_records(&scene.lights)?;
         let mut plain_materials_used: Vec<usize> = draws
             .iter()
             .chain(blended.iter().map(|(d, _)| d))
@@ -514,10 +596,14 @@ impl GpuScene {
             _materials: materials,
             lights,
             light_key,
-            baked_lights: (scene.lights.len() <= MAX_BAKED_LIGHTS).then(|| lights_raw[..scene.lights.len()].to_vec()),
+            light_counts,
+            baked_lights: (scene.lights.len() <= MAX_BAKED_LIGHTS).then(|| baked_order(&scene.lights)),
             baked_ambient: Some(scene.ambient.into()),
             plain_raw,
             bake_materials: plain_materials_used.len() <= MAX_BAKED_MATERIALS,
+            blocks: Vec::new(),
+            material_slots: material_slots(scene),
+            tiers: Tiers::default(),
             view_uniform,
             bind_group,
             material_groups,
@@ -528,46 +614,56 @@ impl GpuScene {
             culled_indices: Mutex::new(None),
             triangles: scene.triangle_count(),
         };
-        uploaded.assign_modules(pipelines);
+        uploaded.assign_blocks();
         Ok(uploaded)
     }
 
-    /// Each draw's shader module, by what it bakes in: the lights and I_La while baked, and a
-    /// plain draw's coefficients in a scene of few plain materials.
-    fn assign_modules(&mut self, pipelines: &Pipelines) {
-        let (lights, ambient) = (self.baked_lights.as_deref().map(|l| (l, self.light_key.counts)), self.baked_ambient);
-        let module = |material: Option<&PlainMaterialRaw>| pipelines.module_id(baked_block(lights, ambient, material));
-        let bake = self.bake_materials;
-        let plain_raw = &self.plain_raw;
-        let of = |d: &Draw| {
-            let baked = (bake && d.variant.fragment == Fragment::Plain).then(|| &plain_raw[d.material]);
-            module(baked)
+    /// Each draw's baked block, by what it bakes in: the lights and I_La while baked, and a
+    /// plain draw's coefficients in a scene of few plain materials. Where the blocks change,
+    /// what the scene had baked is dropped.
+    fn assign_blocks(&mut self) {
+        let lights = self.baked_lights.as_deref().map(|l| (l, self.light_counts));
+        let ambient = self.baked_ambient;
+        let generic = baked_block(None, None, None);
+        let mut blocks: Vec<Arc<str>> = Vec::new();
+        let mut block_of = |d: &Draw| {
+            let baked =
+                (self.bake_materials && d.variant.fragment == Fragment::Plain).then(|| &self.plain_raw[d.material]);
+            let block = baked_block(lights, ambient, baked);
+            if block == generic {
+                return None;
+            }
+            let i = blocks.iter().position(|b| **b == *block).unwrap_or_else(|| {
+                blocks.push(block.into());
+                blocks.len() - 1
+            });
+            Some(i as u32)
         };
-        let modules: Vec<u32> = self.draws.iter().map(of).collect();
-        let blended_modules: Vec<u32> = self.blended.iter().map(|(d, _)| of(d)).collect();
-        for (d, m) in self.draws.iter_mut().zip(modules) {
-            d.module = m;
+        let draws: Vec<Option<u32>> = self.draws.iter().map(&mut block_of).collect();
+        let blended: Vec<Option<u32>> = self.blended.iter().map(|(d, _)| block_of(d)).collect();
+        for (d, b) in self.draws.iter_mut().zip(draws) {
+            d.block = b;
         }
-        for ((d, _), m) in self.blended.iter_mut().zip(blended_modules) {
-            d.module = m;
+        for ((d, _), b) in self.blended.iter_mut().zip(blended) {
+            d.block = b;
+        }
+        if blocks != self.blocks {
+            self.tiers.reset();
+            self.blocks = blocks;
         }
     }
 
     /// Replaces the lights (e.g. a headlight that follows the camera), without re-uploading
     /// the geometry.
-    pub(crate) fn replace_lights(
-        &mut self,
-        ctx: &GpuContext,
-        pipelines: &Pipelines,
-        lights: &[Light],
-    ) -> Result<(), GpuError> {
-        let (raw, key) = light_records(lights)?;
+    pub(crate) fn replace_lights(&mut self, ctx: &GpuContext, lights: &[Light]) -> Result<(), GpuError> {
+        let (raw, key, counts) = light_records(lights)?;
         ctx.queue.write_buffer(&self.lights, 0, bytemuck::cast_slice(&raw));
         self.light_key = key;
+        self.light_counts = counts;
         // Lights that change are read from the buffer from now on: baking them would compile
         // pipelines per change.
         if self.baked_lights.take().is_some() {
-            self.assign_modules(pipelines);
+            self.assign_blocks();
         }
         Ok(())
     }
@@ -587,12 +683,7 @@ impl GpuScene {
 
     /// Writes a new pose of the scene (same shape, see [`Self::same_shape`]): every mesh's
     /// vertices and every instance's transform; the draws follow what is hidden or mirrored now.
-    pub(crate) fn replace_pose(
-        &mut self,
-        ctx: &GpuContext,
-        pipelines: &Pipelines,
-        scene: &Scene,
-    ) -> Result<(), GpuError> {
+    pub(crate) fn replace_pose(&mut self, ctx: &GpuContext, scene: &Scene) -> Result<(), GpuError> {
         for (buffers, mesh) in self.meshes.iter().zip(&scene.meshes) {
             if let Some(b) = buffers {
                 ctx.queue.write_buffer(&b.vertices, 0, &vertex_bytes(scene, mesh));
@@ -605,15 +696,15 @@ impl GpuScene {
         self.draws = draws;
         self.blended = blended;
         self.triangles = scene.triangle_count();
-        self.assign_modules(pipelines);
+        self.assign_blocks();
         Ok(())
     }
 
     /// Sets I_La; read from the view uniform from now on.
-    pub(crate) fn replace_ambient(&mut self, pipelines: &Pipelines, ambient: Vec3) {
+    pub(crate) fn replace_ambient(&mut self, ambient: Vec3) {
         self.ambient = ambient;
         if self.baked_ambient.take().is_some() {
-            self.assign_modules(pipelines);
+            self.assign_blocks();
         }
     }
 
@@ -630,5 +721,22 @@ impl GpuScene {
     /// Whether any draw blends.
     pub fn has_blending(&self) -> bool {
         !self.blended.is_empty()
+    }
+
+    /// Which tier of pipelines drew the last frame of the scene: the generic ones of its
+    /// structure (its first frames), its own baked ones, or some of each.
+    pub fn tier(&self) -> super::Tier {
+        self.tiers.last()
+    }
+
+    /// How many baked pipelines of its own the scene holds.
+    pub fn baked_pipelines(&self) -> usize {
+        self.tiers.baked_count()
+    }
+
+    /// Waits until no bake of the scene's pipelines is under way (they are then used from the
+    /// next frame on).
+    pub fn wait_for_bake(&self) {
+        self.tiers.wait();
     }
 }

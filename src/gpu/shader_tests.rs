@@ -179,7 +179,6 @@ fn every_override_is_specialized_and_nothing_else() {
     let mut wgsl: Vec<String> = module.overrides.iter().map(|(_, o)| o.name.clone().unwrap()).collect();
     assert!(module.overrides.iter().all(|(_, o)| o.init.is_none()), "an override has a default");
     let key = super::specialize::Specialization {
-        module: 0,
         lights: super::specialize::LightKey::default(),
         material: super::specialize::MaterialKey::of(&crate::Material::default(), &crate::Mesh::default()),
         view: super::specialize::ViewKey { tonemap: 0, orthographic: false, aov: 0 },

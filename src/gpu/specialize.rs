@@ -3,20 +3,21 @@
 //! llvmpipe runs both sides of every branch and unrolls only loops of a known count, so a
 //! shader that asks a uniform "is there a normal texture?", "which tone map?" or "how many
 //! lights?" pays for every answer on every pixel. A pipeline is built instead for one
-//! [`Specialization`]: its scene's lights ([`LightKey`]), its draw's material ([`MaterialKey`])
-//! and its view ([`ViewKey`]). Each key holds only what changes the code, not the values the
-//! code reads (those stay uniforms), so scenes, materials and views that look alike share
-//! pipelines, and the cache of built ones stays small. A specialization removes only code whose
-//! result it knows: the equation, and every pixel, are as before.
+//! [`Specialization`]: its scene's lights ([`LightKey`], counts in [`bucket`]s), its draw's
+//! material ([`MaterialKey`]) and its view ([`ViewKey`]). Each key holds only what changes the
+//! code, the structure of the draw, never the values the code reads (those stay in buffers), so
+//! scenes, materials and views that look alike share pipelines: the generic tier (`tier.rs`). A
+//! specialization removes only code whose result it knows: the equation, and every pixel, are
+//! as before.
 //!
-//! Some values are baked in as well ([`baked_block`]): llvmpipe reads every uniform lane by
-//! lane with a bounds check, so a pipeline that has the scene's lights, its ambient light and
-//! a plain draw's coefficients as constants of its code runs without those loads. Their text
-//! replaces the `// #baked` block of the WGSL, one shader module per distinct block. The
-//! lights and the ambient light are baked while they are as uploaded (a scene whose lights
-//! change per view, through `set_lights`, reads them from the buffer instead of compiling a
-//! pipeline per view), and only up to a number of lights and materials ([`MAX_BAKED_LIGHTS`],
-//! [`MAX_BAKED_MATERIALS`]), so that the pipelines stay few.
+//! A scene's baked tier also has values as constants ([`baked_block`]): llvmpipe reads every
+//! uniform lane by lane with a bounds check, so a pipeline that has the scene's lights, its
+//! ambient light and a plain draw's coefficients as constants of its code runs without those
+//! loads (1.2 to 2 times faster a frame: `halfway bench`, section "tiers"). Their text replaces
+//! the `// #baked` block of the WGSL, in a module of the scene's own. The lights and the ambient
+//! light are baked while they are as uploaded (a scene whose lights change per view, through
+//! `set_lights`, reads them from the buffer instead of compiling a pipeline per view), and only
+//! up to a number of lights and materials ([`MAX_BAKED_LIGHTS`], [`MAX_BAKED_MATERIALS`]).
 
 use crate::render::View;
 use crate::scene::{Attenuation, Light, LightKind, Material, Mesh, SpotCone};
@@ -163,10 +164,18 @@ pub fn with_baked(source: &str, block: &str) -> String {
     format!("{}{START}{block}{}", &source[..start], &source[end..])
 }
 
+/// How many lights of one kind a pipeline's loop shades, for `n` in the scene: `n` up to 2,
+/// then the next power of two, the light buffer padding the rest with lights of no intensity
+/// (each adds an exact zero), so that scenes of 3 and 4 point lights share their pipelines.
+pub fn bucket(n: u32) -> u32 {
+    if n <= 2 { n } else { n.next_power_of_two() }
+}
+
 /// What the shader needs to know of a scene's lights.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct LightKey {
-    /// How many directional, point and spot lights (in the light buffer in that order).
+    /// How many directional, point and spot lights the loops shade (in the light buffer in that
+    /// order): the scene's, in [`bucket`]s where they fit the buffer.
     pub counts: [u32; 3],
     /// Some point or spot light has a range.
     pub ranged: bool,
@@ -286,12 +295,9 @@ impl ViewKey {
     }
 }
 
-/// One pipeline's override constants, and its shader module (the baked block's, interned by
-/// `Pipelines::module_id`).
+/// One pipeline's override constants: the structure of its draw, never a value.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Specialization {
-    /// The module whose `// #baked` block the pipeline uses.
-    pub module: u32,
     /// The scene's lights.
     pub lights: LightKey,
     /// The draw's material.
@@ -364,6 +370,13 @@ mod tests {
         for n_s in [Some(30.5), Some(0.0), Some(2048.0), None] {
             assert!(power_block(n_s).contains("const BAKED_POWER: bool = false;"), "{n_s:?}");
         }
+    }
+
+    #[test]
+    fn light_counts_go_in_buckets_past_two() {
+        let buckets: Vec<u32> = (0..10).map(bucket).collect();
+        assert_eq!(buckets, [0, 1, 2, 4, 4, 8, 8, 8, 8, 16]);
+        assert_eq!(bucket(300), 512);
     }
 
     #[test]

@@ -357,6 +357,24 @@ pub struct LightRaw {
     pub _pad: [u32; 3],
 }
 
+impl LightRaw {
+    /// A light the generic tier's loops pad a kind's count with (`specialize::bucket`): no
+    /// intensity, and every other factor finite, so that its term is an exact zero: towards
+    /// −Z, far away (r = 10¹⁸, so 1/r² stays a normal f32), attenuation (1, 0, 0), and a
+    /// cone nothing is inside (cos β = 2).
+    pub fn padding() -> Self {
+        LightRaw {
+            position: [1e18, 0.0, 0.0],
+            direction: [0.0, 0.0, -1.0],
+            attenuation: [1.0, 0.0, 0.0],
+            cos_outer: 2.0,
+            cos_inner: 1.0,
+            cone: CONE_LECTURE,
+            ..LightRaw::zeroed()
+        }
+    }
+}
+
 impl From<&Light> for LightRaw {
     fn from(light: &Light) -> Self {
         let mut raw = LightRaw::zeroed();

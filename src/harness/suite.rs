@@ -86,10 +86,48 @@ impl SuiteSummary {
     }
 }
 
+/// Imported files that later cases use again (a file in several cases is read once), each kept
+/// until its last case.
+#[derive(Default)]
+struct Imports {
+    /// Per (file, scene), the cases still to come and the import, once made.
+    kept: std::collections::HashMap<(PathBuf, Option<String>), (usize, Option<crate::Imported>)>,
+}
+
+impl Imports {
+    fn new(cases: &[Case]) -> Self {
+        let mut imports = Imports::default();
+        for case in cases {
+            imports.kept.entry((case.scene.clone(), case.scene_name.clone())).or_default().0 += 1;
+        }
+        imports.kept.retain(|_, (uses, _)| *uses > 1);
+        imports
+    }
+
+    /// `case`'s scene as imported (and its animations), read once for every case that uses it.
+    fn import(&mut self, case: &Case) -> Result<crate::Imported, String> {
+        let options = ImportOptions::default().with_scene(case.scene_name.clone());
+        let key = (case.scene.clone(), case.scene_name.clone());
+        let Some((uses, kept)) = self.kept.get_mut(&key) else {
+            return load_gltf(&case.scene, &options).map_err(|e| e.to_string());
+        };
+        let imported = match kept.take() {
+            Some(imported) => imported,
+            None => load_gltf(&case.scene, &options).map_err(|e| e.to_string())?,
+        };
+        *uses -= 1;
+        if *uses > 0 {
+            *kept = Some(imported.clone());
+        } else {
+            self.kept.remove(&key);
+        }
+        Ok(imported)
+    }
+}
+
 /// The scene and view of a case, ready to render.
-fn prepare(case: &Case) -> Result<(Scene, View), String> {
-    let options = ImportOptions::default().with_scene(case.scene_name.clone());
-    let imported = load_gltf(&case.scene, &options).map_err(|e| e.to_string())?;
+fn prepare(case: &Case, imports: &mut Imports) -> Result<(Scene, View), String> {
+    let imported = imports.import(case)?;
     let mut scene = imported.scene;
     if case.animation.is_some() || case.time != 0.0 {
         imported
@@ -125,17 +163,35 @@ struct Renderers {
     cpu: CpuRenderer,
 }
 
+/// The renderers a case uses, made.
+#[derive(Clone, Copy)]
+struct Ready<'r> {
+    gpu: Option<&'r GpuRenderer>,
+    cpu: &'r CpuRenderer,
+}
+
 impl Renderers {
-    fn render(&mut self, backend: Backend, scene: &Scene, view: &View) -> Result<Frame, String> {
-        match backend {
-            Backend::Cpu => render_with(&self.cpu, scene, view),
-            Backend::Gpu => {
-                let options = &self.gpu_options;
-                match self.gpu.get_or_insert_with(|| GpuRenderer::new(options).map_err(|e| e.to_string())) {
-                    Ok(r) => render_with(r, scene, view),
-                    Err(e) => Err(e.clone()),
-                }
+    /// The renderers for `backends`, the GPU's made on first use (its error is the case's).
+    fn ready(&mut self, backends: &[Backend]) -> Result<Ready<'_>, String> {
+        let gpu = if backends.contains(&Backend::Gpu) {
+            let options = &self.gpu_options;
+            match self.gpu.get_or_insert_with(|| GpuRenderer::new(options).map_err(|e| e.to_string())) {
+                Ok(r) => Some(&*r),
+                Err(e) => return Err(e.clone()),
             }
+        } else {
+            None
+        };
+        Ok(Ready { gpu, cpu: &self.cpu })
+    }
+}
+
+impl Ready<'_> {
+    fn render(&self, backend: Backend, scene: &Scene, view: &View) -> Result<Frame, String> {
+        match (backend, self.gpu) {
+            (Backend::Cpu, _) => render_with(self.cpu, scene, view),
+            (Backend::Gpu, Some(gpu)) => render_with(gpu, scene, view),
+            (Backend::Gpu, None) => Err("the GPU renderer was not made".into()),
         }
     }
 }
@@ -177,7 +233,7 @@ fn settings(case: &Case) -> String {
     parts.join(" · ")
 }
 
-fn run_case(case: &Case, renderers: &mut Renderers, options: &SuiteOptions) -> CaseReport {
+fn run_case(case: &Case, renderers: &mut Renderers, imports: &mut Imports, options: &SuiteOptions) -> CaseReport {
     let mut report = CaseReport {
         name: case.name.clone(),
         status: Status::Error,
@@ -191,9 +247,20 @@ fn run_case(case: &Case, renderers: &mut Renderers, options: &SuiteOptions) -> C
         report.verdict = format!("skipped: {} is absent on this machine", case.scene.display());
         return report;
     }
+    let other = if case.backend == Backend::Gpu { Backend::Cpu } else { Backend::Gpu };
     let outcome = (|| -> Result<(), String> {
-        let (scene, view) = prepare(case)?;
-        let frame = renderers.render(case.backend, &scene, &view)?;
+        let (scene, view) = prepare(case, imports)?;
+        let ready = renderers.ready(&[case.backend, other])?;
+        // The second opinion renders beside the case's own frame: its renderer and the other's
+        // compile and import steps keep both cores busy.
+        let (frame, second) = std::thread::scope(|s| {
+            let second = case.second_opinion.then(|| s.spawn(|| ready.render(other, &scene, &view)));
+            let frame = ready.render(case.backend, &scene, &view);
+            let second =
+                second.map(|h| h.join().unwrap_or_else(|_| Err("the second opinion's renderer panicked".into())));
+            (frame, second)
+        });
+        let frame = frame?;
         let folder = options.report_dir.join(&case.name);
         std::fs::create_dir_all(&folder).map_err(|e| format!("{}: {e}", folder.display()))?;
         let save = |frame: &Frame, file: &str| -> Result<PathBuf, String> {
@@ -239,9 +306,8 @@ fn run_case(case: &Case, renderers: &mut Renderers, options: &SuiteOptions) -> C
         // The second opinion first: a frame the other renderer disagrees with is a fault of a
         // renderer, and must never become the golden.
         let mut second_agrees = true;
-        if case.second_opinion {
-            let other = if case.backend == Backend::Gpu { Backend::Cpu } else { Backend::Gpu };
-            let second = renderers.render(other, &scene, &view)?;
+        if let Some(second) = second {
+            let second = second?;
             let tolerance = golden::gpu_vs_reference_sampled(case.format, !scene.textures.is_empty(), case.samples);
             let r = golden::compare(&frame, &second, &tolerance).map_err(|e| e.to_string())?;
             report.images.push(("second opinion".into(), save(&second, "second.png")?));
@@ -282,6 +348,7 @@ pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSum
     std::fs::create_dir_all(&options.report_dir)
         .map_err(|e| HarnessError::Io { path: options.report_dir.clone(), reason: e.to_string() })?;
     let mut renderers = Renderers { gpu_options: options.gpu.clone(), gpu: None, cpu: CpuRenderer::new() };
+    let mut imports = Imports::new(&manifest.cases);
     let progress = options.progress && std::io::stderr().is_terminal();
     let mut cases = Vec::new();
     for (i, case) in manifest.cases.iter().enumerate() {
@@ -289,7 +356,7 @@ pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSum
             eprint!("\r\x1b[2K[{}/{}] {}", i + 1, manifest.cases.len(), case.name);
             let _ = std::io::stderr().flush();
         }
-        cases.push(run_case(case, &mut renderers, options));
+        cases.push(run_case(case, &mut renderers, &mut imports, options));
     }
     if progress {
         eprintln!();

@@ -7,11 +7,38 @@ use std::sync::OnceLock;
 use glam::{Mat4, Vec3};
 use halfway::{Camera, ColorFormat, Frame, GpuOptions, GpuRenderer, Material, Projection, Scene, View, shapes};
 
-/// The process's renderer, made on first use.
+/// The process's renderer, made on first use. It bakes only when a test asks
+/// ([`render_gpu_tiers`]), so that every other frame of the tests is the generic tier's.
 pub fn renderer() -> &'static GpuRenderer {
     static RENDERER: OnceLock<GpuRenderer> = OnceLock::new();
-    RENDERER
-        .get_or_init(|| GpuRenderer::new(&GpuOptions::default()).expect("a wgpu adapter (install mesa-vulkan-drivers)"))
+    RENDERER.get_or_init(|| {
+        let options = GpuOptions::default().with_bake_after(None);
+        GpuRenderer::new(&options).expect("a wgpu adapter (install mesa-vulkan-drivers)")
+    })
+}
+
+/// `views` of `scene` on the GPU from each tier of pipelines: the generic ones of its
+/// structure, then (after baking them for every view and waiting) the scene's own baked ones.
+/// Where the scene has values to bake, the second set is asserted to come from baked pipelines.
+pub fn render_gpu_tiers(scene: &Scene, views: &[View]) -> (Vec<Frame>, Vec<Frame>) {
+    let r = renderer();
+    let uploaded = r.prepare(scene).expect("upload");
+    let generic: Vec<Frame> = views.iter().map(|v| r.render(&uploaded, v).expect("render")).collect();
+    assert!(views.is_empty() || uploaded.tier() == halfway::Tier::Generic, "a frame before baking was baked");
+    for view in views {
+        r.bake(&uploaded, view).expect("bake");
+        uploaded.wait_for_bake();
+    }
+    let bakes = uploaded.baked_pipelines() > 0;
+    let baked = views
+        .iter()
+        .map(|v| {
+            let frame = r.render(&uploaded, v).expect("render");
+            assert!(!bakes || uploaded.tier() == halfway::Tier::Baked, "a frame after baking was not all baked");
+            frame
+        })
+        .collect();
+    (generic, baked)
 }
 
 /// The same view from both renderers.

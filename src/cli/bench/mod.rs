@@ -22,8 +22,11 @@ use serde_json::{Value, json};
 use super::args::BenchArgs;
 
 mod batch;
+mod first;
 mod peer;
 mod posed;
+mod tiers;
+mod variants;
 
 /// A sphere of about `triangles` triangles with `lights` point lights around it.
 fn scene(triangles: usize, lights: usize) -> Scene {
@@ -229,6 +232,9 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     if let Some(spec) = &args.worker {
         return worker(spec, &gpu_options);
     }
+    if let Some(spec) = &args.cold_worker {
+        return first::cold_worker(spec);
+    }
     let renderer = GpuRenderer::new(&gpu_options)?;
     if let Some(frames) = args.soak {
         return soak(&renderer, frames);
@@ -247,12 +253,29 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         out["peer_turntable"] = peer::peer_turntable(&renderer, dir, args.three.as_deref(), size, args.rounds)?;
         return write_json(&args, &out);
     }
+    if let Some(dir) = &args.peer_new_objects {
+        let sizes = args.size.map_or_else(|| vec![(256, 256), (1024, 1024)], |s| vec![s]);
+        let tmp = std::env::temp_dir().join(format!("halfway-bench-{}", std::process::id()));
+        let (three, objects) = (args.three.as_deref(), args.objects as usize);
+        out["peer_new_objects"] = peer::new_objects(&gpu_options, dir, three, &sizes, objects, args.rounds, &tmp)?;
+        let _ = std::fs::remove_dir_all(&tmp);
+        return write_json(&args, &out);
+    }
     println!("frames: 1 sample per pixel, sRGB 8-bit; cold starts: `halfway render` as it defaults (4 samples)");
     let tmp = std::env::temp_dir().join(format!("halfway-bench-{}", std::process::id()));
     std::fs::create_dir_all(&tmp)?;
     let b = Bench { plan: plan(args.smoke, args.frames), renderer, args: &args, exe: std::env::current_exe()?, tmp };
 
     out["cold_start"] = b.cold_start()?;
+    let (side, runs) = if args.smoke { (64, 1) } else { (1024, 5) };
+    out["first_picture"] = first::first_picture(&b.exe, &b.tmp, side, runs)?;
+    out["cold_breakdown"] = first::cold_breakdown(&b.exe, &b.tmp, side, runs)?;
+    if !args.smoke {
+        out["golden_suite"] = first::golden_suite(&b.exe, &b.tmp)?;
+    }
+    let (meshes, size, frames) =
+        if args.smoke { (vec![2_000], (64, 64), 2) } else { (vec![2_000, 100_000, 1_000_000], (1024, 1024), 20) };
+    out["tiers"] = tiers::tiers(&b.renderer, &meshes, &[1, 8], size, frames)?;
     let steady = b.steady_state()?;
     if let Some(scaling) = b.light_scaling(&steady) {
         out["light_scaling"] = scaling;
@@ -265,6 +288,8 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     out["memory"] = b.memory()?;
     let (views, side) = if args.smoke { (3, 64) } else { (100, 512) };
     out["batch"] = batch::batch(&b.exe, &b.tmp, views, side)?;
+    let (scenes, side) = if args.smoke { (3, 64) } else { (600, 512) };
+    out["new_scenes_batch"] = batch::distinct(&b.exe, &b.tmp, scenes, side)?;
     let _ = std::fs::remove_dir_all(&b.tmp);
     write_json(&args, &out)
 }
@@ -338,7 +363,7 @@ impl Bench<'_> {
     fn steady_state(&self) -> Result<Vec<Value>> {
         let (plan, renderer) = (&self.plan, &self.renderer);
         println!(
-            "\nsteady state on the GPU, ms per frame with readback (median of {} after 2 warm-up frames)",
+            "\nsteady state on the GPU (baked pipelines), ms per frame with readback (median of {} after 2 warm-up frames)",
             plan.frames
         );
         println!(
@@ -362,6 +387,9 @@ impl Bench<'_> {
                 for &lights in &plan.lights {
                     let s = scene(tris, lights);
                     let uploaded = renderer.prepare(&s)?;
+                    // The steady state of a scene rendered on and on: its baked pipelines.
+                    renderer.bake(&uploaded, &turntable_view(&s, 0, w, h))?;
+                    uploaded.wait_for_bake();
                     let frame = per_frame(plan.frames, 2, |i| {
                         std::hint::black_box(renderer.render(&uploaded, &turntable_view(&s, i, w, h))?);
                         Ok(())

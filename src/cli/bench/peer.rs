@@ -68,6 +68,12 @@ fn halfway_side(renderer: &GpuRenderer, file: &Path, (w, h): (u32, u32)) -> Resu
     let unculled = GpuRenderer::from_context(renderer.context().clone()).with_cluster_culling(false);
     let prepared = renderer.prepare(&scene)?;
     let prepared_unculled = unculled.prepare(&scene)?;
+    // A turntable's embedder knows it renders the scene on and on: it asks for the baked
+    // pipelines at once; the warm-up frames draw with the generic ones meanwhile, and the
+    // measured frames start once the bake is done.
+    for (r, p) in [(renderer, &prepared), (&unculled, &prepared_unculled)] {
+        r.bake(p, &peer_view(0.0, w, h))?;
+    }
     let measure = |floor: Option<Floor>, culling: bool| -> Result<f64> {
         let render = |view: &View| match (floor, culling) {
             (None, true) => renderer.render(&prepared, view),
@@ -77,6 +83,8 @@ fn halfway_side(renderer: &GpuRenderer, file: &Path, (w, h): (u32, u32)) -> Resu
         for i in 0..WARM_UP {
             std::hint::black_box(render(&peer_view(0.1 * i as f32, w, h))?);
         }
+        prepared.wait_for_bake();
+        prepared_unculled.wait_for_bake();
         let mut times = Vec::with_capacity(FRAMES);
         for i in 0..FRAMES {
             let view = peer_view(std::f32::consts::TAU * i as f32 / FRAMES as f32, w, h);
@@ -183,6 +191,110 @@ pub fn peer_turntable(
              clear {clear_m:>4.1} ms; ÷flat {:.2}){three}",
             ours_m / flat_m
         );
+        rows.push(row);
+    }
+    Ok(Value::Array(rows))
+}
+
+/// halfway's side of "new objects": one long-lived renderer (made before the clock starts, as
+/// three.js's is); per file, import, the peers' lights, prepare, one frame at orbit angle 0 read
+/// back, drop. The milliseconds of each object.
+fn new_objects_halfway(gpu: &halfway::GpuOptions, files: &[PathBuf], (w, h): (u32, u32)) -> Result<Vec<f64>> {
+    let renderer = GpuRenderer::new(gpu)?;
+    let mut times = Vec::new();
+    for file in files {
+        let t = Instant::now();
+        let scene = peer_scene(file)?;
+        let prepared = renderer.prepare(&scene)?;
+        std::hint::black_box(renderer.render(&prepared, &peer_view(0.0, w, h))?);
+        drop(prepared);
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    Ok(times)
+}
+
+/// three.js's side: `bench_three.mjs many` over the same files, in a child process.
+fn new_objects_three(peers: &Path, first: &Path, (w, h): (u32, u32)) -> Result<Vec<f64>> {
+    let script = peers.join("threejs/bench_three.mjs");
+    let run = Command::new("node")
+        .arg(&script)
+        .args(["many", &first.to_string_lossy(), &w.to_string(), &h.to_string()])
+        .env("BENCH_CHROME_GL", "angle-gl")
+        .output()
+        .with_context(|| format!("running node {}", script.display()))?;
+    if !run.status.success() {
+        bail!("{} failed: {}", script.display(), String::from_utf8_lossy(&run.stderr).trim());
+    }
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    let line = stdout.lines().rev().find(|l| l.starts_with('{')).context("bench_three.mjs printed no JSON")?;
+    let result: Value = serde_json::from_str(line).context("bench_three.mjs's JSON")?;
+    let times = result["per_object_ms"].as_array().context("bench_three.mjs's JSON has no per_object_ms")?;
+    Ok(times.iter().filter_map(Value::as_f64).collect())
+}
+
+/// The first object's time and the median of the others'.
+fn first_and_rest(times: &[f64]) -> (f64, f64) {
+    (times.first().copied().unwrap_or(f64::NAN), median(times.iter().skip(1).copied().collect()))
+}
+
+/// "New objects, one view each" of `../shared/peers/README.md`: `count` copies of
+/// `dir/sphere_2k.glb` with base colors no earlier run has seen (a fresh set per round), at each
+/// size, halfway against three.js (where `peers` is given), alternating which goes first.
+pub fn new_objects(
+    gpu: &halfway::GpuOptions,
+    dir: &Path,
+    peers: Option<&Path>,
+    sizes: &[(u32, u32)],
+    count: usize,
+    rounds: u32,
+    tmp: &Path,
+) -> Result<Value> {
+    let src = dir.join("sphere_2k.glb");
+    if !src.is_file() {
+        bail!("{}: no sphere_2k.glb; write it with ../shared/peers/gen_scenes.py DIR", dir.display());
+    }
+    println!(
+        "\nnew objects, one view each: {count} fresh copies of sphere_2k.glb per round, one long-lived renderer, \
+         import + prepare + one frame read back per object; {rounds} round(s), alternating"
+    );
+    let mut rows = Vec::new();
+    for &size in sizes {
+        let (mut ours, mut theirs) = (Vec::new(), Vec::new());
+        for round in 0..rounds {
+            let variants = tmp.join(format!("objects-{}x{}-{round}", size.0, size.1));
+            let _ = std::fs::remove_dir_all(&variants);
+            let files = super::variants::glb_variants(&src, &variants, count, super::variants::salt())?;
+            let three_first = round % 2 == 1;
+            if let (true, Some(p)) = (three_first, peers) {
+                theirs.push(first_and_rest(&new_objects_three(p, &files[0], size)?));
+            }
+            ours.push(first_and_rest(&new_objects_halfway(gpu, &files, size)?));
+            if let (false, Some(p)) = (three_first, peers) {
+                theirs.push(first_and_rest(&new_objects_three(p, &files[0], size)?));
+            }
+            let _ = std::fs::remove_dir_all(&variants);
+        }
+        let med = |v: &[(f64, f64)], pick: fn(&(f64, f64)) -> f64| median(v.iter().map(pick).collect());
+        let (first, rest) = (med(&ours, |x| x.0), med(&ours, |x| x.1));
+        let mut row = json!({"width": size.0, "height": size.1, "objects": count,
+            "halfway_first_ms": first, "halfway_per_object_ms": rest,
+            "halfway_rounds": ours.iter().map(|x| x.1).collect::<Vec<_>>()});
+        let mut line = format!("  {}x{}: halfway {rest:6.1} ms per further object (first {first:.0})", size.0, size.1);
+        if !theirs.is_empty() {
+            let (t_first, t_rest) = (med(&theirs, |x| x.0), med(&theirs, |x| x.1));
+            let ratios: Vec<f64> = ours.iter().zip(&theirs).map(|(o, t)| o.1 / t.1).collect();
+            let each: Vec<String> = ratios.iter().map(|r| format!("{r:.2}")).collect();
+            line += &format!(
+                "; three.js {t_rest:6.1} ms (first {t_first:.0}); halfway ÷ three.js {:.2} (rounds {})",
+                median(ratios.clone()),
+                each.join(", ")
+            );
+            row["three_first_ms"] = json!(t_first);
+            row["three_per_object_ms"] = json!(t_rest);
+            row["three_rounds"] = json!(theirs.iter().map(|x| x.1).collect::<Vec<_>>());
+            row["halfway_over_three"] = json!(ratios);
+        }
+        println!("{line}");
         rows.push(row);
     }
     Ok(Value::Array(rows))

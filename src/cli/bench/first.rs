@@ -1,0 +1,198 @@
+//! The first picture of a new scene, as users meet it: `halfway render` of a scene never
+//! rendered before against the same command on a scene it has rendered and on the CPU
+//! reference; where a cold start's time goes, phase by phase; and the golden suite, cold and
+//! warm. Each in child processes, alternating, the figure a median.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use halfway::{GpuContext, GpuOptions, GpuRenderer, ImportOptions, View, ViewSpec, defaults, load_gltf, write_png};
+use serde_json::{Value, json};
+
+use super::median;
+use super::variants::{gltf_variant, salt};
+
+fn spheres() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/spheres.gltf")
+}
+
+/// Runs `exe` with `args` (and `env`), the wall time in ms; an error with its stderr if it fails.
+fn timed(exe: &Path, args: &[&str], env: &[(&str, &Path)]) -> Result<f64> {
+    let mut cmd = Command::new(exe);
+    cmd.args(args);
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let t = Instant::now();
+    let out = cmd.output()?;
+    let ms = t.elapsed().as_secs_f64() * 1e3;
+    if !out.status.success() {
+        bail!("halfway {}: {}", args.join(" "), String::from_utf8_lossy(&out.stderr).trim());
+    }
+    Ok(ms)
+}
+
+/// `halfway render` at `side`², of a scene with fresh material values each run, against the
+/// same file rendered again and against `--backend cpu` on it.
+pub fn first_picture(exe: &Path, tmp: &Path, side: u32, runs: usize) -> Result<Value> {
+    println!(
+        "\nfirst picture: halfway render of assets/spheres.gltf with material colors never rendered before, \
+         {side}x{side}, process start to PNG written ({runs} runs, alternating)"
+    );
+    let size = format!("{side}x{side}");
+    let png = tmp.join("first.png");
+    let png = png.to_str().context("a temporary path")?;
+    let (mut new, mut seen, mut cpu) = (Vec::new(), Vec::new(), Vec::new());
+    let salt = salt();
+    for run in 0..runs {
+        let file = tmp.join(format!("fresh-{run}.gltf"));
+        gltf_variant(&spheres(), &file, salt, run as u64)?;
+        let file = file.to_str().context("a temporary path")?;
+        let args = |backend| ["render", file, "-o", png, "--size", &size, "-q", "--backend", backend];
+        new.push(timed(exe, &args("gpu"), &[])?);
+        seen.push(timed(exe, &args("gpu"), &[])?);
+        cpu.push(timed(exe, &args("cpu"), &[])?);
+    }
+    let (new, seen, cpu) = (median(new), median(seen), median(cpu));
+    println!("  never rendered:    {new:7.0} ms");
+    println!("  rendered before:   {seen:7.0} ms   never ÷ before {:.2}", new / seen);
+    println!("  --backend cpu:     {cpu:7.0} ms   gpu ÷ cpu {:.2}", new / cpu);
+    Ok(json!({"size": side, "runs": runs, "new_ms": new, "seen_ms": seen, "cpu_ms": cpu,
+              "new_over_seen": new / seen, "new_over_cpu": new / cpu}))
+}
+
+/// The child process of the cold-start breakdown: `SCENE:SIDE`; prints one JSON line of the
+/// phases' milliseconds, from this function's start.
+pub fn cold_worker(spec: &str) -> Result<()> {
+    let start = Instant::now();
+    let (file, side) = spec.rsplit_once(':').context("--cold-worker takes SCENE:SIDE")?;
+    let side: u32 = side.parse().context("--cold-worker: a size")?;
+    let mut phases = Vec::new();
+    let mut mark = |name: &str, t: &mut Instant| {
+        phases.push((name.to_string(), t.elapsed().as_secs_f64() * 1e3));
+        *t = Instant::now();
+    };
+    let mut t = Instant::now();
+    let desc = wgpu::InstanceDescriptor::new_without_display_handle();
+    let instance = wgpu::Instance::new(desc);
+    mark("instance", &mut t);
+    let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+    let best = halfway::list_adapters(None).into_iter().next().context("no adapter")?;
+    let adapter = adapters.into_iter().find(|a| a.get_info().name == best.name).context("the adapter is gone")?;
+    mark("adapter", &mut t);
+    let desc = wgpu::DeviceDescriptor {
+        label: Some("halfway"),
+        required_features: adapter.features() & wgpu::Features::PIPELINE_CACHE,
+        required_limits: adapter.limits(),
+        ..Default::default()
+    };
+    let (device, queue) = pollster::block_on(adapter.request_device(&desc))?;
+    mark("device", &mut t);
+    let renderer = GpuRenderer::with_options(
+        GpuContext::from_device(device, queue, Some(adapter.get_info())),
+        &GpuOptions::default(),
+    );
+    mark("renderer (layouts, pipeline cache)", &mut t);
+    let imported = load_gltf(file, &ImportOptions::default())?;
+    let mut scene = imported.scene;
+    let mut view = View::resolve(&scene, &ViewSpec::default().with_size(Some((side, side))))?;
+    defaults::light_if_unlit(&mut scene, &view.camera);
+    view.samples = 4;
+    mark("import", &mut t);
+    let prepared = renderer.prepare(&scene)?;
+    mark("upload", &mut t);
+    let frame = renderer.render(&prepared, &view)?;
+    mark("first frame (pipelines, compile, draw, readback)", &mut t);
+    std::hint::black_box(renderer.render(&prepared, &view)?);
+    mark("a second frame (draw, readback)", &mut t);
+    let png = std::env::temp_dir().join(format!("halfway-cold-{}.png", std::process::id()));
+    write_png(&frame, &png, frame.color.format())?;
+    mark("PNG encode and write", &mut t);
+    let _ = std::fs::remove_file(&png);
+    drop(prepared);
+    drop(renderer);
+    mark("drop (the pipeline cache written)", &mut t);
+    let total = start.elapsed().as_secs_f64() * 1e3;
+    println!("{}", json!({"phases": phases, "total_ms": total}));
+    Ok(())
+}
+
+/// Where a cold start's time goes: `cold_worker` in a fresh process, `runs` times with the
+/// driver's shader cache as a user's machine has it, and once with an empty one.
+pub fn cold_breakdown(exe: &Path, tmp: &Path, side: u32, runs: usize) -> Result<Value> {
+    println!(
+        "\ncold start, phase by phase: assets/spheres.gltf at {side}x{side}, 4 samples, in a fresh process \
+         (median of {runs}; and once with the driver's shader cache empty)"
+    );
+    let spec = format!("{}:{side}", spheres().display());
+    let run = |cache_home: Option<&Path>| -> Result<(f64, Value)> {
+        let mut cmd = Command::new(exe);
+        cmd.args(["bench", "--cold-worker", &spec]);
+        if std::env::var_os("GALLIVM_PERF").is_none() {
+            // What halfway's own instance sets (this worker makes its instance itself).
+            cmd.env("GALLIVM_PERF", "no_aos_sampling");
+        }
+        if let Some(home) = cache_home {
+            cmd.env("XDG_CACHE_HOME", home);
+        }
+        let t = Instant::now();
+        let out = cmd.output()?;
+        let wall = t.elapsed().as_secs_f64() * 1e3;
+        if !out.status.success() {
+            bail!("the cold-start worker failed: {}", String::from_utf8_lossy(&out.stderr));
+        }
+        let text = String::from_utf8_lossy(&out.stdout);
+        let line = text.lines().rev().find(|l| l.starts_with('{')).context("the worker printed no JSON")?;
+        Ok((wall, serde_json::from_str(line)?))
+    };
+    run(None)?; // the driver's cache as it will be for the runs below
+    let mut warm = Vec::new();
+    for _ in 0..runs {
+        warm.push(run(None)?);
+    }
+    let empty = tmp.join("cold-cache");
+    let _ = std::fs::remove_dir_all(&empty);
+    let cold = run(Some(&empty))?;
+    let phase_names: Vec<String> = cold.1["phases"]
+        .as_array()
+        .map(|p| p.iter().filter_map(|x| x[0].as_str().map(String::from)).collect())
+        .unwrap_or_default();
+    let phase = |v: &Value, i: usize| v["phases"][i][1].as_f64().unwrap_or(f64::NAN);
+    let mut rows = Vec::new();
+    println!("  {:<50} {:>10} {:>12}", "phase", "warm ms", "cache empty");
+    for (i, name) in phase_names.iter().enumerate() {
+        let w = median(warm.iter().map(|(_, v)| phase(v, i)).collect());
+        println!("  {name:<50} {w:>10.1} {:>12.1}", phase(&cold.1, i));
+        rows.push(json!({"phase": name, "warm_ms": w, "cache_empty_ms": phase(&cold.1, i)}));
+    }
+    let total = |(wall, v): &(f64, Value)| (*wall, v["total_ms"].as_f64().unwrap_or(f64::NAN));
+    let (w_wall, w_in): (Vec<f64>, Vec<f64>) = warm.iter().map(total).unzip();
+    let (w_wall, w_in) = (median(w_wall), median(w_in));
+    let (c_wall, c_in) = total(&cold);
+    println!(
+        "  {:<50} {:>10.1} {:>12.1}",
+        "process start and exit (the rest of the wall time)",
+        w_wall - w_in,
+        c_wall - c_in
+    );
+    println!("  {:<50} {w_wall:>10.1} {c_wall:>12.1}", "wall time");
+    rows.push(json!({"phase": "process start and exit", "warm_ms": w_wall - w_in, "cache_empty_ms": c_wall - c_in}));
+    Ok(json!({"size": side, "runs": runs, "phases": rows, "wall_warm_ms": w_wall, "wall_cache_empty_ms": c_wall}))
+}
+
+/// `halfway golden tests/golden/manifest.json`: with the driver's and halfway's caches empty,
+/// then again with what that run left in them.
+pub fn golden_suite(exe: &Path, tmp: &Path) -> Result<Value> {
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/manifest.json");
+    println!("\ngolden suite: halfway golden tests/golden/manifest.json, caches empty, then warm");
+    let home = tmp.join("golden-cache");
+    let _ = std::fs::remove_dir_all(&home);
+    let report = tmp.join("golden-report");
+    let args = ["golden", manifest.to_str().context("a path")?, "--report", report.to_str().context("a path")?, "-q"];
+    let cold = timed(exe, &args, &[("XDG_CACHE_HOME", &home)])?;
+    let warm = timed(exe, &args, &[("XDG_CACHE_HOME", &home)])?;
+    println!("  caches empty: {:.2} s; warm: {:.2} s", cold / 1e3, warm / 1e3);
+    Ok(json!({"cold_ms": cold, "warm_ms": warm}))
+}

@@ -1,0 +1,447 @@
+//! The two tiers of pipelines, the GPU renderer's business alone.
+//!
+//! A prepared scene draws at once with the **generic** pipelines of its structure
+//! (`pipeline.rs`): the shader as written, its lights and coefficients read from buffers,
+//! compiled once per structure for the renderer's life, so a new scene of a known structure
+//! costs no compile at all. A scene rendered on and on also gets **baked** pipelines of its own,
+//! whose shader has its lights, I_La and plain coefficients as constants (`specialize.rs`):
+//! after [`GpuOptions::bake_after`](super::GpuOptions::bake_after) frames of it, or when asked
+//! ([`super::GpuRenderer::bake`]), a thread compiles them in the background, and each draw
+//! switches to its baked pipeline once that is ready. No frame waits for a baked compile, and
+//! the pictures are the same either way (the tests hold both tiers to the reference).
+//!
+//! Where the driver compiles when a pipeline is made (a GPU's), the thread makes the pipelines,
+//! and that is all. llvmpipe compiles at a pipeline's first draw, on its queue's one thread,
+//! where a compile would hold up every frame behind it; so on a software adapter the thread
+//! also draws each baked pipeline once on a device of its own (the same adapter, through an
+//! instance of its own), with the same fixed-function state and resources of the same kinds (the
+//! size, levels, format and sampler of each texture: llvmpipe compiles a variant per such set).
+//! The driver writes what it compiled to its disk cache (Mesa's), flushed when that instance
+//! goes, and the renderer's own first draw with the pipeline finds it there instead of
+//! compiling. Without Mesa's disk cache (`MESA_SHADER_CACHE_DISABLE`) that first draw would
+//! compile, so a software adapter then bakes only when asked.
+
+use std::collections::{HashMap, HashSet};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+
+use wgpu::util::DeviceExt;
+
+use super::GpuContext;
+use super::pipeline::{self, PipelineKey, Pipelines, PlainVertexRaw, Vertex, VertexRaw};
+use super::uniforms::{InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, ViewUniforms};
+use crate::scene::Sampler;
+
+/// What the driver's compiled code depends on of one texture of a draw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct SlotState {
+    pub width: u32,
+    pub height: u32,
+    pub levels: u32,
+    pub srgb: bool,
+    pub sampler: Sampler,
+}
+
+/// A material's five texture slots (base color, metallic-roughness, emissive, normal,
+/// occlusion), as [`SlotState`]s; `None` where the slot holds the white stand-in.
+pub(crate) type Slots = [Option<SlotState>; 5];
+
+/// Which slots are sRGB: base color and emissive.
+pub(crate) const SRGB_SLOTS: [bool; 5] = [true, false, true, false, false];
+
+/// One baked pipeline: its key and the `// #baked` block of its module.
+type BakedKey = (PipelineKey, Arc<str>);
+
+/// Which tier drew a frame's draws.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Tier {
+    /// Every draw with its structure's generic pipeline (a scene's first frames).
+    #[default]
+    Generic,
+    /// Every draw that has values to bake, with the scene's own baked pipeline.
+    Baked,
+    /// Some of each (a bake under way for a new kind of view).
+    Mixed,
+}
+
+#[derive(Default)]
+struct State {
+    /// Frames rendered of the scene.
+    frames: u32,
+    /// Drawn generic where a baked pipeline would do, with the texture slots of each draw.
+    wanted: HashMap<BakedKey, HashSet<Slots>>,
+    ready: HashMap<BakedKey, wgpu::RenderPipeline>,
+    baking: bool,
+    /// A bake was asked for: what is wanted meanwhile is baked right after.
+    asked: bool,
+    /// Bumped when the scene's baked blocks change: a bake begun before is not used.
+    generation: u64,
+    /// How the last frame's draws were drawn: (generic where a baked one could be, baked).
+    last: (usize, usize),
+}
+
+/// A prepared scene's baked tier: what its frames drew, what is ready, what is being baked.
+#[derive(Clone, Default)]
+pub(crate) struct Tiers {
+    shared: Arc<(Mutex<State>, Condvar)>,
+}
+
+/// One pass's view of a scene's tiers, held while its draws are recorded.
+pub(crate) struct Frame<'t> {
+    state: MutexGuard<'t, State>,
+    counts: (usize, usize),
+}
+
+impl Frame<'_> {
+    /// The baked pipeline of a draw with `key`, `block` and `slots` where it is ready; else
+    /// `None` (the draw takes its generic pipeline), and the draw is wanted for the next bake.
+    pub fn baked(&mut self, key: PipelineKey, block: &Arc<str>, slots: &Slots) -> Option<wgpu::RenderPipeline> {
+        let baked_key = (key, block.clone());
+        if let Some(p) = self.state.ready.get(&baked_key) {
+            self.counts.1 += 1;
+            return Some(p.clone());
+        }
+        self.counts.0 += 1;
+        self.state.wanted.entry(baked_key).or_default().insert(*slots);
+        None
+    }
+
+    /// Ends the pass: one more frame of the scene.
+    pub fn finish(mut self) {
+        self.state.frames += 1;
+        self.state.last = self.counts;
+    }
+}
+
+impl Tiers {
+    fn lock(&self) -> MutexGuard<'_, State> {
+        self.shared.0.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// The scene's tiers for one pass.
+    pub fn frame(&self) -> Frame<'_> {
+        Frame { state: self.lock(), counts: (0, 0) }
+    }
+
+    /// The scene's baked blocks changed (new lights, a new I_La): what was baked is dropped, and
+    /// a bake under way is not used.
+    pub fn reset(&self) {
+        let mut state = self.lock();
+        state.generation += 1;
+        state.ready.clear();
+        state.wanted.clear();
+    }
+
+    /// Which tier drew the last frame.
+    pub fn last(&self) -> Tier {
+        match self.lock().last {
+            (_, 0) => Tier::Generic,
+            (0, _) => Tier::Baked,
+            _ => Tier::Mixed,
+        }
+    }
+
+    /// How many baked pipelines the scene holds.
+    pub fn baked_count(&self) -> usize {
+        self.lock().ready.len()
+    }
+
+    /// Ends the scene's bake without using anything more: no bake is under way after.
+    fn release(&self) {
+        let mut state = self.lock();
+        state.baking = false;
+        state.asked = false;
+        self.shared.1.notify_all();
+    }
+
+    /// Waits until no bake of the scene is under way.
+    pub fn wait(&self) {
+        let (lock, done) = &*self.shared;
+        let mut state = lock.lock().unwrap_or_else(|e| e.into_inner());
+        while state.baking {
+            state = done.wait(state).unwrap_or_else(|e| e.into_inner());
+        }
+    }
+
+    /// What to bake now, if anything: the wanted pipelines, where no bake is under way and
+    /// the scene has had `after` frames (`None`: whatever the frames, as when asked; what is
+    /// wanted while a bake is under way then follows it).
+    fn take(&self, after: Option<u32>) -> Option<Job> {
+        let mut state = self.lock();
+        state.asked |= after.is_none();
+        let due = after.is_none_or(|n| state.frames >= n);
+        if state.baking || state.wanted.is_empty() || !due {
+            return None;
+        }
+        state.baking = true;
+        Some(State::job(&mut state))
+    }
+
+    /// A bake ended: its pipelines are used where the scene's blocks are still those it baked.
+    /// The next job where a bake was asked for and more is wanted (the bake goes on), else none.
+    fn finish(&self, generation: u64, baked: Vec<(BakedKey, wgpu::RenderPipeline)>) -> Option<Job> {
+        let mut state = self.lock();
+        if generation == state.generation {
+            state.ready.extend(baked);
+        }
+        if state.asked && !state.wanted.is_empty() {
+            return Some(State::job(&mut state));
+        }
+        state.baking = false;
+        state.asked = false;
+        self.shared.1.notify_all();
+        None
+    }
+}
+
+impl State {
+    fn job(state: &mut MutexGuard<'_, State>) -> Job {
+        let wanted = std::mem::take(&mut state.wanted).into_iter().collect();
+        Job { generation: state.generation, wanted }
+    }
+}
+
+/// The pipelines one bake builds, and the texture slots each is drawn with.
+struct Job {
+    generation: u64,
+    wanted: Vec<(BakedKey, HashSet<Slots>)>,
+}
+
+/// How baked pipelines are made ready on this adapter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum WarmUp {
+    /// Making the pipeline compiles it (a GPU's driver).
+    NotNeeded,
+    /// A first draw compiles it (llvmpipe), done on a device of the bake's own, whose compiled
+    /// code the driver's disk cache hands on.
+    OnTwin,
+    /// As `OnTwin`, but the driver keeps no disk cache: the renderer's own first draw compiles.
+    Impossible,
+}
+
+/// Whether Mesa's shader disk cache is switched off in the environment.
+fn mesa_cache_disabled() -> bool {
+    ["MESA_SHADER_CACHE_DISABLE", "MESA_GLSL_CACHE_DISABLE"].iter().any(|name| {
+        std::env::var(name).is_ok_and(|v| matches!(v.to_ascii_lowercase().as_str(), "1" | "true" | "yes" | "y"))
+    })
+}
+
+/// The renderer's side of baking: when to bake, how, and the threads doing it.
+pub(crate) struct Baker {
+    after: Option<u32>,
+    warm_up: WarmUp,
+    threads: Mutex<Vec<JoinHandle<()>>>,
+    stop: Arc<AtomicBool>,
+}
+
+impl Baker {
+    /// Baking after `after` frames of a scene (`None`: only when asked) on `context`'s adapter.
+    pub fn new(context: &GpuContext, after: Option<u32>) -> Self {
+        let warm_up = match (context.is_software(), mesa_cache_disabled()) {
+            (false, _) => WarmUp::NotNeeded,
+            (true, false) => WarmUp::OnTwin,
+            (true, true) => WarmUp::Impossible,
+        };
+        let after = if warm_up == WarmUp::Impossible { None } else { after };
+        Baker { after, warm_up, threads: Mutex::new(Vec::new()), stop: Arc::new(AtomicBool::new(false)) }
+    }
+
+    /// Starts a bake of what `tiers` wants, where it is due (`now`: whatever the frames, as
+    /// when asked); whether one started.
+    pub fn maybe_start(&self, context: &GpuContext, pipelines: &Arc<Pipelines>, tiers: &Tiers, now: bool) -> bool {
+        let after = if now { None } else { self.after };
+        if !now && after.is_none() {
+            return false;
+        }
+        let Some(job) = tiers.take(after) else { return false };
+        let (context, pipelines, shared) = (context.clone(), pipelines.clone(), tiers.clone());
+        let (stop, warm_up) = (self.stop.clone(), self.warm_up);
+        let thread = std::thread::Builder::new().name("halfway-bake".into()).spawn(move || {
+            let mut job = job;
+            loop {
+                let baked = bake(&context, &pipelines, &job, warm_up, &stop);
+                match shared.finish(job.generation, baked) {
+                    Some(next) if !stop.load(Ordering::Relaxed) => job = next,
+                    // Stopping (the renderer is going): nothing more is baked.
+                    Some(_) => break shared.release(),
+                    None => break,
+                }
+            }
+        });
+        match thread {
+            Ok(handle) => {
+                let mut threads = self.threads.lock().unwrap_or_else(|e| e.into_inner());
+                threads.retain(|t| !t.is_finished());
+                threads.push(handle);
+                true
+            }
+            // No thread: the scene stays generic, as it would without baking.
+            Err(_) => {
+                tiers.release();
+                false
+            }
+        }
+    }
+}
+
+impl Drop for Baker {
+    /// Bakes under way end before the renderer does (they use its device); one that has not
+    /// begun compiling stops.
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        let threads = std::mem::take(self.threads.get_mut().unwrap_or_else(|e| e.into_inner()));
+        for thread in threads {
+            let _ = thread.join();
+        }
+    }
+}
+
+/// Builds the pipelines of `job` on `context` (and warms them where the adapter needs it). A
+/// pipeline that fails validation is left out: its draws stay generic.
+fn bake(
+    context: &GpuContext,
+    pipelines: &Pipelines,
+    job: &Job,
+    warm_up: WarmUp,
+    stop: &AtomicBool,
+) -> Vec<(BakedKey, wgpu::RenderPipeline)> {
+    let device = &context.device;
+    let mut modules: HashMap<Arc<str>, wgpu::ShaderModule> = HashMap::new();
+    let mut baked = Vec::new();
+    for ((key, block), _) in &job.wanted {
+        if stop.load(Ordering::Relaxed) {
+            return Vec::new();
+        }
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = modules
+            .entry(block.clone())
+            .or_insert_with(|| pipeline::module(device, super::specialize::with_baked(pipeline::SHADER_SOURCE, block)));
+        let built = pipelines.build(device, *key, module);
+        if pollster::block_on(scope.pop()).is_none() {
+            baked.push(((*key, block.clone()), built));
+        }
+    }
+    if warm_up == WarmUp::OnTwin
+        && !stop.load(Ordering::Relaxed)
+        && let Some(twin) = context.twin()
+    {
+        warm(&twin, &job.wanted);
+    }
+    baked
+}
+
+/// One warm-up draw: a pipeline, its vertex stage, the texture slots it is drawn with.
+type WarmDraw<'a> = (wgpu::RenderPipeline, Vertex, &'a HashSet<Slots>);
+
+/// Draws each of `wanted` once, with each of its texture slots, on `twin` (a device of the
+/// bake's own), so that its driver compiles them and keeps the code in its disk cache. The
+/// draws are degenerate (every uniform zero): what the driver compiles depends on the
+/// pipeline's state and the resources' kinds, not on what is drawn.
+fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<Slots>)]) {
+    let device = &twin.device;
+    let pipelines = Pipelines::new(device, None);
+    let buffer = |label, size: usize, usage| {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size as u64,
+            usage,
+            mapped_at_creation: false,
+        })
+    };
+    let uniform = wgpu::BufferUsages::UNIFORM;
+    let view = buffer("view", size_of::<ViewUniforms>(), uniform);
+    let instances = buffer("instances", size_of::<InstanceRaw>(), uniform);
+    let lights = buffer("lights", size_of::<LightRaw>() * MAX_LIGHTS, uniform);
+    let material = buffer("material", size_of::<MaterialRaw>(), uniform);
+    let scene_group = super::scene::bind_group(twin, &pipelines, &view, &instances, &lights);
+    let vertices = |stride: u64| {
+        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("warm-up"),
+            contents: &vec![0u8; 3 * stride as usize],
+            usage: wgpu::BufferUsages::VERTEX,
+        })
+    };
+    let (full, plain) = (vertices(size_of::<VertexRaw>() as u64), vertices(size_of::<PlainVertexRaw>() as u64));
+    let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("warm-up"),
+        contents: bytemuck::cast_slice(&[0u16, 1, 2, 0]),
+        usage: wgpu::BufferUsages::INDEX,
+    });
+    // Textures of each kind a slot holds, made once.
+    let mut textures: HashMap<(Option<SlotState>, bool), (wgpu::TextureView, wgpu::Sampler)> = HashMap::new();
+    let mut groups: HashMap<Slots, wgpu::BindGroup> = HashMap::new();
+    for slots in wanted.iter().flat_map(|(_, s)| s) {
+        if groups.contains_key(slots) {
+            continue;
+        }
+        let bound: Vec<(wgpu::TextureView, wgpu::Sampler)> = slots
+            .iter()
+            .zip(SRGB_SLOTS)
+            .map(|(slot, srgb)| {
+                textures.entry((*slot, srgb)).or_insert_with(|| super::scene::blank_texture(twin, *slot, srgb)).clone()
+            })
+            .collect();
+        let pairs: Vec<(&wgpu::TextureView, &wgpu::Sampler)> = bound.iter().map(|(v, s)| (v, s)).collect();
+        let group = super::scene::material_group(twin, &pipelines, None, &material, 0, &pairs);
+        groups.insert(*slots, group);
+    }
+    let mut modules: HashMap<&Arc<str>, wgpu::ShaderModule> = HashMap::new();
+    let mut passes: HashMap<(wgpu::TextureFormat, u32), Vec<WarmDraw>> = HashMap::new();
+    for ((key, block), slots) in wanted {
+        let module = modules
+            .entry(block)
+            .or_insert_with(|| pipeline::module(device, super::specialize::with_baked(pipeline::SHADER_SOURCE, block)));
+        let built = pipelines.build(device, *key, module);
+        let (format, variant, _) = *key;
+        passes.entry((format, variant.samples)).or_default().push((built, variant.vertex, slots));
+    }
+    let mut encoder = device.create_command_encoder(&Default::default());
+    for ((format, samples), draws) in &passes {
+        let target = |format, usage| {
+            device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some("warm-up"),
+                    size: wgpu::Extent3d { width: 4, height: 4, depth_or_array_layers: 1 },
+                    mip_level_count: 1,
+                    sample_count: *samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+        };
+        let color = target(*format, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let depth = target(pipeline::DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("warm-up"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &color,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Discard },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &depth,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Discard }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        for (built, vertex, slots) in draws {
+            pass.set_pipeline(built);
+            pass.set_bind_group(0, &scene_group, &[0]);
+            pass.set_vertex_buffer(0, if *vertex == Vertex::Main { full.slice(..) } else { plain.slice(..) });
+            pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint16);
+            for slots in slots.iter() {
+                pass.set_bind_group(1, &groups[slots], &[]);
+                pass.draw_indexed(0..3, 0, 0..1);
+            }
+        }
+    }
+    twin.queue.submit([encoder.finish()]);
+    let _ = device.poll(wgpu::PollType::wait_indefinitely());
+}

@@ -1,0 +1,218 @@
+//! The two tiers of pipelines (generic ones per structure, a scene's own baked ones, compiled in
+//! the background) and the pipeline cache on disk. The pictures of both tiers are held to the
+//! reference over the whole verification matrix in `tests/verify.rs`; here, what the tiers do.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use common::cli::{asset, stderr};
+use common::gltf_files::temp_dir;
+use common::*;
+use glam::Vec3;
+use halfway::golden::{compare, gpu_vs_reference};
+use halfway::{
+    Attenuation, ColorFormat, GpuOptions, GpuRenderer, ImportOptions, Light, PipelineCache, Scene, Tier, View,
+    load_gltf,
+};
+
+fn spheres() -> Scene {
+    load_gltf(asset("spheres.gltf"), &ImportOptions::default()).unwrap().scene
+}
+
+fn float_view_of(scene: &Scene, width: u32, height: u32) -> View {
+    let mut view = View::new(scene.cameras[0].clone(), width, height);
+    view.format = ColorFormat::LinearF32;
+    view
+}
+
+fn own_renderer(bake_after: Option<u32>) -> GpuRenderer {
+    let options = GpuOptions::default().with_bake_after(bake_after).with_cache(PipelineCache::Off);
+    GpuRenderer::new(&options).expect("a wgpu adapter")
+}
+
+#[test]
+fn a_scene_rendered_often_bakes_in_the_background_and_draws_the_same_picture() {
+    let renderer = own_renderer(Some(2));
+    let scene = spheres();
+    let prepared = renderer.prepare(&scene).unwrap();
+    let view = float_view_of(&scene, 96, 54);
+    let first = renderer.render(&prepared, &view).unwrap();
+    assert_eq!(prepared.tier(), Tier::Generic);
+    // The second frame is due for a bake: it starts behind it, and the frame does not wait.
+    renderer.render(&prepared, &view).unwrap();
+    assert_eq!(prepared.tier(), Tier::Generic);
+    prepared.wait_for_bake();
+    assert!(prepared.baked_pipelines() > 0, "nothing was baked");
+    let baked = renderer.render(&prepared, &view).unwrap();
+    assert_eq!(prepared.tier(), Tier::Baked);
+    let report = compare(&baked, &first, &gpu_vs_reference(ColorFormat::LinearF32)).unwrap();
+    assert!(report.passed(), "the baked tier's picture differs from the generic one's: {report}");
+    // Both are the reference's picture.
+    let cpu = render_cpu(&scene, &view);
+    assert!(compare(&baked, &cpu, &gpu_vs_reference(ColorFormat::LinearF32)).unwrap().passed());
+
+    // New lights: the lights were baked, so what was baked goes, and the next frames are the
+    // generic tier's, with the new lights, until a bake catches up.
+    let mut prepared = prepared;
+    let mut relit = scene.clone();
+    relit.lights = vec![Light::point(Vec3::new(0.0, 3.0, 4.0), Vec3::new(9.0, 6.0, 3.0), Attenuation::INVERSE_SQUARE)];
+    renderer.set_lights(&mut prepared, &relit.lights).unwrap();
+    let after = renderer.render(&prepared, &view).unwrap();
+    assert_eq!(prepared.tier(), Tier::Generic);
+    let expected = render_cpu(&relit, &view);
+    let report = compare(&after, &expected, &gpu_vs_reference(ColorFormat::LinearF32)).unwrap();
+    assert!(report.passed(), "the frame after set_lights: {report}");
+}
+
+#[test]
+fn a_renderer_that_never_bakes_draws_generic_frames_only() {
+    let renderer = own_renderer(None);
+    let scene = spheres();
+    let prepared = renderer.prepare(&scene).unwrap();
+    let view = float_view_of(&scene, 32, 18);
+    for _ in 0..6 {
+        renderer.render(&prepared, &view).unwrap();
+    }
+    prepared.wait_for_bake();
+    assert_eq!((prepared.tier(), prepared.baked_pipelines()), (Tier::Generic, 0));
+}
+
+#[test]
+fn scenes_of_one_structure_share_their_generic_pipelines() {
+    let renderer = own_renderer(None);
+    let view_of = |scene: &Scene| float_view_of(scene, 24, 16);
+    let render = |scene: &Scene| {
+        let prepared = renderer.prepare(scene).unwrap();
+        renderer.render(&prepared, &view_of(scene)).unwrap()
+    };
+    let base = spheres();
+    render(&base);
+    let count = renderer.generic_pipelines();
+    assert!(count > 0);
+    // Thirty scenes with other colors and other light values: no new pipeline.
+    for i in 0..30 {
+        let mut scene = base.clone();
+        let t = i as f32 / 30.0;
+        for m in &mut scene.materials {
+            m.k_d = Vec3::new(t, 1.0 - t, 0.5);
+        }
+        for l in &mut scene.lights {
+            l.intensity *= 0.5 + t;
+        }
+        render(&scene);
+    }
+    assert_eq!(renderer.generic_pipelines(), count, "scenes that differ only in values built new pipelines");
+
+    // Point lights in buckets: 3 and 4 point lights are one structure (the buffer pads the 3 to
+    // 4 with lights of no intensity), 5 another; each picture is the reference's.
+    let lit = |n: usize| {
+        let mut scene = base.clone();
+        scene.lights = (0..n)
+            .map(|i| {
+                let a = i as f32 * 1.7;
+                Light::point(
+                    Vec3::new(3.0 * a.cos(), 2.0, 3.0 * a.sin() + 2.0),
+                    Vec3::splat(3.0),
+                    Attenuation::INVERSE_SQUARE,
+                )
+            })
+            .collect();
+        scene
+    };
+    let counts: Vec<usize> = [3, 4, 5]
+        .iter()
+        .map(|&n| {
+            let scene = lit(n);
+            let gpu = render(&scene);
+            let report =
+                compare(&gpu, &render_cpu(&scene, &view_of(&scene)), &gpu_vs_reference(ColorFormat::LinearF32));
+            assert!(report.unwrap().passed(), "{n} point lights");
+            renderer.generic_pipelines()
+        })
+        .collect();
+    assert_eq!(counts[0], counts[1], "3 and 4 point lights built separate pipelines");
+    assert!(counts[2] > counts[1], "5 point lights took the 4 lights' pipelines");
+}
+
+/// Runs `halfway` with `args`, its caches (ours and Mesa's) under `cache_home`.
+fn halfway_with_cache(cache_home: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_halfway")).args(args).env("XDG_CACHE_HOME", cache_home).output().unwrap()
+}
+
+fn render_args<'a>(out: &'a str, spheres: &'a str) -> Vec<&'a str> {
+    vec!["render", spheres, "-o", out, "--size", "32x18", "--samples", "1"]
+}
+
+/// The pipeline cache files under `cache_home`.
+fn cache_files(cache_home: &Path) -> Vec<std::path::PathBuf> {
+    std::fs::read_dir(cache_home.join("halfway")).map_or_else(
+        |_| Vec::new(),
+        |dir| dir.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "bin")).collect(),
+    )
+}
+
+#[test]
+fn the_pipeline_cache_is_kept_refuses_a_corrupt_file_and_survives_two_writers() {
+    let dir = temp_dir("pipeline-cache");
+    let (home, out) = (dir.join("cache"), dir.join("out.png"));
+    let (out, spheres) = (out.to_str().unwrap(), asset("spheres.gltf"));
+    let render = || {
+        let run = halfway_with_cache(&home, &render_args(out, &spheres));
+        assert!(run.status.success(), "{}", stderr(&run));
+        stderr(&run)
+    };
+    render();
+    let files = cache_files(&home);
+    if files.is_empty() {
+        // An adapter without a pipeline cache (wgpu's PIPELINE_CACHE: Vulkan's) keeps no file.
+        eprintln!("note: this adapter keeps no pipeline cache; skipped the checks of its file");
+        return;
+    }
+    assert_eq!(files.len(), 1, "{files:?}");
+    assert!(std::fs::read(&files[0]).unwrap().starts_with(b"halfway\x01"));
+    assert!(!render().contains("warning"), "the file written was not trusted");
+
+    // A corrupt file: one warning, the picture all the same, and a trusted file again after.
+    std::fs::write(&files[0], b"not what halfway wrote").unwrap();
+    std::fs::remove_file(out).unwrap();
+    let err = render();
+    assert!(err.contains("warning: pipeline cache") && err.contains("ignored"), "{err}");
+    assert!(Path::new(out).is_file(), "no picture with a corrupt cache");
+    assert!(!render().contains("warning"), "the corrupt file was not replaced");
+
+    // Two processes writing at once: the file is whole afterwards, and no temporary is left.
+    std::fs::remove_file(&files[0]).unwrap();
+    let spawn = || {
+        Command::new(env!("CARGO_BIN_EXE_halfway"))
+            .args(render_args(out, &spheres))
+            .env("XDG_CACHE_HOME", &home)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (spawn(), spawn());
+    for child in [a, b] {
+        let done = child.wait_with_output().unwrap();
+        assert!(done.status.success(), "{}", String::from_utf8_lossy(&done.stderr));
+    }
+    assert!(!render().contains("warning"), "two writers left a file that is not trusted");
+    let left: Vec<_> = std::fs::read_dir(home.join("halfway")).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(left, files, "temporary files were left");
+}
+
+#[test]
+fn no_cache_writes_nothing() {
+    let dir = temp_dir("no-cache");
+    let home = dir.join("cache");
+    let out = dir.join("out.png");
+    let spheres = asset("spheres.gltf");
+    let mut args = render_args(out.to_str().unwrap(), &spheres);
+    args.push("--no-cache");
+    let run = halfway_with_cache(&home, &args);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(out.is_file());
+    // Neither halfway's pipeline cache nor Mesa's shader cache: nothing under the cache home.
+    assert!(!home.exists(), "--no-cache wrote {:?}", std::fs::read_dir(&home).map(|d| d.count()));
+}
