@@ -102,13 +102,14 @@ fn halfway_side(renderer: &GpuRenderer, file: &Path, (w, h): (u32, u32)) -> Resu
     })
 }
 
-/// three.js's median frame (ms): `bench_three.mjs steady` in a child process, on ANGLE → GL
-/// (llvmpipe), its fastest configuration on a machine without a GPU.
-fn three_side(peers: &Path, file: &Path, (w, h): (u32, u32)) -> Result<f64> {
+/// `bench_three.mjs MODE ARGS` in a child process, on ANGLE → GL (llvmpipe), three.js's
+/// fastest configuration on a machine without a GPU: the JSON line it prints.
+fn run_three(peers: &Path, mode: &str, args: &[String]) -> Result<Value> {
     let script = peers.join("threejs/bench_three.mjs");
     let run = Command::new("node")
         .arg(&script)
-        .args(["steady", &file.to_string_lossy(), &w.to_string(), &h.to_string(), &FRAMES.to_string()])
+        .arg(mode)
+        .args(args)
         .env("BENCH_CHROME_GL", "angle-gl")
         .output()
         .with_context(|| format!("running node {}", script.display()))?;
@@ -117,7 +118,13 @@ fn three_side(peers: &Path, file: &Path, (w, h): (u32, u32)) -> Result<f64> {
     }
     let stdout = String::from_utf8_lossy(&run.stdout);
     let line = stdout.lines().rev().find(|l| l.starts_with('{')).context("bench_three.mjs printed no JSON")?;
-    let result: Value = serde_json::from_str(line).context("bench_three.mjs's JSON")?;
+    serde_json::from_str(line).context("bench_three.mjs's JSON")
+}
+
+/// three.js's median frame (ms): `bench_three.mjs steady`.
+fn three_side(peers: &Path, file: &Path, (w, h): (u32, u32)) -> Result<f64> {
+    let args = [file.to_string_lossy().into_owned(), w.to_string(), h.to_string(), FRAMES.to_string()];
+    let result = run_three(peers, "steady", &args)?;
     result["frame_median_ms"].as_f64().context("bench_three.mjs's JSON has no frame_median_ms")
 }
 
@@ -213,21 +220,9 @@ fn new_objects_halfway(gpu: &halfway::GpuOptions, files: &[PathBuf], (w, h): (u3
     Ok(times)
 }
 
-/// three.js's side: `bench_three.mjs many` over the same files, in a child process.
+/// three.js's side: `bench_three.mjs many` over the same files (every .glb of `first`'s folder).
 fn new_objects_three(peers: &Path, first: &Path, (w, h): (u32, u32)) -> Result<Vec<f64>> {
-    let script = peers.join("threejs/bench_three.mjs");
-    let run = Command::new("node")
-        .arg(&script)
-        .args(["many", &first.to_string_lossy(), &w.to_string(), &h.to_string()])
-        .env("BENCH_CHROME_GL", "angle-gl")
-        .output()
-        .with_context(|| format!("running node {}", script.display()))?;
-    if !run.status.success() {
-        bail!("{} failed: {}", script.display(), String::from_utf8_lossy(&run.stderr).trim());
-    }
-    let stdout = String::from_utf8_lossy(&run.stdout);
-    let line = stdout.lines().rev().find(|l| l.starts_with('{')).context("bench_three.mjs printed no JSON")?;
-    let result: Value = serde_json::from_str(line).context("bench_three.mjs's JSON")?;
+    let result = run_three(peers, "many", &[first.to_string_lossy().into_owned(), w.to_string(), h.to_string()])?;
     let times = result["per_object_ms"].as_array().context("bench_three.mjs's JSON has no per_object_ms")?;
     Ok(times.iter().filter_map(Value::as_f64).collect())
 }
