@@ -198,7 +198,7 @@ pub use error::Error;
 pub use frame::{Color, ColorFormat, Frame, write_aov_exr, write_exr, write_png};
 pub use gpu::{
     AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, LlvmpipeSampling, PipelineCache,
-    Tier, default_cache_folder, keep_freed_memory, list_adapters,
+    Tier, keep_freed_memory, list_adapters,
 };
 pub use output::{OutputError, write_atomic};
 pub use probe::{LightProbe, Probe};

@@ -240,7 +240,9 @@ fn camera_json(camera: &Camera) -> Value {
 /// stop the others.
 #[derive(Default)]
 struct Stop {
-    wrote_any: bool,
+    /// The failures are the jobs' own, not the machine's: some job wrote, or two failed for
+    /// different reasons.
+    settled: bool,
     /// The reason of the write failures so far, while they have all been the same.
     first: Option<((std::io::ErrorKind, Option<i32>), usize)>,
 }
@@ -252,7 +254,7 @@ impl Stop {
     fn after(&mut self, result: &Result<()>) -> Option<String> {
         let e = match result {
             Ok(()) => {
-                self.wrote_any = true;
+                self.settled = true;
                 return None;
             }
             Err(e) => e,
@@ -262,15 +264,14 @@ impl Stop {
         if matches!(io.kind(), StorageFull | ReadOnlyFilesystem | QuotaExceeded) {
             return Some(format!("{io}: the outputs cannot be written"));
         }
-        if self.wrote_any {
+        if self.settled {
             return None;
         }
         let key = (io.kind(), io.raw_os_error());
         let count = match self.first {
             Some((k, n)) if k == key => n + 1,
             Some(_) => {
-                // Two different reasons: the jobs fail for their own reasons, not the machine's.
-                self.wrote_any = true;
+                self.settled = true;
                 return None;
             }
             None => 1,

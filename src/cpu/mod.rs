@@ -399,7 +399,7 @@ impl CpuRenderer {
         let center = tri.weights(x as f64 + 0.5, y as f64 + 0.5);
         let mut samples = SurfaceSamples { base: mix(&tri.color, center), ..SurfaceSamples::NONE };
         let t = &material.textures;
-        if [t.base_color, t.metallic_roughness, t.emissive, t.normal, t.occlusion].iter().all(Option::is_none) {
+        if t.slots().iter().all(Option::is_none) {
             return samples;
         }
         // The quad's top-left, top-right and bottom-left pixel centers, for the derivatives.

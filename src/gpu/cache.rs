@@ -35,7 +35,7 @@ pub struct DiskCache {
 
 /// The folder [`PipelineCache::Default`] means: `$XDG_CACHE_HOME/halfway`, else
 /// `$HOME/.cache/halfway`.
-pub fn default_folder() -> Option<PathBuf> {
+fn default_folder() -> Option<PathBuf> {
     let nonempty = |name| std::env::var_os(name).filter(|v| !v.is_empty()).map(PathBuf::from);
     nonempty("XDG_CACHE_HOME").or_else(|| nonempty("HOME").map(|h| h.join(".cache"))).map(|c| c.join("halfway"))
 }

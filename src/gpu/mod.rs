@@ -16,7 +16,6 @@ mod target;
 mod tier;
 mod uniforms;
 
-pub use cache::default_folder as default_cache_folder;
 pub use context::{
     AdapterSummary, Api, GpuContext, GpuOptions, LlvmpipeSampling, PipelineCache, keep_freed_memory, list_adapters,
 };
@@ -124,6 +123,12 @@ struct Style {
 }
 
 impl Style {
+    /// The pipeline `draw` of `scene` takes in this pass.
+    fn key(&self, scene: &GpuScene, draw: &Draw) -> pipeline::PipelineKey {
+        let specialization = Specialization { lights: scene.light_key, material: draw.key, view: self.view };
+        (self.format, self.variant(draw.variant), specialization)
+    }
+
     /// The variant a draw of `variant` takes in this pass.
     fn variant(&self, variant: Variant) -> Variant {
         Variant {
@@ -268,25 +273,28 @@ impl GpuRenderer {
         &self.warnings
     }
 
-    /// The pipeline cache file this renderer reads and writes, if any.
-    pub fn cache_file(&self) -> Option<&std::path::Path> {
-        self.disk_cache.as_ref().map(|(d, _)| d.path.as_path())
-    }
-
     /// Starts compiling `scene`'s baked pipelines now, in the background, for the views
     /// rendered of it so far and for `view` (whatever [`GpuOptions::bake_after`] says); frames
     /// draw with them once they are ready ([`GpuScene::wait_for_bake`] waits for that).
     pub fn bake(&self, scene: &GpuScene, view: &View) -> Result<(), Error> {
         self.check_view(scene, view, Pass::Draw(None))?;
         {
+            // The pipelines a color pass of `view` draws with, as `draw` picks them.
+            let style = Style {
+                format: texture_format(view.format),
+                view: ViewKey::of(view, None),
+                samples: view.samples,
+                fragment: None,
+                surface: false,
+            };
             let mut frame = scene.tiers.frame();
-            let format = texture_format(view.format);
-            let view_key = ViewKey::of(view, None);
             for draw in scene.draws.iter().chain(scene.blended.iter().map(|(d, _)| d)) {
                 if let Some(b) = draw.block {
-                    let spec = Specialization { lights: scene.light_key, material: draw.key, view: view_key };
-                    let key = (format, Variant { samples: view.samples, ..draw.variant }, spec);
-                    frame.baked(key, &scene.blocks[b as usize], &scene.material_slots[draw.material]);
+                    frame.baked(
+                        style.key(scene, draw),
+                        &scene.blocks[b as usize],
+                        &scene.material_slots[draw.material],
+                    );
                 }
             }
         }
@@ -631,8 +639,7 @@ impl GpuRenderer {
         let mut tiers = style.fragment.is_none().then(|| scene.tiers.frame());
         let (mut current, mut material) = (None, None);
         for (draw, culled) in draws {
-            let specialization = Specialization { lights: scene.light_key, material: draw.key, view: style.view };
-            let key = (style.format, style.variant(draw.variant), specialization);
+            let key = style.key(scene, draw);
             let block = draw.block.map(|b| &scene.blocks[b as usize]);
             if current != Some((key, draw.block, draw.material)) {
                 // The scene's own pipeline where it is baked, else its structure's generic one.

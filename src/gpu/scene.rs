@@ -494,9 +494,8 @@ fn material_groups(
     textures: &UploadedTextures,
 ) -> Vec<wgpu::BindGroup> {
     let group = |(i, m): (usize, &crate::scene::Material)| {
-        let t = &m.textures;
-        let refs = [t.base_color, t.metallic_roughness, t.emissive, t.normal, t.occlusion];
-        let slots: Vec<_> = refs.iter().zip(SRGB_SLOTS).map(|(r, srgb)| textures.slot(*r, srgb)).collect();
+        let slots: Vec<_> =
+            m.textures.slots().into_iter().zip(SRGB_SLOTS).map(|(r, srgb)| textures.slot(r, srgb)).collect();
         material_group(ctx, pipelines, m.name.as_deref(), materials, i as u64 * stride, &slots)
     };
     scene.materials.iter().enumerate().map(group).collect()
@@ -516,14 +515,7 @@ fn material_slots(scene: &Scene) -> Vec<Slots> {
             }
         })
     };
-    scene
-        .materials
-        .iter()
-        .map(|m| {
-            let t = &m.textures;
-            [t.base_color, t.metallic_roughness, t.emissive, t.normal, t.occlusion].map(state)
-        })
-        .collect()
+    scene.materials.iter().map(|m| m.textures.slots().map(state)).collect()
 }
 
 /// A texture of `slot`'s kind (its size, levels, format and sampler) with no content, or the

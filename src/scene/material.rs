@@ -132,6 +132,14 @@ pub struct MaterialTextures {
     pub occlusion: Option<TextureRef>,
 }
 
+impl MaterialTextures {
+    /// The five slots in field order: base color, metallic-roughness, emissive, normal,
+    /// occlusion.
+    pub fn slots(&self) -> [Option<TextureRef>; 5] {
+        [self.base_color, self.metallic_roughness, self.emissive, self.normal, self.occlusion]
+    }
+}
+
 /// The range that [`Material::from_metallic_roughness`] clamps n_s to.
 ///
 /// The low end is 1, not 0: glTF's default material has roughness 1, and n_s = 0 would make its
