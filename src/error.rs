@@ -5,7 +5,7 @@ use crate::golden::{CompareError, GoldenError};
 use crate::gpu::GpuError;
 use crate::harness::HarnessError;
 use crate::output::OutputError;
-use crate::render::ViewError;
+use crate::render::{PoseError, ViewError};
 use crate::scene::SceneError;
 use crate::scene::gltf::{ImportError, WriteError};
 
@@ -26,6 +26,9 @@ pub enum Error {
     /// The view cannot be rendered.
     #[error(transparent)]
     View(#[from] ViewError),
+    /// A new pose does not fit the prepared scene.
+    #[error(transparent)]
+    Pose(#[from] PoseError),
     /// The GPU side failed.
     #[error(transparent)]
     Gpu(#[from] GpuError),

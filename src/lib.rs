@@ -168,7 +168,7 @@
 //! | the CPU reference: clipping, raster, interpolation, textures | `cpu/` | [`CpuRenderer`], [`CpuScene`] |
 //! | frames and PNG and OpenEXR output, atomic writes | `frame/`, `output.rs` | [`Frame`], [`write_png`], [`write_exr`], [`write_atomic`] |
 //! | AOVs: the equation's terms and the surface per pixel | `aov.rs` | [`Aov`], [`AovFrame`], [`Renderer::render_aov`] |
-//! | one pixel's shading term by term | `probe.rs` | [`Probe`], [`CpuRenderer::probe`] |
+//! | one pixel's shading term by term | `cpu/probe.rs` | [`Probe`], [`CpuRenderer::probe`] |
 //! | comparison metrics, goldens, reports | `golden/` | [`golden`] |
 //! | manifests, suites, goldens in users' tests | `harness/` | [`harness`] |
 //! | errors | `error.rs` | [`Error`] |
@@ -187,27 +187,46 @@ pub mod golden;
 mod gpu;
 pub mod harness;
 mod output;
-mod probe;
 mod render;
 mod scene;
 mod shading;
 
-pub use aov::{Aov, AovData, AovFrame};
-pub use cpu::{CpuRenderer, CpuScene};
+pub use aov::{Aov, AovData, AovFrame, write_aov_exr};
+pub use cpu::{CpuRenderer, CpuScene, LightProbe, Probe};
 pub use error::Error;
-pub use frame::{Color, ColorFormat, Frame, write_aov_exr, write_exr, write_png};
+pub use frame::{Color, ColorFormat, Frame, write_exr, write_png};
 pub use gpu::{
     AdapterSummary, Api, GpuContext, GpuError, GpuOptions, GpuRenderer, GpuScene, LlvmpipeSampling, PipelineCache,
     Tier, keep_freed_memory, list_adapters,
 };
 pub use output::{OutputError, write_atomic};
-pub use probe::{LightProbe, Probe};
-pub use render::{Renderer, Tonemap, View, ViewError, ViewSpec};
+pub use render::{PoseError, Renderer, Tonemap, View, ViewError, ViewSpec};
 pub use scene::gltf::{ImportError, ImportOptions, Imported, WriteError, load_gltf, load_gltf_bytes, write_gltf};
 pub use scene::{
     AlphaMode, Animation, Attenuation, Bounds, Camera, Deformation, Filter, Instance, Interpolation, Light, LightKind,
     Material, MaterialTextures, Mesh, MetallicRoughness, Motion, Preset, Projection, Sampler, Scene, SceneError,
     SpecularModel, SpotCone, Stated, Texture, TextureRef, Wrap, defaults, shapes,
+};
+
+/// The wgpu that halfway's API speaks ([`GpuContext::from_device`], [`GpuRenderer::render_into`]):
+/// an embedder that names its types through this path always has the version halfway was built
+/// with.
+pub use wgpu;
+
+// The renderers, what they prepare and what they return cross threads (see [`GpuRenderer`]'s
+// "Threads"); a change that breaks that fails to compile here rather than in an embedder.
+const _: () = {
+    const fn send_sync<T: Send + Sync>() {}
+    send_sync::<GpuContext>();
+    send_sync::<GpuRenderer>();
+    send_sync::<GpuScene>();
+    send_sync::<CpuRenderer>();
+    send_sync::<CpuScene>();
+    send_sync::<Scene>();
+    send_sync::<Imported>();
+    send_sync::<Frame>();
+    send_sync::<AovFrame>();
+    send_sync::<Error>();
 };
 
 /// Deliberate mistakes of the CPU reference, for proving that a verification suite notices them

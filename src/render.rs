@@ -1,8 +1,9 @@
 //! The renderer interface both back ends implement, and what a view of a scene is.
 
-use crate::Error;
+use crate::aov::{Aov, AovFrame};
+use crate::error::Error;
 use crate::frame::{ColorFormat, Frame};
-use crate::scene::{Camera, Light, Scene, SceneError, defaults};
+use crate::scene::{Camera, Light, Scene, defaults};
 
 /// A view that no renderer can take.
 #[derive(Debug, thiserror::Error)]
@@ -34,6 +35,46 @@ pub enum ViewError {
         /// Whose limit: "adapter" or "CPU renderer".
         renderer: &'static str,
     },
+    /// The view names a camera the scene does not have.
+    #[error("camera '{wanted}': the scene has no such camera (it has {})", if available.is_empty() { "none".to_string() } else { available.join(", ") })]
+    UnknownCamera {
+        /// The name or index asked for.
+        wanted: String,
+        /// The scene's cameras, as `index "name"`.
+        available: Vec<String>,
+    },
+    /// Both a camera and an orbit were chosen.
+    #[error("view: a camera and an orbit cannot both be chosen; an orbit places a framing camera")]
+    CameraAndOrbit,
+    /// An orbit whose angles place no camera.
+    #[error("orbit {azimuth}°, {elevation}°: the azimuth must be finite and the elevation within ±90° (exclusive)")]
+    Orbit {
+        /// Degrees around +Y.
+        azimuth: f32,
+        /// Degrees above the horizon.
+        elevation: f32,
+    },
+    /// A pixel outside the view's image.
+    #[error("pixel {x},{y}: outside the {width}x{height} image")]
+    PixelOutside {
+        /// Column asked for.
+        x: u32,
+        /// Row asked for.
+        y: u32,
+        /// The image's width.
+        width: u32,
+        /// The image's height.
+        height: u32,
+    },
+}
+
+/// A new pose that does not fit the scene a renderer prepared ([`Renderer::update_pose`]): a
+/// pose moves what is there, it does not add or remove anything.
+#[derive(Debug, thiserror::Error)]
+#[error("pose: the scene does not have the prepared scene's {what}")]
+pub struct PoseError {
+    /// What differs: "materials", or "meshes and instances".
+    pub what: &'static str,
 }
 
 /// One picture to take of a prepared scene: the camera, the image size and the output.
@@ -81,6 +122,21 @@ pub enum Tonemap {
 }
 
 impl View {
+    /// The view a renderer draws `aov` of this one with: linear float, over a zero background,
+    /// no exposure or tone map; one sample for the surface AOVs, this view's for the terms.
+    pub(crate) fn for_aov(&self, aov: Aov) -> View {
+        let mut drawn = self.clone();
+        drawn.format = ColorFormat::LinearF32;
+        drawn.background = [0.0; 4];
+        drawn.read_depth = false;
+        drawn.exposure = 0.0;
+        drawn.tonemap = Tonemap::None;
+        if !aov.is_term() {
+            drawn.samples = 1;
+        }
+        drawn
+    }
+
     /// A view with a transparent black background, sRGB 8-bit color, no depth readback, no
     /// exposure or tone map.
     pub fn new(camera: Camera, width: u32, height: u32) -> Self {
@@ -169,43 +225,28 @@ impl View {
     /// - the rest as [`View::new`]: sRGB 8-bit, transparent black, no depth readback.
     ///
     /// The scene's lights are not touched: [`defaults::light_if_unlit`] adds the headlight.
-    pub fn resolve(scene: &Scene, spec: &ViewSpec) -> Result<View, SceneError> {
+    pub fn resolve(scene: &Scene, spec: &ViewSpec) -> Result<View, ViewError> {
         let aspect = spec.size.map_or(1.0, |(w, h)| w as f32 / h as f32);
         if let Some(orbit) = spec.orbit {
             if spec.camera.is_some() {
-                return Err(SceneError {
-                    item: "view".into(),
-                    problem: "a camera and an orbit cannot both be chosen; an orbit places a framing camera".into(),
-                });
+                return Err(ViewError::CameraAndOrbit);
             }
             if !(orbit.azimuth.is_finite() && orbit.elevation.is_finite() && orbit.elevation.abs() < 90.0) {
-                return Err(SceneError {
-                    item: "view".into(),
-                    problem: format!(
-                        "orbit {}°, {}°: the azimuth must be finite and the elevation within ±90° (exclusive)",
-                        orbit.azimuth, orbit.elevation
-                    ),
-                });
+                return Err(ViewError::Orbit { azimuth: orbit.azimuth, elevation: orbit.elevation });
             }
             let camera = defaults::framing_camera_at(scene, aspect, orbit);
             let (width, height) = spec.size.unwrap_or_else(|| camera.default_size());
             return Ok(View::new(camera, width, height));
         }
         let camera = match &spec.camera {
-            Some(key) => scene.find_camera(key).cloned().ok_or_else(|| {
-                let names: Vec<String> = scene
+            Some(key) => scene.find_camera(key).cloned().ok_or_else(|| ViewError::UnknownCamera {
+                wanted: key.clone(),
+                available: scene
                     .cameras
                     .iter()
                     .enumerate()
                     .map(|(i, c)| format!("{i} \"{}\"", c.name.as_deref().unwrap_or("")))
-                    .collect();
-                SceneError {
-                    item: format!("camera '{key}'"),
-                    problem: format!(
-                        "the scene has no such camera (it has {})",
-                        if names.is_empty() { "none".into() } else { names.join(", ") }
-                    ),
-                }
+                    .collect(),
             })?,
             None => scene.cameras.first().cloned().unwrap_or_else(|| defaults::framing_camera(scene, aspect)),
         };
@@ -239,9 +280,9 @@ pub trait Renderer {
     /// Renders one view of a prepared scene.
     fn render(&self, prepared: &Self::Prepared, view: &View) -> Result<Frame, Error>;
 
-    /// Renders one AOV of a view of a prepared scene ([`crate::Aov`]): the same draws as
+    /// Renders one AOV of a view of a prepared scene ([`Aov`]): the same draws as
     /// [`Self::render`], writing that output instead of the picture.
-    fn render_aov(&self, prepared: &Self::Prepared, view: &View, aov: crate::Aov) -> Result<crate::AovFrame, Error>;
+    fn render_aov(&self, prepared: &Self::Prepared, view: &View, aov: Aov) -> Result<AovFrame, Error>;
 }
 
 /// The order in which BLEND instances are drawn, after everything opaque: back to front along

@@ -620,14 +620,13 @@ impl Renderer {
             let mut guard = up.prepared.lock().unwrap_or_else(|e| e.into_inner());
             let (prepared, current) = &mut *guard;
             match (&self.backend, prepared) {
-                (Backend::Gpu(r), Prepared::Gpu(p)) => draw(r.as_ref(), p, current, &lights, &view, &aovs),
-                (Backend::Cpu(r), Prepared::Cpu(p)) => draw(r, p, current, &lights, &view, &aovs),
-                _ => Err(halfway::Error::from(halfway::SceneError {
-                    item: "scene".into(),
-                    problem: "it was uploaded to a renderer of the other backend".into(),
-                })),
+                (Backend::Gpu(r), Prepared::Gpu(p)) => Some(draw(r.as_ref(), p, current, &lights, &view, &aovs)),
+                (Backend::Cpu(r), Prepared::Cpu(p)) => Some(draw(r, p, current, &lights, &view, &aovs)),
+                _ => None,
             }
         });
+        // A mistake of the Python caller's, not an error of the library's.
+        let result = result.ok_or_else(|| error("scene: it was uploaded to a renderer of the other backend"))?;
         let (frame, aov_frames) = result.map_err(error)?;
         let color = frame_array(py, &frame);
         if !float && aovs.is_empty() {

@@ -23,11 +23,13 @@ mod clip;
 #[cfg(feature = "fault-injection")]
 mod fault;
 mod interpolate;
+mod probe;
 mod raster;
 mod texture;
 
 #[cfg(feature = "fault-injection")]
 pub use fault::Fault;
+pub use probe::{LightProbe, Probe};
 
 use glam::{DVec2, Mat3, Vec2, Vec3, Vec4};
 
@@ -313,11 +315,7 @@ impl CpuRenderer {
     pub fn update_pose(&self, prepared: &mut CpuScene, scene: &Scene) -> Result<(), Error> {
         scene.validate()?;
         if scene.materials.len() != prepared.materials.len() {
-            return Err(crate::scene::SceneError {
-                item: "pose".into(),
-                problem: "the scene does not have the prepared scene's materials".into(),
-            }
-            .into());
+            return Err(crate::render::PoseError { what: "materials" }.into());
         }
         #[cfg(feature = "fault-injection")]
         if let Some(fault) = self.fault {
@@ -349,7 +347,7 @@ impl CpuRenderer {
 
     /// Renders one AOV of `view` of `scene` (see [`Aov`]).
     pub fn render_aov(&self, scene: &CpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
-        let frame = self.render_output(scene, &aov.view(view), Some(aov))?;
+        let frame = self.render_output(scene, &view.for_aov(aov), Some(aov))?;
         Ok(AovFrame::from_frame(aov, &frame))
     }
 

@@ -1,10 +1,8 @@
-//! OpenEXR output: linear float pictures and AOVs, encoded in memory, then written atomically.
+//! OpenEXR output: linear float pictures, encoded in memory, then written atomically.
 //!
 //! Channels: a picture is `R`, `G`, `B`, `A` (32-bit float, linear, unclamped; the frame's
-//! values, or an 8-bit frame's decoded ones); an AOV is `R`, `G`, `B` for the three-channel ones
-//! (normal, position, the terms), `Z` for depth (+inf where nothing was drawn) and `id` (32-bit
-//! unsigned) for instance and material ids ([`crate::AovFrame::NO_ID`] where nothing was drawn).
-//! Lossless ZIP compression, scan lines top to bottom.
+//! values, or an 8-bit frame's decoded ones). Lossless ZIP compression, scan lines top to
+//! bottom. AOVs are written by `aov/exr.rs` through [`write_channels`].
 
 use std::io::Cursor;
 use std::path::Path;
@@ -14,7 +12,6 @@ use exr::prelude::{
 };
 
 use super::Frame;
-use crate::aov::{AovData, AovFrame};
 use crate::output::{OutputError, write_atomic};
 
 /// Writes `frame` to `path` as a linear RGBA float OpenEXR image. A failure leaves any earlier
@@ -29,22 +26,13 @@ pub fn write_exr(frame: &Frame, path: &Path) -> Result<(), OutputError> {
     write_channels(path, (frame.width, frame.height), channels)
 }
 
-/// Writes one AOV to `path` as an OpenEXR image (channels as the module says). A failure leaves
-/// any earlier file at `path` untouched.
-pub fn write_aov_exr(aov: &AovFrame, path: &Path) -> Result<(), OutputError> {
-    let channels = match &aov.data {
-        AovData::Id(ids) => vec![AnyChannel::new("id", FlatSamples::U32(ids.clone()))],
-        AovData::Float(v) if aov.aov.channels() == 1 => vec![AnyChannel::new("Z", FlatSamples::F32(v.clone()))],
-        AovData::Float(v) => ["R", "G", "B"]
-            .iter()
-            .enumerate()
-            .map(|(c, name)| AnyChannel::new(*name, FlatSamples::F32(v.iter().skip(c).step_by(3).copied().collect())))
-            .collect(),
-    };
-    write_channels(path, (aov.width, aov.height), channels)
-}
-
-fn write_channels(path: &Path, (w, h): (u32, u32), channels: Vec<AnyChannel<FlatSamples>>) -> Result<(), OutputError> {
+/// Encodes `channels` of a `w`×`h` image as OpenEXR and writes them to `path` atomically; the
+/// AOVs' writer ([`crate::aov`]) shares it.
+pub(crate) fn write_channels(
+    path: &Path,
+    (w, h): (u32, u32),
+    channels: Vec<AnyChannel<FlatSamples>>,
+) -> Result<(), OutputError> {
     let layer = Layer::new(
         (w as usize, h as usize),
         LayerAttributes::default(),
@@ -60,13 +48,13 @@ fn write_channels(path: &Path, (w, h): (u32, u32), channels: Vec<AnyChannel<Flat
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
-    use crate::aov::Aov;
     use crate::frame::Color;
     use exr::prelude::{ReadChannels, ReadLayers, read};
 
-    fn read_channels(path: &Path) -> Vec<(String, FlatSamples)> {
+    /// The channels of the EXR file at `path`, by name, as the file sorts them.
+    pub(crate) fn read_channels(path: &Path) -> Vec<(String, FlatSamples)> {
         let image = read().no_deep_data().largest_resolution_level().all_channels().all_layers().all_attributes();
         let image = image.from_file(path).unwrap();
         let layer = &image.layer_data[0];
@@ -74,7 +62,7 @@ mod tests {
     }
 
     #[test]
-    fn a_picture_and_aovs_read_back_exactly() {
+    fn a_picture_reads_back_exactly() {
         let dir = std::env::temp_dir().join(format!("halfway-exr-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let frame = Frame {
@@ -91,22 +79,6 @@ mod tests {
         assert_eq!(channels[2].1, FlatSamples::F32(vec![2.0, 0.25]));
         assert_eq!(channels[1].1, FlatSamples::F32(vec![-1.0, 1e-8]));
 
-        let depth = AovFrame { aov: Aov::Depth, width: 2, height: 1, data: AovData::Float(vec![5.0, f32::INFINITY]) };
-        write_aov_exr(&depth, &dir.join("d.exr")).unwrap();
-        assert_eq!(read_channels(&dir.join("d.exr")), [("Z".to_string(), FlatSamples::F32(vec![5.0, f32::INFINITY]))]);
-        let ids = AovFrame { aov: Aov::Instance, width: 2, height: 1, data: AovData::Id(vec![7, AovFrame::NO_ID]) };
-        write_aov_exr(&ids, &dir.join("i.exr")).unwrap();
-        assert_eq!(read_channels(&dir.join("i.exr")), [("id".to_string(), FlatSamples::U32(vec![7, u32::MAX]))]);
-        let normal = AovFrame {
-            aov: Aov::Normal,
-            width: 2,
-            height: 1,
-            data: AovData::Float(vec![0.0, 0.0, 1.0, 1.0, 0.0, 0.0]),
-        };
-        write_aov_exr(&normal, &dir.join("n.exr")).unwrap();
-        let channels = read_channels(&dir.join("n.exr"));
-        assert_eq!(channels[2], ("R".to_string(), FlatSamples::F32(vec![0.0, 1.0])));
-        assert_eq!(channels[0], ("B".to_string(), FlatSamples::F32(vec![1.0, 0.0])));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -4,10 +4,10 @@
 //! (RGBA). Color is in one of three formats ([`ColorFormat`]); depth is the value the depth test
 //! compared (0 where nothing was drawn).
 
-mod exr;
+pub(crate) mod exr;
 mod png;
 
-pub use exr::{write_aov_exr, write_exr};
+pub use exr::write_exr;
 pub use png::write_png;
 
 use crate::color::{quantize, srgb_decode, srgb_encode};
@@ -66,6 +66,10 @@ impl Frame {
     }
 
     /// The stored RGBA bytes of pixel (x, y) of an 8-bit frame; `None` for a float frame.
+    ///
+    /// # Panics
+    ///
+    /// If (x, y) is outside the frame (`x >= width` or `y >= height`).
     pub fn rgba8(&self, x: u32, y: u32) -> Option<[u8; 4]> {
         let i = self.index(x, y);
         match &self.color {
@@ -75,6 +79,10 @@ impl Frame {
     }
 
     /// Pixel (x, y) as linear RGBA: exact for float frames, decoded for 8-bit ones.
+    ///
+    /// # Panics
+    ///
+    /// If (x, y) is outside the frame (`x >= width` or `y >= height`).
     pub fn linear(&self, x: u32, y: u32) -> [f32; 4] {
         let i = self.index(x, y);
         match &self.color {
@@ -88,6 +96,10 @@ impl Frame {
     }
 
     /// The depth at pixel (x, y), if the frame has depth.
+    ///
+    /// # Panics
+    ///
+    /// If (x, y) is outside the frame (`x >= width` or `y >= height`).
     pub fn depth_at(&self, x: u32, y: u32) -> Option<f32> {
         let i = self.index(x, y) / 4;
         self.depth.as_ref().map(|d| d[i])

@@ -405,7 +405,11 @@ impl GpuContext {
             ..Default::default()
         };
         let (device, queue) = pollster::block_on(adapter.request_device(&desc))
-            .map_err(|e| GpuError::RequestDevice { adapter: info.name.clone(), reason: e.to_string() })?;
+            .map_err(|source| GpuError::RequestDevice { adapter: info.name.clone(), source })?;
+        // halfway's calls run inside error scopes (their errors come back as `Result`s), so
+        // anything that escapes them is a halfway bug: on a device of its own it is reported
+        // rather than turned into wgpu's default panic.
+        device.on_uncaptured_error(Arc::new(|e| eprintln!("halfway: uncaptured wgpu error: {e}")));
         let mut context = GpuContext::from_device(device, queue, Some(info));
         context.multisample = multisample;
         Ok(context)
@@ -413,10 +417,12 @@ impl GpuContext {
 
     /// Wraps an embedder's device and queue. halfway renders into its own textures on it, or into
     /// the embedder's ([`crate::GpuRenderer::render_into`]).
+    ///
+    /// The device's error handling stays its owner's: halfway installs no uncaptured-error
+    /// handler. Each of its own calls runs inside error scopes, and what they catch is returned
+    /// as [`GpuError::Wgpu`] from the call that caused it; the embedder's own errors reach the
+    /// embedder's handler (or wgpu's default) as before.
     pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, adapter: Option<AdapterInfo>) -> Self {
-        // Errors are captured by error scopes around each operation; anything that escapes them
-        // is a halfway bug, reported rather than turned into a panic inside the embedder.
-        device.on_uncaptured_error(Arc::new(|e| eprintln!("halfway: uncaptured wgpu error: {e}")));
         // WebGPU guarantees 4 samples for the 8-bit formats; a borrowed device's float support
         // is not known.
         GpuContext { device, queue, adapter, multisample: [true, true, false] }

@@ -37,7 +37,8 @@ use target::{ColorTarget, DepthTarget, SamplesTarget};
 use tier::Baker;
 pub use tier::Tier;
 
-/// What can go wrong on the GPU side.
+/// What can go wrong on the GPU side. wgpu's own errors are kept as the source, so that a
+/// caller can tell, say, out of memory ([`wgpu::Error::OutOfMemory`]) from a validation error.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum GpuError {
@@ -59,25 +60,54 @@ pub enum GpuError {
         available: Vec<String>,
     },
     /// The adapter refused to create a device.
-    #[error("could not create a device on {adapter}: {reason}")]
+    #[error("could not create a device on {adapter}: {source}")]
     RequestDevice {
         /// The adapter's name.
         adapter: String,
         /// wgpu's reason.
-        reason: String,
+        source: wgpu::RequestDeviceError,
     },
-    /// A buffer larger than the adapter allows.
-    #[error("{0}")]
-    TooLarge(String),
-    /// The adapter lacks something the view needs.
-    #[error("{0}")]
-    Unsupported(String),
-    /// wgpu reported an error (validation, out of memory, internal).
+    /// Something of the scene or view needs more than one of the adapter's limits allows.
+    #[error("{what} needs {needed} {unit}, more than the adapter's limit of {limit}")]
+    OverLimit {
+        /// What needs it, e.g. "texture 2 (4096x16384)".
+        what: String,
+        /// How much it needs.
+        needed: u64,
+        /// How much the adapter allows.
+        limit: u64,
+        /// What is counted: "bytes", "texels per side", …
+        unit: &'static str,
+    },
+    /// More lights than the GPU renderer's uniform array holds.
+    #[error("the scene has {count} lights; the GPU renderer shades at most {max} (the CPU renderer has no limit)")]
+    TooManyLights {
+        /// The scene's lights.
+        count: usize,
+        /// [`GpuRenderer::MAX_LIGHTS`].
+        max: usize,
+    },
+    /// The adapter cannot render frames of this format with several samples.
+    #[error(
+        "this adapter cannot render {format:?} frames with {samples} samples; render with 1 sample or an 8-bit frame"
+    )]
+    NoMultisampling {
+        /// The view's format.
+        format: ColorFormat,
+        /// The view's samples.
+        samples: u32,
+    },
+    /// The scene blends, the view is a float frame, and the adapter cannot blend into one.
+    #[error(
+        "the scene has BLEND materials, and this adapter cannot blend into float frames (FLOAT32_BLENDABLE); render an 8-bit frame"
+    )]
+    NoFloatBlending,
+    /// wgpu reported an error for one of halfway's calls (validation, out of memory, internal).
     #[error("GPU error: {0}")]
-    Wgpu(String),
+    Wgpu(#[source] wgpu::Error),
     /// Mapping the readback buffer failed.
     #[error("reading the frame back failed: {0}")]
-    Readback(String),
+    Readback(#[source] Box<dyn std::error::Error + Send + Sync>),
 }
 
 /// What a pass draws instead of the shading: one of the benchmarks' floors.
@@ -179,6 +209,24 @@ fn fitting_depth<'a>(
 /// [`GpuOptions::cache`]); a scene rendered more than [`GpuOptions::bake_after`] times gets
 /// pipelines of its own with its values as constants, compiled in the background and used once
 /// ready. No frame waits for one, and the pictures are the same.
+///
+/// # Threads
+///
+/// A `GpuRenderer`, its [`GpuScene`]s and [`GpuContext`] are `Send + Sync` (asserted when the
+/// crate compiles): one renderer can be shared by threads (in an `Arc`), its methods take
+/// `&self`. What runs at the same time and what waits:
+/// - [`prepare`](GpuRenderer::prepare) (uploads) runs concurrently with anything, on any thread;
+/// - renders through one renderer ([`render`](GpuRenderer::render),
+///   [`render_aov`](GpuRenderer::render_aov), [`render_into`](GpuRenderer::render_into)) run
+///   one at a time, each whole (draw, submit and read back), because they share the renderer's
+///   color and depth targets; a second thread's render waits for the first;
+/// - changes to a prepared scene ([`update_pose`](GpuRenderer::update_pose),
+///   [`set_lights`](GpuRenderer::set_lights)) take it `&mut`, so no render of it is under way;
+/// - baking compiles on a thread of the renderer's own and never blocks a frame.
+///
+/// For frames in parallel, make one renderer per thread on one device
+/// (`GpuRenderer::from_context(renderer.context().clone())`); a `GpuScene` is drawn by the
+/// renderer that prepared it.
 pub struct GpuRenderer {
     context: GpuContext,
     pipelines: Arc<Pipelines>,
@@ -204,17 +252,19 @@ impl GpuRenderer {
 
     /// Creates a device on the adapter `options` choose.
     pub fn new(options: &GpuOptions) -> Result<Self, GpuError> {
-        Ok(GpuRenderer::with_options(GpuContext::new(options)?, options))
+        GpuRenderer::with_options(GpuContext::new(options)?, options)
     }
 
     /// Uses an existing device (owned or an embedder's), with the default cache and baking.
-    pub fn from_context(context: GpuContext) -> Self {
+    pub fn from_context(context: GpuContext) -> Result<Self, GpuError> {
         GpuRenderer::with_options(context, &GpuOptions::default())
     }
 
     /// Uses an existing device, caching and baking as `options` say (their adapter choice is
-    /// the context's already).
-    pub fn with_options(context: GpuContext, options: &GpuOptions) -> Self {
+    /// the context's already). Fails only where the device refuses halfway's layouts and
+    /// shaders (out of memory, or a device lost).
+    pub fn with_options(context: GpuContext, options: &GpuOptions) -> Result<Self, GpuError> {
+        let scope = scopes(&context.device);
         let mut warnings = Vec::new();
         let can_cache = context.device.features().contains(wgpu::Features::PIPELINE_CACHE);
         let disk = context.adapter.as_ref().filter(|_| can_cache).and_then(|a| DiskCache::locate(&options.cache, a));
@@ -238,8 +288,9 @@ impl GpuRenderer {
             }
         });
         let pipelines = Arc::new(Pipelines::new(&context.device, cache));
+        check(scope)?;
         let baker = Baker::new(&context, options.bake_after);
-        GpuRenderer {
+        Ok(GpuRenderer {
             context,
             pipelines,
             baker,
@@ -250,7 +301,7 @@ impl GpuRenderer {
             depth_single: Mutex::new(None),
             samples_into: Mutex::new(None),
             cluster_culling: true,
-        }
+        })
     }
 
     /// The same renderer, leaving out (the default) or drawing the clusters of triangles that
@@ -323,11 +374,7 @@ impl GpuRenderer {
     pub fn update_pose(&self, prepared: &mut GpuScene, scene: &Scene) -> Result<(), Error> {
         scene.validate()?;
         if !prepared.same_shape(scene) {
-            return Err(crate::scene::SceneError {
-                item: "pose".into(),
-                problem: "the scene does not have the prepared scene's meshes and instances".into(),
-            }
-            .into());
+            return Err(crate::render::PoseError { what: "meshes and instances" }.into());
         }
         let scope = self.scopes();
         let result = prepared.replace_pose(&self.context, scene);
@@ -356,19 +403,12 @@ impl GpuRenderer {
         view.check(self.context.device.limits().max_texture_dimension_2d, "adapter")?;
         crate::scene::validate_camera(&view.camera)?;
         if view.samples > 1 && !self.context.can_multisample(view.format) {
-            return Err(GpuError::Unsupported(format!(
-                "this adapter cannot render {:?} frames with {} samples; render with 1 sample or an 8-bit frame",
-                view.format, view.samples
-            ))
-            .into());
+            return Err(GpuError::NoMultisampling { format: view.format, samples: view.samples }.into());
         }
         let blendable = self.context.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE);
         let blends = scene.has_blending() && !matches!(pass, Pass::Aov(aov) if !aov.is_term());
         if view.format == ColorFormat::LinearF32 && blends && !blendable {
-            return Err(GpuError::Unsupported(
-                "the scene has BLEND materials, and this adapter cannot blend into float frames (FLOAT32_BLENDABLE); render an 8-bit frame".into(),
-            )
-            .into());
+            return Err(GpuError::NoFloatBlending.into());
         }
         Ok(())
     }
@@ -380,7 +420,7 @@ impl GpuRenderer {
 
     /// Renders one AOV of `view` of `scene` (see [`Aov`]) and reads it back.
     pub fn render_aov(&self, scene: &GpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
-        let frame = self.render_pass(scene, &aov.view(view), Pass::Aov(aov))?;
+        let frame = self.render_pass(scene, &view.for_aov(aov), Pass::Aov(aov))?;
         Ok(AovFrame::from_frame(aov, &frame))
     }
 
@@ -440,14 +480,16 @@ impl GpuRenderer {
         self.check(scope)?;
         self.baker.maybe_start(&self.context, &self.pipelines, &scene.tiers, false);
 
-        let bytes = color.readback.read(device)?;
+        let scope = self.scopes();
+        let bytes = color.readback.read(device);
+        let depth_bytes = depth_readback.map(|r| r.read(device)).transpose();
+        self.check(scope)?;
         let color_data = match view.format {
-            ColorFormat::Srgb8 => Color::Srgb8(bytes),
-            ColorFormat::Linear8 => Color::Linear8(bytes),
-            ColorFormat::LinearF32 => Color::LinearF32(bytemuck::pod_collect_to_vec(&bytes)),
+            ColorFormat::Srgb8 => Color::Srgb8(bytes?),
+            ColorFormat::Linear8 => Color::Linear8(bytes?),
+            ColorFormat::LinearF32 => Color::LinearF32(bytemuck::pod_collect_to_vec(&bytes?)),
         };
-        let depth_data =
-            depth_readback.map(|r| r.read(device).map(|b| bytemuck::pod_collect_to_vec(&b))).transpose()?;
+        let depth_data = depth_bytes?.map(|b| bytemuck::pod_collect_to_vec(&b));
         Ok(Frame { width: view.width, height: view.height, color: color_data, depth: depth_data })
     }
 
@@ -671,23 +713,38 @@ impl GpuRenderer {
         }
     }
 
-    /// Opens validation and out-of-memory scopes; [`GpuRenderer::check`] closes them.
-    fn scopes(&self) -> [wgpu::ErrorScopeGuard; 2] {
-        let device = &self.context.device;
-        [
-            device.push_error_scope(wgpu::ErrorFilter::OutOfMemory),
-            device.push_error_scope(wgpu::ErrorFilter::Validation),
-        ]
+    /// Opens error scopes for every kind of wgpu error; [`GpuRenderer::check`] closes them.
+    /// Every call halfway makes on the device runs inside one, so that nothing of its own
+    /// reaches the device's uncaptured-error handler (an embedder's, on a borrowed device).
+    fn scopes(&self) -> Scopes {
+        scopes(&self.context.device)
     }
 
-    fn check(&self, scopes: [wgpu::ErrorScopeGuard; 2]) -> Result<(), GpuError> {
-        let [oom, validation] = scopes;
-        let validation = pollster::block_on(validation.pop());
-        let oom = pollster::block_on(oom.pop());
-        match validation.or(oom) {
-            Some(e) => Err(GpuError::Wgpu(e.to_string())),
-            None => Ok(()),
-        }
+    fn check(&self, scopes: Scopes) -> Result<(), GpuError> {
+        check(scopes)
+    }
+}
+
+/// A pushed scope per [`wgpu::ErrorFilter`], innermost last.
+type Scopes = [wgpu::ErrorScopeGuard; 3];
+
+fn scopes(device: &wgpu::Device) -> Scopes {
+    [
+        device.push_error_scope(wgpu::ErrorFilter::Internal),
+        device.push_error_scope(wgpu::ErrorFilter::OutOfMemory),
+        device.push_error_scope(wgpu::ErrorFilter::Validation),
+    ]
+}
+
+/// Pops `scopes` (innermost first, as wgpu requires) and returns the first error caught.
+fn check(scopes: Scopes) -> Result<(), GpuError> {
+    let [internal, oom, validation] = scopes;
+    let validation = pollster::block_on(validation.pop());
+    let oom = pollster::block_on(oom.pop());
+    let internal = pollster::block_on(internal.pop());
+    match validation.or(oom).or(internal) {
+        Some(e) => Err(GpuError::Wgpu(e)),
+        None => Ok(()),
     }
 }
 

@@ -110,10 +110,12 @@ fn uniform_records<T: bytemuck::Pod>(
     let size = stride * records.len().max(1) as u64;
     let limit = ctx.device.limits().max_buffer_size;
     if size > limit {
-        return Err(GpuError::TooLarge(format!(
-            "the scene's {} {label} need {size} bytes of uniforms, more than the adapter's buffer limit of {limit} bytes",
-            records.len()
-        )));
+        return Err(GpuError::OverLimit {
+            what: format!("the uniforms of the scene's {} {label}", records.len()),
+            needed: size,
+            limit,
+            unit: "bytes",
+        });
     }
     Ok(ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some(label),
@@ -143,10 +145,7 @@ fn uniform_stride<T>(ctx: &GpuContext) -> u64 {
 /// key of that layout, and how many lights of each kind the scene has.
 fn light_records(lights: &[Light]) -> Result<(Vec<LightRaw>, LightKey, [u32; 3]), GpuError> {
     if lights.len() > MAX_LIGHTS {
-        return Err(GpuError::TooLarge(format!(
-            "the scene has {} lights; the GPU renderer shades at most {MAX_LIGHTS} (the CPU renderer has no limit)",
-            lights.len()
-        )));
+        return Err(GpuError::TooManyLights { count: lights.len(), max: MAX_LIGHTS });
     }
     let sorted = shading_order(lights);
     let mut key = LightKey::of(&sorted);
@@ -195,10 +194,12 @@ pub(crate) fn bind_group(
 fn upload_texture(ctx: &GpuContext, texture: &Texture) -> Result<wgpu::Texture, GpuError> {
     let limit = ctx.device.limits().max_texture_dimension_2d;
     if texture.width > limit || texture.height > limit {
-        return Err(GpuError::TooLarge(format!(
-            "texture {}x{} exceeds the adapter's limit of {limit} texels per side",
-            texture.width, texture.height
-        )));
+        return Err(GpuError::OverLimit {
+            what: format!("a texture of {}x{}", texture.width, texture.height),
+            needed: texture.width.max(texture.height).into(),
+            limit: limit.into(),
+            unit: "texels per side",
+        });
     }
     let format = if texture.srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm };
     let gpu = ctx.device.create_texture(&wgpu::TextureDescriptor {
@@ -396,11 +397,11 @@ fn draws(
             block: None,
             mesh: inst.mesh,
             material: mesh.material,
-            instance_offset: u32::try_from(i as u64 * instance_stride).map_err(|_| {
-                GpuError::TooLarge(format!(
-                    "{} instances are more than one uniform buffer can address",
-                    scene.instances.len()
-                ))
+            instance_offset: u32::try_from(i as u64 * instance_stride).map_err(|_| GpuError::OverLimit {
+                what: format!("addressing {} instances in one uniform buffer", scene.instances.len()),
+                needed: i as u64 * instance_stride,
+                limit: u32::MAX.into(),
+                unit: "bytes of offset",
             })?,
             model_from_world: inst.world_from_model.inverse(),
         };

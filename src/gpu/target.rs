@@ -42,9 +42,12 @@ impl Readback {
         let size = padded_row_bytes as u64 * height as u64;
         let limit = device.limits().max_buffer_size;
         if size > limit {
-            return Err(GpuError::TooLarge(format!(
-                "reading back a {width}x{height} {label} needs {size} bytes, more than the adapter's buffer limit of {limit} bytes"
-            )));
+            return Err(GpuError::OverLimit {
+                what: format!("reading back a {width}x{height} {label}"),
+                needed: size,
+                limit,
+                unit: "bytes",
+            });
         }
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
@@ -78,11 +81,11 @@ impl Readback {
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Readback(e.to_string()))?;
-        rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
+        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Readback(e.into()))?;
+        rx.recv().map_err(|e| GpuError::Readback(e.into()))?.map_err(|e| GpuError::Readback(e.into()))?;
         let mut out = Vec::with_capacity(self.row_bytes as usize * self.height as usize);
         {
-            let mapped = slice.get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?;
+            let mapped = slice.get_mapped_range().map_err(|e| GpuError::Readback(e.into()))?;
             for row in mapped.chunks(self.padded_row_bytes as usize) {
                 out.extend_from_slice(&row[..self.row_bytes as usize]);
             }

@@ -313,12 +313,14 @@ fn bake(
         if stop.load(Ordering::Relaxed) {
             return Vec::new();
         }
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        // Every kind of error caught here, on the bake's own thread: an embedder's device
+        // must not hear of halfway's pipelines through its uncaptured-error handler.
+        let scope = super::scopes(device);
         let module = modules
             .entry(block.clone())
             .or_insert_with(|| pipeline::module(device, super::specialize::with_baked(pipeline::SHADER_SOURCE, block)));
         let built = pipelines.build(device, *key, module);
-        if pollster::block_on(scope.pop()).is_none() {
+        if super::check(scope).is_ok() {
             baked.push(((*key, block.clone()), built));
         }
     }

@@ -93,7 +93,7 @@ pub fn cold_worker(spec: &str) -> Result<()> {
     let renderer = GpuRenderer::with_options(
         GpuContext::from_device(device, queue, Some(adapter.get_info())),
         &GpuOptions::default(),
-    );
+    )?;
     mark("renderer (layouts, pipeline cache)", &mut t);
     let imported = load_gltf(file, &ImportOptions::default())?;
     let mut scene = imported.scene;

@@ -65,7 +65,7 @@ struct HalfwaySide {
 
 fn halfway_side(renderer: &GpuRenderer, file: &Path, (w, h): (u32, u32)) -> Result<HalfwaySide> {
     let scene = peer_scene(file)?;
-    let unculled = GpuRenderer::from_context(renderer.context().clone()).with_cluster_culling(false);
+    let unculled = GpuRenderer::from_context(renderer.context().clone())?.with_cluster_culling(false);
     let prepared = renderer.prepare(&scene)?;
     let prepared_unculled = unculled.prepare(&scene)?;
     // A turntable's embedder knows it renders the scene on and on: it asks for the baked

@@ -28,7 +28,7 @@ pub fn tiers(
         "triangles", "lights", "generic", "baked", "÷baked", "bake ms", "first baked"
     );
     // A renderer of its own on the same device, baking only when asked.
-    let renderer = GpuRenderer::with_options(renderer.context().clone(), &GpuOptions::default().with_bake_after(None));
+    let renderer = GpuRenderer::with_options(renderer.context().clone(), &GpuOptions::default().with_bake_after(None))?;
     let mut rows = Vec::new();
     for &tris in meshes {
         for &n in lights {

@@ -6,15 +6,18 @@
 //!   [`Aov::Emissive`] (k_e), [`Aov::Ambient`] (k_a · I_La), [`Aov::Diffuse`]
 //!   (Σ s_j I_L,j B_j k_d (N·L_j)) and [`Aov::Specular`] (Σ s_j I_L,j B_j k_s spec_j). They are
 //!   rendered with the view's samples and blending, over a zero background, so their sum is the
-//!   linear picture (a [`crate::ColorFormat::LinearF32`] frame of the same view, with exposure 0
+//!   linear picture (a [`crate::frame::ColorFormat::LinearF32`] frame of the same view, with exposure 0
 //!   and no tone map, over a transparent black background) within float rounding.
 //! - The **surface** at each pixel center, from one sample: [`Aov::Depth`], [`Aov::Normal`],
 //!   [`Aov::Position`], [`Aov::Instance`], [`Aov::Material`]. The nearest surface of any alpha
 //!   mode counts (a BLEND surface hides what is behind it here, as a MASK surface does where it
 //!   is kept); nothing is blended or averaged.
 
+mod exr;
+
+pub use exr::write_aov_exr;
+
 use crate::frame::{Color, Frame};
-use crate::render::View;
 
 /// One per-pixel output besides the picture.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -92,21 +95,6 @@ impl Aov {
             _ => 3,
         }
     }
-
-    /// The view a renderer draws this AOV with: linear float, over a zero background, no
-    /// exposure or tone map; one sample for the surface AOVs, the view's for the terms.
-    pub(crate) fn view(self, view: &View) -> View {
-        let mut aov = view.clone();
-        aov.format = crate::ColorFormat::LinearF32;
-        aov.background = [0.0; 4];
-        aov.read_depth = false;
-        aov.exposure = 0.0;
-        aov.tonemap = crate::Tonemap::None;
-        if !self.is_term() {
-            aov.samples = 1;
-        }
-        aov
-    }
 }
 
 impl std::fmt::Display for Aov {
@@ -141,7 +129,7 @@ impl AovFrame {
     /// The id of "nothing drawn here" in [`Aov::Instance`] and [`Aov::Material`] frames.
     pub const NO_ID: u32 = u32::MAX;
 
-    /// The AOV from the float frame a renderer drew for it ([`Aov::view`]): the value in RGB
+    /// The AOV from the float frame a renderer drew for it ([`crate::View`] as `render.rs` makes it for the AOV): the value in RGB
     /// (or R) and the coverage in A, 0 where nothing was drawn. Both renderers end here, so
     /// they mark the background alike.
     pub(crate) fn from_frame(aov: Aov, frame: &Frame) -> AovFrame {
@@ -175,6 +163,10 @@ impl AovFrame {
     }
 
     /// The floats of pixel (x, y) ([`Aov::channels`] of them); `None` for an id frame.
+    ///
+    /// # Panics
+    ///
+    /// If (x, y) is outside the frame (`x >= width` or `y >= height`).
     pub fn value(&self, x: u32, y: u32) -> Option<&[f32]> {
         assert!(x < self.width && y < self.height, "pixel ({x}, {y}) outside {}x{}", self.width, self.height);
         let c = self.aov.channels();
@@ -187,6 +179,10 @@ impl AovFrame {
 
     /// The id at pixel (x, y) of an id frame ([`AovFrame::NO_ID`] for none); `None` for a
     /// float frame.
+    ///
+    /// # Panics
+    ///
+    /// If (x, y) is outside the frame (`x >= width` or `y >= height`).
     pub fn id(&self, x: u32, y: u32) -> Option<u32> {
         assert!(x < self.width && y < self.height, "pixel ({x}, {y}) outside {}x{}", self.width, self.height);
         match &self.data {

@@ -11,9 +11,9 @@
 
 use glam::Vec3;
 
+use super::{CpuRenderer, CpuScene};
 use crate::Error;
-use crate::cpu::{CpuRenderer, CpuScene};
-use crate::render::View;
+use crate::render::{View, ViewError};
 use crate::scene::{LightKind, SpotCone};
 use crate::shading;
 
@@ -97,14 +97,10 @@ pub struct Probe {
 impl CpuRenderer {
     /// The shading of pixel (x, y) of `view`, term by term; `None` where nothing is drawn there.
     pub fn probe(&self, scene: &CpuScene, view: &View, x: u32, y: u32) -> Result<Option<Probe>, Error> {
-        view.check_size(crate::cpu::MAX_SIDE, "CPU renderer")?;
+        view.check_size(super::MAX_SIDE, "CPU renderer")?;
         crate::scene::validate_camera(&view.camera)?;
         if x >= view.width || y >= view.height {
-            return Err(crate::scene::SceneError {
-                item: format!("pixel {x},{y}"),
-                problem: format!("outside the {}x{} image", view.width, view.height),
-            }
-            .into());
+            return Err(ViewError::PixelOutside { x, y, width: view.width, height: view.height }.into());
         }
         let Some((instance, material, surface)) = self.surface_at(scene, view, x, y) else { return Ok(None) };
         let m = &scene.materials[material as usize];
