@@ -173,8 +173,9 @@
 //! | manifests, suites, goldens in users' tests | `harness/` | [`harness`] |
 //! | errors | `error.rs` | [`Error`] |
 //!
-//! Cargo features, off by default: `fault-injection` (the reference's deliberate faults, for
-//! proving a suite has teeth) and `bench` (the benchmarks' floors and `halfway bench`).
+//! One Cargo feature, off by default: `fault-injection` (the reference's deliberate faults, for
+//! proving a suite has teeth). The benchmark is no part of the library: `halfway-bench`, the
+//! workspace's `bench/` crate, measures through this public API alone.
 
 #![warn(missing_docs)]
 
@@ -214,9 +215,6 @@ pub use scene::{
 /// (feature `fault-injection`).
 #[cfg(feature = "fault-injection")]
 pub use cpu::Fault;
-/// What the benchmarks' floors draw (feature `bench`).
-#[cfg(feature = "bench")]
-pub use gpu::Floor;
 
 /// README.md's Rust examples, compiled as doctests (and run, where they are not `no_run`), so
 /// that the page cannot drift from the API.

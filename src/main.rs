@@ -43,8 +43,6 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Probe(args) => cli::probe::probe(*args),
         Command::Golden(args) => cli::golden::golden(args),
         Command::Compare(args) => cli::golden::compare(args),
-        #[cfg(feature = "bench")]
-        Command::Bench(args) => cli::bench::bench(args).map(|()| ExitCode::SUCCESS),
         Command::Info(args) => {
             let options = halfway::ImportOptions::default()
                 .with_scene(args.scene)

@@ -225,56 +225,6 @@ fn help_documents_every_option() {
 }
 
 #[test]
-fn the_benchmark_smoke_run_produces_every_figure() {
-    // The smallest case of each section; the full run is `halfway bench` from a release build.
-    let dir = temp_dir("bench");
-    let json_path = dir.join("bench.json");
-    let run = halfway(&["bench", "--smoke", "--json", json_path.to_str().unwrap()]);
-    assert!(run.status.success(), "{}", stderr(&run));
-    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&json_path).unwrap()).unwrap();
-    let finite = |v: &serde_json::Value, key: &str| v[key].as_f64().is_some_and(|x| x.is_finite() && x > 0.0);
-    assert!(json["adapter"].is_string() && json["cores"].as_u64().is_some_and(|c| c >= 1));
-    for (section, keys) in [
-        ("cold_start", &["median_ms", "min_ms", "max_ms"][..]),
-        ("steady_state", &["frame_ms", "flat_ms", "clear_ms", "ratio_flat", "ratio_clear"][..]),
-        ("cpu_reference", &["frame_ms", "ratio_gpu"][..]),
-        ("import", &["import_ms", "ms_per_mb", "upload_ms"][..]),
-        ("memory", &["peak_kib", "rss_early_kib", "rss_late_kib"][..]),
-        ("posed", &["rest_ms", "posed_ms", "pose_ms", "ratio"][..]),
-        ("tiers", &["generic_ms", "baked_ms", "ratio", "bake_ms", "first_baked_ms"][..]),
-    ] {
-        let rows = json[section].as_array().unwrap_or_else(|| panic!("no {section}"));
-        // The posed section measures Fox and CesiumMan from the Khronos samples.
-        if section == "posed" && common::sample_path("Fox/glTF/Fox.gltf").is_none() {
-            continue;
-        }
-        assert!(!rows.is_empty(), "{section} is empty");
-        for row in rows {
-            for key in keys {
-                assert!(finite(row, key), "{section}: {key} missing or not a positive number in {row}");
-            }
-        }
-    }
-    for (section, keys) in [
-        ("first_picture", &["new_ms", "seen_ms", "cpu_ms", "new_over_seen", "new_over_cpu"][..]),
-        ("cold_breakdown", &["wall_warm_ms", "wall_cache_empty_ms"][..]),
-        ("new_scenes_batch", &["distinct_s", "distinct_peak_kib", "one_scene_s", "one_scene_peak_kib"][..]),
-    ] {
-        for key in keys {
-            assert!(finite(&json[section], key), "{section}: {key} missing or not a positive number");
-        }
-    }
-    let phases = json["cold_breakdown"]["phases"].as_array().expect("the cold start's phases");
-    assert!(phases.len() >= 10, "{phases:?}");
-    // Differences of small times may come out negative in a smoke run; they must exist.
-    let scaling = json["light_scaling"].as_array().expect("no light_scaling");
-    assert!(!scaling.is_empty());
-    for key in ["ms_per_light_1_to_8", "ms_per_light_8_to_64", "growth"] {
-        assert!(scaling.iter().all(|row| row[key].as_f64().is_some_and(f64::is_finite)), "light_scaling: {key}");
-    }
-}
-
-#[test]
 fn animation_and_time_pose_the_scene() {
     let fox = sample!("Fox/glTF/Fox.gltf");
     let fox = fox.to_str().unwrap();

@@ -34,60 +34,6 @@ pub enum Command {
     Golden(GoldenArgs),
     /// Compare two PNG images; exit 0 within the tolerance, 1 beyond it, 2 on errors.
     Compare(CompareArgs),
-    /// Measure: cold start, steady state against its floors, the CPU reference, import and
-    /// upload, memory; prints a table (best run from a release build; feature `bench`).
-    #[cfg(feature = "bench")]
-    Bench(BenchArgs),
-}
-
-#[cfg(feature = "bench")]
-#[derive(Debug, Args)]
-pub struct BenchArgs {
-    /// The smallest case of each section, in seconds (for CI).
-    #[arg(long)]
-    pub smoke: bool,
-    /// Also write the figures as JSON.
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
-    /// Frames measured per steady-state case [default: 10, or 2 with --smoke].
-    #[arg(long, value_name = "N")]
-    pub frames: Option<usize>,
-    #[command(flatten)]
-    pub adapter: AdapterChoice,
-    /// Internal: the memory section's child process for one mesh size.
-    #[arg(long, hide = true, value_name = "TRIANGLES:FRAMES")]
-    pub worker: Option<String>,
-    /// Instead of the sections: a soak of this many frames (e.g. 10000) in one process, on both
-    /// renderers' scenes in turn, alternating scenes and sizes, reporting resident memory at
-    /// frames 100, 1,000, 10,000 and the last.
-    #[arg(long, value_name = "FRAMES")]
-    pub soak: Option<usize>,
-    /// Instead of the sections: the peer turntable of ../shared/peers on the meshes that its
-    /// gen_scenes.py wrote into DIR (sphere_2k, sphere_100k, sphere_1m .glb).
-    #[arg(long, value_name = "DIR")]
-    pub peer_turntable: Option<PathBuf>,
-    /// Instead of the sections: the peers' "new objects, one view each" on fresh copies of
-    /// DIR/sphere_2k.glb (gen_scenes.py writes it), at 256² and 1024² (or --size).
-    #[arg(long, value_name = "DIR", conflicts_with = "peer_turntable")]
-    pub peer_new_objects: Option<PathBuf>,
-    /// With --peer-new-objects: how many objects per round.
-    #[arg(long, value_name = "N", default_value_t = 20, value_parser = clap::value_parser!(u32).range(2..=10000))]
-    pub objects: u32,
-    /// With --peer-turntable or --peer-new-objects: also run three.js's side from PEERS, a
-    /// writable copy of ../shared/peers where `npm ci` was run in threejs/ (needs node and
-    /// chromium), alternating with halfway's.
-    #[arg(long, value_name = "PEERS")]
-    pub three: Option<PathBuf>,
-    /// With --peer-turntable or --peer-new-objects: how many times each side measures each case.
-    #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
-    pub rounds: u32,
-    /// With --peer-turntable or --peer-new-objects: the image size [default: 1024x1024 for the
-    /// turntable, 256x256 and 1024x1024 for new objects].
-    #[arg(long, value_name = "WxH", value_parser = values::size)]
-    pub size: Option<(u32, u32)>,
-    /// Internal: the cold-start breakdown's child process, SCENE:SIDE.
-    #[arg(long, hide = true, value_name = "SCENE:SIDE")]
-    pub cold_worker: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -228,8 +174,6 @@ impl Command {
             Command::Render(args) => Some(&args.options.adapter),
             Command::Probe(args) => Some(&args.options.adapter),
             Command::Golden(args) => Some(&args.adapter),
-            #[cfg(feature = "bench")]
-            Command::Bench(args) => Some(&args.adapter),
             Command::Adapters(_) | Command::Info(_) | Command::Compare(_) => None,
         }
     }

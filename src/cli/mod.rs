@@ -2,8 +2,6 @@
 
 pub mod args;
 pub mod batch;
-#[cfg(feature = "bench")]
-pub mod bench;
 pub mod cameras;
 pub mod golden;
 pub mod info;

@@ -80,7 +80,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode> {
 
 /// A scene's baked pipelines pay for their compile after about this many views of it: on two
 /// cores the bake takes 60–130 ms of one core in the background, beside the frames, and saves
-/// 4–13 ms a frame at 1024² (`halfway bench`, section "tiers"). A batch with fewer views per
+/// 4–13 ms a frame at 1024² (`halfway-bench`, section "tiers"). A batch with fewer views per
 /// scene draws them all with the generic pipelines of their structure.
 const BAKE_FROM_VIEWS: usize = 24;
 

@@ -268,7 +268,7 @@ fn choose_llvmpipe_sampling() -> LlvmpipeSampling {
 /// of handing it back to the kernel at once, for the life of the process. llvmpipe allocates
 /// and frees its binning memory (tens of MB for a large mesh) every frame; returned to the
 /// kernel, every page of it faults in again on the next frame (measured: 13% of a 1M-triangle
-/// frame in page faults, `halfway bench --peer-turntable`). The process keeps its peak, which a
+/// frame in page faults, `halfway-bench --peer-turntable`). The process keeps its peak, which a
 /// renderer reaches on its first frame anyway. [`GpuContext::new`] calls it unless
 /// [`GpuOptions::keep_freed_memory`] is false; it sets what `MALLOC_TRIM_THRESHOLD_=1073741824`
 /// and `MALLOC_MMAP_THRESHOLD_=67108864` in the environment would.

@@ -31,7 +31,7 @@ use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View};
 use crate::scene::{Light, Scene};
 use cache::DiskCache;
-use pipeline::{Fragment, Pipelines, Variant};
+use pipeline::{Pipelines, Variant};
 use specialize::{Specialization, ViewKey};
 use target::{ColorTarget, DepthTarget, SamplesTarget};
 use tier::Baker;
@@ -80,24 +80,11 @@ pub enum GpuError {
     Readback(String),
 }
 
-/// What a pass draws instead of the shading: one of the benchmarks' floors.
-#[cfg(feature = "bench")]
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Floor {
-    /// The same geometry, depth test and readback, with one flat color (no shading).
-    FlatColor,
-    /// Only the clear and the readback.
-    ClearOnly,
-}
-
-/// What a pass draws: every draw with its own fragment stage or with the one given, every draw
-/// writing an AOV, or (for a benchmark's floor) nothing at all.
+/// What a pass draws: every draw with its own fragment stage, or every draw writing an AOV.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Pass {
-    Draw(Option<Fragment>),
+    Draw,
     Aov(Aov),
-    #[cfg(feature = "bench")]
-    ClearOnly,
 }
 
 /// What a pass draws into: a color attachment (resolved into `resolve` when it has several
@@ -112,13 +99,11 @@ struct Targets<'a> {
 }
 
 /// What a pass does to each draw's pipeline: the target's format and samples, the view's key,
-/// the fragment stage it draws with instead of the draw's own (a benchmark's floor), and
-/// whether it records surfaces (nothing blends).
+/// and whether it records surfaces (nothing blends).
 struct Style {
     format: wgpu::TextureFormat,
     view: ViewKey,
     samples: u32,
-    fragment: Option<Fragment>,
     surface: bool,
 }
 
@@ -131,12 +116,7 @@ impl Style {
 
     /// The variant a draw of `variant` takes in this pass.
     fn variant(&self, variant: Variant) -> Variant {
-        Variant {
-            fragment: self.fragment.unwrap_or(variant.fragment),
-            samples: self.samples,
-            blend: variant.blend && !self.surface,
-            ..variant
-        }
+        Variant { samples: self.samples, blend: variant.blend && !self.surface, ..variant }
     }
 }
 
@@ -277,14 +257,13 @@ impl GpuRenderer {
     /// rendered of it so far and for `view` (whatever [`GpuOptions::bake_after`] says); frames
     /// draw with them once they are ready ([`GpuScene::wait_for_bake`] waits for that).
     pub fn bake(&self, scene: &GpuScene, view: &View) -> Result<(), Error> {
-        self.check_view(scene, view, Pass::Draw(None))?;
+        self.check_view(scene, view, Pass::Draw)?;
         {
             // The pipelines a color pass of `view` draws with, as `draw` picks them.
             let style = Style {
                 format: texture_format(view.format),
                 view: ViewKey::of(view, None),
                 samples: view.samples,
-                fragment: None,
                 surface: false,
             };
             let mut frame = scene.tiers.frame();
@@ -375,24 +354,13 @@ impl GpuRenderer {
 
     /// Renders `view` of `scene` and reads the frame back.
     pub fn render(&self, scene: &GpuScene, view: &View) -> Result<Frame, Error> {
-        self.render_pass(scene, view, Pass::Draw(None))
+        self.render_pass(scene, view, Pass::Draw)
     }
 
     /// Renders one AOV of `view` of `scene` (see [`Aov`]) and reads it back.
     pub fn render_aov(&self, scene: &GpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
         let frame = self.render_pass(scene, &aov.view(view), Pass::Aov(aov))?;
         Ok(AovFrame::from_frame(aov, &frame))
-    }
-
-    /// Renders one of the benchmarks' floors: what a frame costs without the shading
-    /// ([`Floor::FlatColor`]) or without anything but the clear and the readback.
-    #[cfg(feature = "bench")]
-    pub fn render_floor(&self, scene: &GpuScene, view: &View, floor: Floor) -> Result<Frame, Error> {
-        let pass = match floor {
-            Floor::FlatColor => Pass::Draw(Some(Fragment::Flat)),
-            Floor::ClearOnly => Pass::ClearOnly,
-        };
-        self.render_pass(scene, view, pass)
     }
 
     fn render_pass(&self, scene: &GpuScene, view: &View, pass: Pass) -> Result<Frame, Error> {
@@ -462,7 +430,7 @@ impl GpuRenderer {
         target: &wgpu::TextureView,
         format: wgpu::TextureFormat,
     ) -> Result<(), Error> {
-        self.check_view(scene, view, Pass::Draw(None))?;
+        self.check_view(scene, view, Pass::Draw)?;
         let device = &self.context.device;
         let (w, h, samples) = (view.width, view.height, view.samples);
         let mut depth_slot = self.depth.lock().unwrap_or_else(|e| e.into_inner());
@@ -481,7 +449,7 @@ impl GpuRenderer {
         let mut encoder = device.create_command_encoder(&Default::default());
         let guard = scene.in_flight.lock().unwrap_or_else(|e| e.into_inner());
         let targets = Targets { color, resolve, format, depth: &depth.view, samples };
-        self.encode_pass(&mut encoder, scene, view, targets, Pass::Draw(None));
+        self.encode_pass(&mut encoder, scene, view, targets, Pass::Draw);
         self.context.queue.submit([encoder.finish()]);
         drop(guard);
         self.check(scope)?;
@@ -499,14 +467,9 @@ impl GpuRenderer {
     ) {
         let uniforms = scene.view_uniforms(view);
         self.context.queue.write_buffer(&scene.view_uniform, 0, bytemuck::bytes_of(&uniforms));
-        let (fragment, aov) = match what {
-            Pass::Draw(fragment) => (fragment, None),
-            Pass::Aov(aov) => (None, Some(aov)),
-            #[cfg(feature = "bench")]
-            Pass::ClearOnly => {
-                drop(self.begin(encoder, view, &targets));
-                return;
-            }
+        let aov = match what {
+            Pass::Draw => None,
+            Pass::Aov(aov) => Some(aov),
         };
         let view_key = ViewKey::of(view, aov);
         // A surface AOV records the nearest surface, blended ones too: nothing blends.
@@ -523,7 +486,7 @@ impl GpuRenderer {
             }
             Indices::Nothing => None,
         });
-        let style = Style { format: targets.format, view: view_key, samples: targets.samples, fragment, surface };
+        let style = Style { format: targets.format, view: view_key, samples: targets.samples, surface };
         self.draw(&mut pass, scene, &style, draws);
     }
 
@@ -635,8 +598,7 @@ impl GpuRenderer {
         draws: impl Iterator<Item = (&'d Draw, Option<(wgpu::BufferSlice<'b>, u32)>)>,
     ) {
         let device = &self.context.device;
-        // A benchmark's floor draws with another fragment stage: nothing of it is baked.
-        let mut tiers = style.fragment.is_none().then(|| scene.tiers.frame());
+        let mut tiers = scene.tiers.frame();
         let (mut current, mut material) = (None, None);
         for (draw, culled) in draws {
             let key = style.key(scene, draw);
@@ -644,7 +606,7 @@ impl GpuRenderer {
             if current != Some((key, draw.block, draw.material)) {
                 // The scene's own pipeline where it is baked, else its structure's generic one.
                 let slots = &scene.material_slots[draw.material];
-                let baked = block.zip(tiers.as_mut()).and_then(|(b, t)| t.baked(key, b, slots));
+                let baked = block.and_then(|b| tiers.baked(key, b, slots));
                 pass.set_pipeline(&baked.unwrap_or_else(|| self.pipelines.generic(device, key)));
                 current = Some((key, draw.block, draw.material));
             }
@@ -666,9 +628,7 @@ impl GpuRenderer {
                 }
             }
         }
-        if let Some(tiers) = tiers {
-            tiers.finish();
-        }
+        tiers.finish();
     }
 
     /// Opens validation and out-of-memory scopes; [`GpuRenderer::check`] closes them.

@@ -26,10 +26,6 @@ use super::uniforms::InstanceRaw;
 /// The WGSL source, validated by naga in the tests.
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/blinn_phong.wgsl");
 
-/// The benchmarks' flat fragment shader.
-#[cfg(feature = "bench")]
-pub const FLAT_SHADER_SOURCE: &str = include_str!("../../shaders/flat.wgsl");
-
 /// Depth buffer format: 32-bit float, reversed Z (cleared to 0, `Greater` passes).
 pub const DEPTH_FORMAT: TextureFormat = TextureFormat::Depth32Float;
 
@@ -128,9 +124,6 @@ pub enum Fragment {
     Masked,
     /// `fs_plain`: plain draws.
     Plain,
-    /// `fs_flat` of `shaders/flat.wgsl`: the benchmarks' floor, one flat color and no shading.
-    #[cfg(feature = "bench")]
-    Flat,
 }
 
 impl Fragment {
@@ -139,8 +132,6 @@ impl Fragment {
             Fragment::Shaded => "fs_main",
             Fragment::Masked => "fs_mask",
             Fragment::Plain => "fs_plain",
-            #[cfg(feature = "bench")]
-            Fragment::Flat => "fs_flat",
         }
     }
 }
@@ -161,9 +152,6 @@ pub struct Pipelines {
     generic: Mutex<Generic>,
     /// What the driver compiled, kept across processes where the adapter can (`cache.rs`).
     cache: Option<wgpu::PipelineCache>,
-    /// `shaders/flat.wgsl`, the benchmarks' floor.
-    #[cfg(feature = "bench")]
-    flat: wgpu::ShaderModule,
     /// Group 0: frame uniform, instances, lights.
     pub bind_group_layout: wgpu::BindGroupLayout,
     /// Group 1: one material's uniforms, its five textures and their samplers.
@@ -242,21 +230,7 @@ impl Pipelines {
             bind_group_layouts: &[Some(&bind_group_layout), Some(&material_layout)],
             immediate_size: 0,
         });
-
-        #[cfg(feature = "bench")]
-        let flat = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("flat.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(FLAT_SHADER_SOURCE.into()),
-        });
-        Pipelines {
-            generic: Mutex::new(Generic::default()),
-            cache,
-            #[cfg(feature = "bench")]
-            flat,
-            bind_group_layout,
-            material_layout,
-            layout,
-        }
+        Pipelines { generic: Mutex::new(Generic::default()), cache, bind_group_layout, material_layout, layout }
     }
 
     /// The generic pipeline of `key`, built on first use.
@@ -289,20 +263,10 @@ impl Pipelines {
         self.cache.as_ref()?.get_data()
     }
 
-    /// The module of `fragment`: blinn_phong.wgsl's (`main`), or the benchmarks' flat one.
-    fn fragment_module(&self, fragment: Fragment, main: &wgpu::ShaderModule) -> (wgpu::ShaderModule, bool) {
-        match fragment {
-            Fragment::Shaded | Fragment::Masked | Fragment::Plain => (main.clone(), true),
-            #[cfg(feature = "bench")]
-            Fragment::Flat => (self.flat.clone(), false),
-        }
-    }
-
     /// The pipeline of `key` with `module`'s code (the generic module, or a scene's baked one).
     pub fn build(&self, device: &wgpu::Device, key: PipelineKey, module: &wgpu::ShaderModule) -> wgpu::RenderPipeline {
         let (format, variant, specialization) = key;
         let constants = specialization.constants();
-        let (fragment_module, main) = self.fragment_module(variant.fragment, module);
         let compilation_options =
             || wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
         let vertex_buffer = wgpu::VertexBufferLayout {
@@ -335,9 +299,9 @@ impl Pipelines {
             }),
             multisample: wgpu::MultisampleState { count: variant.samples, ..Default::default() },
             fragment: Some(wgpu::FragmentState {
-                module: &fragment_module,
+                module,
                 entry_point: Some(variant.fragment.entry_point()),
-                compilation_options: if main { compilation_options() } else { Default::default() },
+                compilation_options: compilation_options(),
                 // BLEND: color = src · a + dst · (1 − a), alpha = a + dst.a · (1 − a).
                 targets: &[Some(wgpu::ColorTargetState {
                     format,

@@ -13,7 +13,7 @@
 //! A scene's baked tier also has values as constants ([`baked_block`]): llvmpipe reads every
 //! uniform lane by lane with a bounds check, so a pipeline that has the scene's lights, its
 //! ambient light and a plain draw's coefficients as constants of its code runs without those
-//! loads (1.2 to 2 times faster a frame: `halfway bench`, section "tiers"). Their text replaces
+//! loads (1.2 to 2 times faster a frame: `halfway-bench`, section "tiers"). Their text replaces
 //! the `// #baked` block of the WGSL, in a module of the scene's own. The lights and the ambient
 //! light are baked while they are as uploaded (a scene whose lights change per view, through
 //! `set_lights`, reads them from the buffer instead of compiling a pipeline per view), and only

@@ -3,21 +3,21 @@
 //! turntable of `frames` views each posed at its own time (pose on the CPU, then
 //! `update_pose` writes the vertex and instance buffers in place) against the same views at rest.
 
-use std::path::Path;
 use std::time::Instant;
 
 use anyhow::Result;
 use halfway::{GpuRenderer, ImportOptions, View, ViewSpec, defaults, load_gltf};
 use serde_json::{Value, json};
 
-use super::median;
+use crate::measure::median;
+use crate::paths::samples;
 
 /// The rigs measured: the file and the animation played.
 const RIGS: [(&str, usize); 2] = [("Fox/glTF/Fox.gltf", 1), ("CesiumMan/glTF/CesiumMan.gltf", 0)];
 
 pub fn posed(renderer: &GpuRenderer, size: (u32, u32), frames: usize) -> Result<Value> {
     println!("\nanimated models: a frame at a changing time (pose + update_pose + render) against one at rest");
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples");
+    let root = samples();
     let mut rows = Vec::new();
     for (file, animation) in RIGS {
         let path = root.join(file);

@@ -16,10 +16,12 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use glam::Vec3;
-use halfway::{Attenuation, Camera, Floor, GpuRenderer, ImportOptions, Light, Scene, View, load_gltf};
+use halfway::{Attenuation, Camera, GpuRenderer, GpuScene, ImportOptions, Light, Scene, View, load_gltf};
 use serde_json::{Value, json};
 
-use super::median;
+use crate::floors;
+use crate::measure::median;
+use crate::variants;
 
 /// The meshes, in the order measured.
 const MESHES: [&str; 3] = ["sphere_2k", "sphere_100k", "sphere_1m"];
@@ -58,7 +60,7 @@ struct HalfwaySide {
     frame: f64,
     /// The same frames drawn whole (no cluster culling).
     unculled: f64,
-    /// The floors: the same frames with one flat color, and a clear with readback alone.
+    /// The floors (`floors.rs`): the same frames unlit, and a clear with readback alone.
     flat: f64,
     clear: f64,
 }
@@ -68,37 +70,37 @@ fn halfway_side(renderer: &GpuRenderer, file: &Path, (w, h): (u32, u32)) -> Resu
     let unculled = GpuRenderer::from_context(renderer.context().clone()).with_cluster_culling(false);
     let prepared = renderer.prepare(&scene)?;
     let prepared_unculled = unculled.prepare(&scene)?;
+    let flat = renderer.prepare(&floors::flat(&scene))?;
+    let clear = renderer.prepare(&floors::clear(&scene))?;
+    let sides = [(renderer, &prepared), (&unculled, &prepared_unculled), (renderer, &flat), (renderer, &clear)];
     // A turntable's embedder knows it renders the scene on and on: it asks for the baked
     // pipelines at once; the warm-up frames draw with the generic ones meanwhile, and the
-    // measured frames start once the bake is done.
-    for (r, p) in [(renderer, &prepared), (&unculled, &prepared_unculled)] {
+    // measured frames start once every bake is done.
+    for (r, p) in sides {
         r.bake(p, &peer_view(0.0, w, h))?;
     }
-    let measure = |floor: Option<Floor>, culling: bool| -> Result<f64> {
-        let render = |view: &View| match (floor, culling) {
-            (None, true) => renderer.render(&prepared, view),
-            (None, false) => unculled.render(&prepared_unculled, view),
-            (Some(f), _) => renderer.render_floor(&prepared, view, f),
-        };
+    let measure = |(renderer, prepared): (&GpuRenderer, &GpuScene)| -> Result<f64> {
         for i in 0..WARM_UP {
-            std::hint::black_box(render(&peer_view(0.1 * i as f32, w, h))?);
+            std::hint::black_box(renderer.render(prepared, &peer_view(0.1 * i as f32, w, h))?);
         }
-        prepared.wait_for_bake();
-        prepared_unculled.wait_for_bake();
+        for (_, p) in sides {
+            p.wait_for_bake();
+        }
         let mut times = Vec::with_capacity(FRAMES);
         for i in 0..FRAMES {
             let view = peer_view(std::f32::consts::TAU * i as f32 / FRAMES as f32, w, h);
             let t = Instant::now();
-            std::hint::black_box(render(&view)?);
+            std::hint::black_box(renderer.render(prepared, &view)?);
             times.push(t.elapsed().as_secs_f64() * 1e3);
         }
         Ok(median(times))
     };
+    let [frame, unculled, flat, clear] = sides;
     Ok(HalfwaySide {
-        frame: measure(None, true)?,
-        unculled: measure(None, false)?,
-        flat: measure(Some(Floor::FlatColor), true)?,
-        clear: measure(Some(Floor::ClearOnly), true)?,
+        frame: measure(frame)?,
+        unculled: measure(unculled)?,
+        flat: measure(flat)?,
+        clear: measure(clear)?,
     })
 }
 
@@ -256,9 +258,9 @@ pub fn new_objects(
     for &size in sizes {
         let (mut ours, mut theirs) = (Vec::new(), Vec::new());
         for round in 0..rounds {
-            let variants = tmp.join(format!("objects-{}x{}-{round}", size.0, size.1));
-            let _ = std::fs::remove_dir_all(&variants);
-            let files = super::variants::glb_variants(&src, &variants, count, super::variants::salt())?;
+            let folder = tmp.join(format!("objects-{}x{}-{round}", size.0, size.1));
+            let _ = std::fs::remove_dir_all(&folder);
+            let files = variants::glb_variants(&src, &folder, count, variants::salt())?;
             let three_first = round % 2 == 1;
             if let (true, Some(p)) = (three_first, peers) {
                 theirs.push(first_and_rest(&new_objects_three(p, &files[0], size)?));
@@ -267,7 +269,7 @@ pub fn new_objects(
             if let (false, Some(p)) = (three_first, peers) {
                 theirs.push(first_and_rest(&new_objects_three(p, &files[0], size)?));
             }
-            let _ = std::fs::remove_dir_all(&variants);
+            let _ = std::fs::remove_dir_all(&folder);
         }
         let med = |v: &[(f64, f64)], pick: fn(&(f64, f64)) -> f64| median(v.iter().map(pick).collect());
         let (first, rest) = (med(&ours, |x| x.0), med(&ours, |x| x.1));

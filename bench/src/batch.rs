@@ -8,6 +8,9 @@ use std::time::Instant;
 use anyhow::{Result, bail};
 use serde_json::{Value, json};
 
+use crate::paths::spheres;
+use crate::variants;
+
 fn run(exe: &Path, args: &[String]) -> Result<()> {
     let out = Command::new(exe).args(args).output()?;
     if !out.status.success() {
@@ -17,7 +20,7 @@ fn run(exe: &Path, args: &[String]) -> Result<()> {
 }
 
 pub fn batch(exe: &Path, tmp: &Path, views: u32, side: u32) -> Result<Value> {
-    let asset = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/spheres.gltf").to_string_lossy().into_owned();
+    let asset = spheres().to_string_lossy().into_owned();
     println!("\nbatch throughput: {views} views of assets/spheres.gltf at {side}x{side}, 4 samples, PNG each");
     let size = format!("{side}x{side}");
     let dir = tmp.join("batch");
@@ -87,12 +90,12 @@ pub fn distinct(exe: &Path, tmp: &Path, n: usize, side: u32) -> Result<Value> {
     );
     let dir = tmp.join("distinct");
     std::fs::create_dir_all(&dir)?;
-    let asset = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/spheres.gltf");
-    let salt = super::variants::salt();
+    let asset = spheres();
+    let salt = variants::salt();
     let mut list = String::new();
     for i in 0..n {
         let file = dir.join(format!("scene{i:04}.gltf"));
-        super::variants::gltf_variant(&asset, &file, salt, i as u64)?;
+        variants::gltf_variant(&asset, &file, salt, i as u64)?;
         list += &format!("scene{i:04}.gltf\n");
     }
     let list_path = dir.join("scenes.txt");

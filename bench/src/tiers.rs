@@ -9,7 +9,7 @@ use anyhow::Result;
 use halfway::{GpuOptions, GpuRenderer, Tier};
 use serde_json::{Value, json};
 
-use super::{per_frame, scene, turntable_view};
+use crate::measure::{per_frame, scene, turntable_view};
 
 pub fn tiers(
     renderer: &GpuRenderer,

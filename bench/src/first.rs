@@ -3,7 +3,7 @@
 //! reference; where a cold start's time goes, phase by phase; and the golden suite, cold and
 //! warm. Each in child processes, alternating, the figure a median.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
@@ -11,12 +11,9 @@ use anyhow::{Context, Result, bail};
 use halfway::{GpuContext, GpuOptions, GpuRenderer, ImportOptions, View, ViewSpec, defaults, load_gltf, write_png};
 use serde_json::{Value, json};
 
-use super::median;
-use super::variants::{gltf_variant, salt};
-
-fn spheres() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/spheres.gltf")
-}
+use crate::measure::median;
+use crate::paths::{repository, spheres};
+use crate::variants::{gltf_variant, salt};
 
 /// Runs `exe` with `args` (and `env`), the wall time in ms; an error with its stderr if it fails.
 fn timed(exe: &Path, args: &[&str], env: &[(&str, &Path)]) -> Result<f64> {
@@ -129,7 +126,7 @@ pub fn cold_breakdown(exe: &Path, tmp: &Path, side: u32, runs: usize) -> Result<
     let spec = format!("{}:{side}", spheres().display());
     let run = |cache_home: Option<&Path>| -> Result<(f64, Value)> {
         let mut cmd = Command::new(exe);
-        cmd.args(["bench", "--cold-worker", &spec]);
+        cmd.args(["--cold-worker", &spec]);
         if std::env::var_os("GALLIVM_PERF").is_none() {
             // What halfway's own instance sets (this worker makes its instance itself).
             cmd.env("GALLIVM_PERF", "no_aos_sampling");
@@ -185,7 +182,7 @@ pub fn cold_breakdown(exe: &Path, tmp: &Path, side: u32, runs: usize) -> Result<
 /// `halfway golden tests/golden/manifest.json`: with the driver's and halfway's caches empty,
 /// then again with what that run left in them.
 pub fn golden_suite(exe: &Path, tmp: &Path) -> Result<Value> {
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/manifest.json");
+    let manifest = repository().join("tests/golden/manifest.json");
     println!("\ngolden suite: halfway golden tests/golden/manifest.json, caches empty, then warm");
     let home = tmp.join("golden-cache");
     let _ = std::fs::remove_dir_all(&home);

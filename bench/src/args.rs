@@ -1,0 +1,115 @@
+//! The benchmark's command line: what it measures and how, and the adapter choice of the
+//! `halfway` commands that render (`--adapter`, `--api`, `--no-cache`).
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, ValueEnum};
+use halfway::{Api, GpuOptions, PipelineCache};
+
+/// halfway-bench: measure halfway (cold start, first picture, tiers, steady state against its
+/// floors, the CPU reference, import and upload, animated models, memory, batches) with the
+/// halfway command beside it; prints a table (best run from a release build).
+#[derive(Debug, Parser)]
+#[command(name = "halfway-bench", version, long_about = None)]
+pub struct BenchArgs {
+    /// The smallest case of each section, in seconds (for CI).
+    #[arg(long)]
+    pub smoke: bool,
+    /// Also write the figures as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Frames measured per steady-state case [default: 10, or 2 with --smoke].
+    #[arg(long, value_name = "N")]
+    pub frames: Option<usize>,
+    #[command(flatten)]
+    pub adapter: AdapterChoice,
+    /// Internal: the memory section's child process for one mesh size.
+    #[arg(long, hide = true, value_name = "TRIANGLES:FRAMES")]
+    pub worker: Option<String>,
+    /// Instead of the sections: a soak of this many frames (e.g. 10000) in one process, on both
+    /// renderers' scenes in turn, alternating scenes and sizes, reporting resident memory at
+    /// frames 100, 1,000, 10,000 and the last.
+    #[arg(long, value_name = "FRAMES")]
+    pub soak: Option<usize>,
+    /// Instead of the sections: the peer turntable of ../shared/peers on the meshes that its
+    /// gen_scenes.py wrote into DIR (sphere_2k, sphere_100k, sphere_1m .glb).
+    #[arg(long, value_name = "DIR")]
+    pub peer_turntable: Option<PathBuf>,
+    /// Instead of the sections: the peers' "new objects, one view each" on fresh copies of
+    /// DIR/sphere_2k.glb (gen_scenes.py writes it), at 256² and 1024² (or --size).
+    #[arg(long, value_name = "DIR", conflicts_with = "peer_turntable")]
+    pub peer_new_objects: Option<PathBuf>,
+    /// With --peer-new-objects: how many objects per round.
+    #[arg(long, value_name = "N", default_value_t = 20, value_parser = clap::value_parser!(u32).range(2..=10000))]
+    pub objects: u32,
+    /// With --peer-turntable or --peer-new-objects: also run three.js's side from PEERS, a
+    /// writable copy of ../shared/peers where `npm ci` was run in threejs/ (needs node and
+    /// chromium), alternating with halfway's.
+    #[arg(long, value_name = "PEERS")]
+    pub three: Option<PathBuf>,
+    /// With --peer-turntable or --peer-new-objects: how many times each side measures each case.
+    #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub rounds: u32,
+    /// With --peer-turntable or --peer-new-objects: the image size [default: 1024x1024 for the
+    /// turntable, 256x256 and 1024x1024 for new objects].
+    #[arg(long, value_name = "WxH", value_parser = size)]
+    pub size: Option<(u32, u32)>,
+    /// Internal: the cold-start breakdown's child process, SCENE:SIDE.
+    #[arg(long, hide = true, value_name = "SCENE:SIDE")]
+    pub cold_worker: Option<String>,
+}
+
+/// Which adapter to use.
+#[derive(Debug, Args)]
+pub struct AdapterChoice {
+    /// Use the adapter whose name contains NAME (case-insensitive); see `halfway adapters`.
+    #[arg(long, value_name = "NAME")]
+    pub adapter: Option<String>,
+    /// Only consider adapters of this graphics API.
+    #[arg(long, value_enum)]
+    pub api: Option<ApiArg>,
+    /// Keep no compiled shaders on disk, read none: neither halfway's pipeline cache
+    /// ($XDG_CACHE_HOME/halfway, else ~/.cache/halfway) nor Mesa's shader cache
+    /// (MESA_SHADER_CACHE_DISABLE). Every process then compiles its shaders anew.
+    #[arg(long)]
+    pub no_cache: bool,
+}
+
+impl AdapterChoice {
+    /// The library's options for this choice.
+    pub fn options(&self) -> GpuOptions {
+        let cache = if self.no_cache { PipelineCache::Off } else { PipelineCache::Default };
+        GpuOptions::default().with_adapter(self.adapter.clone()).with_api(self.api.map(Into::into)).with_cache(cache)
+    }
+}
+
+/// A graphics API, as the command line names it.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum ApiArg {
+    Vulkan,
+    Gl,
+    Metal,
+    Dx12,
+}
+
+impl From<ApiArg> for Api {
+    fn from(a: ApiArg) -> Api {
+        match a {
+            ApiArg::Vulkan => Api::Vulkan,
+            ApiArg::Gl => Api::Gl,
+            ApiArg::Metal => Api::Metal,
+            ApiArg::Dx12 => Api::Dx12,
+        }
+    }
+}
+
+/// `WIDTHxHEIGHT`, both at least 1 (as `halfway render --size` reads it).
+fn size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("'{s}' is not WIDTHxHEIGHT (e.g. 1024x768)"))?;
+    let side = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("'{s}': '{v}' is not a whole number of pixels"));
+    let (w, h) = (side(w)?, side(h)?);
+    if w == 0 || h == 0 {
+        return Err(format!("'{s}': both sides must be at least 1 pixel"));
+    }
+    Ok((w, h))
+}

@@ -1,0 +1,89 @@
+//! The benchmark's smoke run (`halfway-bench --smoke`): every section runs and yields its
+//! figures.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The `halfway` command the benchmark times, beside `halfway-bench`. `cargo test` at the top
+/// builds it (halfway's own tests run it); `cargo test -p halfway-bench` alone does not, so it
+/// is built here where it is missing.
+fn halfway_beside(bench: &Path) -> PathBuf {
+    let halfway = bench.with_file_name(format!("halfway{}", std::env::consts::EXE_SUFFIX));
+    if !halfway.is_file() {
+        let folder = bench.parent().and_then(Path::file_name).and_then(|f| f.to_str()).unwrap_or("debug");
+        let profile = if folder == "debug" { "dev" } else { folder };
+        let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("../Cargo.toml");
+        let build = Command::new(env!("CARGO"))
+            .args(["build", "-p", "halfway", "--bin", "halfway", "--profile", profile, "--manifest-path"])
+            .arg(&manifest)
+            .output()
+            .expect("run cargo build");
+        assert!(build.status.success(), "cargo build --bin halfway: {}", String::from_utf8_lossy(&build.stderr));
+    }
+    assert!(halfway.is_file(), "{} is missing", halfway.display());
+    halfway
+}
+
+/// Whether this is CI, where a skipped check is not a passed one.
+fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"))
+}
+
+#[test]
+fn the_benchmark_smoke_run_produces_every_figure() {
+    // The smallest case of each section; the full run is `halfway-bench` from a release build.
+    let bench = Path::new(env!("CARGO_BIN_EXE_halfway-bench"));
+    halfway_beside(bench);
+    let dir = std::env::temp_dir().join(format!("halfway-bench-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let json_path = dir.join("bench.json");
+    let run = Command::new(bench).args(["--smoke", "--json", json_path.to_str().unwrap()]).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&json_path).unwrap()).unwrap();
+    let finite = |v: &serde_json::Value, key: &str| v[key].as_f64().is_some_and(|x| x.is_finite() && x > 0.0);
+    assert!(json["adapter"].is_string() && json["cores"].as_u64().is_some_and(|c| c >= 1));
+    // The posed section measures Fox and CesiumMan from the Khronos samples.
+    let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/gltf-samples");
+    let fox = samples.join("Fox/glTF/Fox.gltf").is_file();
+    assert!(fox || !in_ci(), "{} is missing, and CI must not skip the posed section", samples.display());
+    for (section, keys) in [
+        ("cold_start", &["median_ms", "min_ms", "max_ms"][..]),
+        ("steady_state", &["frame_ms", "flat_ms", "clear_ms", "ratio_flat", "ratio_clear"][..]),
+        ("cpu_reference", &["frame_ms", "ratio_gpu"][..]),
+        ("import", &["import_ms", "ms_per_mb", "upload_ms"][..]),
+        ("memory", &["peak_kib", "rss_early_kib", "rss_late_kib"][..]),
+        ("posed", &["rest_ms", "posed_ms", "pose_ms", "ratio"][..]),
+        ("tiers", &["generic_ms", "baked_ms", "ratio", "bake_ms", "first_baked_ms"][..]),
+    ] {
+        let rows = json[section].as_array().unwrap_or_else(|| panic!("no {section}"));
+        if section == "posed" && !fox {
+            eprintln!("note: {} is missing; skipped: the posed section's figures", samples.display());
+            continue;
+        }
+        assert!(!rows.is_empty(), "{section} is empty");
+        for row in rows {
+            for key in keys {
+                assert!(finite(row, key), "{section}: {key} missing or not a positive number in {row}");
+            }
+        }
+    }
+    for (section, keys) in [
+        ("first_picture", &["new_ms", "seen_ms", "cpu_ms", "new_over_seen", "new_over_cpu"][..]),
+        ("cold_breakdown", &["wall_warm_ms", "wall_cache_empty_ms"][..]),
+        ("new_scenes_batch", &["distinct_s", "distinct_peak_kib", "one_scene_s", "one_scene_peak_kib"][..]),
+    ] {
+        for key in keys {
+            assert!(finite(&json[section], key), "{section}: {key} missing or not a positive number");
+        }
+    }
+    let phases = json["cold_breakdown"]["phases"].as_array().expect("the cold start's phases");
+    assert!(phases.len() >= 10, "{phases:?}");
+    // Differences of small times may come out negative in a smoke run; they must exist.
+    let scaling = json["light_scaling"].as_array().expect("no light_scaling");
+    assert!(!scaling.is_empty());
+    for key in ["ms_per_light_1_to_8", "ms_per_light_8_to_64", "growth"] {
+        assert!(scaling.iter().all(|row| row[key].as_f64().is_some_and(f64::is_finite)), "light_scaling: {key}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
