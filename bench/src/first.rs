@@ -8,6 +8,7 @@ use std::process::Command;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use halfway::wgpu;
 use halfway::{GpuContext, GpuOptions, GpuRenderer, ImportOptions, View, ViewSpec, defaults, load_gltf, write_png};
 use serde_json::{Value, json};
 
