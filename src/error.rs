@@ -1,9 +1,9 @@
 //! The library's error type: one enum over the errors of each stage, each naming the file, item
-//! or option at fault.
+//! or option at fault. The harness, the layer above them all, has its own
+//! ([`crate::harness::HarnessError`]), which wraps this one.
 
 use crate::golden::{CompareError, GoldenError};
 use crate::gpu::GpuError;
-use crate::harness::HarnessError;
 use crate::output::OutputError;
 use crate::render::ViewError;
 use crate::scene::SceneError;
@@ -38,7 +38,4 @@ pub enum Error {
     /// A golden image cannot be used.
     #[error(transparent)]
     Golden(#[from] GoldenError),
-    /// A golden suite could not run.
-    #[error(transparent)]
-    Harness(#[from] HarnessError),
 }

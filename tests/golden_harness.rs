@@ -9,8 +9,8 @@ use std::process::Command;
 use common::gltf_files::{quad_doc, temp_dir, write};
 
 use glam::Vec3;
-use halfway::golden::{Criteria, FlipCriteria, Mask, Status, Tolerance, evaluate, read_golden, write_golden};
-use halfway::harness::{Check, Goldens, SuiteOptions, load_manifest, run_suite};
+use halfway::golden::{Budget, FlipTolerance, Mask, Status, Tolerance, compare, read_golden, write_golden};
+use halfway::harness::{Check, Goldens, HarnessError, SuiteOptions, load_manifest, run_suite};
 use halfway::{Color, ColorFormat, CpuRenderer, Frame, ImportOptions, View, load_gltf};
 use serde_json::json;
 
@@ -25,24 +25,18 @@ fn frame(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 4]) -> Frame {
 }
 
 /// The raster-aware default of `halfway compare`: 1 level, a neighborhood of 1 at edges.
-fn raster() -> Criteria {
-    Criteria::new(Tolerance {
-        threshold: 1.0,
-        neighborhood: 1,
-        edge_contrast: 16.0,
-        mean: f32::INFINITY,
-        ..Tolerance::EXACT
-    })
+fn raster() -> Tolerance {
+    Tolerance { threshold: 1.0, neighborhood: 1, edge_contrast: 16.0, mean: f32::INFINITY, ..Tolerance::EXACT }
 }
 
 #[test]
 fn identical_images_pass_every_metric() {
     let a = frame(16, 16, |x, y| [x as u8 * 10, y as u8 * 10, 128, 255]);
-    let mut c = Criteria::new(Tolerance::EXACT);
+    let mut c = Tolerance::EXACT;
     c.psnr = Some(60.0);
-    c.flip = Some(FlipCriteria { mean: Some(0.0), percentile: Some((0.99, 0.0)), ..FlipCriteria::default() });
-    let o = evaluate(&a, &a, &c).unwrap();
-    assert!(o.passed, "{}", o.verdict());
+    c.flip = Some(FlipTolerance { mean: Some(0.0), percentile: Some((0.99, 0.0)), ..FlipTolerance::default() });
+    let o = compare(&a, &a, &c).unwrap();
+    assert!(o.passed(), "{o}");
     assert_eq!(o.psnr, f64::INFINITY);
     assert_eq!(o.flip_mean, Some(0.0));
 }
@@ -51,23 +45,23 @@ fn identical_images_pass_every_metric() {
 fn an_edge_shifted_by_one_pixel_passes_the_raster_aware_compare_only() {
     let a = frame(16, 16, |x, _| if x < 8 { [200, 40, 40, 255] } else { [0, 0, 0, 255] });
     let b = frame(16, 16, |x, _| if x < 9 { [200, 40, 40, 255] } else { [0, 0, 0, 255] });
-    assert!(evaluate(&a, &b, &raster()).unwrap().passed);
-    assert!(!evaluate(&a, &b, &Criteria::new(Tolerance::EXACT)).unwrap().passed);
+    assert!(compare(&a, &b, &raster()).unwrap().passed());
+    assert!(!compare(&a, &b, &Tolerance::EXACT).unwrap().passed());
 }
 
 #[test]
 fn one_interior_pixel_ten_levels_off_fails_the_threshold_but_passes_a_budget_of_one() {
     let expected = frame(16, 16, |_, _| [100, 100, 100, 255]);
     let actual = frame(16, 16, |x, y| if (x, y) == (8, 8) { [110, 100, 100, 255] } else { [100, 100, 100, 255] });
-    let o = evaluate(&actual, &expected, &raster()).unwrap();
-    assert!(!o.passed && o.report.failing == 1, "{}", o.verdict());
+    let o = compare(&actual, &expected, &raster()).unwrap();
+    assert!(!o.passed() && o.failing == 1, "{o}");
     let mut budget = raster();
-    budget.budget_pixels = Some(1);
-    assert!(evaluate(&actual, &expected, &budget).unwrap().passed);
+    budget.budget = Budget::Pixels(1);
+    assert!(compare(&actual, &expected, &budget).unwrap().passed());
     // A fraction budget of one pixel in 256 does the same.
     let mut fraction = raster();
-    fraction.tolerance.budget = 1.0 / 256.0;
-    assert!(evaluate(&actual, &expected, &fraction).unwrap().passed);
+    fraction.budget = Budget::Fraction(1.0 / 256.0);
+    assert!(compare(&actual, &expected, &fraction).unwrap().passed());
 }
 
 #[test]
@@ -75,14 +69,14 @@ fn masks_hide_what_they_cover_and_nothing_more() {
     let expected = frame(16, 16, |_, _| [100, 100, 100, 255]);
     let spot =
         |px: u32| frame(16, 16, move |x, y| if (x, y) == (px, 4) { [255, 0, 0, 255] } else { [100, 100, 100, 255] });
-    let mut masked = Criteria::new(Tolerance::EXACT);
+    let mut masked = Tolerance::EXACT;
     masked.masks = vec![Mask { x0: 2, y0: 2, x1: 6, y1: 6 }];
-    masked.flip = Some(FlipCriteria { mean: Some(0.0), ..FlipCriteria::default() });
+    masked.flip = Some(FlipTolerance { mean: Some(0.0), ..FlipTolerance::default() });
     // Inside the mask (x = 5): hidden from every metric, FLIP included.
-    let o = evaluate(&spot(5), &expected, &masked).unwrap();
-    assert!(o.passed && o.psnr.is_infinite(), "{}", o.verdict());
+    let o = compare(&spot(5), &expected, &masked).unwrap();
+    assert!(o.passed() && o.psnr.is_infinite(), "{o}");
     // Just outside it (x = 6): seen.
-    assert!(!evaluate(&spot(6), &expected, &masked).unwrap().passed);
+    assert!(!compare(&spot(6), &expected, &masked).unwrap().passed());
 }
 
 fn highlights(with_specular: bool) -> Frame {
@@ -102,18 +96,22 @@ fn a_removed_specular_highlight_fails_flip() {
     // FLIP's mean little (measured: 0.018, less than the 0.027 of a one-level change over the
     // whole image), but its 99th percentile a lot (0.66 against 0.04): percentiles catch local
     // changes that means average away.
-    let mut flip = Criteria::new(Tolerance { threshold: 255.0, mean: f32::INFINITY, ..Tolerance::EXACT });
-    flip.flip = Some(FlipCriteria { mean: Some(0.05), percentile: Some((0.99, 0.3)), ..FlipCriteria::default() });
-    let o = evaluate(&without, &with, &flip).unwrap();
-    assert!(!o.passed, "{}", o.verdict());
+    let flip = Tolerance {
+        threshold: 255.0,
+        mean: f32::INFINITY,
+        flip: Some(FlipTolerance { mean: Some(0.05), percentile: Some((0.99, 0.3)), ..FlipTolerance::default() }),
+        ..Tolerance::EXACT
+    };
+    let o = compare(&without, &with, &flip).unwrap();
+    assert!(!o.passed(), "{o}");
     let (p, v) = o.flip_percentile.unwrap();
-    assert!(p == 0.99 && v > 0.3, "{}", o.verdict());
+    assert!(p == 0.99 && v > 0.3, "{o}");
     // The highlight against itself passes, and so does a change of one level everywhere.
-    assert!(evaluate(&with, &with, &flip).unwrap().passed);
+    assert!(compare(&with, &with, &flip).unwrap().passed());
     let Color::Srgb8(bytes) = &with.color else { panic!() };
     let nudged = Frame { color: Color::Srgb8(bytes.iter().map(|b| b.saturating_add(1)).collect()), ..with.clone() };
-    let o = evaluate(&nudged, &with, &flip).unwrap();
-    assert!(o.passed, "a one-level change is not a visible one: {}", o.verdict());
+    let o = compare(&nudged, &with, &flip).unwrap();
+    assert!(o.passed(), "a one-level change is not a visible one: {o}");
 }
 
 /// A suite in a fresh folder: three cases of the test quad (lit differently), goldens beside it.
@@ -214,6 +212,17 @@ fn broken_goldens_are_errors_not_crashes() {
 }
 
 #[test]
+fn a_suite_whose_report_cannot_be_written_fails_with_the_lower_stages_error() {
+    let (dir, manifest_path) = suite_folder("unwritable");
+    let manifest = load_manifest(&manifest_path).unwrap();
+    // The report's folder would be inside a file.
+    let err = run_suite(&manifest, &SuiteOptions::new(manifest_path.join("report"))).unwrap_err();
+    assert!(matches!(err, HarnessError::Stage(halfway::Error::Output(_))), "{err:?}");
+    assert!(err.to_string().contains("suite.json/report"), "{err}");
+    assert!(!dir.join("report").exists());
+}
+
+#[test]
 fn manifests_with_mistakes_say_which_case_and_key() {
     let dir = temp_dir("manifest-errors");
     let cases = [
@@ -232,6 +241,10 @@ fn manifests_with_mistakes_say_which_case_and_key() {
         (
             json!({"cases": [{"name": "a", "scene": "x", "tolerance": {"neighbourhood": 4000000000u32}}]}),
             "\"neighborhood\" 4000000000 is more than the largest allowed, 16",
+        ),
+        (
+            json!({"cases": [{"name": "a", "scene": "x", "tolerance": {"budget": 0.01, "budget_pixels": 2}}]}),
+            "case \"a\": tolerance: give \"budget\" (a fraction) or \"budget_pixels\" (a count), not both",
         ),
         (json!({"defaults": {"golden": "g.png"}, "cases": []}), "\"defaults\" cannot hold"),
         (json!({"cases": [{"name": "a b", "scene": "x"}]}), "\"name\" must use letters"),
@@ -320,8 +333,8 @@ fn the_api_fails_with_the_verdict_and_the_artifacts() {
     assert!(goldens.path("case").exists());
     let b = frame(8, 8, |_, _| [200, 20, 30, 255]);
     match goldens.check("case", &b, &raster()).unwrap() {
-        Check::Mismatched { outcome, artifacts } => {
-            assert!(!outcome.passed);
+        Check::Mismatched { report, artifacts } => {
+            assert!(!report.passed());
             assert_eq!(artifacts.len(), 3);
             assert!(artifacts.iter().all(|p| p.exists()));
         }
@@ -381,7 +394,7 @@ fn compare_exits_0_1_or_2_and_writes_the_diff() {
     // And through the library, for any caller of compare.
     let wide = Tolerance { neighborhood: 4_000_000_000, ..Tolerance::EXACT };
     let golden = read_golden(&a, ColorFormat::Srgb8).unwrap();
-    assert!(halfway::golden::compare(&golden, &golden, &wide).is_err());
+    assert!(compare(&golden, &golden, &wide).is_err());
 }
 
 #[test]
@@ -413,8 +426,8 @@ fn goldens_are_held_tightly() {
     let view = View::new(scene.cameras[0].clone(), 128, 72);
     let cpu = CpuRenderer::new();
     let frame = cpu.render(&cpu.prepare(&scene).unwrap(), &view).unwrap();
-    let tight = Criteria::new(halfway::golden::SAME_RENDERER_8BIT);
-    assert!(evaluate(&frame, &frame, &tight).unwrap().passed);
+    let tight = halfway::golden::SAME_RENDERER_8BIT;
+    assert!(compare(&frame, &frame, &tight).unwrap().passed());
     let shifted = |f: &dyn Fn(u32, u32) -> i32| {
         let Color::Srgb8(bytes) = &frame.color else { panic!() };
         let mut out = bytes.clone();
@@ -434,16 +447,19 @@ fn goldens_are_held_tightly() {
             shifted(&|x, y| if (60..64).contains(&x) && (30..34).contains(&y) { 8 } else { 0 }),
         ),
     ] {
-        let outcome = evaluate(&frame, &golden, &tight).unwrap();
-        assert!(!outcome.passed, "{what} passed: {}", outcome.verdict());
-        let loose = Criteria::new(halfway::golden::GPU_VS_REFERENCE_TEXTURED_8BIT);
+        let report = compare(&frame, &golden, &tight).unwrap();
+        assert!(!report.passed(), "{what} passed: {report}");
+        let loose = halfway::golden::GPU_VS_REFERENCE_TEXTURED_8BIT;
         if what != "2 levels everywhere" {
-            assert!(evaluate(&frame, &golden, &loose).unwrap().passed, "{what}: the loose tolerance would let it pass");
+            assert!(
+                compare(&frame, &golden, &loose).unwrap().passed(),
+                "{what}: the loose tolerance would let it pass"
+            );
         }
     }
     // halfway's own suite holds every case to it.
     let manifest = load_manifest(&Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/manifest.json")).unwrap();
     for case in &manifest.cases {
-        assert_eq!(case.criteria, tight, "{}", case.name);
+        assert_eq!(case.tolerance, tight, "{}", case.name);
     }
 }

@@ -125,7 +125,7 @@ pub struct GoldenArgs {
 
 /// The metrics and their tolerances (the same as a manifest's `tolerance`).
 #[derive(Debug, Args)]
-pub struct CriteriaArgs {
+pub struct ToleranceArgs {
     /// The largest difference allowed per channel, in levels.
     #[arg(long, default_value_t = 1.0)]
     pub threshold: f32,
@@ -168,7 +168,7 @@ pub struct CompareArgs {
     #[arg(value_name = "EXPECTED.png")]
     pub expected: PathBuf,
     #[command(flatten)]
-    pub criteria: CriteriaArgs,
+    pub tolerance: ToleranceArgs,
     /// Write the difference heatmap here.
     #[arg(long, value_name = "OUT.png")]
     pub diff: Option<PathBuf>,

@@ -4,44 +4,44 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use halfway::golden::{Criteria, FlipCriteria, Status, Tolerance, bless_requested, evaluate, heatmap, read_golden};
+use halfway::golden::{
+    Budget, FlipTolerance, Status, Tolerance, bless_requested, compare as compare_frames, heatmap, read_golden,
+};
 use halfway::harness::{SuiteOptions, load_manifest, run_suite};
 use halfway::{Color, ColorFormat, Frame, write_png};
 
-use super::args::{CompareArgs, CriteriaArgs, GoldenArgs};
+use super::args::{CompareArgs, GoldenArgs, ToleranceArgs};
 
-/// The criteria the options state.
-pub fn criteria(args: &CriteriaArgs) -> Criteria {
-    let tolerance = Tolerance {
+/// The tolerance the options state.
+pub fn tolerance(args: &ToleranceArgs) -> Tolerance {
+    Tolerance {
         threshold: args.threshold,
         relative: 0.0,
         neighborhood: args.neighborhood,
         edge_contrast: args.edge_contrast,
         depth: 0.0,
         mean: args.mean.unwrap_or(f32::INFINITY),
-        budget: args.budget,
-    };
-    let mut c = Criteria::new(tolerance);
-    c.budget_pixels = args.budget_pixels;
-    c.psnr = args.psnr;
-    if args.flip_mean.is_some() || args.flip_percentile.is_some() {
-        c.flip =
-            Some(FlipCriteria { mean: args.flip_mean, percentile: args.flip_percentile, ..FlipCriteria::default() });
+        budget: args.budget_pixels.map_or(Budget::Fraction(args.budget), Budget::Pixels),
+        psnr: args.psnr,
+        flip: (args.flip_mean.is_some() || args.flip_percentile.is_some()).then(|| FlipTolerance {
+            mean: args.flip_mean,
+            percentile: args.flip_percentile,
+            ..FlipTolerance::default()
+        }),
+        masks: args.masks.clone(),
     }
-    c.masks = args.masks.clone();
-    c
 }
 
 pub fn compare(args: CompareArgs) -> Result<ExitCode> {
     let actual = read_golden(&args.actual, ColorFormat::Srgb8)?;
     let expected = read_golden(&args.expected, ColorFormat::Srgb8)?;
-    let outcome = evaluate(&actual, &expected, &criteria(&args.criteria))?;
+    let report = compare_frames(&actual, &expected, &tolerance(&args.tolerance))?;
     if let Some(path) = &args.diff {
         let heat = Frame { color: Color::Srgb8(heatmap(&actual, &expected)), depth: None, ..expected.clone() };
         write_png(&heat, path, ColorFormat::Srgb8)?;
     }
-    println!("{}", outcome.verdict());
-    Ok(ExitCode::from(if outcome.passed { 0 } else { 1 }))
+    println!("{report}");
+    Ok(ExitCode::from(if report.passed() { 0 } else { 1 }))
 }
 
 pub fn golden(args: GoldenArgs) -> Result<ExitCode> {

@@ -7,58 +7,31 @@
 //! expected picture has an edge (strong contrast in the pixel's neighborhood), so an error in a
 //! smooth region, where a wrong shading term shows, is never excused by a neighbor.
 
+//! The comparison: every metric of the harness behind one function, [`compare`] — a
+//! [`Tolerance`] in, a [`Report`] out.
+//!
+//! Its core is a per-pixel, per-channel comparison that understands rasterization. Two correct
+//! rasterizers disagree at edges: which pixel center a silhouette, an intersection line or a hard
+//! shading edge (a spot's cutoff) falls on depends on the last bits of float arithmetic. As the
+//! Vulkan conformance suite's fuzzy compares do, a pixel that fails the threshold may still match
+//! one of its neighbors in the other image — but here only where the expected picture has an edge
+//! (strong contrast in the pixel's neighborhood), so an error in a smooth region, where a wrong
+//! shading term shows, is never excused by a neighbor. PSNR is summed in the same pass; FLIP is
+//! computed only where the tolerance sets a limit on it; masks hide regions from all of them.
+
+use std::borrow::Cow;
+use std::cmp::Ordering;
+
 use crate::frame::{Color, Frame};
 
-/// How close two frames must be. Thresholds are in the frames' own units: levels (0 to 255) of
-/// the stored bytes for 8-bit frames, linear values for float frames.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Tolerance {
-    /// The largest difference allowed in any channel (RGBA) of a pixel...
-    pub threshold: f32,
-    /// ...plus this fraction of the larger of the two values (for float frames, whose values
-    /// can be far above 1; 0 for 8-bit frames).
-    pub relative: f32,
-    /// How far (in pixels) an edge pixel may look for a match in the other image; 0 compares
-    /// exact positions only.
-    pub neighborhood: u32,
-    /// A pixel is on an edge when, in the expected image, some channel differs by more than this
-    /// between it and a pixel of its neighborhood. (Only the expected image: an error must not
-    /// make its own excuse.)
-    pub edge_contrast: f32,
-    /// The largest depth difference allowed, where both frames have depth and both drew the
-    /// pixel (where only one did, the color comparison judges the coverage).
-    pub depth: f32,
-    /// The largest mean per-pixel error allowed (infinite: no limit): where the threshold is
-    /// wide, the mean still catches an error that is small but everywhere.
-    pub mean: f32,
-    /// The fraction of pixels that may fail (0: none). A budget for isolated disagreements that
-    /// no local rule can tell from errors, such as which of two triangles owns a sample lying on
-    /// their shared edge when the two renderers' vertex arithmetic differs in the last bit.
-    pub budget: f64,
-}
+use super::flip;
+use super::tolerance::{Mask, Tolerance};
 
-impl Tolerance {
-    /// The widest neighborhood allowed, in pixels. A rasterizer's edge lands within a pixel of
-    /// another's; a few pixels cover any blur or resampling a user may compare, while each pixel
-    /// that fails costs (2r + 1)² lookups, so a radius in the millions would never return.
-    pub const MAX_NEIGHBORHOOD: u32 = 16;
-
-    /// Exact equality: no threshold, no neighborhood.
-    pub const EXACT: Tolerance = Tolerance {
-        threshold: 0.0,
-        relative: 0.0,
-        neighborhood: 0,
-        edge_contrast: 0.0,
-        depth: 0.0,
-        mean: 0.0,
-        budget: 0.0,
-    };
-}
-
-/// What a comparison found.
+/// What a comparison found: the figures, the limits they were held to and the verdict.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct Report {
-    /// Pixels compared.
+    /// Pixels compared (masked ones included: they compare equal).
     pub pixels: usize,
     /// The largest per-pixel error (the largest channel difference), before any neighbor match.
     pub max_error: f32,
@@ -78,16 +51,31 @@ pub struct Report {
     pub depth_failing: usize,
     /// The first failing pixel, if any.
     pub first_failure: Option<(u32, u32)>,
+    /// PSNR over RGB in dB (8-bit levels, or float values clamped to [0, 1]); infinite for
+    /// identical frames.
+    pub psnr: f64,
+    /// FLIP's mean, where the tolerance has FLIP limits.
+    pub flip_mean: Option<f32>,
+    /// The FLIP percentile the tolerance limits, as (p, value).
+    pub flip_percentile: Option<(f32, f32)>,
+    /// What failed, one phrase per metric; empty when everything passed.
+    pub failures: Vec<String>,
 }
 
 impl Report {
-    /// No more pixels (color or depth) failed than the budget allows, and the mean error is
-    /// within its limit.
+    /// Every metric passed: no more pixels (color or depth) failed than the budget allows, the
+    /// mean error is within its limit, and so are PSNR and FLIP where limited.
     pub fn passed(&self) -> bool {
-        self.failing <= self.budget && self.depth_failing <= self.budget && self.mean_error <= self.mean_limit
+        self.failures.is_empty()
+    }
+
+    /// A single number for "how bad": 0 when identical, larger when worse (for sorting).
+    pub fn badness(&self) -> f64 {
+        (!self.passed() as u8 as f64) * 1e6 + self.failing as f64 / self.pixels.max(1) as f64 + self.mean_error as f64
     }
 }
 
+/// The one-line verdict with its figures.
 impl std::fmt::Display for Report {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
@@ -105,8 +93,18 @@ impl std::fmt::Display for Report {
         if let Some(d) = self.depth_max_error {
             write!(f, "; depth max error {d:e}, {} samples fail", self.depth_failing)?;
         }
+        write!(f, "; PSNR {:.2} dB", self.psnr)?;
+        if let Some(m) = self.flip_mean {
+            write!(f, "; FLIP mean {m:.4}")?;
+        }
+        if let Some((p, v)) = self.flip_percentile {
+            write!(f, ", FLIP p{:.0} {v:.4}", p * 100.0)?;
+        }
         if let Some((x, y)) = self.first_failure {
             write!(f, "; first failure at ({x}, {y})")?;
+        }
+        if !self.failures.is_empty() {
+            write!(f, " — {}", self.failures.join("; "))?;
         }
         Ok(())
     }
@@ -157,7 +155,38 @@ fn within(a: &[f32], b: &[f32], i: usize, j: usize, t: &Tolerance) -> bool {
     })
 }
 
-/// Compares `actual` against `expected`.
+/// `frame` with the pixels under `masks` replaced by those of `expected` (so they compare equal
+/// in every metric); the frame itself where there is no mask. Both frames are checked to hold
+/// their size.
+fn masked<'f>(frame: &'f Frame, expected: &Frame, masks: &[Mask]) -> Cow<'f, Frame> {
+    if masks.is_empty() {
+        return Cow::Borrowed(frame);
+    }
+    let mut out = frame.clone();
+    let w = frame.width;
+    for y in 0..frame.height {
+        for x in 0..w {
+            if masks.iter().any(|m| m.contains(x, y)) {
+                let i = (y * w + x) as usize;
+                match (&mut out.color, &expected.color) {
+                    (Color::Srgb8(a), Color::Srgb8(b)) | (Color::Linear8(a), Color::Linear8(b)) => {
+                        a[i * 4..i * 4 + 4].copy_from_slice(&b[i * 4..i * 4 + 4])
+                    }
+                    (Color::LinearF32(a), Color::LinearF32(b)) => {
+                        a[i * 4..i * 4 + 4].copy_from_slice(&b[i * 4..i * 4 + 4])
+                    }
+                    _ => {}
+                }
+                if let (Some(a), Some(b)) = (out.depth.as_mut(), expected.depth.as_ref()) {
+                    a[i] = b[i];
+                }
+            }
+        }
+    }
+    Cow::Owned(out)
+}
+
+/// Compares `actual` against `expected` with every metric `tolerance` states.
 pub fn compare(actual: &Frame, expected: &Frame, tolerance: &Tolerance) -> Result<Report, CompareError> {
     if (actual.width, actual.height) != (expected.width, expected.height) {
         return Err(CompareError::Size(actual.width, actual.height, expected.width, expected.height));
@@ -169,13 +198,18 @@ pub fn compare(actual: &Frame, expected: &Frame, tolerance: &Tolerance) -> Resul
         return Err(CompareError::Neighborhood(tolerance.neighborhood));
     }
     let (w, h) = (actual.width as i64, actual.height as i64);
-    let (a, b) = (samples(actual), samples(expected));
-    for (frame, s) in [(actual, &a), (expected, &b)] {
+    for frame in [actual, expected] {
+        let len = match &frame.color {
+            Color::Srgb8(d) | Color::Linear8(d) => d.len(),
+            Color::LinearF32(d) => d.len(),
+        };
         let depth_ok = frame.depth.as_ref().is_none_or(|d| d.len() as i64 == w * h);
-        if s.len() as i64 != w * h * 4 || !depth_ok {
-            return Err(CompareError::Samples { width: frame.width, height: frame.height, samples: s.len() });
+        if len as i64 != w * h * 4 || !depth_ok {
+            return Err(CompareError::Samples { width: frame.width, height: frame.height, samples: len });
         }
     }
+    let actual = masked(actual, expected, &tolerance.masks);
+    let (a, b) = (samples(&actual), samples(expected));
     let r = tolerance.neighborhood as i64;
     let neighbors = |x: i64, y: i64| {
         (-r..=r)
@@ -187,19 +221,29 @@ pub fn compare(actual: &Frame, expected: &Frame, tolerance: &Tolerance) -> Resul
         let i = (y * w + x) as usize;
         neighbors(x, y).any(|j| pixel_error(&b, &b, i, j) > tolerance.edge_contrast)
     };
+    let pixels = (w * h) as usize;
     let mut report = Report {
-        pixels: (w * h) as usize,
+        pixels,
         max_error: 0.0,
         mean_error: 0.0,
         failing: 0,
-        budget: (tolerance.budget * (w * h) as f64).floor() as usize,
+        budget: tolerance.budget.pixels(pixels),
         mean_limit: tolerance.mean,
         forgiven: 0,
         depth_max_error: None,
         depth_failing: 0,
         first_failure: None,
+        psnr: f64::INFINITY,
+        flip_mean: None,
+        flip_percentile: None,
+        failures: Vec::new(),
     };
     let mut sum = 0.0f64;
+    // PSNR's peak and units: 8-bit levels, or float values clamped to [0, 1].
+    let float = matches!(expected.color, Color::LinearF32(_));
+    let peak = if float { 1.0 } else { 255.0 };
+    let psnr_value: fn(f32) -> f64 = if float { |v| v.clamp(0.0, 1.0) as f64 } else { |v| v as f64 };
+    let mut squared = 0.0f64;
     let depths = actual.depth.as_ref().zip(expected.depth.as_ref());
     let mut depth_max = 0.0f32;
     for y in 0..h {
@@ -208,6 +252,10 @@ pub fn compare(actual: &Frame, expected: &Frame, tolerance: &Tolerance) -> Resul
             let err = pixel_error(&a, &b, i, i);
             sum += err as f64;
             report.max_error = report.max_error.max(err);
+            for c in 0..3 {
+                let d = psnr_value(a[i * 4 + c]) - psnr_value(b[i * 4 + c]);
+                squared += d * d;
+            }
             let mut fail = false;
             if !within(&a, &b, i, i, tolerance) {
                 // Both ways: a's pixel appears near it in b, and b's near it in a.
@@ -242,14 +290,46 @@ pub fn compare(actual: &Frame, expected: &Frame, tolerance: &Tolerance) -> Resul
             }
         }
     }
-    report.mean_error = (sum / report.pixels.max(1) as f64) as f32;
+    report.mean_error = (sum / pixels.max(1) as f64) as f32;
     report.depth_max_error = depths.map(|_| depth_max);
+    let mse = squared / (pixels * 3).max(1) as f64;
+    report.psnr = if mse == 0.0 { f64::INFINITY } else { 10.0 * (peak * peak / mse).log10() };
+    if report.failing > report.budget {
+        report.failures.push(format!("{} pixels beyond the threshold, budget {}", report.failing, report.budget));
+    } else if report.depth_failing > report.budget {
+        report.failures.push(format!("{} depth samples beyond the tolerance", report.depth_failing));
+    } else if !matches!(report.mean_error.partial_cmp(&report.mean_limit), Some(Ordering::Less | Ordering::Equal)) {
+        report.failures.push(format!("mean error {:.4} above {}", report.mean_error, report.mean_limit));
+    }
+    if let Some(min) = tolerance.psnr
+        && report.psnr < min
+    {
+        report.failures.push(format!("PSNR {:.2} dB below {min} dB", report.psnr));
+    }
+    if let Some(limits) = &tolerance.flip {
+        let map = flip::error_map(&actual, expected, limits.pixels_per_degree);
+        let mean = flip::mean(&map);
+        report.flip_mean = Some(mean);
+        if let Some(limit) = limits.mean
+            && mean > limit
+        {
+            report.failures.push(format!("FLIP mean {mean:.4} above {limit}"));
+        }
+        if let Some((p, limit)) = limits.percentile {
+            let value = flip::quantile(&map, p);
+            report.flip_percentile = Some((p, value));
+            if value > limit {
+                report.failures.push(format!("FLIP p{:.0} {value:.4} above {limit}", p * 100.0));
+            }
+        }
+    }
     Ok(report)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::golden::Budget;
 
     fn frame(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 4]) -> Frame {
         let f = &f;
@@ -264,7 +344,10 @@ mod tests {
         edge_contrast: 16.0,
         depth: 1e-5,
         mean: f32::INFINITY,
-        budget: 0.0,
+        budget: Budget::Fraction(0.0),
+        psnr: None,
+        flip: None,
+        masks: Vec::new(),
     };
 
     #[test]
@@ -299,7 +382,7 @@ mod tests {
         assert_eq!((r.failing, r.max_error, r.first_failure), (1, 10.0, Some((4, 4))), "{r}");
         assert!(!r.passed());
         // A budget of one pixel in 81 lets it pass, and says so.
-        let r = compare(&actual, &expected, &Tolerance { budget: 1.0 / 81.0, ..TOL }).unwrap();
+        let r = compare(&actual, &expected, &Tolerance { budget: Budget::Fraction(1.0 / 81.0), ..TOL }).unwrap();
         assert!(r.passed() && r.failing == 1 && r.budget == 1, "{r}");
     }
 

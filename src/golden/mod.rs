@@ -1,19 +1,21 @@
-//! Comparing rendered frames and keeping goldens: the rasterization-aware comparison, the
-//! metrics behind one interface ([`Criteria`] → [`Outcome`]), the difference heatmap, the golden
-//! store and the HTML report. `golden` knows frames and files, not renderers (`harness` brings
-//! the two together).
+//! Comparing rendered frames and keeping goldens: one comparison ([`compare`]: a [`Tolerance`]
+//! in, a [`Report`] out) that holds every metric (the rasterization-aware per-pixel threshold, a
+//! budget of failing pixels, the mean error, PSNR, FLIP, masks), the tolerances of the
+//! verification suite, the difference heatmap, the golden store and the HTML report. `golden`
+//! knows frames and files, not renderers (`harness` brings the two together).
 
 mod compare;
 mod diff;
-mod metrics;
+mod flip;
 mod report;
 mod store;
+mod tolerance;
 
-pub use compare::{CompareError, Report, Tolerance, compare};
+pub use compare::{CompareError, Report, compare};
 pub use diff::heatmap;
-pub use metrics::{Criteria, FlipCriteria, Mask, Outcome, evaluate, flip_map, psnr};
 pub use report::{CaseReport, Status, write_report};
 pub use store::{GoldenError, bless_requested, read_golden, read_golden_for, write_golden};
+pub use tolerance::{Budget, FlipTolerance, Mask, Tolerance};
 
 /// A renderer against its own golden, 8-bit frames: both renderers are deterministic (the
 /// verification suite checks that they are bit-identical from run to run), so a golden is held
@@ -29,7 +31,10 @@ pub const SAME_RENDERER_8BIT: Tolerance = Tolerance {
     edge_contrast: 0.0,
     depth: 0.0,
     mean: 0.1,
-    budget: 1e-4,
+    budget: Budget::Fraction(1e-4),
+    psnr: None,
+    flip: None,
+    masks: Vec::new(),
 };
 
 /// The GPU renderer against the CPU reference, 8-bit frames (levels of the stored bytes).
@@ -53,14 +58,30 @@ pub const GPU_VS_REFERENCE_8BIT: Tolerance = Tolerance {
     edge_contrast: 16.0,
     depth: 1e-5,
     mean: f32::INFINITY,
-    budget: 1e-4,
+    budget: Budget::Fraction(1e-4),
+    psnr: None,
+    flip: None,
+    masks: Vec::new(),
 };
 
 /// [`GPU_VS_REFERENCE_8BIT`] for sRGB frames of 4 samples: 2 levels. Each sample is stored in 8
 /// bits before the resolve averages them (in linear light), and lavapipe's sRGB encoding, which
 /// differs from the exact function by a level now and then, applies twice: to the samples and to
 /// the resolved value. Measured: at most 2 levels, on a few edge pixels of each scene.
-pub const GPU_VS_REFERENCE_MSAA_8BIT: Tolerance = Tolerance { threshold: 2.0, ..GPU_VS_REFERENCE_8BIT };
+// Written out: a constant cannot take the rest of another by `..` (its `Vec` would be dropped at
+// compile time); a test checks that only the threshold differs.
+pub const GPU_VS_REFERENCE_MSAA_8BIT: Tolerance = Tolerance {
+    threshold: 2.0,
+    relative: 0.0,
+    neighborhood: 1,
+    edge_contrast: 16.0,
+    depth: 1e-5,
+    mean: f32::INFINITY,
+    budget: Budget::Fraction(1e-4),
+    psnr: None,
+    flip: None,
+    masks: Vec::new(),
+};
 
 /// The GPU renderer against the CPU reference, float frames (linear values, unclamped).
 ///
@@ -75,7 +96,10 @@ pub const GPU_VS_REFERENCE_FLOAT: Tolerance = Tolerance {
     edge_contrast: 1.0 / 16.0,
     depth: 1e-5,
     mean: f32::INFINITY,
-    budget: 1e-4,
+    budget: Budget::Fraction(1e-4),
+    psnr: None,
+    flip: None,
+    masks: Vec::new(),
 };
 
 /// The GPU renderer against the CPU reference for scenes with textures, 8-bit frames.
@@ -99,7 +123,10 @@ pub const GPU_VS_REFERENCE_TEXTURED_8BIT: Tolerance = Tolerance {
     edge_contrast: 32.0,
     depth: 1e-5,
     mean: 1.0,
-    budget: 2e-3,
+    budget: Budget::Fraction(2e-3),
+    psnr: None,
+    flip: None,
+    masks: Vec::new(),
 };
 
 /// [`GPU_VS_REFERENCE_TEXTURED_8BIT`] for float frames: 0.02 plus 2% of the value (measured: at
@@ -111,7 +138,10 @@ pub const GPU_VS_REFERENCE_TEXTURED_FLOAT: Tolerance = Tolerance {
     edge_contrast: 0.125,
     depth: 1e-5,
     mean: 0.004,
-    budget: 2e-3,
+    budget: Budget::Fraction(2e-3),
+    psnr: None,
+    flip: None,
+    masks: Vec::new(),
 };
 
 /// The tolerance of the verification suite for frames of `format` of a scene with or without
@@ -139,4 +169,14 @@ pub fn gpu_vs_reference_for(format: crate::ColorFormat, textured: bool) -> Toler
 /// The tolerance of the verification suite for frames of `format` of an untextured scene.
 pub fn gpu_vs_reference(format: crate::ColorFormat) -> Tolerance {
     gpu_vs_reference_for(format, false)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_msaa_tolerance_differs_from_the_single_sample_one_only_in_its_threshold() {
+        assert_eq!(GPU_VS_REFERENCE_MSAA_8BIT, Tolerance { threshold: 2.0, ..GPU_VS_REFERENCE_8BIT });
+    }
 }

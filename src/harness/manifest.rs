@@ -1,19 +1,7 @@
-//! The golden suite's manifest: a JSON file listing cases, goldens as PNG files beside it.
-//!
-//! ```json
-//! {
-//!   "defaults": {"size": [160, 160], "backend": "gpu", "tolerance": "gpu-vs-reference"},
-//!   "cases": [
-//!     {"name": "spheres", "scene": "../../assets/spheres.gltf", "camera": "front", "size": [192, 108]},
-//!     {"name": "box", "scene": "box.glb", "tolerance": {"threshold": 2, "budget_pixels": 5, "flip_mean": 0.01}}
-//!   ]
-//! }
-//! ```
-//!
-//! The file's format is [`ManifestFile`], each case a [`CaseEntry`] and each tolerance a
-//! [`ToleranceEntry`]: their fields are the keys, documented there. Unknown keys are errors (a
-//! misspelt key must not silently mean its default). [`load_manifest`] checks the values and
-//! resolves each entry, with the file's `defaults`, into a [`Case`].
+//! The golden suite's manifest: its JSON read by serde into private input types (the keys are
+//! their fields, unknown keys refused), then checked and resolved, with the file's `defaults`,
+//! into the public [`Case`]s of a [`Manifest`]. The format is documented once, in the
+//! [harness module's docs](super#the-manifest).
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -23,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::ColorFormat;
-use crate::golden::{self, Criteria, FlipCriteria, Mask, Tolerance};
+use crate::golden::{self, Budget, FlipTolerance, Mask, Tolerance};
 
 use super::HarnessError;
 
@@ -37,7 +25,7 @@ pub enum Backend {
     Cpu,
 }
 
-/// One case of a suite, resolved from its [`CaseEntry`] and the file's defaults.
+/// One case of a suite, resolved from its entry in the manifest and the file's defaults.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Case {
     /// The case's name (and its golden's default file name).
@@ -74,7 +62,7 @@ pub struct Case {
     /// Add the default headlight where the scene has no light.
     pub headlight: bool,
     /// What the frame must satisfy against its golden.
-    pub criteria: Criteria,
+    pub tolerance: Tolerance,
     /// The golden PNG.
     pub golden: PathBuf,
     /// Skip (rather than fail) when the scene file is absent.
@@ -90,96 +78,50 @@ pub struct Manifest {
     pub cases: Vec<Case>,
 }
 
-/// The manifest file: `{"defaults": {…}, "cases": [{…}, …]}`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+// The input types: the file as serde reads it. Each field is a key of the format (documented in
+// the harness module's docs, not here, so that it is written once); every key is optional here,
+// and `resolve` says which are required and checks the values.
+
+/// The manifest file but its `cases`, which are read one by one (see `parse_manifest`).
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ManifestFile {
-    /// Any case key but `name` and `golden`, for every case that does not state it.
+struct ManifestFile {
     #[serde(default)]
-    pub defaults: CaseEntry,
-    /// The cases, run in this order.
-    pub cases: Vec<CaseEntry>,
+    defaults: CaseEntry,
 }
 
-/// A case as the file states it; every key is optional here, and [`load_manifest`] says which
-/// are required.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// A case (or the defaults) as the file states it.
+#[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct CaseEntry {
-    /// Required, unique: letters, digits, `.`, `_` and `-` (it names the golden and the report's
-    /// folder).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub name: Option<String>,
-    /// Required: the glTF file, relative to the manifest.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub scene: Option<String>,
-    /// The glTF scene in the file, by index or name; default: the file's default scene.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub scene_name: Option<IndexOrName>,
-    /// The camera, by index or name; default: the file's first, else one that frames the scene
-    /// (`View::resolve`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub camera: Option<IndexOrName>,
-    /// The animation to pose the scene with: an index or name, `"all"` (every animation at
-    /// once) or `"none"` (the rest pose); default: the file's first.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub animation: Option<IndexOrName>,
-    /// The time in the animation, seconds; default 0.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub time: Option<f32>,
-    /// `[width, height]`, each at least 1; default `[256, 256]`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub size: Option<[u32; 2]>,
-    /// `"gpu"` (the default) or `"cpu"`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub backend: Option<Backend>,
-    /// Also render on the other backend and compare the two with the verification tolerance;
-    /// a case whose renderers disagree fails, and is never blessed. Default false.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub second_opinion: Option<bool>,
-    /// `"srgb8"` (the default) or `"linear8"`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub format: Option<FormatName>,
-    /// `[r, g, b]`: I_La instead of the file's.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub ambient: Option<[f32; 3]>,
-    /// `[r, g, b, a]`, linear; default transparent black.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub background: Option<[f32; 4]>,
-    /// Exposure in EV; default 0.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub exposure: Option<f32>,
-    /// Samples per pixel, 1 (the default) or 4.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub samples: Option<u32>,
-    /// `"none"` (the default), `"aces"` or `"khronos-neutral"`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub tonemap: Option<TonemapName>,
-    /// Add the default headlight where the scene has no light; default true.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub headlight: Option<bool>,
-    /// What the frame must satisfy against its golden; default `"exact"`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub tolerance: Option<ToleranceEntry>,
-    /// The golden PNG, relative to the manifest; default `<name>.png`. Not allowed in
-    /// `defaults`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub golden: Option<String>,
-    /// Skip the case (rather than fail) when its scene file is absent; default false.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub optional: Option<bool>,
-    /// Free text for the reader of the manifest.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub note: Option<String>,
+struct CaseEntry {
+    name: Option<String>,
+    scene: Option<String>,
+    scene_name: Option<IndexOrName>,
+    camera: Option<IndexOrName>,
+    animation: Option<IndexOrName>,
+    time: Option<f32>,
+    size: Option<[u32; 2]>,
+    backend: Option<Backend>,
+    second_opinion: Option<bool>,
+    format: Option<FormatName>,
+    ambient: Option<[f32; 3]>,
+    background: Option<[f32; 4]>,
+    exposure: Option<f32>,
+    samples: Option<u32>,
+    tonemap: Option<TonemapName>,
+    headlight: Option<bool>,
+    tolerance: Option<ToleranceEntry>,
+    golden: Option<String>,
+    optional: Option<bool>,
+    #[allow(dead_code)] // For the reader of the manifest only.
+    note: Option<String>,
 }
 
-/// A scene or camera named by its index (`0` or `"0"`) or its name.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// A scene, camera or animation named by its index (`0` or `"0"`) or its name.
+#[derive(Clone, Debug, Deserialize)]
 #[serde(untagged)]
-pub enum IndexOrName {
-    /// An index.
+enum IndexOrName {
     Index(u64),
-    /// A name, or an index written as a string.
     Name(String),
 }
 
@@ -192,50 +134,37 @@ impl IndexOrName {
     }
 }
 
-/// A case's tone map.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum TonemapName {
-    /// `"none"`.
+enum TonemapName {
     None,
-    /// `"aces"`.
     Aces,
-    /// `"khronos-neutral"`.
     KhronosNeutral,
 }
 
-/// The stored format of a case's frames.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum FormatName {
-    /// sRGB-encoded 8-bit (`"srgb8"`).
+enum FormatName {
     Srgb8,
-    /// Linear 8-bit (`"linear8"`).
     Linear8,
 }
 
-/// A tolerance: a preset's name, or an object of [`ToleranceFields`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "Value", into = "Value")]
-pub enum ToleranceEntry {
-    /// `"exact"`, `"gpu-vs-reference"` or `"textured"`.
+/// A tolerance: a preset's name, or an object of figures. (Through `Value`, so that a wrong
+/// preset name or a wrong key says which, where an untagged enum would say neither.)
+#[derive(Clone, Debug, Deserialize)]
+#[serde(try_from = "Value")]
+enum ToleranceEntry {
     Preset(PresetName),
-    /// An object that starts from a preset (`"exact"` unless it names one) and changes some
-    /// figures.
     Fields(ToleranceFields),
 }
 
 /// The tolerances a manifest can name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum PresetName {
-    /// `"exact"`: [`Tolerance::EXACT`].
+enum PresetName {
     Exact,
-    /// `"same-renderer"`: [`golden::SAME_RENDERER_8BIT`], a renderer against its own golden.
     SameRenderer,
-    /// `"gpu-vs-reference"`: [`golden::GPU_VS_REFERENCE_8BIT`], the verification suite's.
     GpuVsReference,
-    /// `"textured"`: [`golden::GPU_VS_REFERENCE_TEXTURED_8BIT`].
     Textured,
 }
 
@@ -250,50 +179,24 @@ impl PresetName {
     }
 }
 
-/// A tolerance stated figure by figure (see [`Tolerance`] and [`Criteria`] for what each means).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// A tolerance stated figure by figure, over a preset.
+#[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ToleranceFields {
-    /// The preset to start from; default `"exact"`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub preset: Option<PresetName>,
-    /// Largest difference per channel, in levels (>= 0).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub threshold: Option<f32>,
-    /// Allowed difference relative to the value (>= 0).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub relative: Option<f32>,
-    /// How far (in pixels, at most [`Tolerance::MAX_NEIGHBORHOOD`]) an edge pixel may look for
-    /// a match.
-    #[serde(skip_serializing_if = "Option::is_none", alias = "neighbourhood")]
-    pub neighborhood: Option<u32>,
-    /// Contrast (levels) that makes a pixel an edge pixel.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub edge_contrast: Option<f32>,
-    /// Largest depth difference (>= 0).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub depth: Option<f32>,
-    /// Largest mean error, in levels (>= 0).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub mean: Option<f32>,
-    /// The fraction of pixels that may fail, 0 to 1.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub budget: Option<f64>,
-    /// The number of pixels that may fail (instead of `budget`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub budget_pixels: Option<usize>,
-    /// The lowest PSNR allowed, dB.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub psnr: Option<f64>,
-    /// The largest FLIP mean (0 to 1).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub flip_mean: Option<f32>,
-    /// `[p, v]`: the FLIP value at percentile p (0 to 1) at most v.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub flip_percentile: Option<[f32; 2]>,
-    /// `[[x0, y0, x1, y1], …]`: regions every metric ignores (x0 < x1, y0 < y1).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub masks: Option<Vec<[u32; 4]>>,
+struct ToleranceFields {
+    preset: Option<PresetName>,
+    threshold: Option<f32>,
+    relative: Option<f32>,
+    #[serde(alias = "neighbourhood")]
+    neighborhood: Option<u32>,
+    edge_contrast: Option<f32>,
+    depth: Option<f32>,
+    mean: Option<f32>,
+    budget: Option<f64>,
+    budget_pixels: Option<usize>,
+    psnr: Option<f64>,
+    flip_mean: Option<f32>,
+    flip_percentile: Option<[f32; 2]>,
+    masks: Option<Vec<[u32; 4]>>,
 }
 
 impl TryFrom<Value> for ToleranceEntry {
@@ -313,21 +216,11 @@ impl TryFrom<Value> for ToleranceEntry {
     }
 }
 
-impl From<ToleranceEntry> for Value {
-    fn from(entry: ToleranceEntry) -> Value {
-        match entry {
-            ToleranceEntry::Preset(p) => serde_json::to_value(p),
-            ToleranceEntry::Fields(f) => serde_json::to_value(f),
-        }
-        .expect("tolerances serialize")
-    }
-}
-
 impl ToleranceEntry {
-    /// The criteria this entry states, its figures checked.
-    fn criteria(&self) -> Result<Criteria, String> {
+    /// The tolerance this entry states, its figures checked.
+    fn tolerance(&self) -> Result<Tolerance, String> {
         let f = match self {
-            ToleranceEntry::Preset(p) => return Ok(Criteria::new(p.tolerance())),
+            ToleranceEntry::Preset(p) => return Ok(p.tolerance()),
             ToleranceEntry::Fields(f) => f,
         };
         let non_negative = |key: &str, v: Option<f64>| match v {
@@ -357,15 +250,20 @@ impl ToleranceEntry {
             }
             t.neighborhood = n;
         }
-        if let Some(b) = non_negative("budget", f.budget)? {
-            if b > 1.0 {
+        match (non_negative("budget", f.budget)?, f.budget_pixels) {
+            (Some(_), Some(_)) => {
+                return Err("tolerance: give \"budget\" (a fraction) or \"budget_pixels\" (a count), not both".into());
+            }
+            (Some(b), None) if b > 1.0 => {
                 return Err(format!("tolerance \"budget\" is a fraction of the pixels (0 to 1), got {b}"));
             }
-            t.budget = b;
+            (Some(b), None) => t.budget = Budget::Fraction(b),
+            (None, Some(n)) => t.budget = Budget::Pixels(n),
+            (None, None) => {}
         }
-        let mut c = Criteria::new(t);
-        c.budget_pixels = f.budget_pixels;
-        c.psnr = non_negative("psnr", f.psnr)?;
+        if let Some(db) = non_negative("psnr", f.psnr)? {
+            t.psnr = Some(db);
+        }
         let flip_mean = non_negative("flip_mean", f.flip_mean.map(f64::from))?.map(|v| v as f32);
         let flip_percentile = match f.flip_percentile {
             Some([p, v]) if (0.0..=1.0).contains(&p) && v >= 0.0 => Some((p, v)),
@@ -373,7 +271,7 @@ impl ToleranceEntry {
             None => None,
         };
         if flip_mean.is_some() || flip_percentile.is_some() {
-            c.flip = Some(FlipCriteria { mean: flip_mean, percentile: flip_percentile, ..FlipCriteria::default() });
+            t.flip = Some(FlipTolerance { mean: flip_mean, percentile: flip_percentile, ..FlipTolerance::default() });
         }
         for &[x0, y0, x1, y1] in f.masks.iter().flatten() {
             if !(x0 < x1 && y0 < y1) {
@@ -382,9 +280,9 @@ impl ToleranceEntry {
                     [x0, y0, x1, y1]
                 ));
             }
-            c.masks.push(Mask { x0, y0, x1, y1 });
+            t.masks.push(Mask { x0, y0, x1, y1 });
         }
-        Ok(c)
+        Ok(t)
     }
 }
 
@@ -417,9 +315,9 @@ impl CaseEntry {
         }
         let background = self.background.or(d.background).unwrap_or([0.0; 4]);
         finite("background", &background)?;
-        let criteria = match self.tolerance.or(d.tolerance) {
-            Some(t) => t.criteria()?,
-            None => Criteria::new(Tolerance::EXACT),
+        let tolerance = match self.tolerance.or(d.tolerance) {
+            Some(t) => t.tolerance()?,
+            None => Tolerance::EXACT,
         };
         Ok(Case {
             scene: dir.join(scene),
@@ -454,7 +352,7 @@ impl CaseEntry {
             },
             background,
             headlight: self.headlight.or(d.headlight).unwrap_or(true),
-            criteria,
+            tolerance,
             golden: dir.join(self.golden.unwrap_or_else(|| format!("{name}.png"))),
             optional: self.optional.or(d.optional).unwrap_or(false),
             name,
@@ -481,7 +379,6 @@ pub fn parse_manifest(text: &str, path: &Path) -> Result<Manifest, HarnessError>
     let Some(Value::Array(entries)) = top.remove("cases") else {
         return Err(err("there is no \"cases\" list".into()));
     };
-    top.insert("cases".into(), Value::Array(Vec::new()));
     let file: ManifestFile = serde_json::from_value(Value::Object(top)).map_err(|e| err(format!("{e}")))?;
     if file.defaults.name.is_some() || file.defaults.golden.is_some() {
         return Err(err("\"defaults\" cannot hold \"name\" or \"golden\"".into()));

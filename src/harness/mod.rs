@@ -4,33 +4,104 @@
 //! This is where scenes, renderers and goldens meet; `golden` itself knows only frames and files.
 //!
 //! ```no_run
-//! use halfway::golden::{Criteria, GPU_VS_REFERENCE_8BIT};
+//! use halfway::golden::GPU_VS_REFERENCE_8BIT;
 //! use halfway::harness::Goldens;
 //! # fn main() -> Result<(), halfway::Error> {
 //! let scene = halfway::load_gltf("assets/spheres.gltf", &Default::default())?.scene;
 //! let view = halfway::View::new(scene.cameras[0].clone(), 160, 90);
 //! let renderer = halfway::CpuRenderer::new();
 //! // Fails with the verdict and the paths of the artifacts; HALFWAY_BLESS=1 writes the golden.
-//! Goldens::new("tests/goldens").assert_render("spheres", &renderer, &scene, &view, &Criteria::new(GPU_VS_REFERENCE_8BIT));
+//! Goldens::new("tests/goldens").assert_render("spheres", &renderer, &scene, &view, &GPU_VS_REFERENCE_8BIT);
 //! # Ok(()) }
 //! ```
+//!
+//! # The manifest
+//!
+//! A suite is a JSON file (this section is its one reference; the README links here). Scenes and
+//! goldens are paths relative to the manifest's folder, goldens PNG files:
+//!
+//! ```
+//! # use std::path::Path;
+//! let text = r#"{
+//!   "defaults": {"size": [160, 160], "backend": "gpu", "tolerance": "gpu-vs-reference"},
+//!   "cases": [
+//!     {"name": "spheres", "scene": "../../assets/spheres.gltf", "camera": "front", "size": [192, 108]},
+//!     {"name": "box", "scene": "box.glb", "tolerance": {"threshold": 2, "budget_pixels": 5, "flip_mean": 0.01}}
+//!   ]
+//! }"#;
+//! let manifest = halfway::harness::parse_manifest(text, Path::new("tests/golden/suite.json"))?;
+//! assert_eq!(manifest.cases[1].size, (160, 160));
+//! assert_eq!(manifest.cases[1].tolerance.threshold, 2.0);
+//! # Ok::<(), halfway::harness::HarnessError>(())
+//! ```
+//!
+//! The top level holds `cases`, a list run in its order, and optionally `defaults`: any case key
+//! but `name` and `golden`, for every case that does not state it. A case's keys:
+//!
+//! | key | value | default |
+//! | --- | --- | --- |
+//! | `name` | required, unique: letters, digits, `.`, `_` and `-` (it names the golden and the report's folder) | |
+//! | `scene` | required: the glTF file | |
+//! | `scene_name` | the glTF scene in the file, by index (`0` or `"0"`) or name | the file's default scene |
+//! | `camera` | the camera, by index or name | the file's first, else one that frames the scene ([`crate::View::resolve`]) |
+//! | `animation` | the animation to pose the scene with: an index or name, `"all"` (every animation at once) or `"none"` (the rest pose) | the file's first |
+//! | `time` | the time in the animation, seconds (finite) | 0 |
+//! | `size` | `[width, height]`, each at least 1 | `[256, 256]` |
+//! | `backend` | `"gpu"` or `"cpu"` | `"gpu"` |
+//! | `second_opinion` | also render on the other backend and compare the two with the verification tolerance ([`golden::gpu_vs_reference_sampled`]); a case whose renderers disagree fails, and is never blessed | false |
+//! | `format` | `"srgb8"` or `"linear8"` | `"srgb8"` |
+//! | `ambient` | `[r, g, b]`: I_La instead of the file's (finite) | the file's |
+//! | `background` | `[r, g, b, a]`, linear (finite) | transparent black |
+//! | `exposure` | exposure in EV (finite) | 0 |
+//! | `samples` | samples per pixel, 1 or 4 | 1 |
+//! | `tonemap` | `"none"`, `"aces"` or `"khronos-neutral"` | `"none"` |
+//! | `headlight` | add the default headlight where the scene has no light | true |
+//! | `tolerance` | what the frame must satisfy against its golden: a preset's name or an object (below) | `"exact"` |
+//! | `golden` | the golden PNG; not allowed in `defaults` | `<name>.png` |
+//! | `optional` | skip the case (rather than fail) when its scene file is absent | false |
+//! | `note` | free text for the reader of the manifest | |
+//!
+//! A tolerance preset is `"exact"` ([`Tolerance::EXACT`](golden::Tolerance::EXACT)),
+//! `"same-renderer"` ([`golden::SAME_RENDERER_8BIT`], a renderer against its own golden),
+//! `"gpu-vs-reference"` ([`golden::GPU_VS_REFERENCE_8BIT`], the verification suite's) or
+//! `"textured"` ([`golden::GPU_VS_REFERENCE_TEXTURED_8BIT`]). An object starts from `preset`
+//! (default `"exact"`) and changes the figures it states ([`golden::Tolerance`] says what each
+//! means):
+//!
+//! | key | value |
+//! | --- | --- |
+//! | `preset` | the preset to start from |
+//! | `threshold` | the largest difference per channel, in levels (>= 0) |
+//! | `relative` | the difference allowed relative to the value (>= 0) |
+//! | `neighborhood` (or `neighbourhood`) | how far (in pixels, at most [`MAX_NEIGHBORHOOD`](golden::Tolerance::MAX_NEIGHBORHOOD)) an edge pixel may look for a match |
+//! | `edge_contrast` | the contrast (levels) that makes a pixel an edge pixel (>= 0) |
+//! | `depth` | the largest depth difference (>= 0) |
+//! | `mean` | the largest mean error, in levels (>= 0) |
+//! | `budget` | the fraction of pixels that may fail, 0 to 1 |
+//! | `budget_pixels` | the number of pixels that may fail (instead of `budget`; not both) |
+//! | `psnr` | the lowest PSNR allowed, dB (>= 0) |
+//! | `flip_mean` | the largest FLIP mean (>= 0) |
+//! | `flip_percentile` | `[p, v]`: the FLIP value at percentile p (0 to 1) at most v (>= 0) |
+//! | `masks` | `[[x0, y0, x1, y1], …]`: regions every metric ignores (x0 < x1, y0 < y1) |
+//!
+//! Unknown keys are errors (a misspelt key must not silently mean its default), and so are values
+//! out of range; each error names the manifest, the case and the key. [`load_manifest`] reads and
+//! checks a file and resolves each case, with the defaults, into a [`Case`].
 
 mod manifest;
 mod suite;
 
-pub use manifest::{
-    Backend, Case, CaseEntry, FormatName, IndexOrName, Manifest, ManifestFile, PresetName, ToleranceEntry,
-    ToleranceFields, TonemapName, load_manifest, parse_manifest,
-};
+pub use manifest::{Backend, Case, Manifest, load_manifest, parse_manifest};
 pub use suite::{SuiteOptions, SuiteSummary, run_suite};
 
 use std::path::{Path, PathBuf};
 
-use crate::golden::{self, Criteria, GoldenError, Outcome, evaluate, read_golden_for, write_golden};
+use crate::golden::{self, GoldenError, Report, Tolerance, compare, read_golden_for, write_golden};
 use crate::output::OutputError;
 use crate::{Frame, Renderer, Scene, View, write_png};
 
-/// A suite that could not run at all.
+/// What the harness fails with: a manifest it cannot use, or a lower stage (a golden, an output)
+/// that failed for the suite as a whole. (A case's own failures are in its report, not errors.)
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum HarnessError {
@@ -42,14 +113,22 @@ pub enum HarnessError {
         /// What is wrong.
         problem: String,
     },
-    /// A file or folder could not be written.
-    #[error("{}: {reason}", path.display())]
-    Io {
-        /// The path.
-        path: PathBuf,
-        /// Why.
-        reason: String,
-    },
+    /// A lower stage failed: a golden could not be read, compared or written, or the report or
+    /// an artifact could not be written.
+    #[error(transparent)]
+    Stage(#[from] crate::Error),
+}
+
+impl From<GoldenError> for HarnessError {
+    fn from(e: GoldenError) -> Self {
+        HarnessError::Stage(e.into())
+    }
+}
+
+impl From<OutputError> for HarnessError {
+    fn from(e: OutputError) -> Self {
+        HarnessError::Stage(e.into())
+    }
 }
 
 /// A folder of goldens for a test suite of one's own.
@@ -65,19 +144,19 @@ pub struct Goldens {
 #[non_exhaustive]
 pub enum Check {
     /// The frame matched its golden.
-    Matched(Outcome),
+    Matched(Report),
     /// It did not match, or there was no golden, and it was written as the golden (blessing was
-    /// requested). `outcome` is the comparison with the old golden, `None` where there was none.
+    /// requested). `report` is the comparison with the old golden, `None` where there was none.
     Blessed {
         /// The comparison against the golden it replaced.
-        outcome: Option<Outcome>,
+        report: Option<Report>,
         /// The golden written.
         golden: PathBuf,
     },
     /// It did not; the artifacts are in `artifacts`.
     Mismatched {
         /// The figures.
-        outcome: Outcome,
+        report: Report,
         /// actual, expected and difference PNGs.
         artifacts: Vec<PathBuf>,
     },
@@ -116,18 +195,18 @@ impl Goldens {
     }
 
     /// Holds `frame` to the golden `name`.
-    pub fn check(&self, name: &str, frame: &Frame, criteria: &Criteria) -> Result<Check, GoldenError> {
+    pub fn check(&self, name: &str, frame: &Frame, tolerance: &Tolerance) -> Result<Check, HarnessError> {
         let path = self.path(name);
         match read_golden_for(&path, frame) {
             Ok(expected) => {
-                let outcome = evaluate(frame, &expected, criteria)
+                let report = compare(frame, &expected, tolerance)
                     .map_err(|source| GoldenError::Compare { path: path.clone(), source })?;
-                if outcome.passed {
-                    return Ok(Check::Matched(outcome));
+                if report.passed() {
+                    return Ok(Check::Matched(report));
                 }
                 if self.bless {
                     write_golden(&path, frame)?;
-                    return Ok(Check::Blessed { outcome: Some(outcome), golden: path });
+                    return Ok(Check::Blessed { report: Some(report), golden: path });
                 }
                 let heat = Frame {
                     color: crate::Color::Srgb8(golden::heatmap(frame, &expected)),
@@ -139,30 +218,26 @@ impl Goldens {
                     self.artifact(name, "expected", &expected)?,
                     self.artifact(name, "diff", &heat)?,
                 ];
-                Ok(Check::Mismatched { outcome, artifacts })
+                Ok(Check::Mismatched { report, artifacts })
             }
             Err(GoldenError::Missing(_)) if self.bless => {
                 write_golden(&path, frame)?;
-                Ok(Check::Blessed { outcome: None, golden: path })
+                Ok(Check::Blessed { report: None, golden: path })
             }
             Err(GoldenError::Missing(_)) => Ok(Check::Missing { candidate: self.artifact(name, "new", frame)? }),
-            Err(e) => Err(e),
+            Err(e) => Err(e.into()),
         }
     }
 
     /// [`Goldens::check`], panicking with the verdict and the artifacts' paths unless it matched.
     #[track_caller]
-    pub fn assert(&self, name: &str, frame: &Frame, criteria: &Criteria) {
-        match self.check(name, frame, criteria) {
+    pub fn assert(&self, name: &str, frame: &Frame, tolerance: &Tolerance) {
+        match self.check(name, frame, tolerance) {
             Ok(Check::Matched(_)) => {}
             Ok(Check::Blessed { golden, .. }) => eprintln!("golden \"{name}\": blessed {}", golden.display()),
-            Ok(Check::Mismatched { outcome, artifacts }) => {
+            Ok(Check::Mismatched { report, artifacts }) => {
                 let paths: Vec<String> = artifacts.iter().map(|p| p.display().to_string()).collect();
-                panic!(
-                    "golden \"{name}\": {}\n  artifacts: {}\n  bless with HALFWAY_BLESS=1",
-                    outcome.verdict(),
-                    paths.join(", ")
-                );
+                panic!("golden \"{name}\": {report}\n  artifacts: {}\n  bless with HALFWAY_BLESS=1", paths.join(", "));
             }
             Ok(Check::Missing { candidate }) => {
                 panic!(
@@ -183,13 +258,13 @@ impl Goldens {
         renderer: &R,
         scene: &Scene,
         view: &View,
-        criteria: &Criteria,
+        tolerance: &Tolerance,
     ) {
         let frame = renderer
             .prepare(scene)
             .and_then(|p| renderer.render(&p, view))
             .unwrap_or_else(|e| panic!("golden \"{name}\": rendering failed: {e}"));
-        self.assert(name, &frame, criteria);
+        self.assert(name, &frame, tolerance);
     }
 
     /// The folder of goldens.

@@ -4,7 +4,8 @@
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
-use crate::golden::{self, CaseReport, GoldenError, Status, evaluate, read_golden_for, write_golden};
+use crate::golden::{self, CaseReport, GoldenError, Status, compare, read_golden_for, write_golden};
+use crate::output::OutputError;
 use crate::{
     CpuRenderer, Frame, GpuOptions, GpuRenderer, ImportOptions, Renderer, Scene, View, ViewSpec, defaults, load_gltf,
     write_png,
@@ -279,11 +280,11 @@ fn run_case(case: &Case, renderers: &mut Renderers, imports: &mut Imports, optio
                     ..expected.clone()
                 };
                 report.images.push(("difference".into(), save(&heat, "diff.png")?));
-                let outcome = evaluate(&frame, &expected, &case.criteria).map_err(|e| e.to_string())?;
-                report.verdict = outcome.verdict();
+                let outcome = compare(&frame, &expected, &case.tolerance).map_err(|e| e.to_string())?;
+                report.verdict = outcome.to_string();
                 report.badness = outcome.badness();
-                report.status = if outcome.passed { Status::Pass } else { Status::Fail };
-                !outcome.passed
+                report.status = if outcome.passed() { Status::Pass } else { Status::Fail };
+                !outcome.passed()
             }
             Err(GoldenError::Missing(_)) => {
                 report.status = Status::Missing;
@@ -309,7 +310,7 @@ fn run_case(case: &Case, renderers: &mut Renderers, imports: &mut Imports, optio
         if let Some(second) = second {
             let second = second?;
             let tolerance = golden::gpu_vs_reference_sampled(case.format, !scene.textures.is_empty(), case.samples);
-            let r = golden::compare(&frame, &second, &tolerance).map_err(|e| e.to_string())?;
+            let r = compare(&frame, &second, &tolerance).map_err(|e| e.to_string())?;
             report.images.push(("second opinion".into(), save(&second, "second.png")?));
             report.verdict += &format!("; second opinion ({other:?}): {r}");
             second_agrees = r.passed();
@@ -346,7 +347,7 @@ fn run_case(case: &Case, renderers: &mut Renderers, imports: &mut Imports, optio
 /// `options.report_dir`, and blesses only if `options.bless`.
 pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSummary, HarnessError> {
     std::fs::create_dir_all(&options.report_dir)
-        .map_err(|e| HarnessError::Io { path: options.report_dir.clone(), reason: e.to_string() })?;
+        .map_err(|source| OutputError::Folder { path: options.report_dir.clone(), source })?;
     let mut renderers = Renderers { gpu_options: options.gpu.clone(), gpu: None, cpu: CpuRenderer::new() };
     let mut imports = Imports::new(&manifest.cases);
     let progress = options.progress && std::io::stderr().is_terminal();
@@ -362,7 +363,6 @@ pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSum
         eprintln!();
     }
     let title = format!("halfway golden suite: {}", manifest.path.display());
-    let report = golden::write_report(&options.report_dir, &title, &cases)
-        .map_err(|e| HarnessError::Io { path: options.report_dir.clone(), reason: e.to_string() })?;
+    let report = golden::write_report(&options.report_dir, &title, &cases)?;
     Ok(SuiteSummary { cases, report, llvmpipe_sampling: renderers.llvmpipe_sampling() })
 }
