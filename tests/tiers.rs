@@ -216,3 +216,60 @@ fn no_cache_writes_nothing() {
     // Neither halfway's pipeline cache nor Mesa's shader cache: nothing under the cache home.
     assert!(!home.exists(), "--no-cache wrote {:?}", std::fs::read_dir(&home).map(|d| d.count()));
 }
+
+/// naga's parse and validation of `source`, its error written out where it fails.
+fn validate_wgsl(path: &Path, source: &str) {
+    let module = naga::front::wgsl::parse_str(source)
+        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(source)));
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(source)));
+}
+
+#[test]
+fn the_wgsl_dump_holds_the_generic_module_and_the_scenes_baked_one_with_its_lights() {
+    // The folder is the renderer's option, not the environment's: this test does not race the
+    // others (which read HALFWAY_DUMP_WGSL through GpuOptions::default(), once).
+    let folder = temp_dir("wgsl-dump").join("modules");
+    let options =
+        GpuOptions::default().with_bake_after(None).with_cache(PipelineCache::Off).with_dump_wgsl(Some(folder.clone()));
+    let renderer = GpuRenderer::new(&options).expect("a wgpu adapter");
+    let mut scene = spheres();
+    scene.lights = vec![
+        Light::directional(Vec3::new(0.0, -1.0, 0.0), Vec3::new(0.75, 0.5, 0.25)),
+        Light::point(Vec3::new(1.5, 3.25, 4.0), Vec3::new(9.25, 6.5, 3.125), Attenuation::INVERSE_SQUARE),
+    ];
+    let prepared = renderer.prepare(&scene).unwrap();
+    let view = float_view_of(&scene, 32, 18);
+    renderer.render(&prepared, &view).unwrap();
+    renderer.bake(&prepared, &view).unwrap();
+    prepared.wait_for_bake();
+    assert!(prepared.baked_pipelines() > 0, "nothing was baked");
+
+    let mut generic = Vec::new();
+    let mut baked = Vec::new();
+    for entry in std::fs::read_dir(&folder).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_str().unwrap().to_string();
+        assert!(name.ends_with(".wgsl"), "{name}: not a module (a temporary file left?)");
+        let source = std::fs::read_to_string(&path).unwrap();
+        validate_wgsl(&path, &source);
+        if name.starts_with("blinn_phong-baked-") {
+            baked.push(source);
+        } else {
+            assert!(name.starts_with("blinn_phong-"), "{name}");
+            generic.push(source);
+        }
+    }
+    // The shader as written, once, and the scene's own module with its lights as constants.
+    assert_eq!(generic.len(), 1, "generic modules");
+    assert!(generic[0].contains("const BAKED_LIGHTS: bool = false;"));
+    assert!(!baked.is_empty(), "no baked module was written");
+    for source in &baked {
+        assert!(source.contains("const BAKED_LIGHTS: bool = true;"));
+        for value in ["vec3<f32>(0.75f, 0.5f, 0.25f)", "vec3<f32>(1.5f, 3.25f, 4.0f)", "vec3<f32>(9.25f, 6.5f, 3.125f)"]
+        {
+            assert!(source.contains(value), "{value} is not in the baked module");
+        }
+    }
+}

@@ -20,7 +20,7 @@ const MAGIC: &[u8; 8] = b"halfway\x01";
 
 /// FNV-1a, 64 bits: the checksum of the data and the file's key (not a defence against
 /// tampering: a file in the user's own cache folder is the user's).
-fn fnv1a(bytes: &[u8]) -> u64 {
+pub(super) fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
 }
 

@@ -102,6 +102,18 @@ pub struct GpuOptions {
     /// Set glibc's allocator to keep freed memory (see [`keep_freed_memory`]) when the device
     /// is made.
     pub keep_freed_memory: bool,
+    /// A folder to write every WGSL module the renderer compiles to, generic and baked, as
+    /// `<label>-<hash>.wgsl` (`blinn_phong-…` is the shader as written, `blinn_phong-baked-…`
+    /// a scene's, with its values as constants), to see what a scene compiled to. `None`: none
+    /// written. The default is `$HALFWAY_DUMP_WGSL` where it is set and not empty, read once per
+    /// process. A file that cannot be written is a warning on stderr, never an error.
+    pub dump_wgsl: Option<std::path::PathBuf>,
+}
+
+/// `$HALFWAY_DUMP_WGSL`, read once: the default [`GpuOptions::dump_wgsl`].
+fn dump_wgsl_from_env() -> Option<std::path::PathBuf> {
+    static FOLDER: std::sync::OnceLock<Option<std::path::PathBuf>> = std::sync::OnceLock::new();
+    FOLDER.get_or_init(|| std::env::var_os("HALFWAY_DUMP_WGSL").filter(|v| !v.is_empty()).map(Into::into)).clone()
 }
 
 impl Default for GpuOptions {
@@ -112,6 +124,7 @@ impl Default for GpuOptions {
             cache: PipelineCache::Default,
             bake_after: Some(GpuOptions::BAKE_AFTER),
             keep_freed_memory: true,
+            dump_wgsl: dump_wgsl_from_env(),
         }
     }
 }
@@ -151,6 +164,13 @@ impl GpuOptions {
     /// The same options, setting glibc's allocator to keep freed memory or not.
     pub fn with_keep_freed_memory(mut self, keep: bool) -> Self {
         self.keep_freed_memory = keep;
+        self
+    }
+
+    /// The same options, writing each WGSL module compiled into `folder` (`None`: none; see
+    /// [`GpuOptions::dump_wgsl`]).
+    pub fn with_dump_wgsl(mut self, folder: Option<std::path::PathBuf>) -> Self {
+        self.dump_wgsl = folder;
         self
     }
 

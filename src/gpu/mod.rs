@@ -3,10 +3,18 @@
 //! [`GpuRenderer`] owns (or borrows) a device and the pipelines; [`GpuRenderer::upload`] turns a
 //! [`Scene`] into a [`GpuScene`] once; [`GpuRenderer::render`] draws a [`View`] of it and reads
 //! the frame back, or [`GpuRenderer::render_into`] draws into an embedder's texture.
+//!
+//! To see the WGSL a scene compiled to, set [`GpuOptions::dump_wgsl`] (or `HALFWAY_DUMP_WGSL`
+//! in the environment, which is its default): every module the renderer compiles is written
+//! there as `<label>-<hash>.wgsl`, the generic one (`blinn_phong-…`, the shader as written) and
+//! each scene's baked one (`blinn_phong-baked-…`, with its lights, I_La and plain materials as
+//! constants in the `// #baked` block).
 
 mod cache;
 mod context;
 mod cull;
+mod dump;
+mod fields;
 mod pipeline;
 mod scene;
 #[cfg(test)]
@@ -237,7 +245,8 @@ impl GpuRenderer {
                 })
             }
         });
-        let pipelines = Arc::new(Pipelines::new(&context.device, cache));
+        let dump = options.dump_wgsl.clone().map(dump::WgslDump::new);
+        let pipelines = Arc::new(Pipelines::new(&context.device, cache).with_dump(dump));
         let baker = Baker::new(&context, options.bake_after);
         GpuRenderer {
             context,

@@ -20,11 +20,18 @@ use std::sync::Mutex;
 
 use wgpu::{FrontFace, TextureFormat};
 
+use super::dump::WgslDump;
 use super::specialize::Specialization;
 use super::uniforms::InstanceRaw;
 
 /// The WGSL source, validated by naga in the tests.
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/blinn_phong.wgsl");
+
+/// The name the generic module is dumped under (`dump.rs`).
+pub const GENERIC_LABEL: &str = "blinn_phong";
+
+/// The name a baked module is dumped under.
+pub const BAKED_LABEL: &str = "blinn_phong-baked";
 
 /// The benchmarks' flat fragment shader.
 #[cfg(feature = "bench")]
@@ -161,6 +168,8 @@ pub struct Pipelines {
     generic: Mutex<Generic>,
     /// What the driver compiled, kept across processes where the adapter can (`cache.rs`).
     cache: Option<wgpu::PipelineCache>,
+    /// Where each module compiled is written, to be read (`dump.rs`).
+    dump: Option<WgslDump>,
     /// `shaders/flat.wgsl`, the benchmarks' floor.
     #[cfg(feature = "bench")]
     flat: wgpu::ShaderModule,
@@ -251,12 +260,31 @@ impl Pipelines {
         Pipelines {
             generic: Mutex::new(Generic::default()),
             cache,
+            dump: None,
             #[cfg(feature = "bench")]
             flat,
             bind_group_layout,
             material_layout,
             layout,
         }
+    }
+
+    /// The same pipelines, writing each module they compile to `dump` (`None`: none).
+    pub fn with_dump(mut self, dump: Option<WgslDump>) -> Self {
+        self.dump = dump;
+        self
+    }
+
+    /// The shader module of `source` (blinn_phong.wgsl, or it with a `// #baked` block),
+    /// dumped as `label` where the pipelines dump.
+    pub fn module(&self, device: &wgpu::Device, label: &str, source: String) -> wgpu::ShaderModule {
+        if let Some(dump) = &self.dump {
+            dump.write(label, &source);
+        }
+        device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("blinn_phong.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        })
     }
 
     /// The generic pipeline of `key`, built on first use.
@@ -273,7 +301,8 @@ impl Pipelines {
         {
             generic.built.remove(&oldest);
         }
-        let module = generic.module.get_or_insert_with(|| module(device, SHADER_SOURCE.to_string())).clone();
+        let module =
+            generic.module.get_or_insert_with(|| self.module(device, GENERIC_LABEL, SHADER_SOURCE.to_string())).clone();
         let pipeline = self.build(device, key, &module);
         generic.built.insert(key, (pipeline.clone(), now));
         pipeline
@@ -349,12 +378,4 @@ impl Pipelines {
             cache: self.cache.as_ref(),
         })
     }
-}
-
-/// The shader module of `source` (blinn_phong.wgsl, or it with a `// #baked` block).
-pub fn module(device: &wgpu::Device, source: String) -> wgpu::ShaderModule {
-    device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("blinn_phong.wgsl"),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    })
 }

@@ -4,6 +4,7 @@
 
 use std::mem::{offset_of, size_of};
 
+use super::fields::{Described, Field, Kind};
 use super::pipeline::{SHADER_SOURCE, VertexRaw};
 use super::uniforms::{
     self, InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, PlainMaterialRaw, TextureSlotRaw, ViewUniforms,
@@ -70,7 +71,6 @@ fn uniform_structs_match_the_shader() {
         InstanceRaw,
         [world_from_model, normal_from_model, tangent_sign, instance_index, material_index, plain]
     );
-    assert_layout!("PlainMaterial", PlainMaterialRaw, [k_e, n_s, k_a, model, k_d, unlit, k_s, alpha]);
     assert_layout!("TextureSlot", TextureSlotRaw, [row0, row1, tex_coord]);
     assert_layout!(
         "Material",
@@ -101,11 +101,78 @@ fn uniform_structs_match_the_shader() {
             occlusion_texture
         ]
     );
-    assert_layout!(
-        "Light",
-        LightRaw,
-        [position, range, direction, exponent, intensity, cos_outer, attenuation, cos_inner, cone]
-    );
+}
+
+/// What is wrong between `fields`, the description of the Rust twin `T` of the WGSL struct
+/// `wgsl` (empty where nothing is): the fields must cover `T`'s bytes in order, and be the WGSL
+/// struct's members, in order, with the same names, offsets and types, and the same size.
+fn description_mismatches<T>(wgsl: &str, fields: &[Field]) -> Vec<String> {
+    let mut wrong = Vec::new();
+    let mut end = 0;
+    for f in fields {
+        if f.offset != end {
+            wrong.push(format!("Rust: {} is at {}, after fields ending at {end}", f.name, f.offset));
+        }
+        end = f.offset + f.kind.size();
+    }
+    if end != size_of::<T>() {
+        wrong.push(format!("Rust: the fields end at {end}, the struct at {}", size_of::<T>()));
+    }
+    let module = module();
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    let (handle, members) = module
+        .types
+        .iter()
+        .find_map(|(handle, ty)| match &ty.inner {
+            naga::TypeInner::Struct { members, .. } if ty.name.as_deref() == Some(wgsl) => Some((handle, members)),
+            _ => None,
+        })
+        .unwrap_or_else(|| panic!("no struct {wgsl} in the shader"));
+    if layouter[handle].size as usize != size_of::<T>() {
+        wrong.push(format!("WGSL: {wgsl} is {} bytes, the Rust struct {}", layouter[handle].size, size_of::<T>()));
+    }
+    if members.len() != fields.len() {
+        wrong.push(format!("WGSL: {wgsl} has {} members, the description {} fields", members.len(), fields.len()));
+    }
+    let scalar = |kind: Kind| match kind {
+        Kind::F32 | Kind::Vec3F32 => naga::Scalar::F32,
+        Kind::U32 => naga::Scalar::U32,
+    };
+    for (m, f) in members.iter().zip(fields) {
+        let ty = &module.types[m.ty].inner;
+        let expected = match f.kind {
+            Kind::F32 | Kind::U32 => naga::TypeInner::Scalar(scalar(f.kind)),
+            Kind::Vec3F32 => naga::TypeInner::Vector { size: naga::VectorSize::Tri, scalar: scalar(f.kind) },
+        };
+        let name = m.name.as_deref().unwrap_or_default();
+        if (name, m.offset as usize, ty) != (f.name, f.offset, &expected) {
+            wrong.push(format!(
+                "WGSL: {wgsl}.{name} at {} is {ty:?}, the description's field is {} at {}, {:?}",
+                m.offset, f.name, f.offset, f.kind
+            ));
+        }
+    }
+    wrong
+}
+
+#[test]
+fn the_baked_structs_descriptions_are_both_twins() {
+    fn check<T: Described>() {
+        let wrong = description_mismatches::<T>(T::WGSL_NAME, T::FIELDS);
+        assert!(wrong.is_empty(), "{}:\n{}", T::WGSL_NAME, wrong.join("\n"));
+    }
+    check::<LightRaw>();
+    check::<PlainMaterialRaw>();
+    // A description in another order than the twins', or with a field of another type, fails.
+    let mut swapped = LightRaw::FIELDS.to_vec();
+    swapped.swap(0, 2);
+    assert!(!description_mismatches::<LightRaw>("Light", &swapped).is_empty());
+    let mut retyped = PlainMaterialRaw::FIELDS.to_vec();
+    retyped[3].kind = Kind::F32;
+    assert!(!description_mismatches::<PlainMaterialRaw>("PlainMaterial", &retyped).is_empty());
+    let short = &LightRaw::FIELDS[..LightRaw::FIELDS.len() - 1];
+    assert!(!description_mismatches::<LightRaw>("Light", short).is_empty());
 }
 
 /// The value of the WGSL constant `name`, as f64.

@@ -18,12 +18,17 @@
 //! light are baked while they are as uploaded (a scene whose lights change per view, through
 //! `set_lights`, reads them from the buffer instead of compiling a pipeline per view), and only
 //! up to a number of lights and materials ([`MAX_BAKED_LIGHTS`], [`MAX_BAKED_MATERIALS`]).
+//! Each baked light and material is a WGSL constructor written from its struct's description
+//! (`fields.rs`), so its values follow the WGSL struct's members by name; the tests hold one
+//! block to its text (`snapshots/baked_block.wgsl`), and `GpuOptions::dump_wgsl` writes every
+//! module out to be read.
 
 use crate::render::View;
 use crate::scene::{Attenuation, Light, LightKind, Material, Mesh, SpotCone};
 
 use bytemuck::Zeroable;
 
+use super::fields::{constructor, vec3_literal};
 use super::uniforms::{
     CONES_BOTH, CONES_LECTURE, CONES_SMOOTH, KIND_CONSTANT, KIND_CONVERTED, KIND_UNLIT, LightRaw, PlainMaterialRaw,
     TEXTURE_BASE, TEXTURE_EMISSIVE, TEXTURE_METALLIC_ROUGHNESS, TEXTURE_NORMAL, TEXTURE_OCCLUSION, aov_constant,
@@ -39,45 +44,6 @@ pub const MAX_BAKED_LIGHTS: usize = 64;
 /// The most distinct plain materials a scene bakes in (a pipeline each); past that they are
 /// read from the draw's record.
 pub const MAX_BAKED_MATERIALS: usize = 16;
-
-/// An f32 as a WGSL literal that parses back to the same bits (Rust's shortest round-trip
-/// form, typed f32).
-fn f32_literal(x: f32) -> String {
-    format!("{x:?}f")
-}
-
-fn vec3_literal(v: [f32; 3]) -> String {
-    format!("vec3<f32>({}, {}, {})", f32_literal(v[0]), f32_literal(v[1]), f32_literal(v[2]))
-}
-
-fn light_literal(l: &LightRaw) -> String {
-    format!(
-        "Light({}, {}, {}, {}, {}, {}, {}, {}, {}u, 0u, 0u, 0u)",
-        vec3_literal(l.position),
-        f32_literal(l.range),
-        vec3_literal(l.direction),
-        f32_literal(l.exponent),
-        vec3_literal(l.intensity),
-        f32_literal(l.cos_outer),
-        vec3_literal(l.attenuation),
-        f32_literal(l.cos_inner),
-        l.cone
-    )
-}
-
-fn material_literal(m: &PlainMaterialRaw) -> String {
-    format!(
-        "PlainMaterial({}, {}, {}, {}u, {}, {}u, {}, {})",
-        vec3_literal(m.k_e),
-        f32_literal(m.n_s),
-        vec3_literal(m.k_a),
-        m.model,
-        vec3_literal(m.k_d),
-        m.unlit,
-        vec3_literal(m.k_s),
-        f32_literal(m.alpha)
-    )
-}
 
 /// The text of the WGSL's `// #baked` block: `lights` (in shading order) and `ambient` where
 /// the scene's are baked, `material` where the draw's is.
@@ -96,7 +62,7 @@ pub fn baked_block(
             // llvmpipe from 6 lights on, where the loops stop being unrolled.)
             block += "const BAKED_LIGHTS: bool = true;\n";
             for (i, l) in lights.iter().enumerate() {
-                block += &format!("const baked_light_{i} = {};\n", light_literal(l));
+                block += &format!("const baked_light_{i} = {};\n", constructor(l));
             }
             block += SIGNATURE;
             block += "    var sum = vec3<f32>(0.0);\n";
@@ -126,7 +92,7 @@ pub fn baked_block(
     block += &format!(
         "const BAKED_MATERIAL: bool = {};\nconst baked_material = {};\n",
         material.is_some(),
-        material_literal(&material.copied().unwrap_or_else(PlainMaterialRaw::zeroed))
+        constructor(&material.copied().unwrap_or_else(PlainMaterialRaw::zeroed))
     );
     block += &power_block(material.map(|m| m.n_s));
     block
@@ -335,14 +301,6 @@ mod tests {
     use glam::Vec3;
 
     #[test]
-    fn baked_values_parse_back_to_the_same_bits() {
-        for x in [0.1f32, 1.0 / 3.0, -2.5e-7, 1024.0, 0.0, -0.0, f32::MIN_POSITIVE, 3.4e38] {
-            let parsed: f32 = f32_literal(x).trim_end_matches('f').parse().unwrap();
-            assert_eq!(parsed.to_bits(), x.to_bits(), "{x}");
-        }
-    }
-
-    #[test]
     fn a_whole_n_s_is_baked_as_the_squares_its_bits_pick() {
         // The generated chain: p0 = x, p_k = p_(k-1)^2 = x^(2^k), and the product of the p_k of
         // n's bits, so x^n exactly in exponent.
@@ -370,6 +328,54 @@ mod tests {
         for n_s in [Some(30.5), Some(0.0), Some(2048.0), None] {
             assert!(power_block(n_s).contains("const BAKED_POWER: bool = false;"), "{n_s:?}");
         }
+    }
+
+    /// `actual` is the text of `snapshots/<name>`, or (with `HALFWAY_UPDATE_SNAPSHOTS=1`) is
+    /// written there.
+    fn assert_snapshot(name: &str, actual: &str) {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/gpu/snapshots").join(name);
+        if std::env::var_os("HALFWAY_UPDATE_SNAPSHOTS").is_some_and(|v| v == "1") {
+            crate::output::write_atomic(&path, actual.as_bytes()).unwrap();
+            return;
+        }
+        let expected = std::fs::read_to_string(&path).unwrap_or_default();
+        if actual != expected {
+            let (a, e): (Vec<&str>, Vec<&str>) = (actual.lines().collect(), expected.lines().collect());
+            let line = (0..a.len().max(e.len())).find(|&i| a.get(i) != e.get(i)).unwrap_or(0);
+            panic!(
+                "the generated WGSL is not {}: first difference at line {}\n  expected: {}\n  actual:   {}\n\
+                 Where the change is intended, write it there with\n    \
+                 HALFWAY_UPDATE_SNAPSHOTS=1 cargo test --lib snapshot\nand review its diff. The generated text:\n{actual}",
+                path.display(),
+                line + 1,
+                e.get(line).unwrap_or(&"(the end)"),
+                a.get(line).unwrap_or(&"(the end)"),
+            );
+        }
+    }
+
+    #[test]
+    fn the_baked_block_of_a_fixed_scene_is_its_snapshot() {
+        // One directional light, one point light (with the lecture's attenuation and a range),
+        // I_La and a plain material, their values distinct from field to field: a field moved or
+        // dropped, or a value written otherwise, changes the text. (The order against the WGSL
+        // struct is `shader_tests.rs`'s.)
+        let point = Light {
+            kind: LightKind::Point {
+                position: Vec3::new(2.5, 1.5, -2.0),
+                attenuation: Attenuation::new(1.0, 0.09, 0.032),
+                range: Some(12.0),
+            },
+            ..Light::point(Vec3::ZERO, Vec3::new(3.0, 2.7, 2.4), Attenuation::INVERSE_SQUARE)
+        };
+        let lights: Vec<LightRaw> =
+            [Light::directional(Vec3::new(-0.4, -0.6, -0.7).normalize(), Vec3::splat(1.5)), point]
+                .iter()
+                .map(LightRaw::from)
+                .collect();
+        let material = PlainMaterialRaw::from(&Material::plastic(Vec3::new(0.8, 0.3, 0.2)));
+        let block = baked_block(Some((&lights, [1, 1, 0])), Some([0.03, 0.02, 0.01]), Some(&material));
+        assert_snapshot("baked_block.wgsl", &block);
     }
 
     #[test]

@@ -297,6 +297,11 @@ impl Drop for Baker {
     }
 }
 
+/// The module of a baked `block`: the shader with it for its `// #baked` block.
+fn baked_source(block: &str) -> String {
+    super::specialize::with_baked(pipeline::SHADER_SOURCE, block)
+}
+
 /// Builds the pipelines of `job` on `context` (and warms them where the adapter needs it). A
 /// pipeline that fails validation is left out: its draws stay generic.
 fn bake(
@@ -316,7 +321,7 @@ fn bake(
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = modules
             .entry(block.clone())
-            .or_insert_with(|| pipeline::module(device, super::specialize::with_baked(pipeline::SHADER_SOURCE, block)));
+            .or_insert_with(|| pipelines.module(device, pipeline::BAKED_LABEL, baked_source(block)));
         let built = pipelines.build(device, *key, module);
         if pollster::block_on(scope.pop()).is_none() {
             baked.push(((*key, block.clone()), built));
@@ -340,6 +345,7 @@ type WarmDraw<'a> = (wgpu::RenderPipeline, Vertex, &'a HashSet<Slots>);
 /// pipeline's state and the resources' kinds, not on what is drawn.
 fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<Slots>)]) {
     let device = &twin.device;
+    // Not dumped: the modules are the bake's own, dumped where it made them.
     let pipelines = Pipelines::new(device, None);
     let buffer = |label, size: usize, usage| {
         device.create_buffer(&wgpu::BufferDescriptor {
@@ -391,7 +397,7 @@ fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<Slots>)]) {
     for ((key, block), slots) in wanted {
         let module = modules
             .entry(block)
-            .or_insert_with(|| pipeline::module(device, super::specialize::with_baked(pipeline::SHADER_SOURCE, block)));
+            .or_insert_with(|| pipelines.module(device, pipeline::BAKED_LABEL, baked_source(block)));
         let built = pipelines.build(device, *key, module);
         let (format, variant, _) = *key;
         passes.entry((format, variant.samples)).or_default().push((built, variant.vertex, slots));

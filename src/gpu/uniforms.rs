@@ -1,13 +1,18 @@
 //! The `#[repr(C)]` twins of the WGSL structs, and their conversion from the scene's types.
 //!
 //! Each `*Raw` type is field for field its struct in `shaders/blinn_phong.wgsl`, padding
-//! included; `tests/shader_layout.rs` compares sizes and offsets against naga's reflection of the
-//! shader, so a drift fails a test instead of shading garbage.
+//! included; `shader_tests.rs` compares sizes and offsets against naga's reflection of the
+//! shader, so a drift fails a test instead of shading garbage. The two whose values a baked
+//! module has as constants, [`LightRaw`] and [`PlainMaterialRaw`], also have their fields
+//! described ([`described!`](super::fields::described), `fields.rs`): the baked WGSL is written
+//! from that description, and the test compares it, types included, with the WGSL struct.
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Vec3};
 
 use crate::scene::{AlphaMode, Instance, Light, LightKind, Material, SpecularModel, SpotCone, TextureRef};
+
+use super::fields::described;
 
 /// WGSL `ViewUniforms`: the per-view uniform.
 #[repr(C)]
@@ -148,6 +153,17 @@ pub struct PlainMaterialRaw {
     /// The alpha written: the base color's alpha for BLEND, else 1.
     pub alpha: f32,
 }
+
+described!(PlainMaterialRaw as "PlainMaterial" {
+    k_e: [f32; 3],
+    n_s: f32,
+    k_a: [f32; 3],
+    model: u32,
+    k_d: [f32; 3],
+    unlit: u32,
+    k_s: [f32; 3],
+    alpha: f32,
+});
 
 impl From<&Material> for PlainMaterialRaw {
     /// The coefficients with no texture and no vertex color: the reference's own function,
@@ -353,9 +369,28 @@ pub struct LightRaw {
     pub cos_inner: f32,
     /// `CONE_*`.
     pub cone: u32,
+    /// Padding (three members, as WGSL's, so that each is a field of the description).
+    pub _pad0: u32,
     /// Padding.
-    pub _pad: [u32; 3],
+    pub _pad1: u32,
+    /// Padding.
+    pub _pad2: u32,
 }
+
+described!(LightRaw as "Light" {
+    position: [f32; 3],
+    range: f32,
+    direction: [f32; 3],
+    exponent: f32,
+    intensity: [f32; 3],
+    cos_outer: f32,
+    attenuation: [f32; 3],
+    cos_inner: f32,
+    cone: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+});
 
 impl LightRaw {
     /// A light the generic tier's loops pad a kind's count with (`specialize::bucket`): no
