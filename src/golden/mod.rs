@@ -17,6 +17,8 @@ pub use report::{CaseReport, Status, write_report};
 pub use store::{GoldenError, bless_requested, read_golden, read_golden_for, write_golden};
 pub use tolerance::{Budget, FlipTolerance, Mask, Tolerance};
 
+use crate::frame::ColorFormat;
+
 /// A renderer against its own golden, 8-bit frames: both renderers are deterministic (the
 /// verification suite checks that they are bit-identical from run to run), so a golden is held
 /// almost exactly. 1 level per channel and a mean of 0.1 levels leave room only for the last bit
@@ -146,28 +148,26 @@ pub const GPU_VS_REFERENCE_TEXTURED_FLOAT: Tolerance = Tolerance {
 
 /// The tolerance of the verification suite for frames of `format` of a scene with or without
 /// textures, rendered with `samples` samples per pixel.
-pub fn gpu_vs_reference_sampled(format: crate::ColorFormat, textured: bool, samples: u32) -> Tolerance {
+pub fn gpu_vs_reference_sampled(format: ColorFormat, textured: bool, samples: u32) -> Tolerance {
     match (format, textured, samples > 1) {
-        (crate::ColorFormat::LinearF32, _, _) | (_, true, _) | (_, false, false) => {
-            gpu_vs_reference_for(format, textured)
-        }
+        (ColorFormat::LinearF32, _, _) | (_, true, _) | (_, false, false) => gpu_vs_reference_for(format, textured),
         (_, false, true) => GPU_VS_REFERENCE_MSAA_8BIT,
     }
 }
 
 /// The tolerance of the verification suite for frames of `format` of a scene with or without
 /// textures.
-pub fn gpu_vs_reference_for(format: crate::ColorFormat, textured: bool) -> Tolerance {
+pub fn gpu_vs_reference_for(format: ColorFormat, textured: bool) -> Tolerance {
     match (format, textured) {
-        (crate::ColorFormat::LinearF32, false) => GPU_VS_REFERENCE_FLOAT,
-        (crate::ColorFormat::LinearF32, true) => GPU_VS_REFERENCE_TEXTURED_FLOAT,
+        (ColorFormat::LinearF32, false) => GPU_VS_REFERENCE_FLOAT,
+        (ColorFormat::LinearF32, true) => GPU_VS_REFERENCE_TEXTURED_FLOAT,
         (_, false) => GPU_VS_REFERENCE_8BIT,
         (_, true) => GPU_VS_REFERENCE_TEXTURED_8BIT,
     }
 }
 
 /// The tolerance of the verification suite for frames of `format` of an untextured scene.
-pub fn gpu_vs_reference(format: crate::ColorFormat) -> Tolerance {
+pub fn gpu_vs_reference(format: ColorFormat) -> Tolerance {
     gpu_vs_reference_for(format, false)
 }
 

@@ -33,8 +33,8 @@ use target::texture_format;
 
 use std::sync::{Arc, Mutex};
 
-use crate::Error;
 use crate::aov::{Aov, AovFrame};
+use crate::error::Error;
 use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View};
 use crate::scene::{Light, Scene};

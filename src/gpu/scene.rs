@@ -702,7 +702,7 @@ impl GpuScene {
     }
 
     /// The per-view uniform for `view`.
-    pub(crate) fn view_uniforms(&self, view: &crate::View) -> ViewUniforms {
+    pub(crate) fn view_uniforms(&self, view: &crate::render::View) -> ViewUniforms {
         ViewUniforms::new(view, self.ambient)
     }
 

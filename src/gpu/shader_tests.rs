@@ -247,7 +247,10 @@ fn every_override_is_specialized_and_nothing_else() {
     assert!(module.overrides.iter().all(|(_, o)| o.init.is_none()), "an override has a default");
     let key = super::specialize::Specialization {
         lights: super::specialize::LightKey::default(),
-        material: super::specialize::MaterialKey::of(&crate::Material::default(), &crate::Mesh::default()),
+        material: super::specialize::MaterialKey::of(
+            &crate::scene::Material::default(),
+            &crate::scene::Mesh::default(),
+        ),
         view: super::specialize::ViewKey { tonemap: 0, orthographic: false, aov: 0 },
     };
     let mut rust: Vec<String> = key.constants().iter().map(|(n, _)| n.to_string()).collect();
@@ -260,23 +263,23 @@ fn every_override_is_specialized_and_nothing_else() {
 fn a_shader_with_values_baked_in_validates_and_holds_them() {
     use super::specialize::{baked_block, with_baked};
     let lights: Vec<LightRaw> = [
-        crate::Light::directional(glam::Vec3::new(-0.4, -0.6, -0.7).normalize(), glam::Vec3::splat(1.5)),
-        crate::Light::point(
+        crate::scene::Light::directional(glam::Vec3::new(-0.4, -0.6, -0.7).normalize(), glam::Vec3::splat(1.5)),
+        crate::scene::Light::point(
             glam::Vec3::new(2.5, 1.5, 2.0),
             glam::Vec3::new(3.0, 2.7, 2.4),
-            crate::Attenuation::INVERSE_SQUARE,
+            crate::scene::Attenuation::INVERSE_SQUARE,
         ),
     ]
     .iter()
     .map(LightRaw::from)
     .collect();
-    let material = PlainMaterialRaw::from(&crate::Material::plastic(glam::Vec3::new(0.8, 0.3, 0.2)));
-    let spot = LightRaw::from(&crate::Light::spot(
+    let material = PlainMaterialRaw::from(&crate::scene::Material::plastic(glam::Vec3::new(0.8, 0.3, 0.2)));
+    let spot = LightRaw::from(&crate::scene::Light::spot(
         glam::Vec3::new(0.0, 3.0, 0.0),
         glam::Vec3::NEG_Y,
         glam::Vec3::ONE,
-        crate::Attenuation::INVERSE_SQUARE,
-        crate::SpotCone::Smooth { inner: 0.2, outer: 0.4 },
+        crate::scene::Attenuation::INVERSE_SQUARE,
+        crate::scene::SpotCone::Smooth { inner: 0.2, outer: 0.4 },
     ));
     let with_spot = [lights.clone(), vec![spot]].concat();
     for (lights, ambient, material) in [

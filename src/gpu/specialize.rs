@@ -252,7 +252,7 @@ pub struct ViewKey {
 
 impl ViewKey {
     /// The key of a pass of `view` that writes `aov` (the picture for `None`).
-    pub fn of(view: &View, aov: Option<crate::Aov>) -> Self {
+    pub fn of(view: &View, aov: Option<crate::aov::Aov>) -> Self {
         ViewKey {
             tonemap: tonemap_constant(view.tonemap),
             orthographic: view.camera.is_orthographic(),

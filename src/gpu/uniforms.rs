@@ -42,7 +42,7 @@ pub(crate) const TONEMAP_KHRONOS_NEUTRAL: u32 = 2;
 impl ViewUniforms {
     /// The uniform for `view` (camera, aspect, exposure), with I_La. (The tone map and the
     /// projection's kind are the pipeline's: `specialize.rs`.)
-    pub fn new(view: &crate::View, ambient: Vec3) -> Self {
+    pub fn new(view: &crate::render::View, ambient: Vec3) -> Self {
         let camera = &view.camera;
         ViewUniforms {
             clip_from_world: camera.clip_from_world(view.aspect()).to_cols_array_2d(),
@@ -57,11 +57,11 @@ impl ViewUniforms {
 }
 
 /// The WGSL `TONEMAP_*` of a tone map.
-pub(crate) fn tonemap_constant(tonemap: crate::Tonemap) -> u32 {
+pub(crate) fn tonemap_constant(tonemap: crate::render::Tonemap) -> u32 {
     match tonemap {
-        crate::Tonemap::None => TONEMAP_NONE,
-        crate::Tonemap::Aces => TONEMAP_ACES,
-        crate::Tonemap::KhronosNeutral => TONEMAP_KHRONOS_NEUTRAL,
+        crate::render::Tonemap::None => TONEMAP_NONE,
+        crate::render::Tonemap::Aces => TONEMAP_ACES,
+        crate::render::Tonemap::KhronosNeutral => TONEMAP_KHRONOS_NEUTRAL,
     }
 }
 
@@ -78,8 +78,8 @@ pub(crate) const AOV_INSTANCE: u32 = 8;
 pub(crate) const AOV_MATERIAL: u32 = 9;
 
 /// The WGSL `AOV_*` of a pass that writes `aov` (the picture for `None`).
-pub(crate) fn aov_constant(aov: Option<crate::Aov>) -> u32 {
-    use crate::Aov;
+pub(crate) fn aov_constant(aov: Option<crate::aov::Aov>) -> u32 {
+    use crate::aov::Aov;
     match aov {
         None => AOV_COLOR,
         Some(Aov::Emissive) => AOV_EMISSIVE,
@@ -414,7 +414,7 @@ impl From<&Light> for LightRaw {
     fn from(light: &Light) -> Self {
         let mut raw = LightRaw::zeroed();
         raw.intensity = light.intensity.into();
-        let point = |raw: &mut LightRaw, position: Vec3, att: crate::Attenuation, range: Option<f32>| {
+        let point = |raw: &mut LightRaw, position: Vec3, att: crate::scene::Attenuation, range: Option<f32>| {
             raw.position = position.into();
             raw.attenuation = [att.a, att.b, att.c];
             raw.range = range.unwrap_or(0.0);

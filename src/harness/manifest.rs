@@ -10,7 +10,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::ColorFormat;
+use crate::frame::ColorFormat;
 use crate::golden::{self, Budget, FlipTolerance, Mask, Tolerance};
 
 use super::HarnessError;
@@ -56,7 +56,7 @@ pub struct Case {
     /// Samples per pixel.
     pub samples: u32,
     /// The tone map.
-    pub tonemap: crate::Tonemap,
+    pub tonemap: crate::render::Tonemap,
     /// Linear RGBA.
     pub background: [f32; 4],
     /// Add the default headlight where the scene has no light.
@@ -346,9 +346,9 @@ impl CaseEntry {
                 Some(n) => return Err(format!("\"samples\" must be 1 or 4, got {n}")),
             },
             tonemap: match self.tonemap.or(d.tonemap) {
-                None | Some(TonemapName::None) => crate::Tonemap::None,
-                Some(TonemapName::Aces) => crate::Tonemap::Aces,
-                Some(TonemapName::KhronosNeutral) => crate::Tonemap::KhronosNeutral,
+                None | Some(TonemapName::None) => crate::render::Tonemap::None,
+                Some(TonemapName::Aces) => crate::render::Tonemap::Aces,
+                Some(TonemapName::KhronosNeutral) => crate::render::Tonemap::KhronosNeutral,
             },
             background,
             headlight: self.headlight.or(d.headlight).unwrap_or(true),

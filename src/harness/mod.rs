@@ -96,9 +96,11 @@ pub use suite::{SuiteOptions, SuiteSummary, run_suite};
 
 use std::path::{Path, PathBuf};
 
+use crate::frame::{Frame, write_png};
 use crate::golden::{self, GoldenError, Report, Tolerance, compare, read_golden_for, write_golden};
 use crate::output::OutputError;
-use crate::{Frame, Renderer, Scene, View, write_png};
+use crate::render::{Renderer, View};
+use crate::scene::Scene;
 
 /// What the harness fails with: a manifest it cannot use, or a lower stage (a golden, an output)
 /// that failed for the suite as a whole. (A case's own failures are in its report, not errors.)
@@ -116,7 +118,7 @@ pub enum HarnessError {
     /// A lower stage failed: a golden could not be read, compared or written, or the report or
     /// an artifact could not be written.
     #[error(transparent)]
-    Stage(#[from] crate::Error),
+    Stage(#[from] crate::error::Error),
 }
 
 impl From<GoldenError> for HarnessError {
@@ -209,7 +211,7 @@ impl Goldens {
                     return Ok(Check::Blessed { report: Some(report), golden: path });
                 }
                 let heat = Frame {
-                    color: crate::Color::Srgb8(golden::heatmap(frame, &expected)),
+                    color: crate::frame::Color::Srgb8(golden::heatmap(frame, &expected)),
                     depth: None,
                     ..expected.clone()
                 };

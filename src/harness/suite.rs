@@ -4,12 +4,14 @@
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
+use crate::cpu::CpuRenderer;
+use crate::frame::{Frame, write_png};
 use crate::golden::{self, CaseReport, GoldenError, Status, compare, read_golden_for, write_golden};
+use crate::gpu::{GpuOptions, GpuRenderer};
 use crate::output::OutputError;
-use crate::{
-    CpuRenderer, Frame, GpuOptions, GpuRenderer, ImportOptions, Renderer, Scene, View, ViewSpec, defaults, load_gltf,
-    write_png,
-};
+use crate::render::{Renderer, View, ViewSpec};
+use crate::scene::gltf::{ImportOptions, load_gltf};
+use crate::scene::{Scene, defaults};
 
 use super::HarnessError;
 use super::manifest::{Backend, Case, Manifest};
@@ -61,7 +63,7 @@ pub struct SuiteSummary {
     /// The HTML report.
     pub report: PathBuf,
     /// llvmpipe's texture sampling path, where GPU cases ran on llvmpipe.
-    pub llvmpipe_sampling: Option<crate::LlvmpipeSampling>,
+    pub llvmpipe_sampling: Option<crate::gpu::LlvmpipeSampling>,
 }
 
 impl SuiteSummary {
@@ -92,7 +94,7 @@ impl SuiteSummary {
 #[derive(Default)]
 struct Imports {
     /// Per (file, scene), the cases still to come and the import, once made.
-    kept: std::collections::HashMap<(PathBuf, Option<String>), (usize, Option<crate::Imported>)>,
+    kept: std::collections::HashMap<(PathBuf, Option<String>), (usize, Option<crate::scene::gltf::Imported>)>,
 }
 
 impl Imports {
@@ -106,7 +108,7 @@ impl Imports {
     }
 
     /// `case`'s scene as imported (and its animations), read once for every case that uses it.
-    fn import(&mut self, case: &Case) -> Result<crate::Imported, String> {
+    fn import(&mut self, case: &Case) -> Result<crate::scene::gltf::Imported, String> {
         let options = ImportOptions::default().with_scene(case.scene_name.clone());
         let key = (case.scene.clone(), case.scene_name.clone());
         let Some((uses, kept)) = self.kept.get_mut(&key) else {
@@ -199,7 +201,7 @@ impl Ready<'_> {
 
 impl Renderers {
     /// llvmpipe's texture sampling path, once the GPU renderer exists and where it is llvmpipe.
-    fn llvmpipe_sampling(&self) -> Option<crate::LlvmpipeSampling> {
+    fn llvmpipe_sampling(&self) -> Option<crate::gpu::LlvmpipeSampling> {
         self.gpu.as_ref()?.as_ref().ok()?.context().llvmpipe_sampling()
     }
 }
@@ -225,7 +227,7 @@ fn settings(case: &Case) -> String {
     if case.exposure != 0.0 {
         parts.push(format!("exposure {} EV", case.exposure));
     }
-    if case.tonemap != crate::Tonemap::None {
+    if case.tonemap != crate::render::Tonemap::None {
         parts.push(format!("tone map {:?}", case.tonemap));
     }
     if case.second_opinion {
@@ -275,7 +277,7 @@ fn run_case(case: &Case, renderers: &mut Renderers, imports: &mut Imports, optio
             Ok(expected) => {
                 report.images.insert(0, ("expected".into(), save(&expected, "expected.png")?));
                 let heat = Frame {
-                    color: crate::Color::Srgb8(golden::heatmap(&frame, &expected)),
+                    color: crate::frame::Color::Srgb8(golden::heatmap(&frame, &expected)),
                     depth: None,
                     ..expected.clone()
                 };

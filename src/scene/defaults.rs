@@ -122,13 +122,16 @@ mod tests {
         // Another orbit: straight down the −Z axis (glTF's default view).
         let front = framing_camera_at(&scene, 1.0, Orbit { azimuth: 0.0, elevation: 0.0 });
         assert!((front.forward() - Vec3::NEG_Z).length() < 1e-6);
-        assert!(matches!(framing_camera(&scene, 1.0).projection, crate::Projection::Perspective { zfar: None, .. }));
+        assert!(matches!(
+            framing_camera(&scene, 1.0).projection,
+            crate::scene::Projection::Perspective { zfar: None, .. }
+        ));
     }
 
     #[test]
     fn headlight_comes_from_the_viewer_side() {
         let cam = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, Camera::perspective(YFOV, 0.1));
-        let crate::LightKind::Directional { direction } = headlight(&cam).kind else { panic!() };
+        let crate::scene::LightKind::Directional { direction } = headlight(&cam).kind else { panic!() };
         let l = -direction;
         assert!(l.z > 0.8 && l.x < 0.0 && l.y > 0.0);
     }

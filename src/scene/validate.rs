@@ -306,7 +306,8 @@ fn check_camera(c: &Camera) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Attenuation, shapes};
+    use crate::scene::Attenuation;
+    use crate::scene::shapes;
 
     #[test]
     fn names_the_light_with_zero_attenuation() {
