@@ -15,7 +15,7 @@ use crate::Error;
 use crate::cpu::{CpuRenderer, CpuScene};
 use crate::render::View;
 use crate::scene::{LightKind, SpotCone};
-use crate::shading;
+use crate::shading::{self, Terms};
 
 /// One light's share of a probed pixel.
 #[derive(Clone, Debug, PartialEq)]
@@ -134,7 +134,7 @@ impl CpuRenderer {
                 let n_dot_l = n.dot(sample.l);
                 let b = n_dot_l > 0.0;
                 let spec = shading::specular(m.model, n, sample.l, v, c.n_s);
-                let only = |aov| shading::light_term(c, m.model, n, v, light.intensity, sample, Some(aov));
+                let only = |aov| shading::light_term(c, m.model, n, v, light.intensity, sample, Terms::of(Some(aov)));
                 LightProbe {
                     kind,
                     name: light.name.clone(),
@@ -152,7 +152,7 @@ impl CpuRenderer {
                 }
             })
             .collect();
-        let sum = shading::shade(c, m.model, n, v, p, &scene.lights, scene.ambient, None);
+        let sum = shading::shade(c, m.model, n, v, p, &scene.lights, scene.ambient, Terms::ALL);
         let camera = &view.camera;
         Ok(Some(Probe {
             pixel: (x, y),

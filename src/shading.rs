@@ -324,7 +324,51 @@ pub fn keeps(aov: Option<Aov>, term: Aov) -> bool {
     aov.is_none() || aov == Some(term)
 }
 
-/// One light's share of the sum, with `i_l` its intensity, of the terms `aov` keeps:
+/// The parts of the equation a render evaluates: [`Terms::of`] its AOV. (The CPU reference's
+/// deliberate faults, feature `fault-injection`, leave out one more, B_j among them; nothing else
+/// does, and the WGSL has only its AOV's `keeps`.)
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Terms {
+    /// k_e.
+    pub emissive: bool,
+    /// k_a ⊙ I_La.
+    pub ambient: bool,
+    /// k_d (N·L_j).
+    pub diffuse: bool,
+    /// k_s · spec_j.
+    pub specular: bool,
+    /// B_j: no light from below the surface.
+    pub b: bool,
+}
+
+impl Terms {
+    /// The whole equation.
+    pub const ALL: Terms = Terms { emissive: true, ambient: true, diffuse: true, specular: true, b: true };
+
+    /// What a render of `aov` (the picture for `None`) evaluates: the terms it [`keeps`], and B_j.
+    pub fn of(aov: Option<Aov>) -> Terms {
+        Terms {
+            emissive: keeps(aov, Aov::Emissive),
+            ambient: keeps(aov, Aov::Ambient),
+            diffuse: keeps(aov, Aov::Diffuse),
+            specular: keeps(aov, Aov::Specular),
+            b: true,
+        }
+    }
+
+    /// What both evaluate.
+    pub fn and(self, other: Terms) -> Terms {
+        Terms {
+            emissive: self.emissive && other.emissive,
+            ambient: self.ambient && other.ambient,
+            diffuse: self.diffuse && other.diffuse,
+            specular: self.specular && other.specular,
+            b: self.b && other.b,
+        }
+    }
+}
+
+/// One light's share of the sum, with `i_l` its intensity, of the terms `keep` evaluates:
 ///
 /// ```text
 /// s_j · I_L,j · B_j · [k_d (N·L_j) + k_s · spec_j],   B_j = 1 where N·L_j > 0, else 0
@@ -336,16 +380,16 @@ pub fn light_term(
     v: Vec3,
     i_l: Vec3,
     sample: LightSample,
-    aov: Option<Aov>,
+    keep: Terms,
 ) -> Vec3 {
     let n_dot_l = n.dot(sample.l);
     // B_j: no light from below the surface, on both terms.
-    if n_dot_l > 0.0 {
+    if n_dot_l > 0.0 || !keep.b {
         let mut terms = Vec3::ZERO;
-        if keeps(aov, Aov::Diffuse) {
+        if keep.diffuse {
             terms += diffuse(c.k_d, n_dot_l);
         }
-        if keeps(aov, Aov::Specular) {
+        if keep.specular {
             terms += c.k_s * specular(model, n, sample.l, v, c.n_s);
         }
         return sample.s * i_l * terms;
@@ -357,7 +401,7 @@ pub fn light_term(
 /// (already turned to the viewer on a back face), `v` the unit direction to the eye, `p` the
 /// world position. `lights` are summed in the order given; the renderers give them in
 /// [`shading_order`](crate::scene::shading_order), as the WGSL's three loops (one per kind) do.
-/// `aov` names the one term to sum instead of all ([`keeps`]).
+/// `keep` names the parts evaluated ([`Terms::of`] the render's AOV).
 #[allow(clippy::too_many_arguments)]
 pub fn shade(
     c: &Coefficients,
@@ -367,17 +411,17 @@ pub fn shade(
     p: Vec3,
     lights: &[Light],
     i_la: Vec3,
-    aov: Option<Aov>,
+    keep: Terms,
 ) -> Vec3 {
     let mut color = Vec3::ZERO;
-    if keeps(aov, Aov::Emissive) {
+    if keep.emissive {
         color += emissive(c.k_e);
     }
-    if keeps(aov, Aov::Ambient) {
+    if keep.ambient {
         color += ambient(c.k_a, i_la);
     }
     for light in lights {
-        color += light_term(c, model, n, v, light.intensity, light_sample(light, p), aov);
+        color += light_term(c, model, n, v, light.intensity, light_sample(light, p), keep);
     }
     color
 }
@@ -490,7 +534,7 @@ mod tests {
         let m = Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0);
         let light = Light::directional(Vec3::NEG_Z, Vec3::ONE);
         let c = coefficients(&m, &SurfaceSamples::NONE);
-        let i = shade(&c, m.model, Vec3::Z, Vec3::Z, Vec3::Z, &[light], Vec3::ZERO, None);
+        let i = shade(&c, m.model, Vec3::Z, Vec3::Z, Vec3::Z, &[light], Vec3::ZERO, Terms::ALL);
         assert!((i - Vec3::splat(0.5)).abs().max_element() < EPS);
         assert!((crate::color::srgb_encode(0.5) * 255.0 - 187.516).abs() < 1e-2);
     }
@@ -500,13 +544,28 @@ mod tests {
         let m = Material::new(Vec3::ONE, Vec3::ONE, 0.0);
         let below = Light::directional(Vec3::Z, Vec3::ONE);
         let c = coefficients(&m, &SurfaceSamples::NONE);
-        assert_eq!(shade(&c, m.model, Vec3::Z, Vec3::Z, Vec3::ZERO, &[below], Vec3::ZERO, None), Vec3::ZERO);
+        assert_eq!(shade(&c, m.model, Vec3::Z, Vec3::Z, Vec3::ZERO, &[below], Vec3::ZERO, Terms::ALL), Vec3::ZERO);
         // n_s = 0: spec is 1 where the dot product is positive and 0 elsewhere, never pow(0, 0).
         assert_eq!(positive_pow(0.0, 0.0), 0.0);
         assert_eq!(positive_pow(-0.5, 3.0), 0.0);
         assert_eq!(positive_pow(0.25, 0.0), 1.0);
         // Grazing light with L = −V: the halfway vector is zero, not NaN.
         assert_eq!(halfway(Vec3::X, Vec3::NEG_X), Vec3::ZERO);
+    }
+
+    #[test]
+    fn terms_follow_the_aov_and_b_cuts_light_from_below() {
+        assert_eq!(Terms::of(None), Terms::ALL);
+        let diffuse = Terms::of(Some(Aov::Diffuse));
+        assert_eq!(diffuse, Terms { emissive: false, ambient: false, specular: false, ..Terms::ALL });
+        assert_eq!(diffuse.and(Terms { diffuse: false, ..Terms::ALL }), Terms { diffuse: false, ..diffuse });
+        // Light from below: nothing with B_j, −k_d (N·L) without it.
+        let m = Material::new(Vec3::splat(0.5), Vec3::ZERO, 1.0);
+        let c = coefficients(&m, &SurfaceSamples::NONE);
+        let below = directional_sample(Vec3::Z);
+        assert_eq!(light_term(&c, m.model, Vec3::Z, Vec3::Z, Vec3::ONE, below, Terms::ALL), Vec3::ZERO);
+        let without_b = Terms { b: false, ..Terms::ALL };
+        assert_eq!(light_term(&c, m.model, Vec3::Z, Vec3::Z, Vec3::ONE, below, without_b), Vec3::splat(-0.5));
     }
 
     #[test]

@@ -6,11 +6,18 @@
 //! ignored, wrap modes clamped, the mip level off by one, sRGB not decoded, the texture transform
 //! ignored — so a test can show that the GPU-versus-reference comparison fails when one side is
 //! wrong.
+//!
+//! A fault is nothing but other [`Rules`]: the terms the equation evaluates, the raster's rules,
+//! or a rewrite of the inputs (the scene before it is prepared, or a surface point's
+//! coefficients). The faulty reference runs the same code as the real one; this module is the
+//! only code the feature adds.
 
-use glam::Vec3;
+use glam::{Mat3, Vec3};
 
-use crate::scene::{Attenuation, Light, LightKind, Material, Scene, SpecularModel, SpotCone, Stated, Wrap};
-use crate::shading::{Coefficients, ambient, diffuse, emissive, light_sample, specular};
+use super::CpuRenderer;
+use super::rules::Rules;
+use crate::scene::{Attenuation, LightKind, Material, Scene, SpotCone, Stated, TextureRef, Wrap};
+use crate::shading::{Coefficients, SurfaceSamples, Terms, occlusion};
 
 /// One deliberate mistake.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -64,113 +71,119 @@ pub enum Fault {
     SamplePatternShifted,
 }
 
+impl CpuRenderer {
+    /// The same renderer with a deliberate mistake, to prove that the verification suite notices
+    /// it. Only with the `fault-injection` feature: the product build has neither this method nor
+    /// the behavior.
+    pub fn with_fault(mut self, fault: Fault) -> Self {
+        self.rules = fault.rules();
+        self
+    }
+}
+
 impl Fault {
-    /// The scene as the faulty renderer sees it (faults of inputs; the others act in code).
-    pub(crate) fn perturb_scene(self, scene: &Scene) -> Scene {
-        let mut scene = scene.clone();
-        let materials = |f: &dyn Fn(&mut Material), scene: &mut Scene| scene.materials.iter_mut().for_each(f);
+    /// The reference's rules with this mistake in them.
+    fn rules(self) -> Rules {
+        let standard = Rules::STANDARD;
+        let all = Terms::ALL;
+        let without = |terms| Rules { terms, ..standard };
+        let inputs = |rewrite| Rules { inputs: Some(rewrite), ..standard };
         match self {
-            Fault::NoEmissive => materials(&|m| m.k_e = Vec3::ZERO, &mut scene),
-            Fault::NoAmbient => materials(&|m| m.k_a = Vec3::ZERO, &mut scene),
-            Fault::NoDiffuse => materials(&|m| m.k_d = Vec3::ZERO, &mut scene),
-            Fault::NoSpecular => materials(&|m| m.k_s = Vec3::ZERO, &mut scene),
-            Fault::ShininessPlusOne => materials(&|m| m.n_s += 1.0, &mut scene),
-            Fault::SwappedAttenuation => scene.lights.iter_mut().for_each(|l| {
-                if let LightKind::Point { attenuation, .. } | LightKind::Spot { attenuation, .. } = &mut l.kind {
-                    *attenuation = Attenuation::new(attenuation.a, attenuation.c, attenuation.b);
+            Fault::NoEmissive => without(Terms { emissive: false, ..all }),
+            Fault::NoAmbient => without(Terms { ambient: false, ..all }),
+            Fault::NoDiffuse => without(Terms { diffuse: false, ..all }),
+            Fault::NoSpecular => without(Terms { specular: false, ..all }),
+            Fault::NoBTerm => without(Terms { b: false, ..all }),
+            Fault::ReversedFillRule => Rules { reversed_fill_rule: true, ..standard },
+            Fault::SamplePatternShifted => {
+                Rules { four_samples: [[160, 32], [32, 96], [224, 160], [96, 224]], ..standard }
+            }
+            Fault::OcclusionOnDirectLight => Rules { coefficients: Some(occluded_direct_light), ..standard },
+            Fault::SwappedAttenuation => inputs(|scene| {
+                for light in &mut scene.lights {
+                    if let LightKind::Point { attenuation, .. } | LightKind::Spot { attenuation, .. } = &mut light.kind
+                    {
+                        *attenuation = Attenuation::new(attenuation.a, attenuation.c, attenuation.b);
+                    }
                 }
             }),
-            Fault::CutoffInDegrees => scene.lights.iter_mut().for_each(|l| {
-                if let LightKind::Spot { cone: SpotCone::Lecture { cutoff, .. }, .. } = &mut l.kind {
-                    *cutoff = cutoff.to_degrees();
+            Fault::CutoffInDegrees => inputs(|scene| {
+                for light in &mut scene.lights {
+                    if let LightKind::Spot { cone: SpotCone::Lecture { cutoff, .. }, .. } = &mut light.kind {
+                        *cutoff = cutoff.to_degrees();
+                    }
                 }
             }),
-            Fault::MetallicIgnored => materials(
-                &|m| {
-                    if let Some(mr) = &mut m.metallic_roughness {
-                        mr.metallic = 0.0;
-                    }
-                },
-                &mut scene,
-            ),
-            Fault::StatedIgnored => materials(
-                &|m| {
-                    if let Some(mr) = &mut m.metallic_roughness {
-                        mr.stated = Stated::default();
-                    }
-                },
-                &mut scene,
-            ),
-            Fault::BaseColorTextureIgnored => materials(&|m| m.textures.base_color = None, &mut scene),
-            Fault::MetallicRoughnessTextureIgnored => materials(&|m| m.textures.metallic_roughness = None, &mut scene),
-            Fault::EmissiveTextureIgnored => materials(&|m| m.textures.emissive = None, &mut scene),
-            Fault::WrapClamps => scene.textures.iter_mut().for_each(|t| {
-                t.sampler.wrap_s = Wrap::ClampToEdge;
-                t.sampler.wrap_t = Wrap::ClampToEdge;
+            Fault::ShininessPlusOne => inputs(|scene| materials(scene, |m| m.n_s += 1.0)),
+            Fault::MetallicIgnored => {
+                inputs(|scene| materials(scene, |m| m.metallic_roughness.iter_mut().for_each(|mr| mr.metallic = 0.0)))
+            }
+            Fault::StatedIgnored => inputs(|scene| {
+                materials(scene, |m| m.metallic_roughness.iter_mut().for_each(|mr| mr.stated = Stated::default()))
             }),
-            Fault::MipLevelOffByOne => scene.textures.iter_mut().for_each(|t| {
-                if t.levels.len() > 1 {
+            Fault::BaseColorTextureIgnored => inputs(|scene| materials(scene, |m| m.textures.base_color = None)),
+            Fault::MetallicRoughnessTextureIgnored => {
+                inputs(|scene| materials(scene, |m| m.textures.metallic_roughness = None))
+            }
+            Fault::EmissiveTextureIgnored => inputs(|scene| materials(scene, |m| m.textures.emissive = None)),
+            Fault::NormalTextureIgnored => inputs(|scene| materials(scene, |m| m.textures.normal = None)),
+            Fault::WrapClamps => inputs(|scene| {
+                for t in &mut scene.textures {
+                    (t.sampler.wrap_s, t.sampler.wrap_t) = (Wrap::ClampToEdge, Wrap::ClampToEdge);
+                }
+            }),
+            Fault::MipLevelOffByOne => inputs(|scene| {
+                for t in scene.textures.iter_mut().filter(|t| t.levels.len() > 1) {
                     t.levels.remove(0);
                     (t.width, t.height) = ((t.width / 2).max(1), (t.height / 2).max(1));
                 }
             }),
-            Fault::SrgbNotDecoded => scene.textures.iter_mut().for_each(|t| t.srgb = false),
-            Fault::TextureTransformIgnored => materials(
-                &|m| {
-                    for r in [&mut m.textures.base_color, &mut m.textures.metallic_roughness, &mut m.textures.emissive]
-                        .into_iter()
-                        .flatten()
-                    {
-                        r.transform = glam::Mat3::IDENTITY;
-                    }
-                },
-                &mut scene,
-            ),
-            Fault::TextureRotationReversed => materials(
-                &|m| {
+            Fault::SrgbNotDecoded => inputs(|scene| scene.textures.iter_mut().for_each(|t| t.srgb = false)),
+            Fault::TextureTransformIgnored => inputs(|scene| {
+                materials(scene, |m| {
                     let t = &mut m.textures;
-                    for r in
-                        [&mut t.base_color, &mut t.metallic_roughness, &mut t.emissive, &mut t.normal, &mut t.occlusion]
-                            .into_iter()
-                            .flatten()
-                    {
-                        // T · R(r) · S has columns (sx cos, −sx sin), (sy sin, sy cos): the
-                        // transpose of its 2×2 is T · R(−r) · S.
-                        let (c0, c1) = (r.transform.x_axis, r.transform.y_axis);
-                        let (sx, sy) = (c0.truncate().length(), c1.truncate().length());
-                        let (cos, sin) = (c0.x / sx.max(1e-30), -c0.y / sx.max(1e-30));
-                        r.transform.x_axis = glam::Vec3::new(sx * cos, sx * sin, 0.0);
-                        r.transform.y_axis = glam::Vec3::new(-sy * sin, sy * cos, 0.0);
-                    }
-                },
-                &mut scene,
-            ),
-            Fault::NormalTextureIgnored => materials(&|m| m.textures.normal = None, &mut scene),
+                    let slots = [&mut t.base_color, &mut t.metallic_roughness, &mut t.emissive];
+                    slots.into_iter().flatten().for_each(|r| r.transform = Mat3::IDENTITY);
+                })
+            }),
+            Fault::TextureRotationReversed => inputs(|scene| {
+                materials(scene, |m| {
+                    let t = &mut m.textures;
+                    let slots = [
+                        &mut t.base_color,
+                        &mut t.metallic_roughness,
+                        &mut t.emissive,
+                        &mut t.normal,
+                        &mut t.occlusion,
+                    ];
+                    slots.into_iter().flatten().for_each(reverse_rotation);
+                })
+            }),
             Fault::BitangentFlipped => {
-                scene.meshes.iter_mut().for_each(|m| m.tangents.iter_mut().for_each(|t| t.w = -t.w))
+                inputs(|scene| scene.meshes.iter_mut().for_each(|m| m.tangents.iter_mut().for_each(|t| t.w = -t.w)))
             }
-            Fault::NoBTerm | Fault::ReversedFillRule | Fault::OcclusionOnDirectLight | Fault::SamplePatternShifted => {}
         }
-        scene
     }
 }
 
-/// `shading::shade` with the B test removed (the fault [`Fault::NoBTerm`]).
-pub(crate) fn shade_without_b(
-    c: &Coefficients,
-    model: SpecularModel,
-    n: Vec3,
-    v: Vec3,
-    p: Vec3,
-    lights: &[Light],
-    i_la: Vec3,
-) -> Vec3 {
-    let mut color = emissive(c.k_e) + ambient(c.k_a, i_la);
-    for light in lights {
-        let sample = light_sample(light, p);
-        let n_dot_l = n.dot(sample.l);
-        let spec = specular(model, n, sample.l, v, c.n_s);
-        color += sample.s * light.intensity * (diffuse(c.k_d, n_dot_l) + c.k_s * spec);
-    }
-    color
+/// Applies `f` to every material of `scene`.
+fn materials(scene: &mut Scene, f: impl Fn(&mut Material)) {
+    scene.materials.iter_mut().for_each(f);
+}
+
+/// The texture transform T · R(r) · S made T · R(−r) · S: its 2×2 has columns
+/// (sx cos, −sx sin), (sy sin, sy cos), and the transpose of that is the reversed rotation.
+fn reverse_rotation(r: &mut TextureRef) {
+    let (c0, c1) = (r.transform.x_axis, r.transform.y_axis);
+    let (sx, sy) = (c0.truncate().length(), c1.truncate().length());
+    let (cos, sin) = (c0.x / sx.max(1e-30), -c0.y / sx.max(1e-30));
+    r.transform.x_axis = Vec3::new(sx * cos, sx * sin, 0.0);
+    r.transform.y_axis = Vec3::new(-sy * sin, sy * cos, 0.0);
+}
+
+/// [`Fault::OcclusionOnDirectLight`]: the occlusion factor, which darkens k_a only, darkens k_d
+/// and k_s too (so every light's term; k_e stays).
+fn occluded_direct_light(c: Coefficients, material: &Material, samples: &SurfaceSamples) -> Coefficients {
+    let ao = occlusion(samples.occlusion, material.occlusion_strength);
+    Coefficients { k_d: c.k_d * ao, k_s: c.k_s * ao, ..c }
 }

@@ -24,6 +24,7 @@ mod clip;
 mod fault;
 mod interpolate;
 mod raster;
+mod rules;
 mod texture;
 
 #[cfg(feature = "fault-injection")]
@@ -36,9 +37,10 @@ use crate::aov::{Aov, AovFrame};
 use crate::color::{quantize, srgb_decode, srgb_encode};
 use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View, back_to_front};
-use crate::scene::{AlphaMode, Light, Material, Scene, SpecularModel, Texture, TextureRef};
-use crate::shading::{self, Coefficients, SurfaceSamples};
+use crate::scene::{AlphaMode, Light, Material, Scene, Texture, TextureRef};
+use crate::shading::{self, Coefficients, SurfaceSamples, Terms};
 use clip::{ClipVertex, clip_triangle};
+use rules::Rules;
 
 /// An image side larger than this is refused (the GPU adapters seen allow 8192 to 16384).
 pub const MAX_SIDE: u32 = 16384;
@@ -47,8 +49,8 @@ pub const MAX_SIDE: u32 = 16384;
 #[derive(Clone, Debug)]
 pub struct CpuRenderer {
     threads: usize,
-    #[cfg(feature = "fault-injection")]
-    fault: Option<Fault>,
+    /// [`Rules::STANDARD`], but for a deliberate fault (`fault.rs`).
+    rules: Rules,
 }
 
 impl Default for CpuRenderer {
@@ -79,9 +81,6 @@ struct WorldMesh {
 
 /// What the equation takes at a surface point (the shading's inputs).
 pub(crate) struct Surface {
-    /// Read again only by a deliberate fault.
-    #[cfg_attr(not(feature = "fault-injection"), allow(dead_code))]
-    pub samples: SurfaceSamples,
     pub c: Coefficients,
     pub p: Vec3,
     pub n: Vec3,
@@ -162,33 +161,14 @@ impl CpuRenderer {
 
     /// A renderer using `threads` threads (at least 1).
     pub fn with_threads(threads: usize) -> Self {
-        CpuRenderer {
-            threads: threads.max(1),
-            #[cfg(feature = "fault-injection")]
-            fault: None,
-        }
-    }
-
-    /// The same renderer with a deliberate mistake, to prove that the verification suite notices
-    /// it. Only with the `fault-injection` feature: the product build has neither this method nor
-    /// the behavior.
-    #[cfg(feature = "fault-injection")]
-    pub fn with_fault(mut self, fault: Fault) -> Self {
-        self.fault = Some(fault);
-        self
+        CpuRenderer { threads: threads.max(1), rules: Rules::STANDARD }
     }
 
     /// Validates `scene` and transforms every instance to world space.
     pub fn prepare(&self, scene: &Scene) -> Result<CpuScene, Error> {
         scene.validate()?;
-        #[allow(unused_mut)]
-        let mut scene_copy = std::borrow::Cow::Borrowed(scene);
-        #[cfg(feature = "fault-injection")]
-        if let Some(fault) = self.fault {
-            scene_copy = std::borrow::Cow::Owned(fault.perturb_scene(scene));
-        }
-        let scene = scene_copy.as_ref();
-        let meshes = world_meshes(scene);
+        let scene = self.rules.scene(scene);
+        let meshes = world_meshes(&scene);
         Ok(CpuScene {
             meshes,
             materials: scene.materials.clone(),
@@ -196,23 +176,6 @@ impl CpuRenderer {
             lights: crate::scene::shading_order(&scene.lights),
             ambient: scene.ambient,
         })
-    }
-
-    /// The sample positions of `samples` per pixel ([`raster::sample_offsets`]).
-    fn sample_offsets(&self, samples: u32) -> &'static [[i64; 2]] {
-        #[cfg(feature = "fault-injection")]
-        if self.fault == Some(Fault::SamplePatternShifted) && samples == 4 {
-            return &[[160, 32], [32, 96], [224, 160], [96, 224]];
-        }
-        raster::sample_offsets(samples)
-    }
-
-    fn reversed_fill_rule(&self) -> bool {
-        #[cfg(feature = "fault-injection")]
-        if self.fault == Some(Fault::ReversedFillRule) {
-            return true;
-        }
-        false
     }
 
     /// Clips, projects and sets up the triangles of one instance.
@@ -224,7 +187,7 @@ impl CpuRenderer {
         h: f64,
         out: &mut Vec<ScreenTriangle>,
     ) {
-        let reversed = self.reversed_fill_rule();
+        let reversed = self.rules.reversed_fill_rule;
         let clip: Vec<Vec4> = mesh.positions.iter().map(|p| clip_from_world * p.extend(1.0)).collect();
         for tri in mesh.indices.chunks_exact(3) {
             let corner = |i: u32| {
@@ -319,12 +282,7 @@ impl CpuRenderer {
             }
             .into());
         }
-        #[cfg(feature = "fault-injection")]
-        if let Some(fault) = self.fault {
-            prepared.meshes = world_meshes(&fault.perturb_scene(scene));
-            return Ok(());
-        }
-        prepared.meshes = world_meshes(scene);
+        prepared.meshes = world_meshes(&self.rules.scene(scene));
         Ok(())
     }
 
@@ -440,18 +398,9 @@ impl CpuRenderer {
         y: i64,
     ) -> Vec4 {
         let material = &scene.materials[tri.material as usize];
-        let surface = self.surface(scene, view, tri, x, y);
-        let Surface { c, p, n, v, .. } = surface;
-        let color = self.shade(&c, material.model, n, v, p, &scene.lights, scene.ambient, aov);
-        #[cfg(feature = "fault-injection")]
-        let color = if self.fault == Some(Fault::OcclusionOnDirectLight) {
-            // Occlusion on everything but emission: the ambient term is occluded once already.
-            let ao = shading::occlusion(surface.samples.occlusion, material.occlusion_strength);
-            let ambient = shading::ambient(c.k_a, scene.ambient);
-            c.k_e + ambient + (color - c.k_e - ambient) * ao
-        } else {
-            color
-        };
+        let Surface { c, p, n, v } = self.surface(scene, view, tri, x, y);
+        let keep = Terms::of(aov).and(self.rules.terms);
+        let color = shading::shade(&c, material.model, n, v, p, &scene.lights, scene.ambient, keep);
         let color = shading::output(color, aov, view.exposure.exp2(), view.tonemap);
         // Opaque and masked surfaces write alpha 1; blended ones their coverage.
         let color = color.extend(if material.alpha_mode == AlphaMode::Blend { c.alpha } else { 1.0 });
@@ -463,7 +412,7 @@ impl CpuRenderer {
     fn surface(&self, scene: &CpuScene, view: &View, tri: &ScreenTriangle, x: i64, y: i64) -> Surface {
         let material = &scene.materials[tri.material as usize];
         let samples = self.surface_samples(scene, tri, x, y);
-        let c = shading::coefficients(material, &samples);
+        let c = self.rules.coefficients(material, &samples);
         let k = tri.weights(x as f64 + 0.5, y as f64 + 0.5);
         let p = mix(&tri.world, k);
         let mut n = mix(&tri.normal, k).normalize();
@@ -476,7 +425,7 @@ impl CpuRenderer {
             n = -n;
         }
         let v = shading::view_direction(&view.camera, p);
-        Surface { samples, c, p, n, v }
+        Surface { c, p, n, v }
     }
 
     /// The nearest surface at the center of pixel (x, y) of `view`, of any alpha mode (as the
@@ -485,7 +434,7 @@ impl CpuRenderer {
     pub(crate) fn surface_at(&self, scene: &CpuScene, view: &View, x: u32, y: u32) -> Option<(u32, u32, Surface)> {
         let triangles = self.triangles(scene, view, false);
         let (w, y) = (view.width as usize, y as i64);
-        let (visible, _) = self.visibility(scene, &triangles, (w, y, y), raster::sample_offsets(1));
+        let (visible, _) = self.visibility(scene, &triangles, (w, y, y), &raster::CENTER);
         let tri = triangles.opaque.get(visible[x as usize] as usize)?;
         Some((tri.instance, tri.material, self.surface(scene, view, tri, x as i64, y)))
     }
@@ -495,7 +444,7 @@ impl CpuRenderer {
         let material = &scene.materials[tri.material as usize];
         match material.alpha_mode {
             AlphaMode::Mask { cutoff } => {
-                shading::coefficients(material, &self.surface_samples(scene, tri, x, y)).alpha >= cutoff
+                self.rules.coefficients(material, &self.surface_samples(scene, tri, x, y)).alpha >= cutoff
             }
             _ => true,
         }
@@ -537,14 +486,14 @@ impl CpuRenderer {
         let w = view.width as usize;
         let rows = depth.len() / w;
         let (y0, y1) = (y0 as i64, (y0 + rows) as i64 - 1);
-        let offsets = self.sample_offsets(view.samples);
+        let offsets = self.rules.sample_offsets(view.samples);
         let s = offsets.len();
         let (visible, sample_depth) = self.visibility(scene, triangles, (w, y0, y1), offsets);
         // Depth is read back at the pixel centers, from one sample, as on the GPU.
         if s == 1 {
             depth.copy_from_slice(&sample_depth);
         } else if view.read_depth {
-            depth.copy_from_slice(&self.visibility(scene, triangles, (w, y0, y1), raster::sample_offsets(1)).1);
+            depth.copy_from_slice(&self.visibility(scene, triangles, (w, y0, y1), &raster::CENTER).1);
         }
         // Shading: each pixel once per triangle visible at any of its samples, at the pixel
         // center (the GPU's interpolation, not centroid); each sample takes its triangle's color.
@@ -595,25 +544,6 @@ impl CpuRenderer {
             let mean = samples[p * s..(p + 1) * s].iter().copied().sum::<Vec4>() / s as f32;
             color[p * 4..p * 4 + 4].copy_from_slice(&mean.to_array());
         }
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn shade(
-        &self,
-        c: &Coefficients,
-        model: SpecularModel,
-        n: Vec3,
-        v: Vec3,
-        p: Vec3,
-        lights: &[Light],
-        i_la: Vec3,
-        aov: Option<Aov>,
-    ) -> Vec3 {
-        #[cfg(feature = "fault-injection")]
-        if self.fault == Some(Fault::NoBTerm) {
-            return fault::shade_without_b(c, model, n, v, p, lights, i_la);
-        }
-        shading::shade(c, model, n, v, p, lights, i_la, aov)
     }
 }
 

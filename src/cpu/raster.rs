@@ -43,7 +43,8 @@ pub fn signed_area(fb: [[f64; 2]; 3]) -> i64 {
 }
 
 /// Prepares a triangle given in framebuffer coordinates; `None` if it is degenerate after
-/// snapping. `reversed_fill_rule` exists only to prove that the tests notice a wrong rule.
+/// snapping. `reversed_fill_rule` exists only to prove that the tests notice a wrong rule
+/// (`Rules::reversed_fill_rule`).
 pub fn setup(fb: [[f64; 2]; 3], reversed_fill_rule: bool) -> Option<Setup> {
     let [a, mut b, mut c] = fb.map(snap);
     let area = edge(a, b, c);
@@ -72,15 +73,15 @@ pub fn setup(fb: [[f64; 2]; 3], reversed_fill_rule: bool) -> Option<Setup> {
     Some(Setup { v, bias, bounds, swapped })
 }
 
-/// Where a pixel's samples lie, in 1/256 of a pixel from its top-left corner: its center for
-/// one sample, and Vulkan's standard positions for four (the specification's table of standard
-/// sample locations: (0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875); lavapipe
-/// covers exactly these, measured on edges crossing a pixel at 0.4, 0.5 and 0.7 of its width).
-pub fn sample_offsets(samples: u32) -> &'static [[i64; 2]] {
-    const CENTER: [[i64; 2]; 1] = [[HALF, HALF]];
-    const FOUR: [[i64; 2]; 4] = [[96, 32], [224, 96], [32, 160], [160, 224]];
-    if samples == 4 { &FOUR } else { &CENTER }
-}
+/// Where the one sample of a pixel lies, in 1/256 of a pixel from its top-left corner: its
+/// center.
+pub const CENTER: [[i64; 2]; 1] = [[HALF, HALF]];
+
+/// Where four samples of a pixel lie, in 1/256 of a pixel from its top-left corner: Vulkan's
+/// standard positions (the specification's table of standard sample locations: (0.375, 0.125),
+/// (0.875, 0.375), (0.125, 0.625), (0.625, 0.875); lavapipe covers exactly these, measured on
+/// edges crossing a pixel at 0.4, 0.5 and 0.7 of its width).
+pub const FOUR_SAMPLES: [[i64; 2]; 4] = [[96, 32], [224, 96], [32, 160], [160, 224]];
 
 impl Setup {
     /// Whether the triangle covers the center of pixel (x, y).
