@@ -34,9 +34,9 @@ pub use probe::{LightProbe, Probe};
 
 use glam::{DVec2, Mat3, Vec2, Vec3, Vec4};
 
-use crate::Error;
 use crate::aov::{Aov, AovFrame};
 use crate::color::{quantize, srgb_decode, srgb_encode};
+use crate::error::Error;
 use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View, back_to_front};
 use crate::scene::{AlphaMode, Light, Material, Scene, Texture, TextureRef};

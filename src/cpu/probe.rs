@@ -12,7 +12,7 @@
 use glam::Vec3;
 
 use super::{CpuRenderer, CpuScene};
-use crate::Error;
+use crate::error::Error;
 use crate::render::{View, ViewError};
 use crate::scene::{LightKind, SpotCone};
 use crate::shading::{self, Terms};
@@ -143,8 +143,8 @@ impl CpuRenderer {
                     spot,
                     s: sample.s,
                     spec: if b { spec } else { 0.0 },
-                    diffuse: only(crate::Aov::Diffuse),
-                    specular: only(crate::Aov::Specular),
+                    diffuse: only(crate::aov::Aov::Diffuse),
+                    specular: only(crate::aov::Aov::Specular),
                 }
             })
             .collect();
@@ -175,7 +175,7 @@ impl CpuRenderer {
 }
 
 /// A light's distance falloff, window(r) / (a + b r + c r²); 1 for a directional light.
-fn falloff(light: &crate::Light, r: f32) -> f32 {
+fn falloff(light: &crate::scene::Light, r: f32) -> f32 {
     match light.kind {
         LightKind::Directional { .. } => 1.0,
         LightKind::Point { attenuation, range, .. } | LightKind::Spot { attenuation, range, .. } => {
