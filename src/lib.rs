@@ -162,16 +162,24 @@
 //! | glTF import and export (the only code that knows the gltf crate) | `scene/gltf/` | [`load_gltf`], [`write_gltf`] |
 //! | the equation on the CPU, twin of `shaders/blinn_phong.wgsl` | `shading.rs` | (internal) |
 //! | sRGB encoding and quantization | `color.rs` | (internal) |
-//! | views and the renderer interface | `render.rs` | [`View`], [`ViewSpec`], [`Renderer`] |
+//! | views and the renderer interface | `render.rs` | [`View`], [`ViewSpec`], [`Renderer`], [`ViewError`], [`PoseError`] |
 //! | the GPU renderer: context, pipelines, GPU scene, cluster culling, targets | `gpu/` | [`GpuRenderer`], [`GpuScene`], [`GpuContext`] |
 //! | the two tiers of pipelines (generic per structure, a scene's own baked ones in the background) and the pipeline cache on disk | `gpu/tier.rs`, `gpu/cache.rs` | [`Tier`], [`GpuRenderer::bake`], [`GpuOptions`], [`PipelineCache`] |
-//! | the CPU reference: clipping, raster, interpolation, textures | `cpu/` | [`CpuRenderer`], [`CpuScene`] |
+//! | the baked WGSL, written from one description of each struct's fields, and the dump of what was compiled | `gpu/fields.rs`, `gpu/specialize.rs`, `gpu/dump.rs` | [`GpuOptions::dump_wgsl`] |
+//! | an embedder's device: its error handling stays its own; what runs concurrently | `gpu/context.rs`, `gpu/mod.rs` | [`GpuContext::from_device`], [`GpuRenderer::render_into`], [`wgpu`] |
+//! | the CPU reference: clipping, raster, interpolation, textures; the rules it renders by (the one seam of its deliberate faults) | `cpu/`, `cpu/rules.rs` | [`CpuRenderer`], [`CpuScene`] |
 //! | frames and PNG and OpenEXR output, atomic writes | `frame/`, `output.rs` | [`Frame`], [`write_png`], [`write_exr`], [`write_atomic`] |
-//! | AOVs: the equation's terms and the surface per pixel | `aov.rs` | [`Aov`], [`AovFrame`], [`Renderer::render_aov`] |
+//! | AOVs: the equation's terms and the surface per pixel, and their OpenEXR output | `aov/` | [`Aov`], [`AovFrame`], [`Renderer::render_aov`], [`write_aov_exr`] |
 //! | one pixel's shading term by term | `cpu/probe.rs` | [`Probe`], [`CpuRenderer::probe`] |
 //! | comparison metrics, goldens, reports | `golden/` | [`golden`] |
 //! | manifests, suites, goldens in users' tests | `harness/` | [`harness`] |
-//! | errors | `error.rs` | [`Error`] |
+//! | errors: each stage's own, and the one they all convert into | `error.rs` | [`Error`] |
+//!
+//! Modules depend downwards only, in this order: `output`, `color` → `scene` → `frame` → `aov` →
+//! `render` → `shading` → `cpu`, `gpu` → `golden` → `error` → `harness`; each imports a name from
+//! the module that defines it, never through this file's re-exports. One edge runs the other way
+//! on purpose: the renderers (and the [`Renderer`] trait) return [`Error`], the union of every
+//! stage's error, since one render can fail in several stages (the scene, the view, the device).
 //!
 //! One Cargo feature, off by default: `fault-injection` (the reference's deliberate faults, for
 //! proving a suite has teeth). The benchmark is no part of the library: `halfway-bench`, the
