@@ -74,7 +74,7 @@ fn run(args: &BenchArgs) -> Result<()> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let profile = if cfg!(debug_assertions) { "dev (debug assertions on)" } else { "release" };
     println!(
-        "halfway bench{}: {adapter}; {profile} build; {cores} cores; {}",
+        "halfway-bench{}: {adapter}; {profile} build; {cores} cores; {}",
         if args.smoke { " --smoke" } else { "" },
         std::env::consts::OS
     );
