@@ -54,6 +54,21 @@ pub enum ViewError {
         /// Degrees above the horizon.
         elevation: f32,
     },
+    /// A view of intrinsics ([`crate::Projection::Intrinsics`]) whose aspect differs from the
+    /// image's they are stated for: scaling them to it would stretch the picture.
+    #[error(
+        "image size {width}x{height} is not the {stated_width}x{stated_height} the camera's intrinsics are stated for, nor that size scaled"
+    )]
+    IntrinsicsAspect {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+        /// The width the intrinsics are stated for.
+        stated_width: u32,
+        /// The height the intrinsics are stated for.
+        stated_height: u32,
+    },
     /// A pixel outside the view's image.
     #[error("pixel {x},{y}: outside the {width}x{height} image")]
     PixelOutside {
@@ -161,7 +176,27 @@ impl View {
         if !matches!(self.samples, 1 | 4) {
             return Err(ViewError::Samples(self.samples));
         }
-        self.check_size(limit, renderer)
+        self.check_size(limit, renderer)?;
+        self.check_intrinsics_aspect()
+    }
+
+    /// Refuses a view of intrinsics whose size is not their image's scaled by one factor, each
+    /// side rounded: |W·h − H·w| ≤ (w + h) / 2.
+    fn check_intrinsics_aspect(&self) -> Result<(), ViewError> {
+        let crate::scene::Projection::Intrinsics { width: w, height: h, .. } = self.camera.projection else {
+            return Ok(());
+        };
+        let (big_w, big_h) = (u64::from(self.width), u64::from(self.height));
+        let skew = (big_w * u64::from(h)).abs_diff(big_h * u64::from(w));
+        if 2 * skew > u64::from(w) + u64::from(h) {
+            return Err(ViewError::IntrinsicsAspect {
+                width: self.width,
+                height: self.height,
+                stated_width: w,
+                stated_height: h,
+            });
+        }
+        Ok(())
     }
 
     /// Checks the size against a renderer's largest side.

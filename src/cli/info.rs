@@ -80,6 +80,10 @@ fn projection(c: &Camera) -> String {
         Projection::Orthographic { xmag, ymag, znear, zfar } => {
             format!("orthographic, xmag {xmag}, ymag {ymag}, znear {znear}, zfar {zfar}")
         }
+        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar } => format!(
+            "intrinsics fx {fx}, fy {fy}, cx {cx}, cy {cy} px for {width}x{height}, znear {znear}, zfar {}",
+            zfar.map_or("infinite".to_string(), |f| f.to_string())
+        ),
     }
 }
 

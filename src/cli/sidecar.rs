@@ -32,6 +32,10 @@ pub fn sidecar(view: &View, scene: &Scene, origin: &Origin, outputs: &[(String, 
         Projection::Orthographic { ymag, znear, zfar, .. } => {
             json!({"type": "orthographic", "xmag": ymag * aspect, "ymag": ymag, "znear": znear, "zfar": zfar})
         }
+        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar } => json!({
+            "type": "intrinsics", "fx": fx, "fy": fy, "cx": cx, "cy": cy,
+            "width": width, "height": height, "znear": znear, "zfar": zfar
+        }),
     };
     // Pixel units, origin at the image's top-left corner, x right and y down; pixel centers at
     // half-integers, so the principal point of a centered projection is (w/2, h/2).
@@ -43,6 +47,11 @@ pub fn sidecar(view: &View, scene: &Scene, origin: &Origin, outputs: &[(String, 
         Projection::Orthographic { ymag, .. } => {
             let s = 0.5 * h / ymag;
             json!({"pixels_per_meter_x": s, "pixels_per_meter_y": s, "cx": 0.5 * w, "cy": 0.5 * h})
+        }
+        // Stated for width × height, scaled to this view's size (the camera module's rule).
+        Projection::Intrinsics { fx, fy, cx, cy, width, height, .. } => {
+            let (sx, sy) = (w / width as f32, h / height as f32);
+            json!({"fx": fx * sx, "fy": fy * sy, "cx": cx * sx, "cy": cy * sy})
         }
     };
     let mut out = json!({

@@ -8,6 +8,12 @@
 //! `ymag` (orthographic), so nothing is ever stretched. The camera's own aspect (glTF's
 //! `aspectRatio`, or `xmag / ymag`) only chooses the default image size
 //! ([`Camera::default_size`]).
+//!
+//! Intrinsics ([`Projection::Intrinsics`]) are the exception that datasets need: fx, fy, cx, cy
+//! are stated for one image size, and a view of another size scales them with it, per axis
+//! (`fx · W / width`, `cx · W / width`, and so for y), so the picture is the same one at another
+//! resolution. That is a stretch where the view's aspect differs from the intrinsics', so such
+//! a view is refused ([`crate::ViewError::IntrinsicsAspect`]).
 
 use glam::{Mat4, Vec3, Vec4};
 
@@ -46,6 +52,28 @@ pub enum Projection {
         znear: f32,
         /// Distance to the far plane (`> znear`).
         zfar: f32,
+    },
+    /// A pinhole camera stated as datasets state it: focal lengths and principal point in
+    /// pixels of a `width × height` image, pixels x right and y down from the image's top-left
+    /// corner, pixel centers at half-integers. A camera-space point (x, y, z) (glTF's axes; in
+    /// OpenCV's, X = x, Y = −y, Z = −z) lands at `u = fx · X / Z + cx`, `v = fy · Y / Z + cy`.
+    Intrinsics {
+        /// Focal length along x, pixels (`> 0`).
+        fx: f32,
+        /// Focal length along y, pixels (`> 0`).
+        fy: f32,
+        /// Principal point, x, pixels from the left edge.
+        cx: f32,
+        /// Principal point, y, pixels from the top edge.
+        cy: f32,
+        /// The image width the four numbers are stated for (`>= 1`).
+        width: u32,
+        /// The image height the four numbers are stated for (`>= 1`).
+        height: u32,
+        /// Distance to the near plane (`> 0`).
+        znear: f32,
+        /// Distance to the far plane; `None` is infinite.
+        zfar: Option<f32>,
     },
 }
 
@@ -95,20 +123,36 @@ impl Camera {
     ///          = n / d                                          infinite far
     /// orthographic:
     ///   x_ndc = x / (ymag · aspect),  y_ndc = y / ymag,  depth = (F − d) / (F − n)
+    /// intrinsics (stated for w × h; the same for any view size, see the module's docs):
+    ///   u = fx x / d + cx,  v = −fy y / d + cy   (pixels, y down)
+    ///   x_ndc = 2u / w − 1 = (2 fx / w) x / d + (2 cx / w − 1)
+    ///   y_ndc = 1 − 2v / h = (2 fy / h) y / d + (1 − 2 cy / h)      depth as perspective
     /// ```
     pub fn clip_from_view(&self, aspect: f32) -> Mat4 {
+        // Columns; z_clip = A z + B, w_clip = −z, so depth = (A z + B) / −z.
+        let reversed = |n: f32, zfar: Option<f32>| match zfar {
+            Some(far) => (n / (far - n), n * far / (far - n)),
+            None => (0.0, n),
+        };
         match self.projection {
             Projection::Perspective { yfov, znear: n, zfar, .. } => {
                 let f = 1.0 / (0.5 * yfov).tan();
-                // Columns; z_clip = A z + B, w_clip = −z, so depth = (A z + B) / −z.
-                let (a, b) = match zfar {
-                    Some(far) => (n / (far - n), n * far / (far - n)),
-                    None => (0.0, n),
-                };
+                let (a, b) = reversed(n, zfar);
                 Mat4::from_cols(
                     Vec4::new(f / aspect, 0.0, 0.0, 0.0),
                     Vec4::new(0.0, f, 0.0, 0.0),
                     Vec4::new(0.0, 0.0, a, -1.0),
+                    Vec4::new(0.0, 0.0, b, 0.0),
+                )
+            }
+            Projection::Intrinsics { fx, fy, cx, cy, width, height, znear: n, zfar } => {
+                let (w, h) = (width as f32, height as f32);
+                let (a, b) = reversed(n, zfar);
+                // x_clip = (2fx/w) x + (2cx/w − 1) d with d = −z: the offset sits in the z column.
+                Mat4::from_cols(
+                    Vec4::new(2.0 * fx / w, 0.0, 0.0, 0.0),
+                    Vec4::new(0.0, 2.0 * fy / h, 0.0, 0.0),
+                    Vec4::new(1.0 - 2.0 * cx / w, 2.0 * cy / h - 1.0, a, -1.0),
                     Vec4::new(0.0, 0.0, b, 0.0),
                 )
             }
@@ -150,12 +194,16 @@ impl Camera {
         match self.projection {
             Projection::Perspective { aspect_ratio, .. } => aspect_ratio,
             Projection::Orthographic { xmag, ymag, .. } => Some(xmag / ymag),
+            Projection::Intrinsics { width, height, .. } => Some(width as f32 / height as f32),
         }
     }
 
-    /// The default image size: 1024 pixels on the longer side, in the camera's aspect
-    /// (square when it has none).
+    /// The default image size: the size intrinsics are stated for; otherwise 1024 pixels on the
+    /// longer side, in the camera's aspect (square when it has none).
     pub fn default_size(&self) -> (u32, u32) {
+        if let Projection::Intrinsics { width, height, .. } = self.projection {
+            return (width, height);
+        }
         let side = DEFAULT_IMAGE_SIDE as f32;
         match self.aspect() {
             Some(a) if a.is_finite() && a > 1.0 => (DEFAULT_IMAGE_SIDE, (side / a).round().max(1.0) as u32),

@@ -291,6 +291,28 @@ fn check_camera(c: &Camera) -> Result<(), String> {
                 return Err(format!("zfar {f} must be finite and > znear {znear}"));
             }
         }
+        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar } => {
+            if width == 0 || height == 0 {
+                return Err(format!("intrinsics stated for an empty {width}x{height} image"));
+            }
+            if !(fx.is_finite() && fx > 0.0 && fy.is_finite() && fy > 0.0) {
+                return Err(format!("fx {fx} and fy {fy} must be finite and > 0 (pixels)"));
+            }
+            // A principal point more than an image's size outside the image is a mistake (a K
+            // for another resolution, or normalized units), not a lens.
+            let (w, h) = (width as f32, height as f32);
+            if !(cx >= -w && cx <= 2.0 * w && cy >= -h && cy <= 2.0 * h) {
+                return Err(format!(
+                    "principal point ({cx}, {cy}) is far outside the {width}x{height} image (allowed: within one image's size of it)"
+                ));
+            }
+            if !(znear.is_finite() && znear > 0.0) {
+                return Err(format!("znear {znear} must be finite and > 0"));
+            }
+            if let Some(f) = zfar.filter(|f| !(f.is_finite() && *f > znear)) {
+                return Err(format!("zfar {f} must be finite and > znear {znear}"));
+            }
+        }
         Projection::Orthographic { xmag, ymag, znear, zfar } => {
             if !(xmag.is_finite() && xmag != 0.0 && ymag.is_finite() && ymag != 0.0) {
                 return Err(format!("xmag {xmag} and ymag {ymag} must be finite and non-zero"));

@@ -129,17 +129,34 @@ fn material_json(m: &crate::scene::Material) -> Value {
     v
 }
 
-fn camera_json(cam: &crate::scene::Camera) -> Value {
+/// A perspective camera's object.
+fn perspective_json(yfov: f32, aspect_ratio: Option<f32>, znear: f32, zfar: Option<f32>) -> Value {
+    let mut p = json!({"yfov": num(yfov), "znear": num(znear)});
+    if let Some(a) = aspect_ratio {
+        p["aspectRatio"] = num(a);
+    }
+    if let Some(f) = zfar {
+        p["zfar"] = num(f);
+    }
+    json!({"type": "perspective", "perspective": p})
+}
+
+/// Camera `i` as glTF states it. Intrinsics are written as the perspective they are where glTF
+/// can say it (a centered principal point and fx = fy: yfov = 2 atan(h / 2fy), aspectRatio =
+/// w / h); any other K is refused, since glTF has no off-center or anamorphic pinhole.
+fn camera_json(i: usize, cam: &crate::scene::Camera) -> Result<Value, WriteError> {
     let mut c = match cam.projection {
         Projection::Perspective { yfov, aspect_ratio, znear, zfar } => {
-            let mut p = json!({"yfov": num(yfov), "znear": num(znear)});
-            if let Some(a) = aspect_ratio {
-                p["aspectRatio"] = num(a);
+            perspective_json(yfov, aspect_ratio, znear, zfar)
+        }
+        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar } => {
+            let (w, h) = (width as f32, height as f32);
+            if fx != fy || cx != 0.5 * w || cy != 0.5 * h {
+                return Err(WriteError::Unrepresentable(format!(
+                    "camera {i}: intrinsics fx {fx}, fy {fy}, cx {cx}, cy {cy} for {width}x{height}: glTF's cameras have a centered principal point and fx = fy"
+                )));
             }
-            if let Some(f) = zfar {
-                p["zfar"] = num(f);
-            }
-            json!({"type": "perspective", "perspective": p})
+            perspective_json(2.0 * (0.5 * h / fy).atan(), Some(w / h), znear, zfar)
         }
         Projection::Orthographic { xmag, ymag, znear, zfar } => {
             json!({"type": "orthographic", "orthographic": {"xmag": num(xmag), "ymag": num(ymag), "znear": num(znear), "zfar": num(zfar)}})
@@ -148,7 +165,7 @@ fn camera_json(cam: &crate::scene::Camera) -> Value {
     if let Some(name) = &cam.name {
         c["name"] = json!(name);
     }
-    c
+    Ok(c)
 }
 
 /// A KHR_lights_punctual light and the placement of its node (whose −Z is the light's
@@ -215,7 +232,7 @@ pub fn to_json(scene: &Scene) -> Result<Value, WriteError> {
         }
         nodes.push(node);
     }
-    let cameras: Vec<Value> = scene.cameras.iter().map(camera_json).collect();
+    let cameras = scene.cameras.iter().enumerate().map(|(i, c)| camera_json(i, c)).collect::<Result<Vec<_>, _>>()?;
     for (i, cam) in scene.cameras.iter().enumerate() {
         nodes.push(json!({"camera": i, "matrix": matrix(cam.world_from_view)}));
     }
