@@ -214,7 +214,7 @@ pub use scene::gltf::{ImportError, ImportOptions, Imported, WriteError, load_glt
 pub use scene::{
     AlphaMode, Animation, Attenuation, Bounds, Camera, Deformation, Filter, Instance, Interpolation, Light, LightKind,
     Material, MaterialTextures, Mesh, MetallicRoughness, Motion, Preset, Projection, Sampler, Scene, SceneError,
-    SpecularModel, SpotCone, Stated, Texture, TextureRef, Wrap, defaults, shapes,
+    SpecularModel, SpotCone, Stated, Texture, TextureRef, Wrap, defaults, shapes, validate_camera,
 };
 
 /// The wgpu that halfway's API speaks ([`GpuContext::from_device`], [`GpuRenderer::render_into`]):

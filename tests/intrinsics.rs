@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::gltf_files::temp_dir;
 use common::*;
 use glam::{Mat4, Vec3};
 use halfway::{
@@ -309,5 +310,128 @@ fn gltf_says_symmetric_intrinsics_and_refuses_the_rest() {
     scene.cameras[0].projection = K;
     let e = halfway::write_gltf(&scene, &path).unwrap_err();
     assert!(e.to_string().contains("camera 0") && e.to_string().contains("principal point"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `halfway render` of `assets/spheres.gltf` from every camera of `cameras` (a JSON list), as
+/// `<dir>/<camera>.png` with sidecars; the run's output.
+fn render_cameras(dir: &std::path::Path, file: &str, cameras: &serde_json::Value) -> std::process::Output {
+    let path = dir.join(format!("cameras-{file}"));
+    std::fs::write(&path, cameras.to_string()).unwrap();
+    let pattern = dir.join("{camera}.png");
+    let spheres = cli::asset("spheres.gltf");
+    let args = ["render", &spheres, "-o", pattern.to_str().unwrap(), "--cameras", path.to_str().unwrap()];
+    cli::halfway(&[&args[..], &["--sidecar", "--force", "-q"]].concat())
+}
+
+/// The numbers of a JSON matrix, row by row, as the f32s they were written from.
+fn f32s(rows: &serde_json::Value) -> Vec<f32> {
+    let rows = rows.as_array().unwrap().iter().map(|r| r.as_array().unwrap());
+    rows.flatten().map(|x| x.as_f64().unwrap() as f32).collect()
+}
+
+/// The bytes of `<dir>/<name>`.
+fn read(dir: &std::path::Path, name: &str) -> Vec<u8> {
+    std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// A glTF camera placement at (1.5, 1, 5) looking at (0, 0.2, 0), and its OpenCV twin (the same
+/// camera with its y and z axes turned around), as 4 rows each.
+fn twin_poses() -> ([[f32; 4]; 4], [[f32; 4]; 4]) {
+    let gl = Camera::look_at(Vec3::new(1.5, 1.0, 5.0), Vec3::new(0.0, 0.2, 0.0), Vec3::Y, K).world_from_view;
+    let cv = gl * Mat4::from_scale(Vec3::new(1.0, -1.0, -1.0));
+    (gl.transpose().to_cols_array_2d(), cv.transpose().to_cols_array_2d())
+}
+
+#[test]
+fn an_opencv_pose_and_its_gltf_twin_give_the_same_picture() {
+    let dir = temp_dir("intrinsics-twins");
+    let (gl, cv) = twin_poses();
+    let k = [[80.0, 0.0, 40.0], [0.0, 72.0, 20.0], [0.0, 0.0, 1.0]];
+    let cameras = serde_json::json!([
+        {"name": "gl", "world_from_camera": gl, "K": k, "width": 96, "height": 64},
+        {"name": "cv", "world_from_camera": cv, "convention": "opencv", "fx": 80, "fy": 72, "cx": 40, "cy": 20, "width": 96, "height": 64},
+        {"name": "gl-yfov", "world_from_camera": gl, "yfov": 0.8},
+        {"name": "cv-yfov", "world_from_camera": cv, "convention": "opencv", "yfov": 0.8},
+    ]);
+    let run = render_cameras(&dir, "twins.json", &cameras);
+    assert!(run.status.success(), "{}", cli::stderr(&run));
+    assert_eq!(read(&dir, "gl.png"), read(&dir, "cv.png"), "intrinsics");
+    assert_eq!(read(&dir, "gl-yfov.png"), read(&dir, "cv-yfov.png"), "yfov");
+    assert_ne!(read(&dir, "gl.png"), read(&dir, "gl-yfov.png"), "K is not the yfov camera's");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_view_from_a_sidecars_camera_is_the_same_picture() {
+    let dir = temp_dir("intrinsics-sidecar");
+    let (_, cv) = twin_poses();
+    let k = [[80.0, 0.0, 40.5], [0.0, 72.0, 20.25], [0.0, 0.0, 1.0]];
+    let cameras = serde_json::json!([
+        {"name": "first", "world_from_camera": cv, "convention": "opencv", "K": k, "width": 96, "height": 64, "znear": 0.5, "zfar": 40},
+    ]);
+    let run = render_cameras(&dir, "first.json", &cameras);
+    assert!(run.status.success(), "{}", cli::stderr(&run));
+    let sidecar: serde_json::Value = serde_json::from_slice(&read(&dir, "first.json")).unwrap();
+    assert_eq!(f32s(&sidecar["K"]), k.as_flattened());
+    assert_eq!(f32s(&sidecar["world_from_camera_opencv"]), cv.as_flattened());
+    assert_eq!(sidecar["conventions"]["world_from_camera"], "opengl");
+    assert_eq!(sidecar["conventions"]["world_from_camera_opencv"], "opencv");
+    assert_eq!(sidecar["projection"]["type"], "intrinsics");
+    // The sidecar's own fields, as they are, for both of its placements.
+    let image = &sidecar["image"];
+    let projection = &sidecar["projection"];
+    let again = |name: &str, matrix: &str, convention: &str| {
+        serde_json::json!({
+            "name": name, "K": sidecar["K"], "width": image["width"], "height": image["height"],
+            "znear": projection["znear"], "zfar": projection["zfar"],
+            "world_from_camera": sidecar[matrix], "convention": convention,
+        })
+    };
+    let cameras = serde_json::json!([
+        again("from-opengl", "world_from_camera", "opengl"),
+        again("from-opencv", "world_from_camera_opencv", "opencv"),
+    ]);
+    let run = render_cameras(&dir, "again.json", &cameras);
+    assert!(run.status.success(), "{}", cli::stderr(&run));
+    assert_eq!(read(&dir, "first.png"), read(&dir, "from-opengl.png"));
+    assert_eq!(read(&dir, "first.png"), read(&dir, "from-opencv.png"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn mistakes_in_a_cameras_file_name_the_entry() {
+    let dir = temp_dir("intrinsics-mistakes");
+    let (gl, _) = twin_poses();
+    let mut scaled = gl;
+    for row in &mut scaled[..3] {
+        row[0] *= 2.0;
+    }
+    let k = |fx: f32, cx: f32| serde_json::json!([[fx, 0.0, cx], [0.0, 72.0, 20.0], [0.0, 0.0, 1.0]]);
+    let cases = [
+        (serde_json::json!({"world_from_camera": gl, "K": k(0.0, 40.0), "width": 96, "height": 64}), "fx 0"),
+        (serde_json::json!({"world_from_camera": gl, "K": k(-5.0, 40.0), "width": 96, "height": 64}), "fx -5"),
+        (
+            serde_json::json!({"world_from_camera": gl, "K": k(80.0, 5000.0), "width": 96, "height": 64}),
+            "principal point (5000, 20)",
+        ),
+        (serde_json::json!({"world_from_camera": scaled, "K": k(80.0, 40.0), "width": 96, "height": 64}), "not rigid"),
+        (serde_json::json!({"world_from_camera": gl, "convention": "vulkan", "yfov": 0.8}), "convention 'vulkan'"),
+        (serde_json::json!({"world_from_camera": gl, "K": k(80.0, 40.0)}), "need width and height"),
+        (
+            serde_json::json!({"world_from_camera": gl, "fx": 80, "fy": 72, "cx": 40, "width": 96, "height": 64}),
+            "all four",
+        ),
+    ];
+    for (i, (entry, said)) in cases.into_iter().enumerate() {
+        let mut entry = entry;
+        entry["name"] = serde_json::json!("bad");
+        let fine = serde_json::json!({"name": "fine", "eye": [0, 0, 5], "target": [0, 0, 0], "yfov": 0.8});
+        let run = render_cameras(&dir, &format!("bad-{i}.json"), &serde_json::json!([fine, entry]));
+        let err = cli::stderr(&run);
+        assert_eq!(run.status.code(), Some(2), "{said}: {err}");
+        assert!(err.contains("camera 1 'bad'") && err.contains(said), "{said}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -4,22 +4,38 @@
 //! [
 //!   {"name": "front", "eye": [0, 1, 5], "target": [0, 0, 0], "up": [0, 1, 0], "yfov": 0.8},
 //!   {"name": "plan", "eye": [0, 10, 0], "target": [0, 0, 0], "up": [0, 0, -1], "ymag": 3, "znear": 0.1, "zfar": 20},
-//!   {"world_from_camera": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,5,1], "yfov": 0.6}
+//!   {"world_from_camera": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,5,1], "yfov": 0.6},
+//!   {"name": "dataset", "K": [[600, 0, 310], [0, 620, 250], [0, 0, 1]], "width": 640, "height": 480,
+//!    "convention": "opencv",
+//!    "world_from_camera": [[1, 0, 0, 0], [0, -1, 0, 0], [0, 0, -1, 5], [0, 0, 0, 1]]}
 //! ]
 //! ```
 //!
-//! Either `eye` and `target` (and `up`, default +Y), or `world_from_camera`: 16 numbers,
-//! column-major as glTF's node `matrix`, a rigid transform whose −Z is the view direction and
-//! +Y the image's up (glTF's camera convention). Projection: `yfov` (radians, as glTF) for a
-//! perspective camera, `ymag` (half the view's height, meters) for an orthographic one; `znear`
-//! (default 0.01 for perspective, 0 for orthographic) and `zfar` (default infinite for
-//! perspective; required for orthographic). The image's aspect comes from `--size`, so `xmag` is
-//! ymag times that aspect. `name` names the view in `{camera}` (default: its index).
+//! Placement: either `eye` and `target` (and `up`, default +Y), or `world_from_camera`, a rigid
+//! transform (rotation and translation; no scale, shear or mirror) from camera space to world
+//! space, as 16 numbers column-major (glTF's node `matrix`) or as 4 rows of 4 (as the sidecar
+//! writes it). `convention` names its camera axes: `"opengl"` (glTF's, the default: the camera
+//! looks down its −Z with +Y the image's up and +X right) or `"opencv"` (+Z forward, +Y down, +X
+//! right).
+//!
+//! Projection, one of:
+//! - `yfov` (radians, as glTF): a perspective camera; the image's aspect comes from `--size`.
+//! - `ymag` (half the view's height, meters): an orthographic one; `xmag` is ymag times the
+//!   image's aspect.
+//! - intrinsics, as `K` (`[[fx, 0, cx], [0, fy, cy], [0, 0, 1]]`) or as `fx`, `fy`, `cx`, `cy`,
+//!   with `width` and `height`, the image size they are stated for: pixels x right and y down
+//!   from the top-left corner, pixel centers at half-integers, so a point at OpenCV camera
+//!   coordinates (X, Y, Z) lands at (fx X / Z + cx, fy Y / Z + cy). The default `--size` is the
+//!   stated one; another size scales K with it and must keep its aspect.
+//!
+//! `znear` (default 0.01 for perspective and intrinsics, 0 for orthographic) and `zfar` (default
+//! infinite; required for orthographic). `name` names the view in `{camera}` (default: its
+//! index).
 
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use glam::{Mat4, Vec3};
+use glam::{Mat3, Mat4, Vec3, Vec4};
 use halfway::{Camera, Projection};
 use serde::Deserialize;
 
@@ -30,12 +46,43 @@ struct Entry {
     eye: Option<[f32; 3]>,
     target: Option<[f32; 3]>,
     up: Option<[f32; 3]>,
-    world_from_camera: Option<[f32; 16]>,
+    world_from_camera: Option<Matrix>,
+    convention: Option<String>,
     yfov: Option<f32>,
     ymag: Option<f32>,
+    #[serde(rename = "K")]
+    k: Option<[[f32; 3]; 3]>,
+    fx: Option<f32>,
+    fy: Option<f32>,
+    cx: Option<f32>,
+    cy: Option<f32>,
+    width: Option<u32>,
+    height: Option<u32>,
     znear: Option<f32>,
     zfar: Option<f32>,
 }
+
+/// A 4×4 matrix as the file gives it.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum Matrix {
+    /// 16 numbers, column-major (glTF's node `matrix`).
+    Columns([f32; 16]),
+    /// 4 rows of 4 (the sidecar's form).
+    Rows([[f32; 4]; 4]),
+}
+
+impl Matrix {
+    fn to_mat4(&self) -> Mat4 {
+        match self {
+            Matrix::Columns(m) => Mat4::from_cols_array(m),
+            Matrix::Rows(r) => Mat4::from_cols_array_2d(r).transpose(),
+        }
+    }
+}
+
+/// OpenCV's camera axes in glTF's: x stays, y and z turn around.
+const OPENCV_FROM_OPENGL: Mat4 = Mat4::from_cols(Vec4::X, Vec4::NEG_Y, Vec4::NEG_Z, Vec4::W);
 
 /// The cameras of `path`, named (by `name`, else by index).
 pub fn load(path: &Path) -> Result<Vec<Camera>> {
@@ -50,32 +97,91 @@ pub fn load(path: &Path) -> Result<Vec<Camera>> {
         .into_iter()
         .enumerate()
         .map(|(i, e)| {
-            let camera = camera(&e).with_context(|| format!("--cameras {}: camera {i}", path.display()))?;
+            let entry = match &e.name {
+                Some(name) => format!("camera {i} '{name}'"),
+                None => format!("camera {i}"),
+            };
+            let camera = camera(&e).with_context(|| format!("--cameras {}: {entry}", path.display()))?;
             let name = e.name.unwrap_or_else(|| i.to_string());
             if !names.insert(name.clone()) {
                 bail!("--cameras {}: two cameras are named '{name}'", path.display());
             }
-            Ok(Camera { name: Some(name), ..camera })
+            let camera = Camera { name: Some(name), ..camera };
+            halfway::validate_camera(&camera)
+                .map_err(|err| anyhow::anyhow!("--cameras {}: {entry}: {}", path.display(), err.problem))?;
+            Ok(camera)
         })
         .collect()
 }
 
+/// The intrinsics of an entry that gives `K` or the four numbers, if it gives either.
+fn intrinsics(e: &Entry) -> Result<Option<Projection>> {
+    let four = [e.fx, e.fy, e.cx, e.cy];
+    let (fx, fy, cx, cy) = match (e.k, four) {
+        (None, [None, None, None, None]) => {
+            if e.width.is_some() || e.height.is_some() {
+                bail!("width and height go with intrinsics (K, or fx, fy, cx, cy)");
+            }
+            return Ok(None);
+        }
+        (Some(k), [None, None, None, None]) => {
+            if k[0][1] != 0.0 || k[1][0] != 0.0 || k[2] != [0.0, 0.0, 1.0] {
+                bail!("K {k:?} must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew)");
+            }
+            (k[0][0], k[1][1], k[0][2], k[1][2])
+        }
+        (None, [Some(fx), Some(fy), Some(cx), Some(cy)]) => (fx, fy, cx, cy),
+        (None, _) => bail!("intrinsics need all four of fx, fy, cx, cy"),
+        (Some(_), _) => bail!("give K or fx, fy, cx, cy, not both"),
+    };
+    let (Some(width), Some(height)) = (e.width, e.height) else {
+        bail!("intrinsics need width and height, the image size they are stated for");
+    };
+    if !(fx.is_finite() && fx > 0.0 && fy.is_finite() && fy > 0.0) {
+        bail!("fx {fx} and fy {fy} must be finite and > 0 (pixels)");
+    }
+    Ok(Some(Projection::Intrinsics { fx, fy, cx, cy, width, height, znear: e.znear.unwrap_or(0.01), zfar: e.zfar }))
+}
+
+/// Refuses a placement that is not a rotation and a translation, to 1e-4.
+fn check_rigid(m: Mat4) -> Result<()> {
+    let r = Mat3::from_mat4(m);
+    let off = (r.transpose() * r - Mat3::IDENTITY).to_cols_array().iter().fold(0f32, |a, x| a.max(x.abs()));
+    let bottom = m.row(3);
+    if !m.is_finite() || off > 1e-4 || r.determinant() < 0.0 || !bottom.abs_diff_eq(Vec4::W, 1e-6) {
+        bail!(
+            "world_from_camera is not rigid (a rotation and a translation, last row 0 0 0 1): its rotation part is off orthonormal by {off:.2e}, determinant {:.4}, last row {bottom}",
+            r.determinant()
+        );
+    }
+    Ok(())
+}
+
 fn camera(e: &Entry) -> Result<Camera> {
-    let projection = match (e.yfov, e.ymag) {
-        (Some(yfov), None) => {
+    let projection = match (e.yfov, e.ymag, intrinsics(e)?) {
+        (Some(yfov), None, None) => {
             if !(yfov > 0.0 && yfov < std::f32::consts::PI) {
                 bail!("yfov {yfov} must be between 0 and π radians");
             }
             Projection::Perspective { yfov, aspect_ratio: None, znear: e.znear.unwrap_or(0.01), zfar: e.zfar }
         }
-        (None, Some(ymag)) => {
+        (None, Some(ymag), None) => {
             let zfar = e.zfar.context("an orthographic camera (ymag) needs zfar")?;
             Projection::Orthographic { xmag: ymag, ymag, znear: e.znear.unwrap_or(0.0), zfar }
         }
-        _ => bail!("give either yfov (perspective) or ymag (orthographic)"),
+        (None, None, Some(k)) => k,
+        _ => bail!("give one of yfov (perspective), ymag (orthographic) or intrinsics (K, or fx, fy, cx, cy)"),
     };
-    let camera = match (e.eye, e.target, e.world_from_camera) {
+    let opencv = match e.convention.as_deref() {
+        None | Some("opengl") => false,
+        Some("opencv") => true,
+        Some(other) => bail!("convention '{other}': give \"opengl\" (glTF's, the default) or \"opencv\""),
+    };
+    let camera = match (e.eye, e.target, &e.world_from_camera) {
         (Some(eye), Some(target), None) => {
+            if e.convention.is_some() {
+                bail!("convention goes with world_from_camera, not with eye and target");
+            }
             let (eye, target, up) = (Vec3::from(eye), Vec3::from(target), Vec3::from(e.up.unwrap_or([0.0, 1.0, 0.0])));
             let forward = target - eye;
             if forward.length_squared() == 0.0 || forward.cross(up).length_squared() == 0.0 {
@@ -87,7 +193,10 @@ fn camera(e: &Entry) -> Result<Camera> {
             if e.up.is_some() {
                 bail!("up goes with eye and target, not with world_from_camera");
             }
-            Camera { name: None, projection, world_from_view: Mat4::from_cols_array(&m) }
+            let m = m.to_mat4();
+            check_rigid(m)?;
+            let world_from_view = if opencv { m * OPENCV_FROM_OPENGL } else { m };
+            Camera { name: None, projection, world_from_view }
         }
         _ => bail!("give either eye and target or world_from_camera"),
     };
@@ -120,14 +229,50 @@ mod tests {
     }
 
     #[test]
+    fn rows_columns_and_conventions_agree() {
+        let cameras = parse(
+            r#"[{"world_from_camera": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,5,1], "yfov": 0.8},
+                {"world_from_camera": [[1,0,0,0], [0,1,0,0], [0,0,1,5], [0,0,0,1]], "yfov": 0.8},
+                {"world_from_camera": [[1,0,0,0], [0,-1,0,0], [0,0,-1,5], [0,0,0,1]], "convention": "opencv",
+                 "K": [[100, 0, 50], [0, 90, 40], [0, 0, 1]], "width": 100, "height": 80}]"#,
+        )
+        .unwrap();
+        assert_eq!(cameras[0].world_from_view, cameras[1].world_from_view);
+        assert_eq!(cameras[0].world_from_view, cameras[2].world_from_view);
+        let k = Projection::Intrinsics {
+            fx: 100.0,
+            fy: 90.0,
+            cx: 50.0,
+            cy: 40.0,
+            width: 100,
+            height: 80,
+            znear: 0.01,
+            zfar: None,
+        };
+        assert_eq!(cameras[2].projection, k);
+    }
+
+    #[test]
     fn mistakes_are_named() {
         let e = |json: &str| format!("{:#}", parse(json).unwrap_err());
-        assert!(e(r#"[{"eye": [0,0,5], "target": [0,0,0]}]"#).contains("either yfov"));
+        assert!(e(r#"[{"eye": [0,0,5], "target": [0,0,0]}]"#).contains("one of yfov"));
         assert!(e(r#"[{"eye": [0,0,5], "yfov": 1}]"#).contains("either eye and target"));
         assert!(e(r#"[{"eye": [0,0,5], "target": [0,0,5], "yfov": 1}]"#).contains("must differ"));
         assert!(e(r#"[{"eye": [0,0,5], "target": [0,0,0], "ymag": 1}]"#).contains("needs zfar"));
         assert!(e(r#"[{"eye": [0,0,5], "target": [0,0,0], "yfov": 1, "fov": 2}]"#).contains("unknown field"));
         assert!(e(r#"[]"#).contains("empty"));
+        let k = r#""K": [[100, 0, 50], [0, 90, 40], [0, 0, 1]], "width": 100, "height": 80"#;
+        let skewed = r#""K": [[100, 1, 50], [0, 90, 40], [0, 0, 1]], "width": 100, "height": 80"#;
+        let at = r#""eye": [0,0,5], "target": [0,0,0]"#;
+        assert!(e(&format!(r#"[{{{at}, {skewed}}}]"#)).contains("no skew"));
+        assert!(e(&format!(r#"[{{{at}, {k}, "yfov": 1}}]"#)).contains("one of yfov"));
+        assert!(e(&format!(r#"[{{{at}, {k}, "fx": 100}}]"#)).contains("not both"));
+        assert!(e(&format!(r#"[{{{at}, "yfov": 1, "width": 100}}]"#)).contains("go with intrinsics"));
+        assert!(
+            e(&format!(r#"[{{{at}, "yfov": 1, "convention": "opencv"}}]"#)).contains("goes with world_from_camera")
+        );
+        let mirrored = r#""world_from_camera": [-1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,5,1]"#;
+        assert!(e(&format!(r#"[{{{mirrored}, "yfov": 1}}]"#)).contains("not rigid"));
         assert!(e(r#"[{"name": "x", "eye": [0,0,5], "target": [0,0,0], "yfov": 1}, {"name": "x", "eye": [0,0,5], "target": [0,0,0], "yfov": 1}]"#).contains("two cameras"));
     }
 }

@@ -2,9 +2,12 @@
 
 use std::path::Path;
 
-use glam::Mat4;
+use glam::{Mat4, Vec4};
 use halfway::{Projection, Scene, View};
 use serde_json::{Value, json};
+
+/// OpenCV's camera axes in glTF's (its own inverse): x stays, y and z turn around.
+const OPENGL_FROM_OPENCV: Mat4 = Mat4::from_cols(Vec4::X, Vec4::NEG_Y, Vec4::NEG_Z, Vec4::W);
 
 /// A 4×4 matrix as four rows.
 fn rows(m: Mat4) -> Value {
@@ -54,13 +57,34 @@ pub fn sidecar(view: &View, scene: &Scene, origin: &Origin, outputs: &[(String, 
             json!({"fx": fx * sx, "fy": fy * sy, "cx": cx * sx, "cy": cy * sy})
         }
     };
+    // K of a pinhole (perspective or intrinsics) camera, in this view's pixels.
+    let k = match camera.projection {
+        Projection::Orthographic { .. } => Value::Null,
+        _ => {
+            let [fx, fy, cx, cy] = ["fx", "fy", "cx", "cy"].map(|n| intrinsics[n].clone());
+            json!([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
+        }
+    };
+    let world_from_opencv = camera.world_from_view * OPENGL_FROM_OPENCV;
     let mut out = json!({
         "image": {"width": view.width, "height": view.height},
         "projection": projection,
         "intrinsics": intrinsics,
+        "K": k,
         "convention": "glTF: right-handed, meters; the camera looks down its -Z with +Y up and +X right. Matrices are rows of 4; world_from_camera maps camera-space points to world space. Pixels: x right, y down from the top-left corner, centers at half-integers. A perspective pixel (u, v) sees the camera-space direction ((u - cx) / fx, -(v - cy) / fy, -1).",
+        "conventions": {
+            "world_from_camera": "opengl",
+            "camera_from_world": "opengl",
+            "world_from_camera_opencv": "opencv",
+            "camera_from_world_opencv": "opencv",
+            "K": "pixels: x right, y down from the top-left corner, centers at half-integers; (u, v, 1) ~ K (X, Y, Z) for OpenCV camera coordinates",
+            "opengl": "the camera looks down its -Z, +Y up, +X right (glTF's)",
+            "opencv": "the camera looks down its +Z, +Y down, +X right"
+        },
         "world_from_camera": rows(camera.world_from_view),
         "camera_from_world": rows(camera.view_from_world()),
+        "world_from_camera_opencv": rows(world_from_opencv),
+        "camera_from_world_opencv": rows(world_from_opencv.inverse()),
         "camera": camera.name,
         "scene_file": origin.file.display().to_string(),
         "scene": origin.scene,
