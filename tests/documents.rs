@@ -69,7 +69,8 @@ fn bind(command: &str) -> Option<String> {
 }
 
 /// A fresh folder as a user's: the bundled assets under `assets/`, a scene list and a cameras
-/// file (the `@scenes.txt` and `cameras.json` of the examples).
+/// file (the `@scenes.txt` and `cameras.json` of the examples), and the `dataset.json` of
+/// README's "Datasets".
 fn fixture(name: &str) -> PathBuf {
     let dir = temp_dir(name);
     std::fs::create_dir_all(dir.join("assets")).unwrap();
@@ -84,7 +85,16 @@ fn fixture(name: &str) -> PathBuf {
   {"name": "plan", "eye": [0, 8, 0], "target": [0, 0, 0], "up": [0, 0, -1], "ymag": 3, "zfar": 20}
 ]"#;
     std::fs::write(dir.join("cameras.json"), cameras).unwrap();
+    std::fs::write(dir.join("dataset.json"), readme_dataset_cameras()).unwrap();
     dir
+}
+
+/// The `dataset.json` of README's "Datasets": the first ```json block after that heading.
+fn readme_dataset_cameras() -> String {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let (_, after) = readme.split_once("### Datasets").expect("README has a Datasets section");
+    let (_, block) = after.split_once("```json\n").expect("Datasets has a JSON example");
+    block.split_once("```").expect("the JSON example ends").0.to_string()
 }
 
 /// Every file under `dir`, relative to it.
@@ -303,8 +313,8 @@ fn run_and_check(command: &str, folder: &Path, env: &[(&str, &str)], says: Optio
 fn every_halfway_command_of_the_readme_runs_as_typed() {
     let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
     let commands = halfway_commands(&readme);
-    // Today's README: 5 examples of the command line, 3 of pipelines, 1 probe.
-    assert!(commands.len() >= 9, "found only {} halfway commands in README.md: {commands:#?}", commands.len());
+    // Today's README: 5 examples of the command line, 3 of pipelines, 1 probe, 1 dataset.
+    assert!(commands.len() >= 10, "found only {} halfway commands in README.md: {commands:#?}", commands.len());
     for (i, command) in commands.iter().enumerate() {
         let Some(bound) = bind(command) else {
             eprintln!("note: skipped (a Khronos sample it names is absent): {command}");

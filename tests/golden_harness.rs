@@ -250,6 +250,14 @@ fn manifests_with_mistakes_say_which_case_and_key() {
         (json!({"cases": [{"name": "a b", "scene": "x"}]}), "\"name\" must use letters"),
         (json!({"cases": [{"name": "a", "scene": "x"}, {"name": "a", "scene": "y"}]}), "two cases are named \"a\""),
         (json!({"cases": 3}), "no \"cases\" list"),
+        (
+            json!({"cases": [{"name": "a", "scene": "x", "intrinsics": {"K": [[0, 0, 8], [0, 5, 8], [0, 0, 1]]}}]}),
+            "case \"a\": \"intrinsics\": fx 0 and fy 5 must be finite and > 0",
+        ),
+        (
+            json!({"cases": [{"name": "a", "scene": "x", "intrinsics": {"fx": 5, "fy": 5, "cx": 8}}]}),
+            "case \"a\": \"intrinsics\" needs K or all four",
+        ),
     ];
     for (i, (manifest, problem)) in cases.into_iter().enumerate() {
         let path = write(&dir, &format!("m{i}.json"), &manifest);

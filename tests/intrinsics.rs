@@ -435,3 +435,44 @@ fn mistakes_in_a_cameras_file_name_the_entry() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_golden_case_takes_intrinsics_instead_of_its_cameras_projection() {
+    // The suite's frame of a case with intrinsics is the reference's frame of the same view built
+    // by hand: the resolved camera's placement, K for the case's size, the headlight if unlit.
+    let dir = temp_dir("intrinsics-suite");
+    let file = format!("{}/assets/spheres.gltf", env!("CARGO_MANIFEST_DIR"));
+    let manifest = serde_json::json!({"cases": [{
+        "name": "k", "scene": file, "size": [96, 64], "backend": "cpu",
+        "intrinsics": {"K": [[110, 0, 30], [0, 90, 40], [0, 0, 1]], "zfar": 30}
+    }]});
+    let path = dir.join("suite.json");
+    std::fs::write(&path, manifest.to_string()).unwrap();
+    let manifest = halfway::harness::load_manifest(&path).unwrap();
+    let options = halfway::harness::SuiteOptions::new(dir.join("report")).with_bless(true);
+    let summary = halfway::harness::run_suite(&manifest, &options).unwrap();
+    assert_eq!(summary.exit_code(), 0, "{:?}", summary.cases);
+    assert!(
+        summary.cases[0].settings.contains("intrinsics fx 110, fy 90, cx 30, cy 40 for 96×64"),
+        "{}",
+        summary.cases[0].settings
+    );
+    let golden = golden::read_golden(&dir.join("k.png"), ColorFormat::Srgb8).unwrap();
+    let (mut scene, camera) = spheres();
+    let k = Projection::Intrinsics {
+        fx: 110.0,
+        fy: 90.0,
+        cx: 30.0,
+        cy: 40.0,
+        width: 96,
+        height: 64,
+        znear: 0.01,
+        zfar: Some(30.0),
+    };
+    let view = View::new(Camera { projection: k, ..camera }, 96, 64);
+    halfway::defaults::light_if_unlit(&mut scene, &view.camera);
+    let frame = render_cpu(&scene, &view);
+    let report = golden::compare(&frame, &golden, &golden::Tolerance::EXACT).unwrap();
+    assert!(report.passed(), "{report}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -36,6 +36,9 @@ pub struct Case {
     pub scene_name: Option<String>,
     /// The camera, by index or name.
     pub camera: Option<String>,
+    /// A [`crate::Projection::Intrinsics`] that replaces the camera's projection (its placement
+    /// kept).
+    pub intrinsics: Option<crate::scene::Projection>,
     /// The animation, by index or name, `"all"` or `"none"` ([`crate::Motion::pose_by_key`]);
     /// `None` is the first.
     pub animation: Option<String>,
@@ -98,6 +101,7 @@ struct CaseEntry {
     scene: Option<String>,
     scene_name: Option<IndexOrName>,
     camera: Option<IndexOrName>,
+    intrinsics: Option<IntrinsicsEntry>,
     animation: Option<IndexOrName>,
     time: Option<f32>,
     size: Option<[u32; 2]>,
@@ -115,6 +119,52 @@ struct CaseEntry {
     optional: Option<bool>,
     #[allow(dead_code)] // For the reader of the manifest only.
     note: Option<String>,
+}
+
+/// A camera's intrinsics: `K` or the four numbers, the image size they are stated for (default:
+/// the case's), znear and zfar.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IntrinsicsEntry {
+    #[serde(rename = "K")]
+    k: Option<[[f32; 3]; 3]>,
+    fx: Option<f32>,
+    fy: Option<f32>,
+    cx: Option<f32>,
+    cy: Option<f32>,
+    width: Option<u32>,
+    height: Option<u32>,
+    znear: Option<f32>,
+    zfar: Option<f32>,
+}
+
+impl IntrinsicsEntry {
+    /// The projection, for a case of `size`, checked as the renderers check a camera's.
+    fn projection(&self, size: (u32, u32)) -> Result<crate::scene::Projection, String> {
+        let (fx, fy, cx, cy) = match (self.k, [self.fx, self.fy, self.cx, self.cy]) {
+            (Some(k), [None, None, None, None]) => {
+                if k[0][1] != 0.0 || k[1][0] != 0.0 || k[2] != [0.0, 0.0, 1.0] {
+                    return Err(format!("\"intrinsics\": K {k:?} must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]"));
+                }
+                (k[0][0], k[1][1], k[0][2], k[1][2])
+            }
+            (None, [Some(fx), Some(fy), Some(cx), Some(cy)]) => (fx, fy, cx, cy),
+            _ => return Err("\"intrinsics\" needs K or all four of fx, fy, cx, cy (not both)".into()),
+        };
+        let projection = crate::scene::Projection::Intrinsics {
+            fx,
+            fy,
+            cx,
+            cy,
+            width: self.width.unwrap_or(size.0),
+            height: self.height.unwrap_or(size.1),
+            znear: self.znear.unwrap_or(0.01),
+            zfar: self.zfar,
+        };
+        let camera = crate::scene::Camera { name: None, projection, world_from_view: glam::Mat4::IDENTITY };
+        crate::scene::validate_camera(&camera).map_err(|e| format!("\"intrinsics\": {}", e.problem))?;
+        Ok(projection)
+    }
 }
 
 /// A scene, camera or animation named by its index (`0` or `"0"`) or its name.
@@ -323,6 +373,7 @@ impl CaseEntry {
             scene: dir.join(scene),
             scene_name: self.scene_name.or(d.scene_name).map(|k| k.key()),
             camera: self.camera.or(d.camera).map(|k| k.key()),
+            intrinsics: self.intrinsics.or(d.intrinsics).map(|k| k.projection(size)).transpose()?,
             animation: self.animation.or(d.animation).map(|k| k.key()),
             time: match self.time.or(d.time) {
                 Some(t) if !t.is_finite() => return Err(format!("\"time\" must be finite, got {t}")),

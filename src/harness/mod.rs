@@ -26,12 +26,17 @@
 //!   "defaults": {"size": [160, 160], "backend": "gpu", "tolerance": "gpu-vs-reference"},
 //!   "cases": [
 //!     {"name": "spheres", "scene": "../../assets/spheres.gltf", "camera": "front", "size": [192, 108]},
-//!     {"name": "box", "scene": "box.glb", "tolerance": {"threshold": 2, "budget_pixels": 5, "flip_mean": 0.01}}
+//!     {"name": "box", "scene": "box.glb", "tolerance": {"threshold": 2, "budget_pixels": 5, "flip_mean": 0.01}},
+//!     {"name": "off-center", "scene": "box.glb", "intrinsics": {"K": [[200, 0, 60], [0, 180, 70], [0, 0, 1]]}}
 //!   ]
 //! }"#;
 //! let manifest = halfway::harness::parse_manifest(text, Path::new("tests/golden/suite.json"))?;
 //! assert_eq!(manifest.cases[1].size, (160, 160));
 //! assert_eq!(manifest.cases[1].tolerance.threshold, 2.0);
+//! let k = halfway::Projection::Intrinsics {
+//!     fx: 200.0, fy: 180.0, cx: 60.0, cy: 70.0, width: 160, height: 160, znear: 0.01, zfar: None,
+//! };
+//! assert_eq!(manifest.cases[2].intrinsics, Some(k));
 //! # Ok::<(), halfway::harness::HarnessError>(())
 //! ```
 //!
@@ -44,6 +49,7 @@
 //! | `scene` | required: the glTF file | |
 //! | `scene_name` | the glTF scene in the file, by index (`0` or `"0"`) or name | the file's default scene |
 //! | `camera` | the camera, by index or name | the file's first, else one that frames the scene ([`crate::View::resolve`]) |
+//! | `intrinsics` | `{"K": [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]}` or `{"fx", "fy", "cx", "cy"}` in pixels, with `width`, `height` (the size they are stated for; default the case's `size`, whose aspect it must have), `znear` (default 0.01), `zfar` (default infinite): a [`crate::Projection::Intrinsics`] instead of the camera's projection, its placement kept | the camera's projection |
 //! | `animation` | the animation to pose the scene with: an index or name, `"all"` (every animation at once) or `"none"` (the rest pose) | the file's first |
 //! | `time` | the time in the animation, seconds (finite) | 0 |
 //! | `size` | `[width, height]`, each at least 1 | `[256, 256]` |

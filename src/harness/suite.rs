@@ -143,6 +143,9 @@ fn prepare(case: &Case, imports: &mut Imports) -> Result<(Scene, View), String> 
     }
     let spec = ViewSpec::default().with_camera(case.camera.clone()).with_size(Some(case.size));
     let mut view = View::resolve(&scene, &spec).map_err(|e| format!("{}: {e}", case.scene.display()))?;
+    if let Some(projection) = case.intrinsics {
+        view.camera.projection = projection;
+    }
     if case.headlight {
         defaults::light_if_unlit(&mut scene, &view.camera);
     }
@@ -220,6 +223,9 @@ fn settings(case: &Case) -> String {
     ];
     if let Some(camera) = &case.camera {
         parts.push(format!("camera {camera}"));
+    }
+    if let Some(crate::scene::Projection::Intrinsics { fx, fy, cx, cy, width, height, .. }) = case.intrinsics {
+        parts.push(format!("intrinsics fx {fx}, fy {fy}, cx {cx}, cy {cy} for {width}×{height}"));
     }
     if case.animation.is_some() || case.time != 0.0 {
         parts.push(format!("animation {} at {} s", case.animation.as_deref().unwrap_or("0"), case.time));
