@@ -75,6 +75,16 @@ class Camera:
         znear: Optional[float] = None,
         zfar: Optional[float] = None,
     ) -> Camera: ...
+    @staticmethod
+    def from_intrinsics(
+        world_from_camera: npt.NDArray[np.float32],
+        k: npt.NDArray[np.float32],
+        width: int,
+        height: int,
+        convention: str = "opengl",
+        znear: Optional[float] = None,
+        zfar: Optional[float] = None,
+    ) -> Camera: ...
     world_from_camera: npt.NDArray[np.float32]
     name: Optional[str]
 

@@ -411,6 +411,57 @@ impl Camera {
         })
     }
 
+    /// A camera stated as datasets state it: `K` (3x3, `[[fx, 0, cx], [0, fy, cy], [0, 0, 1]]`,
+    /// pixels x right and y down, centers at half-integers) for a `width` x `height` image, placed
+    /// by a 4x4 `world_from_camera` in `convention` "opengl" (glTF's: looking down -Z, +Y up) or
+    /// "opencv" (+Z forward, +Y down). A render's size must have the image's aspect (K scales).
+    #[staticmethod]
+    #[pyo3(signature = (world_from_camera, k, width, height, convention="opengl", znear=None, zfar=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn from_intrinsics(
+        world_from_camera: PyReadonlyArray2<'_, f32>,
+        k: PyReadonlyArray2<'_, f32>,
+        width: u32,
+        height: u32,
+        convention: &str,
+        znear: Option<f32>,
+        zfar: Option<f32>,
+    ) -> PyResult<Self> {
+        let m = matrix(&world_from_camera.as_array())?;
+        let k = k.as_array();
+        if k.shape() != [3, 3] {
+            return Err(PyValueError::new_err(format!("K must have shape (3, 3), not {:?}", k.shape())));
+        }
+        if k[[0, 1]] != 0.0 || k[[1, 0]] != 0.0 || k.row(2).to_vec() != [0.0, 0.0, 1.0] {
+            return Err(PyValueError::new_err(format!(
+                "K {k} must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew)"
+            )));
+        }
+        let world_from_view = match convention {
+            "opengl" => m,
+            // OpenCV's camera axes in glTF's: x stays, y and z turn around.
+            "opencv" => m * Mat4::from_scale(Vec3::new(1.0, -1.0, -1.0)),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "convention '{other}': give \"opengl\" (glTF's, the default) or \"opencv\""
+                )));
+            }
+        };
+        let projection = Projection::Intrinsics {
+            fx: k[[0, 0]],
+            fy: k[[1, 1]],
+            cx: k[[0, 2]],
+            cy: k[[1, 2]],
+            width,
+            height,
+            znear: znear.unwrap_or(0.01),
+            zfar,
+        };
+        let inner = RsCamera { name: None, projection, world_from_view };
+        halfway::validate_camera(&inner).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(Camera { inner })
+    }
+
     /// The 4x4 world_from_camera matrix.
     #[getter]
     fn world_from_camera<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f32>> {

@@ -118,6 +118,32 @@ def test_a_matrix_camera_is_the_look_at_camera(gpu):
     assert np.array_equal(a, b)
 
 
+def test_intrinsics_place_a_point_at_fx_x_over_z_plus_cx(gpu):
+    # A 0.2 m square 4 m in front, its center at OpenCV camera coordinates (0.5, -0.25, 4): with
+    # fx 60, fy 40, cx 12, cy 20 it lands at (60 * 0.5 / 4 + 12, 40 * -0.25 / 4 + 20) = (19.5, 17.5),
+    # and, 1.5 px either side in x and 0.75 px in y, covers the centers of pixels 18..=20 of row 17.
+    scene = halfway.Scene()
+    m = scene.add_material(halfway.Material(k_d=(0, 0, 0), k_e=(1, 1, 1)))
+    hx, hy = 1.5 * 4 / 60, 0.75 * 4 / 40
+    x, y, z = 0.5, 0.25, -4.0  # glTF's camera axes: y up, looking down -z
+    positions = np.array([[x - hx, y - hy, z], [x + hx, y - hy, z], [x + hx, y + hy, z], [x - hx, y + hy, z]], dtype=np.float32)
+    normals = np.tile(np.array([0, 0, 1], dtype=np.float32), (4, 1))
+    scene.add_instance(scene.add_mesh(positions, np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32), m, normals=normals))
+    k = np.array([[60, 0, 12], [0, 40, 20], [0, 0, 1]], dtype=np.float32)
+    opencv = np.diag([1, -1, -1, 1]).astype(np.float32)
+    for camera in [
+        halfway.Camera.from_intrinsics(np.eye(4, dtype=np.float32), k, 32, 24),
+        halfway.Camera.from_intrinsics(opencv, k, 32, 24, convention="opencv"),
+    ]:
+        out = gpu.render(scene, size=(32, 24), camera=camera, samples=1)
+        lit = np.argwhere(out[..., 3] > 127)
+        assert sorted(map(tuple, lit)) == [(17, 18), (17, 19), (17, 20)], lit
+    with pytest.raises(ValueError, match="fx 0"):
+        halfway.Camera.from_intrinsics(np.eye(4, dtype=np.float32), np.array([[0, 0, 12], [0, 40, 20], [0, 0, 1]], dtype=np.float32), 32, 24)
+    with pytest.raises(ValueError, match="convention 'vulkan'"):
+        halfway.Camera.from_intrinsics(np.eye(4, dtype=np.float32), k, 32, 24, convention="vulkan")
+
+
 def test_terms_sum_to_the_float_picture(gpu):
     scene = halfway.load(SPHERES)
     up = gpu.upload(scene)
