@@ -98,10 +98,12 @@
 //! - glTF's: right-handed, +Y up, cameras look down their −Z, meters, linear color.
 //! - wgpu's clip space, z in [0, 1], with **reversed depth**: the near plane is 1, the far plane
 //!   (or infinity) 0; a 32-bit float depth buffer cleared to 0, and `Greater` passes.
-//! - Image rows run top to bottom; pixel centers are at half-integers. Coverage follows Vulkan
-//!   with the top-left rule on 1/256-pixel snapped vertices (lavapipe's), so a sample on an edge
-//!   shared by two triangles belongs to exactly one. Where two surfaces tie in depth, the first
-//!   drawn in scene order wins.
+//! - Image rows run top to bottom; pixel centers are at half-integers, so pixel (i, j) covers
+//!   [i, i + 1) × [j, j + 1) and a camera's intrinsics ([`Projection::Intrinsics`]) put a point
+//!   at OpenCV camera coordinates (X, Y, Z) at (fx X / Z + cx, fy Y / Z + cy). Coverage
+//!   follows Vulkan with the top-left rule on 1/256-pixel snapped vertices (lavapipe's), so a
+//!   sample on an edge shared by two triangles belongs to exactly one. Where two surfaces tie in
+//!   depth, the first drawn in scene order wins.
 //! - Counter-clockwise is the front face. Normals go through the inverse-transpose of the world
 //!   matrix; an instance with a negative determinant flips the winding. Missing normals mean
 //!   flat shading (glTF's rule). Single-sided materials cull back faces; double-sided ones turn

@@ -181,8 +181,9 @@ impl View {
     }
 
     /// Refuses a view of intrinsics whose size is not their image's scaled by one factor, each
-    /// side rounded: |W·h − H·w| ≤ (w + h) / 2.
-    fn check_intrinsics_aspect(&self) -> Result<(), ViewError> {
+    /// side rounded: |W·h − H·w| ≤ (w + h) / 2. (The renderers check it with the rest; a caller
+    /// with many views can check it before rendering any.)
+    pub fn check_intrinsics_aspect(&self) -> Result<(), ViewError> {
         let crate::scene::Projection::Intrinsics { width: w, height: h, .. } = self.camera.projection else {
             return Ok(());
         };

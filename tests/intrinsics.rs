@@ -476,3 +476,30 @@ fn a_golden_case_takes_intrinsics_instead_of_its_cameras_projection() {
     assert!(report.passed(), "{report}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_size_that_would_stretch_a_cameras_intrinsics_fails_before_rendering() {
+    let dir = temp_dir("intrinsics-size");
+    let cameras = serde_json::json!([
+        {"name": "fine", "eye": [0, 0, 5], "target": [0, 0, 0], "yfov": 0.8},
+        {"name": "k", "eye": [0, 0, 5], "target": [0, 0, 0], "K": [[80, 0, 40], [0, 80, 30], [0, 0, 1]], "width": 96, "height": 64},
+    ]);
+    let path = dir.join("cameras-k.json");
+    std::fs::write(&path, cameras.to_string()).unwrap();
+    let pattern = dir.join("{camera}.png");
+    let spheres = cli::asset("spheres.gltf");
+    let run = |size: &str| {
+        let args = ["render", &spheres, "-o", pattern.to_str().unwrap(), "--cameras", path.to_str().unwrap()];
+        cli::halfway(&[&args[..], &["--size", size, "-q"]].concat())
+    };
+    let stretched = run("96x96");
+    let err = cli::stderr(&stretched);
+    assert_eq!(stretched.status.code(), Some(2), "{err}");
+    assert!(err.contains("camera 'k' with --size 96x96") && err.contains("96x64"), "{err}");
+    assert!(!dir.join("fine.png").exists(), "a job ran before the mistake was found");
+    // Half the size keeps the aspect: K scales with it.
+    let half = run("48x32");
+    assert!(half.status.success(), "{}", cli::stderr(&half));
+    assert!(dir.join("k.png").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

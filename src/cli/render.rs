@@ -28,6 +28,14 @@ use super::values::LightArg;
 pub fn render(args: RenderArgs) -> Result<ExitCode> {
     let scenes = batch::scene_paths(&args.files)?;
     let cameras = args.cameras.as_deref().map(super::cameras::load).transpose()?;
+    // A --size that would stretch a camera of intrinsics fails before any job, not in each.
+    if let (Some(cameras), Some((w, h))) = (&cameras, args.options.size) {
+        for camera in cameras {
+            View::new(camera.clone(), w, h).check_intrinsics_aspect().with_context(|| {
+                format!("--cameras: camera '{}' with --size {w}x{h}", camera.name.as_deref().unwrap_or_default())
+            })?;
+        }
+    }
     let views = match (&args.views, &cameras) {
         (Some(n), _) => Views::Turntable(*n),
         (None, Some(cameras)) => Views::Listed(cameras.iter().map(|c| c.name.clone().unwrap_or_default()).collect()),
