@@ -137,9 +137,8 @@ fn intrinsics(e: &Entry) -> Result<Option<Projection>> {
     let (Some(width), Some(height)) = (e.width, e.height) else {
         bail!("intrinsics need width and height, the image size they are stated for");
     };
-    if !(fx.is_finite() && fx > 0.0 && fy.is_finite() && fy > 0.0) {
-        bail!("fx {fx} and fy {fy} must be finite and > 0 (pixels)");
-    }
+    // The numbers themselves (fx, fy > 0, the principal point near the image) are checked with
+    // the rest of the camera, as the renderers check it.
     Ok(Some(Projection::Intrinsics { fx, fy, cx, cy, width, height, znear: e.znear.unwrap_or(0.01), zfar: e.zfar }))
 }
 
