@@ -503,3 +503,24 @@ fn a_size_that_would_stretch_a_cameras_intrinsics_fails_before_rendering() {
     assert!(dir.join("k.png").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_yfov_cameras_sidecar_k_gives_back_its_picture() {
+    // A glTF camera's K is its focal length h / (2 tan(yfov / 2)) rounded to f32, so the view
+    // from it is the same picture to the GPU-vs-reference tolerance (not bit for bit).
+    let dir = temp_dir("intrinsics-yfov-sidecar");
+    let (gl, _) = twin_poses();
+    let run =
+        render_cameras(&dir, "yfov.json", &serde_json::json!([{"name": "yfov", "world_from_camera": gl, "yfov": 0.8}]));
+    assert!(run.status.success(), "{}", cli::stderr(&run));
+    let sidecar: serde_json::Value = serde_json::from_slice(&read(&dir, "yfov.json")).unwrap();
+    let (w, h) = (sidecar["image"]["width"].clone(), sidecar["image"]["height"].clone());
+    let again = serde_json::json!([{"name": "k", "K": sidecar["K"], "width": w, "height": h, "world_from_camera": sidecar["world_from_camera"]}]);
+    let run = render_cameras(&dir, "k.json", &again);
+    assert!(run.status.success(), "{}", cli::stderr(&run));
+    let frame = |name: &str| golden::read_golden(&dir.join(name), ColorFormat::Srgb8).unwrap();
+    let report =
+        golden::compare(&frame("k.png"), &frame("yfov.png"), &golden::gpu_vs_reference(ColorFormat::Srgb8)).unwrap();
+    assert!(report.passed(), "{report}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
