@@ -170,8 +170,8 @@ impl Plan {
 }
 
 fn render_plan(args: &[String], dir: &Path, whole: bool) -> Plan {
-    const FLAGS: [&str; 7] =
-        ["--sidecar", "--force", "--replace-lights", "--linear", "--allow-outside", "--quiet", "-q"];
+    const FLAGS: [&str; 8] =
+        ["--sidecar", "--objects", "--force", "--replace-lights", "--linear", "--allow-outside", "--quiet", "-q"];
     let (mut scenes, mut options) = (Vec::new(), std::collections::HashMap::new());
     let mut i = 0;
     while i < args.len() {

@@ -287,6 +287,13 @@ pub struct RenderArgs {
     #[arg(long)]
     pub sidecar: bool,
 
+    /// With --sidecar, also list every instance in it as "objects": its visible pixel count and
+    /// 2D box (from the instance AOV, an extra pass unless --aov instance draws it), its
+    /// world-space bounds, their 8 corners projected to pixels, and whether the image border
+    /// cuts it (see README "Datasets").
+    #[arg(long, requires = "sidecar")]
+    pub objects: bool,
+
     /// Render jobs whose outputs already exist too (by default they are skipped, so a batch
     /// that stopped resumes where it was).
     #[arg(long)]

@@ -5,6 +5,7 @@ pub mod batch;
 pub mod cameras;
 pub mod golden;
 pub mod info;
+pub mod objects;
 pub mod probe;
 pub mod progress;
 pub mod render;

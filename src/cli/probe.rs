@@ -15,7 +15,12 @@ use super::render::SceneSettings;
 /// Probes the pixel `args` name; exit 0 with a report (also where nothing is drawn), 2 on errors.
 pub fn probe(args: ProbeArgs) -> Result<ExitCode> {
     let options = &args.options;
-    let settings = SceneSettings { options, cameras: Vec::new(), views: Views::One { camera: options.camera.clone() } };
+    let settings = SceneSettings {
+        options,
+        cameras: Vec::new(),
+        views: Views::One { camera: options.camera.clone() },
+        objects: false,
+    };
     let (scene, notes) = settings.scene(&args.file)?;
     notes.iter().for_each(|n| eprintln!("{n}"));
     // Float and one sample: the value the equation gives at the pixel center, unencoded.

@@ -20,6 +20,7 @@ use serde_json::{Value, json};
 
 use super::args::{BackendArg, RenderArgs, SceneOptions, SpecularArg};
 use super::batch::{self, Job, Pattern, Views};
+use super::objects;
 use super::progress::{Outcome, Record, Reporter};
 use super::sidecar::{Origin, sidecar};
 use super::values::LightArg;
@@ -49,7 +50,8 @@ pub fn render(args: RenderArgs) -> Result<ExitCode> {
     if let Some(shard) = args.shard {
         jobs = batch::shard(jobs, shard);
     }
-    let settings = SceneSettings { options: &args.options, cameras: cameras.unwrap_or_default(), views };
+    let settings =
+        SceneSettings { options: &args.options, cameras: cameras.unwrap_or_default(), views, objects: args.objects };
     let mut reporter = Reporter::new(jobs.len(), is_batch, args.options.quiet, args.log.as_deref())?;
     let (todo, done): (Vec<Job>, Vec<Job>) = jobs.into_iter().partition(|j| args.force || !is_batch || !j.done());
     for job in done {
@@ -202,14 +204,35 @@ fn render_scene<R: Renderer>(
             lights = Some(view_lights);
             let prepared = prepared.as_ref().expect("prepared above");
             let frame = renderer.render(prepared, &view)?;
-            let aovs =
+            let aovs: Vec<AovFrame> =
                 job.aovs.iter().map(|(aov, _)| renderer.render_aov(prepared, &view, *aov)).collect::<Result<_, _>>()?;
+            // Objects count the instance AOV's pixels: the one written when asked, else a pass of its own.
+            let objects = match (&job.sidecar, settings.objects) {
+                (Some(_), true) => {
+                    let own;
+                    let ids = match aovs.iter().find(|a| a.aov == halfway::Aov::Instance) {
+                        Some(ids) => ids,
+                        None => {
+                            own = renderer.render_aov(prepared, &view, halfway::Aov::Instance)?;
+                            &own
+                        }
+                    };
+                    Some(objects::objects(ids, &scene, &view))
+                }
+                _ => None,
+            };
             let outputs: Vec<(String, String)> = std::iter::once(("color".to_string(), file_name(&job.color)))
                 .chain(job.aovs.iter().map(|(a, p)| (a.name().to_string(), file_name(p))))
                 .collect();
             let ids = job.aovs.iter().any(|(a, _)| matches!(a, halfway::Aov::Instance | halfway::Aov::Material));
             let origin = settings.origin(path);
-            let sidecar = job.sidecar.as_ref().map(|_| sidecar(&view, &scene, &origin, &outputs, ids));
+            let sidecar = job.sidecar.as_ref().map(|_| {
+                let mut value = sidecar(&view, &scene, &origin, &outputs, ids);
+                if let Some(objects) = &objects {
+                    value["objects"] = objects::to_json(objects, &scene);
+                }
+                value
+            });
             Ok(Written {
                 job: job.clone(),
                 scene: path.to_path_buf(),
@@ -351,6 +374,8 @@ pub struct SceneSettings<'a> {
     pub options: &'a SceneOptions,
     pub cameras: Vec<Camera>,
     pub views: Views,
+    /// Whether sidecars list the objects (`--objects`).
+    pub objects: bool,
 }
 
 impl SceneSettings<'_> {
