@@ -182,6 +182,7 @@
 //! the module that defines it, never through this file's re-exports. One edge runs the other way
 //! on purpose: the renderers (and the [`Renderer`] trait) return [`Error`], the union of every
 //! stage's error, since one render can fail in several stages (the scene, the view, the device).
+//! `tests/layers.rs` holds the order.
 //!
 //! One Cargo feature, off by default: `fault-injection` (the reference's deliberate faults, for
 //! proving a suite has teeth). The benchmark is no part of the library: `halfway-bench`, the
