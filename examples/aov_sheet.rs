@@ -76,7 +76,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ids = renderer.render_aov(&prepared, &view, Aov::Instance)?;
     let AovData::Id(ids_data) = &ids.data else { unreachable!("ids") };
     let covered: Vec<bool> = ids_data.iter().map(|&id| id != AovFrame::NO_ID).collect();
-    for aov in Aov::ALL {
+    // The flows need a second moment, and a still helmet has none.
+    for aov in Aov::ALL.into_iter().filter(|a| !a.is_flow()) {
         tiles.push(viewable(&renderer.render_aov(&prepared, &view, aov)?, bounds, &covered));
     }
     // Two rows of five: the picture and four surface AOVs, then the material ids and the terms.

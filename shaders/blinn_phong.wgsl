@@ -271,6 +271,19 @@ fn has_texture(bit: u32) -> bool {
 
 @vertex
 fn vs_main(vertex: VertexInput) -> VertexOutput {
+    return vertex_output(vertex);
+}
+
+// A flow's pass (src/aov/flow.rs): drawn where the surface is now, each vertex carrying its
+// world position at the other moment as position_world, which the position AOV then writes.
+@vertex
+fn vs_moved(vertex: VertexInput, @location(6) moved_world: vec3<f32>) -> VertexOutput {
+    var out = vertex_output(vertex);
+    out.position_world = moved_world;
+    return out;
+}
+
+fn vertex_output(vertex: VertexInput) -> VertexOutput {
     let position_world = (instance.world_from_model * vec4<f32>(vertex.position, 1.0)).xyz;
     var out: VertexOutput;
     out.clip_position = view.clip_from_world * vec4<f32>(position_world, 1.0);
@@ -313,6 +326,18 @@ struct PlainOutput {
 
 @vertex
 fn vs_plain(vertex: PlainVertex) -> PlainOutput {
+    return plain_output(vertex);
+}
+
+// vs_moved's twin for plain draws.
+@vertex
+fn vs_plain_moved(vertex: PlainVertex, @location(6) moved_world: vec3<f32>) -> PlainOutput {
+    var out = plain_output(vertex);
+    out.position_world = moved_world;
+    return out;
+}
+
+fn plain_output(vertex: PlainVertex) -> PlainOutput {
     let position_world = (instance.world_from_model * vec4<f32>(vertex.position, 1.0)).xyz;
     return PlainOutput(
         view.clip_from_world * vec4<f32>(position_world, 1.0),

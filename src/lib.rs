@@ -171,7 +171,7 @@
 //! | an embedder's device: its error handling stays its own; what runs concurrently | `gpu/context.rs`, `gpu/mod.rs` | [`GpuContext::from_device`], [`GpuRenderer::render_into`], [`wgpu`] |
 //! | the CPU reference: clipping, raster, interpolation, textures; the rules it renders by (the one seam of its deliberate faults) | `cpu/`, `cpu/rules.rs` | [`CpuRenderer`], [`CpuScene`] |
 //! | frames and PNG and OpenEXR output, atomic writes | `frame/`, `output.rs` | [`Frame`], [`write_png`], [`write_exr`], [`write_atomic`] |
-//! | AOVs: the equation's terms and the surface per pixel, and their OpenEXR output | `aov/` | [`Aov`], [`AovFrame`], [`Renderer::render_aov`], [`write_aov_exr`] |
+//! | AOVs: the equation's terms, the surface and the motion (optical flow) per pixel, and their OpenEXR output | `aov/` | [`Aov`], [`AovFrame`], [`Renderer::render_aov`], [`Renderer::render_flow`], [`Moment`], [`write_aov_exr`] |
 //! | one pixel's shading term by term | `cpu/probe.rs` | [`Probe`], [`CpuRenderer::probe`] |
 //! | comparison metrics, goldens, reports | `golden/` | [`golden`] |
 //! | manifests, suites, goldens in users' tests | `harness/` | [`harness`] |
@@ -203,7 +203,7 @@ mod render;
 mod scene;
 mod shading;
 
-pub use aov::{Aov, AovData, AovFrame, write_aov_exr};
+pub use aov::{Aov, AovData, AovFrame, Moment, write_aov_exr};
 pub use cpu::{CpuRenderer, CpuScene, LightProbe, Probe};
 pub use error::Error;
 pub use frame::{Color, ColorFormat, Frame, write_exr, write_png};

@@ -1,6 +1,6 @@
 //! The renderer interface both back ends implement, and what a view of a scene is.
 
-use crate::aov::{Aov, AovFrame};
+use crate::aov::{Aov, AovFrame, Moment};
 use crate::error::Error;
 use crate::frame::{ColorFormat, Frame};
 use crate::scene::{Camera, Light, Scene, defaults};
@@ -68,6 +68,13 @@ pub enum ViewError {
         stated_width: u32,
         /// The height the intrinsics are stated for.
         stated_height: u32,
+    },
+    /// A flow AOV asked of [`Renderer::render_aov`], which has no other moment to take it to,
+    /// or another AOV asked of [`Renderer::render_flow`].
+    #[error("{aov}: {}", if aov.is_flow() { "a flow is drawn from two moments: render it with render_flow" } else { "not a flow: render it with render_aov" })]
+    FlowMoment {
+        /// The AOV asked for.
+        aov: Aov,
     },
     /// A pixel outside the view's image.
     #[error("pixel {x},{y}: outside the {width}x{height} image")]
@@ -150,6 +157,17 @@ impl View {
             drawn.samples = 1;
         }
         drawn
+    }
+
+    /// The other moment's `clip_from_world` for this view's image, after checking that `aov` is
+    /// a flow and that the moment's camera can take the view's size.
+    pub(crate) fn flow_target(&self, aov: Aov, to: &Moment<'_>) -> Result<glam::Mat4, Error> {
+        if !aov.is_flow() {
+            return Err(ViewError::FlowMoment { aov }.into());
+        }
+        crate::scene::validate_camera(to.camera)?;
+        View { camera: to.camera.clone(), ..self.clone() }.check_intrinsics_aspect()?;
+        Ok(to.camera.clip_from_world(self.aspect()))
     }
 
     /// A view with a transparent black background, sRGB 8-bit color, no depth readback, no
@@ -319,6 +337,12 @@ pub trait Renderer {
     /// Renders one AOV of a view of a prepared scene ([`Aov`]): the same draws as
     /// [`Self::render`], writing that output instead of the picture.
     fn render_aov(&self, prepared: &Self::Prepared, view: &View, aov: Aov) -> Result<AovFrame, Error>;
+
+    /// Renders a flow AOV ([`Aov::Flow`] or [`Aov::BackwardFlow`]) of a view of a prepared
+    /// scene: for each pixel center, where the surface point seen there is in an image of the
+    /// same size at the moment `to` (its pose of the scene, its camera), minus the pixel center
+    /// (see [`Aov::Flow`]). Camera motion and object motion both count.
+    fn render_flow(&self, prepared: &Self::Prepared, view: &View, aov: Aov, to: Moment<'_>) -> Result<AovFrame, Error>;
 }
 
 /// The order in which BLEND instances are drawn, after everything opaque: back to front along

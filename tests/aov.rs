@@ -216,8 +216,10 @@ fn both_renderers_agree_on_every_aov_of_real_scenes() {
             scene.lights.push(Light::directional(Vec3::new(-0.3, -0.8, -0.5).normalize(), Vec3::splat(2.0)));
         }
         let view = View::resolve(&scene, &ViewSpec::default().with_size(Some((128, 96)))).unwrap();
-        let gpu = aovs(renderer(), &scene, &view, &Aov::ALL);
-        let cpu = aovs(&CpuRenderer::new(), &scene, &view, &Aov::ALL);
+        // The flows, drawn from two moments, are tests/flow.rs's.
+        let one_moment: Vec<Aov> = Aov::ALL.into_iter().filter(|a| !a.is_flow()).collect();
+        let gpu = aovs(renderer(), &scene, &view, &one_moment);
+        let cpu = aovs(&CpuRenderer::new(), &scene, &view, &one_moment);
         // The suite's float tolerance, that of textured scenes where there are textures.
         let tolerance = golden::gpu_vs_reference_for(ColorFormat::LinearF32, !scene.textures.is_empty());
         for (g, c) in gpu.iter().zip(&cpu) {

@@ -218,11 +218,7 @@ fn render_plan(args: &[String], dir: &Path, whole: bool) -> Plan {
     let pattern = &options["-o"];
     let aovs: Vec<String> = match options.get("--aov").map(String::as_str) {
         None => Vec::new(),
-        Some("all") => {
-            ["depth", "normal", "position", "instance", "material", "emissive", "ambient", "diffuse", "specular"]
-                .map(String::from)
-                .to_vec()
-        }
+        Some("all") => halfway::Aov::ALL.map(|a| a.name().to_string()).to_vec(),
         Some(list) => list.split(',').map(String::from).collect(),
     };
     let mut jobs: Vec<Vec<PathBuf>> = Vec::new();

@@ -1,5 +1,5 @@
 //! OpenEXR output of AOVs: `R`, `G`, `B` for the three-channel ones (normal, position, the
-//! terms), `Z` for depth (+inf where nothing was drawn) and `id` (32-bit unsigned) for instance
+//! terms), `R` (dx) and `G` (dy) for the flows, `Z` for depth (+inf where nothing was drawn) and `id` (32-bit unsigned) for instance
 //! and material ids ([`AovFrame::NO_ID`] where nothing was drawn); encoded and written as the
 //! pictures are (`frame/exr.rs`).
 
@@ -17,11 +17,16 @@ pub fn write_aov_exr(aov: &AovFrame, path: &Path) -> Result<(), OutputError> {
     let channels = match &aov.data {
         AovData::Id(ids) => vec![AnyChannel::new("id", FlatSamples::U32(ids.clone()))],
         AovData::Float(v) if aov.aov.channels() == 1 => vec![AnyChannel::new("Z", FlatSamples::F32(v.clone()))],
-        AovData::Float(v) => ["R", "G", "B"]
-            .iter()
-            .enumerate()
-            .map(|(c, name)| AnyChannel::new(*name, FlatSamples::F32(v.iter().skip(c).step_by(3).copied().collect())))
-            .collect(),
+        AovData::Float(v) => {
+            let n = aov.aov.channels();
+            ["R", "G", "B"][..n]
+                .iter()
+                .enumerate()
+                .map(|(c, name)| {
+                    AnyChannel::new(*name, FlatSamples::F32(v.iter().skip(c).step_by(n).copied().collect()))
+                })
+                .collect()
+        }
     };
     write_channels(path, (aov.width, aov.height), channels)
 }
@@ -52,6 +57,12 @@ mod tests {
         let channels = read_channels(&dir.join("n.exr"));
         assert_eq!(channels[2], ("R".to_string(), FlatSamples::F32(vec![0.0, 1.0])));
         assert_eq!(channels[0], ("B".to_string(), FlatSamples::F32(vec![1.0, 0.0])));
+        let flow = AovFrame { aov: Aov::Flow, width: 2, height: 1, data: AovData::Float(vec![0.5, -1.0, 2.0, 3.0]) };
+        write_aov_exr(&flow, &dir.join("f.exr")).unwrap();
+        let channels = read_channels(&dir.join("f.exr"));
+        assert_eq!(channels.len(), 2);
+        assert_eq!(channels[0], ("G".to_string(), FlatSamples::F32(vec![-1.0, 3.0])));
+        assert_eq!(channels[1], ("R".to_string(), FlatSamples::F32(vec![0.5, 2.0])));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -12,10 +12,16 @@
 //!   [`Aov::Position`], [`Aov::Instance`], [`Aov::Material`]. The nearest surface of any alpha
 //!   mode counts (a BLEND surface hides what is behind it here, as a MASK surface does where it
 //!   is kept); nothing is blended or averaged.
+//! - The **motion** at each pixel center, from one sample: [`Aov::Flow`] and
+//!   [`Aov::BackwardFlow`], where the surface point seen there is in the image at another
+//!   moment (`flow.rs`; drawn by [`crate::Renderer::render_flow`], which takes that moment).
 
 mod exr;
+mod flow;
 
 pub use exr::write_aov_exr;
+pub use flow::Moment;
+pub(crate) use flow::{flow_from_moved, moved_positions};
 
 use crate::frame::{Color, Frame};
 
@@ -46,11 +52,19 @@ pub enum Aov {
     Diffuse,
     /// Σ_j s_j · I_L,j · B_j · k_s · spec_j.
     Specular,
+    /// Forward optical flow (dx, dy) in pixels, x right and y down: where the surface point
+    /// seen at each pixel center is at the next moment (the next time, the next view's camera),
+    /// minus the pixel center. (0, 0) where nothing was drawn; NaN where the point is at or
+    /// behind the other camera's plane. Rendered by [`crate::Renderer::render_flow`].
+    Flow,
+    /// Backward optical flow: as [`Aov::Flow`], to the previous moment.
+    BackwardFlow,
 }
 
 impl Aov {
-    /// Every AOV, in the order of their names on the command line.
-    pub const ALL: [Aov; 9] = [
+    /// Every AOV, in the order of their names on the command line (the flows among them are
+    /// [`crate::Renderer::render_flow`]'s, the rest [`crate::Renderer::render_aov`]'s).
+    pub const ALL: [Aov; 11] = [
         Aov::Depth,
         Aov::Normal,
         Aov::Position,
@@ -60,10 +74,12 @@ impl Aov {
         Aov::Ambient,
         Aov::Diffuse,
         Aov::Specular,
+        Aov::Flow,
+        Aov::BackwardFlow,
     ];
 
     /// Its name: `depth`, `normal`, `position`, `instance`, `material`, `emissive`, `ambient`,
-    /// `diffuse`, `specular`.
+    /// `diffuse`, `specular`, `flow`, `backward_flow`.
     pub fn name(self) -> &'static str {
         match self {
             Aov::Depth => "depth",
@@ -75,6 +91,8 @@ impl Aov {
             Aov::Ambient => "ambient",
             Aov::Diffuse => "diffuse",
             Aov::Specular => "specular",
+            Aov::Flow => "flow",
+            Aov::BackwardFlow => "backward_flow",
         }
     }
 
@@ -88,10 +106,16 @@ impl Aov {
         matches!(self, Aov::Emissive | Aov::Ambient | Aov::Diffuse | Aov::Specular)
     }
 
-    /// Values per pixel: 3 for the vectors and colors, 1 for depth and the ids.
+    /// Whether it is a flow, drawn from two moments ([`crate::Renderer::render_flow`]).
+    pub fn is_flow(self) -> bool {
+        matches!(self, Aov::Flow | Aov::BackwardFlow)
+    }
+
+    /// Values per pixel: 3 for the vectors and colors, 2 for the flows, 1 for depth and the ids.
     pub fn channels(self) -> usize {
         match self {
             Aov::Depth | Aov::Instance | Aov::Material => 1,
+            Aov::Flow | Aov::BackwardFlow => 2,
             _ => 3,
         }
     }
@@ -146,8 +170,9 @@ impl AovFrame {
         AovFrame { aov, width, height, data }
     }
 
-    /// The AOV as a float [`Frame`]: the value in RGB (in R alone for one channel), and the
-    /// coverage in A (0 and a zero value where nothing was drawn), so that the golden tools
+    /// The AOV as a float [`Frame`]: the value in RGB (in R alone for one channel, in R and G
+    /// for a flow), and the coverage in A (0 and a zero value where nothing was drawn; 1
+    /// everywhere for a flow, whose frame does not keep its coverage), so that the golden tools
     /// ([`crate::golden::compare`], [`crate::write_png`]) take it as they take a picture.
     pub fn to_frame(&self) -> Frame {
         let c = self.aov.channels();
@@ -157,6 +182,7 @@ impl AovFrame {
             AovData::Id(ids) => [ids[i] as f32, 0.0, 0.0, 1.0],
             AovData::Float(v) if c == 1 && v[i].is_infinite() => [0.0; 4],
             AovData::Float(v) if c == 1 => [v[i], 0.0, 0.0, 1.0],
+            AovData::Float(v) if c == 2 => [v[i * 2], v[i * 2 + 1], 0.0, 1.0],
             AovData::Float(v) => [v[i * 3], v[i * 3 + 1], v[i * 3 + 2], 1.0],
         });
         Frame { width: self.width, height: self.height, color: Color::LinearF32(rgba.collect()), depth: None }

@@ -277,8 +277,9 @@ pub struct RenderArgs {
     pub cameras: Option<PathBuf>,
 
     /// Also write these AOVs beside each picture, as <stem>.<name>.exr: depth, normal,
-    /// position, instance, material, emissive, ambient, diffuse, specular (comma-separated, or
-    /// `all`).
+    /// position, instance, material, emissive, ambient, diffuse, specular, flow, backward_flow
+    /// (comma-separated, or `all`). The flows go to the next and the previous moment: the
+    /// animation --flow-dt later or earlier, the next or previous view's camera in a batch.
     #[arg(long, value_name = "NAME,...", value_parser = values::aovs)]
     pub aov: Option<values::AovList>,
 
@@ -293,6 +294,15 @@ pub struct RenderArgs {
     /// cuts it (see README "Datasets").
     #[arg(long, requires = "sidecar")]
     pub objects: bool,
+
+    /// The time step of --aov flow and backward_flow in an animated scene: the next moment is
+    /// --time + SECONDS, the previous --time − SECONDS [default: one frame at --fps].
+    #[arg(long, value_name = "SECONDS", value_parser = values::positive_seconds, conflicts_with = "fps")]
+    pub flow_dt: Option<f32>,
+
+    /// The frame rate that sets the flows' time step, 1/FPS [default: 24].
+    #[arg(long, value_name = "FPS", value_parser = values::fps)]
+    pub fps: Option<f32>,
 
     /// Render jobs whose outputs already exist too (by default they are skipped, so a batch
     /// that stopped resumes where it was).

@@ -20,6 +20,7 @@ pub fn probe(args: ProbeArgs) -> Result<ExitCode> {
         cameras: Vec::new(),
         views: Views::One { camera: options.camera.clone() },
         objects: false,
+        flow_dt: None,
     };
     let (scene, notes) = settings.scene(&args.file)?;
     notes.iter().for_each(|n| eprintln!("{n}"));

@@ -20,6 +20,7 @@ use serde_json::{Value, json};
 
 use super::args::{BackendArg, RenderArgs, SceneOptions, SpecularArg};
 use super::batch::{self, Job, Pattern, Views};
+use super::flow::{Flows, Posable, render_flow};
 use super::objects;
 use super::progress::{Outcome, Record, Reporter};
 use super::sidecar::{Origin, sidecar};
@@ -50,8 +51,17 @@ pub fn render(args: RenderArgs) -> Result<ExitCode> {
     if let Some(shard) = args.shard {
         jobs = batch::shard(jobs, shard);
     }
-    let settings =
-        SceneSettings { options: &args.options, cameras: cameras.unwrap_or_default(), views, objects: args.objects };
+    let flows = aovs.iter().any(|a| a.is_flow());
+    if !flows && (args.flow_dt.is_some() || args.fps.is_some()) {
+        anyhow::bail!("--flow-dt and --fps set the time step of --aov flow and backward_flow; no flow is asked");
+    }
+    let settings = SceneSettings {
+        options: &args.options,
+        cameras: cameras.unwrap_or_default(),
+        views,
+        objects: args.objects,
+        flow_dt: flows.then(|| super::flow::time_step(args.flow_dt, args.fps)),
+    };
     let mut reporter = Reporter::new(jobs.len(), is_batch, args.options.quiet, args.log.as_deref())?;
     let (todo, done): (Vec<Job>, Vec<Job>) = jobs.into_iter().partition(|j| args.force || !is_batch || !j.done());
     for job in done {
@@ -172,8 +182,8 @@ fn render_scene<R: Renderer>(
     let fail_all = |e: &anyhow::Error| {
         jobs.iter().all(|job| send.send(failed(job, path, None, start.elapsed().as_secs_f64() * 1e3, e)).is_ok())
     };
-    let (mut scene, notes) = match settings.scene(path) {
-        Ok(scene) => scene,
+    let (mut scene, notes, posable) = match settings.scene_and_motion(path) {
+        Ok(loaded) => loaded,
         Err(e) => return fail_all(&e),
     };
     for note in notes {
@@ -204,8 +214,22 @@ fn render_scene<R: Renderer>(
             lights = Some(view_lights);
             let prepared = prepared.as_ref().expect("prepared above");
             let frame = renderer.render(prepared, &view)?;
-            let aovs: Vec<AovFrame> =
-                job.aovs.iter().map(|(aov, _)| renderer.render_aov(prepared, &view, *aov)).collect::<Result<_, _>>()?;
+            let flows = settings.flow_dt.map(|dt| Flows {
+                time: settings.options.time.unwrap_or(0.0),
+                dt,
+                views: settings.views.count(),
+            });
+            let aovs: Vec<AovFrame> = job
+                .aovs
+                .iter()
+                .map(|&(aov, _)| match &flows {
+                    Some(flows) if aov.is_flow() => {
+                        let moving = (&scene, own_lights.as_slice(), posable.as_ref());
+                        render_flow(renderer, prepared, settings, moving, flows, &view, aov, job.view)
+                    }
+                    _ => Ok(renderer.render_aov(prepared, &view, aov)?),
+                })
+                .collect::<Result<_>>()?;
             // Objects count the instance AOV's pixels: the one written when asked, else a pass of its own.
             let objects = match (&job.sidecar, settings.objects) {
                 (Some(_), true) => {
@@ -230,6 +254,10 @@ fn render_scene<R: Renderer>(
                 let mut value = sidecar(&view, &scene, &origin, &outputs, ids);
                 if let Some(objects) = &objects {
                     value["objects"] = objects::to_json(objects, &scene);
+                }
+                if let Some(flows) = &flows {
+                    let aovs: Vec<halfway::Aov> = job.aovs.iter().map(|(a, _)| *a).collect();
+                    value["flow"] = flows.to_json(&aovs, job.view);
                 }
                 value
             });
@@ -376,6 +404,8 @@ pub struct SceneSettings<'a> {
     pub views: Views,
     /// Whether sidecars list the objects (`--objects`).
     pub objects: bool,
+    /// The time step of the flows, where some are asked (`--flow-dt`, `--fps`).
+    pub flow_dt: Option<f32>,
 }
 
 impl SceneSettings<'_> {
@@ -383,6 +413,12 @@ impl SceneSettings<'_> {
     /// the file's, or none with --replace-lights: [`Self::view`] adds the rest), and the import
     /// warnings to print.
     pub fn scene(&self, path: &Path) -> Result<(Scene, Vec<String>)> {
+        self.scene_and_motion(path).map(|(scene, notes, _)| (scene, notes))
+    }
+
+    /// [`Self::scene`], and what the flows' other moments are posed from where flows are asked
+    /// and the file animates anything.
+    pub fn scene_and_motion(&self, path: &Path) -> Result<(Scene, Vec<String>, Option<Posable>)> {
         let args = self.options;
         let import = ImportOptions::default()
             .with_scene(args.scene.clone())
@@ -397,6 +433,7 @@ impl SceneSettings<'_> {
         let mut scene = imported.scene;
         pose(&imported.motion, &mut scene, args.animation.as_deref(), args.time)
             .with_context(|| format!("{}", path.display()))?;
+        let posable = self.flow_dt.and_then(|_| Posable::of(imported.motion, &scene, args.animation.as_deref()));
         if let Some(ambient) = args.ambient {
             scene.ambient = ambient;
         }
@@ -418,7 +455,7 @@ impl SceneSettings<'_> {
         if args.replace_lights {
             scene.lights.clear();
         }
-        Ok((scene, notes))
+        Ok((scene, notes, posable))
     }
 
     /// View `i` of `scene` (float where `exr`), and the scene's lights for it: `own` (the

@@ -85,6 +85,22 @@ pub fn time(s: &str) -> Result<f32, String> {
     }
 }
 
+/// A time step: a finite number of seconds above 0.
+pub fn positive_seconds(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(t) if t.is_finite() && t > 0.0 => Ok(t),
+        _ => Err(format!("'{s}' is not a finite number of seconds above 0")),
+    }
+}
+
+/// A frame rate: a finite number of frames per second above 0.
+pub fn fps(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(f) if f.is_finite() && f > 0.0 && (1.0 / f).is_normal() => Ok(f),
+        _ => Err(format!("'{s}' is not a finite number of frames per second above 0")),
+    }
+}
+
 /// `R,G,B`, linear, each >= 0.
 pub fn rgb(s: &str) -> Result<Vec3, String> {
     let v = numbers(s, &[3])?;

@@ -34,7 +34,7 @@ pub use probe::{LightProbe, Probe};
 
 use glam::{DVec2, Mat3, Vec2, Vec3, Vec4};
 
-use crate::aov::{Aov, AovFrame};
+use crate::aov::{Aov, AovFrame, Moment, flow_from_moved, moved_positions};
 use crate::color::{quantize, srgb_decode, srgb_encode};
 use crate::error::Error;
 use crate::frame::{Color, ColorFormat, Frame};
@@ -93,6 +93,8 @@ pub(crate) struct Surface {
 #[derive(Clone, Debug)]
 pub struct CpuScene {
     meshes: Vec<WorldMesh>,
+    /// How many instances the scene has, hidden ones too (a flow's moment must have as many).
+    instances: usize,
     pub(crate) materials: Vec<Material>,
     textures: Vec<Texture>,
     /// In shading order.
@@ -173,6 +175,7 @@ impl CpuRenderer {
         let meshes = world_meshes(&scene);
         Ok(CpuScene {
             meshes,
+            instances: scene.instances.len(),
             materials: scene.materials.clone(),
             textures: scene.textures.clone(),
             lights: crate::scene::shading_order(&scene.lights),
@@ -180,23 +183,26 @@ impl CpuRenderer {
         })
     }
 
-    /// Clips, projects and sets up the triangles of one instance.
+    /// Clips, projects and sets up the triangles of one instance. Where `moved` is given (a
+    /// flow's pass, `aov/flow.rs`), the triangles carry those world positions of their vertices
+    /// instead of their own: they are rasterized where they are, P is where they moved.
     fn mesh_triangles(
         &self,
         mesh: &WorldMesh,
+        moved: Option<&[Vec3]>,
         clip_from_world: glam::Mat4,
-        w: f64,
-        h: f64,
+        (w, h): (f64, f64),
         out: &mut Vec<ScreenTriangle>,
     ) {
         let reversed = self.rules.reversed_fill_rule;
         let clip: Vec<Vec4> = mesh.positions.iter().map(|p| clip_from_world * p.extend(1.0)).collect();
+        let world = moved.unwrap_or(&mesh.positions);
         for tri in mesh.indices.chunks_exact(3) {
             let corner = |i: u32| {
                 let i = i as usize;
                 ClipVertex {
                     clip: clip[i],
-                    world: mesh.positions[i],
+                    world: world[i],
                     normal: mesh.normals[i],
                     uv0: mesh.uv0[i],
                     uv1: mesh.uv1[i],
@@ -245,16 +251,18 @@ impl CpuRenderer {
     /// The triangles of `view`. Where BLEND surfaces do not `blend` (the surface AOVs), the
     /// blended ones come (still back to front) after the opaque ones, as surfaces that hide what
     /// is behind them.
-    fn triangles(&self, scene: &CpuScene, view: &View, blend: bool) -> ViewTriangles {
+    /// `moved` (per instance of the scene) is a flow's ([`Self::mesh_triangles`]).
+    fn triangles(&self, scene: &CpuScene, view: &View, blend: bool, moved: Option<&[Vec<Vec3>]>) -> ViewTriangles {
         let clip_from_world = view.camera.clip_from_world(view.aspect());
-        let (w, h) = (view.width as f64, view.height as f64);
+        let size = (view.width as f64, view.height as f64);
+        let moved_of = |mesh: &WorldMesh| moved.map(|m| m[mesh.instance as usize].as_slice());
         let mut opaque = Vec::new();
         let mut blend_meshes = Vec::new();
         for mesh in &scene.meshes {
             if scene.materials[mesh.material].alpha_mode == AlphaMode::Blend {
                 blend_meshes.push(mesh);
             } else {
-                self.mesh_triangles(mesh, clip_from_world, w, h, &mut opaque);
+                self.mesh_triangles(mesh, moved_of(mesh), clip_from_world, size, &mut opaque);
             }
         }
         let centers: Vec<Vec3> = blend_meshes.iter().map(|m| m.center).collect();
@@ -262,7 +270,7 @@ impl CpuRenderer {
             .into_iter()
             .map(|i| {
                 let mut tris = Vec::new();
-                self.mesh_triangles(blend_meshes[i], clip_from_world, w, h, &mut tris);
+                self.mesh_triangles(blend_meshes[i], moved_of(blend_meshes[i]), clip_from_world, size, &mut tris);
                 tris
             })
             .collect();
@@ -281,6 +289,7 @@ impl CpuRenderer {
             return Err(crate::render::PoseError { what: "materials" }.into());
         }
         prepared.meshes = world_meshes(&self.rules.scene(scene));
+        prepared.instances = scene.instances.len();
         Ok(())
     }
 
@@ -300,21 +309,46 @@ impl CpuRenderer {
 
     /// Renders `view` of `scene`.
     pub fn render(&self, scene: &CpuScene, view: &View) -> Result<Frame, Error> {
-        self.render_output(scene, view, None)
+        self.render_output(scene, view, None, None)
     }
 
-    /// Renders one AOV of `view` of `scene` (see [`Aov`]).
+    /// Renders one AOV of `view` of `scene` (see [`Aov`]); the flows are
+    /// [`Self::render_flow`]'s.
     pub fn render_aov(&self, scene: &CpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
-        let frame = self.render_output(scene, &view.for_aov(aov), Some(aov))?;
+        if aov.is_flow() {
+            return Err(crate::render::ViewError::FlowMoment { aov }.into());
+        }
+        let frame = self.render_output(scene, &view.for_aov(aov), Some(aov), None)?;
         Ok(AovFrame::from_frame(aov, &frame))
     }
 
-    /// Renders the picture of `view` (`aov` = `None`) or one of its AOVs.
-    fn render_output(&self, scene: &CpuScene, view: &View, aov: Option<Aov>) -> Result<Frame, Error> {
+    /// Renders a flow AOV of `view` of `scene` to the moment `to` (see [`Renderer::render_flow`]):
+    /// the position AOV of the triangles as they are, each carrying where its vertices are at
+    /// `to`, projected by `to`'s camera (`aov/flow.rs`).
+    pub fn render_flow(&self, scene: &CpuScene, view: &View, aov: Aov, to: Moment<'_>) -> Result<AovFrame, Error> {
+        let clip_from_world = view.flow_target(aov, &to)?;
+        let moved = moved_positions(to.scene);
+        let fits = |m: &WorldMesh| moved.get(m.instance as usize).is_some_and(|p| p.len() == m.positions.len());
+        if moved.len() != scene.instances || !scene.meshes.iter().all(fits) {
+            return Err(crate::render::PoseError { what: "meshes and instances" }.into());
+        }
+        let frame = self.render_output(scene, &view.for_aov(aov), Some(Aov::Position), Some(&moved))?;
+        Ok(flow_from_moved(aov, &frame, clip_from_world))
+    }
+
+    /// Renders the picture of `view` (`aov` = `None`) or one of its AOVs; `moved` is a flow's
+    /// ([`Self::mesh_triangles`]).
+    fn render_output(
+        &self,
+        scene: &CpuScene,
+        view: &View,
+        aov: Option<Aov>,
+        moved: Option<&[Vec<Vec3>]>,
+    ) -> Result<Frame, Error> {
         let (width, height) = (view.width, view.height);
         view.check(MAX_SIDE, "CPU renderer")?;
         crate::scene::validate_camera(&view.camera)?;
-        let triangles = self.triangles(scene, view, aov.is_none_or(|a| a.is_term()));
+        let triangles = self.triangles(scene, view, aov.is_none_or(|a| a.is_term()), moved);
         let w = width as usize;
         let pixels = w * height as usize;
         let mut color = vec![0f32; pixels * 4];
@@ -430,7 +464,7 @@ impl CpuRenderer {
     /// surface AOVs see it), for [`crate::probe`]: its instance and material, and the surface
     /// point. `None` where nothing is drawn.
     pub(crate) fn surface_at(&self, scene: &CpuScene, view: &View, x: u32, y: u32) -> Option<(u32, u32, Surface)> {
-        let triangles = self.triangles(scene, view, false);
+        let triangles = self.triangles(scene, view, false, None);
         let (w, y) = (view.width as usize, y as i64);
         let (visible, _) = self.visibility(scene, &triangles, (w, y, y), &raster::CENTER);
         let tri = triangles.opaque.get(visible[x as usize] as usize)?;
@@ -662,5 +696,9 @@ impl Renderer for CpuRenderer {
 
     fn render_aov(&self, prepared: &CpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
         CpuRenderer::render_aov(self, prepared, view, aov)
+    }
+
+    fn render_flow(&self, prepared: &CpuScene, view: &View, aov: Aov, to: Moment<'_>) -> Result<AovFrame, Error> {
+        CpuRenderer::render_flow(self, prepared, view, aov, to)
     }
 }

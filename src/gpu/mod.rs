@@ -33,7 +33,7 @@ use target::texture_format;
 
 use std::sync::{Arc, Mutex};
 
-use crate::aov::{Aov, AovFrame};
+use crate::aov::{Aov, AovFrame, Moment, flow_from_moved};
 use crate::error::Error;
 use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View};
@@ -118,11 +118,25 @@ pub enum GpuError {
     Readback(#[source] Box<dyn std::error::Error + Send + Sync>),
 }
 
-/// What a pass draws: every draw with its own fragment stage, or every draw writing an AOV.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Pass {
+/// What a pass draws: every draw with its own fragment stage, every draw writing an AOV, or
+/// the position AOV of a flow, each instance's vertices carrying where they are at the other
+/// moment (one buffer per instance, `None` where it is not drawn).
+#[derive(Clone, Copy, Debug)]
+enum Pass<'m> {
     Draw,
     Aov(Aov),
+    Moved(&'m [Option<wgpu::Buffer>]),
+}
+
+impl Pass<'_> {
+    /// The AOV it writes.
+    fn aov(self) -> Option<Aov> {
+        match self {
+            Pass::Draw => None,
+            Pass::Aov(aov) => Some(aov),
+            Pass::Moved(_) => Some(Aov::Position),
+        }
+    }
 }
 
 /// What a pass draws into: a color attachment (resolved into `resolve` when it has several
@@ -143,6 +157,8 @@ struct Style {
     view: ViewKey,
     samples: u32,
     surface: bool,
+    /// A flow's pass ([`Pass::Moved`]).
+    moved: bool,
 }
 
 impl Style {
@@ -154,7 +170,7 @@ impl Style {
 
     /// The variant a draw of `variant` takes in this pass.
     fn variant(&self, variant: Variant) -> Variant {
-        Variant { samples: self.samples, blend: variant.blend && !self.surface, ..variant }
+        Variant { samples: self.samples, blend: variant.blend && !self.surface, moved: self.moved, ..variant }
     }
 }
 
@@ -325,6 +341,7 @@ impl GpuRenderer {
                 view: ViewKey::of(view, None),
                 samples: view.samples,
                 surface: false,
+                moved: false,
             };
             let mut frame = scene.tiers.frame();
             for draw in scene.draws.iter().chain(scene.blended.iter().map(|(d, _)| d)) {
@@ -394,7 +411,7 @@ impl GpuRenderer {
             return Err(GpuError::NoMultisampling { format: view.format, samples: view.samples }.into());
         }
         let blendable = self.context.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE);
-        let blends = scene.has_blending() && !matches!(pass, Pass::Aov(aov) if !aov.is_term());
+        let blends = scene.has_blending() && pass.aov().is_none_or(|aov| aov.is_term());
         if view.format == ColorFormat::LinearF32 && blends && !blendable {
             return Err(GpuError::NoFloatBlending.into());
         }
@@ -406,10 +423,27 @@ impl GpuRenderer {
         self.render_pass(scene, view, Pass::Draw)
     }
 
-    /// Renders one AOV of `view` of `scene` (see [`Aov`]) and reads it back.
+    /// Renders one AOV of `view` of `scene` (see [`Aov`]) and reads it back; the flows are
+    /// [`Self::render_flow`]'s.
     pub fn render_aov(&self, scene: &GpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
+        if aov.is_flow() {
+            return Err(crate::render::ViewError::FlowMoment { aov }.into());
+        }
         let frame = self.render_pass(scene, &view.for_aov(aov), Pass::Aov(aov))?;
         Ok(AovFrame::from_frame(aov, &frame))
+    }
+
+    /// Renders a flow AOV of `view` of `scene` to the moment `to` (see [`Renderer::render_flow`])
+    /// and reads it back: the position AOV of the triangles as they are, each vertex carrying
+    /// where it is at `to` (a vertex buffer per instance, made for the call), projected by
+    /// `to`'s camera (`aov/flow.rs`).
+    pub fn render_flow(&self, scene: &GpuScene, view: &View, aov: Aov, to: Moment<'_>) -> Result<AovFrame, Error> {
+        let clip_from_world = view.flow_target(aov, &to)?;
+        let scope = self.scopes();
+        let moved = scene.moved_buffers(&self.context, to.scene);
+        self.check(scope)?;
+        let frame = self.render_pass(scene, &view.for_aov(aov), Pass::Moved(&moved?))?;
+        Ok(flow_from_moved(aov, &frame, clip_from_world))
     }
 
     fn render_pass(&self, scene: &GpuScene, view: &View, pass: Pass) -> Result<Frame, Error> {
@@ -518,9 +552,10 @@ impl GpuRenderer {
     ) {
         let uniforms = scene.view_uniforms(view);
         self.context.queue.write_buffer(&scene.view_uniform, 0, bytemuck::bytes_of(&uniforms));
-        let aov = match what {
-            Pass::Draw => None,
-            Pass::Aov(aov) => Some(aov),
+        let aov = what.aov();
+        let moved = match what {
+            Pass::Moved(buffers) => Some(buffers),
+            _ => None,
         };
         let view_key = ViewKey::of(view, aov);
         // A surface AOV records the nearest surface, blended ones too: nothing blends.
@@ -537,8 +572,9 @@ impl GpuRenderer {
             }
             Indices::Nothing => None,
         });
-        let style = Style { format: targets.format, view: view_key, samples: targets.samples, surface };
-        self.draw(&mut pass, scene, &style, draws);
+        let style =
+            Style { format: targets.format, view: view_key, samples: targets.samples, surface, moved: moved.is_some() };
+        self.draw(&mut pass, scene, &style, moved, draws);
     }
 
     /// Where each of `draws` takes its indices from in a pass of `view`: for a draw that culls
@@ -640,12 +676,15 @@ impl GpuRenderer {
 
     /// Records `draws` into `pass`, each with the variant `style` makes of its own, switching
     /// pipelines and bind groups only where they change; a draw with culled indices (a slice and
-    /// their count) draws those instead of its mesh's.
+    /// their count) draws those instead of its mesh's. A flow's pass binds each draw's `moved`
+    /// positions as the second vertex buffer, with the generic pipelines only (a flow is not a
+    /// frame of the scene's to bake for).
     fn draw<'d, 'b>(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         scene: &GpuScene,
         style: &Style,
+        moved: Option<&[Option<wgpu::Buffer>]>,
         draws: impl Iterator<Item = (&'d Draw, Option<(wgpu::BufferSlice<'b>, u32)>)>,
     ) {
         let device = &self.context.device;
@@ -657,7 +696,7 @@ impl GpuRenderer {
             if current != Some((key, draw.block, draw.material)) {
                 // The scene's own pipeline where it is baked, else its structure's generic one.
                 let slots = &scene.material_slots[draw.material];
-                let baked = block.and_then(|b| tiers.baked(key, b, slots));
+                let baked = block.filter(|_| moved.is_none()).and_then(|b| tiers.baked(key, b, slots));
                 pass.set_pipeline(&baked.unwrap_or_else(|| self.pipelines.generic(device, key)));
                 current = Some((key, draw.block, draw.material));
             }
@@ -668,6 +707,10 @@ impl GpuRenderer {
             }
             let Some(mesh) = &scene.meshes[draw.mesh] else { continue };
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            if let Some(moved) = moved {
+                let Some(buffer) = &moved[draw.instance] else { continue };
+                pass.set_vertex_buffer(1, buffer.slice(..));
+            }
             match culled {
                 Some((indices, count)) => {
                     pass.set_index_buffer(indices, mesh.index_format);
@@ -755,5 +798,9 @@ impl Renderer for GpuRenderer {
 
     fn render_aov(&self, prepared: &GpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
         GpuRenderer::render_aov(self, prepared, view, aov)
+    }
+
+    fn render_flow(&self, prepared: &GpuScene, view: &View, aov: Aov, to: Moment<'_>) -> Result<AovFrame, Error> {
+        GpuRenderer::render_flow(self, prepared, view, aov, to)
     }
 }

@@ -80,6 +80,9 @@ pub struct Variant {
     pub blend: bool,
     /// Which vertex entry point runs.
     pub vertex: Vertex,
+    /// A flow's pass: the vertex stage also reads each vertex's world position at the other
+    /// moment, from a second vertex buffer (`vs_moved`, `vs_plain_moved`; `aov/flow.rs`).
+    pub moved: bool,
     /// Which fragment entry point runs.
     pub fragment: Fragment,
     /// Samples per pixel of the targets (1 or 4).
@@ -95,11 +98,16 @@ pub enum Vertex {
     Plain,
 }
 
+/// A flow pass's second vertex buffer: one world position per vertex.
+const MOVED_ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![6 => Float32x3];
+
 impl Vertex {
-    fn entry_point(self) -> &'static str {
-        match self {
-            Vertex::Main => "vs_main",
-            Vertex::Plain => "vs_plain",
+    fn entry_point(self, moved: bool) -> &'static str {
+        match (self, moved) {
+            (Vertex::Main, false) => "vs_main",
+            (Vertex::Main, true) => "vs_moved",
+            (Vertex::Plain, false) => "vs_plain",
+            (Vertex::Plain, true) => "vs_plain_moved",
         }
     }
 
@@ -309,15 +317,21 @@ impl Pipelines {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: variant.vertex.attributes(),
         };
-        let buffers = [Some(vertex_buffer)];
+        let moved = wgpu::VertexBufferLayout {
+            array_stride: size_of::<[f32; 3]>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &MOVED_ATTRIBUTES,
+        };
+        let buffers = [Some(vertex_buffer), Some(moved)];
+        let buffers = if variant.moved { &buffers[..] } else { &buffers[..1] };
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("halfway blinn-phong"),
             layout: Some(&self.layout),
             vertex: wgpu::VertexState {
                 module,
-                entry_point: Some(variant.vertex.entry_point()),
+                entry_point: Some(variant.vertex.entry_point(variant.moved)),
                 compilation_options: compilation_options(),
-                buffers: &buffers,
+                buffers,
             },
             primitive: wgpu::PrimitiveState {
                 topology: wgpu::PrimitiveTopology::TriangleList,

@@ -20,6 +20,9 @@ use super::specialize::{LightKey, MAX_BAKED_LIGHTS, MAX_BAKED_MATERIALS, Materia
 use super::tier::{SRGB_SLOTS, SlotState, Slots, Tiers};
 use super::uniforms::{InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, PlainMaterialRaw, ViewUniforms};
 use super::{GpuContext, GpuError};
+use crate::aov::moved_positions;
+use crate::error::Error;
+use crate::render::PoseError;
 use crate::scene::{AlphaMode, Filter, Light, Sampler, Scene, Texture, TextureRef, Wrap, level_size, shading_order};
 
 pub(crate) struct MeshBuffers {
@@ -45,6 +48,8 @@ pub(crate) struct Draw {
     pub block: Option<u32>,
     pub mesh: usize,
     pub material: usize,
+    /// Its instance's index in the scene.
+    pub instance: usize,
     /// Where the instance's record starts in the instance buffer (the bind group's dynamic offset).
     pub instance_offset: u32,
     /// The inverse of the instance's transform, to take the eye into the mesh's space.
@@ -390,6 +395,7 @@ fn draws(
                 mirrored: inst.is_mirrored(),
                 blend,
                 vertex,
+                moved: false,
                 fragment,
                 samples: 1,
             },
@@ -397,6 +403,7 @@ fn draws(
             block: None,
             mesh: inst.mesh,
             material: mesh.material,
+            instance: i,
             instance_offset: u32::try_from(i as u64 * instance_stride).map_err(|_| GpuError::OverLimit {
                 what: format!("addressing {} instances in one uniform buffer", scene.instances.len()),
                 needed: i as u64 * instance_stride,
@@ -691,6 +698,35 @@ impl GpuScene {
         self.triangles = scene.triangle_count();
         self.assign_blocks();
         Ok(())
+    }
+
+    /// Each instance's vertices at the moment of `scene` (a pose of this scene), in world space,
+    /// as a vertex buffer for a flow's pass (`aov/flow.rs`); `None` for an instance that is not
+    /// drawn. A scene of another shape is a [`PoseError`].
+    pub(crate) fn moved_buffers(&self, ctx: &GpuContext, scene: &Scene) -> Result<Vec<Option<wgpu::Buffer>>, Error> {
+        let fits = self.instance_meshes.len() == scene.instances.len()
+            && self.instance_meshes.iter().zip(&scene.instances).all(|(&m, inst)| {
+                inst.mesh == m
+                    && self.meshes[m].as_ref().is_none_or(|b| b.vertex_count == scene.meshes[m].positions.len())
+            });
+        if !fits {
+            return Err(PoseError { what: "meshes and instances" }.into());
+        }
+        let moved = moved_positions(scene);
+        let drawn: Vec<bool> = self.instance_meshes.iter().map(|&m| self.meshes[m].is_some()).collect();
+        Ok(moved
+            .iter()
+            .zip(drawn)
+            .map(|(positions, drawn)| {
+                drawn.then(|| {
+                    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("moved positions"),
+                        contents: bytemuck::cast_slice(positions),
+                        usage: wgpu::BufferUsages::VERTEX,
+                    })
+                })
+            })
+            .collect())
     }
 
     /// Sets I_La; read from the view uniform from now on.

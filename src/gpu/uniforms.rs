@@ -88,7 +88,8 @@ pub(crate) fn aov_constant(aov: Option<crate::aov::Aov>) -> u32 {
         Some(Aov::Specular) => AOV_SPECULAR,
         Some(Aov::Depth) => AOV_DEPTH,
         Some(Aov::Normal) => AOV_NORMAL,
-        Some(Aov::Position) => AOV_POSITION,
+        // A flow's pass writes the moved positions (`aov/flow.rs`).
+        Some(Aov::Position | Aov::Flow | Aov::BackwardFlow) => AOV_POSITION,
         Some(Aov::Instance) => AOV_INSTANCE,
         Some(Aov::Material) => AOV_MATERIAL,
     }
