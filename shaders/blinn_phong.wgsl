@@ -269,26 +269,64 @@ fn has_texture(bit: u32) -> bool {
     return (TEXTURES & bit) != 0u;
 }
 
+// Where an instance is: its transforms, from its uniform record, or per instance for a run.
+struct Placement {
+    world_from_model: mat4x4<f32>,
+    normal_from_model: mat3x3<f32>,
+    tangent_sign: f32,
+}
+
+// One instance of a run (src/gpu/pipeline.rs, PlacementRaw): several instances of one mesh in a
+// row, drawn by one instanced draw.
+struct PlacementInput {
+    @location(7) world_0: vec4<f32>,
+    @location(8) world_1: vec4<f32>,
+    @location(9) world_2: vec4<f32>,
+    @location(10) world_3: vec4<f32>,
+    @location(11) normal_0: vec3<f32>,
+    @location(12) normal_1: vec3<f32>,
+    @location(13) normal_2: vec3<f32>,
+    @location(14) tangent_sign: f32,
+}
+
+// The draw's instance, from its uniform record.
+fn recorded() -> Placement {
+    return Placement(instance.world_from_model, instance.normal_from_model, instance.tangent_sign);
+}
+
+fn placed(p: PlacementInput) -> Placement {
+    return Placement(
+        mat4x4<f32>(p.world_0, p.world_1, p.world_2, p.world_3),
+        mat3x3<f32>(p.normal_0, p.normal_1, p.normal_2),
+        p.tangent_sign,
+    );
+}
+
 @vertex
 fn vs_main(vertex: VertexInput) -> VertexOutput {
-    return vertex_output(vertex);
+    return vertex_output(vertex, recorded());
+}
+
+@vertex
+fn vs_instanced(vertex: VertexInput, placement: PlacementInput) -> VertexOutput {
+    return vertex_output(vertex, placed(placement));
 }
 
 // A flow's pass (src/aov/flow.rs): drawn where the surface is now, each vertex carrying its
 // world position at the other moment as position_world, which the position AOV then writes.
 @vertex
 fn vs_moved(vertex: VertexInput, @location(6) moved_world: vec3<f32>) -> VertexOutput {
-    var out = vertex_output(vertex);
+    var out = vertex_output(vertex, recorded());
     out.position_world = moved_world;
     return out;
 }
 
-fn vertex_output(vertex: VertexInput) -> VertexOutput {
-    let position_world = (instance.world_from_model * vec4<f32>(vertex.position, 1.0)).xyz;
+fn vertex_output(vertex: VertexInput, placement: Placement) -> VertexOutput {
+    let position_world = (placement.world_from_model * vec4<f32>(vertex.position, 1.0)).xyz;
     var out: VertexOutput;
     out.clip_position = view.clip_from_world * vec4<f32>(position_world, 1.0);
     out.position_world = position_world;
-    out.normal_world = instance.normal_from_model * vertex.normal;
+    out.normal_world = placement.normal_from_model * vertex.normal;
     if has_texture(TEXTURE_BASE) {
         out.base_uv = slot_uv(material.base_texture, vertex.tex_coord0, vertex.tex_coord1);
     }
@@ -301,8 +339,8 @@ fn vertex_output(vertex: VertexInput) -> VertexOutput {
     if has_texture(TEXTURE_NORMAL) {
         out.normal_uv = slot_uv(material.normal_texture, vertex.tex_coord0, vertex.tex_coord1);
         // A tangent is a direction along the surface: it goes through the model matrix itself.
-        let t = (instance.world_from_model * vec4<f32>(vertex.tangent.xyz, 0.0)).xyz;
-        out.tangent_world = vec4<f32>(t, vertex.tangent.w * instance.tangent_sign);
+        let t = (placement.world_from_model * vec4<f32>(vertex.tangent.xyz, 0.0)).xyz;
+        out.tangent_world = vec4<f32>(t, vertex.tangent.w * placement.tangent_sign);
     }
     if has_texture(TEXTURE_OCCLUSION) {
         out.occlusion_uv = slot_uv(material.occlusion_texture, vertex.tex_coord0, vertex.tex_coord1);
@@ -326,23 +364,28 @@ struct PlainOutput {
 
 @vertex
 fn vs_plain(vertex: PlainVertex) -> PlainOutput {
-    return plain_output(vertex);
+    return plain_output(vertex, recorded());
+}
+
+@vertex
+fn vs_plain_instanced(vertex: PlainVertex, placement: PlacementInput) -> PlainOutput {
+    return plain_output(vertex, placed(placement));
 }
 
 // vs_moved's twin for plain draws.
 @vertex
 fn vs_plain_moved(vertex: PlainVertex, @location(6) moved_world: vec3<f32>) -> PlainOutput {
-    var out = plain_output(vertex);
+    var out = plain_output(vertex, recorded());
     out.position_world = moved_world;
     return out;
 }
 
-fn plain_output(vertex: PlainVertex) -> PlainOutput {
-    let position_world = (instance.world_from_model * vec4<f32>(vertex.position, 1.0)).xyz;
+fn plain_output(vertex: PlainVertex, placement: Placement) -> PlainOutput {
+    let position_world = (placement.world_from_model * vec4<f32>(vertex.position, 1.0)).xyz;
     return PlainOutput(
         view.clip_from_world * vec4<f32>(position_world, 1.0),
         position_world,
-        instance.normal_from_model * vertex.normal,
+        placement.normal_from_model * vertex.normal,
     );
 }
 

@@ -119,9 +119,13 @@ pub fn text(path: &Path, imported: &Imported) -> String {
     let s = &imported.scene;
     let mut out = String::new();
     let _ = writeln!(out, "{}", path.display());
+    let instanced = match imported.instanced {
+        0 => String::new(),
+        n => format!(" ({n} of them by EXT_mesh_gpu_instancing)"),
+    };
     let _ = writeln!(
         out,
-        "  {} nodes, {} instances of {} meshes, {} triangles drawn",
+        "  {} nodes, {} instances{instanced} of {} meshes, {} triangles drawn",
         imported.nodes,
         s.instances.len(),
         s.meshes.len(),
@@ -235,6 +239,7 @@ pub fn json(path: &Path, imported: &Imported) -> Value {
         "file": path.display().to_string(),
         "nodes": imported.nodes,
         "instances": s.instances.len(),
+        "instanced": imported.instanced,
         "meshes": s.meshes.len(),
         "triangles": s.triangle_count(),
         "ambient": arr(s.ambient),

@@ -185,6 +185,17 @@ enum Indices {
     Nothing,
 }
 
+/// The draws of `run`'s instances one by one (itself, where it draws one).
+fn singles_of(run: &Draw, stride: u64) -> impl Iterator<Item = Draw> + '_ {
+    (0..run.count).map(move |k| Draw {
+        variant: Variant { instanced: false, ..run.variant },
+        instance: run.instance + k as usize,
+        count: 1,
+        instance_offset: run.instance_offset + k * stride as u32,
+        ..*run
+    })
+}
+
 /// The blended draws of `scene`, back to front for `view`.
 fn blended<'s>(scene: &'s GpuScene, view: &View) -> impl Iterator<Item = &'s Draw> {
     let centers: Vec<glam::Vec3> = scene.blended.iter().map(|(_, c)| *c).collect();
@@ -560,7 +571,16 @@ impl GpuRenderer {
         let view_key = ViewKey::of(view, aov);
         // A surface AOV records the nearest surface, blended ones too: nothing blends.
         let surface = aov.is_some_and(|a| !a.is_term());
-        let draws: Vec<&Draw> = scene.draws.iter().chain(blended(scene, view)).collect();
+        // A run draws its instances at once, but for a pass that tells instances apart (the
+        // instance AOV reads each one's index, a flow its own moved vertices): one draw each.
+        let one_by_one = moved.is_some() || aov == Some(Aov::Instance);
+        let singles: Vec<Draw>;
+        let draws: Vec<&Draw> = if one_by_one && scene.draws.iter().any(|d| d.count > 1) {
+            singles = scene.draws.iter().flat_map(|d| singles_of(d, scene.instance_stride)).collect();
+            singles.iter().chain(blended(scene, view)).collect()
+        } else {
+            scene.draws.iter().chain(blended(scene, view)).collect()
+        };
         let mut culled = scene.culled_indices.lock().unwrap_or_else(|e| e.into_inner());
         let indices = self.cull(encoder, scene, view, &draws, &mut culled);
         let mut pass = self.begin(encoder, view, &targets);
@@ -689,7 +709,7 @@ impl GpuRenderer {
     ) {
         let device = &self.context.device;
         let mut tiers = scene.tiers.frame();
-        let (mut current, mut material) = (None, None);
+        let (mut current, mut material, mut bound) = (None, None, None);
         for (draw, culled) in draws {
             let key = style.key(scene, draw);
             let block = draw.block.map(|b| &scene.blocks[b as usize]);
@@ -706,20 +726,27 @@ impl GpuRenderer {
                 material = Some(draw.material);
             }
             let Some(mesh) = &scene.meshes[draw.mesh] else { continue };
-            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             if let Some(moved) = moved {
                 let Some(buffer) = &moved[draw.instance] else { continue };
                 pass.set_vertex_buffer(1, buffer.slice(..));
             }
+            // Instances of one mesh in a row (EXT_mesh_gpu_instancing's, a scene's copies) bind
+            // its buffers once: each binding is work per draw for wgpu and the driver.
+            if bound != Some(draw.mesh) || culled.is_some() {
+                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                match &culled {
+                    Some((indices, _)) => pass.set_index_buffer(*indices, mesh.index_format),
+                    None => pass.set_index_buffer(mesh.indices.slice(..), mesh.index_format),
+                }
+                bound = culled.is_none().then_some(draw.mesh);
+            }
+            if draw.count > 1 {
+                let first = draw.instance as u64 * size_of::<pipeline::PlacementRaw>() as u64;
+                pass.set_vertex_buffer(1, scene.placements.slice(first..));
+            }
             match culled {
-                Some((indices, count)) => {
-                    pass.set_index_buffer(indices, mesh.index_format);
-                    pass.draw_indexed(0..count, 0, 0..1);
-                }
-                None => {
-                    pass.set_index_buffer(mesh.indices.slice(..), mesh.index_format);
-                    pass.draw_indexed(0..mesh.index_count, 0, 0..1);
-                }
+                Some((_, count)) => pass.draw_indexed(0..count, 0, 0..1),
+                None => pass.draw_indexed(0..mesh.index_count, 0, 0..draw.count),
             }
         }
         tiers.finish();

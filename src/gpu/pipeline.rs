@@ -69,6 +69,24 @@ const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![
     0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x2, 4 => Float32x4, 5 => Float32x4
 ];
 
+/// One instance of a run ([`Variant::instanced`]): what the vertex stage reads of its
+/// instance's uniform record otherwise, as per-instance vertex attributes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct PlacementRaw {
+    /// `world_from_model`, column-major.
+    pub world_from_model: [[f32; 4]; 4],
+    /// `normal_from_model`, column-major.
+    pub normal_from_model: [[f32; 3]; 3],
+    /// −1 where the instance mirrors, else 1.
+    pub tangent_sign: f32,
+}
+
+const PLACEMENT_ATTRIBUTES: [wgpu::VertexAttribute; 8] = wgpu::vertex_attr_array![
+    7 => Float32x4, 8 => Float32x4, 9 => Float32x4, 10 => Float32x4,
+    11 => Float32x3, 12 => Float32x3, 13 => Float32x3, 14 => Float32
+];
+
 /// Which fixed-function state a draw needs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Variant {
@@ -83,6 +101,10 @@ pub struct Variant {
     /// A flow's pass: the vertex stage also reads each vertex's world position at the other
     /// moment, from a second vertex buffer (`vs_moved`, `vs_plain_moved`; `aov/flow.rs`).
     pub moved: bool,
+    /// A run: one draw of several instances of the mesh in a row, each instance's transforms
+    /// read from a second, per-instance vertex buffer of [`PlacementRaw`] (`vs_instanced`,
+    /// `vs_plain_instanced`). Never with `moved`.
+    pub instanced: bool,
     /// Which fragment entry point runs.
     pub fragment: Fragment,
     /// Samples per pixel of the targets (1 or 4).
@@ -102,12 +124,14 @@ pub enum Vertex {
 const MOVED_ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![6 => Float32x3];
 
 impl Vertex {
-    fn entry_point(self, moved: bool) -> &'static str {
-        match (self, moved) {
-            (Vertex::Main, false) => "vs_main",
-            (Vertex::Main, true) => "vs_moved",
-            (Vertex::Plain, false) => "vs_plain",
-            (Vertex::Plain, true) => "vs_plain_moved",
+    fn entry_point(self, moved: bool, instanced: bool) -> &'static str {
+        match (self, moved, instanced) {
+            (Vertex::Main, true, _) => "vs_moved",
+            (Vertex::Main, false, true) => "vs_instanced",
+            (Vertex::Main, false, false) => "vs_main",
+            (Vertex::Plain, true, _) => "vs_plain_moved",
+            (Vertex::Plain, false, true) => "vs_plain_instanced",
+            (Vertex::Plain, false, false) => "vs_plain",
         }
     }
 
@@ -322,16 +346,24 @@ impl Pipelines {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &MOVED_ATTRIBUTES,
         };
-        let buffers = [Some(vertex_buffer), Some(moved)];
-        let buffers = if variant.moved { &buffers[..] } else { &buffers[..1] };
+        let placement = wgpu::VertexBufferLayout {
+            array_stride: size_of::<PlacementRaw>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &PLACEMENT_ATTRIBUTES,
+        };
+        let buffers = match (variant.moved, variant.instanced) {
+            (true, _) => vec![Some(vertex_buffer), Some(moved)],
+            (false, true) => vec![Some(vertex_buffer), Some(placement)],
+            (false, false) => vec![Some(vertex_buffer)],
+        };
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("halfway blinn-phong"),
             layout: Some(&self.layout),
             vertex: wgpu::VertexState {
                 module,
-                entry_point: Some(variant.vertex.entry_point(variant.moved)),
+                entry_point: Some(variant.vertex.entry_point(variant.moved, variant.instanced)),
                 compilation_options: compilation_options(),
-                buffers,
+                buffers: &buffers,
             },
             primitive: wgpu::PrimitiveState {
                 topology: wgpu::PrimitiveTopology::TriangleList,

@@ -15,7 +15,7 @@ use glam::{Mat4, Vec3, Vec4};
 use wgpu::util::DeviceExt;
 
 use super::cull::Clusters;
-use super::pipeline::{Fragment, Pipelines, PlainVertexRaw, Variant, Vertex, VertexRaw};
+use super::pipeline::{Fragment, Pipelines, PlacementRaw, PlainVertexRaw, Variant, Vertex, VertexRaw};
 use super::specialize::{LightKey, MAX_BAKED_LIGHTS, MAX_BAKED_MATERIALS, MaterialKey, baked_block, bucket};
 use super::tier::{SRGB_SLOTS, SlotState, Slots, Tiers};
 use super::uniforms::{InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, PlainMaterialRaw, ViewUniforms};
@@ -48,8 +48,11 @@ pub(crate) struct Draw {
     pub block: Option<u32>,
     pub mesh: usize,
     pub material: usize,
-    /// Its instance's index in the scene.
+    /// Its instance's index in the scene: the first of its run.
     pub instance: usize,
+    /// How many instances it draws: a run of `count` instances in a row from `instance` (one
+    /// instanced draw, [`Variant::instanced`]), or 1.
+    pub count: u32,
     /// Where the instance's record starts in the instance buffer (the bind group's dynamic offset).
     pub instance_offset: u32,
     /// The inverse of the instance's transform, to take the eye into the mesh's space.
@@ -69,7 +72,9 @@ pub struct GpuScene {
     /// Blended draws and the centers of their instances' bounds, sorted per view.
     pub(crate) blended: Vec<BlendedDraw>,
     instances: wgpu::Buffer,
-    instance_stride: u64,
+    pub(crate) instance_stride: u64,
+    /// Each instance's transforms as a run's per-instance vertex buffer ([`PlacementRaw`]).
+    pub(crate) placements: wgpu::Buffer,
     _materials: wgpu::Buffer,
     lights: wgpu::Buffer,
     /// What the shader is specialized for of the lights.
@@ -301,6 +306,44 @@ fn mesh_buffers(ctx: &GpuContext, scene: &Scene) -> Vec<Option<MeshBuffers>> {
     scene.meshes.iter().map(upload).collect()
 }
 
+/// `draws` with each run of instances that can be one instanced draw merged into one: draws in
+/// a row (scene order, so nothing is drawn in another order) of the same mesh, pipeline and
+/// material, of consecutive instances, where the mesh has no clusters to cull per instance.
+fn runs(draws: Vec<Draw>, meshes: &[Option<MeshBuffers>]) -> Vec<Draw> {
+    let mut out: Vec<Draw> = Vec::with_capacity(draws.len());
+    for draw in draws {
+        let single = meshes[draw.mesh].as_ref().is_none_or(|m| m.clusters.is_some());
+        if let Some(run) = out.last_mut()
+            && !single
+            && run.mesh == draw.mesh
+            && run.material == draw.material
+            && run.key == draw.key
+            && run.block == draw.block
+            && (Variant { instanced: false, ..run.variant }) == draw.variant
+            && run.instance + run.count as usize == draw.instance
+        {
+            run.count += 1;
+            run.variant.instanced = true;
+            continue;
+        }
+        out.push(draw);
+    }
+    out
+}
+
+/// Each instance's transforms, as the vertex stage of a run reads them.
+fn placements(scene: &Scene) -> Vec<PlacementRaw> {
+    scene
+        .instances
+        .iter()
+        .map(|inst| PlacementRaw {
+            world_from_model: inst.world_from_model.to_cols_array_2d(),
+            normal_from_model: inst.normal_from_model().to_cols_array_2d(),
+            tangent_sign: if inst.is_mirrored() { -1.0 } else { 1.0 },
+        })
+        .collect()
+}
+
 /// The clusters of each mesh that some draw culls back faces of, kept where the mesh has not
 /// moved since they were built (a pose moves only skinned and morphed meshes).
 fn cluster_meshes(scene: &Scene, meshes: &mut [Option<MeshBuffers>], draws: &[Draw], blended: &[BlendedDraw]) {
@@ -396,6 +439,7 @@ fn draws(
                 blend,
                 vertex,
                 moved: false,
+                instanced: false,
                 fragment,
                 samples: 1,
             },
@@ -404,6 +448,7 @@ fn draws(
             mesh: inst.mesh,
             material: mesh.material,
             instance: i,
+            count: 1,
             instance_offset: u32::try_from(i as u64 * instance_stride).map_err(|_| GpuError::OverLimit {
                 what: format!("addressing {} instances in one uniform buffer", scene.instances.len()),
                 needed: i as u64 * instance_stride,
@@ -557,6 +602,12 @@ impl GpuScene {
         let instance_stride = uniform_stride::<InstanceRaw>(ctx);
         let (draws, blended) = draws(scene, &meshes, instance_stride)?;
         cluster_meshes(scene, &mut meshes, &draws, &blended);
+        let draws = runs(draws, &meshes);
+        let placements = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("placements"),
+            contents: bytemuck::cast_slice(&placements(scene)),
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        });
 
         let instances = uniform_records(ctx, "instances", &instance_records(scene), instance_stride)?;
         let material_stride = uniform_stride::<MaterialRaw>(ctx);
@@ -593,6 +644,7 @@ impl GpuScene {
             blended,
             instances,
             instance_stride,
+            placements,
             _materials: materials,
             lights,
             light_key,
@@ -690,10 +742,11 @@ impl GpuScene {
             }
         }
         ctx.queue.write_buffer(&self.instances, 0, &strided(&instance_records(scene), self.instance_stride));
+        ctx.queue.write_buffer(&self.placements, 0, bytemuck::cast_slice(&placements(scene)));
         let (draws, blended) = draws(scene, &self.meshes, self.instance_stride)?;
         // New cones and bounds where the pose moved a mesh.
         cluster_meshes(scene, &mut self.meshes, &draws, &blended);
-        self.draws = draws;
+        self.draws = runs(draws, &self.meshes);
         self.blended = blended;
         self.triangles = scene.triangle_count();
         self.assign_blocks();
@@ -745,6 +798,13 @@ impl GpuScene {
     /// The number of triangles drawn per view.
     pub fn triangle_count(&self) -> usize {
         self.triangles
+    }
+
+    /// The draw calls a picture of it takes: one per instance, but one per run of instances of
+    /// the same mesh in a row, drawn as one instanced draw (EXT_mesh_gpu_instancing's, or a
+    /// scene's copies); back-face culling may leave some out.
+    pub fn draw_calls(&self) -> usize {
+        self.draws.len() + self.blended.len()
     }
 
     /// Whether any draw blends.

@@ -29,7 +29,7 @@ use std::thread::JoinHandle;
 use wgpu::util::DeviceExt;
 
 use super::GpuContext;
-use super::pipeline::{self, PipelineKey, Pipelines, PlainVertexRaw, Vertex, VertexRaw};
+use super::pipeline::{self, PipelineKey, Pipelines, PlacementRaw, PlainVertexRaw, Variant, Vertex, VertexRaw};
 use super::uniforms::{InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, ViewUniforms};
 use crate::scene::Sampler;
 
@@ -339,7 +339,7 @@ fn bake(
 }
 
 /// One warm-up draw: a pipeline, its vertex stage, the texture slots it is drawn with.
-type WarmDraw<'a> = (wgpu::RenderPipeline, Vertex, &'a HashSet<Slots>);
+type WarmDraw<'a> = (wgpu::RenderPipeline, Variant, &'a HashSet<Slots>);
 
 /// Draws each of `wanted` once, with each of its texture slots, on `twin` (a device of the
 /// bake's own), so that its driver compiles them and keeps the code in its disk cache. The
@@ -371,6 +371,7 @@ fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<Slots>)]) {
         })
     };
     let (full, plain) = (vertices(size_of::<VertexRaw>() as u64), vertices(size_of::<PlainVertexRaw>() as u64));
+    let placement = vertices(size_of::<PlacementRaw>() as u64);
     let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("warm-up"),
         contents: bytemuck::cast_slice(&[0u16, 1, 2, 0]),
@@ -402,7 +403,7 @@ fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<Slots>)]) {
             .or_insert_with(|| pipelines.module(device, pipeline::BAKED_LABEL, baked_source(block)));
         let built = pipelines.build(device, *key, module);
         let (format, variant, _) = *key;
-        passes.entry((format, variant.samples)).or_default().push((built, variant.vertex, slots));
+        passes.entry((format, variant.samples)).or_default().push((built, variant, slots));
     }
     let mut encoder = device.create_command_encoder(&Default::default());
     for ((format, samples), draws) in &passes {
@@ -439,10 +440,13 @@ fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<Slots>)]) {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        for (built, vertex, slots) in draws {
+        for (built, variant, slots) in draws {
             pass.set_pipeline(built);
             pass.set_bind_group(0, &scene_group, &[0]);
-            pass.set_vertex_buffer(0, if *vertex == Vertex::Main { full.slice(..) } else { plain.slice(..) });
+            pass.set_vertex_buffer(0, if variant.vertex == Vertex::Main { full.slice(..) } else { plain.slice(..) });
+            if variant.instanced {
+                pass.set_vertex_buffer(1, placement.slice(..));
+            }
             pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint16);
             for slots in slots.iter() {
                 pass.set_bind_group(1, &groups[slots], &[]);

@@ -40,6 +40,9 @@ pub struct Motion {
     pub(crate) skins: Vec<Skin>,
     /// The node of each of the scene's instances.
     pub(crate) instances: Vec<usize>,
+    /// Each instance's transform below its node's (EXT_mesh_gpu_instancing's T · R · S); the
+    /// identity where this is shorter.
+    pub(crate) instance_offsets: Vec<Mat4>,
     /// The meshes that deform (skinned or morphed), each drawn by one instance.
     pub(crate) deformers: Vec<Deformer>,
     /// The node of each of the scene's cameras.
@@ -388,8 +391,8 @@ impl Motion {
             world.push(m);
         }
 
-        for (inst, &node) in scene.instances.iter_mut().zip(&self.instances) {
-            inst.world_from_model = world[node];
+        for (i, (inst, &node)) in scene.instances.iter_mut().zip(&self.instances).enumerate() {
+            inst.world_from_model = world[node] * self.instance_offsets.get(i).copied().unwrap_or(Mat4::IDENTITY);
         }
         for d in &self.deformers {
             let joints = d.skin.map(|s| {

@@ -18,6 +18,9 @@
 //!   `extras.blinn_phong`: each stated kd, ka, ks or ns wins over the conversion (k_a and k_d still
 //!   multiplied by the base color texture and COLOR_0), the others are converted (per fragment
 //!   where textures vary them); stating all four makes the material the lecture's alone;
+//! - EXT_mesh_gpu_instancing: a node's mesh at each of its instances' TRANSLATION, ROTATION and
+//!   SCALE, under the node's transform, each one of the scene's instances sharing the mesh
+//!   (`instancing.rs`);
 //! - cameras (perspective and orthographic; scale is stripped from their nodes), in the order
 //!   of the file's `cameras` array;
 //! - KHR_lights_punctual lights at their nodes, pointing down the node's −Z; I_L = color ×
@@ -48,6 +51,7 @@ mod accessor;
 mod draco;
 mod extras;
 mod images;
+mod instancing;
 mod materials;
 mod meshopt;
 mod motion;
@@ -154,6 +158,9 @@ pub struct Imported {
     /// One line per primitive whose geometry came compressed, naming the compression, e.g.
     /// `mesh 0 "fox" primitive 0: EXT_meshopt_compression`.
     pub compression: Vec<String>,
+    /// How many of the nodes' placements come from EXT_mesh_gpu_instancing (one per instance of
+    /// a node; each of its mesh's primitives is one of the scene's instances there).
+    pub instanced: usize,
 }
 
 /// Imports the glTF file at `path`.
@@ -203,13 +210,14 @@ fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Result<
         compression: Vec::new(),
         draco_values: HashMap::new(),
         skin_index: HashMap::new(),
+        instanced: 0,
     };
     importer.decode_images(options)?;
     importer.materials()?;
     images::add_mips(&mut importer.scene.textures);
     importer.nodes(options.scene.as_deref())?;
     importer.finish_motion()?;
-    let Importer { mut scene, mut warnings, nodes, motion, compression, .. } = importer;
+    let Importer { mut scene, mut warnings, nodes, motion, compression, instanced, .. } = importer;
     // What the CLI draws by default: the first animation at t = 0, else the rest pose (skins
     // and morph weights apply even at rest).
     if motion.moves() {
@@ -226,7 +234,7 @@ fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Result<
     }
     scene.validate().map_err(|e| e.to_string())?;
     warnings.dedup();
-    Ok(Imported { scene, warnings, nodes, motion, compression })
+    Ok(Imported { scene, warnings, nodes, motion, compression, instanced })
 }
 
 fn item_label(kind: &str, index: usize, name: Option<&str>) -> String {
@@ -265,6 +273,8 @@ struct Importer<'a> {
     compression: Vec<String>,
     /// Accessor values decoded from KHR_draco_mesh_compression streams, by accessor index.
     draco_values: HashMap<usize, (Vec<f32>, usize)>,
+    /// Placements made by EXT_mesh_gpu_instancing.
+    instanced: usize,
 }
 
 impl Importer<'_> {
@@ -307,7 +317,24 @@ impl Importer<'_> {
             }
             let rig = self.rig_node(&node, parent_rig, local)?;
             if let Some(mesh) = node.mesh() {
-                self.place_mesh(&node, &mesh, world, rig)?;
+                match self.instance_transforms(&node, &item)? {
+                    // A skinned mesh's vertices are posed in world space, where an instance's
+                    // transform has no place.
+                    Some(_) if node.skin().is_some() => {
+                        self.warnings.push(format!(
+                            "{item}: {} of a skinned mesh is not drawn; the mesh is drawn once, as skinned",
+                            instancing::EXTENSION
+                        ));
+                        self.place_mesh(&node, &mesh, (world, Mat4::IDENTITY), rig)?;
+                    }
+                    Some(instances) => {
+                        self.instanced += instances.len();
+                        for offset in instances {
+                            self.place_mesh(&node, &mesh, (world * offset, offset), rig)?;
+                        }
+                    }
+                    None => self.place_mesh(&node, &mesh, (world, Mat4::IDENTITY), rig)?,
+                }
             }
             if let Some(camera) = node.camera()
                 && !cameras.iter().any(|(i, _, _)| *i == camera.index())

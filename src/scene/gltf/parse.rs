@@ -11,6 +11,7 @@ use super::source;
 
 /// Required extensions halfway implements. Any other entry of `extensionsRequired` refuses the file.
 pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
+    "EXT_mesh_gpu_instancing",
     "EXT_meshopt_compression",
     "KHR_draco_mesh_compression",
     "EXT_texture_webp",

@@ -41,14 +41,16 @@ impl Importer<'_> {
         }
     }
 
-    /// Places each primitive of `mesh` at `node` (index `rig` in the motion's nodes). A
-    /// primitive that deforms (its node has a skin, or it has morph targets) gets a mesh of its
-    /// own per node; the others are shared between the nodes that use them.
+    /// Places each primitive of `mesh` at `node` (index `rig` in the motion's nodes), `world`
+    /// being the node's world transform times `offset` (an EXT_mesh_gpu_instancing instance's,
+    /// else the identity). A primitive that deforms (its node has a skin, or it has morph
+    /// targets) gets a mesh of its own per node and instance; the others are shared between the
+    /// nodes and instances that use them.
     pub(super) fn place_mesh(
         &mut self,
         node: &gltf::Node,
         mesh: &gltf::Mesh,
-        world: Mat4,
+        (world, offset): (Mat4, Mat4),
         rig: usize,
     ) -> Result<(), String> {
         // A zero scale hides a node (glTF allows it); it has no area and no defined normals.
@@ -63,6 +65,7 @@ impl Importer<'_> {
                 let mesh_index = self.scene.add_mesh(converted.mesh.clone());
                 self.scene.add_instance(mesh_index, world);
                 self.motion.instances.push(rig);
+                self.motion.instance_offsets.push(offset);
                 let deformer = self.deformer(node, mesh, &primitive, converted, mesh_index, rig)?;
                 self.motion.deformers.push(deformer);
                 continue;
@@ -79,6 +82,7 @@ impl Importer<'_> {
             if let Some(ours) = ours {
                 self.scene.add_instance(ours, world);
                 self.motion.instances.push(rig);
+                self.motion.instance_offsets.push(offset);
             }
         }
         Ok(())
