@@ -123,7 +123,8 @@ struct Material {
     k_s: vec3<f32>,
     // ALPHA_OPAQUE, ALPHA_MASK or ALPHA_BLEND.
     alpha_mode: u32,
-    // glTF's factors, for a converted material (converted = 1).
+    // glTF's factors, for a converted material (converted = 1; KIND says which model): the base
+    // color factor, or a specular-glossiness material's diffuseFactor.rgb.
     base_color: vec3<f32>,
     metallic: f32,
     roughness: f32,
@@ -138,6 +139,18 @@ struct Material {
     unlit: u32,
     // 1 where the material has a normal texture (and its meshes have tangents).
     normal_mapped: u32,
+    // KHR_materials_pbrSpecularGlossiness's specularFactor and glossinessFactor
+    // (KIND_SPECULAR_GLOSSINESS; its diffuseFactor is base_color).
+    specular: vec3<f32>,
+    glossiness: f32,
+    // KHR_materials_specular's specularColorFactor and specularFactor and KHR_materials_ior's
+    // ior, for a metallic-roughness material with either extension (dielectric = 1).
+    specular_color: vec3<f32>,
+    specular_weight: f32,
+    ior: f32,
+    dielectric: u32,
+    _pad0: u32,
+    _pad1: u32,
     base_texture: TextureSlot,
     metallic_roughness_texture: TextureSlot,
     emissive_texture: TextureSlot,
@@ -177,10 +190,11 @@ const TEXTURE_EMISSIVE: u32 = 4u;
 const TEXTURE_NORMAL: u32 = 8u;
 const TEXTURE_OCCLUSION: u32 = 16u;
 // The stated constants times what the textures say; the metallic-roughness conversion per
-// fragment; KHR_materials_unlit.
+// fragment; KHR_materials_unlit; the specular-glossiness conversion per fragment.
 const KIND_CONSTANT: u32 = 0u;
 const KIND_CONVERTED: u32 = 1u;
 const KIND_UNLIT: u32 = 2u;
+const KIND_SPECULAR_GLOSSINESS: u32 = 3u;
 const CONE_LECTURE: u32 = 0u;
 const CONE_SMOOTH: u32 = 1u;
 const ALPHA_OPAQUE: u32 = 0u;
@@ -328,6 +342,8 @@ struct SurfaceSamples {
     base: vec4<f32>,
     // The metallicRoughness texture's (roughness, metallic): its G and B channels.
     roughness_metallic: vec2<f32>,
+    // The same slot's texel whole, for a specular-glossiness material: specular RGB, glossiness A.
+    specular_glossiness: vec4<f32>,
     // Emissive texture, linear RGB.
     emissive: vec3<f32>,
     // The occlusion texture's red channel.
@@ -361,18 +377,45 @@ fn n_s_from_roughness(roughness: f32) -> f32 {
     return N_S_MAX;
 }
 
-// k_d = base (1 - metallic), k_s = mix(0.04, base, metallic), n_s = n_s(roughness);
+// What a metallic-roughness material's dielectric part reflects: F0, and the share of its
+// diffuse reflectance it keeps.
+struct DielectricSpecular {
+    f0: vec3<f32>,
+    diffuse_share: f32,
+}
+
+// Core glTF's dielectric, for a material with neither extension: F0 = 0.04, k_d not scaled.
+const GLTF_DIELECTRIC = DielectricSpecular(vec3<f32>(0.04), 1.0);
+
+// KHR_materials_specular and KHR_materials_ior:
+//   f0 = min(((ior - 1) / (ior + 1))^2 specularColor, 1); F0 = specular f0;
+//   share = 1 - specular max(f0)
+fn dielectric_specular(ior: f32, specular: f32, specular_color: vec3<f32>) -> DielectricSpecular {
+    let r = (ior - 1.0) / (ior + 1.0);
+    let f0 = min(r * r * specular_color, vec3<f32>(1.0));
+    return DielectricSpecular(specular * f0, 1.0 - specular * max(f0.r, max(f0.g, f0.b)));
+}
+
+// k_d = base (1 - metallic) share, k_s = mix(F0, base, metallic), n_s = n_s(roughness);
 // k_a = min(k_d + k_s, 1)
-fn blinn_phong_from_metallic_roughness(base: vec3<f32>, metallic: f32, roughness: f32) -> Coefficients {
+fn blinn_phong_from_metallic_roughness(base: vec3<f32>, metallic: f32, roughness: f32, dielectric: DielectricSpecular) -> Coefficients {
     let m = clamp(metallic, 0.0, 1.0);
-    let k_d = base * (1.0 - m);
-    let k_s = vec3<f32>(0.04) * (1.0 - m) + base * m;
+    let k_d = base * (1.0 - m) * dielectric.diffuse_share;
+    let k_s = dielectric.f0 * (1.0 - m) + base * m;
     return Coefficients(vec3<f32>(0.0), min(k_d + k_s, vec3<f32>(1.0)), k_d, k_s, n_s_from_roughness(roughness), 1.0);
 }
 
-// The constants times what the textures and vertex color say, or, for a converted material,
-// the conversion of its factors times them. Occlusion darkens k_a alone; an unlit material is
-// k_e = base color and nothing else.
+// k_d = diffuse (1 - max(S)), k_s = S, n_s = n_s(1 - glossiness); k_a = min(k_d + k_s, 1)
+fn blinn_phong_from_specular_glossiness(diffuse: vec3<f32>, specular: vec3<f32>, glossiness: f32) -> Coefficients {
+    let k_s = clamp(specular, vec3<f32>(0.0), vec3<f32>(1.0));
+    let k_d = diffuse * (1.0 - max(k_s.r, max(k_s.g, k_s.b)));
+    let roughness = 1.0 - clamp(glossiness, 0.0, 1.0);
+    return Coefficients(vec3<f32>(0.0), min(k_d + k_s, vec3<f32>(1.0)), k_d, k_s, n_s_from_roughness(roughness), 1.0);
+}
+
+// The constants times what the textures and vertex color say, or, for a converted material
+// (metallic-roughness or specular-glossiness), the conversion of its factors times them.
+// Occlusion darkens k_a alone; an unlit material is k_e = base color and nothing else.
 fn coefficients(material: Material, samples: SurfaceSamples) -> Coefficients {
     let base = samples.base.rgb;
     let alpha = material.alpha * samples.base.a;
@@ -383,10 +426,20 @@ fn coefficients(material: Material, samples: SurfaceSamples) -> Coefficients {
     let k_e = material.k_e * samples.emissive;
     let ao = occlusion(samples.occlusion, material.occlusion_strength);
     var c: Coefficients;
-    if KIND == KIND_CONVERTED {
-        let roughness = material.roughness * samples.roughness_metallic.x;
-        let metallic = material.metallic * samples.roughness_metallic.y;
-        c = blinn_phong_from_metallic_roughness(material.base_color * base, metallic, roughness);
+    if KIND == KIND_CONVERTED || KIND == KIND_SPECULAR_GLOSSINESS {
+        if KIND == KIND_CONVERTED {
+            let roughness = material.roughness * samples.roughness_metallic.x;
+            let metallic = material.metallic * samples.roughness_metallic.y;
+            var dielectric = GLTF_DIELECTRIC;
+            if material.dielectric == 1u {
+                dielectric = dielectric_specular(material.ior, material.specular_weight, material.specular_color);
+            }
+            c = blinn_phong_from_metallic_roughness(material.base_color * base, metallic, roughness, dielectric);
+        } else {
+            let specular = material.specular * samples.specular_glossiness.rgb;
+            let glossiness = material.glossiness * samples.specular_glossiness.a;
+            c = blinn_phong_from_specular_glossiness(material.base_color * base, specular, glossiness);
+        }
         c.k_e = k_e;
         c.alpha = alpha;
         // Stated coefficients win over the conversion (SHADING.md).
@@ -691,12 +744,14 @@ fn view_direction(p: vec3<f32>) -> vec3<f32> {
 // sampled (in uniform control flow, for the implicit derivatives), the others read as 1 (the
 // normal texture as the unperturbed (0.5, 0.5, 1)).
 fn surface(in: VertexOutput) -> SurfaceSamples {
-    var samples = SurfaceSamples(vec4<f32>(1.0), vec2<f32>(1.0), vec3<f32>(1.0), 1.0, vec3<f32>(0.5, 0.5, 1.0));
+    var samples = SurfaceSamples(vec4<f32>(1.0), vec2<f32>(1.0), vec4<f32>(1.0), vec3<f32>(1.0), 1.0, vec3<f32>(0.5, 0.5, 1.0));
     if has_texture(TEXTURE_BASE) {
         samples.base = textureSample(base_texture, base_sampler, in.base_uv);
     }
     if has_texture(TEXTURE_METALLIC_ROUGHNESS) {
-        samples.roughness_metallic = textureSample(metallic_roughness_texture, metallic_roughness_sampler, in.metallic_roughness_uv).gb;
+        let texel = textureSample(metallic_roughness_texture, metallic_roughness_sampler, in.metallic_roughness_uv);
+        samples.roughness_metallic = texel.gb;
+        samples.specular_glossiness = texel;
     }
     if has_texture(TEXTURE_EMISSIVE) {
         samples.emissive = textureSample(emissive_texture, emissive_sampler, in.emissive_uv).rgb;

@@ -17,7 +17,8 @@ use crate::aov::Aov;
 use crate::render::Tonemap;
 
 use crate::scene::{
-    Attenuation, Camera, Light, LightKind, Material, SpecularModel, SpotCone, blinn_phong_from_metallic_roughness,
+    Attenuation, Camera, GLTF_DIELECTRIC, Light, LightKind, Material, SpecularModel, SpotCone,
+    blinn_phong_from_metallic_roughness, blinn_phong_from_specular_glossiness, dielectric_specular,
 };
 
 /// What the textures and the vertex color say at a surface point; 1 where there is none.
@@ -27,6 +28,9 @@ pub struct SurfaceSamples {
     pub base: Vec4,
     /// The metallicRoughness texture's (roughness, metallic): its G and B channels.
     pub roughness_metallic: Vec2,
+    /// The same slot's texel whole, for a specular-glossiness material: specular RGB (decoded
+    /// from sRGB), glossiness A.
+    pub specular_glossiness: Vec4,
     /// Emissive texture, linear RGB.
     pub emissive: Vec3,
     /// The occlusion texture's red channel.
@@ -40,6 +44,7 @@ impl SurfaceSamples {
     pub const NONE: SurfaceSamples = SurfaceSamples {
         base: Vec4::ONE,
         roughness_metallic: Vec2::ONE,
+        specular_glossiness: Vec4::ONE,
         emissive: Vec3::ONE,
         occlusion: 1.0,
         normal: Vec3::new(0.5, 0.5, 1.0),
@@ -74,34 +79,47 @@ pub struct Coefficients {
 }
 
 /// The material's coefficients at a surface point: its constants times what the textures and
-/// vertex color say there, or, for a converted material, the conversion of its factors times
-/// them. Occlusion darkens k_a alone (so only the ambient term, SHADING.md); an unlit material
-/// (KHR_materials_unlit) is k_e = base color and nothing else, the lecture's iteration zero.
+/// vertex color say there, or, for a converted material (metallic-roughness or
+/// specular-glossiness), the conversion of its factors times them. Occlusion darkens k_a alone
+/// (so only the ambient term, SHADING.md); an unlit material (KHR_materials_unlit) is k_e = base
+/// color and nothing else, the lecture's iteration zero.
 pub fn coefficients(material: &Material, samples: &SurfaceSamples) -> Coefficients {
     let base = samples.base.truncate();
     let alpha = material.alpha * samples.base.w;
     if material.unlit {
-        let factor = material.metallic_roughness.map_or(material.k_d, |mr| mr.base_color);
+        let factor = match (&material.metallic_roughness, &material.specular_glossiness) {
+            (Some(mr), _) => mr.base_color,
+            (None, Some(sg)) => sg.diffuse,
+            (None, None) => material.k_d,
+        };
         return Coefficients { k_e: factor * base, k_a: Vec3::ZERO, k_d: Vec3::ZERO, k_s: Vec3::ZERO, n_s: 1.0, alpha };
     }
     let k_e = material.k_e * samples.emissive;
     let ao = occlusion(samples.occlusion, material.occlusion_strength);
-    let c = match &material.metallic_roughness {
-        Some(mr) => {
-            let roughness = mr.roughness * samples.roughness_metallic.x;
-            let metallic = mr.metallic * samples.roughness_metallic.y;
-            let r = blinn_phong_from_metallic_roughness(mr.base_color * base, metallic, roughness);
-            // Stated coefficients win over the conversion (SHADING.md).
-            let s = mr.stated;
-            Coefficients {
-                k_e,
-                k_a: if s.k_a { material.k_a * base } else { r.k_a },
-                k_d: if s.k_d { material.k_d * base } else { r.k_d },
-                k_s: if s.k_s { material.k_s } else { r.k_s },
-                n_s: if s.n_s { material.n_s } else { r.n_s },
-                alpha,
-            }
-        }
+    let converted = if let Some(mr) = &material.metallic_roughness {
+        let roughness = mr.roughness * samples.roughness_metallic.x;
+        let metallic = mr.metallic * samples.roughness_metallic.y;
+        let dielectric =
+            mr.dielectric.map_or(GLTF_DIELECTRIC, |d| dielectric_specular(d.ior, d.specular, d.specular_color));
+        Some((blinn_phong_from_metallic_roughness(mr.base_color * base, metallic, roughness, dielectric), mr.stated))
+    } else if let Some(sg) = &material.specular_glossiness {
+        let texel = samples.specular_glossiness;
+        let specular = sg.specular * texel.truncate();
+        let glossiness = sg.glossiness * texel.w;
+        Some((blinn_phong_from_specular_glossiness(sg.diffuse * base, specular, glossiness), sg.stated))
+    } else {
+        None
+    };
+    let c = match converted {
+        // Stated coefficients win over the conversion (SHADING.md).
+        Some((r, s)) => Coefficients {
+            k_e,
+            k_a: if s.k_a { material.k_a * base } else { r.k_a },
+            k_d: if s.k_d { material.k_d * base } else { r.k_d },
+            k_s: if s.k_s { material.k_s } else { r.k_s },
+            n_s: if s.n_s { material.n_s } else { r.n_s },
+            alpha,
+        },
         None => Coefficients {
             k_e,
             k_a: material.k_a * base,
@@ -619,5 +637,26 @@ mod tests {
         // Untextured, the per-fragment conversion equals the importer's constants.
         let c = coefficients(&metal, &SurfaceSamples::NONE);
         assert_eq!((c.k_d, c.k_a, c.k_s, c.n_s), (metal.k_d, metal.k_a, metal.k_s, metal.n_s));
+    }
+
+    #[test]
+    fn the_specular_glossiness_texel_scales_specular_and_glossiness() {
+        // D = 0.5, S = 1, g = 1 times the texel (S = (0.5, 0.25, 0), g = 0.5): k_s = (0.5, 0.25, 0),
+        // k_d = 0.5 × (1 − 0.5), n_s = 2 / 0.5⁴ − 2 = 30; a base texel of 0.5 halves D only.
+        let sg = Material::from_specular_glossiness(Vec3::splat(0.5), Vec3::ONE, 1.0, Vec3::ZERO);
+        let texel = SurfaceSamples {
+            base: Vec4::new(0.5, 0.5, 0.5, 1.0),
+            specular_glossiness: Vec4::new(0.5, 0.25, 0.0, 0.5),
+            ..SurfaceSamples::NONE
+        };
+        let c = coefficients(&sg, &texel);
+        assert_eq!((c.k_s, c.k_d), (Vec3::new(0.5, 0.25, 0.0), Vec3::splat(0.125)));
+        assert!((c.n_s - 30.0).abs() < 1e-4);
+        // Untextured, the per-fragment conversion equals the importer's constants; unlit, it is
+        // the diffuse color.
+        let c = coefficients(&sg, &SurfaceSamples::NONE);
+        assert_eq!((c.k_d, c.k_a, c.k_s, c.n_s), (sg.k_d, sg.k_a, sg.k_s, sg.n_s));
+        let unlit = Material { unlit: true, ..sg };
+        assert_eq!(coefficients(&unlit, &texel).k_e, Vec3::splat(0.25));
     }
 }

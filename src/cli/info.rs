@@ -37,7 +37,10 @@ fn texture_refs(m: &Material) -> Vec<(&'static str, TextureRef)> {
     let t = &m.textures;
     [
         ("base color", t.base_color),
-        ("metallic-roughness", t.metallic_roughness),
+        (
+            if m.specular_glossiness.is_some() { "specular-glossiness" } else { "metallic-roughness" },
+            t.metallic_roughness,
+        ),
         ("emissive", t.emissive),
         ("normal", t.normal),
         ("occlusion", t.occlusion),
@@ -146,20 +149,36 @@ pub fn text(path: &Path, imported: &Imported) -> String {
         if m.unlit {
             let _ = writeln!(out, "      unlit (KHR_materials_unlit): I = base color");
         }
-        if let Some(mr) = &m.metallic_roughness {
-            let s = mr.stated;
+        let stated_instead = |s: halfway::Stated| {
             let stated: Vec<&str> = [("k_a", s.k_a), ("k_d", s.k_d), ("k_s", s.k_s), ("n_s", s.n_s)]
                 .into_iter()
                 .filter_map(|(n, on)| on.then_some(n))
                 .collect();
+            if stated.is_empty() { String::new() } else { format!("; stated instead: {}", stated.join(", ")) }
+        };
+        if let Some(mr) = &m.metallic_roughness {
+            let dielectric = mr.dielectric.map_or(String::new(), |d| {
+                format!(", ior {}, specular {}, specular color {}", d.ior, d.specular, v3(d.specular_color))
+            });
             let _ = writeln!(
                 out,
-                "      from metallic-roughness: base {}, metallic {}, roughness {}, alpha {}{}",
+                "      from metallic-roughness: base {}, metallic {}, roughness {}{dielectric}, alpha {}{}",
                 v3(mr.base_color),
                 mr.metallic,
                 mr.roughness,
                 m.alpha,
-                if stated.is_empty() { String::new() } else { format!("; stated instead: {}", stated.join(", ")) }
+                stated_instead(mr.stated)
+            );
+        }
+        if let Some(sg) = &m.specular_glossiness {
+            let _ = writeln!(
+                out,
+                "      from specular-glossiness: diffuse {}, specular {}, glossiness {}, alpha {}{}",
+                v3(sg.diffuse),
+                v3(sg.specular),
+                sg.glossiness,
+                m.alpha,
+                stated_instead(sg.stated)
             );
         }
         if m.textures.normal.is_some() {
@@ -250,7 +269,14 @@ pub fn json(path: &Path, imported: &Imported) -> Value {
             "occlusion_strength": m.occlusion_strength,
             "metallic_roughness": m.metallic_roughness.map(|mr| json!({
                 "base_color": arr(mr.base_color), "metallic": mr.metallic, "roughness": mr.roughness,
+                "dielectric": mr.dielectric.map(|d| json!({
+                    "ior": d.ior, "specular": d.specular, "specular_color": arr(d.specular_color),
+                })),
                 "stated": {"k_a": mr.stated.k_a, "k_d": mr.stated.k_d, "k_s": mr.stated.k_s, "n_s": mr.stated.n_s},
+            })),
+            "specular_glossiness": m.specular_glossiness.map(|sg| json!({
+                "diffuse": arr(sg.diffuse), "specular": arr(sg.specular), "glossiness": sg.glossiness,
+                "stated": {"k_a": sg.stated.k_a, "k_d": sg.stated.k_d, "k_s": sg.stated.k_s, "n_s": sg.stated.n_s},
             })),
             "textures": texture_refs(m).into_iter().map(|(slot, r)| json!({
                 "slot": slot, "texture": r.texture, "tex_coord": r.tex_coord,

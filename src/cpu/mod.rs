@@ -373,6 +373,7 @@ impl CpuRenderer {
         if let Some(r) = &t.metallic_roughness {
             let mr = sample(r);
             samples.roughness_metallic = Vec2::new(mr.y, mr.z);
+            samples.specular_glossiness = mr;
         }
         if let Some(r) = &t.emissive {
             samples.emissive = sample(r).truncate();

@@ -94,6 +94,12 @@ fn uniform_structs_match_the_shader() {
             occlusion_strength,
             unlit,
             normal_mapped,
+            specular,
+            glossiness,
+            specular_color,
+            specular_weight,
+            ior,
+            dielectric,
             base_texture,
             metallic_roughness_texture,
             emissive_texture,
@@ -193,7 +199,7 @@ fn wgsl_constant(name: &str) -> f64 {
 
 #[test]
 fn every_mirrored_constant_has_the_shaders_value() {
-    let twins: [(&str, f64); 38] = [
+    let twins: [(&str, f64); 39] = [
         ("MAX_LIGHTS", MAX_LIGHTS as f64),
         ("AOV_COLOR", uniforms::AOV_COLOR as f64),
         ("AOV_EMISSIVE", uniforms::AOV_EMISSIVE as f64),
@@ -218,6 +224,7 @@ fn every_mirrored_constant_has_the_shaders_value() {
         ("KIND_CONSTANT", uniforms::KIND_CONSTANT as f64),
         ("KIND_CONVERTED", uniforms::KIND_CONVERTED as f64),
         ("KIND_UNLIT", uniforms::KIND_UNLIT as f64),
+        ("KIND_SPECULAR_GLOSSINESS", uniforms::KIND_SPECULAR_GLOSSINESS as f64),
         ("CONE_LECTURE", uniforms::CONE_LECTURE as f64),
         ("CONE_SMOOTH", uniforms::CONE_SMOOTH as f64),
         ("ALPHA_OPAQUE", uniforms::ALPHA_OPAQUE as f64),

@@ -30,9 +30,9 @@ use bytemuck::Zeroable;
 
 use super::fields::{constructor, vec3_literal};
 use super::uniforms::{
-    CONES_BOTH, CONES_LECTURE, CONES_SMOOTH, KIND_CONSTANT, KIND_CONVERTED, KIND_UNLIT, LightRaw, PlainMaterialRaw,
-    TEXTURE_BASE, TEXTURE_EMISSIVE, TEXTURE_METALLIC_ROUGHNESS, TEXTURE_NORMAL, TEXTURE_OCCLUSION, aov_constant,
-    specular_constant, tonemap_constant,
+    CONES_BOTH, CONES_LECTURE, CONES_SMOOTH, KIND_CONSTANT, KIND_CONVERTED, KIND_SPECULAR_GLOSSINESS, KIND_UNLIT,
+    LightRaw, PlainMaterialRaw, TEXTURE_BASE, TEXTURE_EMISSIVE, TEXTURE_METALLIC_ROUGHNESS, TEXTURE_NORMAL,
+    TEXTURE_OCCLUSION, aov_constant, specular_constant, tonemap_constant,
 };
 
 /// The most lights a pipeline bakes in; a scene with more reads them from the buffer. Baked
@@ -214,6 +214,8 @@ impl MaterialKey {
             KIND_UNLIT
         } else if material.metallic_roughness.is_some() {
             KIND_CONVERTED
+        } else if material.specular_glossiness.is_some() {
+            KIND_SPECULAR_GLOSSINESS
         } else {
             KIND_CONSTANT
         };

@@ -208,6 +208,7 @@ pub(crate) const TEXTURE_OCCLUSION: u32 = 16;
 pub(crate) const KIND_CONSTANT: u32 = 0;
 pub(crate) const KIND_CONVERTED: u32 = 1;
 pub(crate) const KIND_UNLIT: u32 = 2;
+pub(crate) const KIND_SPECULAR_GLOSSINESS: u32 = 3;
 /// WGSL `STATED_*`.
 pub(crate) const STATED_K_A: u32 = 1;
 pub(crate) const STATED_K_D: u32 = 2;
@@ -265,13 +266,15 @@ pub struct MaterialRaw {
     pub k_s: [f32; 3],
     /// `ALPHA_*`.
     pub alpha_mode: u32,
-    /// glTF's base color factor (converted materials).
+    /// glTF's base color factor, or a specular-glossiness material's diffuse factor (converted
+    /// materials).
     pub base_color: [f32; 3],
     /// glTF's metallic factor.
     pub metallic: f32,
     /// glTF's roughness factor.
     pub roughness: f32,
-    /// 1 for a material converted per fragment from metallic-roughness.
+    /// 1 for a material converted per fragment (from metallic-roughness or
+    /// specular-glossiness; the pipeline's `KIND` says which).
     pub converted: u32,
     /// glTF's alphaCutoff (MASK).
     pub alpha_cutoff: f32,
@@ -285,6 +288,20 @@ pub struct MaterialRaw {
     pub unlit: u32,
     /// 1 where the material has a normal texture.
     pub normal_mapped: u32,
+    /// KHR_materials_pbrSpecularGlossiness's specularFactor (its diffuseFactor is `base_color`).
+    pub specular: [f32; 3],
+    /// KHR_materials_pbrSpecularGlossiness's glossinessFactor.
+    pub glossiness: f32,
+    /// KHR_materials_specular's specularColorFactor.
+    pub specular_color: [f32; 3],
+    /// KHR_materials_specular's specularFactor.
+    pub specular_weight: f32,
+    /// KHR_materials_ior's ior.
+    pub ior: f32,
+    /// 1 for a metallic-roughness material with KHR_materials_specular or KHR_materials_ior.
+    pub dielectric: u32,
+    /// Padding.
+    pub _pad: [u32; 2],
     /// Base color texture.
     pub base_texture: TextureSlotRaw,
     /// Metallic-roughness texture.
@@ -305,6 +322,9 @@ impl From<&Material> for MaterialRaw {
             AlphaMode::Blend => (ALPHA_BLEND, 0.0),
         };
         let mr = m.metallic_roughness;
+        let sg = m.specular_glossiness;
+        let stated = mr.map(|mr| mr.stated).or(sg.map(|sg| sg.stated));
+        let dielectric = mr.and_then(|mr| mr.dielectric);
         MaterialRaw {
             k_e: m.k_e.into(),
             n_s: m.n_s,
@@ -314,13 +334,12 @@ impl From<&Material> for MaterialRaw {
             alpha: m.alpha,
             k_s: m.k_s.into(),
             alpha_mode,
-            base_color: mr.map_or([0.0; 3], |mr| mr.base_color.into()),
+            base_color: mr.map(|mr| mr.base_color).or(sg.map(|sg| sg.diffuse)).map_or([0.0; 3], Into::into),
             metallic: mr.map_or(0.0, |mr| mr.metallic),
             roughness: mr.map_or(0.0, |mr| mr.roughness),
-            converted: mr.is_some() as u32,
+            converted: stated.is_some() as u32,
             alpha_cutoff,
-            stated: mr.map_or(0, |mr| {
-                let s = mr.stated;
+            stated: stated.map_or(0, |s| {
                 [(s.k_a, STATED_K_A), (s.k_d, STATED_K_D), (s.k_s, STATED_K_S), (s.n_s, STATED_N_S)]
                     .iter()
                     .filter(|(on, _)| *on)
@@ -330,6 +349,13 @@ impl From<&Material> for MaterialRaw {
             occlusion_strength: m.occlusion_strength,
             unlit: m.unlit as u32,
             normal_mapped: m.textures.normal.is_some() as u32,
+            specular: sg.map_or([0.0; 3], |sg| sg.specular.into()),
+            glossiness: sg.map_or(0.0, |sg| sg.glossiness),
+            specular_color: dielectric.map_or([0.0; 3], |d| d.specular_color.into()),
+            specular_weight: dielectric.map_or(0.0, |d| d.specular),
+            ior: dielectric.map_or(0.0, |d| d.ior),
+            dielectric: dielectric.is_some() as u32,
+            _pad: [0; 2],
             base_texture: TextureSlotRaw::new(m.textures.base_color.as_ref()),
             metallic_roughness_texture: TextureSlotRaw::new(m.textures.metallic_roughness.as_ref()),
             emissive_texture: TextureSlotRaw::new(m.textures.emissive.as_ref()),

@@ -1,9 +1,11 @@
-//! Blinn-Phong materials, the lecture's presets, and the one conversion from glTF's
-//! metallic-roughness.
+//! Blinn-Phong materials, the lecture's presets, and the conversions from glTF's material
+//! models: metallic-roughness (with KHR_materials_specular and KHR_materials_ior) and
+//! KHR_materials_pbrSpecularGlossiness.
 //!
 //! The renderer's own material is the lecture's: k_e, k_a, k_d, k_s, n_s and the specular model.
-//! glTF describes PBR, so [`Material::from_metallic_roughness`] is the single documented place
-//! where one becomes the other.
+//! glTF describes PBR, so [`Material::from_metallic_roughness`] and
+//! [`Material::from_specular_glossiness`] are the documented places where one becomes the other
+//! (one function each, SHADING.md's "Materials from glTF").
 
 use glam::Vec3;
 
@@ -43,6 +45,10 @@ pub struct Material {
     /// are derived from it at every fragment (the fields hold its untextured values, for
     /// reading); set it to `None` to state them directly.
     pub metallic_roughness: Option<MetallicRoughness>,
+    /// For a material converted from KHR_materials_pbrSpecularGlossiness: the conversion's
+    /// inputs, as [`Material::metallic_roughness`]'s are (the two are never both `Some`; the
+    /// scene's validation refuses that).
+    pub specular_glossiness: Option<SpecularGlossiness>,
     /// The base color's alpha factor (coverage for MASK and BLEND).
     pub alpha: f32,
     /// How alpha is used.
@@ -70,8 +76,47 @@ pub struct MetallicRoughness {
     pub metallic: f32,
     /// `roughnessFactor`.
     pub roughness: f32,
+    /// KHR_materials_specular's and KHR_materials_ior's inputs, where the material has either;
+    /// `None` is core glTF's dielectric (F0 = 0.04, k_d not scaled).
+    pub dielectric: Option<Dielectric>,
     /// The coefficients the material's own fields state (from `extras.blinn_phong`); the others
     /// come from the conversion, per fragment.
+    pub stated: Stated,
+}
+
+/// KHR_materials_specular's and KHR_materials_ior's factors: what a metallic-roughness
+/// material's dielectric part reflects ([`Material::from_metallic_roughness`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dielectric {
+    /// KHR_materials_ior's `ior`: 1.5 unless stated, 0 or at least 1 (0 is the extension's
+    /// special value, a Fresnel term of 1).
+    pub ior: f32,
+    /// KHR_materials_specular's `specularFactor`, in [0, 1]: 1 unless stated.
+    pub specular: f32,
+    /// KHR_materials_specular's `specularColorFactor`, linear, >= 0 (it may exceed 1; F0 is
+    /// clamped to 1): 1 unless stated.
+    pub specular_color: Vec3,
+}
+
+impl Default for Dielectric {
+    /// Either extension's defaults: ior 1.5, specular 1, specular color 1 (F0 = 0.04).
+    fn default() -> Self {
+        Dielectric { ior: 1.5, specular: 1.0, specular_color: Vec3::ONE }
+    }
+}
+
+/// KHR_materials_pbrSpecularGlossiness's factors, the inputs of
+/// [`Material::from_specular_glossiness`]'s conversion, and which coefficients the file states
+/// instead (as for [`MetallicRoughness`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpecularGlossiness {
+    /// `diffuseFactor.rgb` (its alpha is [`Material::alpha`]).
+    pub diffuse: Vec3,
+    /// `specularFactor`.
+    pub specular: Vec3,
+    /// `glossinessFactor`.
+    pub glossiness: f32,
+    /// The coefficients the material's own fields state (from `extras.blinn_phong`).
     pub stated: Stated,
 }
 
@@ -118,10 +163,12 @@ pub enum AlphaMode {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MaterialTextures {
     /// Base color (sRGB): multiplies k_d and k_a — or, for a converted material, the base color
-    /// before the conversion — and alpha.
+    /// (a specular-glossiness material's diffuse color) before the conversion — and alpha.
     pub base_color: Option<TextureRef>,
-    /// Metallic (B) and roughness (G), linear: multiply the factors before the conversion (only
-    /// for converted materials).
+    /// The conversion's own texture, multiplying its factors before the conversion (only for
+    /// converted materials): metallic (B) and roughness (G), linear; or, for a
+    /// specular-glossiness material, its specularGlossinessTexture (specular RGB, sRGB, and
+    /// glossiness A, linear: an sRGB texture decodes exactly that way).
     pub metallic_roughness: Option<TextureRef>,
     /// Emissive (sRGB): multiplies k_e.
     pub emissive: Option<TextureRef>,
@@ -159,7 +206,8 @@ pub(crate) fn n_s_from_roughness(roughness: f32) -> f32 {
     if r4 > 0.0 { (2.0 / r4 - 2.0).clamp(N_S_RANGE.0, N_S_RANGE.1) } else { N_S_RANGE.1 }
 }
 
-/// What [`blinn_phong_from_metallic_roughness`] gives: the lecture's reflectances.
+/// What the conversions ([`blinn_phong_from_metallic_roughness`],
+/// [`blinn_phong_from_specular_glossiness`]) give: the lecture's reflectances.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Reflectances {
     pub k_a: Vec3,
@@ -168,22 +216,78 @@ pub(crate) struct Reflectances {
     pub n_s: f32,
 }
 
-/// glTF's metallic-roughness to Blinn-Phong, the one conversion of SHADING.md. Both the importer
-/// ([`Material::from_metallic_roughness`]) and the per-fragment evaluation (`shading::coefficients`,
-/// and its WGSL twin of the same name) call it.
+/// What a metallic-roughness material's dielectric part reflects: F0, its specular reflectance,
+/// and the share of its diffuse reflectance it keeps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct DielectricSpecular {
+    pub f0: Vec3,
+    pub diffuse_share: f32,
+}
+
+/// Core glTF's dielectric, for a material with neither KHR_materials_specular nor
+/// KHR_materials_ior: F0 = 0.04 and k_d as it was before either extension was read (not scaled
+/// by 1 − 0.04, so that files without them render as they always have).
+pub(crate) const GLTF_DIELECTRIC: DielectricSpecular = DielectricSpecular { f0: Vec3::splat(0.04), diffuse_share: 1.0 };
+
+/// KHR_materials_specular and KHR_materials_ior: the dielectric's F0 and diffuse share, at
+/// normal incidence of the extensions' `fresnel_mix`; twin of the WGSL function of the same
+/// name.
 ///
 /// ```text
-/// k_d = base × (1 − metallic)      k_s = mix(0.04, base, metallic)      n_s = n_s(roughness)
+/// f0    = min(((ior − 1) / (ior + 1))² × specularColor, 1)
+/// F0    = specular × f0                      (k_s of the dielectric part)
+/// share = 1 − specular × max(f0.r, f0.g, f0.b)   (what its k_d keeps)
+/// ```
+///
+/// SHADING.md folds `specular` into F0 and writes the share as 1 − specular × max(F0); the
+/// share here counts `specular` once, as the extension does (max(F0) being specular × max(f0)).
+/// ior = 0, the extension's special value, gives f0 = specularColor (clamped).
+pub(crate) fn dielectric_specular(ior: f32, specular: f32, specular_color: Vec3) -> DielectricSpecular {
+    let r = (ior - 1.0) / (ior + 1.0);
+    let f0 = (r * r * specular_color).min(Vec3::ONE);
+    DielectricSpecular { f0: specular * f0, diffuse_share: 1.0 - specular * f0.max_element() }
+}
+
+/// glTF's metallic-roughness to Blinn-Phong, the one conversion of SHADING.md. Both the importer
+/// ([`Material::from_metallic_roughness`]) and the per-fragment evaluation (`shading::coefficients`,
+/// and its WGSL twin of the same name) call it; `dielectric` is [`GLTF_DIELECTRIC`] or
+/// [`dielectric_specular`]'s.
+///
+/// ```text
+/// k_d = base × (1 − metallic) × share      k_s = mix(F0, base, metallic)      n_s = n_s(roughness)
 /// k_a = min(k_d + k_s, 1)
 /// ```
 ///
 /// k_a is what the surface reflects of a uniform white surround (SHADING.md): I_La stands in
 /// for the environment PBR viewers light with, so metals (k_d ≈ 0) are not black. Inputs are
 /// clamped to [0, 1].
-pub(crate) fn blinn_phong_from_metallic_roughness(base: Vec3, metallic: f32, roughness: f32) -> Reflectances {
+pub(crate) fn blinn_phong_from_metallic_roughness(
+    base: Vec3,
+    metallic: f32,
+    roughness: f32,
+    dielectric: DielectricSpecular,
+) -> Reflectances {
     let m = metallic.clamp(0.0, 1.0);
-    let k_d = base * (1.0 - m);
-    let k_s = Vec3::splat(0.04) * (1.0 - m) + base * m;
+    let k_d = base * (1.0 - m) * dielectric.diffuse_share;
+    let k_s = dielectric.f0 * (1.0 - m) + base * m;
+    Reflectances { k_a: (k_d + k_s).min(Vec3::ONE), k_d, k_s, n_s: n_s_from_roughness(roughness) }
+}
+
+/// KHR_materials_pbrSpecularGlossiness to Blinn-Phong (SHADING.md); twin of the WGSL function
+/// of the same name. The importer ([`Material::from_specular_glossiness`]) and the per-fragment
+/// evaluation call it, as for metallic-roughness.
+///
+/// ```text
+/// k_d = diffuse × (1 − max(S.r, S.g, S.b))      k_s = S      n_s = n_s(1 − glossiness)
+/// k_a = min(k_d + k_s, 1)
+/// ```
+///
+/// n_s is the metal-rough rule with roughness = 1 − glossiness, the same clamp. S and the
+/// glossiness are clamped to [0, 1].
+pub(crate) fn blinn_phong_from_specular_glossiness(diffuse: Vec3, specular: Vec3, glossiness: f32) -> Reflectances {
+    let k_s = specular.clamp(Vec3::ZERO, Vec3::ONE);
+    let k_d = diffuse * (1.0 - k_s.max_element());
+    let roughness = 1.0 - glossiness.clamp(0.0, 1.0);
     Reflectances { k_a: (k_d + k_s).min(Vec3::ONE), k_d, k_s, n_s: n_s_from_roughness(roughness) }
 }
 
@@ -207,6 +311,7 @@ impl Material {
             model: SpecularModel::BlinnPhong,
             double_sided: false,
             metallic_roughness: None,
+            specular_glossiness: None,
             alpha: 1.0,
             alpha_mode: AlphaMode::Opaque,
             textures: MaterialTextures::default(),
@@ -229,8 +334,9 @@ impl Material {
     /// Both renderers apply the same conversion per fragment when textures or vertex colors
     /// vary its inputs.
     pub fn from_metallic_roughness(base: Vec3, metallic: f32, roughness: f32, emissive: Vec3) -> Self {
-        let inputs = MetallicRoughness { base_color: base, metallic, roughness, stated: Stated::default() };
-        let c = blinn_phong_from_metallic_roughness(base, metallic, roughness);
+        let inputs =
+            MetallicRoughness { base_color: base, metallic, roughness, dielectric: None, stated: Stated::default() };
+        let c = blinn_phong_from_metallic_roughness(base, metallic, roughness, GLTF_DIELECTRIC);
         Material {
             k_e: emissive,
             k_a: c.k_a,
@@ -238,6 +344,53 @@ impl Material {
             k_s: c.k_s,
             n_s: c.n_s,
             metallic_roughness: Some(inputs),
+            ..Material::new(Vec3::ZERO, Vec3::ZERO, 0.0)
+        }
+    }
+
+    /// The same metallic-roughness material with KHR_materials_specular's and KHR_materials_ior's
+    /// factors: the dielectric part reflects F0 instead of 0.04, and its k_d keeps the share
+    /// F0 leaves ([`Dielectric`]; SHADING.md):
+    ///
+    /// ```text
+    /// f0 = min(((ior − 1) / (ior + 1))² × specularColor, 1)
+    /// k_s = mix(specular × f0, base, metallic)
+    /// k_d = base × (1 − metallic) × (1 − specular × max(f0))
+    /// ```
+    ///
+    /// A material that is not converted from metallic-roughness is returned as it is.
+    pub fn with_dielectric(mut self, dielectric: Dielectric) -> Self {
+        if let Some(mr) = &mut self.metallic_roughness {
+            mr.dielectric = Some(dielectric);
+            let d = dielectric_specular(dielectric.ior, dielectric.specular, dielectric.specular_color);
+            let c = blinn_phong_from_metallic_roughness(mr.base_color, mr.metallic, mr.roughness, d);
+            (self.k_a, self.k_d, self.k_s, self.n_s) = (c.k_a, c.k_d, c.k_s, c.n_s);
+        }
+        self
+    }
+
+    /// KHR_materials_pbrSpecularGlossiness to Blinn-Phong, the importer's other conversion
+    /// (SHADING.md):
+    ///
+    /// ```text
+    /// k_d = diffuse.rgb × (1 − max(S.r, S.g, S.b))     k_a = min(k_d + k_s, 1)
+    /// k_s = S                                          k_e = emissive (factor × strength)
+    /// n_s = clamp(2 / (1 − glossiness)⁴ − 2, 1, 1024)  (the roughness rule, roughness = 1 − g)
+    /// ```
+    ///
+    /// `diffuse` is `diffuseFactor.rgb` (its alpha goes in [`Material::alpha`]), `specular`
+    /// `specularFactor`. Both renderers apply the same conversion per fragment when textures
+    /// or vertex colors vary its inputs.
+    pub fn from_specular_glossiness(diffuse: Vec3, specular: Vec3, glossiness: f32, emissive: Vec3) -> Self {
+        let inputs = SpecularGlossiness { diffuse, specular, glossiness, stated: Stated::default() };
+        let c = blinn_phong_from_specular_glossiness(diffuse, specular, glossiness);
+        Material {
+            k_e: emissive,
+            k_a: c.k_a,
+            k_d: c.k_d,
+            k_s: c.k_s,
+            n_s: c.n_s,
+            specular_glossiness: Some(inputs),
             ..Material::new(Vec3::ZERO, Vec3::ZERO, 0.0)
         }
     }
@@ -319,5 +472,50 @@ mod tests {
         assert_eq!(m.n_s, 1024.0);
         // glTF's default material: roughness 1 gives 2/1 − 2 = 0, clamped up to 1.
         assert_eq!(Material::default().n_s, 1.0);
+    }
+
+    #[test]
+    fn specular_glossiness_conversion() {
+        // D = (0.8, 0.6, 0.4), S = (0.2, 0.1, 0.05), g = 0.5: k_d = D × (1 − 0.2) =
+        // (0.64, 0.48, 0.32), k_s = S, n_s = 2 / 0.5⁴ − 2 = 30, k_a = k_d + k_s.
+        let m =
+            Material::from_specular_glossiness(Vec3::new(0.8, 0.6, 0.4), Vec3::new(0.2, 0.1, 0.05), 0.5, Vec3::ZERO);
+        assert!((m.k_d - Vec3::new(0.64, 0.48, 0.32)).abs().max_element() < 1e-6);
+        assert_eq!(m.k_s, Vec3::new(0.2, 0.1, 0.05));
+        assert!((m.k_a - Vec3::new(0.84, 0.58, 0.37)).abs().max_element() < 1e-6);
+        assert!((m.n_s - 30.0).abs() < 1e-4);
+        // Glossiness 1 is a mirror (the top of the clamp), 0 the broadest lobe (its bottom);
+        // a white specular leaves no diffuse.
+        let mirror = Material::from_specular_glossiness(Vec3::ONE, Vec3::ONE, 1.0, Vec3::ZERO);
+        assert_eq!((mirror.n_s, mirror.k_d, mirror.k_a), (1024.0, Vec3::ZERO, Vec3::ONE));
+        assert_eq!(Material::from_specular_glossiness(Vec3::ONE, Vec3::ZERO, 0.0, Vec3::ZERO).n_s, 1.0);
+    }
+
+    #[test]
+    fn specular_and_ior_change_the_dielectric() {
+        // ior 2: ((2 − 1) / 3)² = 1/9; specular color (1, 0.5, 0.25), specular 0.5:
+        // f0 = (1/9, 1/18, 1/36), F0 = (1/18, 1/36, 1/72), share = 1 − 0.5/9 = 17/18.
+        let d = dielectric_specular(2.0, 0.5, Vec3::new(1.0, 0.5, 0.25));
+        assert!((d.f0 - Vec3::new(1.0 / 18.0, 1.0 / 36.0, 1.0 / 72.0)).abs().max_element() < 1e-7);
+        assert!((d.diffuse_share - 17.0 / 18.0).abs() < 1e-7);
+        // The extensions' defaults: F0 = 0.04 and k_d × 0.96.
+        let d = Dielectric::default();
+        let d = dielectric_specular(d.ior, d.specular, d.specular_color);
+        assert!((d.f0 - Vec3::splat(0.04)).abs().max_element() < 1e-7);
+        assert!((d.diffuse_share - 0.96).abs() < 1e-7);
+        // ior 0, the special value: f0 = specular color, clamped to 1.
+        let d = dielectric_specular(0.0, 1.0, Vec3::new(0.5, 2.0, 1.0));
+        assert_eq!((d.f0, d.diffuse_share), (Vec3::new(0.5, 1.0, 1.0), 0.0));
+        // ior 1: no specular reflection from the dielectric part, all of its diffuse.
+        assert_eq!(dielectric_specular(1.0, 1.0, Vec3::ONE), DielectricSpecular { f0: Vec3::ZERO, diffuse_share: 1.0 });
+        // Through the material: base 0.8, metallic 0.25, ior 2, specular 1, color 1:
+        // F0 = 1/9, k_s = 0.75/9 + 0.25 × 0.8, k_d = 0.8 × 0.75 × 8/9.
+        let m = Material::from_metallic_roughness(Vec3::splat(0.8), 0.25, 0.5, Vec3::ZERO)
+            .with_dielectric(Dielectric { ior: 2.0, ..Dielectric::default() });
+        assert!((m.k_s - Vec3::splat(0.75 / 9.0 + 0.2)).abs().max_element() < 1e-6);
+        assert!((m.k_d - Vec3::splat(0.6 * 8.0 / 9.0)).abs().max_element() < 1e-6);
+        // Without either extension the conversion is the one it always was.
+        let plain = Material::from_metallic_roughness(Vec3::splat(0.8), 0.25, 0.5, Vec3::ZERO);
+        assert_eq!(plain.k_d, Vec3::splat(0.8) * 0.75);
     }
 }

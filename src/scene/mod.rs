@@ -22,8 +22,13 @@ pub use camera::{Camera, Projection};
 pub use light::{Attenuation, Light, LightKind, SpotCone, shading_order};
 #[cfg(test)]
 pub(crate) use material::N_S_RANGE;
-pub(crate) use material::blinn_phong_from_metallic_roughness;
-pub use material::{AlphaMode, Material, MaterialTextures, MetallicRoughness, Preset, SpecularModel, Stated};
+pub use material::{
+    AlphaMode, Dielectric, Material, MaterialTextures, MetallicRoughness, Preset, SpecularGlossiness, SpecularModel,
+    Stated,
+};
+pub(crate) use material::{
+    GLTF_DIELECTRIC, blinn_phong_from_metallic_roughness, blinn_phong_from_specular_glossiness, dielectric_specular,
+};
 pub use mesh::{Bounds, Instance, Mesh};
 pub use motion::{Animation, Deformation, Interpolation, Motion};
 pub(crate) use texture::halve_rgba8;

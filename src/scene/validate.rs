@@ -136,6 +136,26 @@ fn check_material(m: &Material, textures: &[Texture]) -> Result<(), String> {
     {
         return Err(format!("metallic-roughness inputs {mr:?} must be finite and >= 0"));
     }
+    // KHR_materials_ior's schema: ior is 0 (its special value) or at least 1;
+    // KHR_materials_specular's: specularFactor in [0, 1], specularColorFactor >= 0.
+    if let Some(d) = m.metallic_roughness.and_then(|mr| mr.dielectric)
+        && !(d.ior.is_finite()
+            && (d.ior == 0.0 || d.ior >= 1.0)
+            && (0.0..=1.0).contains(&d.specular)
+            && is_color(d.specular_color))
+    {
+        return Err(format!(
+            "KHR_materials_specular/ior inputs {d:?}: ior must be 0 or at least 1, specular in [0, 1], specular color finite and >= 0"
+        ));
+    }
+    if let Some(sg) = &m.specular_glossiness {
+        if m.metallic_roughness.is_some() {
+            return Err("converts both from metallic-roughness and from specular-glossiness; it can be only one".into());
+        }
+        if !(is_color(sg.diffuse) && is_color(sg.specular) && sg.glossiness.is_finite()) {
+            return Err(format!("specular-glossiness inputs {sg:?} must be finite and >= 0"));
+        }
+    }
     if !(m.normal_scale.is_finite() && (0.0..=1.0).contains(&m.occlusion_strength)) {
         return Err(format!(
             "normal scale {} must be finite and occlusion strength {} in [0, 1]",

@@ -1,13 +1,16 @@
-//! glTF materials into Blinn-Phong ones: the conversion of metallic-roughness, the stated
-//! `extras.blinn_phong` coefficients, alpha modes, KHR_materials_unlit and
+//! glTF materials into Blinn-Phong ones: the conversion of metallic-roughness (with
+//! KHR_materials_specular and KHR_materials_ior) or of KHR_materials_pbrSpecularGlossiness, the
+//! stated `extras.blinn_phong` coefficients, alpha modes, KHR_materials_unlit and
 //! KHR_materials_emissive_strength, and the five texture slots (base color, metallic-roughness,
-//! emissive, normal, occlusion) with their samplers, texture coordinates and
+//! emissive, normal, occlusion; a specular-glossiness material's diffuse and
+//! specular-glossiness textures take the first two) with their samplers, texture coordinates and
 //! KHR_texture_transform. Images are decoded once for every slot that uses them (EXT_texture_webp's
 //! WebP source preferred where a texture has one).
 
 use glam::{Mat3, Vec2, Vec3};
 use serde_json::Value;
 
+use super::material_models::{self, SpecularGlossinessJson, TextureInfo};
 use super::{ImportOptions, Importer, extras, images, item_label};
 use crate::scene::{AlphaMode, Material, MaterialTextures, Stated, TextureRef, texture_transform};
 
@@ -82,9 +85,25 @@ fn image_of<'a>(texture: &gltf::Texture<'a>, doc: &'a gltf::Document) -> Result<
     }
 }
 
+/// The texture a textureInfo of an extension's JSON names, with its coordinates and transform.
+fn slot_of_json<'a>(info: &TextureInfo, doc: &'a gltf::Document) -> Result<Slot<'a>, String> {
+    let texture = doc
+        .textures()
+        .nth(info.index)
+        .ok_or_else(|| format!("texture {} does not exist ({} textures)", info.index, doc.textures().len()))?;
+    Slot::of_raw(texture, info.tex_coord, info.transform.as_ref())
+}
+
 /// The five slots of a material, in the order of [`MaterialTextures`]' fields, with whether each
-/// is sRGB-encoded (base color and emissive) or linear.
-fn slots<'a>(m: &gltf::Material<'a>) -> Result<[(Option<Slot<'a>>, bool); 5], String> {
+/// is sRGB-encoded (base color and emissive, and a specular-glossiness texture, whose RGB is
+/// sRGB and whose alpha is linear, as an sRGB texture's is) or linear. A specular-glossiness
+/// material (`sg`) puts its diffuse texture in the base color's slot and its
+/// specular-glossiness texture in the metallic-roughness one.
+fn slots<'a>(
+    m: &gltf::Material<'a>,
+    sg: Option<&SpecularGlossinessJson>,
+    doc: &'a gltf::Document,
+) -> Result<[(Option<Slot<'a>>, bool); 5], String> {
     let pbr = m.pbr_metallic_roughness();
     let normal = match m.normal_texture() {
         Some(n) => Some(Slot::of_raw(n.texture(), n.tex_coord(), n.extension_value("KHR_texture_transform"))?),
@@ -94,13 +113,16 @@ fn slots<'a>(m: &gltf::Material<'a>) -> Result<[(Option<Slot<'a>>, bool); 5], St
         Some(o) => Some(Slot::of_raw(o.texture(), o.tex_coord(), o.extension_value("KHR_texture_transform"))?),
         None => None,
     };
-    Ok([
-        (pbr.base_color_texture().map(Slot::of_info), true),
-        (pbr.metallic_roughness_texture().map(Slot::of_info), false),
-        (m.emissive_texture().map(Slot::of_info), true),
-        (normal, false),
-        (occlusion, false),
-    ])
+    let (base, conversion) = match sg {
+        Some(sg) => (
+            sg.diffuse_texture.as_ref().map(|t| slot_of_json(t, doc)).transpose()?,
+            (sg.specular_glossiness_texture.as_ref().map(|t| slot_of_json(t, doc)).transpose()?, true),
+        ),
+        None => {
+            (pbr.base_color_texture().map(Slot::of_info), (pbr.metallic_roughness_texture().map(Slot::of_info), false))
+        }
+    };
+    Ok([(base, true), conversion, (m.emissive_texture().map(Slot::of_info), true), (normal, false), (occlusion, false)])
 }
 
 impl Importer<'_> {
@@ -117,27 +139,60 @@ impl Importer<'_> {
 
     fn material(&mut self, m: &gltf::Material, item: &str) -> Result<Material, String> {
         let pbr = m.pbr_metallic_roughness();
-        let [r, g, b, alpha] = pbr.base_color_factor();
         let emissive = Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
-        let mut material = Material::from_metallic_roughness(
-            Vec3::new(r, g, b),
-            pbr.metallic_factor(),
-            pbr.roughness_factor(),
-            emissive,
-        );
+        let sg = material_models::specular_glossiness(m)?;
+        // KHR_materials_pbrSpecularGlossiness replaces pbrMetallicRoughness (which is its
+        // fallback); KHR_materials_specular and _ior must not be used with it (their specs).
+        let (mut material, alpha) = match &sg {
+            Some(sg) => {
+                for ext in [material_models::SPECULAR, material_models::IOR] {
+                    if m.extension_value(ext).is_some() {
+                        self.warnings.push(format!(
+                            "{item}: {ext} is ignored beside {} (the extensions exclude each other)",
+                            material_models::SPECULAR_GLOSSINESS
+                        ));
+                    }
+                }
+                let d = sg.diffuse;
+                (Material::from_specular_glossiness(d.truncate(), sg.specular, sg.glossiness, emissive), d.w)
+            }
+            None => {
+                let [r, g, b, alpha] = pbr.base_color_factor();
+                let converted = Material::from_metallic_roughness(
+                    Vec3::new(r, g, b),
+                    pbr.metallic_factor(),
+                    pbr.roughness_factor(),
+                    emissive,
+                );
+                let mut warnings = Vec::new();
+                let dielectric = material_models::dielectric(m, &mut warnings)?;
+                self.warnings.extend(warnings.into_iter().map(|w| format!("{item}: {w}")));
+                (
+                    match dielectric {
+                        Some(d) => converted.with_dielectric(d),
+                        None => converted,
+                    },
+                    alpha,
+                )
+            }
+        };
         let stated = extras::material(m.extras(), item, &mut self.warnings)?;
         // Stated reflectances win, the others are converted from glTF's factors (per fragment,
         // where textures vary them); a material that states all four is the lecture's alone.
+        let stated_fields = Stated {
+            k_a: stated.ka.is_some(),
+            k_d: stated.kd.is_some(),
+            k_s: stated.ks.is_some(),
+            n_s: stated.ns.is_some(),
+        };
         if let Some(mr) = &mut material.metallic_roughness {
-            mr.stated = Stated {
-                k_a: stated.ka.is_some(),
-                k_d: stated.kd.is_some(),
-                k_s: stated.ks.is_some(),
-                n_s: stated.ns.is_some(),
-            };
-            if mr.stated.all() {
-                material.metallic_roughness = None;
-            }
+            mr.stated = stated_fields;
+        }
+        if let Some(sg) = &mut material.specular_glossiness {
+            sg.stated = stated_fields;
+        }
+        if stated_fields.all() {
+            (material.metallic_roughness, material.specular_glossiness) = (None, None);
         }
         material.k_d = stated.kd.unwrap_or(material.k_d);
         material.k_a = stated.ka.unwrap_or(material.k_a);
@@ -161,7 +216,7 @@ impl Importer<'_> {
             material.occlusion_strength = o.strength().clamp(0.0, 1.0);
         }
         let mut refs = [None; 5];
-        for (r, (slot, srgb)) in refs.iter_mut().zip(slots(m)?) {
+        for (r, (slot, srgb)) in refs.iter_mut().zip(slots(m, sg.as_ref(), self.doc)?) {
             *r = slot.map(|s| self.texture_ref(&s, srgb)).transpose()?;
         }
         let [base_color, metallic_roughness, emissive, normal, occlusion] = refs;
@@ -174,7 +229,8 @@ impl Importer<'_> {
         let mut used = vec![false; self.doc.images().len()];
         for m in self.doc.materials() {
             let item = item_label("material", m.index().unwrap_or(0), m.name());
-            for (slot, _) in slots(&m).map_err(|e| format!("{item}: {e}"))? {
+            let sg = material_models::specular_glossiness(&m).map_err(|e| format!("{item}: {e}"))?;
+            for (slot, _) in slots(&m, sg.as_ref(), self.doc).map_err(|e| format!("{item}: {e}"))? {
                 if let Some(slot) = slot {
                     used[image_of(&slot.texture, self.doc)?.index()] = true;
                 }

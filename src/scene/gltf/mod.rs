@@ -13,8 +13,13 @@
 //!   absent, glTF's rule; zero-length ones repaired with a warning), TANGENT (MikkTSpace's where
 //!   a normal texture needs them and the file has none), TEXCOORD_0 and _1, COLOR_0
 //!   (`primitives.rs`);
-//! - materials through [`Material::from_metallic_roughness`], converted per fragment where
-//!   textures or vertex colors vary the base color, metallic or roughness; then
+//! - materials through [`Material::from_metallic_roughness`] (with KHR_materials_specular's
+//!   and KHR_materials_ior's factors, [`Material::with_dielectric`]; their textures are not
+//!   read, with a warning) or, for KHR_materials_pbrSpecularGlossiness, through
+//!   [`Material::from_specular_glossiness`] (its diffuse and specular-glossiness textures in
+//!   the base color's and metallic-roughness' slots), converted per fragment where textures or
+//!   vertex colors vary their inputs; each extension's values checked against its schema's
+//!   ranges (`material_models.rs`); then
 //!   `extras.blinn_phong`: each stated kd, ka, ks or ns wins over the conversion (k_a and k_d still
 //!   multiplied by the base color texture and COLOR_0), the others are converted (per fragment
 //!   where textures vary them); stating all four makes the material the lecture's alone;
@@ -48,6 +53,7 @@ mod accessor;
 mod draco;
 mod extras;
 mod images;
+mod material_models;
 mod materials;
 mod meshopt;
 mod motion;
