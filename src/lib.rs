@@ -161,7 +161,7 @@
 //! | --- | --- | --- |
 //! | the scene model, validation, defaults, shapes | `scene/` | [`Scene`], [`Mesh`], [`Material`], [`Light`], [`Camera`], [`Texture`], [`defaults`], [`shapes`] |
 //! | animations, skins and morph targets, posed at a time | `scene/motion.rs`, `scene/gltf/motion.rs` | [`Motion`], [`Animation`] |
-//! | glTF import and export (the only code that knows the gltf crate) | `scene/gltf/` | [`load_gltf`], [`write_gltf`] |
+//! | glTF import and export (the only code that knows the gltf crate); its decoders of compressed geometry and KTX2 textures | `scene/gltf/` (`meshopt.rs`, `draco.rs`, `ktx2.rs`) | [`load_gltf`], [`write_gltf`] |
 //! | the equation on the CPU, twin of `shaders/blinn_phong.wgsl` | `shading.rs` | (internal) |
 //! | sRGB encoding and quantization | `color.rs` | (internal) |
 //! | views and the renderer interface | `render.rs` | [`View`], [`ViewSpec`], [`Renderer`], [`ViewError`], [`PoseError`] |

@@ -116,11 +116,11 @@ fn bad_input_fails_with_a_clear_message_and_keeps_earlier_output() {
     let noise = dir.join("noise.glb");
     std::fs::write(&noise, b"this is not glTF").unwrap();
     assert_fails(&["render", noise.to_str().unwrap(), "-o", o], "not a glTF file");
-    let mut basisu = common::gltf_files::quad_doc();
-    basisu["extensionsRequired"] = serde_json::json!(["KHR_texture_basisu"]);
-    basisu["extensionsUsed"] = serde_json::json!(["KHR_texture_basisu"]);
-    let basisu = common::gltf_files::write(&dir, "basisu.gltf", &basisu);
-    assert_fails(&["render", basisu.to_str().unwrap(), "-o", o], "requires extension KHR_texture_basisu");
+    let mut made_up = common::gltf_files::quad_doc();
+    made_up["extensionsRequired"] = serde_json::json!(["EXT_made_up"]);
+    made_up["extensionsUsed"] = serde_json::json!(["EXT_made_up"]);
+    let made_up = common::gltf_files::write(&dir, "made-up.gltf", &made_up);
+    assert_fails(&["render", made_up.to_str().unwrap(), "-o", o], "requires extension EXT_made_up");
     assert_fails(&["render", &spheres, "-o", o, "--size", "0x10"], "at least 1 pixel");
     assert_fails(&["render", &spheres, "-o", o, "--size", "100000x100000", "-q"], "exceeds the adapter's limit");
     assert_fails(&["render", &spheres, "-o", o, "--light", "point:at=0,1,0:attenuation=0,0,0", "-q"], "all zero");

@@ -248,9 +248,10 @@ fn unsupported_required_extensions_refuse_the_file() {
     doc["extensionsRequired"] = json!(["EXT_made_up"]);
     let err = load_err(write(&dir, "made-up.gltf", &doc));
     assert!(err.contains("made-up.gltf") && err.contains("requires extension EXT_made_up"), "{err}");
+    // KHR_texture_basisu is supported now (tests/ktx2.rs): requiring it refuses nothing.
     doc["extensionsRequired"] = json!(["KHR_texture_basisu"]);
-    let err = load_err(write(&dir, "basisu.gltf", &doc));
-    assert!(err.contains("basisu.gltf") && err.contains("requires extension KHR_texture_basisu"), "{err}");
+    doc["extensionsUsed"] = json!(["KHR_texture_basisu"]);
+    assert!(load_gltf(write(&dir, "basisu.gltf", &doc), &ImportOptions::default()).is_ok());
     // KHR_materials_unlit is supported now: UnlitTest imports, its materials unlit.
     let unlit = load(sample!("UnlitTest/glTF/UnlitTest.gltf")).scene;
     assert!(unlit.materials.iter().all(|m| m.unlit), "{:?}", unlit.materials);

@@ -15,6 +15,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use base64::Engine;
 use halfway::{CpuRenderer, ImportOptions, View, ViewSpec, load_gltf_bytes};
 use serde_json::Value;
 
@@ -238,15 +239,18 @@ fn no_mutated_sample_panics() {
     let start = Instant::now();
     let (mut total, mut imported, mut panics) = (0, 0, Vec::new());
     // The Khronos samples, and halfway's compressed test files (meshopt streams mutated reach
-    // meshoptimizer's decoders).
-    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshopt");
+    // meshoptimizer's decoders; KTX2 images beside their .gltf, the Basis Universal transcoder).
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
     let mut files = common::sample_files();
-    files.extend(
-        std::fs::read_dir(&data)
+    for folder in ["meshopt", "ktx2"] {
+        let mut found: Vec<PathBuf> = std::fs::read_dir(data.join(folder))
             .unwrap()
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|e| e == "glb")),
-    );
+            .filter(|p| p.extension().is_some_and(|e| e == "glb" || e == "gltf"))
+            .collect();
+        found.sort();
+        files.extend(found);
+    }
     for file in files {
         let name = file.to_string_lossy().into_owned();
         if only.as_ref().is_some_and(|o| !name.contains(o.as_str())) {
@@ -332,4 +336,45 @@ fn no_mutated_sample_panics() {
     );
     assert!(panics.is_empty(), "{} mutants panicked:\n{}", panics.len(), panics.join("\n"));
     assert!(only.is_some() || total >= 5_000, "only {total} mutants");
+}
+
+#[test]
+fn no_mutated_ktx2_stream_panics() {
+    // The KTX2 test files (ETC1S under BasisLZ, UASTC plain and under Zstandard), mutated as
+    // bytes — flipped, cut, and one byte of the header or level index overwritten in a third of
+    // them, where the container's checks live — each as the image of etc1s.gltf (a data URI):
+    // every mutant imports and renders, or is an error. Deterministic, as above.
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ktx2");
+    let mut doc: Value = serde_json::from_slice(&std::fs::read(data.join("etc1s.gltf")).unwrap()).unwrap();
+    let path = data.join("mutant.gltf");
+    let mutants: usize = std::env::var("ROBUSTNESS_MUTANTS").ok().and_then(|n| n.parse().ok()).unwrap_or(200) * 5;
+    let (mut total, mut imported, mut panics) = (0, 0, Vec::new());
+    for name in ["logo64.etc1s.ktx2", "logo64.uastc.ktx2", "logo64.uastc-raw.ktx2"] {
+        let bytes = std::fs::read(data.join(name)).unwrap();
+        let mut rng =
+            Rng(name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)));
+        for k in 0..mutants {
+            let (mut mutant, mut what) = mutate_bytes(&bytes, &mut rng);
+            if k % 3 == 0 && !mutant.is_empty() {
+                let at = rng.below(mutant.len().min(200));
+                mutant[at] = rng.next() as u8;
+                what += &format!(", byte {at} overwritten");
+            }
+            let uri = format!("data:image/ktx2;base64,{}", base64::engine::general_purpose::STANDARD.encode(&mutant));
+            doc["images"][0]["uri"] = Value::String(uri);
+            total += 1;
+            match try_input(&serde_json::to_vec(&doc).unwrap(), &path, k % 3 == 0) {
+                Ok(ok) => imported += ok as usize,
+                Err(msg) => panics.push(format!("{name}: mutation #{k} ({what}): {msg}")),
+            }
+        }
+    }
+    eprintln!(
+        "{total} KTX2 mutants: {imported} imported, {} errors, {} panics",
+        total - imported - panics.len(),
+        panics.len()
+    );
+    assert!(panics.is_empty(), "{} mutants panicked:\n{}", panics.len(), panics.join("\n"));
+    // Most mutants must be refused (a decoder that accepts anything would pass the above).
+    assert!(imported * 2 < total, "{imported} of {total} mutants imported");
 }

@@ -1,13 +1,14 @@
-//! glTF images and textures: decoded (PNG or JPEG), from a bufferView, a `data:` URI or a file
-//! beside the glTF, with limits on their size, then turned into [`Texture`]s with their sampler
-//! and, where the sampler filters between mip levels, their mip chain.
+//! glTF images and textures: decoded (PNG, JPEG, or KTX2 through `ktx2.rs`), from a bufferView,
+//! a `data:` URI or a file beside the glTF, with limits on their size, then turned into
+//! [`Texture`]s with their sampler and, where the sampler filters between mip levels, their mip
+//! chain.
 
 use std::io::Cursor;
 use std::path::Path;
 
 use crate::scene::{Filter, Sampler, Texture, Wrap, halve_rgba8};
 
-use super::source;
+use super::{ktx2, source};
 
 /// The largest image side accepted at all (the GPU limit on most adapters).
 pub const MAX_IMAGE_SIDE: u32 = 16384;
@@ -36,7 +37,7 @@ impl Encoded<'_> {
 }
 
 /// Reads one image's bytes (from a bufferView, a `data:` URI or a file beside the glTF) and its
-/// header: PNG or JPEG, and its size. Nothing is decoded yet, so a decompression bomb is seen for
+/// header: PNG, JPEG or KTX2, and its size. Nothing is decoded yet, so a decompression bomb is seen for
 /// what it is before it takes any memory.
 pub fn read<'b>(
     image: &gltf::Image,
@@ -63,8 +64,13 @@ pub fn read<'b>(
             std::fs::read(&path).map_err(|e| format!("{what}: cannot read '{}': {e}", path.display()))?.into()
         }
     };
-    let reader = reader(&what, &bytes)?;
-    let (width, height) = reader.into_dimensions().map_err(|e| format!("{what} cannot be read: {e}"))?;
+    let (width, height) = if ktx2::is_ktx2(&bytes) {
+        let header = ktx2::header(&bytes).map_err(|e| format!("{what}: its KTX2 stream {e}"))?;
+        (header.width, header.height)
+    } else {
+        let reader = reader(&what, &bytes)?;
+        reader.into_dimensions().map_err(|e| format!("{what} cannot be read: {e}"))?
+    };
     if width == 0 || height == 0 || width > MAX_IMAGE_SIDE || height > MAX_IMAGE_SIDE {
         return Err(format!("{what} is {width}x{height}; images must be 1 to {MAX_IMAGE_SIDE} pixels per side"));
     }
@@ -75,7 +81,9 @@ fn reader<'a>(what: &str, bytes: &'a [u8]) -> Result<image::ImageReader<Cursor<&
     let reader =
         image::ImageReader::new(Cursor::new(bytes)).with_guessed_format().map_err(|e| format!("{what}: {e}"))?;
     if !matches!(reader.format(), Some(image::ImageFormat::Png | image::ImageFormat::Jpeg)) {
-        return Err(format!("{what} is neither PNG nor JPEG (the formats glTF 2.0 core allows)"));
+        return Err(format!(
+            "{what} is neither PNG nor JPEG (the formats glTF 2.0 core allows) nor KTX2 (KHR_texture_basisu's)"
+        ));
     }
     Ok(reader)
 }
@@ -83,6 +91,11 @@ fn reader<'a>(what: &str, bytes: &'a [u8]) -> Result<image::ImageReader<Cursor<&
 /// Decodes an image whose header [`read`] checked.
 pub fn decode(encoded: &Encoded) -> Result<Decoded, String> {
     let what = &encoded.what;
+    if ktx2::is_ktx2(&encoded.bytes) {
+        let (width, height, rgba8) =
+            ktx2::decode(&encoded.bytes).map_err(|e| format!("{what}: its KTX2 stream {e}"))?;
+        return Ok(Decoded { width, height, rgba8 });
+    }
     let mut reader = reader(what, &encoded.bytes)?;
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_IMAGE_SIDE);

@@ -2,13 +2,14 @@
 //! `extras.blinn_phong` coefficients, alpha modes, KHR_materials_unlit and
 //! KHR_materials_emissive_strength, and the five texture slots (base color, metallic-roughness,
 //! emissive, normal, occlusion) with their samplers, texture coordinates and
-//! KHR_texture_transform. Images are decoded once for every slot that uses them (EXT_texture_webp's
-//! WebP source preferred where a texture has one).
+//! KHR_texture_transform. Images are decoded once for every slot that uses them
+//! (KHR_texture_basisu's KTX2, else EXT_texture_webp's WebP, preferred where a texture has one,
+//! with `source` as their fallback).
 
 use glam::{Mat3, Vec2, Vec3};
 use serde_json::Value;
 
-use super::{ImportOptions, Importer, extras, images, item_label};
+use super::{ImportOptions, Importer, extras, images, item_label, ktx2};
 use crate::scene::{AlphaMode, Material, MaterialTextures, Stated, TextureRef, texture_transform};
 
 /// One use of a texture by a material: which texture, which coordinates, which transform.
@@ -68,18 +69,24 @@ fn raw_transform(v: &Value) -> Result<(Vec2, f32, Vec2, Option<u32>), String> {
     Ok((pair("offset", Vec2::ZERO)?, rotation, pair("scale", Vec2::ONE)?, tex_coord))
 }
 
-/// The image a texture samples: EXT_texture_webp's source where the texture has one (the
-/// extension's WebP is the better image; glTF 2.0 makes `source` its fallback), else `source`.
-fn image_of<'a>(texture: &gltf::Texture<'a>, doc: &'a gltf::Document) -> Result<gltf::Image<'a>, String> {
-    match texture.extension_value("EXT_texture_webp").and_then(|w| w.get("source")) {
-        Some(source) => {
+/// The images a texture may sample, best first: KHR_texture_basisu's KTX2, then
+/// EXT_texture_webp's WebP, then `source` (glTF 2.0 makes `source` the fallback of both), each
+/// once. The importer samples the first that decodes ([`Importer::decode_images`]).
+fn images_of<'a>(texture: &gltf::Texture<'a>, doc: &'a gltf::Document) -> Result<Vec<gltf::Image<'a>>, String> {
+    let mut images = Vec::new();
+    for extension in [ktx2::EXTENSION, "EXT_texture_webp"] {
+        if let Some(source) = texture.extension_value(extension).and_then(|e| e.get("source")) {
             let index = source.as_u64().map(|i| i as usize).filter(|&i| i < doc.images().len()).ok_or_else(|| {
-                format!("texture {}: EXT_texture_webp.source {source} is not an image of the file", texture.index())
+                format!("texture {}: {extension}.source {source} is not an image of the file", texture.index())
             })?;
-            Ok(doc.images().nth(index).expect("index checked"))
+            images.push(doc.images().nth(index).expect("index checked"));
         }
-        None => Ok(texture.source()),
     }
+    let source = texture.source();
+    if !images.iter().any(|i| i.index() == source.index()) {
+        images.push(source);
+    }
+    Ok(images)
 }
 
 /// The five slots of a material, in the order of [`MaterialTextures`]' fields, with whether each
@@ -169,22 +176,75 @@ impl Importer<'_> {
         Ok(material)
     }
 
-    /// Decodes, on every core, each image a material's texture uses.
+    /// Decodes, on every core, the image each material's texture samples: its first image
+    /// ([`images_of`]) that can be read and decoded. A texture whose KTX2 or WebP image fails
+    /// falls back to its next one with a warning, as the extensions' fallback `source` is meant
+    /// to be used; a texture with no image left is an error naming the last one's problem.
     pub(super) fn decode_images(&mut self, options: &ImportOptions) -> Result<(), String> {
-        let mut used = vec![false; self.doc.images().len()];
-        for m in self.doc.materials() {
+        // glTF texture → its candidate images and which one is being tried.
+        let doc = self.doc;
+        let mut candidates: Vec<(usize, Vec<gltf::Image>, usize)> = Vec::new();
+        for m in doc.materials() {
             let item = item_label("material", m.index().unwrap_or(0), m.name());
             for (slot, _) in slots(&m).map_err(|e| format!("{item}: {e}"))? {
-                if let Some(slot) = slot {
-                    used[image_of(&slot.texture, self.doc)?.index()] = true;
+                if let Some(slot) = slot
+                    && !candidates.iter().any(|(t, _, _)| *t == slot.texture.index())
+                {
+                    candidates.push((slot.texture.index(), images_of(&slot.texture, doc)?, 0));
                 }
             }
         }
-        let wanted: Vec<gltf::Image> = self.doc.images().filter(|i| used[i.index()]).collect();
+        // Rounds: each decodes the images being tried that are not decoded yet; a texture whose
+        // image failed moves on to its next one for the round after.
+        let mut failed: Vec<Option<String>> = vec![None; doc.images().len()];
+        loop {
+            let mut wanted: Vec<gltf::Image> = Vec::new();
+            for (_, images, at) in &candidates {
+                let image = &images[*at];
+                if self.images[image.index()].is_none()
+                    && failed[image.index()].is_none()
+                    && !wanted.iter().any(|w| w.index() == image.index())
+                {
+                    wanted.push(image.clone());
+                }
+            }
+            if wanted.is_empty() {
+                break;
+            }
+            for (image, result) in wanted.iter().zip(self.decode_round(&wanted, options)?) {
+                match result {
+                    Ok(decoded) => self.images[image.index()] = Some(decoded),
+                    Err(problem) => failed[image.index()] = Some(problem),
+                }
+            }
+            for (texture, images, at) in &mut candidates {
+                let Some(problem) = &failed[images[*at].index()] else { continue };
+                if *at + 1 == images.len() {
+                    return Err(problem.clone());
+                }
+                *at += 1;
+                self.warnings.push(format!(
+                    "texture {texture}: {problem}; {} used instead",
+                    item_label("image", images[*at].index(), images[*at].name())
+                ));
+            }
+        }
+        self.texture_images = candidates.into_iter().map(|(t, images, at)| (t, images[at].index())).collect();
+        Ok(())
+    }
+
+    /// Reads and decodes `wanted` on every core, one result each. The budgets are checked on
+    /// the headers before anything is decoded, and exceeding one is an error of the file, not a
+    /// reason to fall back.
+    fn decode_round(
+        &mut self,
+        wanted: &[gltf::Image],
+        options: &ImportOptions,
+    ) -> Result<Vec<Result<images::Decoded, String>>, String> {
         let (buffers, folder, allow) = (&self.buffers, self.folder, self.allow_outside);
-        // Headers first, and the budgets checked on them, before anything is decoded.
-        let encoded =
-            wanted.iter().map(|image| images::read(image, buffers, folder, allow)).collect::<Result<Vec<_>, _>>()?;
+        let read: Vec<Result<images::Encoded, String>> =
+            wanted.iter().map(|image| images::read(image, buffers, folder, allow)).collect();
+        let encoded: Vec<&images::Encoded> = read.iter().filter_map(|r| r.as_ref().ok()).collect();
         let limit = options.max_texture_size as u64 * 2;
         if let Some(e) = encoded.iter().find(|e| e.width as u64 > limit || e.height as u64 > limit) {
             return Err(format!(
@@ -192,29 +252,28 @@ impl Importer<'_> {
                 e.what, e.width, e.height, options.max_texture_size
             ));
         }
-        let total: u64 = encoded.iter().map(images::Encoded::decoded_bytes).sum();
-        if total > options.max_texture_bytes {
+        self.decoded_bytes += encoded.iter().map(|e| e.decoded_bytes()).sum::<u64>();
+        if self.decoded_bytes > options.max_texture_bytes {
             return Err(format!(
-                "the file's {} images would take {total} bytes decoded, more than the budget of {} bytes; refused before decoding",
-                encoded.len(),
-                options.max_texture_bytes
+                "the file's images would take {} bytes decoded, more than the budget of {} bytes; refused before decoding",
+                self.decoded_bytes, options.max_texture_bytes
             ));
         }
-        let decoded = images::parallel_map(&encoded, images::decode);
-        for (image, result) in wanted.iter().zip(decoded) {
-            let result = result?;
-            if result.width > options.max_texture_size || result.height > options.max_texture_size {
+        let decoded = images::parallel_map(&read, |r| r.as_ref().map_err(String::clone).and_then(images::decode));
+        for (image, result) in wanted.iter().zip(&decoded) {
+            if let Ok(d) = result
+                && (d.width > options.max_texture_size || d.height > options.max_texture_size)
+            {
                 self.warnings.push(format!(
                     "{}: {}x{} is larger than the texture budget of {} texels per side; downscaled (see --max-texture-size)",
                     item_label("image", image.index(), image.name()),
-                    result.width,
-                    result.height,
+                    d.width,
+                    d.height,
                     options.max_texture_size
                 ));
             }
-            self.images[image.index()] = Some(result);
         }
-        Ok(())
+        Ok(decoded)
     }
 
     /// Our texture for a glTF texture in one color space, made once, and the reference to it
@@ -225,10 +284,11 @@ impl Importer<'_> {
         let index = match self.textures.get(&key) {
             Some(&i) => i,
             None => {
-                let image = image_of(texture, self.doc)?;
+                let image = self.texture_images[&texture.index()];
+                let image = self.doc.images().nth(image).expect("decode_images chose an image of the file");
                 let decoded = self.images[image.index()]
                     .as_ref()
-                    .expect("decode_images decodes every image a material's texture uses");
+                    .expect("decode_images decodes the image every material's texture samples");
                 let name = texture.name().or(image.name());
                 let sampler = images::sampler(&texture.sampler());
                 self.scene.textures.push(images::texture(name, decoded, srgb, sampler, self.max_texture_size));

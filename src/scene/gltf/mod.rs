@@ -31,10 +31,13 @@
 //!   quaternion and exponential filters; `meshopt.rs`), KHR_draco_mesh_compression (each
 //!   primitive's stream decoded into its accessors' values; `draco.rs`) and
 //!   KHR_mesh_quantization;
-//! - base color, metallic-roughness, emissive, normal and occlusion textures (PNG, JPEG, or WebP
-//!   through EXT_texture_webp; in a bufferView, a `data:` URI or a file beside the glTF) with
-//!   their samplers, texture coordinates and KHR_texture_transform, mip chains built on import
-//!   where the sampler filters between levels; alphaMode OPAQUE, MASK and BLEND;
+//! - base color, metallic-roughness, emissive, normal and occlusion textures (PNG, JPEG, WebP
+//!   through EXT_texture_webp, or KTX2 with Basis Universal ETC1S or UASTC data through
+//!   KHR_texture_basisu, decoded to RGBA8 on import, `ktx2.rs`; in a bufferView, a `data:` URI
+//!   or a file beside the glTF) with their samplers, texture coordinates and
+//!   KHR_texture_transform, mip chains built on import where the sampler filters between levels
+//!   (from level 0, a KTX2's own levels aside); a texture whose extension image cannot be decoded
+//!   falls back to its `source` with a warning; alphaMode OPAQUE, MASK and BLEND;
 //!   KHR_materials_unlit and KHR_materials_emissive_strength (`materials.rs`).
 //!
 //! - animations (translation, rotation, scale and morph weights; STEP, LINEAR, CUBICSPLINE),
@@ -48,6 +51,7 @@ mod accessor;
 mod draco;
 mod extras;
 mod images;
+mod ktx2;
 mod materials;
 mod meshopt;
 mod motion;
@@ -191,6 +195,8 @@ fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Result<
         max_texture_size: options.max_texture_size,
         buffers,
         images: (0..gltf.document.images().len()).map(|_| None).collect(),
+        texture_images: HashMap::new(),
+        decoded_bytes: 0,
         textures: HashMap::new(),
         warnings,
         scene: Scene::new(),
@@ -245,6 +251,10 @@ struct Importer<'a> {
     buffers: Vec<Vec<u8>>,
     /// Decoded images, by glTF index, decoded on first use.
     images: Vec<Option<images::Decoded>>,
+    /// glTF texture → the image it samples (its first that decoded; see `materials.rs`).
+    texture_images: HashMap<usize, usize>,
+    /// The bytes the images decoded so far take, as their headers state (the texture budget).
+    decoded_bytes: u64,
     /// (glTF texture, sRGB) → our texture.
     textures: HashMap<(usize, bool), usize>,
     warnings: Vec<String>,

@@ -1,5 +1,5 @@
 //! Reading a glTF file's container and JSON: GLB or plain JSON, the JSON prepared for what the
-//! gltf crate cannot express (a texture whose only source is EXT_texture_webp's), the crate's
+//! gltf crate cannot express (a texture whose only source is an extension's), the crate's
 //! checks minus the ones that panic or refuse valid files, our own verdict on extensions, and
 //! the buffers.
 
@@ -18,6 +18,7 @@ pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
     "KHR_materials_emissive_strength",
     "KHR_materials_unlit",
     "KHR_mesh_quantization",
+    "KHR_texture_basisu",
     "KHR_texture_transform",
 ];
 
@@ -42,17 +43,18 @@ pub fn parse(bytes: &[u8]) -> Result<Parsed, String> {
     Ok(Parsed { document: gltf::Document::from_json_without_validation(root), blob })
 }
 
-/// What the JSON needs before the gltf crate reads it: a texture with no `source` but an
-/// EXT_texture_webp one gets that as its source (glTF 2.0 allows a texture without `source`
-/// where an extension supplies it; gltf 1.4 requires one).
+/// What the JSON needs before the gltf crate reads it: a texture with no `source` but a
+/// KHR_texture_basisu or EXT_texture_webp one gets that as its source (glTF 2.0 allows a texture
+/// without `source` where an extension supplies it; gltf 1.4 requires one).
 fn prepare(doc: &mut Value) {
     let Some(textures) = doc.get_mut("textures").and_then(Value::as_array_mut) else { return };
     for texture in textures.iter_mut().filter_map(Value::as_object_mut) {
-        if !texture.contains_key("source")
-            && let Some(webp) =
-                texture.get("extensions").and_then(|e| e.get("EXT_texture_webp")).and_then(|w| w.get("source")).cloned()
-        {
-            texture.insert("source".into(), webp);
+        if texture.contains_key("source") {
+            continue;
+        }
+        let extension = |name: &str| texture.get("extensions")?.get(name)?.get("source").cloned();
+        if let Some(source) = extension("KHR_texture_basisu").or_else(|| extension("EXT_texture_webp")) {
+            texture.insert("source".into(), source);
         }
     }
 }
