@@ -87,6 +87,39 @@ fn an_emissive_texture_is_sampled_at_the_right_texel_and_decoded_from_srgb() {
     assert_texel(&frames, 3, 3, [1.0, 1.0, 1.0]);
 }
 
+/// EXT_texture_webp: the emissive test's texels as a lossless WebP image, the texture's only
+/// source (the extension required), sampled at the same texels on both renderers.
+#[test]
+fn a_webp_texture_is_read_through_ext_texture_webp() {
+    let mut doc = Doc::new();
+    let t = doc.texture(2, 2, &TEXELS, nearest(10497));
+    let mut webp = Vec::new();
+    image::ImageEncoder::write_image(
+        image::codecs::webp::WebPEncoder::new_lossless(&mut webp),
+        &TEXELS,
+        2,
+        2,
+        image::ExtendedColorType::Rgba8,
+    )
+    .unwrap();
+    let view = doc.view(&webp);
+    let images = doc.json["images"].as_array_mut().unwrap();
+    images.push(json!({"bufferView": view, "mimeType": "image/webp"}));
+    let webp_image = images.len() - 1;
+    doc.json["textures"][t] = json!({"sampler": 0, "extensions": {"EXT_texture_webp": {"source": webp_image}}});
+    doc.json["extensionsUsed"] = json!(["EXT_texture_webp"]);
+    doc.json["extensionsRequired"] = json!(["EXT_texture_webp"]);
+    let uv = doc.floats(&QUAD_UVS, 2);
+    quad(&mut doc, emissive(json!({"index": t})), &[("TEXCOORD_0", uv)], [0.0; 3]);
+    let imported = import("webp-texture", doc.finish());
+    assert_eq!(imported.scene.textures[0].levels[0], TEXELS, "the WebP decodes to its texels");
+    let frames = float_frames(&imported.scene, 4, 2.0);
+    assert_texel(&frames, 0, 0, [S128, 0.0, 0.0]);
+    assert_texel(&frames, 3, 0, [0.0, S128, 0.0]);
+    assert_texel(&frames, 0, 3, [0.0, 0.0, S128]);
+    assert_texel(&frames, 3, 3, [1.0, 1.0, 1.0]);
+}
+
 /// sRGB byte `b` decoded to linear, by the exact function (IEC 61966-2-1).
 fn srgb(b: u8) -> f32 {
     let x = b as f32 / 255.0;

@@ -80,9 +80,10 @@ pub fn read<'b>(
 fn reader<'a>(what: &str, bytes: &'a [u8]) -> Result<image::ImageReader<Cursor<&'a [u8]>>, String> {
     let reader =
         image::ImageReader::new(Cursor::new(bytes)).with_guessed_format().map_err(|e| format!("{what}: {e}"))?;
-    if !matches!(reader.format(), Some(image::ImageFormat::Png | image::ImageFormat::Jpeg)) {
+    // WebP is EXT_texture_webp's; an image of it elsewhere is read all the same.
+    if !matches!(reader.format(), Some(image::ImageFormat::Png | image::ImageFormat::Jpeg | image::ImageFormat::WebP)) {
         return Err(format!(
-            "{what} is neither PNG nor JPEG (the formats glTF 2.0 core allows) nor KTX2 (KHR_texture_basisu's)"
+            "{what} is neither PNG nor JPEG (the formats glTF 2.0 core allows) nor WebP (EXT_texture_webp's) nor KTX2 (KHR_texture_basisu's)"
         ));
     }
     Ok(reader)
