@@ -181,48 +181,6 @@ fn import(name: &str, doc: serde_json::Value) -> halfway::Imported {
     load_gltf(write(&dir, &format!("{name}.gltf"), &doc), &ImportOptions::default()).unwrap()
 }
 
-/// A strip along +x from x = 0 to 2, y = ±0.1, three pairs of vertices at x = 0, 1, 2; the
-/// pairs at x = 0 and 1 follow joint 0 (at the origin), the pair at x = 2 joint 1 (the elbow,
-/// at x = 1), whose rotation about +Z goes from 0° at t = 0 to 90° at t = 1 (LINEAR).
-fn bending_strip() -> serde_json::Value {
-    let mut doc = Doc::new();
-    let m = doc.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1]}}));
-    #[rustfmt::skip]
-    let positions = [0.0, -0.1, 0.0,  0.0, 0.1, 0.0,  1.0, -0.1, 0.0,  1.0, 0.1, 0.0,  2.0, -0.1, 0.0,  2.0, 0.1, 0.0];
-    let position = doc.floats(&positions, 3);
-    let normal = doc.floats(&[0.0, 0.0, 1.0].repeat(6), 3);
-    let indices = doc.indices(&[0, 2, 3, 0, 3, 1, 2, 4, 5, 2, 5, 3]);
-    let joints: Vec<u8> = [[0u8, 0, 0, 0]; 4].into_iter().chain([[1, 0, 0, 0]; 2]).flatten().collect();
-    let joints = doc.accessor(&joints, UNSIGNED_BYTE, 6, "VEC4", false);
-    let weights = doc.floats(&[1.0, 0.0, 0.0, 0.0].repeat(6), 4);
-    let mesh = doc.mesh(json!({
-        "attributes": {"POSITION": position, "NORMAL": normal, "JOINTS_0": joints, "WEIGHTS_0": weights},
-        "indices": indices, "material": m,
-    }));
-    let ibm: Vec<u8> = [Mat4::IDENTITY, Mat4::from_translation(Vec3::new(-1.0, 0.0, 0.0))]
-        .iter()
-        .flat_map(|m| m.to_cols_array())
-        .flat_map(|v| v.to_le_bytes())
-        .collect();
-    let ibm = doc.accessor(&ibm, FLOAT, 2, "MAT4", false);
-    doc.json["nodes"] = json!([
-        {"children": [1, 2]},
-        {"mesh": mesh, "skin": 0},
-        {"name": "root", "children": [3]},
-        {"name": "elbow", "translation": [1, 0, 0]},
-    ]);
-    doc.json["skins"] = json!([{"joints": [2, 3], "inverseBindMatrices": ibm}]);
-    let quarter = [0.0, 0.0, std::f32::consts::FRAC_1_SQRT_2, std::f32::consts::FRAC_1_SQRT_2];
-    let input = doc.floats(&[0.0, 1.0], 1);
-    let output = doc.floats(&[[0.0, 0.0, 0.0, 1.0], quarter].concat(), 4);
-    doc.json["animations"] = json!([{
-        "name": "bend",
-        "samplers": [{"input": input, "output": output, "interpolation": "LINEAR"}],
-        "channels": [{"sampler": 0, "target": {"node": 3, "path": "rotation"}}],
-    }]);
-    doc.finish()
-}
-
 /// Barycentric weights of `p` in the 2D triangle `t`, where `p` is inside it and off its edges
 /// (a pixel center on an edge is the fill rule's to give to one side or the other).
 fn inside(t: [Vec2; 3], p: Vec2) -> Option<[f32; 3]> {
@@ -236,7 +194,9 @@ fn inside(t: [Vec2; 3], p: Vec2) -> Option<[f32; 3]> {
 
 #[test]
 fn a_skinned_strip_flows_as_its_posed_vertices_say() {
-    let imported = import("strip", bending_strip());
+    // tests/common's strip: its tip pair follows the elbow joint, which "bend" turns about +Z
+    // from 0° at t = 0 to 90° at t = 1.
+    let imported = import("strip", strip().finish());
     let bend = imported.motion.find_animation("bend");
     let (t, dt) = (0.3, 0.25);
     let mut now = imported.scene.clone();

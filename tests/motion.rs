@@ -37,66 +37,6 @@ fn assert_near(got: Vec3, expected: Vec3) {
     assert!((got - expected).abs().max_element() < 1e-5, "got {got}, expected {expected}");
 }
 
-/// An unlit white material, so a covered pixel is exactly 1 and the background 0.
-fn unlit_white(doc: &mut Doc) -> usize {
-    doc.json["extensionsUsed"] = json!(["KHR_materials_unlit"]);
-    doc.material(
-        json!({"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1]}, "extensions": {"KHR_materials_unlit": {}}}),
-    )
-}
-
-/// Keys and values as a sampler: `interpolation`, times `input`, values `output` (n per key).
-fn sampler(doc: &mut Doc, interpolation: &str, input: &[f32], output: &[f32], n: usize) -> Value {
-    let input = doc.floats(input, 1);
-    let output = doc.floats(output, n);
-    json!({"input": input, "output": output, "interpolation": interpolation})
-}
-
-/// A strip along +x from x = 0 to 2, 0.2 high (y = ±0.1), three pairs of vertices at x = 0, 1,
-/// 2; the pairs at x = 0 and 1 follow joint 0 (at the origin), the pair at x = 2 joint 1 (at
-/// x = 1, a child of joint 0). Two animations of joint 1's rotation about +Z: "still" (0° at
-/// t = 0 and 1) and "bend" (0° at t = 0, 90° at t = 1, LINEAR). The skinned node itself is
-/// moved by (5, 5, 5), which the specification says to ignore.
-fn strip() -> Doc {
-    let mut doc = Doc::new();
-    let m = unlit_white(&mut doc);
-    #[rustfmt::skip]
-    let positions = [0.0, -0.1, 0.0,  0.0, 0.1, 0.0,  1.0, -0.1, 0.0,  1.0, 0.1, 0.0,  2.0, -0.1, 0.0,  2.0, 0.1, 0.0];
-    let position = doc.floats(&positions, 3);
-    let normal = doc.floats(&[0.0, 0.0, 1.0].repeat(6), 3);
-    let indices = doc.indices(&[0, 2, 3, 0, 3, 1, 2, 4, 5, 2, 5, 3]);
-    let joints: Vec<u8> = [[0u8, 0, 0, 0]; 4].into_iter().chain([[1, 0, 0, 0]; 2]).flatten().collect();
-    let joints = doc.accessor(&joints, UNSIGNED_BYTE, 6, "VEC4", false);
-    let weights = doc.floats(&[1.0, 0.0, 0.0, 0.0].repeat(6), 4);
-    let mesh = doc.mesh(json!({
-        "attributes": {"POSITION": position, "NORMAL": normal, "JOINTS_0": joints, "WEIGHTS_0": weights},
-        "indices": indices, "material": m,
-    }));
-    let ibm: Vec<f32> = [Mat4::IDENTITY, Mat4::from_translation(Vec3::new(-1.0, 0.0, 0.0))]
-        .iter()
-        .flat_map(|m| m.to_cols_array())
-        .collect();
-    let ibm: Vec<u8> = ibm.iter().flat_map(|v| v.to_le_bytes()).collect();
-    let ibm = doc.accessor(&ibm, FLOAT, 2, "MAT4", false);
-    doc.json["nodes"] = json!([
-        {"children": [1, 2]},
-        {"mesh": mesh, "skin": 0, "translation": [5, 5, 5]},
-        {"name": "root", "children": [3]},
-        {"name": "elbow", "translation": [1, 0, 0]},
-    ]);
-    doc.json["skins"] = json!([{"joints": [2, 3], "inverseBindMatrices": ibm}]);
-    let identity = [0.0, 0.0, 0.0, 1.0];
-    let quarter = [0.0, 0.0, std::f32::consts::FRAC_1_SQRT_2, std::f32::consts::FRAC_1_SQRT_2];
-    let still = sampler(&mut doc, "LINEAR", &[0.0, 1.0], &[identity, identity].concat(), 4);
-    let bend = sampler(&mut doc, "LINEAR", &[0.0, 1.0], &[identity, quarter].concat(), 4);
-    let channel = json!([{"sampler": 0, "target": {"node": 3, "path": "rotation"}}]);
-    doc.json["animations"] = json!([
-        {"name": "still", "samplers": [still], "channels": channel},
-        {"name": "bend", "samplers": [bend], "channels": channel},
-    ]);
-    doc
-}
-
 /// An orthographic view from +Z of x, y in [−0.5, 2.5]: 24×24 pixels of 0.125.
 fn strip_view() -> View {
     let projection = halfway::Projection::Orthographic { xmag: 1.5, ymag: 1.5, znear: 1.0, zfar: 9.0 };
