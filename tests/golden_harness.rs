@@ -256,7 +256,7 @@ fn manifests_with_mistakes_say_which_case_and_key() {
         ),
         (
             json!({"cases": [{"name": "a", "scene": "x", "intrinsics": {"fx": 5, "fy": 5, "cx": 8}}]}),
-            "case \"a\": \"intrinsics\" needs K or all four",
+            "case \"a\": \"intrinsics\": intrinsics need all four of fx, fy, cx, cy",
         ),
     ];
     for (i, (manifest, problem)) in cases.into_iter().enumerate() {

@@ -116,29 +116,16 @@ pub fn load(path: &Path) -> Result<Vec<Camera>> {
 
 /// The intrinsics of an entry that gives `K` or the four numbers, if it gives either.
 fn intrinsics(e: &Entry) -> Result<Option<Projection>> {
-    let four = [e.fx, e.fy, e.cx, e.cy];
-    let (fx, fy, cx, cy) = match (e.k, four) {
-        (None, [None, None, None, None]) => {
-            if e.width.is_some() || e.height.is_some() {
-                bail!("width and height go with intrinsics (K, or fx, fy, cx, cy)");
-            }
-            return Ok(None);
+    let Some([fx, fy, cx, cy]) = Projection::stated_intrinsics(e.k, [e.fx, e.fy, e.cx, e.cy])? else {
+        if e.width.is_some() || e.height.is_some() {
+            bail!("width and height go with intrinsics (K, or fx, fy, cx, cy)");
         }
-        (Some(k), [None, None, None, None]) => {
-            if k[0][1] != 0.0 || k[1][0] != 0.0 || k[2] != [0.0, 0.0, 1.0] {
-                bail!("K {k:?} must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew)");
-            }
-            (k[0][0], k[1][1], k[0][2], k[1][2])
-        }
-        (None, [Some(fx), Some(fy), Some(cx), Some(cy)]) => (fx, fy, cx, cy),
-        (None, _) => bail!("intrinsics need all four of fx, fy, cx, cy"),
-        (Some(_), _) => bail!("give K or fx, fy, cx, cy, not both"),
+        return Ok(None);
     };
     let (Some(width), Some(height)) = (e.width, e.height) else {
         bail!("intrinsics need width and height, the image size they are stated for");
     };
-    // The numbers themselves (fx, fy > 0, the principal point near the image) are checked with
-    // the rest of the camera, as the renderers check it.
+    // The numbers themselves are checked with the rest of the camera, as the renderers check it.
     Ok(Some(Projection::Intrinsics { fx, fy, cx, cy, width, height, znear: e.znear.unwrap_or(0.01), zfar: e.zfar }))
 }
 

@@ -141,15 +141,11 @@ struct IntrinsicsEntry {
 impl IntrinsicsEntry {
     /// The projection, for a case of `size`, checked as the renderers check a camera's.
     fn projection(&self, size: (u32, u32)) -> Result<crate::scene::Projection, String> {
-        let (fx, fy, cx, cy) = match (self.k, [self.fx, self.fy, self.cx, self.cy]) {
-            (Some(k), [None, None, None, None]) => {
-                if k[0][1] != 0.0 || k[1][0] != 0.0 || k[2] != [0.0, 0.0, 1.0] {
-                    return Err(format!("\"intrinsics\": K {k:?} must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]"));
-                }
-                (k[0][0], k[1][1], k[0][2], k[1][2])
-            }
-            (None, [Some(fx), Some(fy), Some(cx), Some(cy)]) => (fx, fy, cx, cy),
-            _ => return Err("\"intrinsics\" needs K or all four of fx, fy, cx, cy (not both)".into()),
+        let stated = crate::scene::Projection::stated_intrinsics(self.k, [self.fx, self.fy, self.cx, self.cy]);
+        let [fx, fy, cx, cy] = match stated {
+            Ok(Some(four)) => four,
+            Ok(None) => return Err("\"intrinsics\" needs K or all four of fx, fy, cx, cy".into()),
+            Err(e) => return Err(format!("\"intrinsics\": {e}")),
         };
         let projection = crate::scene::Projection::Intrinsics {
             fx,

@@ -80,6 +80,45 @@ pub enum Projection {
 /// The longer side of the default image, in pixels.
 pub const DEFAULT_IMAGE_SIDE: u32 = 1024;
 
+/// Intrinsics stated in a way no camera can take them ([`Projection::stated_intrinsics`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum IntrinsicsError {
+    /// A K matrix with skew, or a last row other than (0, 0, 1).
+    #[error("K {0:?} must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew)")]
+    NotPinhole([[f32; 3]; 3]),
+    /// Some of fx, fy, cx, cy, not all four.
+    #[error("intrinsics need all four of fx, fy, cx, cy")]
+    Incomplete,
+    /// Both K and some of the four numbers.
+    #[error("give K or fx, fy, cx, cy, not both")]
+    Both,
+}
+
+impl Projection {
+    /// The (fx, fy, cx, cy) of intrinsics as datasets state them: a matrix `k` (rows,
+    /// `[[fx, 0, cx], [0, fy, cy], [0, 0, 1]]`) or the four numbers `[fx, fy, cx, cy]`, not both;
+    /// `None` where neither is stated. The numbers themselves (fx, fy > 0, the principal point
+    /// near the image) are [`crate::validate_camera`]'s to check, with the rest of the camera.
+    pub fn stated_intrinsics(
+        k: Option<[[f32; 3]; 3]>,
+        four: [Option<f32>; 4],
+    ) -> Result<Option<[f32; 4]>, IntrinsicsError> {
+        match (k, four) {
+            (None, [None, None, None, None]) => Ok(None),
+            (Some(k), [None, None, None, None]) => {
+                if k[0][1] != 0.0 || k[1][0] != 0.0 || k[2] != [0.0, 0.0, 1.0] {
+                    return Err(IntrinsicsError::NotPinhole(k));
+                }
+                Ok(Some([k[0][0], k[1][1], k[0][2], k[1][2]]))
+            }
+            (None, [Some(fx), Some(fy), Some(cx), Some(cy)]) => Ok(Some([fx, fy, cx, cy])),
+            (None, _) => Err(IntrinsicsError::Incomplete),
+            (Some(_), _) => Err(IntrinsicsError::Both),
+        }
+    }
+}
+
 impl Camera {
     /// A camera at `eye` looking at `target`, with `up` as the image's up direction.
     ///

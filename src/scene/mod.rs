@@ -18,7 +18,7 @@ mod tangents;
 mod texture;
 mod validate;
 
-pub use camera::{Camera, Projection};
+pub use camera::{Camera, IntrinsicsError, Projection};
 pub use light::{Attenuation, Light, LightKind, SpotCone, shading_order};
 #[cfg(test)]
 pub(crate) use material::N_S_RANGE;
