@@ -39,6 +39,10 @@ pub struct BenchArgs {
     /// DIR/sphere_2k.glb (gen_scenes.py writes it), at 256² and 1024² (or --size).
     #[arg(long, value_name = "DIR", conflicts_with = "peer_turntable")]
     pub peer_new_objects: Option<PathBuf>,
+    /// Instead of the sections: only "instances of one mesh" (runs against one draw per
+    /// instance), at 512x512 (or --size).
+    #[arg(long, conflicts_with_all = ["peer_turntable", "peer_new_objects"])]
+    pub instances: bool,
     /// With --peer-new-objects: how many objects per round.
     #[arg(long, value_name = "N", default_value_t = 20, value_parser = clap::value_parser!(u32).range(2..=10000))]
     pub objects: u32,
@@ -50,8 +54,8 @@ pub struct BenchArgs {
     /// With --peer-turntable or --peer-new-objects: how many times each side measures each case.
     #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
     pub rounds: u32,
-    /// With --peer-turntable or --peer-new-objects: the image size [default: 1024x1024 for the
-    /// turntable, 256x256 and 1024x1024 for new objects].
+    /// With --peer-turntable, --peer-new-objects or --instances: the image size [default:
+    /// 1024x1024 for the turntable, 256x256 and 1024x1024 for new objects, 512x512 for instances].
     #[arg(long, value_name = "WxH", value_parser = size)]
     pub size: Option<(u32, u32)>,
     /// Internal: the cold-start breakdown's child process, SCENE:SIDE.

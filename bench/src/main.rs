@@ -18,6 +18,7 @@ mod args;
 mod batch;
 mod first;
 mod floors;
+mod instances;
 mod measure;
 mod memory;
 mod paths;
@@ -92,6 +93,11 @@ fn run(args: &BenchArgs) -> Result<()> {
         let _ = std::fs::remove_dir_all(&tmp);
         return write_json(args, &out);
     }
+    if args.instances {
+        let size = args.size.unwrap_or((512, 512));
+        out["instances"] = instances::instances(&renderer, &[1_000, 10_000], size, 20)?;
+        return write_json(args, &out);
+    }
     // Found before the first section, so that a missing `halfway` fails at once.
     let halfway = paths::halfway_exe()?;
     println!("frames: 1 sample per pixel, sRGB 8-bit; cold starts: `halfway render` as it defaults (4 samples)");
@@ -118,6 +124,8 @@ fn run(args: &BenchArgs) -> Result<()> {
     out["import"] = b.import_and_upload()?;
     let posed_size = if args.smoke { (64, 64) } else { (1024, 1024) };
     out["posed"] = posed::posed(&b.renderer, posed_size, if args.smoke { 2 } else { 30 })?;
+    let (counts, frames) = if args.smoke { (vec![100], 2) } else { (vec![1_000, 10_000], 20) };
+    out["instances"] = instances::instances(&b.renderer, &counts, posed_size, frames)?;
     out["memory"] = b.memory()?;
     let (views, side) = if args.smoke { (3, 64) } else { (100, 512) };
     out["batch"] = batch::batch(&b.halfway, &b.tmp, views, side)?;
