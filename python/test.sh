@@ -4,11 +4,14 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=target/python-venv
-[ -x "$venv/bin/pip" ] || python3 -m venv "$venv"
-"$venv/bin/pip" install -q maturin pytest pillow
+# Through the venv's python, not its pip and pytest scripts: their #! lines name the folder the
+# venv was made in, so a copied venv's scripts would install into (and test) the original.
+py="$venv/bin/python"
+[ -x "$py" ] || python3 -m venv "$venv"
+"$py" -m pip install -q maturin pytest pillow
 # The wheel, by maturin, in the dev profile that `cargo test` builds, so the dependencies are
 # compiled once (a user's `pip install ./python` builds the release profile).
 rm -rf target/wheels
 "$venv/bin/maturin" build --quiet --profile dev -m python/Cargo.toml -o target/wheels
-"$venv/bin/pip" install -q --force-reinstall target/wheels/halfway-*.whl
-"$venv/bin/pytest" -q python/tests
+"$py" -m pip install -q --force-reinstall target/wheels/halfway-*.whl
+"$py" -m pytest -q python/tests

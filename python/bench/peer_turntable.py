@@ -67,7 +67,7 @@ def halfway_side(renderer, path, size):
     cameras = [halfway.Camera.look_at(eye(i), (0, 0, 0), yfov=YFOV, znear=0.1) for i in range(100)]
 
     def render(i):
-        img = renderer.render(uploaded, size=(size, size), camera=cameras[i], samples=1)
+        img = renderer.render(uploaded, size=(size, size), camera=cameras[i], samples=1).color
         assert img.shape == (size, size, 4)
 
     return frames(render)

@@ -6,14 +6,17 @@ CPU-only machine), or the CPU reference renderer.
     import halfway
     scene = halfway.load("model.glb")
     r = halfway.Renderer()                                  # device and pipelines, once
-    img = r.render(scene, size=(640, 480))                  # (480, 640, 4) uint8, sRGB
+    img = r.render(scene, size=(640, 480)).color            # (480, 640, 4) uint8, sRGB
     out = r.render(scene, size=(640, 480), float=True, aovs=["depth", "normal"])
     out.color, out.depth, out.normal                        # float32 arrays
+    many = r.render_many(r.upload(scene), cameras, size=(256, 256), depth=True)
+    many.color, many.depth                                  # (N, 256, 256, 4), (N, 256, 256)
 """
 
 from ._halfway import (
     Camera,
     HalfwayError,
+    Instance,
     Light,
     Material,
     Output,
@@ -26,4 +29,4 @@ from ._halfway import (
 AOVS = ("depth", "normal", "position", "instance", "material", "emissive", "ambient", "diffuse", "specular")
 """The AOV names `Renderer.render` takes (the same as `halfway render --aov`)."""
 
-__all__ = ["AOVS", "Camera", "HalfwayError", "Light", "Material", "Output", "Renderer", "Scene", "Uploaded", "load"]
+__all__ = ["AOVS", "Camera", "HalfwayError", "Instance", "Light", "Material", "Output", "Renderer", "Scene", "Uploaded", "load"]

@@ -1,13 +1,14 @@
 """Type stubs of halfway (the compiled module halfway._halfway)."""
 
 from os import PathLike
-from typing import Optional, Sequence, Tuple, Union
+from typing import Any, Iterator, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
 
 AOVS: Tuple[str, ...]
 RGB = Tuple[float, float, float]
+ArrayLike = Any  # anything numpy.asarray takes: arrays of any float or integer dtype, lists
 
 class HalfwayError(Exception):
     """An error from halfway: a file, scene, view or device problem, with the library's message."""
@@ -21,9 +22,17 @@ def load(
     """Imports a glTF file (.gltf or .glb); `scene` picks a glTF scene by index or name."""
 
 class Material:
-    """A Blinn-Phong material; k_a defaults to min(k_d + k_s, 1)."""
+    """A Blinn-Phong material; k_a defaults to k_d. `texture`: an (H, W, 3|4) uint8 image, or
+    floats in [0, 1] standing for its bytes / 255 (sRGB, as images are), multiplying k_d, k_a
+    and alpha at the mesh's uvs."""
     def __init__(
-        self, k_d: RGB, k_s: RGB = (0.0, 0.0, 0.0), n_s: float = 32.0, k_a: Optional[RGB] = None, k_e: RGB = (0.0, 0.0, 0.0)
+        self,
+        k_d: RGB,
+        k_s: RGB = (0.0, 0.0, 0.0),
+        n_s: float = 32.0,
+        k_a: Optional[RGB] = None,
+        k_e: RGB = (0.0, 0.0, 0.0),
+        texture: Optional[ArrayLike] = None,
     ) -> None: ...
     name: Optional[str]
     k_d: RGB
@@ -69,16 +78,19 @@ class Camera:
     ) -> Camera: ...
     @staticmethod
     def from_matrix(
-        world_from_camera: npt.NDArray[np.float32],
+        world_from_camera: ArrayLike,
         yfov: Optional[float] = None,
         ymag: Optional[float] = None,
         znear: Optional[float] = None,
         zfar: Optional[float] = None,
-    ) -> Camera: ...
+        convention: str = "opengl",
+    ) -> Camera:
+        """`convention`: "opengl" (glTF's and pyrender's: looking down -Z, +Y up) or "opencv"
+        (+Z forward, +Y down)."""
     @staticmethod
     def from_intrinsics(
-        world_from_camera: npt.NDArray[np.float32],
-        k: npt.NDArray[np.float32],
+        world_from_camera: ArrayLike,
+        k: ArrayLike,
         width: int,
         height: int,
         convention: str = "opengl",
@@ -88,6 +100,14 @@ class Camera:
     world_from_camera: npt.NDArray[np.float32]
     name: Optional[str]
 
+class Instance:
+    """A mesh placed in a scene: assign `world_from_model` to move it, `visible` to hide it; an
+    uploaded scene takes the change at its next render (pyrender's `scene.set_pose`)."""
+    index: int
+    mesh: int
+    world_from_model: npt.NDArray[np.float32]
+    visible: bool
+
 class Scene:
     """A scene from a glTF file or built in code."""
     def __init__(self) -> None: ...
@@ -96,29 +116,45 @@ class Scene:
     lights: list[Light]
     materials: list[Material]
     cameras: list[Camera]
+    instances: list[Instance]
     animations: list[Optional[str]]
     triangles: int
     def pose(self, animation: Optional[str] = None, time: float = 0.0) -> None: ...
     def add_material(self, material: Material) -> int: ...
     def add_mesh(
         self,
-        positions: npt.NDArray[np.float32],
-        indices: npt.NDArray[np.uint32],
+        positions: ArrayLike,
+        indices: ArrayLike,
         material: int,
-        normals: Optional[npt.NDArray[np.float32]] = None,
-    ) -> int: ...
+        normals: Optional[ArrayLike] = None,
+        colors: Optional[ArrayLike] = None,
+        uvs: Optional[ArrayLike] = None,
+    ) -> int:
+        """positions (N, 3), indices (M, 3) (counter-clockwise in front), normals (N, 3) (flat
+        shading without), colors (N, 3|4) linear floats or uint8, uvs (N, 2) with glTF's origin
+        (the texture's first row at v = 0; pass (u, 1 - v) for OpenGL's). Bad arrays raise
+        ValueError naming the argument."""
     def add_sphere(self, radius: float, material: int, segments: int = 64, rings: int = 32) -> int: ...
-    def add_instance(self, mesh: int, world_from_model: Optional[npt.NDArray[np.float32]] = None) -> None: ...
+    def add_instance(self, mesh: int, world_from_model: Optional[ArrayLike] = None) -> Instance: ...
 
 class Uploaded:
-    """A scene uploaded to a renderer, for many renders: a snapshot (changes to the Scene
-    afterwards need a new upload)."""
+    """A scene uploaded to a renderer, for many renders. Changes of pose (instances moved or
+    hidden, Scene.pose) follow at the next render; other changes need a new upload."""
 
 class Output:
-    """A render's color and AOVs (attributes by AOV name)."""
-    color: npt.NDArray[np.generic]
-    aovs: dict[str, npt.NDArray[np.generic]]
-    depth: npt.NDArray[np.float32]
+    """A render's arrays; `render_many`'s have N, the view, first.
+
+    color: (H, W, 4), or (H, W, 3) with rgba=False: uint8 sRGB, or float32 linear (float=True).
+    depth: (H, W) float32, the distance along the camera's forward axis in meters (the
+    library's depth AOV), `depth_background` (+inf, or 0.0 as pyrender) where nothing was drawn;
+    None unless asked for (depth=True or "depth" in aovs).
+    The other AOVs asked for are attributes, and all of them are in `aovs`.
+    `color, depth = output` unpacks it as pyrender's `render` returns.
+    """
+    color: npt.NDArray[Any]
+    depth: Optional[npt.NDArray[np.float32]]
+    aovs: dict[str, npt.NDArray[Any]]
+    def __iter__(self) -> Iterator[Optional[npt.NDArray[Any]]]: ...
     normal: npt.NDArray[np.float32]
     position: npt.NDArray[np.float32]
     instance: npt.NDArray[np.uint32]
@@ -140,9 +176,28 @@ class Renderer:
         camera: Optional[Camera] = None,
         samples: int = 4,
         float: bool = False,
+        rgba: bool = True,
+        depth: bool = False,
+        depth_background: float = ...,  # +inf
         aovs: Optional[Sequence[str]] = None,
         exposure: float = 0.0,
         tonemap: str = "none",
         background: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
         orbit: Optional[Tuple[float, float]] = None,
-    ) -> Union[npt.NDArray[np.uint8], Output]: ...
+    ) -> Output: ...
+    def render_many(
+        self,
+        scene: Union[Scene, Uploaded],
+        cameras: Sequence[Camera],
+        size: Optional[Tuple[int, int]] = None,
+        samples: int = 4,
+        float: bool = False,
+        rgba: bool = True,
+        depth: bool = False,
+        depth_background: float = ...,  # +inf
+        aovs: Optional[Sequence[str]] = None,
+        exposure: float = 0.0,
+        tonemap: str = "none",
+        background: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
+    ) -> Output:
+        """N views in one call, the GIL released throughout: arrays (N, H, W, ...)."""

@@ -2,23 +2,27 @@
 //!
 //! A thin layer over the Rust library: scenes, cameras, lights and materials as Python objects,
 //! a renderer made once (device and pipelines), scenes uploaded once, renders as numpy arrays.
-//! The GIL is released while a frame renders. Errors from the library are `halfway.HalfwayError`
-//! with the library's message; arguments Python can check are `ValueError`s.
+//! The GIL is released while frames render. Errors from the library are `halfway.HalfwayError`
+//! with the library's message; arguments Python can check are `ValueError`s (`arrays.rs`).
 
-use std::sync::Mutex;
+mod arrays;
+mod views;
 
-use glam::{Mat4, Vec3};
+use std::sync::{Arc, Mutex};
+
+use glam::{Mat4, Vec2, Vec3, Vec4};
 use halfway::{
-    Aov, AovData, Attenuation, Camera as RsCamera, Color, ColorFormat, CpuRenderer, CpuScene, Frame, GpuOptions,
-    GpuRenderer, GpuScene, ImportOptions, Light as RsLight, Material as RsMaterial, Mesh, Motion, Projection,
-    Scene as RsScene, SpotCone, Tonemap, View, ViewSpec, defaults,
+    Aov, Attenuation, Camera as RsCamera, ColorFormat, CpuRenderer, CpuScene, GpuOptions, GpuRenderer, GpuScene,
+    ImportOptions, Light as RsLight, Material as RsMaterial, Mesh, Motion, Projection, Scene as RsScene, SpotCone,
+    Texture, TextureRef, Tonemap, View, ViewSpec, defaults,
 };
-use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyReadonlyArray2};
+use numpy::IntoPyArray;
+use numpy::ndarray::Array2;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+
+use views::{Output, Request};
 
 create_exception!(_halfway, HalfwayError, PyException, "An error from halfway: a file, scene, view or device problem.");
 
@@ -33,10 +37,23 @@ fn vec3(v: [f32; 3]) -> Vec3 {
 /// A scene: meshes, materials, lights, cameras and ambient light, from a glTF file or built in
 /// code. Animated files keep their animations: `pose` sets the scene to a time.
 #[pyclass(module = "halfway")]
-#[derive(Clone)]
 struct Scene {
+    /// The scene as the renderers draw it: a hidden instance's transform is zero there (the
+    /// library's way of hiding one), its own kept in `hidden`.
     inner: RsScene,
     motion: Motion,
+    /// Per instance: the transform of a hidden one (`Instance.visible = False`), else None.
+    hidden: Vec<Option<Mat4>>,
+    /// Counts the changes of pose (instances moved or hidden, `pose`): an uploaded scene
+    /// updates its buffers when it has seen another count.
+    poses: u64,
+}
+
+impl Scene {
+    fn of(inner: RsScene, motion: Motion) -> Self {
+        let hidden = vec![None; inner.instances.len()];
+        Scene { inner, motion, hidden, poses: 0 }
+    }
 }
 
 /// Imports a glTF file (.gltf or .glb); `scene` picks a glTF scene by index or name.
@@ -54,7 +71,7 @@ fn load(
         .with_allow_outside(allow_outside)
         .with_max_texture_size(max_texture_size);
     let imported = py.detach(|| halfway::load_gltf(&path, &options)).map_err(error)?;
-    Ok(Scene { inner: imported.scene, motion: imported.motion })
+    Ok(Scene::of(imported.scene, imported.motion))
 }
 
 #[pymethods]
@@ -62,7 +79,7 @@ impl Scene {
     /// An empty scene (no ambient light).
     #[new]
     fn new() -> Self {
-        Scene { inner: RsScene::new(), motion: Motion::default() }
+        Scene::of(RsScene::new(), Motion::default())
     }
 
     /// I_La, the ambient intensity, linear RGB.
@@ -87,10 +104,11 @@ impl Scene {
         self.inner.lights = lights.into_iter().map(|l| l.inner).collect();
     }
 
-    /// The materials (a copy; assign a list of the same length to replace them).
+    /// The materials (a copy, whose textures stay the scene's; assign a list of the same length
+    /// to replace them).
     #[getter]
     fn materials(&self) -> Vec<Material> {
-        self.inner.materials.iter().cloned().map(|inner| Material { inner }).collect()
+        self.inner.materials.iter().cloned().map(|inner| Material { inner, texture: None }).collect()
     }
 
     #[setter]
@@ -112,6 +130,13 @@ impl Scene {
         self.inner.cameras.iter().cloned().map(|inner| Camera { inner }).collect()
     }
 
+    /// The instances, in scene order (the ids of the instance AOV).
+    #[getter]
+    fn instances(slf: &Bound<'_, Self>) -> Vec<Instance> {
+        let count = slf.borrow().inner.instances.len();
+        (0..count).map(|index| Instance { scene: slf.clone().unbind(), index }).collect()
+    }
+
     /// The names of the file's animations (None for unnamed ones).
     #[getter]
     fn animations(&self) -> Vec<Option<String>> {
@@ -125,46 +150,92 @@ impl Scene {
     }
 
     /// Poses the scene at `time` seconds of an animation (by index or name, "all", or "none"
-    /// for the rest pose; None: the first).
+    /// for the rest pose; None: the first). Hidden instances stay hidden.
     #[pyo3(signature = (animation=None, time=0.0))]
     fn pose(&mut self, animation: Option<String>, time: f32) -> PyResult<()> {
-        self.motion.pose_by_key(&mut self.inner, animation.as_deref(), time).map_err(error)
+        self.motion.pose_by_key(&mut self.inner, animation.as_deref(), time).map_err(error)?;
+        for (instance, hidden) in self.inner.instances.iter_mut().zip(&mut self.hidden) {
+            if let Some(m) = hidden {
+                *m = std::mem::replace(&mut instance.world_from_model, Mat4::ZERO);
+            }
+        }
+        self.poses += 1;
+        Ok(())
     }
 
-    /// Adds a material; returns its index.
+    /// Adds a material (and its texture); returns its index.
     fn add_material(&mut self, material: Material) -> usize {
-        self.inner.add_material(material.inner)
+        let mut inner = material.inner;
+        if let Some(texture) = material.texture {
+            self.inner.textures.push(Texture::clone(&texture));
+            inner.textures.base_color = Some(TextureRef::new(self.inner.textures.len() - 1));
+        }
+        self.inner.add_material(inner)
     }
 
-    /// Adds a triangle mesh from arrays: `positions` (N, 3) and `indices` (M, 3) (counter-clockwise
-    /// is the front), optional `normals` (N, 3) (flat shading without them); returns its index.
-    #[pyo3(signature = (positions, indices, material, normals=None))]
+    /// Adds a triangle mesh from arrays; returns its index.
+    ///
+    /// `positions` (N, 3) and `indices` (M, 3) (counter-clockwise is the front); optional
+    /// `normals` (N, 3) (flat shading without them), `colors` (N, 3) or (N, 4) (linear, floats
+    /// or uint8 / 255; they multiply the material's k_d and k_a) and `uvs` (N, 2) (glTF's: (0, 0)
+    /// is the texture's first row's first pixel, v runs down the rows; OpenGL's and trimesh's
+    /// v runs up: pass (u, 1 - v)).
+    #[pyo3(signature = (positions, indices, material, normals=None, colors=None, uvs=None))]
     fn add_mesh(
         &mut self,
-        positions: PyReadonlyArray2<'_, f32>,
-        indices: PyReadonlyArray2<'_, u32>,
+        positions: &Bound<'_, PyAny>,
+        indices: &Bound<'_, PyAny>,
         material: usize,
-        normals: Option<PyReadonlyArray2<'_, f32>>,
+        normals: Option<&Bound<'_, PyAny>>,
+        colors: Option<&Bound<'_, PyAny>>,
+        uvs: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<usize> {
-        let rows3 = |a: &numpy::ndarray::ArrayView2<'_, f32>, what: &str| -> PyResult<Vec<Vec3>> {
-            if a.ncols() != 3 {
-                return Err(PyValueError::new_err(format!("{what} must have shape (N, 3), not {:?}", a.shape())));
+        let (_, p) = arrays::float_rows(positions, "positions", &[3])?;
+        let positions = arrays::chunks(&p, 3, |r| Vec3::new(r[0], r[1], r[2]));
+        let n = positions.len();
+        let per_vertex = |name: &str, rows: usize| -> PyResult<()> {
+            if rows == n {
+                return Ok(());
             }
-            Ok(a.rows().into_iter().map(|r| Vec3::new(r[0], r[1], r[2])).collect())
+            Err(PyValueError::new_err(format!("{name} has {rows} rows for {n} positions: one per position")))
         };
-        let positions = rows3(&positions.as_array(), "positions")?;
-        let normals = match &normals {
-            Some(n) => rows3(&n.as_array(), "normals")?,
+        let indices = arrays::triangle_indices(indices, "indices", n)?;
+        let normals = match normals {
+            Some(a) => {
+                let (_, v) = arrays::float_rows(a, "normals", &[3])?;
+                let normals = arrays::chunks(&v, 3, |r| Vec3::new(r[0], r[1], r[2]));
+                per_vertex("normals", normals.len())?;
+                if let Some(i) = normals.iter().position(|v| v.length_squared() == 0.0) {
+                    return Err(PyValueError::new_err(format!("normals[{i}] is zero: a normal needs a direction")));
+                }
+                normals
+            }
             None => Vec::new(),
         };
-        if !normals.is_empty() && normals.len() != positions.len() {
-            return Err(PyValueError::new_err("normals must have one row per position"));
-        }
-        let indices = indices.as_array();
-        if indices.ncols() != 3 {
-            return Err(PyValueError::new_err(format!("indices must have shape (M, 3), not {:?}", indices.shape())));
-        }
-        let mesh = Mesh { positions, normals, indices: indices.iter().copied().collect(), material, ..Mesh::default() };
+        let colors = match colors {
+            Some(a) => {
+                let (k, mut v) = arrays::float_rows(a, "colors", &[3, 4])?;
+                if a.getattr("dtype").and_then(|d| d.getattr("name")).is_ok_and(|s| s.to_string() == "uint8") {
+                    v.iter_mut().for_each(|c| *c /= 255.0);
+                }
+                let colors = arrays::chunks(&v, k, |r| Vec4::new(r[0], r[1], r[2], if k == 4 { r[3] } else { 1.0 }));
+                per_vertex("colors", colors.len())?;
+                colors
+            }
+            None => Vec::new(),
+        };
+        let tex_coords = match uvs {
+            Some(a) => {
+                let (_, v) = arrays::float_rows(a, "uvs", &[2])?;
+                let uvs = arrays::chunks(&v, 2, |r| Vec2::new(r[0], r[1]));
+                per_vertex("uvs", uvs.len())?;
+                uvs
+            }
+            None => Vec::new(),
+        };
+        let mesh = Mesh { positions, normals, colors, tex_coords, indices, material, ..Mesh::default() };
+        // glTF's rule for a primitive without normals: flat shading, each triangle its own vertices.
+        let mesh = if mesh.normals.is_empty() { Mesh::flat(&mesh) } else { mesh };
         Ok(self.inner.add_mesh(mesh))
     }
 
@@ -174,15 +245,27 @@ impl Scene {
         self.inner.add_mesh(halfway::shapes::uv_sphere(radius, segments, rings, material))
     }
 
-    /// Places mesh `mesh` in the world with a 4x4 `world_from_model` matrix (identity if None).
+    /// Places mesh `mesh` in the world with a 4x4 `world_from_model` matrix (identity if None);
+    /// returns the Instance, to move or hide it later.
     #[pyo3(signature = (mesh, world_from_model=None))]
-    fn add_instance(&mut self, mesh: usize, world_from_model: Option<PyReadonlyArray2<'_, f32>>) -> PyResult<()> {
+    fn add_instance(
+        slf: &Bound<'_, Self>,
+        mesh: usize,
+        world_from_model: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Instance> {
         let m = match world_from_model {
-            Some(m) => matrix(&m.as_array())?,
+            Some(m) => arrays::matrix(m, "world_from_model")?,
             None => Mat4::IDENTITY,
         };
-        self.inner.add_instance(mesh, m);
-        Ok(())
+        let mut scene = slf.borrow_mut();
+        if mesh >= scene.inner.meshes.len() {
+            let count = scene.inner.meshes.len();
+            return Err(PyValueError::new_err(format!("mesh {mesh} does not exist ({count} meshes)")));
+        }
+        scene.inner.add_instance(mesh, m);
+        scene.hidden.push(None);
+        scene.poses += 1;
+        Ok(Instance { scene: slf.clone().unbind(), index: scene.inner.instances.len() - 1 })
     }
 
     fn __repr__(&self) -> String {
@@ -199,34 +282,107 @@ impl Scene {
     }
 }
 
-/// A 4x4 numpy matrix (rows) as glam's (columns).
-fn matrix(a: &numpy::ndarray::ArrayView2<'_, f32>) -> PyResult<Mat4> {
-    if a.shape() != [4, 4] {
-        return Err(PyValueError::new_err(format!("a matrix must have shape (4, 4), not {:?}", a.shape())));
-    }
-    Ok(Mat4::from_cols_array_2d(&std::array::from_fn(|c| std::array::from_fn(|r| a[[r, c]]))))
+/// A mesh placed in a scene (`Scene.add_instance`, `Scene.instances`): move it with
+/// `world_from_model`, hide it with `visible`. An uploaded scene takes the change at its next
+/// render, without a new upload (pyrender's `scene.set_pose(node, pose)`).
+#[pyclass(module = "halfway")]
+struct Instance {
+    scene: Py<Scene>,
+    index: usize,
 }
 
-/// A Blinn-Phong material: k_d, k_s, n_s, k_a (default min(k_d + k_s, 1)), k_e.
+#[pymethods]
+impl Instance {
+    /// Its index in the scene (its id in the instance AOV).
+    #[getter]
+    fn index(&self) -> usize {
+        self.index
+    }
+
+    /// The index of its mesh.
+    #[getter]
+    fn mesh(&self, py: Python<'_>) -> usize {
+        self.scene.borrow(py).inner.instances[self.index].mesh
+    }
+
+    /// The 4x4 model-to-world matrix (a copy; assign one to move the instance).
+    #[getter]
+    fn world_from_model<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f32>> {
+        let scene = self.scene.borrow(py);
+        let m = scene.hidden[self.index].unwrap_or(scene.inner.instances[self.index].world_from_model);
+        Array2::from_shape_fn((4, 4), |(r, c)| m.col(c)[r]).into_pyarray(py)
+    }
+
+    #[setter]
+    fn set_world_from_model(&self, py: Python<'_>, m: &Bound<'_, PyAny>) -> PyResult<()> {
+        let m = arrays::matrix(m, "world_from_model")?;
+        let mut scene = self.scene.borrow_mut(py);
+        let scene = &mut *scene;
+        match &mut scene.hidden[self.index] {
+            Some(kept) => *kept = m,
+            None => scene.inner.instances[self.index].world_from_model = m,
+        }
+        scene.poses += 1;
+        Ok(())
+    }
+
+    /// Whether it is drawn.
+    #[getter]
+    fn visible(&self, py: Python<'_>) -> bool {
+        self.scene.borrow(py).hidden[self.index].is_none()
+    }
+
+    #[setter]
+    fn set_visible(&self, py: Python<'_>, visible: bool) {
+        let mut scene = self.scene.borrow_mut(py);
+        let scene = &mut *scene;
+        let drawn = &mut scene.inner.instances[self.index].world_from_model;
+        let hidden = &mut scene.hidden[self.index];
+        match (visible, hidden.take()) {
+            (true, Some(m)) => *drawn = m,
+            (false, None) => *hidden = Some(std::mem::replace(drawn, Mat4::ZERO)),
+            (_, kept) => *hidden = kept,
+        }
+        scene.poses += 1;
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let visible = if self.visible(py) { "True" } else { "False" };
+        format!("Instance({}, mesh {}, visible={visible})", self.index, self.mesh(py))
+    }
+}
+
+/// A Blinn-Phong material: k_d, k_s, n_s, k_a (default k_d), k_e, and an optional base color
+/// `texture` (an (H, W, 3|4) uint8 or [0, 1] float image, sRGB as images are) multiplying k_d,
+/// k_a and alpha.
 #[pyclass(module = "halfway", from_py_object)]
 #[derive(Clone)]
 struct Material {
     inner: RsMaterial,
+    /// The texture, until `Scene.add_material` puts it among the scene's.
+    texture: Option<Arc<Texture>>,
 }
 
 #[pymethods]
 impl Material {
     #[new]
-    #[pyo3(signature = (k_d, k_s=(0.0, 0.0, 0.0), n_s=32.0, k_a=None, k_e=(0.0, 0.0, 0.0)))]
-    fn new(k_d: [f32; 3], k_s: (f32, f32, f32), n_s: f32, k_a: Option<[f32; 3]>, k_e: (f32, f32, f32)) -> Self {
+    #[pyo3(signature = (k_d, k_s=(0.0, 0.0, 0.0), n_s=32.0, k_a=None, k_e=(0.0, 0.0, 0.0), texture=None))]
+    fn new(
+        k_d: [f32; 3],
+        k_s: (f32, f32, f32),
+        n_s: f32,
+        k_a: Option<[f32; 3]>,
+        k_e: (f32, f32, f32),
+        texture: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let mut inner = RsMaterial::new(vec3(k_d), Vec3::new(k_s.0, k_s.1, k_s.2), n_s);
         if let Some(k_a) = k_a {
             inner.k_a = vec3(k_a);
         }
         inner.k_e = Vec3::new(k_e.0, k_e.1, k_e.2);
-        Material { inner }
+        let texture = texture.map(|t| arrays::image(t, "texture")).transpose()?.map(Arc::new);
+        Ok(Material { inner, texture })
     }
-
     /// The material's name, if any.
     #[getter]
     fn name(&self) -> Option<String> {
@@ -352,7 +508,8 @@ impl Light {
     }
 }
 
-/// A camera: `Camera.look_at`, `Camera.from_matrix`, or one of a file's.
+/// A camera: `Camera.look_at`, `Camera.from_matrix`, `Camera.from_intrinsics`, or one of a
+/// file's.
 #[pyclass(module = "halfway", from_py_object)]
 #[derive(Clone)]
 struct Camera {
@@ -375,6 +532,19 @@ fn projection(yfov: Option<f32>, ymag: Option<f32>, znear: Option<f32>, zfar: Op
     }
 }
 
+/// A `world_from_camera` of `convention` as glTF's (looking down -Z, +Y up).
+fn world_from_view(world_from_camera: &Bound<'_, PyAny>, convention: &str) -> PyResult<Mat4> {
+    let m = arrays::matrix(world_from_camera, "world_from_camera")?;
+    match convention {
+        "opengl" => Ok(m),
+        // OpenCV's camera axes in glTF's: x stays, y and z turn around.
+        "opencv" => Ok(m * Mat4::from_scale(Vec3::new(1.0, -1.0, -1.0))),
+        other => Err(PyValueError::new_err(format!(
+            "convention '{other}': give \"opengl\" (glTF's, the default) or \"opencv\""
+        ))),
+    }
+}
+
 #[pymethods]
 impl Camera {
     /// A camera at `eye` looking at `target`; perspective with `yfov` (radians; default 45°), or
@@ -394,21 +564,21 @@ impl Camera {
         Ok(Camera { inner: RsCamera::look_at(vec3(eye), vec3(target), Vec3::new(up.0, up.1, up.2), projection) })
     }
 
-    /// A camera placed by a 4x4 `world_from_camera` matrix (glTF's convention: the camera looks
-    /// down its -Z, +Y up), as `look_at` projects.
+    /// A camera placed by a 4x4 `world_from_camera` matrix in `convention` "opengl" (glTF's and
+    /// pyrender's: the camera looks down its -Z, +Y up) or "opencv" (+Z forward, +Y down),
+    /// projecting as `look_at` does.
     #[staticmethod]
-    #[pyo3(signature = (world_from_camera, yfov=None, ymag=None, znear=None, zfar=None))]
+    #[pyo3(signature = (world_from_camera, yfov=None, ymag=None, znear=None, zfar=None, convention="opengl"))]
     fn from_matrix(
-        world_from_camera: PyReadonlyArray2<'_, f32>,
+        world_from_camera: &Bound<'_, PyAny>,
         yfov: Option<f32>,
         ymag: Option<f32>,
         znear: Option<f32>,
         zfar: Option<f32>,
+        convention: &str,
     ) -> PyResult<Self> {
-        let m = matrix(&world_from_camera.as_array())?;
-        Ok(Camera {
-            inner: RsCamera { name: None, projection: projection(yfov, ymag, znear, zfar)?, world_from_view: m },
-        })
+        let world_from_view = world_from_view(world_from_camera, convention)?;
+        Ok(Camera { inner: RsCamera { name: None, projection: projection(yfov, ymag, znear, zfar)?, world_from_view } })
     }
 
     /// A camera stated as datasets state it: `K` (3x3, `[[fx, 0, cx], [0, fy, cy], [0, 0, 1]]`,
@@ -419,39 +589,29 @@ impl Camera {
     #[pyo3(signature = (world_from_camera, k, width, height, convention="opengl", znear=None, zfar=None))]
     #[allow(clippy::too_many_arguments)]
     fn from_intrinsics(
-        world_from_camera: PyReadonlyArray2<'_, f32>,
-        k: PyReadonlyArray2<'_, f32>,
+        world_from_camera: &Bound<'_, PyAny>,
+        k: &Bound<'_, PyAny>,
         width: u32,
         height: u32,
         convention: &str,
         znear: Option<f32>,
         zfar: Option<f32>,
     ) -> PyResult<Self> {
-        let m = matrix(&world_from_camera.as_array())?;
-        let k = k.as_array();
-        if k.shape() != [3, 3] {
-            return Err(PyValueError::new_err(format!("K must have shape (3, 3), not {:?}", k.shape())));
+        let world_from_view = world_from_view(world_from_camera, convention)?;
+        let (shape, k) = arrays::float_rows(k, "K", &[3]).map(|(_, v)| (v.len(), v))?;
+        if shape != 9 {
+            return Err(PyValueError::new_err(format!("K must have shape (3, 3), not ({}, 3)", shape / 3)));
         }
-        if k[[0, 1]] != 0.0 || k[[1, 0]] != 0.0 || k.row(2).to_vec() != [0.0, 0.0, 1.0] {
+        if k[1] != 0.0 || k[3] != 0.0 || k[6..] != [0.0, 0.0, 1.0] {
             return Err(PyValueError::new_err(format!(
-                "K {k} must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew)"
+                "K {k:?} (rows) must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew)"
             )));
         }
-        let world_from_view = match convention {
-            "opengl" => m,
-            // OpenCV's camera axes in glTF's: x stays, y and z turn around.
-            "opencv" => m * Mat4::from_scale(Vec3::new(1.0, -1.0, -1.0)),
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "convention '{other}': give \"opengl\" (glTF's, the default) or \"opencv\""
-                )));
-            }
-        };
         let projection = Projection::Intrinsics {
-            fx: k[[0, 0]],
-            fy: k[[1, 1]],
-            cx: k[[0, 2]],
-            cy: k[[1, 2]],
+            fx: k[0],
+            fy: k[4],
+            cx: k[2],
+            cy: k[5],
             width,
             height,
             znear: znear.unwrap_or(0.01),
@@ -462,7 +622,7 @@ impl Camera {
         Ok(Camera { inner })
     }
 
-    /// The 4x4 world_from_camera matrix.
+    /// The 4x4 world_from_camera matrix (glTF's convention).
     #[getter]
     fn world_from_camera<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f32>> {
         let m = self.inner.world_from_view;
@@ -485,13 +645,26 @@ enum Prepared {
     Cpu(CpuScene),
 }
 
-/// A scene uploaded to a renderer (`Renderer.upload`): render it many times without uploading
-/// again. It is a snapshot: later changes to the Scene need a new upload. Where the scene has no
-/// lights, each view gets the headlight for its camera.
-#[pyclass(module = "halfway")]
-struct Uploaded {
-    prepared: Mutex<(Prepared, Vec<RsLight>)>,
+/// What an uploaded scene holds between renders.
+struct State {
+    prepared: Prepared,
+    /// The lights the prepared scene has now.
+    lights: Vec<RsLight>,
+    /// The scene as uploaded (its lights and materials), with the poses last written.
     scene: RsScene,
+    /// The source's pose count when its pose was last written.
+    poses: u64,
+}
+
+/// A scene uploaded to a renderer (`Renderer.upload`): render it many times without uploading
+/// again. Changes of pose follow (instances moved or hidden, `Scene.pose`): the next render
+/// writes them into the uploaded buffers. Anything else (lights, materials, new meshes) is a
+/// snapshot of the upload: a change needs a new upload. Where the scene has no lights, each view
+/// gets the headlight for its camera.
+#[pyclass(module = "halfway", frozen)]
+struct Uploaded {
+    state: Mutex<State>,
+    source: Py<Scene>,
 }
 
 enum Backend {
@@ -507,30 +680,6 @@ struct Renderer {
     backend: Backend,
 }
 
-/// What a render returns when asked for floats or AOVs: `color`, and one attribute per AOV.
-#[pyclass(module = "halfway")]
-struct Output {
-    #[pyo3(get)]
-    color: Py<PyAny>,
-    aovs: Py<PyDict>,
-}
-
-#[pymethods]
-impl Output {
-    fn __getattr__(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyAny>> {
-        match self.aovs.bind(py).get_item(name)? {
-            Some(v) => Ok(v.unbind()),
-            None => Err(pyo3::exceptions::PyAttributeError::new_err(format!("this output has no AOV '{name}'"))),
-        }
-    }
-
-    /// The AOVs rendered, by name.
-    #[getter]
-    fn aovs<'py>(&self, py: Python<'py>) -> Bound<'py, PyDict> {
-        self.aovs.bind(py).clone()
-    }
-}
-
 fn tonemap(name: &str) -> PyResult<Tonemap> {
     match name {
         "none" => Ok(Tonemap::None),
@@ -540,37 +689,105 @@ fn tonemap(name: &str) -> PyResult<Tonemap> {
     }
 }
 
-/// The lights a view of `scene` is drawn with: the scene's, or the headlight for its camera.
-fn lights_for(scene: &RsScene, camera: &RsCamera) -> Vec<RsLight> {
-    let mut lit = RsScene { lights: scene.lights.clone(), ..RsScene::new() };
-    defaults::light_if_unlit(&mut lit, camera);
-    lit.lights
+/// What a render call states about its views besides the camera.
+struct Look {
+    size: Option<(u32, u32)>,
+    samples: u32,
+    float: bool,
+    exposure: f32,
+    tonemap: Tonemap,
+    background: [f32; 4],
 }
 
-fn frame_array(py: Python<'_>, frame: &Frame) -> Py<PyAny> {
-    let (w, h) = (frame.width as usize, frame.height as usize);
-    match &frame.color {
-        Color::Srgb8(d) | Color::Linear8(d) => {
-            Array3::from_shape_vec((h, w, 4), d.clone()).expect("rgba").into_pyarray(py).into_any().unbind()
-        }
-        Color::LinearF32(d) => {
-            Array3::from_shape_vec((h, w, 4), d.clone()).expect("rgba").into_pyarray(py).into_any().unbind()
-        }
+impl Look {
+    fn apply(&self, mut view: View) -> View {
+        view.samples = self.samples;
+        view.exposure = self.exposure;
+        view.tonemap = self.tonemap;
+        view.background = self.background;
+        view.format = if self.float { ColorFormat::LinearF32 } else { ColorFormat::Srgb8 };
+        view
     }
 }
 
-fn aov_array(py: Python<'_>, aov: &halfway::AovFrame) -> Py<PyAny> {
-    let (w, h) = (aov.width as usize, aov.height as usize);
-    match &aov.data {
-        AovData::Id(ids) => {
-            Array2::from_shape_vec((h, w), ids.clone()).expect("ids").into_pyarray(py).into_any().unbind()
+/// The request's AOVs from their names; "depth" among them is the depth's flag.
+fn request(rgba: bool, depth: bool, depth_background: f32, aovs: Option<Vec<String>>) -> PyResult<Request> {
+    let mut depth = depth;
+    let mut list = Vec::new();
+    for name in aovs.unwrap_or_default() {
+        match Aov::from_name(&name) {
+            Some(Aov::Depth) => depth = true,
+            Some(a) if !a.is_flow() => list.push(a),
+            _ => return Err(PyValueError::new_err(format!("'{name}' is not an AOV"))),
         }
-        AovData::Float(v) if aov.aov.channels() == 1 => {
-            Array2::from_shape_vec((h, w), v.clone()).expect("depth").into_pyarray(py).into_any().unbind()
+    }
+    if depth_background.is_nan() {
+        return Err(PyValueError::new_err("depth_background must be a number (0.0 as pyrender, or inf)"));
+    }
+    Ok(Request { rgba, depth: depth.then_some(depth_background), aovs: list })
+}
+
+impl Renderer {
+    /// The uploaded scene `scene` is (a Scene is uploaded for the call).
+    fn uploaded<'py>(&self, py: Python<'py>, scene: &Bound<'py, PyAny>) -> PyResult<Bound<'py, Uploaded>> {
+        if let Ok(u) = scene.cast::<Uploaded>() {
+            return Ok(u.clone());
         }
-        AovData::Float(v) => {
-            Array3::from_shape_vec((h, w, 3), v.clone()).expect("rgb").into_pyarray(py).into_any().unbind()
-        }
+        let scene = scene.cast::<Scene>().map_err(|_| {
+            PyValueError::new_err("scene must be a halfway.Scene or a halfway.Uploaded (Renderer.upload)")
+        })?;
+        Bound::new(py, self.upload(py, scene)?)
+    }
+
+    /// Draws the views `make` makes of the uploaded scene (the scene as it is now posed), with
+    /// the GIL released throughout.
+    fn draw(
+        &self,
+        py: Python<'_>,
+        uploaded: &Bound<'_, Uploaded>,
+        make: impl FnOnce(&RsScene) -> PyResult<Vec<View>> + Send,
+        request: &Request,
+    ) -> PyResult<views::Stacks> {
+        let uploaded = uploaded.get();
+        let source = uploaded.source.bind(py).borrow();
+        let source: &Scene = &source;
+        py.detach(|| {
+            let mut guard = uploaded.state.lock().unwrap_or_else(|e| e.into_inner());
+            let state = &mut *guard;
+            if state.poses != source.poses {
+                let written = match (&self.backend, &mut state.prepared) {
+                    (Backend::Gpu(r), Prepared::Gpu(p)) => r.update_pose(p, &source.inner),
+                    (Backend::Cpu(r), Prepared::Cpu(p)) => r.update_pose(p, &source.inner),
+                    _ => Ok(()),
+                };
+                written.map_err(|e| error(format!("{e} (since the upload; upload the scene again)")))?;
+                state.scene.instances.clone_from(&source.inner.instances);
+                state.scene.meshes.clone_from(&source.inner.meshes);
+                state.poses = source.poses;
+            }
+            let views = make(&state.scene)?;
+            if views.is_empty() {
+                return Err(PyValueError::new_err("no cameras: give at least one"));
+            }
+            let (w, h) = (views[0].width, views[0].height);
+            if let Some(v) = views.iter().find(|v| (v.width, v.height) != (w, h)) {
+                return Err(PyValueError::new_err(format!(
+                    "the views differ in size ({w}x{h} and {}x{}): give size=(width, height)",
+                    v.width, v.height
+                )));
+            }
+            let stacks = match (&self.backend, &mut state.prepared) {
+                (Backend::Gpu(r), Prepared::Gpu(p)) => {
+                    views::draw_views(r.as_ref(), p, &mut state.lights, &state.scene, &views, request)
+                }
+                (Backend::Cpu(r), Prepared::Cpu(p)) => {
+                    views::draw_views(r, p, &mut state.lights, &state.scene, &views, request)
+                }
+                // A mistake of the Python caller's, not an error of the library's.
+                _ => return Err(error("scene: it was uploaded to a renderer of the other backend")),
+            };
+            stacks.map_err(error)
+        })
     }
 }
 
@@ -600,23 +817,33 @@ impl Renderer {
     }
 
     /// Uploads `scene` once (validated) for many renders.
-    fn upload(&self, py: Python<'_>, scene: &Scene) -> PyResult<Uploaded> {
-        let scene = scene.inner.clone();
+    fn upload(&self, py: Python<'_>, scene: &Bound<'_, Scene>) -> PyResult<Uploaded> {
+        let (inner, poses) = {
+            let s = scene.borrow();
+            (s.inner.clone(), s.poses)
+        };
         let prepared = py.detach(|| match &self.backend {
-            Backend::Gpu(r) => r.prepare(&scene).map(|p| Prepared::Gpu(Box::new(p))),
-            Backend::Cpu(r) => r.prepare(&scene).map(Prepared::Cpu),
+            Backend::Gpu(r) => r.prepare(&inner).map(|p| Prepared::Gpu(Box::new(p))),
+            Backend::Cpu(r) => r.prepare(&inner).map(Prepared::Cpu),
         });
-        let lights = scene.lights.clone();
-        Ok(Uploaded { prepared: Mutex::new((prepared.map_err(error)?, lights)), scene })
+        let lights = inner.lights.clone();
+        let state = State { prepared: prepared.map_err(error)?, lights, scene: inner, poses };
+        Ok(Uploaded { state: Mutex::new(state), source: scene.clone().unbind() })
     }
 
-    /// Renders a view of `scene` (a Scene, uploaded for this call, or an Uploaded one).
+    /// Renders a view of `scene` (a Scene, uploaded for this call, or an Uploaded one) and
+    /// returns an Output:
     ///
-    /// Returns an (H, W, 4) uint8 sRGB array; with `float=True` or `aovs`, an Output whose
-    /// `color` is (H, W, 4) (float32 linear with `float=True`) and whose attributes are the AOVs:
-    /// depth (H, W) float32, normal/position and the terms (H, W, 3) float32, instance/material
-    /// (H, W) uint32.
-    #[pyo3(signature = (scene, size=None, camera=None, samples=4, float=false, aovs=None, exposure=0.0, tonemap="none", background=(0.0, 0.0, 0.0, 0.0), orbit=None))]
+    /// - `color`: (H, W, 4), or (H, W, 3) with `rgba=False`; uint8 sRGB, or float32 linear with
+    ///   `float=True`;
+    /// - `depth` (with `depth=True`, or "depth" among `aovs`): (H, W) float32, the distance
+    ///   along the camera's forward axis in meters (the library's depth AOV), `depth_background`
+    ///   where nothing was drawn (+inf, or 0.0 as pyrender); else None;
+    /// - the other AOVs as attributes: normal/position and the terms (H, W, 3) float32,
+    ///   instance/material (H, W) uint32.
+    ///
+    /// `color, depth = renderer.render(...)` unpacks it as pyrender's `render` returns.
+    #[pyo3(signature = (scene, size=None, camera=None, samples=4, float=false, rgba=true, depth=false, depth_background=f32::INFINITY, aovs=None, exposure=0.0, tonemap="none", background=(0.0, 0.0, 0.0, 0.0), orbit=None))]
     #[allow(clippy::too_many_arguments)]
     fn render(
         &self,
@@ -626,87 +853,84 @@ impl Renderer {
         camera: Option<Camera>,
         samples: u32,
         float: bool,
+        rgba: bool,
+        depth: bool,
+        depth_background: f32,
         aovs: Option<Vec<String>>,
         exposure: f32,
         tonemap: &str,
         background: (f32, f32, f32, f32),
         orbit: Option<(f32, f32)>,
-    ) -> PyResult<Py<PyAny>> {
-        let aovs: Vec<Aov> = aovs
-            .unwrap_or_default()
-            .iter()
-            .map(|n| Aov::from_name(n).ok_or_else(|| PyValueError::new_err(format!("'{n}' is not an AOV"))))
-            .collect::<PyResult<_>>()?;
-        let uploaded_here;
-        let uploaded: PyRef<'_, Uploaded> = match scene.cast::<Uploaded>() {
-            Ok(u) => u.borrow(),
-            Err(_) => {
-                let scene: PyRef<'_, Scene> = scene.extract().map_err(|_| {
-                    PyValueError::new_err("scene must be a halfway.Scene or a halfway.Uploaded (Renderer.upload)")
-                })?;
-                uploaded_here = Bound::new(py, self.upload(py, &scene)?)?;
-                uploaded_here.borrow()
-            }
+    ) -> PyResult<Output> {
+        let request = request(rgba, depth, depth_background, aovs)?;
+        let look = Look {
+            size,
+            samples,
+            float,
+            exposure,
+            tonemap: self::tonemap(tonemap)?,
+            background: [background.0, background.1, background.2, background.3],
         };
-        let mut view = match camera {
-            Some(c) => {
-                let (w, h) = size.unwrap_or_else(|| c.inner.default_size());
-                View::new(c.inner, w, h)
-            }
-            None => {
-                let spec = ViewSpec::default()
-                    .with_size(size)
-                    .with_orbit(orbit.map(|(azimuth, elevation)| defaults::Orbit { azimuth, elevation }));
-                View::resolve(&uploaded.scene, &spec).map_err(error)?
-            }
+        let uploaded = self.uploaded(py, scene)?;
+        let make = |scene: &RsScene| -> PyResult<Vec<View>> {
+            let view = match camera {
+                Some(c) => {
+                    let (w, h) = look.size.unwrap_or_else(|| c.inner.default_size());
+                    View::new(c.inner, w, h)
+                }
+                None => {
+                    let spec = ViewSpec::default()
+                        .with_size(look.size)
+                        .with_orbit(orbit.map(|(azimuth, elevation)| defaults::Orbit { azimuth, elevation }));
+                    View::resolve(scene, &spec).map_err(error)?
+                }
+            };
+            Ok(vec![look.apply(view)])
         };
-        view.samples = samples;
-        view.exposure = exposure;
-        view.tonemap = self::tonemap(tonemap)?;
-        view.background = [background.0, background.1, background.2, background.3];
-        view.format = if float { ColorFormat::LinearF32 } else { ColorFormat::Srgb8 };
-        let lights = lights_for(&uploaded.scene, &view.camera);
-        let up: &Uploaded = &uploaded;
-        let result = py.detach(|| {
-            let mut guard = up.prepared.lock().unwrap_or_else(|e| e.into_inner());
-            let (prepared, current) = &mut *guard;
-            match (&self.backend, prepared) {
-                (Backend::Gpu(r), Prepared::Gpu(p)) => Some(draw(r.as_ref(), p, current, &lights, &view, &aovs)),
-                (Backend::Cpu(r), Prepared::Cpu(p)) => Some(draw(r, p, current, &lights, &view, &aovs)),
-                _ => None,
-            }
-        });
-        // A mistake of the Python caller's, not an error of the library's.
-        let result = result.ok_or_else(|| error("scene: it was uploaded to a renderer of the other backend"))?;
-        let (frame, aov_frames) = result.map_err(error)?;
-        let color = frame_array(py, &frame);
-        if !float && aovs.is_empty() {
-            return Ok(color);
-        }
-        let dict = PyDict::new(py);
-        for a in &aov_frames {
-            dict.set_item(a.aov.name(), aov_array(py, a))?;
-        }
-        Ok(Py::new(py, Output { color, aovs: dict.unbind() })?.into_any())
+        self.draw(py, &uploaded, make, &request)?.output(py, true)
     }
-}
 
-/// One view's picture and AOVs, the lights set first where they changed.
-fn draw<R: halfway::Renderer>(
-    renderer: &R,
-    prepared: &mut R::Prepared,
-    current: &mut Vec<RsLight>,
-    lights: &[RsLight],
-    view: &View,
-    aovs: &[Aov],
-) -> Result<(Frame, Vec<halfway::AovFrame>), halfway::Error> {
-    if current.as_slice() != lights {
-        renderer.set_lights(prepared, lights)?;
-        *current = lights.to_vec();
+    /// Renders a view of `scene` for each of `cameras` in one call, with the GIL released
+    /// throughout, and returns one Output of stacked arrays: `color` (N, H, W, 4|3), `depth`
+    /// (N, H, W), each AOV (N, H, W[, 3]). The arguments are `render`'s; every view has the one size
+    /// (`size`, or the cameras' own). The same as N `render` calls, faster.
+    #[pyo3(signature = (scene, cameras, size=None, samples=4, float=false, rgba=true, depth=false, depth_background=f32::INFINITY, aovs=None, exposure=0.0, tonemap="none", background=(0.0, 0.0, 0.0, 0.0)))]
+    #[allow(clippy::too_many_arguments)]
+    fn render_many(
+        &self,
+        py: Python<'_>,
+        scene: &Bound<'_, PyAny>,
+        cameras: Vec<Camera>,
+        size: Option<(u32, u32)>,
+        samples: u32,
+        float: bool,
+        rgba: bool,
+        depth: bool,
+        depth_background: f32,
+        aovs: Option<Vec<String>>,
+        exposure: f32,
+        tonemap: &str,
+        background: (f32, f32, f32, f32),
+    ) -> PyResult<Output> {
+        let request = request(rgba, depth, depth_background, aovs)?;
+        let look = Look {
+            size,
+            samples,
+            float,
+            exposure,
+            tonemap: self::tonemap(tonemap)?,
+            background: [background.0, background.1, background.2, background.3],
+        };
+        let uploaded = self.uploaded(py, scene)?;
+        let make = |_: &RsScene| -> PyResult<Vec<View>> {
+            let view = |c: Camera| {
+                let (w, h) = look.size.unwrap_or_else(|| c.inner.default_size());
+                look.apply(View::new(c.inner, w, h))
+            };
+            Ok(cameras.into_iter().map(view).collect())
+        };
+        self.draw(py, &uploaded, make, &request)?.output(py, false)
     }
-    let frame = renderer.render(prepared, view)?;
-    let aovs = aovs.iter().map(|&a| renderer.render_aov(prepared, view, a)).collect::<Result<_, _>>()?;
-    Ok((frame, aovs))
 }
 
 /// The compiled module.
@@ -714,6 +938,7 @@ fn draw<R: halfway::Renderer>(
 fn _halfway(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_class::<Scene>()?;
+    m.add_class::<Instance>()?;
     m.add_class::<Material>()?;
     m.add_class::<Light>()?;
     m.add_class::<Camera>()?;

@@ -49,7 +49,7 @@ def test_the_array_equals_the_command_lines_png(gpu, tmp_path):
     run = subprocess.run([cli(), "render", str(SPHERES), "-o", str(png), "--size", "160x90", "-q"], capture_output=True)
     assert run.returncode == 0, run.stderr.decode()
     expected = np.asarray(Image.open(png).convert("RGBA"))
-    img = gpu.render(halfway.load(SPHERES), size=(160, 90))
+    img = gpu.render(halfway.load(SPHERES), size=(160, 90)).color
     assert img.shape == (90, 160, 4) and img.dtype == np.uint8
     assert np.array_equal(img, expected)
 
@@ -113,8 +113,8 @@ def test_a_matrix_camera_is_the_look_at_camera(gpu):
     look = halfway.Camera.look_at((1, 2, 6), (0, 0, 0), yfov=0.7)
     matrix = halfway.Camera.from_matrix(look.world_from_camera, yfov=0.7)
     assert np.allclose(matrix.world_from_camera, look.world_from_camera)
-    a = gpu.render(scene, size=(48, 32), camera=look)
-    b = gpu.render(scene, size=(48, 32), camera=matrix)
+    a = gpu.render(scene, size=(48, 32), camera=look).color
+    b = gpu.render(scene, size=(48, 32), camera=matrix).color
     assert np.array_equal(a, b)
 
 
@@ -136,7 +136,7 @@ def test_intrinsics_place_a_point_at_fx_x_over_z_plus_cx(gpu):
         halfway.Camera.from_intrinsics(opencv, k, 32, 24, convention="opencv"),
     ]:
         out = gpu.render(scene, size=(32, 24), camera=camera, samples=1)
-        lit = np.argwhere(out[..., 3] > 127)
+        lit = np.argwhere(out.color[..., 3] > 127)
         assert sorted(map(tuple, lit)) == [(17, 18), (17, 19), (17, 20)], lit
     with pytest.raises(ValueError, match="fx 0"):
         halfway.Camera.from_intrinsics(np.eye(4, dtype=np.float32), np.array([[0, 0, 12], [0, 40, 20], [0, 0, 1]], dtype=np.float32), 32, 24)
@@ -238,9 +238,251 @@ def test_a_thousand_renders_keep_memory_flat(gpu):
     scene = gpu.upload(halfway.load(SPHERES))
     rss = {}
     for i in range(1, 1001):
-        img = gpu.render(scene, size=(64, 64), samples=1, orbit=(i % 360, 20))
+        img = gpu.render(scene, size=(64, 64), samples=1, orbit=(i % 360, 20)).color
         assert img.shape == (64, 64, 4)
         if i in (100, 1000):
             rss[i] = resident_bytes()
     growth = rss[1000] - rss[100]
     assert growth < 16 * 2**20, f"resident memory grew {growth / 2**20:.1f} MiB from render 100 to 1000"
+
+
+def emissive_square(scene, center, half, material=None):
+    """A square facing +Z of half-side `half` around `center`, lit by its own k_e; returns its mesh."""
+    m = scene.add_material(material or halfway.Material(k_d=(0, 0, 0), k_e=(1, 1, 1)))
+    (x, y, z), h = center, half
+    positions = np.array([[x - h, y - h, z], [x + h, y - h, z], [x + h, y + h, z], [x - h, y + h, z]])
+    return scene.add_mesh(positions, np.array([[0, 1, 2], [0, 2, 3]]), m)
+
+
+def covered(color):
+    """The (row, column) of the pixels drawn (alpha above half)."""
+    return sorted(map(tuple, np.argwhere(color[..., 3] > 127)))
+
+
+def block(rows, columns):
+    return sorted((r, c) for r in rows for c in columns)
+
+
+# fx = fy = 40, cx = cy = 16 for a 32 x 32 image: a point at OpenCV camera coordinates
+# (X, Y, Z) lands at (40 X / Z + 16, 40 Y / Z + 16).
+K32 = np.array([[40, 0, 16], [0, 40, 16], [0, 0, 1]], dtype=np.float64)
+
+
+def intrinsics_camera():
+    # At the origin, glTF's axes (looking down -Z): world (x, y, -z) is OpenCV's (x, -y, z).
+    return halfway.Camera.from_intrinsics(np.eye(4), K32, 32, 32)
+
+
+def test_render_returns_one_output_rgb_or_rgba_with_depth_as_asked(gpu):
+    # A square 4 m away whose center (0.05, -0.05, -4) lands at pixel (16.5, 16.5), 1.5 px to
+    # each side: it covers the centers of columns and rows 15..=17, and nothing else.
+    scene = halfway.Scene()
+    scene.add_instance(emissive_square(scene, (0.05, -0.05, -4.0), 0.15))
+    out = gpu.render(scene, size=(32, 32), camera=intrinsics_camera(), samples=1)
+    assert isinstance(out, halfway.Output) and out.depth is None
+    assert out.color.shape == (32, 32, 4) and out.color.dtype == np.uint8
+    assert covered(out.color) == block(range(15, 18), range(15, 18))
+    rgb = gpu.render(scene, size=(32, 32), camera=intrinsics_camera(), samples=1, rgba=False)
+    assert rgb.color.shape == (32, 32, 3) and np.array_equal(rgb.color, out.color[..., :3])
+    color, depth = gpu.render(scene, size=(32, 32), camera=intrinsics_camera(), samples=1, depth=True)
+    assert np.array_equal(color, out.color)
+    assert depth.shape == (32, 32) and depth.dtype == np.float32
+    drawn = np.zeros((32, 32), bool)
+    drawn[15:18, 15:18] = True
+    np.testing.assert_allclose(depth[drawn], 4.0, rtol=1e-6)
+    assert np.isinf(depth[~drawn]).all()
+    zero = gpu.render(scene, size=(32, 32), camera=intrinsics_camera(), samples=1, aovs=["depth"], depth_background=0.0)
+    assert (zero.depth[~drawn] == 0).all() and np.array_equal(zero.depth[drawn], depth[drawn])
+    assert zero.aovs["depth"] is zero.depth
+
+
+def test_an_instance_moved_between_renders_moves_in_the_picture(gpu):
+    # The square of the test above, moved 0.4 m right and 0.2 m up at 4 m: 40 * 0.4 / 4 = 4 px
+    # right and 40 * 0.2 / 4 = 2 px up, through the same upload.
+    scene = halfway.Scene()
+    square = scene.add_instance(emissive_square(scene, (0.05, -0.05, -4.0), 0.15))
+    assert isinstance(square, halfway.Instance) and square.index == 0 and square.visible
+    up = gpu.upload(scene)
+    camera = intrinsics_camera()
+
+    def picture():
+        return covered(gpu.render(up, size=(32, 32), camera=camera, samples=1).color)
+
+    assert picture() == block(range(15, 18), range(15, 18))
+    moved = np.eye(4)
+    moved[:3, 3] = [0.4, 0.2, 0.0]
+    square.world_from_model = moved
+    assert np.array_equal(square.world_from_model, moved.astype(np.float32))
+    assert picture() == block(range(13, 16), range(19, 22))
+    square.visible = False
+    assert picture() == [] and not scene.instances[0].visible
+    # Moved while hidden: it shows where it was put last.
+    moved[:3, 3] = [-0.4, 0.0, 0.0]
+    square.world_from_model = moved
+    assert picture() == []
+    scene.instances[0].visible = True
+    assert picture() == block(range(15, 18), range(11, 14))
+    # The CPU reference takes the same pose without a new upload too.
+    cpu = halfway.Renderer("cpu")
+    cpu_up = cpu.upload(scene)
+    square.world_from_model = np.eye(4)
+    assert covered(cpu.render(cpu_up, size=(32, 32), camera=camera, samples=1).color) == block(range(15, 18), range(15, 18))
+
+
+def test_a_change_beyond_a_pose_asks_for_a_new_upload(gpu):
+    scene = halfway.Scene()
+    mesh = emissive_square(scene, (0, 0, -4.0), 0.15)
+    scene.add_instance(mesh)
+    up = gpu.upload(scene)
+    scene.add_instance(mesh)
+    with pytest.raises(halfway.HalfwayError, match="upload the scene again"):
+        gpu.render(up, size=(32, 32), camera=intrinsics_camera())
+
+
+def quad(material_index, scene, **arrays):
+    """The quad [-1, 1]^2 in z = 0 facing +Z, its first vertex the top-left one."""
+    positions = np.array([[-1, 1, 0], [-1, -1, 0], [1, -1, 0], [1, 1, 0]], dtype=np.float32)
+    scene.add_instance(scene.add_mesh(positions, np.array([[0, 1, 2], [0, 2, 3]]), material_index, **arrays))
+
+
+def lit_from_the_front(scene):
+    # k_d = 1, N = L: I = k_d (N.L) = 1 times whatever multiplies k_d (vertex colors, texture).
+    scene.lights = [halfway.Light.directional((0, 0, -1))]
+    return halfway.Camera.look_at((0, 0, 5), (0, 0, 0), ymag=1.0, zfar=10.0)
+
+
+def test_vertex_colors_multiply_k_d(tmp_path):
+    cpu = halfway.Renderer("cpu")
+    rgb = np.array([0.25, 0.5, 0.75])
+    for colors, expected in [
+        (np.tile(rgb, (4, 1)), rgb),
+        (np.tile(np.array([64, 128, 191, 255], dtype=np.uint8), (4, 1)), np.array([64, 128, 191]) / 255),
+    ]:
+        scene = halfway.Scene()
+        quad(scene.add_material(halfway.Material(k_d=(1, 1, 1))), scene, colors=colors)
+        camera = lit_from_the_front(scene)
+        out = cpu.render(scene, size=(4, 4), camera=camera, samples=1, float=True)
+        np.testing.assert_allclose(out.color[..., :3], np.broadcast_to(expected, (4, 4, 3)), atol=1e-6)
+
+
+def srgb_decode(byte):
+    c = np.asarray(byte, dtype=np.float64) / 255
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def test_a_numpy_texture_maps_its_first_row_to_v_0(tmp_path):
+    # A 2 x 2 texture on the quad seen as a 2 x 2 picture: each pixel center is a texel center,
+    # so each pixel is its texel decoded from sRGB, (0, 0) at the top-left vertex: row 0 on top.
+    texels = np.array([[[255, 0, 0], [0, 255, 0]], [[0, 0, 255], [128, 64, 32]]], dtype=np.uint8)
+    uvs = np.array([[0, 0], [0, 1], [1, 1], [1, 0]], dtype=np.float32)
+    cpu = halfway.Renderer("cpu")
+    pictures = []
+    for image in [texels, texels / 255.0, np.dstack([texels, np.full((2, 2), 255, np.uint8)])]:
+        scene = halfway.Scene()
+        quad(scene.add_material(halfway.Material(k_d=(1, 1, 1), texture=image)), scene, uvs=uvs)
+        camera = lit_from_the_front(scene)
+        pictures.append(cpu.render(scene, size=(2, 2), camera=camera, samples=1, float=True).color)
+    np.testing.assert_allclose(pictures[0][..., :3], srgb_decode(texels), atol=1e-5)
+    assert np.array_equal(pictures[0], pictures[1]) and np.array_equal(pictures[0], pictures[2])
+
+
+def test_bad_arrays_raise_value_errors_naming_the_argument():
+    scene = halfway.Scene()
+    m = scene.add_material(halfway.Material(k_d=(1, 1, 1)))
+    p = np.zeros((4, 3))
+    tri = np.array([[0, 1, 2]])
+    cases = [
+        (lambda: scene.add_mesh(np.zeros((4, 2)), tri, m), r"positions must have shape \(N, 3\), not \[4, 2\]"),
+        (lambda: scene.add_mesh(p, tri.astype(np.float32), m), "indices must be an array of integers, not of dtype float32"),
+        (lambda: scene.add_mesh(p.astype(str), tri, m), "positions must be an array of numbers"),
+        (lambda: scene.add_mesh(np.array([[0, 0, 0], [1, np.nan, 0], [0, 1, 0]]), tri, m), r"positions has a value that is not finite \(NaN\) at \[1, 1\]"),
+        (lambda: scene.add_mesh(p, np.array([[0, 1, 4]]), m), r"indices\[0, 2\] is 4, not a vertex: there are 4 \(0 to 3\)"),
+        (lambda: scene.add_mesh(p, np.array([[0, -1, 2]]), m), r"indices\[0, 1\] is -1"),
+        (lambda: scene.add_mesh(p, np.array([[0, 1]]), m), r"indices must have shape \(M, 3\)"),
+        (lambda: scene.add_mesh(p, tri, m, normals=np.zeros((3, 3))), "normals has 3 rows for 4 positions"),
+        (lambda: scene.add_mesh(p, tri, m, normals=np.zeros((4, 3))), r"normals\[0\] is zero"),
+        (lambda: scene.add_mesh(p, tri, m, colors=np.zeros((4, 5))), r"colors must have shape \(N, 3\) or \(N, 4\)"),
+        (lambda: scene.add_mesh(p, tri, m, uvs=np.full((4, 2), np.inf)), "uvs has a value that is not finite"),
+        (lambda: halfway.Material(k_d=(1, 1, 1), texture=np.zeros((2, 2))), r"texture must have shape \(H, W, 3\) or \(H, W, 4\)"),
+        (lambda: halfway.Material(k_d=(1, 1, 1), texture=np.full((2, 2, 3), 1.5)), r"texture is a float image, in \[0, 1\], but has 1.5"),
+        (lambda: halfway.Material(k_d=(1, 1, 1), texture=np.zeros((2, 2, 3), np.int32)), "texture must be a uint8 or float image, not of dtype int32"),
+        (lambda: scene.add_instance(0, np.eye(3)), r"world_from_model must have shape \(4, 4\)"),
+        (lambda: halfway.Camera.from_matrix(np.full((4, 4), np.nan)), "world_from_camera has a value that is not finite"),
+        (lambda: halfway.Camera.from_matrix(np.eye(4), convention="vulkan"), "convention 'vulkan'"),
+    ]
+    for call, message in cases:
+        with pytest.raises(ValueError, match=message):
+            call()
+
+
+def test_flat_shading_without_normals():
+    # A quad tilted 60 degrees about x, given without normals: its face normal is (0, -sin 60, cos 60),
+    # so a light along -Z gives I = k_d (N.L) = cos 60 = 0.5 everywhere on it.
+    scene = halfway.Scene()
+    m = scene.add_material(halfway.Material(k_d=(1, 1, 1)))
+    c, s = np.cos(np.pi / 3), np.sin(np.pi / 3)
+    positions = np.array([[-1, -c, -s], [1, -c, -s], [1, c, s], [-1, c, s]])
+    scene.add_instance(scene.add_mesh(positions, np.array([[0, 1, 2], [0, 2, 3]]), m))
+    camera = lit_from_the_front(scene)
+    out = halfway.Renderer("cpu").render(scene, size=(4, 4), camera=camera, samples=1, float=True)
+    np.testing.assert_allclose(out.color[1:3, 1:3, :3], 0.5, atol=1e-6)
+
+
+def test_an_opencv_matrix_camera_is_the_opengl_one_turned(gpu):
+    scene = halfway.load(SPHERES)
+    look = halfway.Camera.look_at((1, 2, 6), (0, 0, 0), yfov=0.7)
+    opencv = look.world_from_camera @ np.diag([1.0, -1.0, -1.0, 1.0])
+    turned = halfway.Camera.from_matrix(opencv, yfov=0.7, convention="opencv")
+    np.testing.assert_allclose(turned.world_from_camera, look.world_from_camera, atol=1e-6)
+    a = gpu.render(scene, size=(48, 32), camera=look).color
+    b = gpu.render(scene, size=(48, 32), camera=turned).color
+    assert np.array_equal(a, b)
+
+
+def test_render_many_stacks_the_views_of_n_render_calls(gpu):
+    scene = halfway.load(SPHERES)
+    up = gpu.upload(scene)
+    cameras = [halfway.Camera.look_at((6 * np.sin(a), 2, 6 * np.cos(a)), (0, 0, 0), yfov=0.7) for a in np.linspace(0, 3, 5)]
+    many = gpu.render_many(up, cameras, size=(40, 24), rgba=False, depth=True, depth_background=0.0, aovs=["instance"])
+    assert many.color.shape == (5, 24, 40, 3) and many.color.dtype == np.uint8
+    assert many.depth.shape == (5, 24, 40) and many.instance.shape == (5, 24, 40)
+    for i, camera in enumerate(cameras):
+        one = gpu.render(up, size=(40, 24), camera=camera, rgba=False, depth=True, depth_background=0.0, aovs=["instance"])
+        assert np.array_equal(many.color[i], one.color)
+        assert np.array_equal(many.depth[i], one.depth)
+        assert np.array_equal(many.instance[i], one.instance)
+    # The views differ (the cameras do), and float pictures stack too.
+    assert not np.array_equal(many.color[0], many.color[4])
+    floats = halfway.Renderer("cpu").render_many(scene, cameras[:2], size=(8, 6), float=True, samples=1)
+    assert floats.color.shape == (2, 6, 8, 4) and floats.color.dtype == np.float32
+    with pytest.raises(ValueError, match="no cameras"):
+        gpu.render_many(up, [])
+    with pytest.raises(ValueError, match="differ in size"):
+        gpu.render_many(up, [cameras[0], halfway.Camera.from_intrinsics(np.eye(4), K32, 32, 32)])
+
+
+def test_render_many_releases_the_gil_throughout(gpu):
+    # As test_the_gil_is_released_while_rendering, over one call of several views.
+    scene = gpu.upload(halfway.load(SPHERES))
+    cameras = [halfway.Camera.look_at((0, 1, 6 + i), (0, 0, 0)) for i in range(6)]
+    calls = []
+    done = threading.Event()
+
+    def render():
+        start = time.perf_counter()
+        gpu.render_many(scene, cameras, size=(1024, 1024))
+        calls.append((start, time.perf_counter()))
+        done.set()
+
+    thread = threading.Thread(target=render)
+    thread.start()
+    stamps = []
+    while not done.is_set():
+        for _ in range(1000):
+            pass
+        stamps.append(time.perf_counter())
+    thread.join()
+    margin = 4 * sys.getswitchinterval()
+    (start, end), = calls
+    inside = [s for s in stamps if start + margin < s < end - margin]
+    assert len(inside) > 1000, (len(inside), calls)

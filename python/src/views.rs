@@ -1,0 +1,226 @@
+//! Views drawn into stacked arrays: the one path of `Renderer.render` (one view) and
+//! `Renderer.render_many` (N), and the `Output` both return.
+//!
+//! The library renders a view whole (draw, submit, read back), so the overlap `render_many`
+//! gets is between the library's render of view i + 1 and the copy of view i into the stacks
+//! (dropping alpha, replacing the depth background), on a second thread; and the GIL is released
+//! once for all N views instead of once per call. The stacks are plain vectors, handed to numpy
+//! without a copy once every view is in.
+
+use std::sync::mpsc;
+
+use halfway::{Aov, AovData, AovFrame, Color, Frame, Light as RsLight, Scene as RsScene, View, defaults};
+use numpy::IntoPyArray;
+use numpy::ndarray::{ArrayD, IxDyn};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// What each view reads back, besides its color.
+pub struct Request {
+    /// Keep the alpha channel: (…, 4) instead of (…, 3).
+    pub rgba: bool,
+    /// The depth AOV (also asked for by naming "depth" among `aovs`), and what it holds where
+    /// nothing was drawn (the library's +inf, or pyrender's 0).
+    pub depth: Option<f32>,
+    /// The other AOVs.
+    pub aovs: Vec<Aov>,
+}
+
+/// N views' values, one after the other.
+enum Stack {
+    U8(Vec<u8>),
+    F32(Vec<f32>),
+    U32(Vec<u32>),
+}
+
+impl Stack {
+    fn array(self, py: Python<'_>, shape: &[usize]) -> Py<PyAny> {
+        let shape = IxDyn(shape);
+        let wrong = "the stack holds N views of the view's size";
+        match self {
+            Stack::U8(v) => ArrayD::from_shape_vec(shape, v).expect(wrong).into_pyarray(py).into_any().unbind(),
+            Stack::F32(v) => ArrayD::from_shape_vec(shape, v).expect(wrong).into_pyarray(py).into_any().unbind(),
+            Stack::U32(v) => ArrayD::from_shape_vec(shape, v).expect(wrong).into_pyarray(py).into_any().unbind(),
+        }
+    }
+}
+
+/// The stacks of N views of one size: color, depth and each AOV in request order.
+pub struct Stacks {
+    width: usize,
+    height: usize,
+    views: usize,
+    rgba: bool,
+    color: Option<Stack>,
+    depth: Option<Vec<f32>>,
+    aovs: Vec<(Aov, Option<Stack>)>,
+}
+
+impl Stacks {
+    fn new(request: &Request, views: usize, width: u32, height: u32) -> Self {
+        Stacks {
+            width: width as usize,
+            height: height as usize,
+            views,
+            rgba: request.rgba,
+            color: None,
+            depth: request.depth.map(|_| Vec::new()),
+            aovs: request.aovs.iter().map(|&a| (a, None)).collect(),
+        }
+    }
+
+    /// Appends one view's frame and AOV frames (in request order: the depth first, if asked).
+    fn push(&mut self, frame: &Frame, aovs: &[AovFrame], depth_background: Option<f32>) {
+        let pixels = self.width * self.height;
+        let keep = if self.rgba { 4 } else { 3 };
+        fn append<T: Copy>(stack: &mut Vec<T>, rgba: &[T], keep: usize, capacity: usize) {
+            if stack.capacity() == 0 {
+                stack.reserve_exact(capacity);
+            }
+            if keep == 4 {
+                stack.extend_from_slice(rgba);
+            } else {
+                stack.extend(rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]));
+            }
+        }
+        let capacity = self.views * pixels * keep;
+        match (&frame.color, &mut self.color) {
+            (Color::Srgb8(d) | Color::Linear8(d), Some(Stack::U8(s))) => append(s, d, keep, capacity),
+            (Color::LinearF32(d), Some(Stack::F32(s))) => append(s, d, keep, capacity),
+            (Color::Srgb8(d) | Color::Linear8(d), slot @ None) => {
+                let mut s = Vec::new();
+                append(&mut s, d, keep, capacity);
+                *slot = Some(Stack::U8(s));
+            }
+            (Color::LinearF32(d), slot @ None) => {
+                let mut s = Vec::new();
+                append(&mut s, d, keep, capacity);
+                *slot = Some(Stack::F32(s));
+            }
+            _ => unreachable!("every view of one call has the same format"),
+        }
+        let mut frames = aovs.iter();
+        if let (Some(stack), Some(background)) = (&mut self.depth, depth_background) {
+            let d = frames.next().expect("the depth was rendered first");
+            let AovData::Float(values) = &d.data else { unreachable!("depth is a float AOV") };
+            stack.reserve_exact(self.views * pixels);
+            stack.extend(values.iter().map(|&z| if z.is_infinite() { background } else { z }));
+        }
+        for ((_, stack), a) in self.aovs.iter_mut().zip(frames) {
+            match (&a.data, stack) {
+                (AovData::Float(v), Some(Stack::F32(s))) => s.extend_from_slice(v),
+                (AovData::Id(v), Some(Stack::U32(s))) => s.extend_from_slice(v),
+                (AovData::Float(v), slot @ None) => *slot = Some(Stack::F32(v.clone())),
+                (AovData::Id(v), slot @ None) => *slot = Some(Stack::U32(v.clone())),
+                _ => unreachable!("an AOV keeps its kind"),
+            }
+        }
+    }
+
+    /// The Output: arrays of shape (N, H, W, …), or (H, W, …) with `single`.
+    pub fn output(self, py: Python<'_>, single: bool) -> PyResult<Output> {
+        let lead: Vec<usize> = if single { vec![] } else { vec![self.views] };
+        let shape = |tail: &[usize]| -> Vec<usize> {
+            lead.iter().copied().chain([self.height, self.width]).chain(tail.iter().copied()).collect()
+        };
+        let color = self.color.expect("at least one view").array(py, &shape(&[if self.rgba { 4 } else { 3 }]));
+        let depth = self.depth.map(|d| Stack::F32(d).array(py, &shape(&[])));
+        let dict = PyDict::new(py);
+        if let Some(d) = &depth {
+            dict.set_item("depth", d.bind(py))?;
+        }
+        for (aov, stack) in self.aovs {
+            let tail: &[usize] = if aov.channels() == 1 { &[] } else { &[aov.channels()] };
+            dict.set_item(aov.name(), stack.expect("at least one view").array(py, &shape(tail)))?;
+        }
+        Ok(Output { color, depth, aovs: dict.unbind() })
+    }
+}
+
+/// A render's arrays: `color` and `depth` (None unless asked for), and the other AOVs by name
+/// (as attributes, and in `aovs`).
+#[pyclass(module = "halfway")]
+pub struct Output {
+    /// The picture: (H, W, 4) or (H, W, 3) (N first for `render_many`), uint8 sRGB or float32
+    /// linear.
+    #[pyo3(get)]
+    color: Py<PyAny>,
+    /// The depth: distance along the camera's forward axis in meters, the background's value
+    /// where nothing was drawn; None unless asked for.
+    #[pyo3(get)]
+    depth: Option<Py<PyAny>>,
+    aovs: Py<PyDict>,
+}
+
+#[pymethods]
+impl Output {
+    fn __getattr__(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyAny>> {
+        match self.aovs.bind(py).get_item(name)? {
+            Some(v) => Ok(v.unbind()),
+            None => Err(pyo3::exceptions::PyAttributeError::new_err(format!("this output has no AOV '{name}'"))),
+        }
+    }
+
+    /// The AOVs rendered (depth among them, if asked for), by name.
+    #[getter]
+    fn aovs<'py>(&self, py: Python<'py>) -> Bound<'py, PyDict> {
+        self.aovs.bind(py).clone()
+    }
+
+    /// `color, depth = renderer.render(...)`, as pyrender's `render` returns.
+    fn __iter__(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let pair = (self.color.clone_ref(py), self.depth.as_ref().map(|d| d.clone_ref(py)));
+        Ok(pair.into_pyobject(py)?.as_any().try_iter()?.into_any().unbind())
+    }
+}
+
+/// The lights a view of `scene` is drawn with: the scene's, or the headlight for its camera.
+pub fn lights_for(scene: &RsScene, camera: &halfway::Camera) -> Vec<RsLight> {
+    let mut lit = RsScene { lights: scene.lights.clone(), ..RsScene::new() };
+    defaults::light_if_unlit(&mut lit, camera);
+    lit.lights
+}
+
+/// Draws `views` (all of one size and format) of a prepared scene into stacks, copying view i
+/// into them on a second thread while view i + 1 renders. `current` is the prepared scene's
+/// lights, set anew where a view's differ (a headlight follows its camera).
+pub fn draw_views<R: halfway::Renderer>(
+    renderer: &R,
+    prepared: &mut R::Prepared,
+    current: &mut Vec<RsLight>,
+    scene: &RsScene,
+    views: &[View],
+    request: &Request,
+) -> Result<Stacks, halfway::Error> {
+    let (width, height) = (views[0].width, views[0].height);
+    let mut stacks = Stacks::new(request, views.len(), width, height);
+    let passes: Vec<Aov> = request.depth.map(|_| Aov::Depth).into_iter().chain(request.aovs.iter().copied()).collect();
+    // One frame in flight between the threads: the renderer never runs more than one view ahead.
+    let (send, receive) = mpsc::sync_channel::<(Frame, Vec<AovFrame>)>(1);
+    std::thread::scope(|s| {
+        let copier = s.spawn(|| {
+            for (frame, aovs) in receive {
+                stacks.push(&frame, &aovs, request.depth);
+            }
+        });
+        let rendered = (|| -> Result<(), halfway::Error> {
+            for view in views {
+                let lights = lights_for(scene, &view.camera);
+                if current.as_slice() != lights {
+                    renderer.set_lights(prepared, &lights)?;
+                    *current = lights;
+                }
+                let frame = renderer.render(prepared, view)?;
+                let aovs = passes.iter().map(|&a| renderer.render_aov(prepared, view, a)).collect::<Result<_, _>>()?;
+                if send.send((frame, aovs)).is_err() {
+                    break; // the copier panicked; its join below says so
+                }
+            }
+            Ok(())
+        })();
+        drop(send);
+        copier.join().expect("copying a frame into the stacks");
+        rendered
+    })?;
+    Ok(stacks)
+}
