@@ -34,6 +34,16 @@ class Material:
         k_e: RGB = (0.0, 0.0, 0.0),
         texture: Optional[ArrayLike] = None,
     ) -> None: ...
+    @staticmethod
+    def metallic_roughness(
+        base_color: Tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0),
+        metallic: float = 1.0,
+        roughness: float = 1.0,
+        emissive: RGB = (0.0, 0.0, 0.0),
+        texture: Optional[ArrayLike] = None,
+        double_sided: bool = False,
+    ) -> Material:
+        """glTF's metallic-roughness material, converted as halfway's importer converts it."""
     name: Optional[str]
     k_d: RGB
     k_s: RGB
@@ -119,6 +129,12 @@ class Scene:
     instances: list[Instance]
     animations: list[Optional[str]]
     triangles: int
+    @staticmethod
+    def from_trimesh(mesh_or_scene: Any, smooth: bool = True) -> Scene:
+        """A trimesh.Trimesh or trimesh.Scene as a halfway Scene (trimesh imported only here):
+        vertex normals (flat with smooth=False), vertex colors, UVs, materials as glTF's import
+        converts them, a Scene's graph and camera."""
+    def add_camera(self, camera: Camera) -> None: ...
     def pose(self, animation: Optional[str] = None, time: float = 0.0) -> None: ...
     def add_material(self, material: Material) -> int: ...
     def add_mesh(

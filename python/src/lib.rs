@@ -130,6 +130,22 @@ impl Scene {
         self.inner.cameras.iter().cloned().map(|inner| Camera { inner }).collect()
     }
 
+    /// Adds a camera (to `cameras`, where a render without one takes the first).
+    fn add_camera(&mut self, camera: Camera) {
+        self.inner.cameras.push(camera.inner);
+    }
+
+    /// A scene of a `trimesh.Trimesh` or `trimesh.Scene` (trimesh is imported only here): its
+    /// geometry with vertex normals (`smooth`; flat without), vertex colors, UVs (flipped to
+    /// glTF's) and materials (PBR, or simple ones through trimesh's own `to_pbr`) converted as
+    /// halfway converts glTF's, a Scene's graph with its transforms, and its camera.
+    #[staticmethod]
+    #[pyo3(signature = (mesh_or_scene, smooth=true))]
+    fn from_trimesh(py: Python<'_>, mesh_or_scene: &Bound<'_, PyAny>, smooth: bool) -> PyResult<Py<PyAny>> {
+        let module = py.import("halfway._trimesh")?;
+        Ok(module.call_method1("from_trimesh", (mesh_or_scene, smooth))?.unbind())
+    }
+
     /// The instances, in scene order (the ids of the instance AOV).
     #[getter]
     fn instances(slf: &Bound<'_, Self>) -> Vec<Instance> {
@@ -291,6 +307,15 @@ struct Instance {
     index: usize,
 }
 
+impl Instance {
+    /// The scene, to change; a render of it on another thread holds it until it is done.
+    fn scene_mut<'py>(&self, py: Python<'py>) -> PyResult<PyRefMut<'py, Scene>> {
+        self.scene.bind(py).try_borrow_mut().map_err(|_| {
+            pyo3::exceptions::PyRuntimeError::new_err("the scene is being rendered on another thread: pose it after")
+        })
+    }
+}
+
 #[pymethods]
 impl Instance {
     /// Its index in the scene (its id in the instance AOV).
@@ -316,7 +341,7 @@ impl Instance {
     #[setter]
     fn set_world_from_model(&self, py: Python<'_>, m: &Bound<'_, PyAny>) -> PyResult<()> {
         let m = arrays::matrix(m, "world_from_model")?;
-        let mut scene = self.scene.borrow_mut(py);
+        let mut scene = self.scene_mut(py)?;
         let scene = &mut *scene;
         match &mut scene.hidden[self.index] {
             Some(kept) => *kept = m,
@@ -333,8 +358,8 @@ impl Instance {
     }
 
     #[setter]
-    fn set_visible(&self, py: Python<'_>, visible: bool) {
-        let mut scene = self.scene.borrow_mut(py);
+    fn set_visible(&self, py: Python<'_>, visible: bool) -> PyResult<()> {
+        let mut scene = self.scene_mut(py)?;
         let scene = &mut *scene;
         let drawn = &mut scene.inner.instances[self.index].world_from_model;
         let hidden = &mut scene.hidden[self.index];
@@ -344,6 +369,7 @@ impl Instance {
             (_, kept) => *hidden = kept,
         }
         scene.poses += 1;
+        Ok(())
     }
 
     fn __repr__(&self, py: Python<'_>) -> String {
@@ -380,6 +406,28 @@ impl Material {
             inner.k_a = vec3(k_a);
         }
         inner.k_e = Vec3::new(k_e.0, k_e.1, k_e.2);
+        let texture = texture.map(|t| arrays::image(t, "texture")).transpose()?.map(Arc::new);
+        Ok(Material { inner, texture })
+    }
+
+    /// glTF's metallic-roughness material as halfway converts it on import (SHADING.md):
+    /// `base_color` linear RGBA, `texture` as `Material`'s (multiplying the base color before the
+    /// conversion). The defaults are glTF's default material.
+    #[staticmethod]
+    #[pyo3(signature = (base_color=(1.0, 1.0, 1.0, 1.0), metallic=1.0, roughness=1.0, emissive=(0.0, 0.0, 0.0), texture=None, double_sided=false))]
+    fn metallic_roughness(
+        base_color: (f32, f32, f32, f32),
+        metallic: f32,
+        roughness: f32,
+        emissive: (f32, f32, f32),
+        texture: Option<&Bound<'_, PyAny>>,
+        double_sided: bool,
+    ) -> PyResult<Self> {
+        let (r, g, b, alpha) = base_color;
+        let e = Vec3::new(emissive.0, emissive.1, emissive.2);
+        let mut inner = RsMaterial::from_metallic_roughness(Vec3::new(r, g, b), metallic, roughness, e);
+        inner.alpha = alpha.clamp(0.0, 1.0);
+        inner.double_sided = double_sided;
         let texture = texture.map(|t| arrays::image(t, "texture")).transpose()?.map(Arc::new);
         Ok(Material { inner, texture })
     }

@@ -167,6 +167,16 @@ impl Output {
         self.aovs.bind(py).clone()
     }
 
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let describe = |a: &Py<PyAny>| -> PyResult<String> {
+            let a = a.bind(py);
+            Ok(format!("{} {}", a.getattr("shape")?, a.getattr("dtype")?))
+        };
+        let depth = self.depth.as_ref().map(describe).transpose()?.unwrap_or_else(|| "None".into());
+        let names: Vec<String> = self.aovs.bind(py).keys().iter().map(|k| k.to_string()).collect();
+        Ok(format!("Output(color {}, depth {depth}, aovs [{}])", describe(&self.color)?, names.join(", ")))
+    }
+
     /// `color, depth = renderer.render(...)`, as pyrender's `render` returns.
     fn __iter__(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let pair = (self.color.clone_ref(py), self.depth.as_ref().map(|d| d.clone_ref(py)));
@@ -195,6 +205,22 @@ pub fn draw_views<R: halfway::Renderer>(
     let (width, height) = (views[0].width, views[0].height);
     let mut stacks = Stacks::new(request, views.len(), width, height);
     let passes: Vec<Aov> = request.depth.map(|_| Aov::Depth).into_iter().chain(request.aovs.iter().copied()).collect();
+    let mut draw = |view: &View| -> Result<(Frame, Vec<AovFrame>), halfway::Error> {
+        let lights = lights_for(scene, &view.camera);
+        if current.as_slice() != lights {
+            renderer.set_lights(prepared, &lights)?;
+            *current = lights;
+        }
+        let frame = renderer.render(prepared, view)?;
+        let aovs = passes.iter().map(|&a| renderer.render_aov(prepared, view, a)).collect::<Result<_, _>>()?;
+        Ok((frame, aovs))
+    };
+    if let [view] = views {
+        // Nothing to overlap with: no second thread.
+        let (frame, aovs) = draw(view)?;
+        stacks.push(&frame, &aovs, request.depth);
+        return Ok(stacks);
+    }
     // One frame in flight between the threads: the renderer never runs more than one view ahead.
     let (send, receive) = mpsc::sync_channel::<(Frame, Vec<AovFrame>)>(1);
     std::thread::scope(|s| {
@@ -205,14 +231,7 @@ pub fn draw_views<R: halfway::Renderer>(
         });
         let rendered = (|| -> Result<(), halfway::Error> {
             for view in views {
-                let lights = lights_for(scene, &view.camera);
-                if current.as_slice() != lights {
-                    renderer.set_lights(prepared, &lights)?;
-                    *current = lights;
-                }
-                let frame = renderer.render(prepared, view)?;
-                let aovs = passes.iter().map(|&a| renderer.render_aov(prepared, view, a)).collect::<Result<_, _>>()?;
-                if send.send((frame, aovs)).is_err() {
+                if send.send(draw(view)?).is_err() {
                     break; // the copier panicked; its join below says so
                 }
             }

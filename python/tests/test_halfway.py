@@ -486,3 +486,99 @@ def test_render_many_releases_the_gil_throughout(gpu):
     (start, end), = calls
     inside = [s for s in stamps if start + margin < s < end - margin]
     assert len(inside) > 1000, (len(inside), calls)
+
+
+def trimesh_or_skip():
+    return pytest.importorskip("trimesh", reason="trimesh cannot be imported: Scene.from_trimesh is not tested")
+
+
+def the_same_picture(a, b, tmp_path, camera):
+    """a (from_trimesh) and b (trimesh's glTF export of the same, loaded) render alike."""
+    cpu = halfway.Renderer("cpu")
+    pictures = []
+    for scene in (a, b):
+        scene.lights = [halfway.Light.directional((-0.3, -0.5, -1))]
+        scene.ambient = (0.1, 0.1, 0.1)
+        pictures.append(cpu.render(scene, size=(48, 40), camera=camera, samples=1, float=True, depth=True))
+    assert np.array_equal(pictures[0].color, pictures[1].color)
+    assert np.array_equal(pictures[0].depth, pictures[1].depth)
+    return pictures[0]
+
+
+def exported(obj, tmp_path, **options):
+    import trimesh
+
+    path = tmp_path / "exported.glb"
+    path.write_bytes(trimesh.exchange.gltf.export_glb(obj, include_normals=True, **options))
+    return halfway.load(path)
+
+
+def test_from_trimesh_of_a_vertex_colored_mesh_is_its_gltf_export(tmp_path):
+    trimesh = trimesh_or_skip()
+    mesh = trimesh.creation.icosphere(subdivisions=2)
+    mesh.visual.vertex_colors = (np.abs(mesh.vertices) * 255).astype(np.uint8)
+    camera = halfway.Camera.look_at((1, 1.5, 4), (0, 0, 0), yfov=0.8)
+    out = the_same_picture(halfway.Scene.from_trimesh(mesh), exported(mesh, tmp_path), tmp_path, camera)
+    assert (out.color[..., 3] == 1).sum() > 300  # the sphere is there
+    # Flat shading (smooth=False) is the export without normals.
+    flat = halfway.Scene.from_trimesh(mesh, smooth=False)
+    path = tmp_path / "flat.glb"
+    path.write_bytes(trimesh.exchange.gltf.export_glb(mesh, include_normals=False))
+    the_same_picture(flat, halfway.load(path), tmp_path, camera)
+
+
+def test_from_trimesh_of_a_textured_mesh_is_its_gltf_export(tmp_path):
+    trimesh = trimesh_or_skip()
+    from PIL import Image
+
+    mesh = trimesh.creation.box(extents=(2, 2, 2))
+    uv = np.random.RandomState(0).rand(len(mesh.vertices), 2)
+    image = Image.fromarray(np.random.RandomState(1).randint(0, 256, (8, 8, 3)).astype(np.uint8))
+    mesh.visual = trimesh.visual.TextureVisuals(uv=uv, image=image)
+    camera = halfway.Camera.look_at((2.5, 2, 4), (0, 0, 0), yfov=0.8)
+    the_same_picture(halfway.Scene.from_trimesh(mesh), exported(mesh, tmp_path), tmp_path, camera)
+    # Unflipped v (v' = 1 - v) gives another picture: the comparison above sees the convention.
+    flipped = np.column_stack([uv[:, 0], 1 - uv[:, 1]])
+    wrong = trimesh.Trimesh(mesh.vertices, mesh.faces, visual=trimesh.visual.TextureVisuals(uv=flipped, image=image))
+    cpu = halfway.Renderer("cpu")
+    a = cpu.render(halfway.Scene.from_trimesh(mesh), size=(48, 40), camera=camera, samples=1).color
+    b = cpu.render(halfway.Scene.from_trimesh(wrong), size=(48, 40), camera=camera, samples=1).color
+    assert not np.array_equal(a, b)
+
+
+def test_from_trimesh_of_a_scene_keeps_its_graph_and_camera(tmp_path):
+    trimesh = trimesh_or_skip()
+    box = trimesh.creation.box()
+    scene = trimesh.Scene()
+    move = trimesh.transformations.translation_matrix
+    scene.add_geometry(box, geom_name="box", node_name="left", transform=move((-1.5, 0, 0)))
+    scene.graph.update(frame_to="right", geometry="box", matrix=move((1.5, 0, 0)))  # one mesh, twice
+    scene.set_camera(angles=(0.3, 0.2, 0), distance=8, center=(0, 0, 0), fov=(60, 45))
+    ours = halfway.Scene.from_trimesh(scene)
+    assert len(ours.instances) == 2 and {i.mesh for i in ours.instances} == {0}
+    np.testing.assert_allclose([i.world_from_model[0, 3] for i in ours.instances], [-1.5, 1.5])
+    np.testing.assert_allclose(ours.cameras[0].world_from_camera, scene.camera_transform, atol=1e-6)
+    camera = halfway.Camera.look_at((0, 2, 7), (0, 0, 0), yfov=0.8)
+    the_same_picture(ours, exported(scene, tmp_path), tmp_path, camera)
+
+
+def test_halfway_imports_trimesh_only_when_asked():
+    run = subprocess.run([sys.executable, "-c", "import sys, halfway; print('trimesh' in sys.modules)"], capture_output=True)
+    assert run.stdout.decode().strip() == "False", run.stderr.decode()
+
+
+def test_the_readmes_pyrender_script_runs_in_its_halfway_column():
+    trimesh = trimesh_or_skip()
+    text = (ROOT / "README.md").read_text().split("### Coming from pyrender", 1)[1]
+    table = next(chunk for chunk in text.split("\n\n") if chunk.startswith("| pyrender"))
+    rows = [line for line in table.splitlines() if line.startswith("| `")]
+    script = "\n".join(row.split(" | ")[1].strip(" |`") for row in rows)
+    assert len(rows) == 5, script
+    camera_pose = halfway.Camera.look_at((0, 1, 6), (0, 0, 0)).world_from_camera
+    names = {"halfway": halfway, "trimesh": trimesh, "camera_pose": camera_pose}
+    exec(compile(script.replace('"model.glb"', repr(str(SPHERES))), "README.md", "exec"), names)
+    color, depth = names["color"], names["depth"]
+    assert color.shape == (480, 640, 3) and color.dtype == np.uint8 and depth.shape == (480, 640)
+    drawn = depth > 0
+    assert drawn.any() and not drawn.all() and np.isfinite(depth).all()
+    assert (color[0, 0] == 0).all() and color[drawn].mean() > 10  # black background, lit spheres
