@@ -8,7 +8,8 @@ venv=target/python-venv
 # venv was made in, so a copied venv's scripts would install into (and test) the original.
 py="$venv/bin/python"
 [ -x "$py" ] || python3 -m venv "$venv"
-"$py" -m pip install -q maturin pytest pillow trimesh
+# trimesh and rtree (its ray casting) for the from_trimesh and depth tests, which skip without them.
+"$py" -m pip install -q maturin pytest pillow trimesh rtree
 # The wheel, by maturin, in the dev profile that `cargo test` builds, so the dependencies are
 # compiled once (a user's `pip install ./python` builds the release profile).
 rm -rf target/wheels

@@ -582,3 +582,30 @@ def test_the_readmes_pyrender_script_runs_in_its_halfway_column():
     drawn = depth > 0
     assert drawn.any() and not drawn.all() and np.isfinite(depth).all()
     assert (color[0, 0] == 0).all() and color[drawn].mean() > 10  # black background, lit spheres
+
+
+def test_an_off_center_intrinsics_cameras_depth_is_trimeshs_ray_casting(gpu):
+    # Each pixel center's ray, (u + 0.5 - cx) / fx and (v + 0.5 - cy) / fy in OpenCV's camera
+    # axes, cast by trimesh at the same triangles: where it hits, the depth is the hit's distance
+    # along the camera's forward axis; where it misses, nothing is drawn.
+    trimesh = trimesh_or_skip()
+    pytest.importorskip("rtree", reason="rtree cannot be imported: trimesh casts no rays without it")
+    sphere = trimesh.creation.icosphere(subdivisions=3)
+    fx, fy, cx, cy, w, h = 50.0, 45.0, 13.3, 9.7, 32, 24
+    k = np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1]])
+    world_from_camera = np.diag([1.0, -1.0, -1.0, 1.0])  # OpenCV's axes, looking down world -Z
+    world_from_camera[:3, 3] = (0.3, -0.2, 4.0)
+    camera = halfway.Camera.from_intrinsics(world_from_camera, k, w, h, convention="opencv")
+    out = gpu.render(halfway.Scene.from_trimesh(sphere), size=(w, h), camera=camera, samples=1, depth=True)
+
+    u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+    rays = np.stack([(u - cx) / fx, (v - cy) / fy, np.ones_like(u)], axis=-1).reshape(-1, 3)
+    rotation, origin = world_from_camera[:3, :3], world_from_camera[:3, 3]
+    directions = rays @ rotation.T
+    hits, ray, _ = sphere.ray.intersects_location(np.tile(origin, (len(rays), 1)), directions, multiple_hits=False)
+    expected = np.full(w * h, np.inf)
+    expected[ray] = (hits - origin) @ rotation[:, 2]
+    expected = expected.reshape(h, w)
+    assert np.array_equal(np.isfinite(out.depth), np.isfinite(expected))
+    assert np.isfinite(expected).sum() > 100 and not np.isfinite(expected).all()
+    np.testing.assert_allclose(out.depth[np.isfinite(expected)], expected[np.isfinite(expected)], rtol=1e-5)
