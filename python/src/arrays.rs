@@ -103,12 +103,18 @@ pub fn triangle_indices(obj: &Bound<'_, PyAny>, name: &str, vertices: usize) -> 
         .collect()
 }
 
+/// An n x n matrix of finite numbers, row-major (as numpy prints it).
+pub fn square(obj: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f32>> {
+    let (shape, values) = float_values(obj, name)?;
+    if shape != [n, n] {
+        return Err(value_error(format!("{name} must have shape ({n}, {n}), not {shape:?}")));
+    }
+    Ok(values)
+}
+
 /// A 4x4 matrix of finite numbers (rows, as numpy prints it) as glam's (columns).
 pub fn matrix(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Mat4> {
-    let (shape, values) = float_values(obj, name)?;
-    if shape != [4, 4] {
-        return Err(value_error(format!("{name} must have shape (4, 4), not {shape:?}")));
-    }
+    let values = square(obj, name, 4)?;
     Ok(Mat4::from_cols_array_2d(&std::array::from_fn(|c| std::array::from_fn(|r| values[r * 4 + c]))))
 }
 

@@ -646,10 +646,7 @@ impl Camera {
         zfar: Option<f32>,
     ) -> PyResult<Self> {
         let world_from_view = world_from_view(world_from_camera, convention)?;
-        let (shape, k) = arrays::float_rows(k, "K", &[3]).map(|(_, v)| (v.len(), v))?;
-        if shape != 9 {
-            return Err(PyValueError::new_err(format!("K must have shape (3, 3), not ({}, 3)", shape / 3)));
-        }
+        let k = arrays::square(k, "K", 3)?;
         if k[1] != 0.0 || k[3] != 0.0 || k[6..] != [0.0, 0.0, 1.0] {
             return Err(PyValueError::new_err(format!(
                 "K {k:?} (rows) must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew)"
@@ -941,7 +938,7 @@ impl Renderer {
     /// Renders a view of `scene` for each of `cameras` in one call, with the GIL released
     /// throughout, and returns one Output of stacked arrays: `color` (N, H, W, 4|3), `depth`
     /// (N, H, W), each AOV (N, H, W[, 3]). The arguments are `render`'s; every view has the one size
-    /// (`size`, or the cameras' own). The same as N `render` calls, faster.
+    /// (`size`, or the cameras' own). The pictures are those of N `render` calls.
     #[pyo3(signature = (scene, cameras, size=None, samples=4, float=false, rgba=true, depth=false, depth_background=f32::INFINITY, aovs=None, exposure=0.0, tonemap="none", background=(0.0, 0.0, 0.0, 0.0)))]
     #[allow(clippy::too_many_arguments)]
     fn render_many(

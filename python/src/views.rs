@@ -5,7 +5,10 @@
 //! gets is between the library's render of view i + 1 and the copy of view i into the stacks
 //! (dropping alpha, replacing the depth background), on a second thread; and the GIL is released
 //! once for all N views instead of once per call. The stacks are plain vectors, handed to numpy
-//! without a copy once every view is in.
+//! without a copy once every view is in. Measured by `python/bench/render_many.py` on lavapipe
+//! (2 shared cores, 100 views at 256²): 0.98x to 1.16x the speed of 100 `render` calls, as the
+//! copy is small beside a render. More needs the library to submit view i + 1 before it waits
+//! for view i's readback (two readback buffers, a wait on one submission).
 
 use std::sync::mpsc;
 

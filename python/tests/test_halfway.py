@@ -409,6 +409,7 @@ def test_bad_arrays_raise_value_errors_naming_the_argument():
         (lambda: scene.add_instance(0, np.eye(3)), r"world_from_model must have shape \(4, 4\)"),
         (lambda: halfway.Camera.from_matrix(np.full((4, 4), np.nan)), "world_from_camera has a value that is not finite"),
         (lambda: halfway.Camera.from_matrix(np.eye(4), convention="vulkan"), "convention 'vulkan'"),
+        (lambda: halfway.Camera.from_intrinsics(np.eye(4), np.eye(2), 32, 32), r"K must have shape \(3, 3\), not \[2, 2\]"),
     ]
     for call, message in cases:
         with pytest.raises(ValueError, match=message):
