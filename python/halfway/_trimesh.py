@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from ._halfway import Camera, Material, Scene
+from . import Camera, Material, Scene
 
 
 def from_trimesh(obj, smooth=True):
