@@ -193,7 +193,8 @@ impl Scene {
     ///
     /// `positions` (N, 3) and `indices` (M, 3) (counter-clockwise is the front); optional
     /// `normals` (N, 3) (flat shading without them), `colors` (N, 3) or (N, 4) (linear, floats
-    /// or uint8 / 255; they multiply the material's k_d and k_a) and `uvs` (N, 2) (glTF's: (0, 0)
+    /// or uint8 / 255, as glTF's COLOR_0: they multiply k_d and k_a, or a metallic-roughness
+    /// material's base color) and `uvs` (N, 2) (glTF's: (0, 0)
     /// is the texture's first row's first pixel, v runs down the rows; OpenGL's and trimesh's
     /// v runs up: pass (u, 1 - v)).
     #[pyo3(signature = (positions, indices, material, normals=None, colors=None, uvs=None))]
