@@ -763,8 +763,13 @@ fn request(rgba: bool, depth: bool, depth_background: f32, aovs: Option<Vec<Stri
     for name in aovs.unwrap_or_default() {
         match Aov::from_name(&name) {
             Some(Aov::Depth) => depth = true,
-            Some(a) if !a.is_flow() => list.push(a),
-            _ => return Err(PyValueError::new_err(format!("'{name}' is not an AOV"))),
+            Some(a) if a.is_flow() => {
+                return Err(PyValueError::new_err(format!(
+                    "'{name}' is a flow, from two moments of a scene (the command line's flow), not of one view"
+                )));
+            }
+            Some(a) => list.push(a),
+            None => return Err(PyValueError::new_err(format!("'{name}' is not an AOV"))),
         }
     }
     if depth_background.is_nan() {

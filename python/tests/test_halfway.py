@@ -184,6 +184,8 @@ def test_bad_input_raises_clear_exceptions(gpu, tmp_path):
         gpu.render(scene, size=(8, 8), samples=3)
     with pytest.raises(ValueError, match="'colour' is not an AOV"):
         gpu.render(scene, size=(8, 8), aovs=["colour"])
+    with pytest.raises(ValueError, match="'flow' is a flow, from two moments"):
+        gpu.render(scene, size=(8, 8), aovs=["flow"])
     with pytest.raises(ValueError, match="tonemap"):
         gpu.render(scene, size=(8, 8), tonemap="filmic")
     with pytest.raises(ValueError, match="backend"):
