@@ -334,6 +334,13 @@ pub trait Renderer {
     /// Renders one view of a prepared scene.
     fn render(&self, prepared: &Self::Prepared, view: &View) -> Result<Frame, Error>;
 
+    /// Renders `views` of a prepared scene in order: the frames [`Self::render`] gives each. The
+    /// GPU renderer draws a view while it reads the one before back
+    /// ([`crate::GpuRenderer::render_views`]); by default, one view after another.
+    fn render_views(&self, prepared: &Self::Prepared, views: &[View]) -> Result<Vec<Frame>, Error> {
+        views.iter().map(|view| self.render(prepared, view)).collect()
+    }
+
     /// Renders one AOV of a view of a prepared scene ([`Aov`]): the same draws as
     /// [`Self::render`], writing that output instead of the picture.
     fn render_aov(&self, prepared: &Self::Prepared, view: &View, aov: Aov) -> Result<AovFrame, Error>;

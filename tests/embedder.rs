@@ -136,3 +136,35 @@ fn halfways_own_validation_errors_come_back_as_results_not_to_the_handler() {
         .expect("a fitting target renders");
     assert_eq!(heard.load(Ordering::SeqCst), 0);
 }
+
+/// `render_views` (view i + 1 drawn while view i is read back) gives each view's frame exactly
+/// as `render` does: views of two sizes, a float one, one with 4 samples and one that reads
+/// depth back (drawn on its own), in one call.
+#[test]
+fn render_views_gives_what_render_gives_view_by_view() {
+    let renderer = GpuRenderer::new(&halfway::GpuOptions::default()).unwrap();
+    let (scene, view) = sphere_and_view(48, 32);
+    let prepared = renderer.prepare(&scene).unwrap();
+    let mut views = Vec::new();
+    for i in 0..7 {
+        let mut v = view.clone();
+        v.camera.world_from_view = Mat4::from_rotation_y(i as f32 * 0.3) * v.camera.world_from_view;
+        if i % 3 == 1 {
+            (v.width, v.height) = (32, 32);
+        }
+        match i {
+            2 => v.format = ColorFormat::LinearF32,
+            4 => v.samples = 4,
+            5 => v.read_depth = true,
+            _ => {}
+        }
+        views.push(v);
+    }
+    let frames = renderer.render_views(&prepared, &views).unwrap();
+    assert_eq!(frames.len(), views.len());
+    for (i, (frame, view)) in frames.iter().zip(&views).enumerate() {
+        assert_eq!(*frame, renderer.render(&prepared, view).unwrap(), "view {i}");
+    }
+    // The views differ (the camera turns), so a frame in the wrong place would be caught.
+    assert_ne!(frames[0], frames[3]);
+}

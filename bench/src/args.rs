@@ -40,7 +40,8 @@ pub struct BenchArgs {
     #[arg(long, value_name = "DIR", conflicts_with = "peer_turntable")]
     pub peer_new_objects: Option<PathBuf>,
     /// Instead of the sections: only "instances of one mesh" (runs against one draw per
-    /// instance), at 512x512 (or --size).
+    /// instance, at 512x512 or --size) and "many views in a row" (render_views against a loop of
+    /// render, at 256x256 or --size).
     #[arg(long, conflicts_with_all = ["peer_turntable", "peer_new_objects"])]
     pub instances: bool,
     /// With --peer-new-objects: how many objects per round.

@@ -27,6 +27,7 @@ mod posed;
 mod sections;
 mod tiers;
 mod variants;
+mod views;
 
 use std::process::ExitCode;
 
@@ -96,6 +97,7 @@ fn run(args: &BenchArgs) -> Result<()> {
     if args.instances {
         let size = args.size.unwrap_or((512, 512));
         out["instances"] = instances::instances(&renderer, &[1_000, 10_000], size, 20)?;
+        out["views"] = views::views(&renderer, 100, args.size.unwrap_or((256, 256)), 5)?;
         return write_json(args, &out);
     }
     // Found before the first section, so that a missing `halfway` fails at once.
@@ -126,6 +128,8 @@ fn run(args: &BenchArgs) -> Result<()> {
     out["posed"] = posed::posed(&b.renderer, posed_size, if args.smoke { 2 } else { 30 })?;
     let (counts, frames) = if args.smoke { (vec![100], 2) } else { (vec![1_000, 10_000], 20) };
     out["instances"] = instances::instances(&b.renderer, &counts, posed_size, frames)?;
+    let (count, side, rounds) = if args.smoke { (3, 64, 1) } else { (100, 256, 5) };
+    out["views"] = views::views(&b.renderer, count, (side, side), rounds)?;
     out["memory"] = b.memory()?;
     let (views, side) = if args.smoke { (3, 64) } else { (100, 512) };
     out["batch"] = batch::batch(&b.halfway, &b.tmp, views, side)?;

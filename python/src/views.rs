@@ -208,33 +208,54 @@ pub fn draw_views<R: halfway::Renderer>(
     let (width, height) = (views[0].width, views[0].height);
     let mut stacks = Stacks::new(request, views.len(), width, height);
     let passes: Vec<Aov> = request.depth.map(|_| Aov::Depth).into_iter().chain(request.aovs.iter().copied()).collect();
-    let mut draw = |view: &View| -> Result<(Frame, Vec<AovFrame>), halfway::Error> {
-        let lights = lights_for(scene, &view.camera);
-        if current.as_slice() != lights {
-            renderer.set_lights(prepared, &lights)?;
-            *current = lights;
+    // Views in chunks of one light set (a headlight follows its camera) and at most CHUNK views:
+    // a chunk of pictures alone goes through `render_views`, which draws a view while it reads
+    // the one before back; AOVs are passes of each view's own.
+    const CHUNK: usize = 8;
+    let lights: Vec<Vec<RsLight>> = views.iter().map(|v| lights_for(scene, &v.camera)).collect();
+    let mut chunks: Vec<std::ops::Range<usize>> = Vec::new();
+    for i in 0..views.len() {
+        match chunks.last_mut() {
+            Some(c) if c.len() < CHUNK && lights[c.start] == lights[i] => c.end = i + 1,
+            _ => chunks.push(i..i + 1),
         }
-        let frame = renderer.render(prepared, view)?;
-        let aovs = passes.iter().map(|&a| renderer.render_aov(prepared, view, a)).collect::<Result<_, _>>()?;
-        Ok((frame, aovs))
+    }
+    let mut draw = |chunk: std::ops::Range<usize>| -> Result<Vec<(Frame, Vec<AovFrame>)>, halfway::Error> {
+        if *current != lights[chunk.start] {
+            renderer.set_lights(prepared, &lights[chunk.start])?;
+            current.clone_from(&lights[chunk.start]);
+        }
+        let views = &views[chunk];
+        if passes.is_empty() {
+            return Ok(renderer.render_views(prepared, views)?.into_iter().map(|f| (f, Vec::new())).collect());
+        }
+        views
+            .iter()
+            .map(|view| {
+                let frame = renderer.render(prepared, view)?;
+                let aovs = passes.iter().map(|&a| renderer.render_aov(prepared, view, a)).collect::<Result<_, _>>()?;
+                Ok((frame, aovs))
+            })
+            .collect()
     };
-    if let [view] = views {
+    if let [chunk] = chunks.as_slice() {
         // Nothing to overlap with: no second thread.
-        let (frame, aovs) = draw(view)?;
-        stacks.push(&frame, &aovs, request.depth);
+        for (frame, aovs) in draw(chunk.clone())? {
+            stacks.push(&frame, &aovs, request.depth);
+        }
         return Ok(stacks);
     }
-    // One frame in flight between the threads: the renderer never runs more than one view ahead.
-    let (send, receive) = mpsc::sync_channel::<(Frame, Vec<AovFrame>)>(1);
+    // One chunk in flight between the threads: the renderer never runs more than one ahead.
+    let (send, receive) = mpsc::sync_channel::<Vec<(Frame, Vec<AovFrame>)>>(1);
     std::thread::scope(|s| {
         let copier = s.spawn(|| {
-            for (frame, aovs) in receive {
+            for (frame, aovs) in receive.into_iter().flatten() {
                 stacks.push(&frame, &aovs, request.depth);
             }
         });
         let rendered = (|| -> Result<(), halfway::Error> {
-            for view in views {
-                if send.send(draw(view)?).is_err() {
+            for chunk in chunks {
+                if send.send(draw(chunk)?).is_err() {
                     break; // the copier panicked; its join below says so
                 }
             }

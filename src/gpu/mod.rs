@@ -185,6 +185,15 @@ enum Indices {
     Nothing,
 }
 
+/// A frame's color from its readback's bytes.
+fn color_of(format: ColorFormat, bytes: Vec<u8>) -> Color {
+    match format {
+        ColorFormat::Srgb8 => Color::Srgb8(bytes),
+        ColorFormat::Linear8 => Color::Linear8(bytes),
+        ColorFormat::LinearF32 => Color::LinearF32(bytemuck::pod_collect_to_vec(&bytes)),
+    }
+}
+
 /// The draws of `run`'s instances one by one (itself, where it draws one).
 fn singles_of(run: &Draw, stride: u64) -> impl Iterator<Item = Draw> + '_ {
     (0..run.count).map(move |k| Draw {
@@ -457,6 +466,92 @@ impl GpuRenderer {
         Ok(flow_from_moved(aov, &frame, clip_from_world))
     }
 
+    /// Renders `views` of `scene` in order and reads each back, the same frames as
+    /// [`Self::render`] of each, with view i + 1 drawn while view i is copied out (two color
+    /// targets of the call's own, one in flight while the other is read): for many views in a
+    /// row, a dataset's or a turntable's. A view that reads depth back is drawn on its own.
+    pub fn render_views(&self, scene: &GpuScene, views: &[View]) -> Result<Vec<Frame>, Error> {
+        let device = &self.context.device;
+        let mut targets: [Option<ColorTarget>; 2] = [None, None];
+        // The view drawn last, not read yet: its index, its target and its submission.
+        let mut pending: Option<(usize, usize, wgpu::SubmissionIndex)> = None;
+        let mut frames = Vec::with_capacity(views.len());
+        for (i, view) in views.iter().enumerate() {
+            if view.read_depth {
+                if let Some((v, t, index)) = pending.take() {
+                    frames.push(self.read_picture(&views[v], targets[t].as_ref().expect("drawn into"), Some(index))?);
+                }
+                frames.push(self.render(scene, view)?);
+                continue;
+            }
+            self.check_view(scene, view, Pass::Draw)?;
+            let t = pending.as_ref().map_or(0, |&(_, t, _)| 1 - t);
+            let (w, h) = (view.width, view.height);
+            if !targets[t].as_ref().is_some_and(|c| c.fits(w, h, view.format, view.samples)) {
+                let scope = self.scopes();
+                targets[t] = None;
+                let made = ColorTarget::new(device, w, h, view.format, view.samples);
+                self.check(scope)?;
+                targets[t] = Some(made?);
+            }
+            let index = self.submit_picture(scene, view, Pass::Draw, targets[t].as_ref().expect("set above"))?;
+            if let Some((v, u, before)) = pending.replace((i, t, index)) {
+                frames.push(self.read_picture(&views[v], targets[u].as_ref().expect("drawn into"), Some(before))?);
+            }
+        }
+        if let Some((v, t, index)) = pending {
+            frames.push(self.read_picture(&views[v], targets[t].as_ref().expect("drawn into"), Some(index))?);
+        }
+        Ok(frames)
+    }
+
+    /// Draws `view` (which reads no depth back) into `color` and submits it with the copy into
+    /// its readback; the submission's index.
+    fn submit_picture(
+        &self,
+        scene: &GpuScene,
+        view: &View,
+        pass: Pass,
+        color: &ColorTarget,
+    ) -> Result<wgpu::SubmissionIndex, Error> {
+        let device = &self.context.device;
+        let mut depth_slot = self.depth.lock().unwrap_or_else(|e| e.into_inner());
+        let scope = self.scopes();
+        let depth = fitting_depth(device, &mut depth_slot, view.width, view.height, view.samples);
+        let depth = match depth {
+            Ok(depth) => depth,
+            Err(e) => {
+                self.check(scope)?;
+                return Err(e.into());
+            }
+        };
+        let mut encoder = device.create_command_encoder(&Default::default());
+        let guard = scene.in_flight.lock().unwrap_or_else(|e| e.into_inner());
+        let (attachment, resolve) = color.attachments();
+        let format = texture_format(view.format);
+        let targets = Targets { color: attachment, resolve, format, depth: &depth.view, samples: view.samples };
+        self.encode_pass(&mut encoder, scene, view, targets, pass);
+        color.readback.copy_from(&mut encoder, &color.texture, wgpu::TextureAspect::All);
+        let index = self.context.queue.submit([encoder.finish()]);
+        drop(guard);
+        self.check(scope)?;
+        self.baker.maybe_start(&self.context, &self.pipelines, &scene.tiers, false);
+        Ok(index)
+    }
+
+    /// The frame of `view` in `color`'s readback, after submission `after`.
+    fn read_picture(
+        &self,
+        view: &View,
+        color: &ColorTarget,
+        after: Option<wgpu::SubmissionIndex>,
+    ) -> Result<Frame, Error> {
+        let scope = self.scopes();
+        let bytes = color.readback.read(&self.context.device, after);
+        self.check(scope)?;
+        Ok(Frame { width: view.width, height: view.height, color: color_of(view.format, bytes?), depth: None })
+    }
+
     fn render_pass(&self, scene: &GpuScene, view: &View, pass: Pass) -> Result<Frame, Error> {
         self.check_view(scene, view, pass)?;
         let device = &self.context.device;
@@ -503,16 +598,11 @@ impl GpuRenderer {
         self.baker.maybe_start(&self.context, &self.pipelines, &scene.tiers, false);
 
         let scope = self.scopes();
-        let bytes = color.readback.read(device);
-        let depth_bytes = depth_readback.map(|r| r.read(device)).transpose();
+        let bytes = color.readback.read(device, None);
+        let depth_bytes = depth_readback.map(|r| r.read(device, None)).transpose();
         self.check(scope)?;
-        let color_data = match view.format {
-            ColorFormat::Srgb8 => Color::Srgb8(bytes?),
-            ColorFormat::Linear8 => Color::Linear8(bytes?),
-            ColorFormat::LinearF32 => Color::LinearF32(bytemuck::pod_collect_to_vec(&bytes?)),
-        };
         let depth_data = depth_bytes?.map(|b| bytemuck::pod_collect_to_vec(&b));
-        Ok(Frame { width: view.width, height: view.height, color: color_data, depth: depth_data })
+        Ok(Frame { width: view.width, height: view.height, color: color_of(view.format, bytes?), depth: depth_data })
     }
 
     /// Renders `view` of `scene` into `target`, a texture view of this renderer's device of
@@ -821,6 +911,10 @@ impl Renderer for GpuRenderer {
 
     fn render(&self, prepared: &GpuScene, view: &View) -> Result<Frame, Error> {
         GpuRenderer::render(self, prepared, view)
+    }
+
+    fn render_views(&self, prepared: &GpuScene, views: &[View]) -> Result<Vec<Frame>, Error> {
+        GpuRenderer::render_views(self, prepared, views)
     }
 
     fn render_aov(&self, prepared: &GpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {

@@ -74,14 +74,18 @@ impl Readback {
         );
     }
 
-    /// Maps the buffer (after the copy was submitted), waits, and returns the unpadded rows.
-    pub fn read(&self, device: &wgpu::Device) -> Result<Vec<u8>, GpuError> {
+    /// Maps the buffer (after the copy was submitted), waits for submission `after` (every one
+    /// where `None`), and returns the unpadded rows.
+    pub fn read(&self, device: &wgpu::Device, after: Option<wgpu::SubmissionIndex>) -> Result<Vec<u8>, GpuError> {
         let slice = self.buffer.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Readback(e.into()))?;
+        // Up to the submission that copied into it (not the later ones: a view of
+        // `render_views` may be drawing meanwhile), or every submission.
+        let wait = wgpu::PollType::Wait { submission_index: after, timeout: None };
+        device.poll(wait).map_err(|e| GpuError::Readback(e.into()))?;
         rx.recv().map_err(|e| GpuError::Readback(e.into()))?.map_err(|e| GpuError::Readback(e.into()))?;
         let mut out = Vec::with_capacity(self.row_bytes as usize * self.height as usize);
         {
