@@ -8,6 +8,8 @@
 //! no previous one: there the camera stays. A camera of the file follows its node's animation to
 //! the other time; a framing, orbit or listed camera is where the batch puts it.
 
+use std::cell::OnceCell;
+
 use anyhow::{Context, Result};
 use halfway::{Aov, AovFrame, Camera, Light, Moment, Motion, Renderer, Scene, View};
 use serde_json::{Value, json};
@@ -22,6 +24,9 @@ pub struct Posable {
     rest: Scene,
     /// `--animation`.
     animation: Option<String>,
+    /// The scene at the next and at the previous moment, posed once for all the views: their
+    /// times are the command line's `--time` ± dt, the same for every view.
+    posed: [OnceCell<Scene>; 2],
 }
 
 impl Posable {
@@ -38,7 +43,19 @@ impl Posable {
             lights: scene.lights.clone(),
             ..Scene::new()
         };
-        Some(Posable { motion, rest, animation: animation.map(str::to_string) })
+        Some(Posable { motion, rest, animation: animation.map(str::to_string), posed: Default::default() })
+    }
+
+    /// The scene at `time`, the next moment's (or, `backward`, the previous one's), posed on
+    /// first use.
+    fn at(&self, backward: bool, time: f32) -> Result<&Scene> {
+        let cell = &self.posed[usize::from(backward)];
+        if let Some(scene) = cell.get() {
+            return Ok(scene);
+        }
+        let mut scene = self.rest.clone();
+        self.motion.pose_by_key(&mut scene, self.animation.as_deref(), time).context("--animation")?;
+        Ok(cell.get_or_init(|| scene))
     }
 }
 
@@ -92,16 +109,9 @@ pub fn render_flow<R: Renderer>(
     i: usize,
 ) -> Result<AovFrame> {
     let (j, time) = flows.target(aov, i);
-    let other = match posable {
-        Some(p) => {
-            let mut other = p.rest.clone();
-            p.motion.pose_by_key(&mut other, p.animation.as_deref(), time).context("--animation")?;
-            Some(other)
-        }
-        None => None,
-    };
-    let camera = moment_camera(settings, scene, other.as_ref(), own, j)?;
-    let to = Moment { scene: other.as_ref().unwrap_or(scene), camera: &camera };
+    let other = posable.map(|p| p.at(aov == Aov::BackwardFlow, time)).transpose()?;
+    let camera = moment_camera(settings, scene, other, own, j)?;
+    let to = Moment { scene: other.unwrap_or(scene), camera: &camera };
     Ok(renderer.render_flow(prepared, view, aov, to)?)
 }
 
