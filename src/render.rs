@@ -15,6 +15,14 @@ pub enum ViewError {
     /// A sample count other than 1 or 4.
     #[error("{0} samples per pixel: halfway takes 1 or 4")]
     Samples(u32),
+    /// A point size or line width that is not a number of pixels in (0, 1024].
+    #[error("{what} {value} px must be more than 0 and at most 1024 pixels")]
+    PrimitiveSize {
+        /// "point size" or "line width".
+        what: &'static str,
+        /// The value given.
+        value: f32,
+    },
     /// A side of zero pixels.
     #[error("image size {width}x{height} is empty; both sides must be at least 1")]
     EmptySize {
@@ -126,7 +134,16 @@ pub struct View {
     /// shaded once per triangle (at its center), and the samples are averaged. Depth read back
     /// from a view of 4 samples is that of 1 sample at the pixel centers.
     pub samples: u32,
+    /// The side of a point's square, in pixels (glTF's 1 by default): it covers the pixel
+    /// centers inside the square centered on the point's projection (SHADING.md).
+    pub point_size: f32,
+    /// The width of a line segment's rectangle, in pixels (glTF's 1 by default).
+    pub line_width: f32,
 }
+
+/// The largest point size and line width, in pixels: more is a mistake (a point larger than
+/// most images), and its fill would cost like a full-screen quad per point.
+pub const MAX_PRIMITIVE_PIXELS: f32 = 1024.0;
 
 /// A tone map from linear I (after exposure) to displayable values, per channel or per color.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -183,6 +200,8 @@ impl View {
             exposure: 0.0,
             tonemap: Tonemap::None,
             samples: 1,
+            point_size: 1.0,
+            line_width: 1.0,
         }
     }
 
@@ -193,6 +212,11 @@ impl View {
         }
         if !matches!(self.samples, 1 | 4) {
             return Err(ViewError::Samples(self.samples));
+        }
+        for (what, value) in [("point size", self.point_size), ("line width", self.line_width)] {
+            if !(value > 0.0 && value <= MAX_PRIMITIVE_PIXELS) {
+                return Err(ViewError::PrimitiveSize { what, value });
+            }
         }
         self.check_size(limit, renderer)?;
         self.check_intrinsics_aspect()

@@ -54,6 +54,7 @@ fn bindings() -> Vec<(&'static str, Option<String>)> {
         ("LightsPunctualLamp.gltf", sample("LightsPunctualLamp/glTF/LightsPunctualLamp.gltf")),
         ("Fox.gltf", sample("Fox/glTF/Fox.gltf")),
         ("InterpolationTest.glb", sample("InterpolationTest/glTF-Binary/InterpolationTest.glb")),
+        ("MeshPrimitiveModes.gltf", sample("MeshPrimitiveModes/glTF/MeshPrimitiveModes.gltf")),
     ]
 }
 

@@ -167,7 +167,48 @@ fn scenes() -> Vec<(&'static str, Scene)> {
     mirror.add_instance(shape, Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0)) * Mat4::from_rotation_y(0.5));
     mirror.lights.push(Light::directional(Vec3::new(-0.3, -0.5, -1.0), Vec3::ONE));
     out.push(("mirrored", mirror));
+    out.push(("points and lines", points_and_lines()));
     out
+}
+
+/// A sphere's edges as lit lines, its vertices beside it as unlit points of varying color, one
+/// segment running behind the eye (cut at the near plane), over the floor.
+fn points_and_lines() -> Scene {
+    let mut scene = Scene::new();
+    scene.ambient = Vec3::splat(0.1);
+    let lit = scene.add_material(Material::plastic(Vec3::new(0.9, 0.7, 0.2)));
+    let mut unlit = Material::new(Vec3::ONE, Vec3::ZERO, 1.0);
+    unlit.unlit = true;
+    let unlit = scene.add_material(unlit);
+    let gray = scene.add_material(Material::new(Vec3::splat(0.6), Vec3::splat(0.2), 16.0));
+    let sphere = shapes::uv_sphere(0.9, 16, 8, lit);
+    let edges = sphere.indices.chunks_exact(3).flat_map(|t| [t[0], t[1], t[1], t[2], t[2], t[0]]).collect();
+    let lines = scene.add_mesh(halfway::Mesh { indices: edges, topology: halfway::Topology::Lines, ..sphere.clone() });
+    scene.add_instance(lines, Mat4::from_translation(Vec3::new(-1.0, 0.0, 0.0)));
+    let n = sphere.positions.len();
+    let colors = sphere.positions.iter().map(|p| (*p * 0.5 + Vec3::splat(0.5)).extend(1.0)).collect();
+    let points = halfway::Mesh {
+        indices: (0..n as u32).collect(),
+        colors,
+        topology: halfway::Topology::Points,
+        material: unlit,
+        ..sphere
+    };
+    let points = scene.add_mesh(points);
+    scene.add_instance(points, Mat4::from_translation(Vec3::new(1.2, 0.0, 0.0)));
+    let behind = halfway::Mesh {
+        positions: vec![Vec3::new(0.2, -0.5, 0.0), Vec3::new(0.6, 1.5, 9.0)],
+        normals: vec![Vec3::Y; 2],
+        indices: vec![0, 1],
+        topology: halfway::Topology::Lines,
+        material: lit,
+        ..halfway::Mesh::default()
+    };
+    let behind = scene.add_mesh(behind);
+    scene.add_instance(behind, Mat4::IDENTITY);
+    floor(&mut scene, gray);
+    scene.lights.push(Light::directional(Vec3::new(-0.5, -1.0, -0.7), Vec3::ONE));
+    scene
 }
 
 /// A perspective and an orthographic camera, both at (0, 1.2, 5) looking at the origin.
@@ -214,6 +255,10 @@ fn the_gpu_matches_the_reference_over_the_matrix_on_both_tiers() {
                     view.format = format;
                     view.read_depth = true;
                     view.background = [0.1, 0.1, 0.15, 1.0];
+                    // Points and lines at glTF's 1 pixel through one camera, wider through the other.
+                    if camera_name != "perspective" {
+                        (view.point_size, view.line_width) = (3.0, 2.5);
+                    }
                     cases.push((format!("{camera_name}, {}x{}, {samples} samples, {format:?}", size.0, size.1), view));
                 }
             }

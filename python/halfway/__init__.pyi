@@ -150,6 +150,25 @@ class Scene:
         shading without), colors (N, 3|4) linear floats or uint8, uvs (N, 2) with glTF's origin
         (the texture's first row at v = 0; pass (u, 1 - v) for OpenGL's). Bad arrays raise
         ValueError naming the argument."""
+    def add_points(
+        self,
+        positions: ArrayLike,
+        colors: Optional[ArrayLike] = None,
+        normals: Optional[ArrayLike] = None,
+        material: Optional[int] = None,
+    ) -> int:
+        """A point cloud: positions (N, 3), each a square of the render's point_size pixels;
+        lit by `material` where normals (N, 3) are given, else unlit (the material's base color
+        times colors). `material` defaults to white."""
+    def add_lines(
+        self,
+        positions: ArrayLike,
+        indices: ArrayLike,
+        colors: Optional[ArrayLike] = None,
+        normals: Optional[ArrayLike] = None,
+        material: Optional[int] = None,
+    ) -> int:
+        """Line segments: indices (M, 2), each line_width pixels wide; the rest as add_points."""
     def add_sphere(self, radius: float, material: int, segments: int = 64, rings: int = 32) -> int: ...
     def add_instance(self, mesh: int, world_from_model: Optional[ArrayLike] = None) -> Instance: ...
 
@@ -200,6 +219,8 @@ class Renderer:
         tonemap: str = "none",
         background: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
         orbit: Optional[Tuple[float, float]] = None,
+        point_size: float = 1.0,
+        line_width: float = 1.0,
     ) -> Output: ...
     def render_many(
         self,
@@ -215,5 +236,7 @@ class Renderer:
         exposure: float = 0.0,
         tonemap: str = "none",
         background: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
+        point_size: float = 1.0,
+        line_width: float = 1.0,
     ) -> Output:
         """N views in one call, the GIL released throughout: arrays (N, H, W, ...)."""

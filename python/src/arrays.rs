@@ -76,8 +76,9 @@ pub fn chunks<T>(values: &[f32], width: usize, make: impl Fn(&[f32]) -> T) -> Ve
     values.chunks_exact(width).map(make).collect()
 }
 
-/// A triangle list: an (M, 3) integer array whose values index `vertices` vertices.
-pub fn triangle_indices(obj: &Bound<'_, PyAny>, name: &str, vertices: usize) -> PyResult<Vec<u32>> {
+/// A list of primitives of `width` vertices each (triangles 3, segments 2): an (M, width)
+/// integer array whose values index `vertices` vertices.
+pub fn index_rows(obj: &Bound<'_, PyAny>, name: &str, vertices: usize, width: usize) -> PyResult<Vec<u32>> {
     let (array, kind, _) = as_array(obj, name)?;
     if !matches!(kind, 'i' | 'u') {
         return Err(value_error(format!("{name} must be an array of integers, not of dtype {}", dtype_name(&array))));
@@ -85,8 +86,8 @@ pub fn triangle_indices(obj: &Bound<'_, PyAny>, name: &str, vertices: usize) -> 
     let array = array.call_method1("astype", ("int64",))?;
     let array: PyReadonlyArrayDyn<'_, i64> = array.extract()?;
     let view = array.as_array();
-    if !matches!(view.shape(), [_, 3]) {
-        return Err(value_error(format!("{name} must have shape (M, 3), not {:?}", view.shape())));
+    if !matches!(view.shape(), [_, w] if *w == width) {
+        return Err(value_error(format!("{name} must have shape (M, {width}), not {:?}", view.shape())));
     }
     view.iter()
         .enumerate()
@@ -94,8 +95,8 @@ pub fn triangle_indices(obj: &Bound<'_, PyAny>, name: &str, vertices: usize) -> 
             u32::try_from(v).ok().filter(|&v| (v as usize) < vertices).ok_or_else(|| {
                 value_error(format!(
                     "{name}[{}, {}] is {v}, not a vertex: there are {vertices} (0 to {})",
-                    i / 3,
-                    i % 3,
+                    i / width,
+                    i % width,
                     vertices as i64 - 1
                 ))
             })

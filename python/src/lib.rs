@@ -14,7 +14,7 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 use halfway::{
     Aov, Attenuation, Camera as RsCamera, ColorFormat, CpuRenderer, CpuScene, GpuOptions, GpuRenderer, GpuScene,
     ImportOptions, Light as RsLight, Material as RsMaterial, Mesh, Motion, Projection, Scene as RsScene, SpotCone,
-    Texture, TextureRef, Tonemap, View, ViewSpec, defaults,
+    Texture, TextureRef, Tonemap, Topology, View, ViewSpec, defaults,
 };
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
@@ -53,6 +53,35 @@ impl Scene {
     fn of(inner: RsScene, motion: Motion) -> Self {
         let hidden = vec![None; inner.instances.len()];
         Scene { inner, motion, hidden, poses: 0 }
+    }
+
+    /// `add_points` and `add_lines`: the material (a white one where none is given), its unlit
+    /// twin where the points or lines have no normals (SHADING.md, "Points and lines").
+    fn add_points_or_lines(
+        &mut self,
+        attributes: Attributes,
+        indices: Vec<u32>,
+        topology: Topology,
+        material: Option<usize>,
+    ) -> PyResult<usize> {
+        let count = self.inner.materials.len();
+        let material = match material {
+            Some(m) if m >= count => {
+                return Err(PyValueError::new_err(format!("material {m}: the scene has {count} materials")));
+            }
+            Some(m) => m,
+            None => self.inner.add_material(RsMaterial::new(Vec3::ONE, Vec3::ZERO, 1.0).named("white")),
+        };
+        let Attributes { positions, mut normals, colors, .. } = attributes;
+        let material = if normals.is_empty() {
+            normals = vec![Vec3::Z; positions.len()];
+            let twin = RsMaterial { unlit: true, ..self.inner.materials[material].clone() };
+            self.inner.add_material(twin)
+        } else {
+            material
+        };
+        let mesh = Mesh { positions, normals, colors, indices, topology, material, ..Mesh::default() };
+        Ok(self.inner.add_mesh(mesh))
     }
 }
 
@@ -207,53 +236,49 @@ impl Scene {
         colors: Option<&Bound<'_, PyAny>>,
         uvs: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<usize> {
-        let (_, p) = arrays::float_rows(positions, "positions", &[3])?;
-        let positions = arrays::chunks(&p, 3, |r| Vec3::new(r[0], r[1], r[2]));
-        let n = positions.len();
-        let per_vertex = |name: &str, rows: usize| -> PyResult<()> {
-            if rows == n {
-                return Ok(());
-            }
-            Err(PyValueError::new_err(format!("{name} has {rows} rows for {n} positions: one per position")))
-        };
-        let indices = arrays::triangle_indices(indices, "indices", n)?;
-        let normals = match normals {
-            Some(a) => {
-                let (_, v) = arrays::float_rows(a, "normals", &[3])?;
-                let normals = arrays::chunks(&v, 3, |r| Vec3::new(r[0], r[1], r[2]));
-                per_vertex("normals", normals.len())?;
-                if let Some(i) = normals.iter().position(|v| v.length_squared() == 0.0) {
-                    return Err(PyValueError::new_err(format!("normals[{i}] is zero: a normal needs a direction")));
-                }
-                normals
-            }
-            None => Vec::new(),
-        };
-        let colors = match colors {
-            Some(a) => {
-                let (k, mut v) = arrays::float_rows(a, "colors", &[3, 4])?;
-                if a.getattr("dtype").and_then(|d| d.getattr("name")).is_ok_and(|s| s.to_string() == "uint8") {
-                    v.iter_mut().for_each(|c| *c /= 255.0);
-                }
-                let colors = arrays::chunks(&v, k, |r| Vec4::new(r[0], r[1], r[2], if k == 4 { r[3] } else { 1.0 }));
-                per_vertex("colors", colors.len())?;
-                colors
-            }
-            None => Vec::new(),
-        };
-        let tex_coords = match uvs {
-            Some(a) => {
-                let (_, v) = arrays::float_rows(a, "uvs", &[2])?;
-                let uvs = arrays::chunks(&v, 2, |r| Vec2::new(r[0], r[1]));
-                per_vertex("uvs", uvs.len())?;
-                uvs
-            }
-            None => Vec::new(),
-        };
+        let attributes = Attributes::read(positions, normals, colors, uvs)?;
+        let indices = arrays::index_rows(indices, "indices", attributes.positions.len(), 3)?;
+        let Attributes { positions, normals, colors, tex_coords } = attributes;
         let mesh = Mesh { positions, normals, colors, tex_coords, indices, material, ..Mesh::default() };
         // glTF's rule for a primitive without normals: flat shading, each triangle its own vertices.
         let mesh = if mesh.normals.is_empty() { Mesh::flat(&mesh) } else { mesh };
         Ok(self.inner.add_mesh(mesh))
+    }
+
+    /// Adds a point cloud from arrays; returns its mesh's index (place it with `add_instance`).
+    ///
+    /// `positions` (N, 3); optional `colors` (N, 3) or (N, 4) and `normals` (N, 3), as
+    /// `add_mesh` takes them. Each point is a square of the render's `point_size` pixels (1 by
+    /// default; pyrender's renderer-wide `point_size`). With normals it is lit by `material`;
+    /// without, it is drawn unlit: its color is the material's base color times `colors`
+    /// (SHADING.md). `material` defaults to a white one, so `colors` alone give the colors.
+    #[pyo3(signature = (positions, colors=None, normals=None, material=None))]
+    fn add_points(
+        &mut self,
+        positions: &Bound<'_, PyAny>,
+        colors: Option<&Bound<'_, PyAny>>,
+        normals: Option<&Bound<'_, PyAny>>,
+        material: Option<usize>,
+    ) -> PyResult<usize> {
+        let attributes = Attributes::read(positions, normals, colors, None)?;
+        let indices = (0..attributes.positions.len() as u32).collect();
+        self.add_points_or_lines(attributes, indices, Topology::Points, material)
+    }
+
+    /// Adds line segments from arrays; returns the mesh's index. `indices` (M, 2) are the
+    /// segments' ends; the rest as `add_points`, each segment `line_width` pixels wide.
+    #[pyo3(signature = (positions, indices, colors=None, normals=None, material=None))]
+    fn add_lines(
+        &mut self,
+        positions: &Bound<'_, PyAny>,
+        indices: &Bound<'_, PyAny>,
+        colors: Option<&Bound<'_, PyAny>>,
+        normals: Option<&Bound<'_, PyAny>>,
+        material: Option<usize>,
+    ) -> PyResult<usize> {
+        let attributes = Attributes::read(positions, normals, colors, None)?;
+        let indices = arrays::index_rows(indices, "indices", attributes.positions.len(), 2)?;
+        self.add_points_or_lines(attributes, indices, Topology::Lines, material)
     }
 
     /// Adds a UV sphere mesh of `radius`; returns its index.
@@ -735,6 +760,67 @@ fn tonemap(name: &str) -> PyResult<Tonemap> {
     }
 }
 
+/// A mesh's vertex arrays from Python, checked: one row per position each.
+struct Attributes {
+    positions: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    colors: Vec<Vec4>,
+    tex_coords: Vec<Vec2>,
+}
+
+impl Attributes {
+    fn read(
+        positions: &Bound<'_, PyAny>,
+        normals: Option<&Bound<'_, PyAny>>,
+        colors: Option<&Bound<'_, PyAny>>,
+        uvs: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let (_, p) = arrays::float_rows(positions, "positions", &[3])?;
+        let positions = arrays::chunks(&p, 3, |r| Vec3::new(r[0], r[1], r[2]));
+        let n = positions.len();
+        let per_vertex = |name: &str, rows: usize| -> PyResult<()> {
+            if rows == n {
+                return Ok(());
+            }
+            Err(PyValueError::new_err(format!("{name} has {rows} rows for {n} positions: one per position")))
+        };
+        let normals = match normals {
+            Some(a) => {
+                let (_, v) = arrays::float_rows(a, "normals", &[3])?;
+                let normals = arrays::chunks(&v, 3, |r| Vec3::new(r[0], r[1], r[2]));
+                per_vertex("normals", normals.len())?;
+                if let Some(i) = normals.iter().position(|v| v.length_squared() == 0.0) {
+                    return Err(PyValueError::new_err(format!("normals[{i}] is zero: a normal needs a direction")));
+                }
+                normals
+            }
+            None => Vec::new(),
+        };
+        let colors = match colors {
+            Some(a) => {
+                let (k, mut v) = arrays::float_rows(a, "colors", &[3, 4])?;
+                if a.getattr("dtype").and_then(|d| d.getattr("name")).is_ok_and(|s| s.to_string() == "uint8") {
+                    v.iter_mut().for_each(|c| *c /= 255.0);
+                }
+                let colors = arrays::chunks(&v, k, |r| Vec4::new(r[0], r[1], r[2], if k == 4 { r[3] } else { 1.0 }));
+                per_vertex("colors", colors.len())?;
+                colors
+            }
+            None => Vec::new(),
+        };
+        let tex_coords = match uvs {
+            Some(a) => {
+                let (_, v) = arrays::float_rows(a, "uvs", &[2])?;
+                let uvs = arrays::chunks(&v, 2, |r| Vec2::new(r[0], r[1]));
+                per_vertex("uvs", uvs.len())?;
+                uvs
+            }
+            None => Vec::new(),
+        };
+        Ok(Attributes { positions, normals, colors, tex_coords })
+    }
+}
+
 /// What a render call states about its views besides the camera.
 struct Look {
     size: Option<(u32, u32)>,
@@ -743,11 +829,14 @@ struct Look {
     exposure: f32,
     tonemap: Tonemap,
     background: [f32; 4],
+    point_size: f32,
+    line_width: f32,
 }
 
 impl Look {
     fn apply(&self, mut view: View) -> View {
         view.samples = self.samples;
+        (view.point_size, view.line_width) = (self.point_size, self.line_width);
         view.exposure = self.exposure;
         view.tonemap = self.tonemap;
         view.background = self.background;
@@ -894,7 +983,7 @@ impl Renderer {
     ///   instance/material (H, W) uint32.
     ///
     /// `color, depth = renderer.render(...)` unpacks it as pyrender's `render` returns.
-    #[pyo3(signature = (scene, size=None, camera=None, samples=4, float=false, rgba=true, depth=false, depth_background=f32::INFINITY, aovs=None, exposure=0.0, tonemap="none", background=(0.0, 0.0, 0.0, 0.0), orbit=None))]
+    #[pyo3(signature = (scene, size=None, camera=None, samples=4, float=false, rgba=true, depth=false, depth_background=f32::INFINITY, aovs=None, exposure=0.0, tonemap="none", background=(0.0, 0.0, 0.0, 0.0), orbit=None, point_size=1.0, line_width=1.0))]
     #[allow(clippy::too_many_arguments)]
     fn render(
         &self,
@@ -912,6 +1001,8 @@ impl Renderer {
         tonemap: &str,
         background: (f32, f32, f32, f32),
         orbit: Option<(f32, f32)>,
+        point_size: f32,
+        line_width: f32,
     ) -> PyResult<Output> {
         let request = request(rgba, depth, depth_background, aovs)?;
         let look = Look {
@@ -921,6 +1012,8 @@ impl Renderer {
             exposure,
             tonemap: self::tonemap(tonemap)?,
             background: [background.0, background.1, background.2, background.3],
+            point_size,
+            line_width,
         };
         let uploaded = self.uploaded(py, scene)?;
         let make = |scene: &RsScene| -> PyResult<Vec<View>> {
@@ -945,7 +1038,7 @@ impl Renderer {
     /// throughout, and returns one Output of stacked arrays: `color` (N, H, W, 4|3), `depth`
     /// (N, H, W), each AOV (N, H, W[, 3]). The arguments are `render`'s; every view has the one size
     /// (`size`, or the cameras' own). The pictures are those of N `render` calls.
-    #[pyo3(signature = (scene, cameras, size=None, samples=4, float=false, rgba=true, depth=false, depth_background=f32::INFINITY, aovs=None, exposure=0.0, tonemap="none", background=(0.0, 0.0, 0.0, 0.0)))]
+    #[pyo3(signature = (scene, cameras, size=None, samples=4, float=false, rgba=true, depth=false, depth_background=f32::INFINITY, aovs=None, exposure=0.0, tonemap="none", background=(0.0, 0.0, 0.0, 0.0), point_size=1.0, line_width=1.0))]
     #[allow(clippy::too_many_arguments)]
     fn render_many(
         &self,
@@ -962,6 +1055,8 @@ impl Renderer {
         exposure: f32,
         tonemap: &str,
         background: (f32, f32, f32, f32),
+        point_size: f32,
+        line_width: f32,
     ) -> PyResult<Output> {
         let request = request(rgba, depth, depth_background, aovs)?;
         let look = Look {
@@ -971,6 +1066,8 @@ impl Renderer {
             exposure,
             tonemap: self::tonemap(tonemap)?,
             background: [background.0, background.1, background.2, background.3],
+            point_size,
+            line_width,
         };
         let uploaded = self.uploaded(py, scene)?;
         let make = |_: &RsScene| -> PyResult<Vec<View>> {

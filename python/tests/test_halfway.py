@@ -612,3 +612,31 @@ def test_an_off_center_intrinsics_cameras_depth_is_trimeshs_ray_casting(gpu):
     assert np.array_equal(np.isfinite(out.depth), np.isfinite(expected))
     assert np.isfinite(expected).sum() > 100 and not np.isfinite(expected).all()
     np.testing.assert_allclose(out.depth[np.isfinite(expected)], expected[np.isfinite(expected)], rtol=1e-5)
+
+
+def test_points_land_where_the_intrinsics_project_them(gpu):
+    # K32 projects (x, y, -z) to (40 x / z + 16, -40 y / z + 16) (rows down). Points 4 m away at
+    # x = 0.05 and 0.45 land on pixel centers (16.5, 16.5) and (20.5, 16.5); at point_size 3 each
+    # covers the 3 x 3 block about its pixel, in its color, unlit (no normals).
+    scene = halfway.Scene()
+    positions = np.array([[0.05, -0.05, -4.0], [0.45, -0.05, -4.0]], dtype=np.float32)
+    colors = np.array([[255, 0, 0], [0, 0, 255]], dtype=np.uint8)
+    scene.add_instance(scene.add_points(positions, colors=colors))
+    out = gpu.render(scene, size=(32, 32), camera=intrinsics_camera(), samples=1, point_size=3)
+    assert covered(out.color) == sorted(block(range(15, 18), range(15, 18)) + block(range(15, 18), range(19, 22)))
+    out = gpu.render(scene, size=(32, 32), camera=intrinsics_camera(), samples=1, float=True, point_size=3)
+    np.testing.assert_allclose(out.color[16, 16], [1, 0, 0, 1], atol=1e-6)
+    np.testing.assert_allclose(out.color[16, 20], [0, 0, 1, 1], atol=1e-6)
+    # One pixel each at glTF's default size; a segment between them covers row 16 from 16 to 20.
+    one = gpu.render(scene, size=(32, 32), camera=intrinsics_camera(), samples=1)
+    assert covered(one.color) == [(16, 16), (16, 20)]
+    lines = halfway.Scene()
+    lines.add_instance(lines.add_lines(positions, np.array([[0, 1]])))
+    out = gpu.render(lines, size=(32, 32), camera=intrinsics_camera(), samples=1)
+    assert covered(out.color) == block(range(16, 17), range(16, 20))
+    with pytest.raises(ValueError, match=r"indices must have shape \(M, 2\)"):
+        lines.add_lines(positions, np.array([[0, 1, 1]]))
+    with pytest.raises(ValueError, match="colors has 1 rows for 2 positions"):
+        scene.add_points(positions, colors=colors[:1])
+    with pytest.raises(halfway.HalfwayError, match="point size 0"):
+        gpu.render(scene, size=(32, 32), camera=intrinsics_camera(), point_size=0)

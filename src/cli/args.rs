@@ -221,6 +221,14 @@ fn samples(s: &str) -> Result<u32, String> {
     }
 }
 
+fn pixels(s: &str) -> Result<f32, String> {
+    let max = halfway::MAX_PRIMITIVE_PIXELS;
+    match s.parse::<f32>() {
+        Ok(px) if px > 0.0 && px <= max => Ok(px),
+        _ => Err(format!("'{s}': a size in pixels, more than 0 and at most {max}")),
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum TonemapArg {
     /// No tone map: 8-bit outputs clamp to [0, 1].
@@ -393,6 +401,14 @@ pub struct SceneOptions {
     /// Samples per pixel: 4 (multisampled antialiasing at Vulkan's standard positions) or 1.
     #[arg(long, value_name = "1|4", default_value_t = 4, value_parser = samples)]
     pub samples: u32,
+
+    /// The side of a point's square (glTF POINTS), in pixels.
+    #[arg(long, value_name = "PX", default_value_t = 1.0, value_parser = pixels)]
+    pub point_size: f32,
+
+    /// The width of a line segment's rectangle (glTF LINES, LINE_STRIP, LINE_LOOP), in pixels.
+    #[arg(long, value_name = "PX", default_value_t = 1.0, value_parser = pixels)]
+    pub line_width: f32,
 
     /// The tone map after the exposure: none (the lecture's clamp), aces (Narkowicz's ACES
     /// filmic fit) or khronos-neutral (Khronos PBR Neutral).

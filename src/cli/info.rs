@@ -126,9 +126,14 @@ pub fn text(path: &Path, imported: &Imported) -> String {
         0 => String::new(),
         n => format!(" ({n} of them by EXT_mesh_gpu_instancing)"),
     };
+    let (points, lines) = s.point_and_line_counts();
+    let points_and_lines = match (points, lines) {
+        (0, 0) => String::new(),
+        _ => format!(", {points} points and {lines} line segments"),
+    };
     let _ = writeln!(
         out,
-        "  {} nodes, {} instances{instanced} of {} meshes, {} triangles drawn",
+        "  {} nodes, {} instances{instanced} of {} meshes, {} triangles{points_and_lines} drawn",
         imported.nodes,
         s.instances.len(),
         s.meshes.len(),
@@ -261,6 +266,8 @@ pub fn json(path: &Path, imported: &Imported) -> Value {
         "instanced": imported.instanced,
         "meshes": s.meshes.len(),
         "triangles": s.triangle_count(),
+        "points": s.point_and_line_counts().0,
+        "lines": s.point_and_line_counts().1,
         "ambient": arr(s.ambient),
         "materials": s.materials.iter().map(|m| json!({
             "name": m.name,

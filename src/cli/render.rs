@@ -495,6 +495,7 @@ impl SceneSettings<'_> {
         };
         view.exposure = args.exposure;
         view.samples = args.samples;
+        (view.point_size, view.line_width) = (args.point_size, args.line_width);
         view.tonemap = args.tonemap.into();
         Ok((view, lit.lights))
     }

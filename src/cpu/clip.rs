@@ -32,7 +32,7 @@ pub struct ClipVertex {
 }
 
 impl ClipVertex {
-    fn lerp(a: &ClipVertex, b: &ClipVertex, t: f32) -> ClipVertex {
+    pub(super) fn lerp(a: &ClipVertex, b: &ClipVertex, t: f32) -> ClipVertex {
         ClipVertex {
             clip: a.clip + (b.clip - a.clip) * t,
             world: a.world + (b.world - a.world) * t,

@@ -1,7 +1,8 @@
 //! The CPU reference renderer: an independent rasterizer for the same scenes and views.
 //!
 //! It shares `scene/` and `shading.rs` (the CPU twin of the WGSL) with the GPU path and nothing
-//! of `gpu/`. Per view: vertices go to clip space, triangles are clipped (`clip.rs`), divided by
+//! of `gpu/`. Per view: vertices go to clip space, points and line segments become two triangles
+//! each on screen (`expand.rs`), triangles are clipped (`clip.rs`), divided by
 //! w, mapped to the framebuffer and snapped to the sub-pixel grid, culled by their winding, and
 //! rasterized with the top-left rule (`raster.rs`) at the pixel centers, or with 4 samples at
 //! Vulkan's standard sample positions. A first pass keeps, per sample, the nearest opaque or
@@ -20,6 +21,7 @@
 //! Readable first, fast enough second: the suite renders hundreds of small frames with it.
 
 mod clip;
+mod expand;
 #[cfg(feature = "fault-injection")]
 mod fault;
 mod interpolate;
@@ -39,7 +41,7 @@ use crate::color::{quantize, srgb_decode, srgb_encode};
 use crate::error::Error;
 use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View, back_to_front};
-use crate::scene::{AlphaMode, Light, Material, Scene, Texture, TextureRef};
+use crate::scene::{AlphaMode, Light, Material, Scene, Texture, TextureRef, Topology};
 use crate::shading::{self, Coefficients, SurfaceSamples, Terms};
 use clip::{ClipVertex, clip_triangle};
 use rules::Rules;
@@ -72,6 +74,7 @@ struct WorldMesh {
     /// World-space tangents, w the bitangent's sign times the instance's mirroring (±1).
     tangents: Vec<Vec4>,
     indices: Vec<u32>,
+    topology: Topology,
     material: usize,
     /// The instance's index in the scene (the `instance` AOV).
     instance: u32,
@@ -183,68 +186,104 @@ impl CpuRenderer {
         })
     }
 
-    /// Clips, projects and sets up the triangles of one instance. Where `moved` is given (a
-    /// flow's pass, `aov/flow.rs`), the triangles carry those world positions of their vertices
-    /// instead of their own: they are rasterized where they are, P is where they moved.
+    /// Clips, projects and sets up the triangles of one instance: its own, or the quads of its
+    /// points and segments (`expand.rs`), of `view`'s sizes. Where `moved` is given (a flow's
+    /// pass, `aov/flow.rs`), the triangles carry those world positions of their vertices instead
+    /// of their own: they are rasterized where they are, P is where they moved.
     fn mesh_triangles(
         &self,
         mesh: &WorldMesh,
         moved: Option<&[Vec3]>,
-        clip_from_world: glam::Mat4,
+        (clip_from_world, view): (glam::Mat4, &View),
+        out: &mut Vec<ScreenTriangle>,
+    ) {
+        let clip: Vec<Vec4> = mesh.positions.iter().map(|p| clip_from_world * p.extend(1.0)).collect();
+        let world = moved.unwrap_or(&mesh.positions);
+        let corner = |i: u32| {
+            let i = i as usize;
+            ClipVertex {
+                clip: clip[i],
+                world: world[i],
+                normal: mesh.normals[i],
+                uv0: mesh.uv0[i],
+                uv1: mesh.uv1[i],
+                color: mesh.colors[i],
+                tangent: mesh.tangents[i],
+            }
+        };
+        let size = (view.width as f64, view.height as f64);
+        let viewport = glam::Vec2::new(view.width as f32, view.height as f32);
+        match mesh.topology {
+            Topology::Triangles => {
+                for tri in mesh.indices.chunks_exact(3) {
+                    self.set_up([corner(tri[0]), corner(tri[1]), corner(tri[2])], mesh, true, size, out);
+                }
+            }
+            Topology::Points => {
+                for &i in &mesh.indices {
+                    let quad = expand::point_quad(corner(i), view.point_size, viewport);
+                    for t in expand::QUAD_TRIANGLES {
+                        self.set_up(t.map(|k| quad[k]), mesh, false, size, out);
+                    }
+                }
+            }
+            Topology::Lines => {
+                for segment in mesh.indices.chunks_exact(2) {
+                    let (a, b) = (corner(segment[0]), corner(segment[1]));
+                    let Some(quad) = expand::segment_quad(a, b, view.line_width, viewport) else { continue };
+                    for t in expand::QUAD_TRIANGLES {
+                        self.set_up(t.map(|k| quad[k]), mesh, false, size, out);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Clips one triangle of `mesh`, projects it to a framebuffer of `(w, h)` pixels and sets it
+    /// up for coverage. A triangle that does not `face` (a point's or a segment's) is never
+    /// culled and always front-facing: its normal is never flipped.
+    fn set_up(
+        &self,
+        tri: [ClipVertex; 3],
+        mesh: &WorldMesh,
+        faces: bool,
         (w, h): (f64, f64),
         out: &mut Vec<ScreenTriangle>,
     ) {
-        let reversed = self.rules.reversed_fill_rule;
-        let clip: Vec<Vec4> = mesh.positions.iter().map(|p| clip_from_world * p.extend(1.0)).collect();
-        let world = moved.unwrap_or(&mesh.positions);
-        for tri in mesh.indices.chunks_exact(3) {
-            let corner = |i: u32| {
-                let i = i as usize;
-                ClipVertex {
-                    clip: clip[i],
-                    world: world[i],
-                    normal: mesh.normals[i],
-                    uv0: mesh.uv0[i],
-                    uv1: mesh.uv1[i],
-                    color: mesh.colors[i],
-                    tangent: mesh.tangents[i],
-                }
-            };
-            let polygon = clip_triangle([corner(tri[0]), corner(tri[1]), corner(tri[2])]);
-            let vertices = polygon.vertices();
-            for k in 1..vertices.len().saturating_sub(1) {
-                let fan = [vertices[0], vertices[k], vertices[k + 1]];
-                // Viewport: x right, y down, depth = z_ndc.
-                let fb = fan.map(|v| {
-                    let ndc = v.clip.truncate() / v.clip.w;
-                    [(ndc.x as f64 * 0.5 + 0.5) * w, (0.5 - ndc.y as f64 * 0.5) * h]
-                });
-                // Negative area with y down is counter-clockwise in NDC: the front face, unless
-                // the instance mirrors.
-                let ccw = raster::signed_area(fb) < 0;
-                let front = ccw != mesh.mirrored;
-                if mesh.cull_back && !front {
-                    continue;
-                }
-                let Some(setup) = raster::setup(fb, reversed) else { continue };
-                // The setup's vertex order, which may have swapped the last two.
-                let order = if setup.swapped { [0, 2, 1] } else { [0, 1, 2] };
-                out.push(ScreenTriangle {
-                    setup,
-                    fb: order.map(|i| DVec2::new(fb[i][0], fb[i][1])),
-                    z: order.map(|i| fan[i].clip.z / fan[i].clip.w),
-                    inv_w: order.map(|i| 1.0 / fan[i].clip.w),
-                    world: order.map(|i| fan[i].world),
-                    normal: order.map(|i| fan[i].normal),
-                    uv0: order.map(|i| fan[i].uv0),
-                    uv1: order.map(|i| fan[i].uv1),
-                    color: order.map(|i| fan[i].color),
-                    tangent: order.map(|i| fan[i].tangent),
-                    material: mesh.material as u32,
-                    instance: mesh.instance,
-                    front,
-                });
+        let polygon = clip_triangle(tri);
+        let vertices = polygon.vertices();
+        for k in 1..vertices.len().saturating_sub(1) {
+            let fan = [vertices[0], vertices[k], vertices[k + 1]];
+            // Viewport: x right, y down, depth = z_ndc.
+            let fb = fan.map(|v| {
+                let ndc = v.clip.truncate() / v.clip.w;
+                [(ndc.x as f64 * 0.5 + 0.5) * w, (0.5 - ndc.y as f64 * 0.5) * h]
+            });
+            // Negative area with y down is counter-clockwise in NDC: the front face, unless
+            // the instance mirrors.
+            let ccw = raster::signed_area(fb) < 0;
+            let front = !faces || ccw != mesh.mirrored;
+            if faces && mesh.cull_back && !front {
+                continue;
             }
+            let Some(setup) = raster::setup(fb, self.rules.reversed_fill_rule) else { continue };
+            // The setup's vertex order, which may have swapped the last two.
+            let order = if setup.swapped { [0, 2, 1] } else { [0, 1, 2] };
+            out.push(ScreenTriangle {
+                setup,
+                fb: order.map(|i| DVec2::new(fb[i][0], fb[i][1])),
+                z: order.map(|i| fan[i].clip.z / fan[i].clip.w),
+                inv_w: order.map(|i| 1.0 / fan[i].clip.w),
+                world: order.map(|i| fan[i].world),
+                normal: order.map(|i| fan[i].normal),
+                uv0: order.map(|i| fan[i].uv0),
+                uv1: order.map(|i| fan[i].uv1),
+                color: order.map(|i| fan[i].color),
+                tangent: order.map(|i| fan[i].tangent),
+                material: mesh.material as u32,
+                instance: mesh.instance,
+                front,
+            });
         }
     }
 
@@ -254,7 +293,7 @@ impl CpuRenderer {
     /// `moved` (per instance of the scene) is a flow's ([`Self::mesh_triangles`]).
     fn triangles(&self, scene: &CpuScene, view: &View, blend: bool, moved: Option<&[Vec<Vec3>]>) -> ViewTriangles {
         let clip_from_world = view.camera.clip_from_world(view.aspect());
-        let size = (view.width as f64, view.height as f64);
+        let seen = (clip_from_world, view);
         let moved_of = |mesh: &WorldMesh| moved.map(|m| m[mesh.instance as usize].as_slice());
         let mut opaque = Vec::new();
         let mut blend_meshes = Vec::new();
@@ -262,7 +301,7 @@ impl CpuRenderer {
             if scene.materials[mesh.material].alpha_mode == AlphaMode::Blend {
                 blend_meshes.push(mesh);
             } else {
-                self.mesh_triangles(mesh, moved_of(mesh), clip_from_world, size, &mut opaque);
+                self.mesh_triangles(mesh, moved_of(mesh), seen, &mut opaque);
             }
         }
         let centers: Vec<Vec3> = blend_meshes.iter().map(|m| m.center).collect();
@@ -270,7 +309,7 @@ impl CpuRenderer {
             .into_iter()
             .map(|i| {
                 let mut tris = Vec::new();
-                self.mesh_triangles(blend_meshes[i], moved_of(blend_meshes[i]), clip_from_world, size, &mut tris);
+                self.mesh_triangles(blend_meshes[i], moved_of(blend_meshes[i]), seen, &mut tris);
                 tris
             })
             .collect();
@@ -600,6 +639,7 @@ fn world_meshes(scene: &Scene) -> Vec<WorldMesh> {
                 colors: if mesh.colors.is_empty() { vec![Vec4::ONE; n] } else { mesh.colors.clone() },
                 tangents: world_tangents(mesh, inst),
                 indices: mesh.indices.clone(),
+                topology: mesh.topology,
                 material: mesh.material,
                 instance: i as u32,
                 cull_back: !scene.materials[mesh.material].double_sided,

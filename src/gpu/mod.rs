@@ -816,6 +816,17 @@ impl GpuRenderer {
                 material = Some(draw.material);
             }
             let Some(mesh) = &scene.meshes[draw.mesh] else { continue };
+            if let Some((group, vertices)) = &mesh.pulled {
+                match moved {
+                    Some(moved) => {
+                        let Some(buffer) = &moved[draw.instance] else { continue };
+                        pass.set_bind_group(2, &mesh.pulled_group(&self.context, &self.pipelines, buffer), &[]);
+                    }
+                    None => pass.set_bind_group(2, group, &[]),
+                }
+                pass.draw(0..*vertices, 0..1);
+                continue;
+            }
             if let Some(moved) = moved {
                 let Some(buffer) = &moved[draw.instance] else { continue };
                 pass.set_vertex_buffer(1, buffer.slice(..));

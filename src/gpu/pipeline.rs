@@ -118,6 +118,11 @@ pub enum Vertex {
     Main,
     /// `vs_plain`: position and normal, for plain draws.
     Plain,
+    /// `vs_points`: each point a square of two triangles, six vertices of a non-indexed draw,
+    /// its vertex and index pulled from the mesh's buffers (group 2).
+    Points,
+    /// `vs_lines`: each segment a rectangle of two triangles, as [`Vertex::Points`].
+    Lines,
 }
 
 /// A flow pass's second vertex buffer: one world position per vertex.
@@ -126,6 +131,10 @@ const MOVED_ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![6 
 impl Vertex {
     fn entry_point(self, moved: bool, instanced: bool) -> &'static str {
         match (self, moved, instanced) {
+            (Vertex::Points, true, _) => "vs_points_moved",
+            (Vertex::Points, false, _) => "vs_points",
+            (Vertex::Lines, true, _) => "vs_lines_moved",
+            (Vertex::Lines, false, _) => "vs_lines",
             (Vertex::Main, true, _) => "vs_moved",
             (Vertex::Main, false, true) => "vs_instanced",
             (Vertex::Main, false, false) => "vs_main",
@@ -135,20 +144,24 @@ impl Vertex {
         }
     }
 
-    /// The stride of the vertices it reads: [`VertexRaw`] or [`PlainVertexRaw`].
-    fn stride(self) -> u64 {
-        match self {
-            Vertex::Main => size_of::<VertexRaw>() as u64,
-            Vertex::Plain => size_of::<PlainVertexRaw>() as u64,
-        }
+    /// Whether it pulls its vertices from storage buffers (group 2) instead of vertex buffers.
+    pub fn pulls(self) -> bool {
+        matches!(self, Vertex::Points | Vertex::Lines)
     }
 
-    /// The attributes it reads.
-    fn attributes(self) -> &'static [wgpu::VertexAttribute] {
-        match self {
-            Vertex::Main => &VERTEX_ATTRIBUTES,
-            Vertex::Plain => &VERTEX_ATTRIBUTES[..2],
-        }
+    /// The vertex buffer it reads, with its stride and attributes: [`VertexRaw`] or
+    /// [`PlainVertexRaw`]; none where it pulls.
+    fn buffer(self) -> Option<wgpu::VertexBufferLayout<'static>> {
+        let (stride, attributes) = match self {
+            Vertex::Main => (size_of::<VertexRaw>(), &VERTEX_ATTRIBUTES[..]),
+            Vertex::Plain => (size_of::<PlainVertexRaw>(), &VERTEX_ATTRIBUTES[..2]),
+            Vertex::Points | Vertex::Lines => return None,
+        };
+        Some(wgpu::VertexBufferLayout {
+            array_stride: stride as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes,
+        })
     }
 }
 
@@ -197,7 +210,12 @@ pub struct Pipelines {
     pub bind_group_layout: wgpu::BindGroupLayout,
     /// Group 1: one material's uniforms, its five textures and their samplers.
     pub material_layout: wgpu::BindGroupLayout,
+    /// Group 2 of points and lines: the mesh's vertices, indices and a flow's moved positions,
+    /// as storage buffers.
+    pub pulled_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
+    /// The layout of the pipelines that pull ([`Vertex::pulls`]): groups 0, 1 and 2.
+    pulling_layout: wgpu::PipelineLayout,
 }
 
 /// The most generic pipelines kept: past it the least recently used one goes (a process that
@@ -271,13 +289,26 @@ impl Pipelines {
             bind_group_layouts: &[Some(&bind_group_layout), Some(&material_layout)],
             immediate_size: 0,
         });
+        let storage = wgpu::BufferBindingType::Storage { read_only: true };
+        let vertex = wgpu::ShaderStages::VERTEX;
+        let pulled_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("halfway points and lines"),
+            entries: &[buffer(0, storage, vertex), buffer(1, storage, vertex), buffer(2, storage, vertex)],
+        });
+        let pulling_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("halfway points and lines"),
+            bind_group_layouts: &[Some(&bind_group_layout), Some(&material_layout), Some(&pulled_layout)],
+            immediate_size: 0,
+        });
         Pipelines {
             generic: Mutex::new(Generic::default()),
             cache,
             dump: None,
             bind_group_layout,
             material_layout,
+            pulled_layout,
             layout,
+            pulling_layout,
         }
     }
 
@@ -336,11 +367,6 @@ impl Pipelines {
         let constants = specialization.constants();
         let compilation_options =
             || wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
-        let vertex_buffer = wgpu::VertexBufferLayout {
-            array_stride: variant.vertex.stride(),
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: variant.vertex.attributes(),
-        };
         let moved = wgpu::VertexBufferLayout {
             array_stride: size_of::<[f32; 3]>() as u64,
             step_mode: wgpu::VertexStepMode::Vertex,
@@ -351,14 +377,16 @@ impl Pipelines {
             step_mode: wgpu::VertexStepMode::Instance,
             attributes: &PLACEMENT_ATTRIBUTES,
         };
-        let buffers = match (variant.moved, variant.instanced) {
-            (true, _) => vec![Some(vertex_buffer), Some(moved)],
-            (false, true) => vec![Some(vertex_buffer), Some(placement)],
-            (false, false) => vec![Some(vertex_buffer)],
+        let buffers = match (variant.vertex.buffer(), variant.moved, variant.instanced) {
+            // Points and lines pull theirs, moved positions too.
+            (None, _, _) => vec![],
+            (vertices, true, _) => vec![vertices, Some(moved)],
+            (vertices, false, true) => vec![vertices, Some(placement)],
+            (vertices, false, false) => vec![vertices],
         };
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("halfway blinn-phong"),
-            layout: Some(&self.layout),
+            layout: Some(if variant.vertex.pulls() { &self.pulling_layout } else { &self.layout }),
             vertex: wgpu::VertexState {
                 module,
                 entry_point: Some(variant.vertex.entry_point(variant.moved, variant.instanced)),

@@ -23,7 +23,9 @@ use super::{GpuContext, GpuError};
 use crate::aov::moved_positions;
 use crate::error::Error;
 use crate::render::PoseError;
-use crate::scene::{AlphaMode, Filter, Light, Sampler, Scene, Texture, TextureRef, Wrap, level_size, shading_order};
+use crate::scene::{
+    AlphaMode, Filter, Light, Sampler, Scene, Texture, TextureRef, Topology, Wrap, level_size, shading_order,
+};
 
 pub(crate) struct MeshBuffers {
     pub vertices: wgpu::Buffer,
@@ -34,6 +36,39 @@ pub(crate) struct MeshBuffers {
     pub index_format: wgpu::IndexFormat,
     /// Its clusters, where some draw of it culls back faces and some cluster can be left out.
     pub clusters: Option<Clusters>,
+    /// Points and lines: the bind group (group 2) their vertex stage pulls vertices and indices
+    /// from (its moved positions, unread, are the vertices again), and the number of vertices
+    /// a draw of them takes, six per primitive.
+    pub pulled: Option<(wgpu::BindGroup, u32)>,
+}
+
+impl MeshBuffers {
+    /// A points or lines mesh's group 2 with `moved` as its moved positions (a flow's pass).
+    pub(crate) fn pulled_group(
+        &self,
+        ctx: &GpuContext,
+        pipelines: &Pipelines,
+        moved: &wgpu::Buffer,
+    ) -> wgpu::BindGroup {
+        pulled_group(ctx, pipelines, &self.vertices, &self.indices, moved)
+    }
+}
+
+fn pulled_group(
+    ctx: &GpuContext,
+    pipelines: &Pipelines,
+    vertices: &wgpu::Buffer,
+    indices: &wgpu::Buffer,
+    moved: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+        wgpu::BindGroupEntry { binding, resource: buffer.as_entire_binding() }
+    }
+    ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("halfway points and lines"),
+        layout: &pipelines.pulled_layout,
+        entries: &[entry(0, vertices), entry(1, indices), entry(2, moved)],
+    })
 }
 
 /// One draw call: a mesh with one instance's transform, the pipeline variant it needs and what
@@ -269,17 +304,17 @@ fn sampler(ctx: &GpuContext, s: &Sampler) -> wgpu::Sampler {
     })
 }
 
-/// Each mesh's vertex and index buffers (`None` for a mesh with no triangles): plain meshes
-/// (whose material makes every draw of them plain) with positions and normals only.
-fn mesh_buffers(ctx: &GpuContext, scene: &Scene) -> Vec<Option<MeshBuffers>> {
+/// Each mesh's vertex and index buffers (`None` for a mesh with no primitives): plain meshes
+/// (whose material makes every draw of them plain) with positions and normals only; points and
+/// lines as storage buffers their vertex stage pulls from, which must fit one binding.
+fn mesh_buffers(ctx: &GpuContext, pipelines: &Pipelines, scene: &Scene) -> Result<Vec<Option<MeshBuffers>>, GpuError> {
     let device = &ctx.device;
+    let binding_limit = device.limits().max_storage_buffer_binding_size;
     let upload = |mesh: &crate::scene::Mesh| {
         if mesh.indices.is_empty() {
-            return None;
+            return Ok(None);
         }
         let vertices = vertex_bytes(scene, mesh);
-        // Culled draws copy runs of it.
-        let index_usage = wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_SRC;
         let buffer = |contents: &[u8], usage| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: mesh.name.as_deref(),
@@ -287,21 +322,49 @@ fn mesh_buffers(ctx: &GpuContext, scene: &Scene) -> Vec<Option<MeshBuffers>> {
                 usage,
             })
         };
+        // Written again by a new pose.
+        let vertex_usage = wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST;
+        if mesh.is_points_or_lines() {
+            let largest = (vertices.len() as u64).max(4 * mesh.indices.len() as u64);
+            if largest > binding_limit {
+                return Err(GpuError::OverLimit {
+                    what: format!("the points or lines of mesh {}", mesh.name.as_deref().unwrap_or("(unnamed)")),
+                    needed: largest,
+                    limit: binding_limit,
+                    unit: "bytes in one storage binding",
+                });
+            }
+            let storage = wgpu::BufferUsages::STORAGE;
+            let vertex_buffer = buffer(&vertices, vertex_usage | storage);
+            let indices = buffer(bytemuck::cast_slice(&mesh.indices), storage);
+            let group = pulled_group(ctx, pipelines, &vertex_buffer, &indices, &vertex_buffer);
+            return Ok(Some(MeshBuffers {
+                vertices: vertex_buffer,
+                indices,
+                index_count: mesh.indices.len() as u32,
+                vertex_count: mesh.positions.len(),
+                index_format: wgpu::IndexFormat::Uint32,
+                clusters: None,
+                pulled: Some((group, 6 * mesh.primitive_count() as u32)),
+            }));
+        }
+        // Culled draws copy runs of it.
+        let index_usage = wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_SRC;
         let (indices, index_format) = if mesh.positions.len() <= 1 << 16 {
             let short: Vec<u16> = mesh.indices.iter().map(|&i| i as u16).collect();
             (buffer(bytemuck::cast_slice(&short), index_usage), wgpu::IndexFormat::Uint16)
         } else {
             (buffer(bytemuck::cast_slice(&mesh.indices), index_usage), wgpu::IndexFormat::Uint32)
         };
-        Some(MeshBuffers {
-            // Written again by a new pose.
-            vertices: buffer(&vertices, wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST),
+        Ok(Some(MeshBuffers {
+            vertices: buffer(&vertices, vertex_usage),
             indices,
             index_count: mesh.indices.len() as u32,
             vertex_count: mesh.positions.len(),
             index_format,
             clusters: None,
-        })
+            pulled: None,
+        }))
     };
     scene.meshes.iter().map(upload).collect()
 }
@@ -312,7 +375,7 @@ fn mesh_buffers(ctx: &GpuContext, scene: &Scene) -> Vec<Option<MeshBuffers>> {
 fn runs(draws: Vec<Draw>, meshes: &[Option<MeshBuffers>]) -> Vec<Draw> {
     let mut out: Vec<Draw> = Vec::with_capacity(draws.len());
     for draw in draws {
-        let single = meshes[draw.mesh].as_ref().is_none_or(|m| m.clusters.is_some());
+        let single = meshes[draw.mesh].as_ref().is_none_or(|m| m.clusters.is_some()) || draw.variant.vertex.pulls();
         if let Some(run) = out.last_mut()
             && !single
             && run.mesh == draw.mesh
@@ -362,10 +425,10 @@ fn cluster_meshes(scene: &Scene, meshes: &mut [Option<MeshBuffers>], draws: &[Dr
 }
 
 /// A mesh's vertex buffer contents: positions and normals only where its material makes every
-/// draw of it plain, every attribute otherwise.
+/// draw of it plain (and it has triangles), every attribute otherwise.
 fn vertex_bytes(scene: &Scene, mesh: &crate::scene::Mesh) -> Vec<u8> {
     let material = &scene.materials[mesh.material];
-    if MaterialKey::of(material, mesh).is_plain() {
+    if MaterialKey::of(material, mesh).is_plain() && !mesh.is_points_or_lines() {
         let plain: Vec<PlainVertexRaw> = (0..mesh.positions.len())
             .map(|i| PlainVertexRaw { position: mesh.positions[i].into(), normal: mesh.normals[i].into() })
             .collect();
@@ -424,7 +487,13 @@ fn draws(
         let material = &scene.materials[mesh.material];
         let blend = material.alpha_mode == AlphaMode::Blend;
         let key = MaterialKey::of(material, mesh);
-        let plain = key.is_plain();
+        // Points and lines take the full path: their vertex stage makes a full output.
+        let pulled = match mesh.topology {
+            Topology::Triangles => None,
+            Topology::Points => Some(Vertex::Points),
+            Topology::Lines => Some(Vertex::Lines),
+        };
+        let plain = key.is_plain() && pulled.is_none();
         let (vertex, fragment, key) = match material.alpha_mode {
             // A plain MASK draw has one alpha: below the cutoff it is never seen, else opaque.
             AlphaMode::Mask { cutoff } if plain && material.alpha < cutoff => continue,
@@ -434,10 +503,11 @@ fn draws(
         };
         let draw = Draw {
             variant: Variant {
-                cull_back: !material.double_sided,
-                mirrored: inst.is_mirrored(),
+                // A point's or a segment's quad is never culled, and always faces the front.
+                cull_back: !material.double_sided && pulled.is_none(),
+                mirrored: inst.is_mirrored() && pulled.is_none(),
                 blend,
-                vertex,
+                vertex: pulled.unwrap_or(vertex),
                 moved: false,
                 instanced: false,
                 fragment,
@@ -598,7 +668,7 @@ impl GpuScene {
     /// lights, textures, and the bind groups that tie them together.
     pub(crate) fn upload(ctx: &GpuContext, pipelines: &Pipelines, scene: &Scene) -> Result<Self, GpuError> {
         let device = &ctx.device;
-        let mut meshes = mesh_buffers(ctx, scene);
+        let mut meshes = mesh_buffers(ctx, pipelines, scene)?;
         let instance_stride = uniform_stride::<InstanceRaw>(ctx);
         let (draws, blended) = draws(scene, &meshes, instance_stride)?;
         cluster_meshes(scene, &mut meshes, &draws, &blended);
@@ -679,6 +749,11 @@ impl GpuScene {
         let generic = baked_block(None, None, None);
         let mut blocks: Vec<Arc<str>> = Vec::new();
         let mut block_of = |d: &Draw| {
+            // Points and lines draw with the generic pipelines: the baked tier's warm-up draws
+            // from vertex buffers.
+            if d.variant.vertex.pulls() {
+                return None;
+            }
             let baked =
                 (self.bake_materials && d.variant.fragment == Fragment::Plain).then(|| &self.plain_raw[d.material]);
             let block = baked_block(lights, ambient, baked);
@@ -775,7 +850,8 @@ impl GpuScene {
                     ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                         label: Some("moved positions"),
                         contents: bytemuck::cast_slice(positions),
-                        usage: wgpu::BufferUsages::VERTEX,
+                        // Points and lines pull theirs.
+                        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE,
                     })
                 })
             })

@@ -65,7 +65,11 @@ macro_rules! assert_layout {
 
 #[test]
 fn uniform_structs_match_the_shader() {
-    assert_layout!("ViewUniforms", ViewUniforms, [clip_from_world, eye, exposure, view_forward, ambient]);
+    assert_layout!(
+        "ViewUniforms",
+        ViewUniforms,
+        [clip_from_world, eye, exposure, view_forward, ambient, viewport, point_size, line_width]
+    );
     assert_layout!(
         "Instance",
         InstanceRaw,

@@ -32,6 +32,12 @@ pub struct ViewUniforms {
     pub ambient: [f32; 3],
     /// Padding.
     pub _pad1: f32,
+    /// The image's width and height in pixels (points' and lines' quads are sized in pixels).
+    pub viewport: [f32; 2],
+    /// A point's side, in pixels.
+    pub point_size: f32,
+    /// A line segment's width, in pixels.
+    pub line_width: f32,
 }
 
 /// WGSL `TONEMAP_*`.
@@ -52,6 +58,9 @@ impl ViewUniforms {
             _pad0: 0.0,
             ambient: ambient.into(),
             _pad1: 0.0,
+            viewport: [view.width as f32, view.height as f32],
+            point_size: view.point_size,
+            line_width: view.line_width,
         }
     }
 }

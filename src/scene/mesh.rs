@@ -1,12 +1,47 @@
-//! Triangle meshes and their placement.
+//! Meshes and their placement.
 //!
-//! A [`Mesh`] is one glTF primitive: vertices, a triangle list of 32-bit indices and one material.
-//! Normals are always present and unit length: the importer computes flat normals where a file
-//! has none (glTF's rule), so both renderers see exactly the same surface.
+//! A [`Mesh`] is one glTF primitive: vertices, a list of 32-bit indices (triangles, points or
+//! line segments, its [`Topology`]) and one material. Normals are always present and unit
+//! length: the importer computes flat normals for triangles where a file has none (glTF's
+//! rule), so both renderers see exactly the same surface; points and lines without normals are
+//! drawn unlit, with an unlit twin of their material (SHADING.md, "Points and lines").
 
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 
-/// Indexed triangles with one material.
+/// What a mesh's indices list.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Topology {
+    /// Triangles, three indices each (glTF's TRIANGLES; strips and fans are imported as lists).
+    #[default]
+    Triangles,
+    /// Points, one index each (POINTS): squares of [`crate::View::point_size`] pixels.
+    Points,
+    /// Line segments, two indices each (LINES; LINE_STRIP and LINE_LOOP are imported as
+    /// lists): rectangles [`crate::View::line_width`] pixels wide.
+    Lines,
+}
+
+impl Topology {
+    /// How many indices one primitive takes: 3, 1 or 2.
+    pub fn indices_per_primitive(self) -> usize {
+        match self {
+            Topology::Triangles => 3,
+            Topology::Points => 1,
+            Topology::Lines => 2,
+        }
+    }
+
+    /// What one primitive is called in messages.
+    pub fn primitive_name(self) -> &'static str {
+        match self {
+            Topology::Triangles => "triangle",
+            Topology::Points => "point",
+            Topology::Lines => "line segment",
+        }
+    }
+}
+
+/// Indexed triangles, points or line segments with one material.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
     /// A name for messages (`mesh name/primitive` for imported meshes).
@@ -26,8 +61,11 @@ pub struct Mesh {
     /// the normal texture's +u, w = ±1 the bitangent's sign (glTF's B = cross(N, T) · w); empty,
     /// or one per position.
     pub tangents: Vec<Vec4>,
-    /// A triangle list; counter-clockwise is the front face.
+    /// The primitives, [`Self::topology`]'s: a triangle list (counter-clockwise is the front
+    /// face), a point list or a segment list.
     pub indices: Vec<u32>,
+    /// What `indices` list.
+    pub topology: Topology,
     /// Index into [`crate::Scene::materials`].
     pub material: usize,
 }
@@ -109,9 +147,20 @@ impl Bounds {
 }
 
 impl Mesh {
-    /// The number of triangles.
+    /// The number of triangles (0 for points and lines).
     pub fn triangle_count(&self) -> usize {
-        self.indices.len() / 3
+        if self.topology == Topology::Triangles { self.indices.len() / 3 } else { 0 }
+    }
+
+    /// The number of primitives: triangles, points or segments.
+    pub fn primitive_count(&self) -> usize {
+        self.indices.len() / self.topology.indices_per_primitive()
+    }
+
+    /// Whether it is drawn as points or lines (screen-space squares and rectangles, never
+    /// culled, their normals never flipped).
+    pub fn is_points_or_lines(&self) -> bool {
+        self.topology != Topology::Triangles
     }
 
     /// The model-space bounds of its vertices.
@@ -183,6 +232,18 @@ impl Mesh {
             }
         }
         count
+    }
+}
+
+impl Mesh {
+    /// Normalizes a point or line mesh's normals; a zero-length or non-finite one becomes +Z
+    /// (a point has no triangles around it to borrow one from).
+    pub(crate) fn normalize_point_normals(&mut self) {
+        for n in &mut self.normals {
+            if !n.is_finite() || (n.length() - 1.0).abs() > 1e-5 {
+                *n = n.try_normalize().unwrap_or(Vec3::Z);
+            }
+        }
     }
 }
 

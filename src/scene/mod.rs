@@ -29,7 +29,7 @@ pub use material::{
 pub(crate) use material::{
     GLTF_DIELECTRIC, blinn_phong_from_metallic_roughness, blinn_phong_from_specular_glossiness, dielectric_specular,
 };
-pub use mesh::{Bounds, Instance, Mesh};
+pub use mesh::{Bounds, Instance, Mesh, Topology};
 pub use motion::{Animation, Deformation, Interpolation, Motion};
 pub(crate) use texture::halve_rgba8;
 pub use texture::{Filter, Sampler, Texture, TextureRef, Wrap, level_size, texture_transform};
@@ -100,6 +100,17 @@ impl Scene {
             .filter_map(|inst| self.meshes.get(inst.mesh))
             .map(Mesh::triangle_count)
             .sum()
+    }
+
+    /// The number of points and of line segments drawn (over all instances not hidden).
+    pub fn point_and_line_counts(&self) -> (usize, usize) {
+        let drawn =
+            self.instances.iter().filter(|inst| !inst.is_hidden()).filter_map(|inst| self.meshes.get(inst.mesh));
+        drawn.fold((0, 0), |(points, lines), m| match m.topology {
+            Topology::Points => (points + m.primitive_count(), lines),
+            Topology::Lines => (points, lines + m.primitive_count()),
+            Topology::Triangles => (points, lines),
+        })
     }
 
     /// Finds a camera by index (`"0"`, `"1"`, …) or by name.

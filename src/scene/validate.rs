@@ -277,8 +277,9 @@ fn check_mesh(m: &Mesh, materials: usize) -> Result<(), String> {
     {
         return Err(format!("tangent {i} {t} must be a finite non-zero xyz with w = ±1"));
     }
-    if !m.indices.len().is_multiple_of(3) {
-        return Err(format!("{} indices is not a whole number of triangles", m.indices.len()));
+    let per = m.topology.indices_per_primitive();
+    if !m.indices.len().is_multiple_of(per) {
+        return Err(format!("{} indices is not a whole number of {}s", m.indices.len(), m.topology.primitive_name()));
     }
     if let Some((i, p)) = m.positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
         return Err(format!("position {i} {} is not finite", fmt3(*p)));

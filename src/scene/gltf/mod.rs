@@ -223,6 +223,7 @@ fn import_slice(bytes: &[u8], folder: &Path, options: &ImportOptions) -> Result<
         draco_values: HashMap::new(),
         skin_index: HashMap::new(),
         instanced: 0,
+        unlit_twins: HashMap::new(),
     };
     importer.decode_images(options)?;
     importer.materials()?;
@@ -291,6 +292,8 @@ struct Importer<'a> {
     draco_values: HashMap<usize, (Vec<f32>, usize)>,
     /// Placements made by EXT_mesh_gpu_instancing.
     instanced: usize,
+    /// glTF material → its unlit twin, for points and lines without NORMAL (SHADING.md).
+    unlit_twins: HashMap<usize, usize>,
 }
 
 impl Importer<'_> {

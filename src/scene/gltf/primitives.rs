@@ -1,13 +1,15 @@
 //! glTF primitives into meshes: every attribute halfway reads (POSITION, NORMAL, TANGENT,
-//! TEXCOORD_0 and _1, COLOR_0), indices of any width, strips and fans as triangle lists, flat
-//! normals where a primitive has none, and tangents where its material has a normal texture.
+//! TEXCOORD_0 and _1, COLOR_0), indices of any width, strips and fans as triangle lists, line
+//! strips and loops as segment lists, flat normals where a triangle primitive has none (points
+//! and lines without them are drawn unlit), and tangents where its material has a normal
+//! texture.
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use gltf::accessor::Dimensions;
 use gltf::mesh::Mode;
 
 use super::{Importer, accessor};
-use crate::scene::Mesh;
+use crate::scene::{Mesh, Topology};
 
 /// A primitive converted into a mesh, with what posing it needs.
 pub(super) struct Converted {
@@ -102,11 +104,6 @@ impl Importer<'_> {
         let item = format!("mesh {} \"{}\" primitive {}", mesh.index(), mesh.name().unwrap_or(""), primitive.index());
         let item = item.replace(" \"\"", "");
         let fail = |e: String| format!("{item}: {e}");
-        if matches!(primitive.mode(), Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
-            self.warnings
-                .push(format!("{item}: mode {:?} is not drawn (halfway draws triangles); skipped", primitive.mode()));
-            return Ok(None);
-        }
         let Some(positions_acc) = primitive.get(&gltf::Semantic::Positions) else {
             self.warnings.push(format!("{item}: no POSITION attribute; skipped"));
             return Ok(None);
@@ -173,22 +170,63 @@ impl Importer<'_> {
         if let Some((k, &i)) = vertex_order.iter().enumerate().find(|&(_, &i)| i as usize >= count) {
             return Err(fail(format!("index {k} is {i}, past the {count} vertices")));
         }
-        let indices = triangulate(primitive.mode(), &vertex_order);
-        if primitive.mode() == Mode::Triangles && !vertex_order.len().is_multiple_of(3) {
+        let (topology, indices) = primitives_of(primitive.mode(), &vertex_order);
+        let whole = match primitive.mode() {
+            Mode::Triangles => 3,
+            Mode::Lines => 2,
+            _ => 1,
+        };
+        if !vertex_order.len().is_multiple_of(whole) {
             self.warnings.push(format!(
-                "{item}: {} indices is not a multiple of 3; the last {} dropped",
+                "{item}: {} indices is not a multiple of {whole}; the last {} dropped",
                 vertex_order.len(),
-                vertex_order.len() % 3
+                vertex_order.len() % whole
             ));
         }
 
-        let material = match primitive.material().index() {
+        let mut material = match primitive.material().index() {
             Some(i) => i,
             None => self.default_material(),
         };
         let has_normals = normals.is_some();
-        let mesh =
-            Mesh { name, positions, normals: Vec::new(), tex_coords, tex_coords1, colors, tangents, indices, material };
+        if topology != Topology::Triangles {
+            // Points and lines have no surface to map a normal texture on (nor tangents to).
+            let normals = normals.unwrap_or_else(|| {
+                material = self.unlit_twin(material);
+                vec![Vec3::Z; count]
+            });
+            let mut mesh = Mesh {
+                name,
+                positions,
+                normals,
+                tex_coords,
+                tex_coords1,
+                colors,
+                indices,
+                topology,
+                material,
+                ..Mesh::default()
+            };
+            mesh.normalize_point_normals();
+            return Ok(Some(Converted {
+                mesh,
+                origin: (0..count as u32).collect(),
+                flat: false,
+                tangents_from_file: false,
+            }));
+        }
+        let mesh = Mesh {
+            name,
+            positions,
+            normals: Vec::new(),
+            tex_coords,
+            tex_coords1,
+            colors,
+            tangents,
+            indices,
+            topology,
+            material,
+        };
         let (mut mesh, origin) = match normals {
             // Flat normals; glTF 2.0 §3.7.2.1: "the provided tangents (if present) MUST be ignored".
             None => Mesh::flat_with_origin(&Mesh { tangents: Vec::new(), ..mesh }),
@@ -208,6 +246,19 @@ impl Importer<'_> {
             None => origin,
         };
         Ok(Some(Converted { mesh, origin, flat: !has_normals, tangents_from_file }))
+    }
+
+    /// `material` as KHR_materials_unlit draws it, for points and lines without NORMAL: I =
+    /// the base color (SHADING.md, "Points and lines"). One twin per material, made on first use.
+    fn unlit_twin(&mut self, material: usize) -> usize {
+        if self.scene.materials[material].unlit {
+            return material;
+        }
+        *self.unlit_twins.entry(material).or_insert_with(|| {
+            let twin = crate::scene::Material { unlit: true, ..self.scene.materials[material].clone() };
+            self.scene.materials.push(twin);
+            self.scene.materials.len() - 1
+        })
     }
 
     /// A mesh whose material has a normal texture needs tangents: the file's TANGENT (checked),
@@ -254,6 +305,24 @@ impl Importer<'_> {
     }
 }
 
+/// The topology and index list of a primitive of `mode` from its vertex order: triangles,
+/// points, or segments, a strip's and a loop's as a list of their segments (glTF 2.0 §3.7.2.1).
+fn primitives_of(mode: Mode, order: &[u32]) -> (Topology, Vec<u32>) {
+    match mode {
+        Mode::Points => (Topology::Points, order.to_vec()),
+        Mode::Lines => (Topology::Lines, order[..order.len() - order.len() % 2].to_vec()),
+        Mode::LineStrip => (Topology::Lines, order.windows(2).flatten().copied().collect()),
+        Mode::LineLoop => {
+            let mut segments: Vec<u32> = order.windows(2).flatten().copied().collect();
+            if let (true, Some(&first), Some(&last)) = (order.len() > 2, order.first(), order.last()) {
+                segments.extend([last, first]);
+            }
+            (Topology::Lines, segments)
+        }
+        _ => (Topology::Triangles, triangulate(mode, order)),
+    }
+}
+
 /// Triangle lists from the vertex order of a triangle, strip or fan primitive (glTF 2.0 §3.7.2.1).
 fn triangulate(mode: Mode, order: &[u32]) -> Vec<u32> {
     match mode {
@@ -279,5 +348,16 @@ mod tests {
         assert_eq!(triangulate(Mode::TriangleFan, &[0, 1, 2, 3]), vec![1, 2, 0, 2, 3, 0]);
         assert_eq!(triangulate(Mode::Triangles, &[0, 1, 2, 3]), vec![0, 1, 2]);
         assert!(triangulate(Mode::TriangleStrip, &[0, 1]).is_empty());
+    }
+
+    #[test]
+    fn strips_and_loops_become_segment_lists() {
+        assert_eq!(primitives_of(Mode::LineStrip, &[0, 1, 2]), (Topology::Lines, vec![0, 1, 1, 2]));
+        assert_eq!(primitives_of(Mode::LineLoop, &[0, 1, 2]), (Topology::Lines, vec![0, 1, 1, 2, 2, 0]));
+        // Two vertices loop back along the same segment: drawn once.
+        assert_eq!(primitives_of(Mode::LineLoop, &[4, 5]), (Topology::Lines, vec![4, 5]));
+        assert_eq!(primitives_of(Mode::Lines, &[0, 1, 2]), (Topology::Lines, vec![0, 1]));
+        assert_eq!(primitives_of(Mode::Points, &[3, 1]), (Topology::Points, vec![3, 1]));
+        assert_eq!(primitives_of(Mode::LineStrip, &[7]).1, Vec::<u32>::new());
     }
 }

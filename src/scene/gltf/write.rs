@@ -96,7 +96,14 @@ fn mesh_json(mesh: &crate::scene::Mesh, buffer: &mut Buffer) -> Value {
     }
     let indices = bytemuck::cast_slice(&mesh.indices);
     let indices = buffer.accessor(indices, ELEMENT_ARRAY_BUFFER, UNSIGNED_INT, mesh.indices.len(), "SCALAR");
-    let mut m = json!({"primitives": [{"attributes": attributes, "indices": indices, "material": mesh.material}]});
+    let mut primitive = json!({"attributes": attributes, "indices": indices, "material": mesh.material});
+    // TRIANGLES (4) is glTF's default mode.
+    match mesh.topology {
+        crate::scene::Topology::Triangles => {}
+        crate::scene::Topology::Points => primitive["mode"] = json!(0),
+        crate::scene::Topology::Lines => primitive["mode"] = json!(1),
+    }
+    let mut m = json!({"primitives": [primitive]});
     if let Some(name) = &mesh.name {
         m["name"] = json!(name);
     }
