@@ -394,14 +394,14 @@ fn quantized_attributes_decode_as_the_extension_says() {
     let scene = import("quantized-normalized", doc.finish()).scene;
     assert_eq!(scene.meshes[0].positions[0], Vec3::new(16384.0 / 32767.0, 0.0, 0.0));
     assert_eq!(scene.meshes[0].normals[0], Vec3::Z);
-    // A points primitive is not drawn, and the warning says so.
+    // A points primitive is one point, no triangle (tests/points_lines.rs draws them).
     let mut doc = Doc::new();
     let a = doc.floats(&[0.0, 0.0, 0.0], 3);
     let mesh = doc.mesh(json!({"attributes": {"POSITION": a}, "mode": 0}));
     doc.node(json!({"mesh": mesh}));
     let imported = import("points", doc.finish());
-    assert!(imported.warnings.iter().any(|w| w.contains("Points") && w.contains("skipped")), "{:?}", imported.warnings);
-    assert_eq!(imported.scene.triangle_count(), 0);
+    assert!(imported.warnings.is_empty(), "{:?}", imported.warnings);
+    assert_eq!((imported.scene.triangle_count(), imported.scene.point_and_line_counts()), (0, (1, 0)));
 }
 
 #[test]

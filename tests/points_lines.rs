@@ -284,3 +284,42 @@ fn points_and_lines_survive_a_round_trip_through_gltf() {
     let shape: Vec<(Topology, Vec<u32>)> = back.meshes.iter().map(|m| (m.topology, m.indices.clone())).collect();
     assert_eq!(shape, vec![(Topology::Lines, vec![0, 1, 2, 3]), (Topology::Points, vec![3, 0])]);
 }
+
+#[test]
+fn points_and_lines_have_their_instance_ids_and_flows() {
+    // A line (instance 0) and a point of size 3 (instance 1); the point moves 1 m (10 px) right
+    // and 0.5 m (5 px) down by the next moment, the line stays.
+    let mut scene = scene_of(Topology::Lines, vec![at(5.0, 20.5), at(35.0, 20.5)], unlit(Vec3::ONE));
+    let point = scene.add_mesh(Mesh { topology: Topology::Points, indices: vec![0], ..scene.meshes[0].clone() });
+    scene.add_instance(point, Mat4::from_translation(at(40.5, 40.5) - at(5.0, 20.5)));
+    let mut next = scene.clone();
+    next.instances[1].world_from_model *= Mat4::from_translation(Vec3::new(1.0, -0.5, 0.0));
+    let mut v = view();
+    v.point_size = 3.0;
+    let camera = v.camera.clone();
+    let gpu = renderer();
+    let cpu = CpuRenderer::new();
+    for (name, ids, flow) in [
+        (
+            "gpu",
+            gpu.render_aov(&gpu.prepare(&scene).unwrap(), &v, halfway::Aov::Instance).unwrap(),
+            gpu.render_flow(&gpu.prepare(&scene).unwrap(), &v, halfway::Aov::Flow, halfway::Moment { scene: &next, camera: &camera })
+                .unwrap(),
+        ),
+        (
+            "cpu",
+            cpu.render_aov(&cpu.prepare(&scene).unwrap(), &v, halfway::Aov::Instance).unwrap(),
+            cpu.render_flow(&cpu.prepare(&scene).unwrap(), &v, halfway::Aov::Flow, halfway::Moment { scene: &next, camera: &camera })
+                .unwrap(),
+        ),
+    ] {
+        assert_eq!([ids.id(20, 20), ids.id(40, 40), ids.id(40, 10)], [Some(0), Some(1), Some(halfway::AovFrame::NO_ID)], "{name}");
+        // Every pixel of the square sees the point itself (its attributes are the point's), so
+        // its flow is where the point goes minus the pixel's center: (50.5, 45.5) − (39.5, 41.5)
+        // at (39, 41), not the square's shift.
+        for (x, y, want) in [(40, 40, [10.0, 5.0]), (39, 41, [11.0, 4.0]), (20, 20, [0.0, 0.0])] {
+            let got = flow.value(x, y).unwrap();
+            assert!((got[0] - want[0]).abs() < 1e-3 && (got[1] - want[1]).abs() < 1e-3, "{name} ({x}, {y}): {got:?}");
+        }
+    }
+}

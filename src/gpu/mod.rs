@@ -260,6 +260,10 @@ pub struct GpuRenderer {
     /// What went wrong with the disk cache (it is then not used), for the caller to say.
     warnings: Vec<String>,
     color: Mutex<Option<ColorTarget>>,
+    /// `render_views`'s two color targets, kept from one call to the next (a call of one view
+    /// would otherwise make a target and its readback every time); a call that finds them taken
+    /// by another thread's makes its own.
+    view_targets: Mutex<[Option<ColorTarget>; 2]>,
     depth: Mutex<Option<DepthTarget>>,
     /// One-sample depth, for reading depth back from a multisampled view.
     depth_single: Mutex<Option<DepthTarget>>,
@@ -322,6 +326,7 @@ impl GpuRenderer {
             disk_cache,
             warnings,
             color: Mutex::new(None),
+            view_targets: Mutex::new([None, None]),
             depth: Mutex::new(None),
             depth_single: Mutex::new(None),
             samples_into: Mutex::new(None),
@@ -472,7 +477,7 @@ impl GpuRenderer {
     /// row, a dataset's or a turntable's. A view that reads depth back is drawn on its own.
     pub fn render_views(&self, scene: &GpuScene, views: &[View]) -> Result<Vec<Frame>, Error> {
         let device = &self.context.device;
-        let mut targets: [Option<ColorTarget>; 2] = [None, None];
+        let mut targets = std::mem::take(&mut *self.view_targets.lock().unwrap_or_else(|e| e.into_inner()));
         // The view drawn last, not read yet: its index, its target and its submission.
         let mut pending: Option<(usize, usize, wgpu::SubmissionIndex)> = None;
         let mut frames = Vec::with_capacity(views.len());
@@ -502,6 +507,7 @@ impl GpuRenderer {
         if let Some((v, t, index)) = pending {
             frames.push(self.read_picture(&views[v], targets[t].as_ref().expect("drawn into"), Some(index))?);
         }
+        *self.view_targets.lock().unwrap_or_else(|e| e.into_inner()) = targets;
         Ok(frames)
     }
 
