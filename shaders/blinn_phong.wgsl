@@ -5,7 +5,8 @@
 //
 //   I = k_e + k_a * I_La + sum_j s_j * I_L,j * B_j * [ k_d (N.L_j) + k_s * spec_j ]
 //
-// B_j = 1 where N.L_j > 0. Every power is taken only of a positive base (positive_pow): WGSL's
+// B_j = 1 where N.L_j > 0; a material with KHR_materials_clearcoat adds its second lobe after
+// the sum (clearcoat_sum). Every power is taken only of a positive base (positive_pow): WGSL's
 // pow is undefined for a base <= 0, and lavapipe returns NaN there.
 //
 // Struct layouts are mirrored field for field by the #[repr(C)] *Raw types of
@@ -34,6 +35,13 @@ fn baked_power(x: f32) -> f32 {
     return x;
 }
 // #end baked
+// A clearcoated draw's lobe with the scene's lights baked (specialize.rs, baked_clearcoat_block).
+// #clearcoat baked
+const BAKED_CLEARCOAT: bool = false;
+fn baked_clearcoat_sum(cc: ClearcoatCoefficients, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(0.0);
+}
+// #end clearcoat baked
 
 // The lights: how many of each kind (the light buffer holds the directional ones first, then
 // the point and the spot ones: scene::shading_order), whether any point or spot light has a
@@ -46,11 +54,13 @@ override GENERAL_ATTENUATION: bool;
 // CONES_LECTURE, CONES_SMOOTH or CONES_BOTH.
 override SPOT_CONES: u32;
 // The material: which textures it has (TEXTURE_* bits), how its coefficients come about
-// (KIND_*), its specular model (SPECULAR_*), and whether the mesh has vertex colors.
+// (KIND_*), its specular model (SPECULAR_*), whether the mesh has vertex colors, and whether it
+// has KHR_materials_clearcoat's lobe.
 override TEXTURES: u32;
 override KIND: u32;
 override SPECULAR_MODEL: u32;
 override VERTEX_COLOR: bool;
+override CLEARCOAT: bool;
 // The view: its tone map (TONEMAP_*) and whether its camera is orthographic.
 override TONEMAP: u32;
 override ORTHOGRAPHIC: bool;
@@ -149,13 +159,22 @@ struct Material {
     specular_weight: f32,
     ior: f32,
     dielectric: u32,
+    // KHR_materials_clearcoat's clearcoatFactor, clearcoatRoughnessFactor and
+    // clearcoatNormalTexture.scale (CLEARCOAT says whether the material has one).
+    clearcoat_factor: f32,
+    clearcoat_roughness: f32,
+    clearcoat_normal_scale: f32,
     _pad0: u32,
     _pad1: u32,
+    _pad2: u32,
     base_texture: TextureSlot,
     metallic_roughness_texture: TextureSlot,
     emissive_texture: TextureSlot,
     normal_texture: TextureSlot,
     occlusion_texture: TextureSlot,
+    clearcoat_texture: TextureSlot,
+    clearcoat_roughness_texture: TextureSlot,
+    clearcoat_normal_texture: TextureSlot,
 }
 
 struct Light {
@@ -189,6 +208,9 @@ const TEXTURE_METALLIC_ROUGHNESS: u32 = 2u;
 const TEXTURE_EMISSIVE: u32 = 4u;
 const TEXTURE_NORMAL: u32 = 8u;
 const TEXTURE_OCCLUSION: u32 = 16u;
+const TEXTURE_CLEARCOAT: u32 = 32u;
+const TEXTURE_CLEARCOAT_ROUGHNESS: u32 = 64u;
+const TEXTURE_CLEARCOAT_NORMAL: u32 = 128u;
 // The stated constants times what the textures say; the metallic-roughness conversion per
 // fragment; KHR_materials_unlit; the specular-glossiness conversion per fragment.
 const KIND_CONSTANT: u32 = 0u;
@@ -221,6 +243,8 @@ const STATED_N_S: u32 = 8u;
 // n_s range of the roughness conversion (N_S_RANGE in Rust).
 const N_S_MIN: f32 = 1.0;
 const N_S_MAX: f32 = 1024.0;
+// The clearcoat's F0: k_c = CLEARCOAT_F0 * clearcoatFactor (CLEARCOAT_F0 in Rust).
+const CLEARCOAT_F0: f32 = 0.04;
 // The most lights a scene may have on the GPU (MAX_LIGHTS in Rust): 40 KiB of uniforms.
 const MAX_LIGHTS: u32 = 512u;
 
@@ -243,6 +267,12 @@ const MAX_LIGHTS: u32 = 512u;
 @group(1) @binding(8) var normal_sampler: sampler;
 @group(1) @binding(9) var occlusion_texture: texture_2d<f32>;
 @group(1) @binding(10) var occlusion_sampler: sampler;
+@group(1) @binding(11) var clearcoat_texture: texture_2d<f32>;
+@group(1) @binding(12) var clearcoat_sampler: sampler;
+@group(1) @binding(13) var clearcoat_roughness_texture: texture_2d<f32>;
+@group(1) @binding(14) var clearcoat_roughness_sampler: sampler;
+@group(1) @binding(15) var clearcoat_normal_texture: texture_2d<f32>;
+@group(1) @binding(16) var clearcoat_normal_sampler: sampler;
 
 struct VertexInput {
     @location(0) position: vec3<f32>,
@@ -271,6 +301,9 @@ struct VertexOutput {
     @location(6) tangent_world: vec4<f32>,
     @location(7) normal_uv: vec2<f32>,
     @location(8) occlusion_uv: vec2<f32>,
+    @location(9) clearcoat_uv: vec2<f32>,
+    @location(10) clearcoat_roughness_uv: vec2<f32>,
+    @location(11) clearcoat_normal_uv: vec2<f32>,
 }
 
 // A slot's texture coordinates: TEXCOORD_0 or _1, through its transform.
@@ -352,12 +385,24 @@ fn vertex_output(vertex: VertexInput, placement: Placement) -> VertexOutput {
     }
     if has_texture(TEXTURE_NORMAL) {
         out.normal_uv = slot_uv(material.normal_texture, vertex.tex_coord0, vertex.tex_coord1);
+    }
+    if has_texture(TEXTURE_NORMAL | TEXTURE_CLEARCOAT_NORMAL) {
         // A tangent is a direction along the surface: it goes through the model matrix itself.
         let t = (placement.world_from_model * vec4<f32>(vertex.tangent.xyz, 0.0)).xyz;
         out.tangent_world = vec4<f32>(t, vertex.tangent.w * placement.tangent_sign);
     }
     if has_texture(TEXTURE_OCCLUSION) {
         out.occlusion_uv = slot_uv(material.occlusion_texture, vertex.tex_coord0, vertex.tex_coord1);
+    }
+    if has_texture(TEXTURE_CLEARCOAT) {
+        out.clearcoat_uv = slot_uv(material.clearcoat_texture, vertex.tex_coord0, vertex.tex_coord1);
+    }
+    if has_texture(TEXTURE_CLEARCOAT_ROUGHNESS) {
+        out.clearcoat_roughness_uv =
+            slot_uv(material.clearcoat_roughness_texture, vertex.tex_coord0, vertex.tex_coord1);
+    }
+    if has_texture(TEXTURE_CLEARCOAT_NORMAL) {
+        out.clearcoat_normal_uv = slot_uv(material.clearcoat_normal_texture, vertex.tex_coord0, vertex.tex_coord1);
     }
     out.color = vertex.color;
     return out;
@@ -418,6 +463,12 @@ struct SurfaceSamples {
     occlusion: f32,
     // The normal texture's RGB.
     normal: vec3<f32>,
+    // The clearcoat texture's red channel.
+    clearcoat: f32,
+    // The clearcoat roughness texture's green channel.
+    clearcoat_roughness: f32,
+    // The clearcoat normal texture's RGB.
+    clearcoat_normal: vec3<f32>,
 }
 
 // ao = 1 + strength (o - 1)
@@ -528,6 +579,20 @@ fn coefficients(material: Material, samples: SurfaceSamples) -> Coefficients {
     }
     c.k_a = c.k_a * ao;
     return c;
+}
+
+// KHR_materials_clearcoat's coefficients at one surface point: the second lobe's reflectance
+// and exponent.
+struct ClearcoatCoefficients {
+    k_c: f32,
+    n_c: f32,
+}
+
+// k_c = 0.04 clearcoat texture.r, n_c = n_s(clearcoatRoughness texture.g)
+fn clearcoat_coefficients(material: Material, samples: SurfaceSamples) -> ClearcoatCoefficients {
+    let k_c = CLEARCOAT_F0 * material.clearcoat_factor * samples.clearcoat;
+    let n_c = n_s_from_roughness(material.clearcoat_roughness * samples.clearcoat_roughness);
+    return ClearcoatCoefficients(k_c, n_c);
 }
 
 // The shading normal of a normal-mapped surface:
@@ -715,6 +780,42 @@ fn light_term(c: Coefficients, model: u32, n: vec3<f32>, v: vec3<f32>, i_l: vec3
     return vec3<f32>(0.0);
 }
 
+// s_j * I_L,j * B_c,j * k_c * (N_c.H_j)_+^n_c with n = N_c, B_c,j = 1 where N_c.L_j > 0: the
+// clearcoat's lobe for one light, part of the specular term; always Blinn's cosine.
+fn clearcoat_term(cc: ClearcoatCoefficients, n: vec3<f32>, v: vec3<f32>, i_l: vec3<f32>, sample: LightSample) -> vec3<f32> {
+    let n_dot_l = dot(n, sample.l);
+    if keeps(AOV_SPECULAR) && n_dot_l > 0.0 {
+        let lobe = cc.k_c * positive_pow(blinn_phong_cosine(n, sample.l, v), cc.n_c);
+        return sample.s * i_l * lobe;
+    }
+    return vec3<f32>(0.0);
+}
+
+// The clearcoat's lobe summed over the lights, in shade's order (one loop per kind, or the
+// baked sum), added after the base layer's equation; n is N_c.
+fn clearcoat_sum(cc: ClearcoatCoefficients, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>) -> vec3<f32> {
+    if BAKED_CLEARCOAT {
+        return baked_clearcoat_sum(cc, n, v, p);
+    }
+    var sum = vec3<f32>(0.0);
+    let points = DIRECTIONAL_LIGHTS;
+    let spots = points + POINT_LIGHTS;
+    let end = spots + SPOT_LIGHTS;
+    for (var j = 0u; j < points; j++) {
+        let light = lights[j];
+        sum += clearcoat_term(cc, n, v, light.intensity, directional_sample(light));
+    }
+    for (var j = points; j < spots; j++) {
+        let light = lights[j];
+        sum += clearcoat_term(cc, n, v, light.intensity, point_sample(light, p));
+    }
+    for (var j = spots; j < end; j++) {
+        let light = lights[j];
+        sum += clearcoat_term(cc, n, v, light.intensity, spot_sample(light, p));
+    }
+    return sum;
+}
+
 // I_La: baked, or the view's.
 fn ambient_light() -> vec3<f32> {
     if BAKED_AMBIENT {
@@ -812,7 +913,7 @@ fn view_direction(p: vec3<f32>) -> vec3<f32> {
 // sampled (in uniform control flow, for the implicit derivatives), the others read as 1 (the
 // normal texture as the unperturbed (0.5, 0.5, 1)).
 fn surface(in: VertexOutput) -> SurfaceSamples {
-    var samples = SurfaceSamples(vec4<f32>(1.0), vec2<f32>(1.0), vec4<f32>(1.0), vec3<f32>(1.0), 1.0, vec3<f32>(0.5, 0.5, 1.0));
+    var samples = SurfaceSamples(vec4<f32>(1.0), vec2<f32>(1.0), vec4<f32>(1.0), vec3<f32>(1.0), 1.0, vec3<f32>(0.5, 0.5, 1.0), 1.0, 1.0, vec3<f32>(0.5, 0.5, 1.0));
     if has_texture(TEXTURE_BASE) {
         samples.base = textureSample(base_texture, base_sampler, in.base_uv);
     }
@@ -830,6 +931,17 @@ fn surface(in: VertexOutput) -> SurfaceSamples {
     if has_texture(TEXTURE_OCCLUSION) {
         samples.occlusion = textureSample(occlusion_texture, occlusion_sampler, in.occlusion_uv).r;
     }
+    if has_texture(TEXTURE_CLEARCOAT) {
+        samples.clearcoat = textureSample(clearcoat_texture, clearcoat_sampler, in.clearcoat_uv).r;
+    }
+    if has_texture(TEXTURE_CLEARCOAT_ROUGHNESS) {
+        samples.clearcoat_roughness =
+            textureSample(clearcoat_roughness_texture, clearcoat_roughness_sampler, in.clearcoat_roughness_uv).g;
+    }
+    if has_texture(TEXTURE_CLEARCOAT_NORMAL) {
+        samples.clearcoat_normal =
+            textureSample(clearcoat_normal_texture, clearcoat_normal_sampler, in.clearcoat_normal_uv).rgb;
+    }
     if VERTEX_COLOR {
         samples.base *= in.color;
     }
@@ -839,7 +951,8 @@ fn surface(in: VertexOutput) -> SurfaceSamples {
 // The shaded color and the alpha written: 1 for opaque and masked surfaces, the coverage for
 // blended ones.
 fn lit(in: VertexOutput, front_facing: bool, samples: SurfaceSamples, c: Coefficients) -> vec4<f32> {
-    var n = normalize(in.normal_world);
+    let n_g = normalize(in.normal_world);
+    var n = n_g;
     if has_texture(TEXTURE_NORMAL) {
         n = mapped_normal(n, in.tangent_world, samples.normal, material.normal_scale);
     }
@@ -848,8 +961,33 @@ fn lit(in: VertexOutput, front_facing: bool, samples: SurfaceSamples, c: Coeffic
     if !front_facing {
         n = -n;
     }
-    let color = shaded_color(c, SPECULAR_MODEL, n, in.position_world);
+    var color: vec3<f32>;
+    if CLEARCOAT {
+        color = clearcoated_color(c, SPECULAR_MODEL, n, clearcoat_normal(in, front_facing, samples, n_g), samples, in.position_world);
+    } else {
+        color = shaded_color(c, SPECULAR_MODEL, n, in.position_world);
+    }
     return written(color, select(1.0, c.alpha, material.alpha_mode == ALPHA_BLEND), n, in.position_world);
+}
+
+// The clearcoat's normal N_c: its normal texture's, else the interpolated normal n_g (not the
+// base layer's normal map), turned to the viewer as N is.
+fn clearcoat_normal(in: VertexOutput, front_facing: bool, samples: SurfaceSamples, n_g: vec3<f32>) -> vec3<f32> {
+    var n_c = n_g;
+    if has_texture(TEXTURE_CLEARCOAT_NORMAL) {
+        n_c = mapped_normal(n_g, in.tangent_world, samples.clearcoat_normal, material.clearcoat_normal_scale);
+    }
+    if !front_facing {
+        n_c = -n_c;
+    }
+    return n_c;
+}
+
+// shaded_color with KHR_materials_clearcoat's lobe added after the base layer's equation.
+fn clearcoated_color(c: Coefficients, model: u32, n: vec3<f32>, n_c: vec3<f32>, samples: SurfaceSamples, p: vec3<f32>) -> vec3<f32> {
+    let v = view_direction(p);
+    let i = shade(c, model, n, v, p, ambient_light());
+    return output(i + clearcoat_sum(clearcoat_coefficients(material, samples), n_c, v, p));
 }
 
 // The equation at a surface point with unit normal N, as the pass stores it.

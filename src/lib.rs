@@ -215,10 +215,10 @@ pub use output::{OutputError, write_atomic};
 pub use render::{PoseError, Renderer, Tonemap, View, ViewError, ViewSpec};
 pub use scene::gltf::{ImportError, ImportOptions, Imported, WriteError, load_gltf, load_gltf_bytes, write_gltf};
 pub use scene::{
-    AlphaMode, Animation, Attenuation, Bounds, Camera, Deformation, Dielectric, Filter, Instance, Interpolation,
-    IntrinsicsError, Light, LightKind, Material, MaterialTextures, Mesh, MetallicRoughness, Motion, Preset, Projection,
-    Sampler, Scene, SceneError, SpecularGlossiness, SpecularModel, SpotCone, Stated, Texture, TextureRef, Wrap,
-    defaults, shapes, validate_camera,
+    AlphaMode, Animation, Attenuation, Bounds, CLEARCOAT_F0, Camera, Clearcoat, Deformation, Dielectric, Filter,
+    Instance, Interpolation, IntrinsicsError, Light, LightKind, Material, MaterialTextures, Mesh, MetallicRoughness,
+    Motion, Preset, Projection, Sampler, Scene, SceneError, SpecularGlossiness, SpecularModel, SpotCone, Stated,
+    Texture, TextureRef, Wrap, defaults, shapes, validate_camera,
 };
 
 /// The wgpu that halfway's API speaks ([`GpuContext::from_device`], [`GpuRenderer::render_into`]):

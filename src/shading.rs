@@ -8,7 +8,8 @@
 //! I = k_e + k_a ⊙ I_La + Σ_j s_j · I_L,j ⊙ B_j · [ k_d (N·L_j) + k_s · spec_j ]
 //! ```
 //!
-//! with `B_j = 1` where `N·L_j > 0`, else 0. Every power is taken only of a positive base
+//! with `B_j = 1` where `N·L_j > 0`, else 0; a material with KHR_materials_clearcoat adds its
+//! second lobe after the sum ([`clearcoat_sum`]). Every power is taken only of a positive base
 //! ([`positive_pow`]): WGSL's `pow` is undefined for a base `<= 0` and lavapipe returns NaN there.
 
 use glam::{Vec2, Vec3, Vec4};
@@ -17,8 +18,8 @@ use crate::aov::Aov;
 use crate::render::Tonemap;
 
 use crate::scene::{
-    Attenuation, Camera, GLTF_DIELECTRIC, Light, LightKind, Material, SpecularModel, SpotCone,
-    blinn_phong_from_metallic_roughness, blinn_phong_from_specular_glossiness, dielectric_specular,
+    Attenuation, CLEARCOAT_F0, Camera, Clearcoat, GLTF_DIELECTRIC, Light, LightKind, Material, SpecularModel, SpotCone,
+    blinn_phong_from_metallic_roughness, blinn_phong_from_specular_glossiness, dielectric_specular, n_s_from_roughness,
 };
 
 /// What the textures and the vertex color say at a surface point; 1 where there is none.
@@ -37,6 +38,12 @@ pub struct SurfaceSamples {
     pub occlusion: f32,
     /// The normal texture's RGB (linear; (0.5, 0.5, 1) is the unperturbed normal).
     pub normal: Vec3,
+    /// The clearcoat texture's red channel.
+    pub clearcoat: f32,
+    /// The clearcoat roughness texture's green channel.
+    pub clearcoat_roughness: f32,
+    /// The clearcoat normal texture's RGB, as [`SurfaceSamples::normal`].
+    pub clearcoat_normal: Vec3,
 }
 
 impl SurfaceSamples {
@@ -48,6 +55,9 @@ impl SurfaceSamples {
         emissive: Vec3::ONE,
         occlusion: 1.0,
         normal: Vec3::new(0.5, 0.5, 1.0),
+        clearcoat: 1.0,
+        clearcoat_roughness: 1.0,
+        clearcoat_normal: Vec3::new(0.5, 0.5, 1.0),
     };
 }
 
@@ -130,6 +140,31 @@ pub fn coefficients(material: &Material, samples: &SurfaceSamples) -> Coefficien
         },
     };
     Coefficients { k_a: c.k_a * ao, ..c }
+}
+
+/// KHR_materials_clearcoat's coefficients at one surface point: the second lobe's reflectance
+/// and exponent.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClearcoatCoefficients {
+    /// k_c, the same in every channel.
+    pub k_c: f32,
+    /// n_c.
+    pub n_c: f32,
+}
+
+/// The clearcoat's coefficients at a surface point: its factors times what its textures say
+/// there (SHADING.md).
+///
+/// ```text
+/// k_c = 0.04 × clearcoat × texture.r        n_c = n_s(clearcoatRoughness × texture.g)
+/// ```
+///
+/// n_s is the metal-rough conversion's rule, with its clamp ([`crate::scene::Material`]'s
+/// `from_metallic_roughness`).
+pub fn clearcoat_coefficients(clearcoat: &Clearcoat, samples: &SurfaceSamples) -> ClearcoatCoefficients {
+    let k_c = CLEARCOAT_F0 * clearcoat.factor * samples.clearcoat;
+    let n_c = n_s_from_roughness(clearcoat.roughness * samples.clearcoat_roughness);
+    ClearcoatCoefficients { k_c, n_c }
 }
 
 /// The shading normal N of a normal-mapped surface (SHADING.md, glTF's tangent space): `n_g`
@@ -415,6 +450,45 @@ pub fn light_term(
     Vec3::ZERO
 }
 
+/// KHR_materials_clearcoat's lobe for one light, with `n` the clearcoat normal N_c, of the
+/// terms `keep` evaluates (the lobe is part of the specular term):
+///
+/// ```text
+/// s_j · I_L,j · B_c,j · k_c · (N_c·H_j)_+^n_c,   B_c,j = 1 where N_c·L_j > 0, else 0
+/// ```
+///
+/// Always Blinn's cosine, whichever model the base layer uses (SHADING.md writes N_c·H_j).
+pub fn clearcoat_term(
+    cc: &ClearcoatCoefficients,
+    n: Vec3,
+    v: Vec3,
+    i_l: Vec3,
+    sample: LightSample,
+    keep: Terms,
+) -> Vec3 {
+    let n_dot_l = n.dot(sample.l);
+    if keep.specular && (n_dot_l > 0.0 || !keep.b) {
+        let lobe = cc.k_c * positive_pow(blinn_phong_cosine(n, sample.l, v), cc.n_c);
+        return sample.s * i_l * lobe;
+    }
+    Vec3::ZERO
+}
+
+/// KHR_materials_clearcoat's second lobe summed over `lights` (in the order [`shade`] sums
+/// them), added after the base layer's whole equation: `n` is N_c, the other arguments as
+/// [`shade`]'s.
+///
+/// ```text
+/// Σ_j s_j · I_L,j · B_c,j · k_c · (N_c·H_j)_+^n_c
+/// ```
+pub fn clearcoat_sum(cc: &ClearcoatCoefficients, n: Vec3, v: Vec3, p: Vec3, lights: &[Light], keep: Terms) -> Vec3 {
+    let mut sum = Vec3::ZERO;
+    for light in lights {
+        sum += clearcoat_term(cc, n, v, light.intensity, light_sample(light, p), keep);
+    }
+    sum
+}
+
 /// The whole equation at one surface point: `c` the coefficients there, `n` the unit normal
 /// (already turned to the viewer on a back face), `v` the unit direction to the eye, `p` the
 /// world position. `lights` are summed in the order given; the renderers give them in
@@ -637,6 +711,28 @@ mod tests {
         // Untextured, the per-fragment conversion equals the importer's constants.
         let c = coefficients(&metal, &SurfaceSamples::NONE);
         assert_eq!((c.k_d, c.k_a, c.k_s, c.n_s), (metal.k_d, metal.k_a, metal.k_s, metal.n_s));
+    }
+
+    #[test]
+    fn the_clearcoat_lobe_by_hand() {
+        // Factor 0.5 × texel 0.5, roughness 0.5 × texel 1: k_c = 0.04 × 0.25 = 0.01,
+        // n_c = 2 / 0.5⁴ − 2 = 30.
+        let cc = crate::scene::Clearcoat::new(0.5, 0.5);
+        let samples = SurfaceSamples { clearcoat: 0.5, ..SurfaceSamples::NONE };
+        let c = clearcoat_coefficients(&cc, &samples);
+        assert!((c.k_c - 0.01).abs() < 1e-7 && (c.n_c - 30.0).abs() < 1e-4, "{c:?}");
+        // N_c = V = +Z, L = (0.6, 0, 0.8), I_L = 2: 2 × 0.01 × (N_c·H)^30, H = normalize(0.6, 0, 1.8).
+        let lights = [Light::directional(Vec3::new(-0.6, 0.0, -0.8), Vec3::splat(2.0))];
+        let n_dot_h = 1.8 / 3.6f32.sqrt();
+        let expected = 2.0 * 0.01 * n_dot_h.powf(30.0);
+        let sum = clearcoat_sum(&c, Vec3::Z, Vec3::Z, Vec3::ZERO, &lights, Terms::ALL);
+        assert!((sum - Vec3::splat(expected)).abs().max_element() < 1e-7, "{sum}");
+        // B_c is the clearcoat normal's: nothing from below N_c; and the lobe is specular.
+        assert_eq!(clearcoat_sum(&c, Vec3::NEG_Z, Vec3::Z, Vec3::ZERO, &lights, Terms::ALL), Vec3::ZERO);
+        let diffuse_only = Terms::of(Some(Aov::Diffuse));
+        assert_eq!(clearcoat_sum(&c, Vec3::Z, Vec3::Z, Vec3::ZERO, &lights, diffuse_only), Vec3::ZERO);
+        // Roughness 1 is the broadest lobe, n_c = 1 (the n_s rule's clamp).
+        assert_eq!(clearcoat_coefficients(&crate::scene::Clearcoat::new(1.0, 1.0), &SurfaceSamples::NONE).n_c, 1.0);
     }
 
     #[test]

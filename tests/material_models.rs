@@ -1,5 +1,6 @@
-//! glTF's other material models (issue 23): KHR_materials_pbrSpecularGlossiness, and
-//! KHR_materials_specular with KHR_materials_ior in the metallic-roughness conversion. Files
+//! glTF's other material models (issue 23): KHR_materials_pbrSpecularGlossiness,
+//! KHR_materials_specular with KHR_materials_ior in the metallic-roughness conversion, and
+//! KHR_materials_clearcoat's second lobe. Files
 //! written by the test with pixels worked out by hand from SHADING.md's formulas, on both
 //! renderers each on its own; the GPU against the reference as `verify.rs` compares them; and
 //! Khronos's SpecGlossVsMetalRough, whose two halves must come out alike.
@@ -36,7 +37,12 @@ fn quad(doc: &mut Doc, material: Value, attributes: &[(&str, usize)], ambient: [
     let mesh = doc.mesh(json!({"attributes": attrs, "indices": indices, "material": m}));
     doc.node(json!({"mesh": mesh}));
     doc.json["scenes"][0]["extras"] = json!({"blinn_phong": {"ambient": ambient}});
-    let mut used = vec!["KHR_materials_pbrSpecularGlossiness", "KHR_materials_specular", "KHR_materials_ior"];
+    let mut used = vec![
+        "KHR_materials_pbrSpecularGlossiness",
+        "KHR_materials_specular",
+        "KHR_materials_ior",
+        "KHR_materials_clearcoat",
+    ];
     if light {
         used.push("KHR_lights_punctual");
         doc.json["extensions"] = json!({"KHR_lights_punctual": {"lights": [{"type": "directional", "intensity": 1}]}});
@@ -185,6 +191,16 @@ fn values_outside_the_extensions_ranges_are_errors_that_name_the_material() {
         (json!({"KHR_materials_ior": {"ior": 0.5}}), "ior must be 0 or a number of at least 1"),
         (json!({"KHR_materials_specular": {"specularFactor": 2.0}}), "specularFactor"),
         (json!({"KHR_materials_specular": {"specularColorFactor": [1.0, -1.0, 1.0]}}), "specularColorFactor"),
+        // KHR_materials_clearcoat's schema: both factors in [0, 1]; a texture must exist.
+        (json!({"KHR_materials_clearcoat": {"clearcoatFactor": 1.5}}), "clearcoatFactor must be a number in [0, 1]"),
+        (
+            json!({"KHR_materials_clearcoat": {"clearcoatFactor": 1.0, "clearcoatRoughnessFactor": -0.5}}),
+            "clearcoatRoughnessFactor must be a number in [0, 1]",
+        ),
+        (
+            json!({"KHR_materials_clearcoat": {"clearcoatFactor": 1.0, "clearcoatNormalTexture": {"index": 7}}}),
+            "texture 7 does not exist",
+        ),
     ];
     for (extensions, what) in cases {
         let mut doc = Doc::new();
@@ -381,4 +397,193 @@ fn spec_gloss_vs_metal_rough_agrees_on_both_renderers() {
     let out = temp_dir("material-models-sample").join("SpecGlossVsMetalRough.png");
     halfway::write_png(&frame, &out, frame.color.format()).unwrap();
     eprintln!("wrote {}", out.display());
+}
+
+/// A base layer stated in `extras.blinn_phong`, k_d = 0.5 and nothing else, under
+/// KHR_materials_clearcoat's `clearcoat`.
+fn coated(clearcoat: Value, more: Value) -> Value {
+    let mut m = json!({
+        "name": "coat",
+        "extras": {"blinn_phong": {"kd": [0.5, 0.5, 0.5], "ka": [0.0, 0.0, 0.0], "ks": [0.0, 0.0, 0.0], "ns": 1.0}},
+        "extensions": {"KHR_materials_clearcoat": clearcoat},
+    });
+    for (k, v) in more.as_object().unwrap() {
+        m[k] = v.clone();
+    }
+    m
+}
+
+/// The base layer's pixel under the test light: k_d (N·L) = 0.5 × 0.8.
+const BASE: f32 = 0.4;
+
+#[test]
+fn clearcoat_adds_a_second_lobe_by_shading_md() {
+    // clearcoatFactor 0.5, clearcoatRoughnessFactor 0.5: k_c = 0.04 × 0.5 = 0.02, n_c = 2 / 0.5⁴ − 2
+    // = 30. With L = (0.6, 0, 0.8), N = V = +Z: I = 0.5 × 0.8 + 0.02 (N·H)^30 = 0.4 + 0.00411,
+    // twenty times the float tolerance; the base layer is not dimmed. The specular AOV is the
+    // lobe alone (the base layer's k_s is 0). Per fragment too (COLOR_0 white), and on both
+    // tiers of the GPU's pipelines (the baked one has the lobe's sum baked).
+    let lobe = 0.02 * n_dot_h().powf(30.0);
+    assert!((lobe - 0.004_11).abs() < 1e-5, "{lobe}");
+    for colored in [false, true] {
+        let mut doc = Doc::new();
+        let white = doc.floats(&[1.0; 16], 4);
+        let material = coated(json!({"clearcoatFactor": 0.5, "clearcoatRoughnessFactor": 0.5}), json!({}));
+        let attributes: &[(&str, usize)] = if colored { &[("COLOR_0", white)] } else { &[] };
+        quad(&mut doc, material, attributes, [0.0; 3], true);
+        doc.json["extensionsRequired"] = json!(["KHR_materials_clearcoat"]);
+        let imported = import("clearcoat", doc.finish()).unwrap();
+        assert!(imported.warnings.iter().all(|w| !w.contains("clearcoat")), "{:?}", imported.warnings);
+        let scene = imported.scene;
+        assert_eq!(scene.materials[0].clearcoat, Some(halfway::Clearcoat::new(0.5, 0.5)));
+        let view = float_view(ortho_front(1.0), 1, 1);
+        assert_rgb(&render(&scene, &view), 0, 0, [BASE + lobe; 3]);
+        let (generic, baked) = render_gpu_tiers(&scene, std::slice::from_ref(&view));
+        for (tier, frame) in [("generic", &generic[0]), ("baked", &baked[0])] {
+            assert_frame_rgb(tier, frame, 0, 0, [BASE + lobe; 3]);
+        }
+        let gpu = renderer();
+        let specular = [
+            ("gpu", gpu.render_aov(&gpu.prepare(&scene).unwrap(), &view, halfway::Aov::Specular).unwrap()),
+            ("cpu", {
+                let cpu = halfway::CpuRenderer::new();
+                cpu.render_aov(&cpu.prepare(&scene).unwrap(), &view, halfway::Aov::Specular).unwrap()
+            }),
+        ];
+        for (name, frame) in &specular {
+            let got = frame.value(0, 0).unwrap();
+            assert!(
+                got.iter().all(|c| (c - lobe).abs() <= FLOAT_TOLERANCE),
+                "{name}: specular AOV {got:?}, expected {lobe}"
+            );
+        }
+    }
+}
+
+#[test]
+fn clearcoat_textures_vary_k_c_and_n_c_per_texel() {
+    // clearcoatFactor 1 × a 2×1 clearcoatTexture (R: 255, 128; linear), roughness factor 1 × a
+    // 2×1 clearcoatRoughnessTexture (G: 128, 255; linear):
+    //   left:  k_c = 0.04, roughness 128/255, n_c = 2 / (128/255)⁴ − 2 = 29.4;
+    //   right: k_c = 0.04 × 128/255, roughness 1, n_c = 0 clamped to 1.
+    // I = 0.4 + k_c (N·H)^n_c: left 0.4 + 0.0084, right 0.4 + 0.0190.
+    let mut doc = Doc::new();
+    let coat = doc.texture(2, 1, &[255, 0, 0, 255, 128, 0, 0, 255], nearest());
+    let rough = doc.texture(2, 1, &[0, 128, 0, 255, 0, 255, 0, 255], nearest());
+    let uv = doc.floats(&QUAD_UVS, 2);
+    let clearcoat = json!({
+        "clearcoatFactor": 1.0, "clearcoatTexture": {"index": coat},
+        "clearcoatRoughnessFactor": 1.0, "clearcoatRoughnessTexture": {"index": rough},
+    });
+    quad(&mut doc, coated(clearcoat, json!({})), &[("TEXCOORD_0", uv)], [0.0; 3], true);
+    let scene = import("clearcoat-textures", doc.finish()).unwrap().scene;
+    let frames = render(&scene, &float_view(ortho_front(1.0), 2, 2));
+    let left = BASE + 0.04 * n_dot_h().powf(n_s(128.0 / 255.0));
+    let right = BASE + 0.04 * (128.0 / 255.0) * n_dot_h();
+    assert!((left - BASE - 0.0084).abs() < 1e-4 && (right - BASE - 0.0190).abs() < 1e-4, "{left} {right}");
+    assert_rgb(&frames, 0, 0, [left; 3]);
+    assert_rgb(&frames, 1, 0, [right; 3]);
+}
+
+#[test]
+fn the_clearcoat_normal_is_its_own_texture_else_the_geometric_normal() {
+    // A 1×1 normal texel (255, 128, 255) with TANGENT (1, 0, 0, 1): n = (1, 2·128/255 − 1, 1),
+    // T = +X, B = N × T = +Y, so the mapped normal is normalize(1, 0.0039, 1), about 45° towards
+    // +X. Clearcoat factor 1, roughness 1 (n_c = 1): the lobe is 0.04 (N_c·H).
+    //   - as the clearcoatNormalTexture: N_c is mapped, the base layer is not (k_d N·L = 0.4);
+    //   - as the base layer's normalTexture: N is mapped (k_d N·L with it), N_c is the
+    //     geometric +Z, the lobe 0.04 (N·H) as without any normal texture.
+    let h = Vec3::new(0.6, 0.0, 1.8).normalize();
+    let l = Vec3::new(0.6, 0.0, 0.8);
+    let mapped = Vec3::new(1.0, 2.0 * 128.0 / 255.0 - 1.0, 1.0).normalize();
+    let coat_mapped = BASE + 0.04 * mapped.dot(h);
+    let base_mapped = 0.5 * mapped.dot(l) + 0.04 * Vec3::Z.dot(h);
+    assert!((coat_mapped - BASE - 0.04 * n_dot_h()).abs() > 2e-3, "the two normals must tell apart");
+    for (case, expected) in [("clearcoat", coat_mapped), ("base", base_mapped)] {
+        let mut doc = Doc::new();
+        let normal = doc.texture(1, 1, &[255, 128, 255, 255], nearest());
+        let uv = doc.floats(&QUAD_UVS, 2);
+        let tangent = doc.floats(&[1.0, 0.0, 0.0, 1.0].repeat(4), 4);
+        let material = match case {
+            "clearcoat" => coated(
+                json!({"clearcoatFactor": 1.0, "clearcoatRoughnessFactor": 1.0, "clearcoatNormalTexture": {"index": normal}}),
+                json!({}),
+            ),
+            _ => coated(
+                json!({"clearcoatFactor": 1.0, "clearcoatRoughnessFactor": 1.0}),
+                json!({"normalTexture": {"index": normal}}),
+            ),
+        };
+        quad(&mut doc, material, &[("TEXCOORD_0", uv), ("TANGENT", tangent)], [0.0; 3], true);
+        let scene = import("clearcoat-normal", doc.finish()).unwrap().scene;
+        let view = float_view(ortho_front(1.0), 1, 1);
+        assert_rgb(&render(&scene, &view), 0, 0, [expected; 3]);
+        let (generic, baked) = render_gpu_tiers(&scene, std::slice::from_ref(&view));
+        for (tier, frame) in [("generic", &generic[0]), ("baked", &baked[0])] {
+            assert_frame_rgb(&format!("{case}, {tier}"), frame, 0, 0, [expected; 3]);
+        }
+    }
+}
+
+#[test]
+fn texture_transform_multi_test_clearcoats_agree_on_both_renderers() {
+    // TextureTransformMultiTest's last three rows are clearcoats (factor, roughness and normal
+    // textures, through KHR_texture_transform, on TEXCOORD_0 and _1): as `verify.rs` checks
+    // every sample, its default view with the headlight at 256², on both tiers of pipelines,
+    // with the textured tolerance; and the lobe shows (the picture is not the one without it).
+    let Some(path) = sample_path("TextureTransformMultiTest/glTF/TextureTransformMultiTest.gltf") else { return };
+    let imported = load_gltf(&path, &ImportOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(imported.warnings.iter().all(|w| !w.contains("clearcoat")), "{:?}", imported.warnings);
+    let mut scene = imported.scene;
+    let coated = scene.materials.iter().filter(|m| m.clearcoat.is_some()).count();
+    assert_eq!(coated, 9, "the file has nine clearcoated materials");
+    let mut view = View::resolve(&scene, &ViewSpec::default().with_size(Some((256, 256)))).unwrap();
+    halfway::defaults::light_if_unlit(&mut scene, &view.camera);
+    view.read_depth = true;
+    let views: Vec<View> = [(ColorFormat::Srgb8, 1), (ColorFormat::LinearF32, 1)]
+        .map(|(format, samples)| {
+            let mut v = view.clone();
+            (v.format, v.samples) = (format, samples);
+            v
+        })
+        .to_vec();
+    let (generic, baked) = render_gpu_tiers(&scene, &views);
+    for ((view, generic), baked) in views.iter().zip(&generic).zip(&baked) {
+        let tolerance = halfway::golden::gpu_vs_reference_sampled(view.format, true, view.samples);
+        let cpu = render_cpu(&scene, view);
+        for (tier, gpu) in [("generic", generic), ("baked", baked)] {
+            let report = compare(gpu, &cpu, &tolerance).unwrap();
+            eprintln!("{:?}, {tier}: {report}", view.format);
+            assert!(report.passed(), "{:?}, {tier} tier: {report}", view.format);
+        }
+    }
+    let mut bare = scene.clone();
+    for m in &mut bare.materials {
+        m.clearcoat = None;
+    }
+    let (with, without) = (render_cpu(&scene, &views[0]), render_cpu(&bare, &views[0]));
+    let changed = (0..with.height)
+        .flat_map(|y| (0..with.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| with.rgba8(x, y).unwrap() != without.rgba8(x, y).unwrap())
+        .count();
+    eprintln!("{changed} pixels show the clearcoat");
+    assert!(changed > 100, "the clearcoat shows on {changed} pixels only");
+    let out = temp_dir("material-models-sample").join("TextureTransformMultiTest.png");
+    halfway::write_png(&generic[0], &out, generic[0].color.format()).unwrap();
+    eprintln!("wrote {}", out.display());
+}
+
+#[test]
+fn a_clearcoat_is_written_back() {
+    // The glTF writer says a clearcoat's factors in KHR_materials_clearcoat: the file imports
+    // with the same clearcoat.
+    let clearcoat = halfway::Clearcoat::new(0.5, 0.25);
+    let scene = quad_scene(halfway::Material::plastic(Vec3::ONE).with_clearcoat(clearcoat));
+    let path = temp_dir("material-models-write").join("clearcoat.gltf");
+    halfway::write_gltf(&scene, &path).unwrap();
+    let back = load_gltf(&path, &ImportOptions::default()).unwrap();
+    assert_eq!(back.scene.materials[0].clearcoat, Some(clearcoat));
+    // And without one, none.
+    halfway::write_gltf(&quad_scene(halfway::Material::plastic(Vec3::ONE)), &path).unwrap();
+    assert_eq!(load_gltf(&path, &ImportOptions::default()).unwrap().scene.materials[0].clearcoat, None);
 }

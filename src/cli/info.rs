@@ -44,6 +44,9 @@ fn texture_refs(m: &Material) -> Vec<(&'static str, TextureRef)> {
         ("emissive", t.emissive),
         ("normal", t.normal),
         ("occlusion", t.occlusion),
+        ("clearcoat", t.clearcoat),
+        ("clearcoat roughness", t.clearcoat_roughness),
+        ("clearcoat normal", t.clearcoat_normal),
     ]
     .into_iter()
     .filter_map(|(slot, r)| r.map(|r| (slot, r)))
@@ -190,6 +193,13 @@ pub fn text(path: &Path, imported: &Imported) -> String {
         }
         if m.textures.occlusion.is_some() {
             let _ = writeln!(out, "      occlusion strength {}", m.occlusion_strength);
+        }
+        if let Some(cc) = &m.clearcoat {
+            let _ = writeln!(
+                out,
+                "      clearcoat {}, roughness {}, normal scale {}",
+                cc.factor, cc.roughness, cc.normal_scale
+            );
         }
         for (slot, r) in texture_refs(m) {
             let _ = writeln!(out, "      {slot} texture {} (TEXCOORD_{})", r.texture, r.tex_coord);

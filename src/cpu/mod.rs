@@ -40,7 +40,7 @@ use crate::error::Error;
 use crate::frame::{Color, ColorFormat, Frame};
 use crate::render::{Renderer, View, back_to_front};
 use crate::scene::{AlphaMode, Light, Material, Scene, Texture, TextureRef};
-use crate::shading::{self, Coefficients, SurfaceSamples, Terms};
+use crate::shading::{self, ClearcoatCoefficients, Coefficients, SurfaceSamples, Terms};
 use clip::{ClipVertex, clip_triangle};
 use rules::Rules;
 
@@ -87,6 +87,9 @@ pub(crate) struct Surface {
     pub p: Vec3,
     pub n: Vec3,
     pub v: Vec3,
+    /// KHR_materials_clearcoat's coefficients and its normal N_c, for a lit material with a
+    /// clearcoat.
+    pub clearcoat: Option<(ClearcoatCoefficients, Vec3)>,
 }
 
 /// A scene prepared for the CPU renderer: every instance transformed to world space once.
@@ -418,6 +421,15 @@ impl CpuRenderer {
         if let Some(r) = &t.occlusion {
             samples.occlusion = sample(r).x;
         }
+        if let Some(r) = &t.clearcoat {
+            samples.clearcoat = sample(r).x;
+        }
+        if let Some(r) = &t.clearcoat_roughness {
+            samples.clearcoat_roughness = sample(r).y;
+        }
+        if let Some(r) = &t.clearcoat_normal {
+            samples.clearcoat_normal = sample(r).truncate();
+        }
         samples
     }
 
@@ -431,9 +443,12 @@ impl CpuRenderer {
         y: i64,
     ) -> Vec4 {
         let material = &scene.materials[tri.material as usize];
-        let Surface { c, p, n, v } = self.surface(scene, view, tri, x, y);
+        let Surface { c, p, n, v, clearcoat } = self.surface(scene, view, tri, x, y);
         let keep = Terms::of(aov).and(self.rules.terms);
-        let color = shading::shade(&c, material.model, n, v, p, &scene.lights, scene.ambient, keep);
+        let mut color = shading::shade(&c, material.model, n, v, p, &scene.lights, scene.ambient, keep);
+        if let Some((cc, n_c)) = clearcoat {
+            color += shading::clearcoat_sum(&cc, n_c, v, p, &scene.lights, keep);
+        }
         let color = shading::output(color, aov, view.exposure.exp2(), view.tonemap);
         // Opaque and masked surfaces write alpha 1; blended ones their coverage.
         let color = color.extend(if material.alpha_mode == AlphaMode::Blend { c.alpha } else { 1.0 });
@@ -448,7 +463,8 @@ impl CpuRenderer {
         let c = self.rules.coefficients(material, &samples);
         let k = tri.weights(x as f64 + 0.5, y as f64 + 0.5);
         let p = mix(&tri.world, k);
-        let mut n = mix(&tri.normal, k).normalize();
+        let n_g = mix(&tri.normal, k).normalize();
+        let mut n = n_g;
         if material.textures.normal.is_some() {
             n = shading::mapped_normal(n, mix(&tri.tangent, k), samples.normal, material.normal_scale);
         }
@@ -457,8 +473,20 @@ impl CpuRenderer {
         if !tri.front {
             n = -n;
         }
+        // The clearcoat's own normal: its normal texture's, else the interpolated one (not the
+        // base layer's normal map), turned as N is.
+        let clearcoat = material.clearcoat.filter(|_| !material.unlit).map(|cc| {
+            let mut n_c = n_g;
+            if material.textures.clearcoat_normal.is_some() {
+                n_c = shading::mapped_normal(n_g, mix(&tri.tangent, k), samples.clearcoat_normal, cc.normal_scale);
+            }
+            if !tri.front {
+                n_c = -n_c;
+            }
+            (shading::clearcoat_coefficients(&cc, &samples), n_c)
+        });
         let v = shading::view_direction(&view.camera, p);
-        Surface { c, p, n, v }
+        Surface { c, p, n, v, clearcoat }
     }
 
     /// The nearest surface at the center of pixel (x, y) of `view`, of any alpha mode (as the

@@ -148,7 +148,10 @@ impl CpuRenderer {
                 }
             })
             .collect();
-        let sum = shading::shade(c, m.model, n, v, p, &scene.lights, scene.ambient, Terms::ALL);
+        let mut sum = shading::shade(c, m.model, n, v, p, &scene.lights, scene.ambient, Terms::ALL);
+        if let Some((cc, n_c)) = &surface.clearcoat {
+            sum += shading::clearcoat_sum(cc, *n_c, v, p, &scene.lights, Terms::ALL);
+        }
         let camera = &view.camera;
         Ok(Some(Probe {
             pixel: (x, y),

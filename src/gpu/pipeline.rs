@@ -264,6 +264,12 @@ impl Pipelines {
                 sampler(8),
                 texture(9),
                 sampler(10),
+                texture(11),
+                sampler(12),
+                texture(13),
+                sampler(14),
+                texture(15),
+                sampler(16),
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

@@ -16,7 +16,9 @@ use wgpu::util::DeviceExt;
 
 use super::cull::Clusters;
 use super::pipeline::{Fragment, Pipelines, PlacementRaw, PlainVertexRaw, Variant, Vertex, VertexRaw};
-use super::specialize::{LightKey, MAX_BAKED_LIGHTS, MAX_BAKED_MATERIALS, MaterialKey, baked_block, bucket};
+use super::specialize::{
+    LightKey, MAX_BAKED_LIGHTS, MAX_BAKED_MATERIALS, MaterialKey, baked_block, baked_clearcoat_block, bucket,
+};
 use super::tier::{SRGB_SLOTS, SlotState, Slots, Tiers};
 use super::uniforms::{InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, PlainMaterialRaw, ViewUniforms};
 use super::{GpuContext, GpuError};
@@ -681,9 +683,13 @@ impl GpuScene {
         let mut block_of = |d: &Draw| {
             let baked =
                 (self.bake_materials && d.variant.fragment == Fragment::Plain).then(|| &self.plain_raw[d.material]);
-            let block = baked_block(lights, ambient, baked);
+            let mut block = baked_block(lights, ambient, baked);
             if block == generic {
                 return None;
+            }
+            // A clearcoat's lobe is baked with the lights it sums (specialize.rs).
+            if let Some((lights, counts)) = lights.filter(|(l, _)| d.key.clearcoat && !l.is_empty()) {
+                block += &baked_clearcoat_block(lights, counts);
             }
             let i = blocks.iter().position(|b| **b == *block).unwrap_or_else(|| {
                 blocks.push(block.into());

@@ -100,11 +100,17 @@ fn uniform_structs_match_the_shader() {
             specular_weight,
             ior,
             dielectric,
+            clearcoat_factor,
+            clearcoat_roughness,
+            clearcoat_normal_scale,
             base_texture,
             metallic_roughness_texture,
             emissive_texture,
             normal_texture,
-            occlusion_texture
+            occlusion_texture,
+            clearcoat_texture,
+            clearcoat_roughness_texture,
+            clearcoat_normal_texture
         ]
     );
 }
@@ -312,6 +318,19 @@ fn a_shader_with_values_baked_in_validates_and_holds_them() {
     }
     // The shader's own block is what the generator writes for nothing baked.
     assert_eq!(with_baked(SHADER_SOURCE, &baked_block(None, None, None)), SHADER_SOURCE);
+    // A clearcoated draw's block goes on with its lobe's sum, one term per light, into the
+    // shader's second region; the first is as for any other draw.
+    let block = baked_block(Some((&with_spot[..], [1, 1, 1])), None, None);
+    let coated = block.clone() + &super::specialize::baked_clearcoat_block(&with_spot, [1, 1, 1]);
+    let source = with_baked(SHADER_SOURCE, &coated);
+    let module = naga::front::wgsl::parse_str(&source).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+    assert!(source.contains("const BAKED_CLEARCOAT: bool = true;"));
+    assert_eq!(source.matches("clearcoat_term(cc, n, v, baked_light_").count(), 3);
+    let plain = with_baked(SHADER_SOURCE, &block);
+    assert!(plain.contains("const BAKED_CLEARCOAT: bool = false;") && plain.contains(&block));
 }
 
 #[test]

@@ -22,6 +22,12 @@
 //! (`fields.rs`), so its values follow the WGSL struct's members by name; the tests hold one
 //! block to its text (`snapshots/baked_block.wgsl`), and `GpuOptions::dump_wgsl` writes every
 //! module out to be read.
+//!
+//! KHR_materials_clearcoat's lobe is a sum over the lights of its own, with its own normal, so
+//! a draw of a clearcoated material with baked lights also has its lobe baked: a second region
+//! of the WGSL, `// #clearcoat baked` ([`baked_clearcoat_block`]), replaced only for such draws
+//! (the `CLEARCOAT` switch of [`MaterialKey`] chooses the code). The `// #baked` block of every
+//! draw, and so every module of a scene without a clearcoat, is as it was.
 
 use crate::render::View;
 use crate::scene::{Attenuation, Light, LightKind, Material, Mesh, SpotCone};
@@ -31,8 +37,9 @@ use bytemuck::Zeroable;
 use super::fields::{constructor, vec3_literal};
 use super::uniforms::{
     CONES_BOTH, CONES_LECTURE, CONES_SMOOTH, KIND_CONSTANT, KIND_CONVERTED, KIND_SPECULAR_GLOSSINESS, KIND_UNLIT,
-    LightRaw, PlainMaterialRaw, TEXTURE_BASE, TEXTURE_EMISSIVE, TEXTURE_METALLIC_ROUGHNESS, TEXTURE_NORMAL,
-    TEXTURE_OCCLUSION, aov_constant, specular_constant, tonemap_constant,
+    LightRaw, PlainMaterialRaw, TEXTURE_BASE, TEXTURE_CLEARCOAT, TEXTURE_CLEARCOAT_NORMAL, TEXTURE_CLEARCOAT_ROUGHNESS,
+    TEXTURE_EMISSIVE, TEXTURE_METALLIC_ROUGHNESS, TEXTURE_NORMAL, TEXTURE_OCCLUSION, aov_constant, specular_constant,
+    tonemap_constant,
 };
 
 /// The most lights a pipeline bakes in; a scene with more reads them from the buffer. Baked
@@ -98,6 +105,36 @@ pub fn baked_block(
     block
 }
 
+/// Where a draw's baked block ([`baked_block`]) continues with its `// #clearcoat baked` region
+/// ([`baked_clearcoat_block`]), which [`with_baked`] puts in that region of the WGSL.
+const CLEARCOAT_START: &str = "// #clearcoat baked\n";
+const CLEARCOAT_END: &str = "// #end clearcoat baked";
+
+/// The text of the WGSL's `// #clearcoat baked` region for a draw of a clearcoated material in
+/// a scene whose `lights` (in shading order, by kind as [`baked_block`]'s) are baked: the
+/// clearcoat lobe's sum as one line per light, as `baked_light_sum` is the base layer's. It
+/// names the baked block's light constants, so it follows that block; it begins with the
+/// region's marker, so that the two go together as one draw's block.
+pub fn baked_clearcoat_block(lights: &[LightRaw], [directional, point, _]: [u32; 3]) -> String {
+    let mut block = String::from(CLEARCOAT_START);
+    block += "const BAKED_CLEARCOAT: bool = true;\n";
+    block +=
+        "fn baked_clearcoat_sum(cc: ClearcoatCoefficients, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>) -> vec3<f32> {\n";
+    block += "    var sum = vec3<f32>(0.0);\n";
+    for i in 0..lights.len() {
+        let sample = if i < directional as usize {
+            format!("directional_sample(baked_light_{i})")
+        } else if i < (directional + point) as usize {
+            format!("point_sample(baked_light_{i}, p)")
+        } else {
+            format!("spot_sample(baked_light_{i}, p)")
+        };
+        block += &format!("    sum += clearcoat_term(cc, n, v, baked_light_{i}.intensity, {sample});\n");
+    }
+    block += "    return sum;\n}\n";
+    block
+}
+
 /// The `baked_power` of the `// #baked` block: x^n_s by repeated squaring where the baked
 /// material's n_s is a whole number (as roughness 0.5's 30 is), so that llvmpipe runs a few
 /// multiplies instead of its exp2(n_s log2 x), the dearest operation in the shader. The result
@@ -120,14 +157,24 @@ fn power_block(n_s: Option<f32>) -> String {
     )
 }
 
-/// `source` with its `// #baked` block replaced by `block`.
+/// `source` with its `// #baked` block replaced by `block`, and, where `block` goes on with a
+/// `// #clearcoat baked` region ([`baked_clearcoat_block`]), that region replaced by it.
 pub fn with_baked(source: &str, block: &str) -> String {
     const START: &str = "// #baked\n";
     const END: &str = "// #end baked";
+    let (block, clearcoat) = match block.find(CLEARCOAT_START) {
+        Some(at) => (&block[..at], Some(&block[at..])),
+        None => (block, None),
+    };
     let (Some(start), Some(end)) = (source.find(START), source.find(END)) else {
         unreachable!("the shader has a // #baked block");
     };
-    format!("{}{START}{block}{}", &source[..start], &source[end..])
+    let source = format!("{}{START}{block}{}", &source[..start], &source[end..]);
+    let Some(clearcoat) = clearcoat else { return source };
+    let (Some(start), Some(end)) = (source.find(CLEARCOAT_START), source.find(CLEARCOAT_END)) else {
+        unreachable!("the shader has a // #clearcoat baked region");
+    };
+    format!("{}{clearcoat}{}", &source[..start], &source[end..])
 }
 
 /// How many lights of one kind a pipeline's loop shades, for `n` in the scene: `n` up to 2,
@@ -194,6 +241,8 @@ pub struct MaterialKey {
     pub specular: u32,
     /// The mesh has COLOR_0.
     pub vertex_color: bool,
+    /// The material has KHR_materials_clearcoat's lobe (and is lit).
+    pub clearcoat: bool,
 }
 
 impl MaterialKey {
@@ -206,6 +255,9 @@ impl MaterialKey {
             (t.emissive.is_some(), TEXTURE_EMISSIVE),
             (t.normal.is_some(), TEXTURE_NORMAL),
             (t.occlusion.is_some(), TEXTURE_OCCLUSION),
+            (t.clearcoat.is_some(), TEXTURE_CLEARCOAT),
+            (t.clearcoat_roughness.is_some(), TEXTURE_CLEARCOAT_ROUGHNESS),
+            (t.clearcoat_normal.is_some(), TEXTURE_CLEARCOAT_NORMAL),
         ]
         .iter()
         .filter(|(has, _)| *has)
@@ -224,14 +276,15 @@ impl MaterialKey {
             kind,
             specular: specular_constant(material.model),
             vertex_color: !mesh.colors.is_empty(),
+            clearcoat: material.clearcoat.is_some() && !material.unlit,
         }
     }
 
-    /// Whether a draw with this key is plain: no textures and no vertex colors, so the
-    /// material's coefficients are the same everywhere (they are worked out on upload), and
-    /// the draw needs only positions and normals.
+    /// Whether a draw with this key is plain: no textures, no vertex colors and no clearcoat,
+    /// so the material's coefficients are the same everywhere (they are worked out on upload),
+    /// and the draw needs only positions and normals.
     pub fn is_plain(&self) -> bool {
-        self.textures == 0 && !self.vertex_color
+        self.textures == 0 && !self.vertex_color && !self.clearcoat
     }
 
     /// The key of the plain path: the coefficients are constants (unlit stays unlit).
@@ -276,7 +329,7 @@ pub struct Specialization {
 
 impl Specialization {
     /// The constants, by their WGSL names.
-    pub fn constants(&self) -> [(&'static str, f64); 13] {
+    pub fn constants(&self) -> [(&'static str, f64); 14] {
         let (l, m, v) = (&self.lights, &self.material, &self.view);
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         [
@@ -290,6 +343,7 @@ impl Specialization {
             ("KIND", m.kind.into()),
             ("SPECULAR_MODEL", m.specular.into()),
             ("VERTEX_COLOR", flag(m.vertex_color)),
+            ("CLEARCOAT", flag(m.clearcoat)),
             ("TONEMAP", v.tonemap.into()),
             ("ORTHOGRAPHIC", flag(v.orthographic)),
             ("AOV", v.aov.into()),
@@ -378,6 +432,27 @@ mod tests {
         let material = PlainMaterialRaw::from(&Material::plastic(Vec3::new(0.8, 0.3, 0.2)));
         let block = baked_block(Some((&lights, [1, 1, 0])), Some([0.03, 0.02, 0.01]), Some(&material));
         assert_snapshot("baked_block.wgsl", &block);
+    }
+
+    #[test]
+    fn only_a_lit_clearcoated_material_switches_its_lobe_on() {
+        let mesh = Mesh::default();
+        let plain = Material::plastic(Vec3::ONE);
+        let key = MaterialKey::of(&plain, &mesh);
+        assert!(!key.clearcoat && key.is_plain());
+        let coated = plain.clone().with_clearcoat(crate::scene::Clearcoat::new(1.0, 0.5));
+        let key = MaterialKey::of(&coated, &mesh);
+        // Never plain: the plain path has no lobe.
+        assert!(key.clearcoat && !key.is_plain());
+        let constants = Specialization {
+            lights: LightKey::default(),
+            material: key,
+            view: ViewKey { tonemap: 0, orthographic: false, aov: 0 },
+        }
+        .constants();
+        assert!(constants.contains(&("CLEARCOAT", 1.0)));
+        // Unlit is the base color and nothing else.
+        assert!(!MaterialKey::of(&Material { unlit: true, ..coated }, &mesh).clearcoat);
     }
 
     #[test]

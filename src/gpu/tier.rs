@@ -31,7 +31,7 @@ use wgpu::util::DeviceExt;
 use super::GpuContext;
 use super::pipeline::{self, PipelineKey, Pipelines, PlacementRaw, PlainVertexRaw, Variant, Vertex, VertexRaw};
 use super::uniforms::{InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, ViewUniforms};
-use crate::scene::Sampler;
+use crate::scene::{Sampler, TEXTURE_SLOTS};
 
 /// What the driver's compiled code depends on of one texture of a draw.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -43,12 +43,13 @@ pub(crate) struct SlotState {
     pub sampler: Sampler,
 }
 
-/// A material's five texture slots (base color, metallic-roughness, emissive, normal,
-/// occlusion), as [`SlotState`]s; `None` where the slot holds the white stand-in.
-pub(crate) type Slots = [Option<SlotState>; 5];
+/// A material's texture slots (base color, metallic-roughness, emissive, normal, occlusion, and
+/// the clearcoat's three: `MaterialTextures::slots`), as [`SlotState`]s; `None` where the slot
+/// holds the white stand-in.
+pub(crate) type Slots = [Option<SlotState>; TEXTURE_SLOTS];
 
 /// Which slots are sRGB: base color and emissive.
-pub(crate) const SRGB_SLOTS: [bool; 5] = [true, false, true, false, false];
+pub(crate) const SRGB_SLOTS: [bool; TEXTURE_SLOTS] = [true, false, true, false, false, false, false, false];
 
 /// One baked pipeline: its key and the `// #baked` block of its module.
 type BakedKey = (PipelineKey, Arc<str>);

@@ -205,6 +205,9 @@ pub(crate) const TEXTURE_METALLIC_ROUGHNESS: u32 = 2;
 pub(crate) const TEXTURE_EMISSIVE: u32 = 4;
 pub(crate) const TEXTURE_NORMAL: u32 = 8;
 pub(crate) const TEXTURE_OCCLUSION: u32 = 16;
+pub(crate) const TEXTURE_CLEARCOAT: u32 = 32;
+pub(crate) const TEXTURE_CLEARCOAT_ROUGHNESS: u32 = 64;
+pub(crate) const TEXTURE_CLEARCOAT_NORMAL: u32 = 128;
 /// WGSL `KIND_*`.
 pub(crate) const KIND_CONSTANT: u32 = 0;
 pub(crate) const KIND_CONVERTED: u32 = 1;
@@ -301,8 +304,15 @@ pub struct MaterialRaw {
     pub ior: f32,
     /// 1 for a metallic-roughness material with KHR_materials_specular or KHR_materials_ior.
     pub dielectric: u32,
+    /// KHR_materials_clearcoat's clearcoatFactor (0 without a clearcoat; the pipeline's
+    /// `CLEARCOAT` says whether there is one).
+    pub clearcoat_factor: f32,
+    /// KHR_materials_clearcoat's clearcoatRoughnessFactor.
+    pub clearcoat_roughness: f32,
+    /// KHR_materials_clearcoat's clearcoatNormalTexture.scale.
+    pub clearcoat_normal_scale: f32,
     /// Padding.
-    pub _pad: [u32; 2],
+    pub _pad: [u32; 3],
     /// Base color texture.
     pub base_texture: TextureSlotRaw,
     /// Metallic-roughness texture.
@@ -313,6 +323,12 @@ pub struct MaterialRaw {
     pub normal_texture: TextureSlotRaw,
     /// Occlusion texture.
     pub occlusion_texture: TextureSlotRaw,
+    /// KHR_materials_clearcoat's clearcoatTexture.
+    pub clearcoat_texture: TextureSlotRaw,
+    /// KHR_materials_clearcoat's clearcoatRoughnessTexture.
+    pub clearcoat_roughness_texture: TextureSlotRaw,
+    /// KHR_materials_clearcoat's clearcoatNormalTexture.
+    pub clearcoat_normal_texture: TextureSlotRaw,
 }
 
 impl From<&Material> for MaterialRaw {
@@ -356,12 +372,18 @@ impl From<&Material> for MaterialRaw {
             specular_weight: dielectric.map_or(0.0, |d| d.specular),
             ior: dielectric.map_or(0.0, |d| d.ior),
             dielectric: dielectric.is_some() as u32,
-            _pad: [0; 2],
+            clearcoat_factor: m.clearcoat.map_or(0.0, |c| c.factor),
+            clearcoat_roughness: m.clearcoat.map_or(0.0, |c| c.roughness),
+            clearcoat_normal_scale: m.clearcoat.map_or(1.0, |c| c.normal_scale),
+            _pad: [0; 3],
             base_texture: TextureSlotRaw::new(m.textures.base_color.as_ref()),
             metallic_roughness_texture: TextureSlotRaw::new(m.textures.metallic_roughness.as_ref()),
             emissive_texture: TextureSlotRaw::new(m.textures.emissive.as_ref()),
             normal_texture: TextureSlotRaw::new(m.textures.normal.as_ref()),
             occlusion_texture: TextureSlotRaw::new(m.textures.occlusion.as_ref()),
+            clearcoat_texture: TextureSlotRaw::new(m.textures.clearcoat.as_ref()),
+            clearcoat_roughness_texture: TextureSlotRaw::new(m.textures.clearcoat_roughness.as_ref()),
+            clearcoat_normal_texture: TextureSlotRaw::new(m.textures.clearcoat_normal.as_ref()),
         }
     }
 }

@@ -1,6 +1,6 @@
 //! Blinn-Phong materials, the lecture's presets, and the conversions from glTF's material
 //! models: metallic-roughness (with KHR_materials_specular and KHR_materials_ior) and
-//! KHR_materials_pbrSpecularGlossiness.
+//! KHR_materials_pbrSpecularGlossiness, and KHR_materials_clearcoat's second lobe.
 //!
 //! The renderer's own material is the lecture's: k_e, k_a, k_d, k_s, n_s and the specular model.
 //! glTF describes PBR, so [`Material::from_metallic_roughness`] and
@@ -63,7 +63,43 @@ pub struct Material {
     /// directly), times the base color texture and COLOR_0 — and nothing else: no light, no
     /// ambient, no emission. The lecture's iteration zero, I = k_e, with k_e the base color.
     pub unlit: bool,
+    /// KHR_materials_clearcoat: a second Blinn-Phong lobe over the base layer (SHADING.md);
+    /// `None` for a material without one, which renders as it always has. Its textures are
+    /// [`MaterialTextures::clearcoat`], [`MaterialTextures::clearcoat_roughness`] and
+    /// [`MaterialTextures::clearcoat_normal`].
+    pub clearcoat: Option<Clearcoat>,
 }
+
+/// KHR_materials_clearcoat's factors: a clear layer over the material, shaded as a second
+/// Blinn-Phong lobe added to the sum over lights (SHADING.md, "Other glTF material models"):
+///
+/// ```text
+/// + Σ_j s_j · I_L,j · B_c,j · k_c · (N_c·H_j)^n_c,   B_c,j = 1 where N_c·L_j > 0
+/// k_c = 0.04 × clearcoat (× texture.r)       n_c = n_s(clearcoatRoughness × texture.g)
+/// ```
+///
+/// N_c is the clearcoat normal texture's mapped normal, else the interpolated normal (not the
+/// base layer's normal map). The base layer is not dimmed (SHADING.md's simplification).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clearcoat {
+    /// `clearcoatFactor`, in [0, 1].
+    pub factor: f32,
+    /// `clearcoatRoughnessFactor`, in [0, 1].
+    pub roughness: f32,
+    /// `clearcoatNormalTexture.scale`: the clearcoat normal texture's x and y are scaled by it.
+    pub normal_scale: f32,
+}
+
+impl Clearcoat {
+    /// A clearcoat of `factor` and `roughness`, with a normal scale of 1.
+    pub fn new(factor: f32, roughness: f32) -> Self {
+        Clearcoat { factor, roughness, normal_scale: 1.0 }
+    }
+}
+
+/// The clearcoat's specular reflectance at normal incidence, glTF's dielectric F0: k_c is this
+/// times the clearcoat factor (KHR_materials_clearcoat's layer has ior 1.5).
+pub const CLEARCOAT_F0: f32 = 0.04;
 
 /// glTF's metallic-roughness factors, the inputs of [`Material::from_metallic_roughness`]'s
 /// conversion, and which coefficients the file states instead (SHADING.md: "stated fields win
@@ -177,13 +213,35 @@ pub struct MaterialTextures {
     pub normal: Option<TextureRef>,
     /// Occlusion (linear, its red channel): darkens the ambient term only.
     pub occlusion: Option<TextureRef>,
+    /// KHR_materials_clearcoat's clearcoatTexture (linear, its red channel): multiplies the
+    /// clearcoat factor.
+    pub clearcoat: Option<TextureRef>,
+    /// KHR_materials_clearcoat's clearcoatRoughnessTexture (linear, its green channel):
+    /// multiplies the clearcoat roughness factor.
+    pub clearcoat_roughness: Option<TextureRef>,
+    /// KHR_materials_clearcoat's clearcoatNormalTexture (linear, tangent space): the clearcoat
+    /// lobe's normal N_c, as [`MaterialTextures::normal`] is the base layer's; needs the mesh's
+    /// tangents.
+    pub clearcoat_normal: Option<TextureRef>,
 }
 
+/// How many texture slots a material has ([`MaterialTextures::slots`]).
+pub const TEXTURE_SLOTS: usize = 8;
+
 impl MaterialTextures {
-    /// The five slots in field order: base color, metallic-roughness, emissive, normal,
-    /// occlusion.
-    pub fn slots(&self) -> [Option<TextureRef>; 5] {
-        [self.base_color, self.metallic_roughness, self.emissive, self.normal, self.occlusion]
+    /// The slots in field order: base color, metallic-roughness, emissive, normal, occlusion,
+    /// clearcoat, clearcoat roughness, clearcoat normal.
+    pub fn slots(&self) -> [Option<TextureRef>; TEXTURE_SLOTS] {
+        [
+            self.base_color,
+            self.metallic_roughness,
+            self.emissive,
+            self.normal,
+            self.occlusion,
+            self.clearcoat,
+            self.clearcoat_roughness,
+            self.clearcoat_normal,
+        ]
     }
 }
 
@@ -318,6 +376,7 @@ impl Material {
             normal_scale: 1.0,
             occlusion_strength: 1.0,
             unlit: false,
+            clearcoat: None,
         }
     }
 
@@ -415,6 +474,12 @@ impl Material {
     /// The same material with a name.
     pub fn named(mut self, name: impl Into<String>) -> Self {
         self.name = Some(name.into());
+        self
+    }
+
+    /// The same material with KHR_materials_clearcoat's layer over it.
+    pub fn with_clearcoat(mut self, clearcoat: Clearcoat) -> Self {
+        self.clearcoat = Some(clearcoat);
         self
     }
 

@@ -23,11 +23,12 @@ pub use light::{Attenuation, Light, LightKind, SpotCone, shading_order};
 #[cfg(test)]
 pub(crate) use material::N_S_RANGE;
 pub use material::{
-    AlphaMode, Dielectric, Material, MaterialTextures, MetallicRoughness, Preset, SpecularGlossiness, SpecularModel,
-    Stated,
+    AlphaMode, CLEARCOAT_F0, Clearcoat, Dielectric, Material, MaterialTextures, MetallicRoughness, Preset,
+    SpecularGlossiness, SpecularModel, Stated, TEXTURE_SLOTS,
 };
 pub(crate) use material::{
     GLTF_DIELECTRIC, blinn_phong_from_metallic_roughness, blinn_phong_from_specular_glossiness, dielectric_specular,
+    n_s_from_roughness,
 };
 pub use mesh::{Bounds, Instance, Mesh};
 pub use motion::{Animation, Deformation, Interpolation, Motion};

@@ -162,12 +162,21 @@ fn check_material(m: &Material, textures: &[Texture]) -> Result<(), String> {
             m.normal_scale, m.occlusion_strength
         ));
     }
+    // KHR_materials_clearcoat's schema: both factors in [0, 1].
+    if let Some(cc) = &m.clearcoat
+        && !((0.0..=1.0).contains(&cc.factor) && (0.0..=1.0).contains(&cc.roughness) && cc.normal_scale.is_finite())
+    {
+        return Err(format!("clearcoat {cc:?}: factor and roughness must be in [0, 1], the normal scale finite"));
+    }
     let slots = [
         ("base color", m.textures.base_color),
         ("metallic-roughness", m.textures.metallic_roughness),
         ("emissive", m.textures.emissive),
         ("normal", m.textures.normal),
         ("occlusion", m.textures.occlusion),
+        ("clearcoat", m.textures.clearcoat),
+        ("clearcoat roughness", m.textures.clearcoat_roughness),
+        ("clearcoat normal", m.textures.clearcoat_normal),
     ];
     for (slot, r) in slots {
         let Some(r) = r else { continue };

@@ -1,5 +1,6 @@
 //! The glTF material extensions read from their JSON rather than through the gltf crate:
-//! KHR_materials_pbrSpecularGlossiness, KHR_materials_specular and KHR_materials_ior.
+//! KHR_materials_pbrSpecularGlossiness, KHR_materials_specular, KHR_materials_ior and
+//! KHR_materials_clearcoat.
 //!
 //! The crate is built without their features, so the schemas' ranges are ours to check, each
 //! value with a message that names the field: a value outside its schema's range is an error,
@@ -17,6 +18,8 @@ pub(super) const SPECULAR_GLOSSINESS: &str = "KHR_materials_pbrSpecularGlossines
 pub(super) const SPECULAR: &str = "KHR_materials_specular";
 /// KHR_materials_ior's name.
 pub(super) const IOR: &str = "KHR_materials_ior";
+/// KHR_materials_clearcoat's name.
+pub(super) const CLEARCOAT: &str = "KHR_materials_clearcoat";
 
 /// A texture reference of an extension's JSON (glTF's textureInfo): the texture's index, its
 /// texCoord, and its own KHR_texture_transform object, if any.
@@ -115,6 +118,54 @@ pub(super) fn dielectric(m: &gltf::Material, warnings: &mut Vec<String>) -> Resu
         }
     }
     Ok(Some(d))
+}
+
+/// KHR_materials_clearcoat's fields, each checked (the schema's defaults where absent).
+pub(super) struct ClearcoatJson {
+    /// `clearcoatFactor`, in [0, 1]; default 0.
+    pub factor: f32,
+    /// `clearcoatRoughnessFactor`, in [0, 1]; default 0.
+    pub roughness: f32,
+    /// `clearcoatTexture` (linear, R).
+    pub texture: Option<TextureInfo>,
+    /// `clearcoatRoughnessTexture` (linear, G).
+    pub roughness_texture: Option<TextureInfo>,
+    /// `clearcoatNormalTexture` (linear, tangent space).
+    pub normal_texture: Option<TextureInfo>,
+    /// `clearcoatNormalTexture.scale`, finite; default 1.
+    pub normal_scale: f32,
+}
+
+/// A material's KHR_materials_clearcoat, if it has one that shows: a clearcoatFactor of 0 (the
+/// schema's default) disables the layer (the extension's spec), and is read as no clearcoat.
+pub(super) fn clearcoat(m: &gltf::Material) -> Result<Option<ClearcoatJson>, String> {
+    let Some(v) = m.extension_value(CLEARCOAT) else { return Ok(None) };
+    let at = |key: &str| format!("{CLEARCOAT}.{key}");
+    let factor = |key: &str| match v.get(key) {
+        None => Ok(0.0),
+        Some(f) => unit_number(f).ok_or_else(|| format!("{} must be a number in [0, 1], got {f}", at(key))),
+    };
+    let (factor, roughness) = (factor("clearcoatFactor")?, factor("clearcoatRoughnessFactor")?);
+    if factor == 0.0 {
+        return Ok(None);
+    }
+    let normal = v.get("clearcoatNormalTexture");
+    let normal_scale = match normal.and_then(|n| n.get("scale")) {
+        None => 1.0,
+        Some(s) => s
+            .as_f64()
+            .map(|s| s as f32)
+            .filter(|s| s.is_finite())
+            .ok_or_else(|| format!("{} must be a finite number, got {s}", at("clearcoatNormalTexture.scale")))?,
+    };
+    Ok(Some(ClearcoatJson {
+        factor,
+        roughness,
+        texture: texture_info(v.get("clearcoatTexture"), &at("clearcoatTexture"))?,
+        roughness_texture: texture_info(v.get("clearcoatRoughnessTexture"), &at("clearcoatRoughnessTexture"))?,
+        normal_texture: texture_info(normal, &at("clearcoatNormalTexture"))?,
+        normal_scale,
+    }))
 }
 
 /// A textureInfo object: `index` (required), `texCoord` (0 unless stated) and its extensions'

@@ -1,9 +1,9 @@
 //! glTF materials into Blinn-Phong ones: the conversion of metallic-roughness (with
 //! KHR_materials_specular and KHR_materials_ior) or of KHR_materials_pbrSpecularGlossiness, the
 //! stated `extras.blinn_phong` coefficients, alpha modes, KHR_materials_unlit and
-//! KHR_materials_emissive_strength, and the five texture slots (base color, metallic-roughness,
-//! emissive, normal, occlusion; a specular-glossiness material's diffuse and
-//! specular-glossiness textures take the first two) with their samplers, texture coordinates and
+//! KHR_materials_emissive_strength, KHR_materials_clearcoat, and the eight texture slots (base
+//! color, metallic-roughness, emissive, normal, occlusion, and the clearcoat's three; a
+//! specular-glossiness material's diffuse and specular-glossiness textures take the first two) with their samplers, texture coordinates and
 //! KHR_texture_transform. Images are decoded once for every slot that uses them
 //! (KHR_texture_basisu's KTX2, else EXT_texture_webp's WebP, preferred where a texture has one,
 //! with `source` as their fallback).
@@ -11,9 +11,11 @@
 use glam::{Mat3, Vec2, Vec3};
 use serde_json::Value;
 
-use super::material_models::{self, SpecularGlossinessJson, TextureInfo};
+use super::material_models::{self, ClearcoatJson, SpecularGlossinessJson, TextureInfo};
 use super::{ImportOptions, Importer, extras, images, item_label, ktx2};
-use crate::scene::{AlphaMode, Material, MaterialTextures, Stated, TextureRef, texture_transform};
+use crate::scene::{
+    AlphaMode, Clearcoat, Material, MaterialTextures, Stated, TEXTURE_SLOTS, TextureRef, texture_transform,
+};
 
 /// One use of a texture by a material: which texture, which coordinates, which transform.
 struct Slot<'a> {
@@ -101,16 +103,18 @@ fn slot_of_json<'a>(info: &TextureInfo, doc: &'a gltf::Document) -> Result<Slot<
     Slot::of_raw(texture, info.tex_coord, info.transform.as_ref())
 }
 
-/// The five slots of a material, in the order of [`MaterialTextures`]' fields, with whether each
-/// is sRGB-encoded (base color and emissive, and a specular-glossiness texture, whose RGB is
-/// sRGB and whose alpha is linear, as an sRGB texture's is) or linear. A specular-glossiness
+/// The eight slots of a material, in the order of [`MaterialTextures`]' fields, with whether
+/// each is sRGB-encoded (base color and emissive, and a specular-glossiness texture, whose RGB
+/// is sRGB and whose alpha is linear, as an sRGB texture's is) or linear. A specular-glossiness
 /// material (`sg`) puts its diffuse texture in the base color's slot and its
-/// specular-glossiness texture in the metallic-roughness one.
+/// specular-glossiness texture in the metallic-roughness one; a clearcoat (`cc`) fills the last
+/// three.
 fn slots<'a>(
     m: &gltf::Material<'a>,
     sg: Option<&SpecularGlossinessJson>,
+    cc: Option<&ClearcoatJson>,
     doc: &'a gltf::Document,
-) -> Result<[(Option<Slot<'a>>, bool); 5], String> {
+) -> Result<[(Option<Slot<'a>>, bool); TEXTURE_SLOTS], String> {
     let pbr = m.pbr_metallic_roughness();
     let normal = match m.normal_texture() {
         Some(n) => Some(Slot::of_raw(n.texture(), n.tex_coord(), n.extension_value("KHR_texture_transform"))?),
@@ -129,7 +133,17 @@ fn slots<'a>(
             (pbr.base_color_texture().map(Slot::of_info), (pbr.metallic_roughness_texture().map(Slot::of_info), false))
         }
     };
-    Ok([(base, true), conversion, (m.emissive_texture().map(Slot::of_info), true), (normal, false), (occlusion, false)])
+    let coat = |t: Option<&TextureInfo>| t.map(|t| slot_of_json(t, doc)).transpose();
+    Ok([
+        (base, true),
+        conversion,
+        (m.emissive_texture().map(Slot::of_info), true),
+        (normal, false),
+        (occlusion, false),
+        (coat(cc.and_then(|c| c.texture.as_ref()))?, false),
+        (coat(cc.and_then(|c| c.roughness_texture.as_ref()))?, false),
+        (coat(cc.and_then(|c| c.normal_texture.as_ref()))?, false),
+    ])
 }
 
 impl Importer<'_> {
@@ -222,12 +236,37 @@ impl Importer<'_> {
         if let Some(o) = m.occlusion_texture() {
             material.occlusion_strength = o.strength().clamp(0.0, 1.0);
         }
-        let mut refs = [None; 5];
-        for (r, (slot, srgb)) in refs.iter_mut().zip(slots(m, sg.as_ref(), self.doc)?) {
+        // KHR_materials_clearcoat: its lobe over whichever model the material converts from.
+        let cc = material_models::clearcoat(m)?;
+        material.clearcoat = cc.as_ref().map(|cc| Clearcoat {
+            factor: cc.factor,
+            roughness: cc.roughness,
+            normal_scale: cc.normal_scale,
+        });
+        let mut refs = [None; TEXTURE_SLOTS];
+        for (r, (slot, srgb)) in refs.iter_mut().zip(slots(m, sg.as_ref(), cc.as_ref(), self.doc)?) {
             *r = slot.map(|s| self.texture_ref(&s, srgb)).transpose()?;
         }
-        let [base_color, metallic_roughness, emissive, normal, occlusion] = refs;
-        material.textures = MaterialTextures { base_color, metallic_roughness, emissive, normal, occlusion };
+        let [
+            base_color,
+            metallic_roughness,
+            emissive,
+            normal,
+            occlusion,
+            clearcoat,
+            clearcoat_roughness,
+            clearcoat_normal,
+        ] = refs;
+        material.textures = MaterialTextures {
+            base_color,
+            metallic_roughness,
+            emissive,
+            normal,
+            occlusion,
+            clearcoat,
+            clearcoat_roughness,
+            clearcoat_normal,
+        };
         Ok(material)
     }
 
@@ -242,7 +281,8 @@ impl Importer<'_> {
         for m in doc.materials() {
             let item = item_label("material", m.index().unwrap_or(0), m.name());
             let sg = material_models::specular_glossiness(&m).map_err(|e| format!("{item}: {e}"))?;
-            for (slot, _) in slots(&m, sg.as_ref(), doc).map_err(|e| format!("{item}: {e}"))? {
+            let cc = material_models::clearcoat(&m).map_err(|e| format!("{item}: {e}"))?;
+            for (slot, _) in slots(&m, sg.as_ref(), cc.as_ref(), doc).map_err(|e| format!("{item}: {e}"))? {
                 if let Some(slot) = slot
                     && !candidates.iter().any(|(t, _, _)| *t == slot.texture.index())
                 {

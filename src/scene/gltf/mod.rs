@@ -18,8 +18,9 @@
 //!   read, with a warning) or, for KHR_materials_pbrSpecularGlossiness, through
 //!   [`Material::from_specular_glossiness`] (its diffuse and specular-glossiness textures in
 //!   the base color's and metallic-roughness' slots), converted per fragment where textures or
-//!   vertex colors vary their inputs; each extension's values checked against its schema's
-//!   ranges (`material_models.rs`); then
+//!   vertex colors vary their inputs; KHR_materials_clearcoat's factors and textures, the second
+//!   lobe's ([`Clearcoat`](crate::scene::Clearcoat)); each extension's values checked against
+//!   its schema's ranges (`material_models.rs`); then
 //!   `extras.blinn_phong`: each stated kd, ka, ks or ns wins over the conversion (k_a and k_d still
 //!   multiplied by the base color texture and COLOR_0), the others are converted (per fragment
 //!   where textures vary them); stating all four makes the material the lecture's alone;
@@ -39,7 +40,8 @@
 //!   quaternion and exponential filters; `meshopt.rs`), KHR_draco_mesh_compression (each
 //!   primitive's stream decoded into its accessors' values; `draco.rs`) and
 //!   KHR_mesh_quantization;
-//! - base color, metallic-roughness, emissive, normal and occlusion textures (PNG, JPEG, WebP
+//! - base color, metallic-roughness, emissive, normal and occlusion textures, and the
+//!   clearcoat's (PNG, JPEG, WebP
 //!   through EXT_texture_webp, or KTX2 with Basis Universal ETC1S or UASTC data through
 //!   KHR_texture_basisu, decoded to RGBA8 on import, `ktx2.rs`; in a bufferView, a `data:` URI
 //!   or a file beside the glTF) with their samplers, texture coordinates and

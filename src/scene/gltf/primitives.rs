@@ -224,7 +224,8 @@ impl Importer<'_> {
         has_normals: bool,
     ) -> Result<(bool, Option<Vec<u32>>), String> {
         let material = &self.scene.materials[mesh.material];
-        let Some(normal) = material.textures.normal else {
+        // The base layer's normal texture, else the clearcoat's (KHR_materials_clearcoat).
+        let Some(normal) = material.textures.normal.or(material.textures.clearcoat_normal) else {
             mesh.tangents.clear();
             return Ok((false, None));
         };

@@ -2,7 +2,8 @@
 //!
 //! The lecture's parameters go in `extras.blinn_phong` (materials, lights, scene), so importing
 //! the file gives the same scene back; a metallic-roughness approximation is written beside them
-//! for other viewers. Used by the asset generator and by tests that need files of their own.
+//! for other viewers; a clearcoat's factors go in KHR_materials_clearcoat (textures are not
+//! written, for any slot). Used by the asset generator and by tests that need files of their own.
 
 use std::path::Path;
 
@@ -125,6 +126,12 @@ fn material_json(m: &crate::scene::Material) -> Value {
     }
     if let Some(name) = &m.name {
         v["name"] = json!(name);
+    }
+    if let Some(cc) = &m.clearcoat {
+        v["extensions"] = json!({"KHR_materials_clearcoat": {
+            "clearcoatFactor": num(cc.factor),
+            "clearcoatRoughnessFactor": num(cc.roughness),
+        }});
     }
     v
 }
@@ -265,8 +272,17 @@ pub fn to_json(scene: &Scene) -> Result<Value, WriteError> {
     if !cameras.is_empty() {
         doc["cameras"] = Value::Array(cameras);
     }
+    let mut used = Vec::new();
     if !lights.is_empty() {
-        doc["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+        used.push("KHR_lights_punctual");
+    }
+    if scene.materials.iter().any(|m| m.clearcoat.is_some()) {
+        used.push("KHR_materials_clearcoat");
+    }
+    if !used.is_empty() {
+        doc["extensionsUsed"] = json!(used);
+    }
+    if !lights.is_empty() {
         doc["extensions"] = json!({"KHR_lights_punctual": {"lights": lights}});
     }
     Ok(doc)
