@@ -175,6 +175,8 @@ struct Material {
     clearcoat_texture: TextureSlot,
     clearcoat_roughness_texture: TextureSlot,
     clearcoat_normal_texture: TextureSlot,
+    specular_texture: TextureSlot,
+    specular_color_texture: TextureSlot,
 }
 
 struct Light {
@@ -211,6 +213,8 @@ const TEXTURE_OCCLUSION: u32 = 16u;
 const TEXTURE_CLEARCOAT: u32 = 32u;
 const TEXTURE_CLEARCOAT_ROUGHNESS: u32 = 64u;
 const TEXTURE_CLEARCOAT_NORMAL: u32 = 128u;
+const TEXTURE_SPECULAR: u32 = 256u;
+const TEXTURE_SPECULAR_COLOR: u32 = 512u;
 // The stated constants times what the textures say; the metallic-roughness conversion per
 // fragment; KHR_materials_unlit; the specular-glossiness conversion per fragment.
 const KIND_CONSTANT: u32 = 0u;
@@ -273,6 +277,10 @@ const MAX_LIGHTS: u32 = 512u;
 @group(1) @binding(14) var clearcoat_roughness_sampler: sampler;
 @group(1) @binding(15) var clearcoat_normal_texture: texture_2d<f32>;
 @group(1) @binding(16) var clearcoat_normal_sampler: sampler;
+@group(1) @binding(17) var specular_texture: texture_2d<f32>;
+@group(1) @binding(18) var specular_sampler: sampler;
+@group(1) @binding(19) var specular_color_texture: texture_2d<f32>;
+@group(1) @binding(20) var specular_color_sampler: sampler;
 
 struct VertexInput {
     @location(0) position: vec3<f32>,
@@ -304,6 +312,9 @@ struct VertexOutput {
     @location(9) clearcoat_uv: vec2<f32>,
     @location(10) clearcoat_roughness_uv: vec2<f32>,
     @location(11) clearcoat_normal_uv: vec2<f32>,
+    // KHR_materials_specular's two slots in one location (xy specular, zw specular color): the
+    // stage's outputs are a limited set.
+    @location(12) specular_uvs: vec4<f32>,
 }
 
 // A slot's texture coordinates: TEXCOORD_0 or _1, through its transform.
@@ -404,6 +415,11 @@ fn vertex_output(vertex: VertexInput, placement: Placement) -> VertexOutput {
     if has_texture(TEXTURE_CLEARCOAT_NORMAL) {
         out.clearcoat_normal_uv = slot_uv(material.clearcoat_normal_texture, vertex.tex_coord0, vertex.tex_coord1);
     }
+    if has_texture(TEXTURE_SPECULAR | TEXTURE_SPECULAR_COLOR) {
+        let specular_uv = slot_uv(material.specular_texture, vertex.tex_coord0, vertex.tex_coord1);
+        let specular_color_uv = slot_uv(material.specular_color_texture, vertex.tex_coord0, vertex.tex_coord1);
+        out.specular_uvs = vec4<f32>(specular_uv, specular_color_uv);
+    }
     out.color = vertex.color;
     return out;
 }
@@ -469,6 +485,9 @@ struct SurfaceSamples {
     clearcoat_roughness: f32,
     // The clearcoat normal texture's RGB.
     clearcoat_normal: vec3<f32>,
+    // KHR_materials_specular's specularTexture's alpha and specularColorTexture's RGB.
+    specular: f32,
+    specular_color: vec3<f32>,
 }
 
 // ao = 1 + strength (o - 1)
@@ -551,7 +570,9 @@ fn coefficients(material: Material, samples: SurfaceSamples) -> Coefficients {
             let metallic = material.metallic * samples.roughness_metallic.y;
             var dielectric = GLTF_DIELECTRIC;
             if material.dielectric == 1u {
-                dielectric = dielectric_specular(material.ior, material.specular_weight, material.specular_color);
+                // KHR_materials_specular's textures scale its factors before the dielectric's F0.
+                let specular = material.specular_weight * samples.specular;
+                dielectric = dielectric_specular(material.ior, specular, material.specular_color * samples.specular_color);
             }
             c = blinn_phong_from_metallic_roughness(material.base_color * base, metallic, roughness, dielectric);
         } else {
@@ -913,7 +934,7 @@ fn view_direction(p: vec3<f32>) -> vec3<f32> {
 // sampled (in uniform control flow, for the implicit derivatives), the others read as 1 (the
 // normal texture as the unperturbed (0.5, 0.5, 1)).
 fn surface(in: VertexOutput) -> SurfaceSamples {
-    var samples = SurfaceSamples(vec4<f32>(1.0), vec2<f32>(1.0), vec4<f32>(1.0), vec3<f32>(1.0), 1.0, vec3<f32>(0.5, 0.5, 1.0), 1.0, 1.0, vec3<f32>(0.5, 0.5, 1.0));
+    var samples = SurfaceSamples(vec4<f32>(1.0), vec2<f32>(1.0), vec4<f32>(1.0), vec3<f32>(1.0), 1.0, vec3<f32>(0.5, 0.5, 1.0), 1.0, 1.0, vec3<f32>(0.5, 0.5, 1.0), 1.0, vec3<f32>(1.0));
     if has_texture(TEXTURE_BASE) {
         samples.base = textureSample(base_texture, base_sampler, in.base_uv);
     }
@@ -937,6 +958,12 @@ fn surface(in: VertexOutput) -> SurfaceSamples {
     if has_texture(TEXTURE_CLEARCOAT_ROUGHNESS) {
         samples.clearcoat_roughness =
             textureSample(clearcoat_roughness_texture, clearcoat_roughness_sampler, in.clearcoat_roughness_uv).g;
+    }
+    if has_texture(TEXTURE_SPECULAR) {
+        samples.specular = textureSample(specular_texture, specular_sampler, in.specular_uvs.xy).a;
+    }
+    if has_texture(TEXTURE_SPECULAR_COLOR) {
+        samples.specular_color = textureSample(specular_color_texture, specular_color_sampler, in.specular_uvs.zw).rgb;
     }
     if has_texture(TEXTURE_CLEARCOAT_NORMAL) {
         samples.clearcoat_normal =

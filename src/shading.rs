@@ -44,6 +44,10 @@ pub struct SurfaceSamples {
     pub clearcoat_roughness: f32,
     /// The clearcoat normal texture's RGB, as [`SurfaceSamples::normal`].
     pub clearcoat_normal: Vec3,
+    /// KHR_materials_specular's specularTexture's alpha channel.
+    pub specular: f32,
+    /// KHR_materials_specular's specularColorTexture's RGB (decoded from sRGB).
+    pub specular_color: Vec3,
 }
 
 impl SurfaceSamples {
@@ -58,6 +62,8 @@ impl SurfaceSamples {
         clearcoat: 1.0,
         clearcoat_roughness: 1.0,
         clearcoat_normal: Vec3::new(0.5, 0.5, 1.0),
+        specular: 1.0,
+        specular_color: Vec3::ONE,
     };
 }
 
@@ -109,8 +115,10 @@ pub fn coefficients(material: &Material, samples: &SurfaceSamples) -> Coefficien
     let converted = if let Some(mr) = &material.metallic_roughness {
         let roughness = mr.roughness * samples.roughness_metallic.x;
         let metallic = mr.metallic * samples.roughness_metallic.y;
-        let dielectric =
-            mr.dielectric.map_or(GLTF_DIELECTRIC, |d| dielectric_specular(d.ior, d.specular, d.specular_color));
+        // KHR_materials_specular's textures scale its factors before the dielectric's F0.
+        let dielectric = mr.dielectric.map_or(GLTF_DIELECTRIC, |d| {
+            dielectric_specular(d.ior, d.specular * samples.specular, d.specular_color * samples.specular_color)
+        });
         Some((blinn_phong_from_metallic_roughness(mr.base_color * base, metallic, roughness, dielectric), mr.stated))
     } else if let Some(sg) = &material.specular_glossiness {
         let texel = samples.specular_glossiness;
@@ -711,6 +719,21 @@ mod tests {
         // Untextured, the per-fragment conversion equals the importer's constants.
         let c = coefficients(&metal, &SurfaceSamples::NONE);
         assert_eq!((c.k_d, c.k_a, c.k_s, c.n_s), (metal.k_d, metal.k_a, metal.k_s, metal.n_s));
+    }
+
+    #[test]
+    fn specular_texels_scale_the_dielectric_per_fragment() {
+        // Base 1, metallic 0, the extensions' defaults (ior 1.5: 0.04) with specular 1 × texel
+        // 0.5 and color 1 × texel (1, 0.5, 0): F0 = 0.5 × 0.04 × (1, 0.5, 0), k_d = 1 − 0.5 × 0.04.
+        let m = Material::from_metallic_roughness(Vec3::ONE, 0.0, 0.5, Vec3::ZERO)
+            .with_dielectric(crate::scene::Dielectric::default());
+        let texel = SurfaceSamples { specular: 0.5, specular_color: Vec3::new(1.0, 0.5, 0.0), ..SurfaceSamples::NONE };
+        let c = coefficients(&m, &texel);
+        assert!((c.k_s - Vec3::new(0.02, 0.01, 0.0)).abs().max_element() < 1e-7, "{}", c.k_s);
+        assert!((c.k_d - Vec3::splat(0.98)).abs().max_element() < 1e-7, "{}", c.k_d);
+        // Without the extensions the texels change nothing: core glTF's 0.04.
+        let plain = Material::from_metallic_roughness(Vec3::ONE, 0.0, 0.5, Vec3::ZERO);
+        assert_eq!(coefficients(&plain, &texel).k_s, Vec3::splat(0.04));
     }
 
     #[test]

@@ -209,18 +209,54 @@ fn values_outside_the_extensions_ranges_are_errors_that_name_the_material() {
         let message = e.to_string();
         assert!(message.contains("\"paint\"") && message.contains(what), "{message}");
     }
-    // Specular textures are not read: a warning, and the factor still applies.
+    // Specular textures are read, without a warning, and the factor stays as stated.
     let mut doc = Doc::new();
     let t = doc.texture(1, 1, &[255; 4], nearest());
     let extensions = json!({"KHR_materials_specular": {"specularFactor": 0.5, "specularTexture": {"index": t}}});
     quad(&mut doc, json!({"name": "paint", "extensions": extensions}), &[], [0.0; 3], false);
     let imported = import("specular-texture", doc.finish()).unwrap();
-    assert!(
-        imported.warnings.iter().any(|w| w.contains("paint") && w.contains("specularTexture")),
-        "{:?}",
-        imported.warnings
-    );
-    assert_eq!(imported.scene.materials[0].metallic_roughness.unwrap().dielectric.unwrap().specular, 0.5);
+    assert!(imported.warnings.iter().all(|w| !w.contains("specularTexture")), "{:?}", imported.warnings);
+    let m = &imported.scene.materials[0];
+    assert_eq!(m.metallic_roughness.unwrap().dielectric.unwrap().specular, 0.5);
+    assert!(m.textures.specular.is_some() && m.textures.specular_color.is_none());
+    // A specular texture that does not exist is an error naming the material.
+    let mut doc = Doc::new();
+    let extensions = json!({"KHR_materials_specular": {"specularColorTexture": {"index": 3}}});
+    quad(&mut doc, json!({"name": "paint", "extensions": extensions}), &[], [0.0; 3], false);
+    let message = import("specular-texture-missing", doc.finish()).unwrap_err().to_string();
+    assert!(message.contains("\"paint\"") && message.contains("texture 3 does not exist"), "{message}");
+}
+
+#[test]
+fn specular_textures_scale_f0_and_k_d_per_texel() {
+    // Base 0.5, metallic 0, ior 1.5 (((1.5 − 1) / 2.5)² = 0.04), specularFactor 1 × a 2×1
+    // specularTexture (A: 255, 128; linear), specularColorFactor 4 × a 2×1 specularColorTexture
+    // (RGB sRGB: white; (255, 128, 0)). Ambient 1, no light: I = k_a = k_d + F0 with
+    //   f0 = min(0.04 × color, 1), F0 = specular × f0, k_d = 0.5 × (1 − specular × max(f0)):
+    //   left:  specular 1, color 4: f0 = F0 = 0.16, k_d = 0.5 × 0.84 = 0.42, I = 0.58;
+    //   right: specular 128/255, color 4 × (1, S128, 0): f0 = (0.16, 0.16 × S128, 0),
+    //          k_d = 0.5 × (1 − 128/255 × 0.16), I = k_d + 128/255 × f0.
+    let mut doc = Doc::new();
+    let specular = doc.texture(2, 1, &[0, 0, 0, 255, 0, 0, 0, 128], nearest());
+    let color = doc.texture(2, 1, &[255, 255, 255, 255, 255, 128, 0, 255], nearest());
+    let uv = doc.floats(&QUAD_UVS, 2);
+    let material = json!({
+        "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1.0], "metallicFactor": 0.0},
+        "extensions": {"KHR_materials_specular": {
+            "specularTexture": {"index": specular},
+            "specularColorFactor": [4.0, 4.0, 4.0], "specularColorTexture": {"index": color},
+        }},
+    });
+    quad(&mut doc, material, &[("TEXCOORD_0", uv)], [1.0; 3], false);
+    let scene = import("specular-textures", doc.finish()).unwrap().scene;
+    let frames = render(&scene, &float_view(ortho_front(1.0), 2, 2));
+    assert_near(&frames, 0, 0, [0.58; 3], SRGB_TEXEL_TOLERANCE);
+    let s = 128.0 / 255.0;
+    let f0 = Vec3::new(0.16, 0.16 * S128, 0.0);
+    let right = Vec3::splat(0.5 * (1.0 - s * 0.16)) + s * f0;
+    assert_near(&frames, 1, 0, right.to_array(), SRGB_TEXEL_TOLERANCE);
+    // Not the factors alone (0.58 on both sides).
+    assert!((right - Vec3::splat(0.58)).abs().min_element() > 0.03, "{right}");
 }
 
 /// `../shared/gltf-samples-pending/<path>`, or `None` (saying what is skipped) where the shared

@@ -47,6 +47,8 @@ fn texture_refs(m: &Material) -> Vec<(&'static str, TextureRef)> {
         ("clearcoat", t.clearcoat),
         ("clearcoat roughness", t.clearcoat_roughness),
         ("clearcoat normal", t.clearcoat_normal),
+        ("specular", t.specular),
+        ("specular color", t.specular_color),
     ]
     .into_iter()
     .filter_map(|(slot, r)| r.map(|r| (slot, r)))

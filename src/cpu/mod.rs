@@ -430,6 +430,12 @@ impl CpuRenderer {
         if let Some(r) = &t.clearcoat_normal {
             samples.clearcoat_normal = sample(r).truncate();
         }
+        if let Some(r) = &t.specular {
+            samples.specular = sample(r).w;
+        }
+        if let Some(r) = &t.specular_color {
+            samples.specular_color = sample(r).truncate();
+        }
         samples
     }
 

@@ -270,6 +270,10 @@ impl Pipelines {
                 sampler(14),
                 texture(15),
                 sampler(16),
+                texture(17),
+                sampler(18),
+                texture(19),
+                sampler(20),
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

@@ -110,7 +110,9 @@ fn uniform_structs_match_the_shader() {
             occlusion_texture,
             clearcoat_texture,
             clearcoat_roughness_texture,
-            clearcoat_normal_texture
+            clearcoat_normal_texture,
+            specular_texture,
+            specular_color_texture
         ]
     );
 }

@@ -38,8 +38,8 @@ use super::fields::{constructor, vec3_literal};
 use super::uniforms::{
     CONES_BOTH, CONES_LECTURE, CONES_SMOOTH, KIND_CONSTANT, KIND_CONVERTED, KIND_SPECULAR_GLOSSINESS, KIND_UNLIT,
     LightRaw, PlainMaterialRaw, TEXTURE_BASE, TEXTURE_CLEARCOAT, TEXTURE_CLEARCOAT_NORMAL, TEXTURE_CLEARCOAT_ROUGHNESS,
-    TEXTURE_EMISSIVE, TEXTURE_METALLIC_ROUGHNESS, TEXTURE_NORMAL, TEXTURE_OCCLUSION, aov_constant, specular_constant,
-    tonemap_constant,
+    TEXTURE_EMISSIVE, TEXTURE_METALLIC_ROUGHNESS, TEXTURE_NORMAL, TEXTURE_OCCLUSION, TEXTURE_SPECULAR,
+    TEXTURE_SPECULAR_COLOR, aov_constant, specular_constant, tonemap_constant,
 };
 
 /// The most lights a pipeline bakes in; a scene with more reads them from the buffer. Baked
@@ -258,6 +258,8 @@ impl MaterialKey {
             (t.clearcoat.is_some(), TEXTURE_CLEARCOAT),
             (t.clearcoat_roughness.is_some(), TEXTURE_CLEARCOAT_ROUGHNESS),
             (t.clearcoat_normal.is_some(), TEXTURE_CLEARCOAT_NORMAL),
+            (t.specular.is_some(), TEXTURE_SPECULAR),
+            (t.specular_color.is_some(), TEXTURE_SPECULAR_COLOR),
         ]
         .iter()
         .filter(|(has, _)| *has)

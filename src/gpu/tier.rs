@@ -44,12 +44,13 @@ pub(crate) struct SlotState {
 }
 
 /// A material's texture slots (base color, metallic-roughness, emissive, normal, occlusion, and
-/// the clearcoat's three: `MaterialTextures::slots`), as [`SlotState`]s; `None` where the slot
-/// holds the white stand-in.
+/// the clearcoat's three, KHR_materials_specular's two: `MaterialTextures::slots`), as
+/// [`SlotState`]s; `None` where the slot holds the white stand-in.
 pub(crate) type Slots = [Option<SlotState>; TEXTURE_SLOTS];
 
-/// Which slots are sRGB: base color and emissive.
-pub(crate) const SRGB_SLOTS: [bool; TEXTURE_SLOTS] = [true, false, true, false, false, false, false, false];
+/// Which slots are sRGB: base color, emissive and specular color.
+pub(crate) const SRGB_SLOTS: [bool; TEXTURE_SLOTS] =
+    [true, false, true, false, false, false, false, false, false, true];
 
 /// One baked pipeline: its key and the `// #baked` block of its module.
 type BakedKey = (PipelineKey, Arc<str>);

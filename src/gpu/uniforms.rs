@@ -208,6 +208,8 @@ pub(crate) const TEXTURE_OCCLUSION: u32 = 16;
 pub(crate) const TEXTURE_CLEARCOAT: u32 = 32;
 pub(crate) const TEXTURE_CLEARCOAT_ROUGHNESS: u32 = 64;
 pub(crate) const TEXTURE_CLEARCOAT_NORMAL: u32 = 128;
+pub(crate) const TEXTURE_SPECULAR: u32 = 256;
+pub(crate) const TEXTURE_SPECULAR_COLOR: u32 = 512;
 /// WGSL `KIND_*`.
 pub(crate) const KIND_CONSTANT: u32 = 0;
 pub(crate) const KIND_CONVERTED: u32 = 1;
@@ -329,6 +331,10 @@ pub struct MaterialRaw {
     pub clearcoat_roughness_texture: TextureSlotRaw,
     /// KHR_materials_clearcoat's clearcoatNormalTexture.
     pub clearcoat_normal_texture: TextureSlotRaw,
+    /// KHR_materials_specular's specularTexture.
+    pub specular_texture: TextureSlotRaw,
+    /// KHR_materials_specular's specularColorTexture.
+    pub specular_color_texture: TextureSlotRaw,
 }
 
 impl From<&Material> for MaterialRaw {
@@ -384,6 +390,8 @@ impl From<&Material> for MaterialRaw {
             clearcoat_texture: TextureSlotRaw::new(m.textures.clearcoat.as_ref()),
             clearcoat_roughness_texture: TextureSlotRaw::new(m.textures.clearcoat_roughness.as_ref()),
             clearcoat_normal_texture: TextureSlotRaw::new(m.textures.clearcoat_normal.as_ref()),
+            specular_texture: TextureSlotRaw::new(m.textures.specular.as_ref()),
+            specular_color_texture: TextureSlotRaw::new(m.textures.specular_color.as_ref()),
         }
     }
 }

@@ -223,14 +223,20 @@ pub struct MaterialTextures {
     /// lobe's normal N_c, as [`MaterialTextures::normal`] is the base layer's; needs the mesh's
     /// tangents.
     pub clearcoat_normal: Option<TextureRef>,
+    /// KHR_materials_specular's specularTexture (linear, its alpha channel): multiplies
+    /// [`Dielectric::specular`], per fragment (a metallic-roughness material's only).
+    pub specular: Option<TextureRef>,
+    /// KHR_materials_specular's specularColorTexture (sRGB, RGB): multiplies
+    /// [`Dielectric::specular_color`], per fragment (a metallic-roughness material's only).
+    pub specular_color: Option<TextureRef>,
 }
 
 /// How many texture slots a material has ([`MaterialTextures::slots`]).
-pub const TEXTURE_SLOTS: usize = 8;
+pub const TEXTURE_SLOTS: usize = 10;
 
 impl MaterialTextures {
     /// The slots in field order: base color, metallic-roughness, emissive, normal, occlusion,
-    /// clearcoat, clearcoat roughness, clearcoat normal.
+    /// clearcoat, clearcoat roughness, clearcoat normal, specular, specular color.
     pub fn slots(&self) -> [Option<TextureRef>; TEXTURE_SLOTS] {
         [
             self.base_color,
@@ -241,6 +247,8 @@ impl MaterialTextures {
             self.clearcoat,
             self.clearcoat_roughness,
             self.clearcoat_normal,
+            self.specular,
+            self.specular_color,
         ]
     }
 }

@@ -177,6 +177,8 @@ fn check_material(m: &Material, textures: &[Texture]) -> Result<(), String> {
         ("clearcoat", m.textures.clearcoat),
         ("clearcoat roughness", m.textures.clearcoat_roughness),
         ("clearcoat normal", m.textures.clearcoat_normal),
+        ("specular", m.textures.specular),
+        ("specular color", m.textures.specular_color),
     ];
     for (slot, r) in slots {
         let Some(r) = r else { continue };

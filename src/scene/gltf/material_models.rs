@@ -82,9 +82,9 @@ pub(super) fn specular_glossiness(m: &gltf::Material) -> Result<Option<SpecularG
 }
 
 /// A metallic-roughness material's KHR_materials_specular and KHR_materials_ior factors, if it
-/// has either (the other's defaults fill in). Their textures are not read: each one present is a
-/// warning in `warnings`, and the factor alone applies.
-pub(super) fn dielectric(m: &gltf::Material, warnings: &mut Vec<String>) -> Result<Option<Dielectric>, String> {
+/// has either (the other's defaults fill in). KHR_materials_specular's textures are
+/// [`specular_textures`]'.
+pub(super) fn dielectric(m: &gltf::Material) -> Result<Option<Dielectric>, String> {
     let (specular, ior) = (m.extension_value(SPECULAR), m.extension_value(IOR));
     if specular.is_none() && ior.is_none() {
         return Ok(None);
@@ -111,13 +111,17 @@ pub(super) fn dielectric(m: &gltf::Material, warnings: &mut Vec<String>) -> Resu
                 .map(Vec3::from_array)
                 .ok_or_else(|| format!("{SPECULAR}.specularColorFactor must be three numbers >= 0, got {f}"))?;
         }
-        for key in ["specularTexture", "specularColorTexture"] {
-            if v.get(key).is_some() {
-                warnings.push(format!("{SPECULAR}.{key} is not read (its factor is)"));
-            }
-        }
     }
     Ok(Some(d))
+}
+
+/// KHR_materials_specular's `specularTexture` (its alpha scales specularFactor, linear) and
+/// `specularColorTexture` (its RGB scales specularColorFactor, sRGB), where the material has
+/// them.
+pub(super) fn specular_textures(m: &gltf::Material) -> Result<[Option<TextureInfo>; 2], String> {
+    let Some(v) = m.extension_value(SPECULAR) else { return Ok([None, None]) };
+    let info = |key: &str| texture_info(v.get(key), &format!("{SPECULAR}.{key}"));
+    Ok([info("specularTexture")?, info("specularColorTexture")?])
 }
 
 /// KHR_materials_clearcoat's fields, each checked (the schema's defaults where absent).

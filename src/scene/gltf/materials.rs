@@ -1,9 +1,10 @@
 //! glTF materials into Blinn-Phong ones: the conversion of metallic-roughness (with
 //! KHR_materials_specular and KHR_materials_ior) or of KHR_materials_pbrSpecularGlossiness, the
 //! stated `extras.blinn_phong` coefficients, alpha modes, KHR_materials_unlit and
-//! KHR_materials_emissive_strength, KHR_materials_clearcoat, and the eight texture slots (base
-//! color, metallic-roughness, emissive, normal, occlusion, and the clearcoat's three; a
-//! specular-glossiness material's diffuse and specular-glossiness textures take the first two) with their samplers, texture coordinates and
+//! KHR_materials_emissive_strength, KHR_materials_clearcoat, and the ten texture slots (base
+//! color, metallic-roughness, emissive, normal, occlusion, the clearcoat's three and
+//! KHR_materials_specular's two; a specular-glossiness material's diffuse and
+//! specular-glossiness textures take the first two) with their samplers, texture coordinates and
 //! KHR_texture_transform. Images are decoded once for every slot that uses them
 //! (KHR_texture_basisu's KTX2, else EXT_texture_webp's WebP, preferred where a texture has one,
 //! with `source` as their fallback).
@@ -107,8 +108,9 @@ fn slot_of_json<'a>(info: &TextureInfo, doc: &'a gltf::Document) -> Result<Slot<
 /// each is sRGB-encoded (base color and emissive, and a specular-glossiness texture, whose RGB
 /// is sRGB and whose alpha is linear, as an sRGB texture's is) or linear. A specular-glossiness
 /// material (`sg`) puts its diffuse texture in the base color's slot and its
-/// specular-glossiness texture in the metallic-roughness one; a clearcoat (`cc`) fills the last
-/// three.
+/// specular-glossiness texture in the metallic-roughness one; a clearcoat (`cc`) fills the
+/// three after occlusion, and a metallic-roughness material's KHR_materials_specular the last
+/// two.
 fn slots<'a>(
     m: &gltf::Material<'a>,
     sg: Option<&SpecularGlossinessJson>,
@@ -134,6 +136,11 @@ fn slots<'a>(
         }
     };
     let coat = |t: Option<&TextureInfo>| t.map(|t| slot_of_json(t, doc)).transpose();
+    // KHR_materials_specular must not be used with specular-glossiness (the importer warns).
+    let [specular, specular_color] = match sg {
+        Some(_) => [None, None],
+        None => material_models::specular_textures(m)?,
+    };
     Ok([
         (base, true),
         conversion,
@@ -143,6 +150,8 @@ fn slots<'a>(
         (coat(cc.and_then(|c| c.texture.as_ref()))?, false),
         (coat(cc.and_then(|c| c.roughness_texture.as_ref()))?, false),
         (coat(cc.and_then(|c| c.normal_texture.as_ref()))?, false),
+        (coat(specular.as_ref())?, false),
+        (coat(specular_color.as_ref())?, true),
     ])
 }
 
@@ -185,9 +194,7 @@ impl Importer<'_> {
                     pbr.roughness_factor(),
                     emissive,
                 );
-                let mut warnings = Vec::new();
-                let dielectric = material_models::dielectric(m, &mut warnings)?;
-                self.warnings.extend(warnings.into_iter().map(|w| format!("{item}: {w}")));
+                let dielectric = material_models::dielectric(m)?;
                 (
                     match dielectric {
                         Some(d) => converted.with_dielectric(d),
@@ -256,6 +263,8 @@ impl Importer<'_> {
             clearcoat,
             clearcoat_roughness,
             clearcoat_normal,
+            specular,
+            specular_color,
         ] = refs;
         material.textures = MaterialTextures {
             base_color,
@@ -266,6 +275,8 @@ impl Importer<'_> {
             clearcoat,
             clearcoat_roughness,
             clearcoat_normal,
+            specular,
+            specular_color,
         };
         Ok(material)
     }

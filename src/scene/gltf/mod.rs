@@ -14,8 +14,8 @@
 //!   a normal texture needs them and the file has none), TEXCOORD_0 and _1, COLOR_0
 //!   (`primitives.rs`);
 //! - materials through [`Material::from_metallic_roughness`] (with KHR_materials_specular's
-//!   and KHR_materials_ior's factors, [`Material::with_dielectric`]; their textures are not
-//!   read, with a warning) or, for KHR_materials_pbrSpecularGlossiness, through
+//!   and KHR_materials_ior's factors, [`Material::with_dielectric`], KHR_materials_specular's
+//!   two textures scaling them per fragment) or, for KHR_materials_pbrSpecularGlossiness, through
 //!   [`Material::from_specular_glossiness`] (its diffuse and specular-glossiness textures in
 //!   the base color's and metallic-roughness' slots), converted per fragment where textures or
 //!   vertex colors vary their inputs; KHR_materials_clearcoat's factors and textures, the second
