@@ -88,7 +88,7 @@ pub struct Probe {
     pub ambient: Vec3,
     /// Each light, in the order the renderers sum them (directional, point, spot).
     pub lights: Vec<LightProbe>,
-    /// I, the sum of the terms.
+    /// I, the sum of the terms (and of a clearcoat's lobe, which `lights` leaves out).
     pub sum: Vec3,
     /// What the view stores of I before encoding: exposed and tone mapped.
     pub output: Vec3,

@@ -207,7 +207,7 @@ fn wgsl_constant(name: &str) -> f64 {
 
 #[test]
 fn every_mirrored_constant_has_the_shaders_value() {
-    let twins: [(&str, f64); 39] = [
+    let twins: [(&str, f64); 45] = [
         ("MAX_LIGHTS", MAX_LIGHTS as f64),
         ("AOV_COLOR", uniforms::AOV_COLOR as f64),
         ("AOV_EMISSIVE", uniforms::AOV_EMISSIVE as f64),
@@ -229,6 +229,11 @@ fn every_mirrored_constant_has_the_shaders_value() {
         ("TEXTURE_EMISSIVE", uniforms::TEXTURE_EMISSIVE as f64),
         ("TEXTURE_NORMAL", uniforms::TEXTURE_NORMAL as f64),
         ("TEXTURE_OCCLUSION", uniforms::TEXTURE_OCCLUSION as f64),
+        ("TEXTURE_CLEARCOAT", uniforms::TEXTURE_CLEARCOAT as f64),
+        ("TEXTURE_CLEARCOAT_ROUGHNESS", uniforms::TEXTURE_CLEARCOAT_ROUGHNESS as f64),
+        ("TEXTURE_CLEARCOAT_NORMAL", uniforms::TEXTURE_CLEARCOAT_NORMAL as f64),
+        ("TEXTURE_SPECULAR", uniforms::TEXTURE_SPECULAR as f64),
+        ("TEXTURE_SPECULAR_COLOR", uniforms::TEXTURE_SPECULAR_COLOR as f64),
         ("KIND_CONSTANT", uniforms::KIND_CONSTANT as f64),
         ("KIND_CONVERTED", uniforms::KIND_CONVERTED as f64),
         ("KIND_UNLIT", uniforms::KIND_UNLIT as f64),
@@ -247,6 +252,7 @@ fn every_mirrored_constant_has_the_shaders_value() {
         ("STATED_N_S", uniforms::STATED_N_S as f64),
         ("N_S_MIN", crate::scene::N_S_RANGE.0 as f64),
         ("N_S_MAX", crate::scene::N_S_RANGE.1 as f64),
+        ("CLEARCOAT_F0", crate::scene::CLEARCOAT_F0 as f64),
     ];
     for (name, rust) in twins {
         assert_eq!(wgsl_constant(name), rust, "{name}: WGSL against Rust");
