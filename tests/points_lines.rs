@@ -303,17 +303,31 @@ fn points_and_lines_have_their_instance_ids_and_flows() {
         (
             "gpu",
             gpu.render_aov(&gpu.prepare(&scene).unwrap(), &v, halfway::Aov::Instance).unwrap(),
-            gpu.render_flow(&gpu.prepare(&scene).unwrap(), &v, halfway::Aov::Flow, halfway::Moment { scene: &next, camera: &camera })
-                .unwrap(),
+            gpu.render_flow(
+                &gpu.prepare(&scene).unwrap(),
+                &v,
+                halfway::Aov::Flow,
+                halfway::Moment { scene: &next, camera: &camera },
+            )
+            .unwrap(),
         ),
         (
             "cpu",
             cpu.render_aov(&cpu.prepare(&scene).unwrap(), &v, halfway::Aov::Instance).unwrap(),
-            cpu.render_flow(&cpu.prepare(&scene).unwrap(), &v, halfway::Aov::Flow, halfway::Moment { scene: &next, camera: &camera })
-                .unwrap(),
+            cpu.render_flow(
+                &cpu.prepare(&scene).unwrap(),
+                &v,
+                halfway::Aov::Flow,
+                halfway::Moment { scene: &next, camera: &camera },
+            )
+            .unwrap(),
         ),
     ] {
-        assert_eq!([ids.id(20, 20), ids.id(40, 40), ids.id(40, 10)], [Some(0), Some(1), Some(halfway::AovFrame::NO_ID)], "{name}");
+        assert_eq!(
+            [ids.id(20, 20), ids.id(40, 40), ids.id(40, 10)],
+            [Some(0), Some(1), Some(halfway::AovFrame::NO_ID)],
+            "{name}"
+        );
         // Every pixel of the square sees the point itself (its attributes are the point's), so
         // its flow is where the point goes minus the pixel's center: (50.5, 45.5) − (39.5, 41.5)
         // at (39, 41), not the square's shift.

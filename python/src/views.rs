@@ -73,35 +73,37 @@ impl Stacks {
     }
 
     /// Appends one view's frame and AOV frames (in request order: the depth first, if asked).
-    fn push(&mut self, frame: &Frame, aovs: &[AovFrame], depth_background: Option<f32>) {
+    /// The first view's RGBA color becomes the stack itself, without a copy: a single view's
+    /// array is the frame's own memory (1024² RGBA is 4 MB, a millisecond to copy).
+    fn push(&mut self, frame: Frame, aovs: &[AovFrame], depth_background: Option<f32>) {
         let pixels = self.width * self.height;
         let keep = if self.rgba { 4 } else { 3 };
-        fn append<T: Copy>(stack: &mut Vec<T>, rgba: &[T], keep: usize, capacity: usize) {
-            if stack.capacity() == 0 {
-                stack.reserve_exact(capacity);
-            }
-            if keep == 4 {
-                stack.extend_from_slice(rgba);
-            } else {
-                stack.extend(rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]));
-            }
-        }
         let capacity = self.views * pixels * keep;
-        match (&frame.color, &mut self.color) {
-            (Color::Srgb8(d) | Color::Linear8(d), Some(Stack::U8(s))) => append(s, d, keep, capacity),
-            (Color::LinearF32(d), Some(Stack::F32(s))) => append(s, d, keep, capacity),
-            (Color::Srgb8(d) | Color::Linear8(d), slot @ None) => {
-                let mut s = Vec::new();
-                append(&mut s, d, keep, capacity);
-                *slot = Some(Stack::U8(s));
+        fn append<T: Copy>(stack: Option<Vec<T>>, rgba: Vec<T>, keep: usize, capacity: usize) -> Vec<T> {
+            match stack {
+                None if keep == 4 => {
+                    let mut first = rgba;
+                    first.reserve_exact(capacity - first.len());
+                    first
+                }
+                stack => {
+                    let mut s = stack.unwrap_or_else(|| Vec::with_capacity(capacity));
+                    if keep == 4 {
+                        s.extend_from_slice(&rgba);
+                    } else {
+                        s.extend(rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]));
+                    }
+                    s
+                }
             }
-            (Color::LinearF32(d), slot @ None) => {
-                let mut s = Vec::new();
-                append(&mut s, d, keep, capacity);
-                *slot = Some(Stack::F32(s));
-            }
-            _ => unreachable!("every view of one call has the same format"),
         }
+        self.color = Some(match (frame.color, self.color.take()) {
+            (Color::Srgb8(d) | Color::Linear8(d), Some(Stack::U8(s))) => Stack::U8(append(Some(s), d, keep, capacity)),
+            (Color::Srgb8(d) | Color::Linear8(d), None) => Stack::U8(append(None, d, keep, capacity)),
+            (Color::LinearF32(d), Some(Stack::F32(s))) => Stack::F32(append(Some(s), d, keep, capacity)),
+            (Color::LinearF32(d), None) => Stack::F32(append(None, d, keep, capacity)),
+            _ => unreachable!("every view of one call has the same format"),
+        });
         let mut frames = aovs.iter();
         if let (Some(stack), Some(background)) = (&mut self.depth, depth_background) {
             let d = frames.next().expect("the depth was rendered first");
@@ -241,7 +243,7 @@ pub fn draw_views<R: halfway::Renderer>(
     if let [chunk] = chunks.as_slice() {
         // Nothing to overlap with: no second thread.
         for (frame, aovs) in draw(chunk.clone())? {
-            stacks.push(&frame, &aovs, request.depth);
+            stacks.push(frame, &aovs, request.depth);
         }
         return Ok(stacks);
     }
@@ -250,7 +252,7 @@ pub fn draw_views<R: halfway::Renderer>(
     std::thread::scope(|s| {
         let copier = s.spawn(|| {
             for (frame, aovs) in receive.into_iter().flatten() {
-                stacks.push(&frame, &aovs, request.depth);
+                stacks.push(frame, &aovs, request.depth);
             }
         });
         let rendered = (|| -> Result<(), halfway::Error> {

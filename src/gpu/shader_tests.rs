@@ -104,11 +104,19 @@ fn uniform_structs_match_the_shader() {
             specular_weight,
             ior,
             dielectric,
+            clearcoat_factor,
+            clearcoat_roughness,
+            clearcoat_normal_scale,
             base_texture,
             metallic_roughness_texture,
             emissive_texture,
             normal_texture,
-            occlusion_texture
+            occlusion_texture,
+            clearcoat_texture,
+            clearcoat_roughness_texture,
+            clearcoat_normal_texture,
+            specular_texture,
+            specular_color_texture
         ]
     );
 }
@@ -203,7 +211,7 @@ fn wgsl_constant(name: &str) -> f64 {
 
 #[test]
 fn every_mirrored_constant_has_the_shaders_value() {
-    let twins: [(&str, f64); 39] = [
+    let twins: [(&str, f64); 46] = [
         ("MAX_LIGHTS", MAX_LIGHTS as f64),
         ("AOV_COLOR", uniforms::AOV_COLOR as f64),
         ("AOV_EMISSIVE", uniforms::AOV_EMISSIVE as f64),
@@ -225,6 +233,11 @@ fn every_mirrored_constant_has_the_shaders_value() {
         ("TEXTURE_EMISSIVE", uniforms::TEXTURE_EMISSIVE as f64),
         ("TEXTURE_NORMAL", uniforms::TEXTURE_NORMAL as f64),
         ("TEXTURE_OCCLUSION", uniforms::TEXTURE_OCCLUSION as f64),
+        ("TEXTURE_CLEARCOAT", uniforms::TEXTURE_CLEARCOAT as f64),
+        ("TEXTURE_CLEARCOAT_ROUGHNESS", uniforms::TEXTURE_CLEARCOAT_ROUGHNESS as f64),
+        ("TEXTURE_CLEARCOAT_NORMAL", uniforms::TEXTURE_CLEARCOAT_NORMAL as f64),
+        ("TEXTURE_SPECULAR", uniforms::TEXTURE_SPECULAR as f64),
+        ("TEXTURE_SPECULAR_COLOR", uniforms::TEXTURE_SPECULAR_COLOR as f64),
         ("KIND_CONSTANT", uniforms::KIND_CONSTANT as f64),
         ("KIND_CONVERTED", uniforms::KIND_CONVERTED as f64),
         ("KIND_UNLIT", uniforms::KIND_UNLIT as f64),
@@ -243,6 +256,9 @@ fn every_mirrored_constant_has_the_shaders_value() {
         ("STATED_N_S", uniforms::STATED_N_S as f64),
         ("N_S_MIN", crate::scene::N_S_RANGE.0 as f64),
         ("N_S_MAX", crate::scene::N_S_RANGE.1 as f64),
+        ("CLEARCOAT_F0", crate::scene::CLEARCOAT_F0 as f64),
+        // Points and lines pull their vertices as floats.
+        ("VERTEX_FLOATS", (size_of::<super::pipeline::VertexRaw>() / 4) as f64),
     ];
     for (name, rust) in twins {
         assert_eq!(wgsl_constant(name), rust, "{name}: WGSL against Rust");
@@ -316,6 +332,19 @@ fn a_shader_with_values_baked_in_validates_and_holds_them() {
     }
     // The shader's own block is what the generator writes for nothing baked.
     assert_eq!(with_baked(SHADER_SOURCE, &baked_block(None, None, None)), SHADER_SOURCE);
+    // A clearcoated draw's block goes on with its lobe's sum, one term per light, into the
+    // shader's second region; the first is as for any other draw.
+    let block = baked_block(Some((&with_spot[..], [1, 1, 1])), None, None);
+    let coated = block.clone() + &super::specialize::baked_clearcoat_block(&with_spot, [1, 1, 1]);
+    let source = with_baked(SHADER_SOURCE, &coated);
+    let module = naga::front::wgsl::parse_str(&source).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+    assert!(source.contains("const BAKED_CLEARCOAT: bool = true;"));
+    assert_eq!(source.matches("clearcoat_term(cc, n, v, baked_light_").count(), 3);
+    let plain = with_baked(SHADER_SOURCE, &block);
+    assert!(plain.contains("const BAKED_CLEARCOAT: bool = false;") && plain.contains(&block));
 }
 
 #[test]
