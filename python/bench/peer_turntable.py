@@ -70,6 +70,11 @@ def halfway_side(renderer, path, size):
         img = renderer.render(uploaded, size=(size, size), camera=cameras[i], samples=1).color
         assert img.shape == (size, size, 4)
 
+    # The steady state, as the library's harness measures it: the scene's own pipelines, which
+    # the renderer compiles in the background after 4 frames, ready before the timed frames.
+    for i in range(5):
+        render(i)
+    uploaded.wait_for_bake()
     return frames(render)
 
 

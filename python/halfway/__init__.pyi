@@ -175,6 +175,9 @@ class Scene:
 class Uploaded:
     """A scene uploaded to a renderer, for many renders. Changes of pose (instances moved or
     hidden, Scene.pose) follow at the next render; other changes need a new upload."""
+    def wait_for_bake(self) -> None:
+        """Waits until the scene's own pipelines, compiled in the background after its first
+        4 frames on the GPU, are ready: the frames after it draw with them."""
 
 class Output:
     """A render's arrays; `render_many`'s have N, the view, first.

@@ -738,6 +738,23 @@ struct Uploaded {
     source: Py<Scene>,
 }
 
+#[pymethods]
+impl Uploaded {
+    /// Waits (the GIL released) until no compile of the scene's own pipelines is under way: the
+    /// GPU renderer draws a scene's first frames with the generic pipelines of its structure and
+    /// compiles its own, faster ones in the background after 4 frames; the frames after this
+    /// call use them. For benchmarks that measure the steady state. Nothing to wait for on the
+    /// CPU backend.
+    fn wait_for_bake(&self, py: Python<'_>) {
+        py.detach(|| {
+            let state = self.state.lock().unwrap_or_else(|e| e.into_inner());
+            if let Prepared::Gpu(p) = &state.prepared {
+                p.wait_for_bake();
+            }
+        });
+    }
+}
+
 enum Backend {
     Gpu(Box<GpuRenderer>),
     Cpu(CpuRenderer),

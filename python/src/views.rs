@@ -1,14 +1,13 @@
 //! Views drawn into stacked arrays: the one path of `Renderer.render` (one view) and
 //! `Renderer.render_many` (N), and the `Output` both return.
 //!
-//! The library renders a view whole (draw, submit, read back), so the overlap `render_many`
-//! gets is between the library's render of view i + 1 and the copy of view i into the stacks
-//! (dropping alpha, replacing the depth background), on a second thread; and the GIL is released
-//! once for all N views instead of once per call. The stacks are plain vectors, handed to numpy
-//! without a copy once every view is in. Measured by `python/bench/render_many.py` on lavapipe
-//! (2 shared cores, 100 views at 256²): 0.98x to 1.16x the speed of 100 `render` calls, as the
-//! copy is small beside a render. More needs the library to submit view i + 1 before it waits
-//! for view i's readback (two readback buffers, a wait on one submission).
+//! The pictures go through the library's `render_views`, which draws view i + 1 while view i is
+//! read back, in chunks of one light set; a second thread copies each chunk into the stacks
+//! (dropping alpha, replacing the depth background) while the next renders, and the GIL is
+//! released once for all N views instead of once per call. The stacks are plain vectors, handed
+//! to numpy without a copy; a single view's RGBA color is the frame's own vector. Measured by
+//! `python/bench/render_many.py` on lavapipe (2 cores, 100 views at 256², 1 sample): 1.18x to
+//! 1.29x the speed of 100 `render` calls.
 
 use std::sync::mpsc;
 

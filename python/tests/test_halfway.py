@@ -242,6 +242,10 @@ def test_a_thousand_renders_keep_memory_flat(gpu):
     for i in range(1, 1001):
         img = gpu.render(scene, size=(64, 64), samples=1, orbit=(i % 360, 20)).color
         assert img.shape == (64, 64, 4)
+        if i == 100:
+            # The scene's own pipelines, compiled in the background after its fourth frame, are
+            # driver code that stays (20-30 MiB on lavapipe): wait for them, then measure.
+            scene.wait_for_bake()
         if i in (100, 1000):
             rss[i] = resident_bytes()
     growth = rss[1000] - rss[100]
