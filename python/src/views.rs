@@ -6,8 +6,9 @@
 //! (dropping alpha, replacing the depth background) while the next renders, and the GIL is
 //! released once for all N views instead of once per call. The stacks are plain vectors, handed
 //! to numpy without a copy; a single view's RGBA color is the frame's own vector. Measured by
-//! `python/bench/render_many.py` on lavapipe (2 cores, 100 views at 256², 1 sample): 1.18x to
-//! 1.29x the speed of 100 `render` calls.
+//! `python/bench/render_many.py` on lavapipe (2 cores, 100 views, 1 sample): 1.18x to 1.29x the
+//! speed of 100 `render` calls at 256², 1.51x at 1×1 (lavapipe draws one submission at a time:
+//! what overlaps is everything but the drawing).
 
 use std::sync::mpsc;
 
