@@ -251,6 +251,14 @@ fn manifests_with_mistakes_say_which_case_and_key() {
         (json!({"cases": [{"name": "a", "scene": "x"}, {"name": "a", "scene": "y"}]}), "two cases are named \"a\""),
         (json!({"cases": 3}), "no \"cases\" list"),
         (
+            json!({"cases": [{"name": "a", "scene": "x", "point_size": 0}]}),
+            "case \"a\": \"point_size\" must be more than 0 and at most 1024 pixels, got 0",
+        ),
+        (
+            json!({"defaults": {"line_width": 2000}, "cases": [{"name": "a", "scene": "x"}]}),
+            "\"line_width\" must be more than 0 and at most 1024 pixels, got 2000",
+        ),
+        (
             json!({"cases": [{"name": "a", "scene": "x", "intrinsics": {"K": [[0, 0, 8], [0, 5, 8], [0, 0, 1]]}}]}),
             "case \"a\": \"intrinsics\": fx 0 and fy 5 must be finite and > 0",
         ),
@@ -264,6 +272,11 @@ fn manifests_with_mistakes_say_which_case_and_key() {
         let err = load_manifest(&path).unwrap_err().to_string();
         assert!(err.contains(&format!("m{i}.json")) && err.contains(problem), "{err}");
     }
+    // Sizes given, from the case or the defaults; 1 px where absent.
+    let sized = json!({"defaults": {"line_width": 2.5}, "cases": [{"name": "a", "scene": "x", "point_size": 4}, {"name": "b", "scene": "x"}]});
+    let manifest = load_manifest(&write(&dir, "sized.json", &sized)).unwrap();
+    let sizes: Vec<(f32, f32)> = manifest.cases.iter().map(|c| (c.point_size, c.line_width)).collect();
+    assert_eq!(sizes, vec![(4.0, 2.5), (1.0, 2.5)]);
     std::fs::write(dir.join("bad.json"), b"{").unwrap();
     assert!(load_manifest(&dir.join("bad.json")).unwrap_err().to_string().contains("not valid JSON"));
 }

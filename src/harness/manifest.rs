@@ -58,6 +58,11 @@ pub struct Case {
     pub exposure: f32,
     /// Samples per pixel.
     pub samples: u32,
+    /// A point's side and a line segment's width, in pixels ([`crate::View::point_size`],
+    /// [`crate::View::line_width`]).
+    pub point_size: f32,
+    /// See [`Self::point_size`].
+    pub line_width: f32,
     /// The tone map.
     pub tonemap: crate::render::Tonemap,
     /// Linear RGBA.
@@ -112,6 +117,8 @@ struct CaseEntry {
     background: Option<[f32; 4]>,
     exposure: Option<f32>,
     samples: Option<u32>,
+    point_size: Option<f32>,
+    line_width: Option<f32>,
     tonemap: Option<TonemapName>,
     headlight: Option<bool>,
     tolerance: Option<ToleranceEntry>,
@@ -392,6 +399,8 @@ impl CaseEntry {
                 Some(n @ (1 | 4)) => n,
                 Some(n) => return Err(format!("\"samples\" must be 1 or 4, got {n}")),
             },
+            point_size: pixels("point_size", self.point_size.or(d.point_size))?,
+            line_width: pixels("line_width", self.line_width.or(d.line_width))?,
             tonemap: match self.tonemap.or(d.tonemap) {
                 None | Some(TonemapName::None) => crate::render::Tonemap::None,
                 Some(TonemapName::Aces) => crate::render::Tonemap::Aces,
@@ -404,6 +413,16 @@ impl CaseEntry {
             optional: self.optional.or(d.optional).unwrap_or(false),
             name,
         })
+    }
+}
+
+/// A size in pixels of `key` (1 where absent): more than 0 and at most
+/// [`crate::MAX_PRIMITIVE_PIXELS`].
+fn pixels(key: &str, value: Option<f32>) -> Result<f32, String> {
+    match value {
+        None => Ok(1.0),
+        Some(px) if px > 0.0 && px <= crate::MAX_PRIMITIVE_PIXELS => Ok(px),
+        Some(px) => Err(format!("\"{key}\" must be more than 0 and at most 1024 pixels, got {px}")),
     }
 }
 

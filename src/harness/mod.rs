@@ -60,6 +60,7 @@
 //! | `background` | `[r, g, b, a]`, linear (finite) | transparent black |
 //! | `exposure` | exposure in EV (finite) | 0 |
 //! | `samples` | samples per pixel, 1 or 4 | 1 |
+//! | `point_size`, `line_width` | a point's side and a segment's width in pixels, in (0, 1024] | 1 |
 //! | `tonemap` | `"none"`, `"aces"` or `"khronos-neutral"` | `"none"` |
 //! | `headlight` | add the default headlight where the scene has no light | true |
 //! | `tolerance` | what the frame must satisfy against its golden: a preset's name or an object (below) | `"exact"` |

@@ -153,6 +153,7 @@ fn prepare(case: &Case, imports: &mut Imports) -> Result<(Scene, View), String> 
     view.background = case.background;
     view.exposure = case.exposure;
     view.samples = case.samples;
+    (view.point_size, view.line_width) = (case.point_size, case.line_width);
     view.tonemap = case.tonemap;
     Ok((scene, view))
 }
@@ -232,6 +233,9 @@ fn settings(case: &Case) -> String {
     }
     if case.exposure != 0.0 {
         parts.push(format!("exposure {} EV", case.exposure));
+    }
+    if (case.point_size, case.line_width) != (1.0, 1.0) {
+        parts.push(format!("points {} px, lines {} px", case.point_size, case.line_width));
     }
     if case.tonemap != crate::render::Tonemap::None {
         parts.push(format!("tone map {:?}", case.tonemap));
