@@ -11,7 +11,8 @@ use common::gltf_files::*;
 use common::*;
 use glam::{Mat4, Vec3, Vec4};
 use halfway::{
-    Camera, CpuRenderer, Frame, ImportOptions, Light, Material, Mesh, Projection, Scene, Topology, View, load_gltf,
+    Aov, AovFrame, Camera, CpuRenderer, Frame, ImportOptions, Light, Material, Mesh, Moment, Projection, Renderer,
+    Scene, Topology, View, load_gltf,
 };
 use serde_json::json;
 
@@ -296,36 +297,18 @@ fn points_and_lines_have_their_instance_ids_and_flows() {
     next.instances[1].world_from_model *= Mat4::from_translation(Vec3::new(1.0, -0.5, 0.0));
     let mut v = view();
     v.point_size = 3.0;
-    let camera = v.camera.clone();
-    let gpu = renderer();
-    let cpu = CpuRenderer::new();
-    for (name, ids, flow) in [
-        (
-            "gpu",
-            gpu.render_aov(&gpu.prepare(&scene).unwrap(), &v, halfway::Aov::Instance).unwrap(),
-            gpu.render_flow(
-                &gpu.prepare(&scene).unwrap(),
-                &v,
-                halfway::Aov::Flow,
-                halfway::Moment { scene: &next, camera: &camera },
-            )
-            .unwrap(),
-        ),
-        (
-            "cpu",
-            cpu.render_aov(&cpu.prepare(&scene).unwrap(), &v, halfway::Aov::Instance).unwrap(),
-            cpu.render_flow(
-                &cpu.prepare(&scene).unwrap(),
-                &v,
-                halfway::Aov::Flow,
-                halfway::Moment { scene: &next, camera: &camera },
-            )
-            .unwrap(),
-        ),
+    fn ids_and_flow<R: Renderer>(r: &R, (now, next): (&Scene, &Scene), v: &View) -> (AovFrame, AovFrame) {
+        let prepared = r.prepare(now).unwrap();
+        let ids = r.render_aov(&prepared, v, Aov::Instance).unwrap();
+        (ids, r.render_flow(&prepared, v, Aov::Flow, Moment { scene: next, camera: &v.camera }).unwrap())
+    }
+    for (name, (ids, flow)) in [
+        ("gpu", ids_and_flow(renderer(), (&scene, &next), &v)),
+        ("cpu", ids_and_flow(&CpuRenderer::new(), (&scene, &next), &v)),
     ] {
         assert_eq!(
             [ids.id(20, 20), ids.id(40, 40), ids.id(40, 10)],
-            [Some(0), Some(1), Some(halfway::AovFrame::NO_ID)],
+            [Some(0), Some(1), Some(AovFrame::NO_ID)],
             "{name}"
         );
         // Every pixel of the square sees the point itself (its attributes are the point's), so

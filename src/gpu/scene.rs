@@ -56,6 +56,12 @@ impl MeshBuffers {
     }
 }
 
+/// A bind group entry of a whole buffer.
+fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry { binding, resource: buffer.as_entire_binding() }
+}
+
+/// Group 2 of a points or lines draw: the mesh's vertices and indices, and the moved positions.
 fn pulled_group(
     ctx: &GpuContext,
     pipelines: &Pipelines,
@@ -63,9 +69,6 @@ fn pulled_group(
     indices: &wgpu::Buffer,
     moved: &wgpu::Buffer,
 ) -> wgpu::BindGroup {
-    fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-        wgpu::BindGroupEntry { binding, resource: buffer.as_entire_binding() }
-    }
     ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("halfway points and lines"),
         layout: &pipelines.pulled_layout,
@@ -218,9 +221,6 @@ pub(crate) fn bind_group(
     instances: &wgpu::Buffer,
     lights: &wgpu::Buffer,
 ) -> wgpu::BindGroup {
-    fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-        wgpu::BindGroupEntry { binding, resource: buffer.as_entire_binding() }
-    }
     // One instance's record; each draw picks its own with a dynamic offset.
     let instance = wgpu::BindGroupEntry {
         binding: 1,
