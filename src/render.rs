@@ -16,7 +16,7 @@ pub enum ViewError {
     #[error("{0} samples per pixel: halfway takes 1 or 4")]
     Samples(u32),
     /// A point size or line width that is not a number of pixels in (0, 1024].
-    #[error("{what} {value} px must be more than 0 and at most 1024 pixels")]
+    #[error("{what} {value} px must be more than 0 and at most {MAX_PRIMITIVE_PIXELS} pixels")]
     PrimitiveSize {
         /// "point size" or "line width".
         what: &'static str,

@@ -851,6 +851,12 @@ struct Look {
 }
 
 impl Look {
+    /// The view of `camera` at the call's size (else the camera's own), by this look.
+    fn view_of(&self, camera: Camera) -> View {
+        let (w, h) = self.size.unwrap_or_else(|| camera.inner.default_size());
+        self.apply(View::new(camera.inner, w, h))
+    }
+
     fn apply(&self, mut view: View) -> View {
         view.samples = self.samples;
         (view.point_size, view.line_width) = (self.point_size, self.line_width);
@@ -1035,18 +1041,15 @@ impl Renderer {
         let uploaded = self.uploaded(py, scene)?;
         let make = |scene: &RsScene| -> PyResult<Vec<View>> {
             let view = match camera {
-                Some(c) => {
-                    let (w, h) = look.size.unwrap_or_else(|| c.inner.default_size());
-                    View::new(c.inner, w, h)
-                }
+                Some(c) => look.view_of(c),
                 None => {
                     let spec = ViewSpec::default()
                         .with_size(look.size)
                         .with_orbit(orbit.map(|(azimuth, elevation)| defaults::Orbit { azimuth, elevation }));
-                    View::resolve(scene, &spec).map_err(error)?
+                    look.apply(View::resolve(scene, &spec).map_err(error)?)
                 }
             };
-            Ok(vec![look.apply(view)])
+            Ok(vec![view])
         };
         self.draw(py, &uploaded, make, &request)?.output(py, true)
     }
@@ -1087,13 +1090,7 @@ impl Renderer {
             line_width,
         };
         let uploaded = self.uploaded(py, scene)?;
-        let make = |_: &RsScene| -> PyResult<Vec<View>> {
-            let view = |c: Camera| {
-                let (w, h) = look.size.unwrap_or_else(|| c.inner.default_size());
-                look.apply(View::new(c.inner, w, h))
-            };
-            Ok(cameras.into_iter().map(view).collect())
-        };
+        let make = |_: &RsScene| -> PyResult<Vec<View>> { Ok(cameras.into_iter().map(|c| look.view_of(c)).collect()) };
         self.draw(py, &uploaded, make, &request)?.output(py, false)
     }
 }

@@ -270,6 +270,7 @@ pub fn text(path: &Path, imported: &Imported) -> String {
 /// The report as JSON.
 pub fn json(path: &Path, imported: &Imported) -> Value {
     let s = &imported.scene;
+    let (points, lines) = s.point_and_line_counts();
     let arr = |v: Vec3| json!([v.x, v.y, v.z]);
     json!({
         "file": path.display().to_string(),
@@ -278,8 +279,8 @@ pub fn json(path: &Path, imported: &Imported) -> Value {
         "instanced": imported.instanced,
         "meshes": s.meshes.len(),
         "triangles": s.triangle_count(),
-        "points": s.point_and_line_counts().0,
-        "lines": s.point_and_line_counts().1,
+        "points": points,
+        "lines": lines,
         "ambient": arr(s.ambient),
         "materials": s.materials.iter().map(|m| json!({
             "name": m.name,

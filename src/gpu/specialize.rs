@@ -52,6 +52,18 @@ pub const MAX_BAKED_LIGHTS: usize = 64;
 /// read from the draw's record.
 pub const MAX_BAKED_MATERIALS: usize = 16;
 
+/// The WGSL call that samples baked light `i`, of lights in shading order with `directional`
+/// and then `point` lights first.
+fn baked_sample(i: usize, [directional, point]: [u32; 2]) -> String {
+    if i < directional as usize {
+        format!("directional_sample(baked_light_{i})")
+    } else if i < (directional + point) as usize {
+        format!("point_sample(baked_light_{i}, p)")
+    } else {
+        format!("spot_sample(baked_light_{i}, p)")
+    }
+}
+
 /// The text of the WGSL's `// #baked` block: `lights` (in shading order) and `ambient` where
 /// the scene's are baked, `material` where the draw's is.
 pub fn baked_block(
@@ -74,13 +86,7 @@ pub fn baked_block(
             block += SIGNATURE;
             block += "    var sum = vec3<f32>(0.0);\n";
             for i in 0..lights.len() {
-                let sample = if i < directional as usize {
-                    format!("directional_sample(baked_light_{i})")
-                } else if i < (directional + point) as usize {
-                    format!("point_sample(baked_light_{i}, p)")
-                } else {
-                    format!("spot_sample(baked_light_{i}, p)")
-                };
+                let sample = baked_sample(i, [directional, point]);
                 block += &format!("    sum += light_term(c, model, n, v, baked_light_{i}.intensity, {sample});\n");
             }
             block += "    return sum;\n}\n";
@@ -122,13 +128,7 @@ pub fn baked_clearcoat_block(lights: &[LightRaw], [directional, point, _]: [u32;
         "fn baked_clearcoat_sum(cc: ClearcoatCoefficients, n: vec3<f32>, v: vec3<f32>, p: vec3<f32>) -> vec3<f32> {\n";
     block += "    var sum = vec3<f32>(0.0);\n";
     for i in 0..lights.len() {
-        let sample = if i < directional as usize {
-            format!("directional_sample(baked_light_{i})")
-        } else if i < (directional + point) as usize {
-            format!("point_sample(baked_light_{i}, p)")
-        } else {
-            format!("spot_sample(baked_light_{i}, p)")
-        };
+        let sample = baked_sample(i, [directional, point]);
         block += &format!("    sum += clearcoat_term(cc, n, v, baked_light_{i}.intensity, {sample});\n");
     }
     block += "    return sum;\n}\n";

@@ -422,7 +422,10 @@ fn pixels(key: &str, value: Option<f32>) -> Result<f32, String> {
     match value {
         None => Ok(1.0),
         Some(px) if px > 0.0 && px <= crate::render::MAX_PRIMITIVE_PIXELS => Ok(px),
-        Some(px) => Err(format!("\"{key}\" must be more than 0 and at most 1024 pixels, got {px}")),
+        Some(px) => Err(format!(
+            "\"{key}\" must be more than 0 and at most {} pixels, got {px}",
+            crate::render::MAX_PRIMITIVE_PIXELS
+        )),
     }
 }
 

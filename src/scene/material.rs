@@ -251,6 +251,34 @@ impl MaterialTextures {
             self.specular_color,
         ]
     }
+
+    /// The textures of `slots`, in [`Self::slots`]'s order.
+    pub fn from_slots(slots: [Option<TextureRef>; TEXTURE_SLOTS]) -> Self {
+        let [
+            base_color,
+            metallic_roughness,
+            emissive,
+            normal,
+            occlusion,
+            clearcoat,
+            clearcoat_roughness,
+            clearcoat_normal,
+            specular,
+            specular_color,
+        ] = slots;
+        MaterialTextures {
+            base_color,
+            metallic_roughness,
+            emissive,
+            normal,
+            occlusion,
+            clearcoat,
+            clearcoat_roughness,
+            clearcoat_normal,
+            specular,
+            specular_color,
+        }
+    }
 }
 
 /// The range that [`Material::from_metallic_roughness`] clamps n_s to.

@@ -233,9 +233,7 @@ impl Mesh {
         }
         count
     }
-}
 
-impl Mesh {
     /// Normalizes a point or line mesh's normals; a zero-length or non-finite one becomes +Z
     /// (a point has no triangles around it to borrow one from).
     pub(crate) fn normalize_point_normals(&mut self) {

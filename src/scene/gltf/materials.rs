@@ -254,30 +254,7 @@ impl Importer<'_> {
         for (r, (slot, srgb)) in refs.iter_mut().zip(slots(m, sg.as_ref(), cc.as_ref(), self.doc)?) {
             *r = slot.map(|s| self.texture_ref(&s, srgb)).transpose()?;
         }
-        let [
-            base_color,
-            metallic_roughness,
-            emissive,
-            normal,
-            occlusion,
-            clearcoat,
-            clearcoat_roughness,
-            clearcoat_normal,
-            specular,
-            specular_color,
-        ] = refs;
-        material.textures = MaterialTextures {
-            base_color,
-            metallic_roughness,
-            emissive,
-            normal,
-            occlusion,
-            clearcoat,
-            clearcoat_roughness,
-            clearcoat_normal,
-            specular,
-            specular_color,
-        };
+        material.textures = MaterialTextures::from_slots(refs);
         Ok(material)
     }
 
