@@ -8,6 +8,7 @@
 
 mod camera;
 pub mod defaults;
+mod distortion;
 pub mod gltf;
 mod light;
 mod material;
@@ -20,6 +21,7 @@ mod texture;
 mod validate;
 
 pub use camera::{Camera, Convention, ConventionError, IntrinsicsError, IntrinsicsInput, Projection, ZNEAR};
+pub use distortion::Distortion;
 pub use light::{Attenuation, Light, LightKind, SpotCone, shading_order, shading_order_indices};
 #[cfg(test)]
 pub(crate) use material::N_S_RANGE;
