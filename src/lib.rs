@@ -206,6 +206,7 @@ mod frame;
 pub mod golden;
 mod gpu;
 pub mod harness;
+mod lens;
 mod output;
 mod render;
 mod scene;
@@ -230,10 +231,10 @@ pub use scene::gltf::{
 };
 pub use scene::{
     AlphaMode, Animation, Attenuation, Bounds, CLEARCOAT_F0, Camera, Clearcoat, Convention, ConventionError,
-    Deformation, Dielectric, Filter, Instance, Interpolation, IntrinsicsError, IntrinsicsInput, Light, LightKind,
-    Material, MaterialTextures, Mesh, MetallicRoughness, Motion, Preset, Projection, Sampler, Scene, SceneError,
-    SpecularGlossiness, SpecularModel, SpotCone, Stated, Texture, TextureRef, Topology, Wrap, ZNEAR, defaults, shapes,
-    validate_camera,
+    Deformation, Dielectric, Distortion, DistortionError, Filter, Instance, Interpolation, IntrinsicsError,
+    IntrinsicsInput, Light, LightKind, Material, MaterialTextures, Mesh, MetallicRoughness, Motion, OPENCV,
+    OPENCV_FISHEYE, Preset, Projection, Sampler, Scene, SceneError, SpecularGlossiness, SpecularModel, SpotCone,
+    Stated, Texture, TextureRef, Topology, Wrap, ZNEAR, defaults, shapes, validate_camera,
 };
 pub use shadow::{ShadowBias, ShadowError, ShadowLights, Shadows};
 

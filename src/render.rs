@@ -88,6 +88,44 @@ pub enum ViewError {
     /// A shadow option no renderer can take ([`crate::Shadows`]).
     #[error(transparent)]
     Shadows(#[from] ShadowError),
+    /// A pixel of a distorted view whose ray the lens does not give: its undistortion does not
+    /// converge, or lands where the lens folds its image over.
+    #[error(
+        "lens distortion: pixel {x},{y} sees no ray (the coefficients fold the image over there, or the lens sees behind itself); the distortion is too strong for this image"
+    )]
+    LensOutside {
+        /// Column.
+        x: u32,
+        /// Row.
+        y: u32,
+    },
+    /// A distorted view whose rays a pinhole image of at most 4 times its sides cannot hold (a
+    /// wide fisheye).
+    #[error(
+        "lens distortion: the {width}x{height} image sees a field that needs a {wide_width}x{wide_height} pinhole image, more than {} times its sides (a fisheye this wide is not drawn)",
+        crate::lens::MAX_WIDENING
+    )]
+    LensTooWide {
+        /// The image's width.
+        width: u32,
+        /// The image's height.
+        height: u32,
+        /// The pinhole image's width it would need.
+        wide_width: u32,
+        /// The pinhole image's height it would need.
+        wide_height: u32,
+    },
+    /// A flow of a distorted view to a moment whose camera has another lens or intrinsics.
+    #[error(
+        "lens distortion: a flow is drawn between two moments of one lens (the camera may move; its intrinsics and distortion may not change)"
+    )]
+    LensFlow,
+    /// A distorted view drawn into an embedder's texture, which the lens's resampling cannot
+    /// write ([`crate::GpuRenderer::render_into`]).
+    #[error(
+        "lens distortion: render_into draws pinhole views only; render the distorted view with render, which reads it back"
+    )]
+    LensInto,
     /// A pixel outside the view's image.
     #[error("pixel {x},{y}: outside the {width}x{height} image")]
     PixelOutside {
@@ -284,6 +322,35 @@ impl View {
             }
             Projection::Orthographic { .. } => None,
         }
+    }
+
+    /// Where the world-space point `world` lands in this view's image, in its pixels (x right,
+    /// y down from the top-left corner, centers at half-integers): through the camera's
+    /// projection and, for intrinsics with distortion, its lens (OpenCV's `projectPoints`).
+    /// `None` for a point at or behind a pinhole camera's plane, which has no image. Occlusion
+    /// plays no part.
+    pub fn project(&self, world: glam::Vec3) -> Option<[f32; 2]> {
+        let camera = &self.camera;
+        let p = camera.view_from_world().transform_point3(world);
+        let pinhole = !camera.is_orthographic();
+        if pinhole && p.z >= 0.0 {
+            return None;
+        }
+        if let Projection::Intrinsics { distortion: Some(lens), .. } = camera.projection {
+            let [fx, fy, cx, cy] = self.pinhole_intrinsics()?.map(f64::from);
+            // OpenCV's axes: X = x, Y = −y, Z = −z.
+            let (z, x, y) = (-f64::from(p.z), f64::from(p.x), -f64::from(p.y));
+            let (xd, yd) = lens.distort((x / z, y / z));
+            return Some([(fx * xd + cx) as f32, (fy * yd + cy) as f32]);
+        }
+        let clip = camera.clip_from_view(self.aspect()) * p.extend(1.0);
+        let (x, y) = (clip.x / clip.w, clip.y / clip.w);
+        Some([(x + 1.0) * 0.5 * self.width as f32, (1.0 - y) * 0.5 * self.height as f32])
+    }
+
+    /// Whether the camera has lens distortion, so that the renderers draw this view through it.
+    pub fn is_distorted(&self) -> bool {
+        matches!(self.camera.projection, Projection::Intrinsics { distortion: Some(_), .. })
     }
 
     /// K of a pinhole camera in this view's pixels, row-major ([`Self::pinhole_intrinsics`]);

@@ -44,8 +44,17 @@ fn scene() -> Scene {
 }
 
 fn view() -> View {
-    let projection =
-        Projection::Intrinsics { fx: F, fy: F, cx: CX, cy: CY, width: W, height: H, znear: 0.1, zfar: Some(100.0) };
+    let projection = Projection::Intrinsics {
+        fx: F,
+        fy: F,
+        cx: CX,
+        cy: CY,
+        width: W,
+        height: H,
+        znear: 0.1,
+        zfar: Some(100.0),
+        distortion: None,
+    };
     let mut view = View::new(Camera { name: None, projection, world_from_view: Mat4::IDENTITY }, W, H);
     view.read_depth = true;
     view

@@ -352,6 +352,7 @@ fn fixture(name: &str) -> PathBuf {
     std::fs::write(dir.join("cameras.json"), cameras).unwrap();
     std::fs::write(dir.join("dataset.json"), dataset_cameras()).unwrap();
     std::fs::write(dir.join("labels.json"), dataset_labels()).unwrap();
+    std::fs::write(dir.join("lens.json"), dataset_lens()).unwrap();
     let gradient = image::RgbaImage::from_fn(16, 8, |x, y| image::Rgba([x as u8 * 16, y as u8 * 32, 128, 255]));
     gradient.save(dir.join("A.png")).unwrap();
     gradient.save(dir.join("B.png")).unwrap();
@@ -370,6 +371,14 @@ fn dataset_labels() -> String {
     let guide = std::fs::read_to_string(root().join("docs/datasets.md")).unwrap();
     let (_, section) = guide.split_once("\n## Labels").expect("docs/datasets.md has a Labels section");
     let (_, block) = section.split_once("```json\n").expect("the Labels section has a JSON example");
+    block.split_once("```").expect("the JSON example ends").0.to_string()
+}
+
+/// The `lens.json` of docs/datasets.md: the first ```json block of its "Lens distortion" section.
+fn dataset_lens() -> String {
+    let guide = std::fs::read_to_string(root().join("docs/datasets.md")).unwrap();
+    let (_, section) = guide.split_once("\n## Lens distortion").expect("docs/datasets.md has a Lens distortion section");
+    let (_, block) = section.split_once("```json\n").expect("the Lens distortion section has a JSON example");
     block.split_once("```").expect("the JSON example ends").0.to_string()
 }
 
@@ -717,6 +726,17 @@ fn check_sidecar(dir: &Path, plan: &Plan, job: &Job, size: (usize, usize), what:
             assert_eq!(got, given, "{what}: K is not the one given");
             assert_eq!(s["image"], serde_json::json!({"width": entry["width"], "height": entry["height"]}), "{what}");
         }
+        // A lens: the sidecar states the model and every coefficient given (0 where absent).
+        let coefficients = ["k1", "k2", "k3", "k4", "p1", "p2"];
+        if entry.get("camera_model").is_some() || coefficients.iter().any(|k| entry.get(*k).is_some()) {
+            let model = entry.get("camera_model").and_then(|m| m.as_str()).unwrap_or("OPENCV");
+            assert_eq!(s["distortion"]["camera_model"], model, "{what}: the lens's model");
+            for k in coefficients.iter().filter(|k| entry.get(**k).is_some()) {
+                assert_eq!(s["distortion"][*k].as_f64(), entry[*k].as_f64(), "{what}: {k}, the coefficient given");
+            }
+        } else {
+            assert!(s["distortion"].is_null(), "{what}: a pinhole states no lens");
+        }
         if let Some(pose) = entry.get("world_from_camera") {
             let key = if entry["convention"] == "opencv" { "world_from_camera_opencv" } else { "world_from_camera" };
             assert_matrix(&rows(&s[key]), &rows(pose), &format!("{what}: {key}, the pose given"));
@@ -966,6 +986,18 @@ fn check_dataset(dir: &Path, dataset: &str, plan: &Plan, written: &BTreeSet<Path
             let t = json(&path.join("transforms.json"));
             let frames = t["frames"].as_array().unwrap();
             assert_eq!(frames.len(), views, "{what}: transforms.json's frames");
+            // Each frame's lens (its own, or the file's shared one) is its cameras entry's.
+            let entries: Option<serde_json::Value> = plan.options.get("--cameras").map(|file| json(Path::new(file)));
+            for (f, job) in frames.iter().zip(&plan.jobs).filter(|_| entries.is_some()) {
+                let entries = entries.as_ref().unwrap().as_array().unwrap();
+                let entry = entries.iter().find(|c| c["name"] == job.camera.as_str()).expect("the entry");
+                let stated = |k: &str| f.get(k).or_else(|| t.get(k)).cloned().unwrap_or_default();
+                let model = entry.get("camera_model").and_then(|m| m.as_str()).unwrap_or("OPENCV");
+                assert_eq!(stated("camera_model"), model, "{what}: {}'s camera_model", job.camera);
+                for k in ["k1", "k2", "k3", "k4", "p1", "p2"].iter().filter(|k| entry.get(**k).is_some()) {
+                    assert_eq!(stated(k).as_f64(), entry[*k].as_f64(), "{what}: {}'s {k}", job.camera);
+                }
+            }
             for f in frames {
                 let picture = path.join(f["file_path"].as_str().unwrap());
                 assert!(dir.join(&picture).is_file(), "{what}: {} is no picture", picture.display());

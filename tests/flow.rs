@@ -26,6 +26,7 @@ const K: Projection = Projection::Intrinsics {
     height: 48,
     znear: 0.5,
     zfar: Some(20.0),
+    distortion: None,
 };
 const FX: f32 = 70.0;
 const FY: f32 = 50.0;
@@ -319,8 +320,17 @@ fn flows_without_their_moment_and_moments_of_another_scene_are_refused() {
         assert!(matches!(result, Err(Error::Pose(PoseError { .. }))), "{:?}", result.err());
     }
     // The other camera's intrinsics must take the view's size, as the view's own must.
-    let wide =
-        Projection::Intrinsics { fx: FX, fy: FY, cx: CX, cy: CY, width: 100, height: 48, znear: 0.5, zfar: None };
+    let wide = Projection::Intrinsics {
+        fx: FX,
+        fy: FY,
+        cx: CX,
+        cy: CY,
+        width: 100,
+        height: 48,
+        znear: 0.5,
+        zfar: None,
+        distortion: None,
+    };
     let wide = Camera { projection: wide, ..camera.clone() };
     let result = cpu.render_flow(&prepared, &view(camera.clone()), Aov::Flow, Moment { scene: &scene, camera: &wide });
     assert!(matches!(result, Err(Error::View(ViewError::IntrinsicsAspect { .. }))), "{:?}", result.err());

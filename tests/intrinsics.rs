@@ -23,6 +23,7 @@ const K: Projection = Projection::Intrinsics {
     height: 48,
     znear: 1.0,
     zfar: Some(9.0),
+    distortion: None,
 };
 
 /// A camera at the origin with glTF's axes (looking down −Z, +Y up): camera space is world space.
@@ -150,6 +151,7 @@ fn symmetric_intrinsics_are_gltfs_perspective() {
             height: h,
             znear: 0.1,
             zfar: Some(50.0),
+            distortion: None,
         },
         ..camera
     };
@@ -177,6 +179,7 @@ fn the_renderers_agree_on_an_off_center_view() {
         height: 64,
         znear: 0.1,
         zfar: None,
+        distortion: None,
     };
     let view = float_view(Camera { projection: k, ..camera }, 96, 64);
     let frames = render(&scene, &view);
@@ -304,6 +307,7 @@ fn gltf_says_symmetric_intrinsics_and_refuses_the_rest() {
         height: 48,
         znear: 1.0,
         zfar: None,
+        distortion: None,
     };
     scene.cameras.push(at_origin(symmetric));
     let dir = std::env::temp_dir().join(format!("halfway-intrinsics-{}", std::process::id()));
@@ -478,6 +482,7 @@ fn a_golden_case_takes_intrinsics_instead_of_its_cameras_projection() {
         height: 64,
         znear: 0.01,
         zfar: Some(30.0),
+        distortion: None,
     };
     let view = View::new(Camera { projection: k, ..camera }, 96, 64);
     halfway::defaults::light_if_unlit(&mut scene, &view.camera);

@@ -24,6 +24,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("shadow", 3),
     ("shadow_names", 3),
     ("render", 4),
+    ("lens", 4),
     ("shading", 5),
     ("cpu", 6),
     ("gpu", 6),

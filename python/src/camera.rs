@@ -1,7 +1,9 @@
 //! `Camera`: by look-at, by matrix (in a stated axis convention) or by intrinsics, or a file's.
 
 use glam::{Mat4, Vec3};
-use halfway::{Camera as RsCamera, Convention, Projection, View, ViewSpec, ZNEAR, defaults};
+use halfway::{
+    Camera as RsCamera, Convention, Distortion, OPENCV, OPENCV_FISHEYE, Projection, View, ViewSpec, ZNEAR, defaults,
+};
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
 use pyo3::exceptions::PyValueError;
@@ -40,6 +42,28 @@ pub(crate) fn projection(
         }),
         (Some(_), Some(_)) => Err(PyValueError::new_err("give yfov (perspective) or ymag (orthographic), not both")),
     }
+}
+
+/// The lens of OpenCV's coefficients: `distCoeffs` (k1, k2, p1, p2[, k3]) or, for a fisheye, `D`
+/// (k1, k2, k3, k4); also a pickled camera's.
+pub(crate) fn distortion(dist: Option<&[f64]>, fisheye: bool) -> PyResult<Option<Distortion>> {
+    let Some(d) = dist else {
+        return if fisheye { Err(PyValueError::new_err("fisheye=True needs dist, its k1..k4")) } else { Ok(None) };
+    };
+    let (model, k, p) = match (fisheye, d.len()) {
+        (false, 4) => (OPENCV, [Some(d[0]), Some(d[1]), None, None], [Some(d[2]), Some(d[3])]),
+        (false, 5) => (OPENCV, [Some(d[0]), Some(d[1]), Some(d[4]), None], [Some(d[2]), Some(d[3])]),
+        (true, 4) => (OPENCV_FISHEYE, [Some(d[0]), Some(d[1]), Some(d[2]), Some(d[3])], [None, None]),
+        (false, n) => {
+            return Err(PyValueError::new_err(format!(
+                "dist has {n} coefficients: OpenCV's k1, k2, p1, p2[, k3] are 4 or 5"
+            )));
+        }
+        (true, n) => {
+            return Err(PyValueError::new_err(format!("dist has {n} coefficients: a fisheye's k1, k2, k3, k4 are 4")));
+        }
+    };
+    Distortion::from_coefficients(Some(model), k, p).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 /// A `world_from_camera` of `convention` as glTF's (looking down -Z, +Y up), by the library's
@@ -91,8 +115,12 @@ impl Camera {
     /// pixels x right and y down, centers at half-integers) for a `width` x `height` image, placed
     /// by a 4x4 `world_from_camera` in `convention` "opengl" (glTF's: looking down -Z, +Y up) or
     /// "opencv" (+Z forward, +Y down). A render's size must have the image's aspect (K scales).
+    ///
+    /// `dist` is the lens's distortion as OpenCV gives it: `cv2.projectPoints`' `distCoeffs`
+    /// (k1, k2, p1, p2[, k3]), or with `fisheye=True` `cv2.fisheye.projectPoints`' `D` (k1, k2,
+    /// k3, k4). Every output of the camera's views is drawn through it.
     #[staticmethod]
-    #[pyo3(signature = (world_from_camera, k, width, height, convention="opengl", znear=None, zfar=None))]
+    #[pyo3(signature = (world_from_camera, k, width, height, convention="opengl", znear=None, zfar=None, dist=None, fisheye=false))]
     #[allow(clippy::too_many_arguments)]
     fn from_intrinsics(
         world_from_camera: &Bound<'_, PyAny>,
@@ -102,6 +130,8 @@ impl Camera {
         convention: &str,
         znear: Option<f32>,
         zfar: Option<f32>,
+        dist: Option<Vec<f64>>,
+        fisheye: bool,
     ) -> PyResult<Self> {
         let world_from_view = world_from_view(world_from_camera, convention)?;
         let k = arrays::square(k, "K", 3)?;
@@ -119,6 +149,7 @@ impl Camera {
             height,
             znear: znear.unwrap_or(ZNEAR),
             zfar,
+            distortion: distortion(dist.as_deref(), fisheye)?,
         };
         let inner = RsCamera { name: None, projection, world_from_view };
         halfway::validate_camera(&inner).map_err(|e| PyValueError::new_err(e.to_string()))?;

@@ -51,8 +51,15 @@ pub fn camera_state<'py>(py: Python<'py>, camera: &RsCamera) -> PyResult<Bound<'
             state.set_item("znear", znear)?;
             state.set_item("zfar", zfar)?;
         }
-        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar } => {
+        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar, distortion } => {
             state.set_item("kind", "intrinsics")?;
+            // OpenCV's order, as `Camera.from_intrinsics` takes it.
+            let dist = distortion.map(|lens| {
+                let c: Vec<f64> = lens.coefficients().into_iter().map(|(_, v)| v).collect();
+                (c, matches!(lens, halfway::Distortion::Fisheye { .. }))
+            });
+            state.set_item("dist", dist.as_ref().map(|d| d.0.clone()))?;
+            state.set_item("fisheye", dist.is_some_and(|d| d.1))?;
             for (key, value) in [("fx", fx), ("fy", fy), ("cx", cx), ("cy", cy), ("znear", znear)] {
                 state.set_item(key, value)?;
             }
@@ -88,6 +95,10 @@ pub fn camera_from_state(state: &Bound<'_, PyDict>) -> PyResult<RsCamera> {
             height: get(state, WHAT, "height")?,
             znear: f("znear")?,
             zfar: get(state, WHAT, "zfar")?,
+            distortion: crate::camera::distortion(
+                get::<Option<Vec<f64>>>(state, WHAT, "dist")?.as_deref(),
+                get(state, WHAT, "fisheye")?,
+            )?,
         },
         other => return Err(bad(WHAT, format!("projection '{other}'"))),
     };

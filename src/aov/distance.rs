@@ -66,6 +66,7 @@ mod tests {
             height: 2,
             znear: 0.1,
             zfar: None,
+            distortion: None,
         };
         let camera = Camera { name: None, projection, world_from_view: Mat4::IDENTITY };
         let z = 3.0_f32;

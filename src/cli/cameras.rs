@@ -26,7 +26,10 @@
 //!   with `width` and `height`, the image size they are stated for: pixels x right and y down
 //!   from the top-left corner, pixel centers at half-integers, so a point at OpenCV camera
 //!   coordinates (X, Y, Z) lands at (fx X / Z + cx, fy Y / Z + cy). The default `--size` is the
-//!   stated one; another size scales K with it and must keep its aspect.
+//!   stated one; another size scales K with it and must keep its aspect. With intrinsics, a
+//!   lens: `camera_model` (`"OPENCV"`, the default, radial-tangential `k1`, `k2`, `p1`, `p2`,
+//!   `k3`; or `"OPENCV_FISHEYE"`, `k1`..`k4`), every output drawn through it
+//!   (docs/datasets.md, "Lens distortion").
 //!
 //! `znear` (default [`halfway::ZNEAR`], 0.01, for perspective and intrinsics, 0 for orthographic) and `zfar` (default
 //! infinite; required for orthographic). `name` names the view in `{camera}` (default: its
@@ -210,6 +213,7 @@ mod tests {
             height: 80,
             znear: ZNEAR,
             zfar: None,
+            distortion: None,
         };
         assert_eq!(cameras[2].projection, k);
     }

@@ -89,9 +89,13 @@ fn projection(c: &Camera) -> String {
         Projection::Orthographic { xmag, ymag, znear, zfar } => {
             format!("orthographic, xmag {xmag}, ymag {ymag}, znear {znear}, zfar {zfar}")
         }
-        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar } => format!(
-            "intrinsics fx {fx}, fy {fy}, cx {cx}, cy {cy} px for {width}x{height}, znear {znear}, zfar {}",
-            zfar.map_or("infinite".to_string(), |f| f.to_string())
+        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar, distortion } => format!(
+            "intrinsics fx {fx}, fy {fy}, cx {cx}, cy {cy} px for {width}x{height}, znear {znear}, zfar {}{}",
+            zfar.map_or("infinite".to_string(), |f| f.to_string()),
+            distortion.map_or(String::new(), |lens| {
+                let named: Vec<String> = lens.coefficients().iter().map(|(n, v)| format!("{n} {v}")).collect();
+                format!(", {} {}", lens.model(), named.join(", "))
+            })
         ),
     }
 }

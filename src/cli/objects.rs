@@ -4,7 +4,7 @@
 //! Pixel units throughout are the sidecar's: x right and y down from the image's top-left
 //! corner, pixel `(i, j)` covering `[i, i + 1) × [j, j + 1)` with its center at half-integers.
 
-use glam::{Mat4, Vec3, Vec4Swizzles};
+use glam::{Mat4, Vec3};
 use halfway::{AovData, AovFrame, Bounds, Scene, View};
 use serde_json::{Value, json};
 
@@ -47,21 +47,9 @@ pub fn objects(ids: &AovFrame, scene: &Scene, view: &View) -> Vec<Object> {
             *b = [b[0].min(x), b[1].min(y), b[2].max(x + 1), b[3].max(y + 1)];
         }
     }
-    let camera = &view.camera;
-    let view_from_world = camera.view_from_world();
-    // The renderers' own projection: the view's aspect, intrinsics scaled to the view's size.
-    let clip_from_view = camera.clip_from_view(view.aspect());
-    let pinhole = !camera.is_orthographic();
+    // The renderers' own projection, through the lens where the camera has one.
     let (w, h) = (view.width as f32, view.height as f32);
-    let project = |world: Vec3| -> Option<[f32; 2]> {
-        let p = view_from_world.transform_point3(world);
-        if pinhole && p.z >= 0.0 {
-            return None;
-        }
-        let clip = clip_from_view * p.extend(1.0);
-        let ndc = clip.xy() / clip.w;
-        Some([(ndc.x + 1.0) * 0.5 * w, (1.0 - ndc.y) * 0.5 * h])
-    };
+    let project = |world: Vec3| view.project(world);
     let outside = |pixel: Option<[f32; 2]>| match pixel {
         None => true,
         Some([u, v]) => !(0.0..=w).contains(&u) || !(0.0..=h).contains(&v),
@@ -126,6 +114,7 @@ mod tests {
             height: 6,
             znear: 0.1,
             zfar: None,
+            distortion: None,
         };
         View::new(Camera { name: None, projection, world_from_view: Mat4::IDENTITY }, 8, 6)
     }

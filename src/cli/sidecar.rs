@@ -32,7 +32,7 @@ pub fn sidecar(view: &View, scene: &Scene, origin: &Origin, outputs: &[(String, 
         Projection::Orthographic { ymag, znear, zfar, .. } => {
             json!({"type": "orthographic", "xmag": ymag * aspect, "ymag": ymag, "znear": znear, "zfar": zfar})
         }
-        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar } => json!({
+        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar, .. } => json!({
             "type": "intrinsics", "fx": fx, "fy": fy, "cx": cx, "cy": cy,
             "width": width, "height": height, "znear": znear, "zfar": zfar
         }),
@@ -51,11 +51,23 @@ pub fn sidecar(view: &View, scene: &Scene, origin: &Origin, outputs: &[(String, 
         (None, _) => unreachable!("every pinhole projection has intrinsics"),
     };
     let world_from_opencv = Convention::OpenCv.world_from_camera(camera.world_from_view);
+    // OpenCV's reading of the picture: K with these coefficients (nerfstudio's names).
+    let distortion = match camera.projection {
+        Projection::Intrinsics { distortion: Some(lens), .. } => {
+            let mut d = json!({"camera_model": lens.model()});
+            for (name, value) in lens.coefficients() {
+                d[name] = json!(value);
+            }
+            d
+        }
+        _ => Value::Null,
+    };
     let mut out = json!({
         "image": {"width": view.width, "height": view.height},
         "projection": projection,
         "intrinsics": intrinsics,
         "K": k,
+        "distortion": distortion,
         "convention": "glTF: right-handed, meters; the camera looks down its -Z with +Y up and +X right. Matrices are rows of 4; world_from_camera maps camera-space points to world space. Pixels: x right, y down from the top-left corner, centers at half-integers. A perspective pixel (u, v) sees the camera-space direction ((u - cx) / fx, -(v - cy) / fy, -1).",
         "conventions": {
             "world_from_camera": "opengl",

@@ -41,6 +41,7 @@ use crate::aov::{Aov, AovFrame, Moment, flow_from_moved, moved_positions};
 use crate::color::{quantize, srgb_decode, srgb_encode};
 use crate::error::Error;
 use crate::frame::{Color, ColorFormat, Frame};
+use crate::lens::Lens;
 use crate::render::{Renderer, View, back_to_front};
 use crate::scene::{AlphaMode, Bounds, Light, Material, Scene, Texture, TextureRef, Topology};
 use crate::shading::{self, ClearcoatCoefficients, Coefficients, SurfaceSamples, Terms};
@@ -376,6 +377,9 @@ impl CpuRenderer {
 
     /// Renders `view` of `scene`.
     pub fn render(&self, scene: &CpuScene, view: &View) -> Result<Frame, Error> {
+        if let Some(lens) = Lens::of(view)? {
+            return Ok(lens.frame(&self.render(scene, &lens.wide)?));
+        }
         self.render_output(scene, view, None, None)
     }
 
@@ -384,6 +388,9 @@ impl CpuRenderer {
     pub fn render_aov(&self, scene: &CpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
         if aov.is_flow() {
             return Err(crate::render::ViewError::FlowMoment { aov }.into());
+        }
+        if let Some(lens) = Lens::of(view)? {
+            return Ok(lens.aov(&self.render_aov(scene, &lens.wide, aov)?));
         }
         if aov == Aov::Distance {
             let depth = self.render_aov(scene, view, Aov::Depth)?;
@@ -397,6 +404,11 @@ impl CpuRenderer {
     /// the position AOV of the triangles as they are, each carrying where its vertices are at
     /// `to`, projected by `to`'s camera (`aov/flow.rs`).
     pub fn render_flow(&self, scene: &CpuScene, view: &View, aov: Aov, to: Moment<'_>) -> Result<AovFrame, Error> {
+        if let Some(lens) = Lens::of(view)? {
+            let camera = lens.moment_camera(view, &to)?;
+            let wide = self.render_flow(scene, &lens.wide, aov, Moment { camera: &camera, ..to })?;
+            return Ok(lens.flow(&wide));
+        }
         let clip_from_world = view.flow_target(aov, &to)?;
         let moved = moved_positions(to.scene);
         let fits = |m: &WorldMesh| moved.get(m.instance as usize).is_some_and(|p| p.len() == m.positions.len());

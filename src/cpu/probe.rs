@@ -108,6 +108,11 @@ impl CpuRenderer {
             return Err(ViewError::PixelOutside { x, y, width: view.width, height: view.height }.into());
         }
         view.shadows.check(scene.lights.len()).map_err(ViewError::from)?;
+        // A distorted view's pixel looks at the wide view's pixel nearest its ray (`lens.rs`).
+        if let Some(lens) = crate::lens::Lens::of(view)? {
+            let (wx, wy) = lens.nearest_pixel(x, y, view.width);
+            return self.probe(scene, &lens.wide, wx, wy);
+        }
         let Some((instance, material, surface)) = self.surface_at(scene, view, x, y) else { return Ok(None) };
         let m = &scene.materials[material as usize];
         let (c, n, v, p) = (&surface.c, surface.n, surface.v, surface.p);

@@ -31,6 +31,11 @@ pub enum BopError {
     /// BOP states cameras by K: an orthographic view has none.
     #[error("bop: view {0} is orthographic; BOP's cameras are pinhole cameras stated by K")]
     Orthographic(u32),
+    /// BOP states cameras by K alone: a view through a lens's distortion cannot be stated.
+    #[error(
+        "bop: view {0} has lens distortion; BOP's cameras are undistorted pinholes stated by K (write COCO or NeRF, which state it, or leave the distortion out)"
+    )]
+    Distorted(u32),
     /// `depth_scale` must be a positive number of millimetres.
     #[error("bop: depth_scale {0} is not a positive number of millimetres")]
     DepthScale(f64),
@@ -107,6 +112,9 @@ impl Bop {
     pub fn add_view(&mut self, v: &BopView<'_>) -> Result<u32, BopError> {
         let im_id = self.camera.len() as u32;
         let k = v.view.pinhole_k().ok_or(BopError::Orthographic(im_id))?;
+        if v.view.is_distorted() {
+            return Err(BopError::Distorted(im_id));
+        }
         let (w, h) = (v.view.width, v.view.height);
         let sized = |f: &AovFrame| f.width == w && f.height == h;
         if !sized(v.depth) || !sized(v.ids) || v.amodal.iter().any(|m| m.width != w || m.height != h) {

@@ -1,6 +1,7 @@
 //! NeRF's `transforms.json`, as nerfstudio reads it (and instant-ngp's loaders alike): the
-//! intrinsics (`fl_x`, `fl_y`, `cx`, `cy`, `w`, `h`, `camera_model` and its distortion
-//! coefficients, zero here), and per frame its picture's `file_path` and its camera-to-world
+//! intrinsics (`fl_x`, `fl_y`, `cx`, `cy`, `w`, `h`, `camera_model` (`OPENCV`, or
+//! `OPENCV_FISHEYE` for a fisheye lens) and its distortion coefficients, the lens's or zero),
+//! and per frame its picture's `file_path` and its camera-to-world
 //! `transform_matrix` in the OpenGL convention (+X right, +Y up, looking down −Z: glTF's
 //! `world_from_camera`, as it is), with `depth_file_path` and `mask_path` where written.
 //!
@@ -11,6 +12,7 @@ use serde_json::{Map, Value, json};
 
 use super::short;
 use crate::render::View;
+use crate::scene::{OPENCV, Projection};
 
 /// Why a view cannot be a NeRF frame.
 #[derive(Debug, thiserror::Error)]
@@ -54,9 +56,18 @@ impl Nerf {
         }
         intrinsics.insert("w".into(), json!(view.width));
         intrinsics.insert("h".into(), json!(view.height));
-        intrinsics.insert("camera_model".into(), json!("OPENCV"));
-        for key in ["k1", "k2", "p1", "p2"] {
-            intrinsics.insert(key.into(), json!(0.0));
+        let coefficients = match view.camera.projection {
+            Projection::Intrinsics { distortion: Some(lens), .. } => {
+                intrinsics.insert("camera_model".into(), json!(lens.model()));
+                lens.coefficients()
+            }
+            _ => {
+                intrinsics.insert("camera_model".into(), json!(OPENCV));
+                vec![("k1", 0.0), ("k2", 0.0), ("p1", 0.0), ("p2", 0.0)]
+            }
+        };
+        for (key, value) in coefficients {
+            intrinsics.insert(key.into(), json!(value));
         }
         let mut frame = Map::new();
         frame.insert("file_path".into(), json!(file_path));
@@ -108,8 +119,17 @@ mod tests {
     use glam::{Mat4, Vec3};
 
     fn view(fx: f32, at: Vec3) -> View {
-        let projection =
-            Projection::Intrinsics { fx, fy: 90.0, cx: 31.5, cy: 24.0, width: 64, height: 48, znear: 0.1, zfar: None };
+        let projection = Projection::Intrinsics {
+            fx,
+            fy: 90.0,
+            cx: 31.5,
+            cy: 24.0,
+            width: 64,
+            height: 48,
+            znear: 0.1,
+            zfar: None,
+            distortion: None,
+        };
         View::new(Camera { name: None, projection, world_from_view: Mat4::from_translation(at) }, 64, 48)
     }
 
@@ -136,5 +156,26 @@ mod tests {
         assert!(j.get("fl_x").is_none());
         assert_eq!(j["frames"][2]["fl_x"], 70.0);
         assert_eq!(j["frames"][0]["fl_x"], 80.0);
+    }
+
+    #[test]
+    fn a_lens_is_stated_by_nerfstudios_names() {
+        let mut v = view(80.0, Vec3::X);
+        if let Projection::Intrinsics { distortion, .. } = &mut v.camera.projection {
+            *distortion = Some(crate::scene::Distortion::Fisheye { k1: 0.1, k2: -0.01, k3: 0.0, k4: 0.002 });
+        }
+        let mut nerf = Nerf::new();
+        nerf.add_view(&v, "images/0.png", None, None).unwrap();
+        let j = nerf.to_json();
+        assert_eq!(j["camera_model"], "OPENCV_FISHEYE");
+        assert_eq!((j["k1"].clone(), j["k2"].clone(), j["k4"].clone()), (json!(0.1), json!(-0.01), json!(0.002)));
+        assert!(j.get("p1").is_none());
+        // A pinhole is OpenCV's model with zero coefficients.
+        let mut nerf = Nerf::new();
+        nerf.add_view(&view(80.0, Vec3::X), "images/0.png", None, None).unwrap();
+        assert_eq!(
+            (nerf.to_json()["camera_model"].clone(), nerf.to_json()["k1"].clone()),
+            (json!("OPENCV"), json!(0.0))
+        );
     }
 }

@@ -48,6 +48,7 @@ use std::sync::{Arc, Mutex};
 use crate::aov::{Aov, AovFrame, Moment, flow_from_moved};
 use crate::error::Error;
 use crate::frame::{Color, ColorFormat, Frame};
+use crate::lens::Lens;
 use crate::render::{Renderer, View};
 use crate::scene::{Light, Scene};
 use cache::DiskCache;
@@ -392,6 +393,9 @@ impl GpuRenderer {
 
     /// Renders `view` of `scene` and reads the frame back.
     pub fn render(&self, scene: &GpuScene, view: &View) -> Result<Frame, Error> {
+        if let Some(lens) = Lens::of(view)? {
+            return Ok(lens.frame(&self.render(scene, &lens.wide)?));
+        }
         self.render_pass(scene, view, Pass::Draw)
     }
 
@@ -400,6 +404,9 @@ impl GpuRenderer {
     pub fn render_aov(&self, scene: &GpuScene, view: &View, aov: Aov) -> Result<AovFrame, Error> {
         if aov.is_flow() {
             return Err(crate::render::ViewError::FlowMoment { aov }.into());
+        }
+        if let Some(lens) = Lens::of(view)? {
+            return Ok(lens.aov(&self.render_aov(scene, &lens.wide, aov)?));
         }
         if aov == Aov::Distance {
             let depth = self.render_aov(scene, view, Aov::Depth)?;
@@ -414,6 +421,11 @@ impl GpuRenderer {
     /// where it is at `to` (a vertex buffer per instance, made for the call), projected by
     /// `to`'s camera (`aov/flow.rs`).
     pub fn render_flow(&self, scene: &GpuScene, view: &View, aov: Aov, to: Moment<'_>) -> Result<AovFrame, Error> {
+        if let Some(lens) = Lens::of(view)? {
+            let camera = lens.moment_camera(view, &to)?;
+            let wide = self.render_flow(scene, &lens.wide, aov, Moment { camera: &camera, ..to })?;
+            return Ok(lens.flow(&wide));
+        }
         let clip_from_world = view.flow_target(aov, &to)?;
         let scope = self.scopes();
         let moved = scene.moved_buffers(&self.context, to.scene);
@@ -425,7 +437,8 @@ impl GpuRenderer {
     /// Renders `views` of `scene` in order and reads each back, the same frames as
     /// [`Self::render`] of each, with view i + 1 drawn while view i is copied out (two color
     /// targets of the call's own, one in flight while the other is read): for many views in a
-    /// row, a dataset's or a turntable's. A view that reads depth back is drawn on its own.
+    /// row, a dataset's or a turntable's. A view that reads depth back, or has lens distortion,
+    /// is drawn on its own.
     pub fn render_views(&self, scene: &GpuScene, views: &[View]) -> Result<Vec<Frame>, Error> {
         let device = &self.context.device;
         let mut targets = std::mem::take(&mut *self.view_targets.lock().unwrap_or_else(|e| e.into_inner()));
@@ -433,7 +446,8 @@ impl GpuRenderer {
         let mut pending: Option<(usize, usize, wgpu::SubmissionIndex)> = None;
         let mut frames = Vec::with_capacity(views.len());
         for (i, view) in views.iter().enumerate() {
-            if view.read_depth {
+            // A view that reads depth back, or that a lens resamples, is drawn on its own.
+            if view.read_depth || view.is_distorted() {
                 if let Some((v, t, index)) = pending.take() {
                     frames.push(self.read_picture(&views[v], targets[t].as_ref().expect("drawn into"), Some(index))?);
                 }
@@ -573,6 +587,9 @@ impl GpuRenderer {
         target: &wgpu::TextureView,
         format: wgpu::TextureFormat,
     ) -> Result<(), Error> {
+        if view.is_distorted() {
+            return Err(crate::render::ViewError::LensInto.into());
+        }
         self.check_view(scene, view, Pass::Draw)?;
         let device = &self.context.device;
         let (w, h, samples) = (view.width, view.height, view.samples);

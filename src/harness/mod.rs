@@ -49,7 +49,7 @@
 //! | `scene` | required: the glTF file | |
 //! | `scene_name` | the glTF scene in the file, by index (`0` or `"0"`) or name | the file's default scene |
 //! | `camera` | the camera, by index or name | the file's first, else one that frames the scene ([`crate::View::resolve`]) |
-//! | `intrinsics` | `{"K": [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]}` or `{"fx", "fy", "cx", "cy"}` in pixels, with `width`, `height` (the size they are stated for; default the case's `size`, whose aspect it must have), `znear` (default [`crate::ZNEAR`], 0.01), `zfar` (default infinite): a [`crate::Projection::Intrinsics`] instead of the camera's projection, its placement kept | the camera's projection |
+//! | `intrinsics` | `{"K": [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]}` or `{"fx", "fy", "cx", "cy"}` in pixels, with `width`, `height` (the size they are stated for; default the case's `size`, whose aspect it must have), `znear` (default [`crate::ZNEAR`], 0.01), `zfar` (default infinite), and a lens's `camera_model` and `k1`..`k4`, `p1`, `p2` ([`crate::Distortion::from_coefficients`]): a [`crate::Projection::Intrinsics`] instead of the camera's projection, its placement kept | the camera's projection |
 //! | `animation` | the animation to pose the scene with: an index or name, `"all"` (every animation at once) or `"none"` (the rest pose) | the file's first |
 //! | `time` | the time in the animation, seconds (finite) | 0 |
 //! | `size` | `[width, height]`, each at least 1 | `[256, 256]` |

@@ -20,6 +20,7 @@
 //! states of its lens), [`ZNEAR`] (the near plane where an input states none) and
 //! [`Convention`] (the camera axes a placement is stated in, and the flip to glTF's).
 
+use super::distortion::{Distortion, DistortionError};
 use glam::{Mat4, Vec3, Vec4};
 use serde::Deserialize;
 
@@ -86,6 +87,10 @@ pub enum Projection {
         znear: f32,
         /// Distance to the far plane; `None` is infinite.
         zfar: Option<f32>,
+        /// The lens's distortion, on the normalized coordinates (X / Z, Y / Z) before fx, fy,
+        /// cx, cy apply, as OpenCV's `projectPoints` applies it; `None` for a pinhole. The
+        /// renderers draw such a view through it (docs/datasets.md, "Lens distortion").
+        distortion: Option<Distortion>,
     },
 }
 
@@ -105,6 +110,12 @@ pub enum IntrinsicsError {
     /// Both K and some of the four numbers.
     #[error("give K or fx, fy, cx, cy, not both")]
     Both,
+    /// Distortion coefficients no lens takes.
+    #[error(transparent)]
+    Distortion(#[from] DistortionError),
+    /// Distortion coefficients without the intrinsics they go with.
+    #[error("distortion coefficients (k1.., p1, p2, camera_model) go with intrinsics (K, or fx, fy, cx, cy)")]
+    DistortionWithout,
     /// An image size, but no intrinsics for it.
     #[error("width and height go with intrinsics (K, or fx, fy, cx, cy)")]
     SizeWithout,
@@ -116,7 +127,8 @@ pub enum IntrinsicsError {
 /// A camera's intrinsics as datasets state them, the one input type of every reader that
 /// parses them (with serde; the clip planes are the reader's, since they belong to every
 /// projection): a pinhole's `K` or its four numbers, and the image size they are stated for.
-/// Lens distortion, when it comes, is more fields here.
+/// Lens distortion is stated by nerfstudio's names: `camera_model` (`"OPENCV"`, the default, or
+/// `"OPENCV_FISHEYE"`) and the coefficients `k1`..`k4`, `p1`, `p2` ([`Distortion`]).
 ///
 /// Unknown keys are not refused here (so that a reader can flatten this into its own entry with
 /// `#[serde(flatten)]`); the reader's entry refuses them, with `deny_unknown_fields`.
@@ -137,6 +149,20 @@ pub struct IntrinsicsInput {
     pub width: Option<u32>,
     /// The image height the numbers are stated for.
     pub height: Option<u32>,
+    /// The lens model: `"OPENCV"` (radial-tangential, the default) or `"OPENCV_FISHEYE"`.
+    pub camera_model: Option<String>,
+    /// Radial coefficient of r² (θ² for the fisheye).
+    pub k1: Option<f64>,
+    /// Radial coefficient of r⁴ (θ⁴).
+    pub k2: Option<f64>,
+    /// Radial coefficient of r⁶ (θ⁶).
+    pub k3: Option<f64>,
+    /// The fisheye's coefficient of θ⁸.
+    pub k4: Option<f64>,
+    /// Tangential coefficient (radial-tangential only).
+    pub p1: Option<f64>,
+    /// Tangential coefficient (radial-tangential only).
+    pub p2: Option<f64>,
 }
 
 impl IntrinsicsInput {
@@ -151,17 +177,26 @@ impl IntrinsicsInput {
         znear: f32,
         zfar: Option<f32>,
     ) -> Result<Option<Projection>, IntrinsicsError> {
+        let coefficients = [self.k1, self.k2, self.k3, self.k4, self.p1, self.p2];
         let Some([fx, fy, cx, cy]) = Projection::stated_intrinsics(self.k, [self.fx, self.fy, self.cx, self.cy])?
         else {
             if self.width.is_some() || self.height.is_some() {
                 return Err(IntrinsicsError::SizeWithout);
             }
+            if self.camera_model.is_some() || coefficients.iter().any(Option::is_some) {
+                return Err(IntrinsicsError::DistortionWithout);
+            }
             return Ok(None);
         };
+        let distortion = Distortion::from_coefficients(
+            self.camera_model.as_deref(),
+            [self.k1, self.k2, self.k3, self.k4],
+            [self.p1, self.p2],
+        )?;
         let (Some(width), Some(height)) = (self.width.or(size.map(|s| s.0)), self.height.or(size.map(|s| s.1))) else {
             return Err(IntrinsicsError::NoSize);
         };
-        Ok(Some(Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar }))
+        Ok(Some(Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar, distortion }))
     }
 }
 
@@ -324,7 +359,7 @@ impl Camera {
                     Vec4::new(0.0, 0.0, b, 0.0),
                 )
             }
-            Projection::Intrinsics { fx, fy, cx, cy, width, height, znear: n, zfar } => {
+            Projection::Intrinsics { fx, fy, cx, cy, width, height, znear: n, zfar, .. } => {
                 let (w, h) = (width as f32, height as f32);
                 let (a, b) = reversed(n, zfar);
                 // x_clip = (2fx/w) x + (2cx/w − 1) d with d = −z: the offset sits in the z column.
@@ -438,6 +473,7 @@ mod tests {
             height: 480,
             znear: ZNEAR,
             zfar: None,
+            distortion: None,
         };
         assert_eq!(k.projection(None, ZNEAR, None), Ok(Some(expected)));
         assert_eq!(four.projection(Some((64, 48)), ZNEAR, None), Ok(Some(expected)), "a stated size wins");

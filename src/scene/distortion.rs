@@ -2,7 +2,8 @@
 //! of OpenCV's camera axes: the radial-tangential model (`cv2.projectPoints`' k1, k2, p1, p2,
 //! k3) and the fisheye model (`cv2.fisheye.projectPoints`' k1..k4), each with its inverse.
 //!
-//! Not yet applied by the renderers: this is the model the next step resamples by.
+//! A camera of [`crate::Projection::Intrinsics`] carries one; the renderers draw its views
+//! through it (`lens.rs`), and [`crate::View::project`] projects points through it.
 
 /// A lens's distortion.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -35,7 +36,97 @@ pub enum Distortion {
     },
 }
 
+/// Coefficients stated in a way no lens takes ([`Distortion::from_coefficients`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum DistortionError {
+    /// A camera model other than the two.
+    #[error(
+        "camera_model \"{0}\": halfway takes \"OPENCV\" (k1, k2, p1, p2, k3) or \"OPENCV_FISHEYE\" (k1, k2, k3, k4)"
+    )]
+    Model(String),
+    /// A coefficient the model does not have.
+    #[error("{coefficient} is not a coefficient of camera_model \"{model}\" ({takes})")]
+    NotOfModel {
+        /// The coefficient given.
+        coefficient: &'static str,
+        /// The model named (or implied).
+        model: &'static str,
+        /// The coefficients it takes.
+        takes: &'static str,
+    },
+    /// A coefficient that is not a finite number.
+    #[error("distortion coefficient {coefficient} = {value} must be finite")]
+    NotFinite {
+        /// Which.
+        coefficient: &'static str,
+        /// Its value.
+        value: f64,
+    },
+}
+
+/// The camera model names of nerfstudio's `transforms.json`, which the cameras file and the
+/// manifest take too.
+pub const OPENCV: &str = "OPENCV";
+/// The fisheye model's name ([`OPENCV`]).
+pub const OPENCV_FISHEYE: &str = "OPENCV_FISHEYE";
+
 impl Distortion {
+    /// The lens that named coefficients state, as nerfstudio's `transforms.json` names them:
+    /// `model` [`OPENCV`] (the default) takes k1, k2, p1, p2, k3, [`OPENCV_FISHEYE`] takes
+    /// k1..k4; an absent coefficient is 0. `None` for a radial-tangential lens of zero
+    /// coefficients (a pinhole, so that its pictures are a pinhole's bytes) or no model and
+    /// no coefficients; a fisheye of zero coefficients is still a fisheye (θ_d = θ).
+    pub fn from_coefficients(
+        model: Option<&str>,
+        [k1, k2, k3, k4]: [Option<f64>; 4],
+        [p1, p2]: [Option<f64>; 2],
+    ) -> Result<Option<Distortion>, DistortionError> {
+        let named = [("k1", k1), ("k2", k2), ("k3", k3), ("k4", k4), ("p1", p1), ("p2", p2)];
+        for (coefficient, value) in named {
+            if let Some(value) = value.filter(|v| !v.is_finite()) {
+                return Err(DistortionError::NotFinite { coefficient, value });
+            }
+        }
+        let refuse = |coefficient, model, takes| Err(DistortionError::NotOfModel { coefficient, model, takes });
+        let z = |c: Option<f64>| c.unwrap_or(0.0);
+        match model {
+            None | Some(OPENCV) => {
+                if k4.is_some() {
+                    return refuse("k4", OPENCV, "k1, k2, p1, p2, k3");
+                }
+                let lens = Distortion::RadialTangential { k1: z(k1), k2: z(k2), p1: z(p1), p2: z(p2), k3: z(k3) };
+                Ok((lens != Distortion::RadialTangential { k1: 0.0, k2: 0.0, p1: 0.0, p2: 0.0, k3: 0.0 })
+                    .then_some(lens))
+            }
+            Some(OPENCV_FISHEYE) => {
+                if let Some(coefficient) = [("p1", p1), ("p2", p2)].iter().find_map(|(n, v)| v.map(|_| *n)) {
+                    return refuse(coefficient, OPENCV_FISHEYE, "k1, k2, k3, k4");
+                }
+                Ok(Some(Distortion::Fisheye { k1: z(k1), k2: z(k2), k3: z(k3), k4: z(k4) }))
+            }
+            Some(other) => Err(DistortionError::Model(other.to_string())),
+        }
+    }
+
+    /// Its model's name, [`OPENCV`] or [`OPENCV_FISHEYE`].
+    pub fn model(&self) -> &'static str {
+        match self {
+            Distortion::RadialTangential { .. } => OPENCV,
+            Distortion::Fisheye { .. } => OPENCV_FISHEYE,
+        }
+    }
+
+    /// Its coefficients by name, in the model's order (OpenCV's `distCoeffs` / `D`).
+    pub fn coefficients(&self) -> Vec<(&'static str, f64)> {
+        match *self {
+            Distortion::RadialTangential { k1, k2, p1, p2, k3 } => {
+                vec![("k1", k1), ("k2", k2), ("p1", p1), ("p2", p2), ("k3", k3)]
+            }
+            Distortion::Fisheye { k1, k2, k3, k4 } => vec![("k1", k1), ("k2", k2), ("k3", k3), ("k4", k4)],
+        }
+    }
+
     /// The distorted coordinates of the undistorted (x, y).
     pub fn distort(&self, (x, y): (f64, f64)) -> (f64, f64) {
         match *self {
@@ -61,15 +152,21 @@ impl Distortion {
     }
 
     /// The undistorted coordinates whose distortion is (x', y'), by Newton's method from the
-    /// distorted point, to 1e-12; `None` where it does not converge (outside the lens's image).
+    /// distorted point, to 1e-12; `None` where it does not converge, or converges where the
+    /// lens folds its image over (the Jacobian's determinant is not positive): outside the
+    /// lens's image.
     pub fn undistort(&self, target: (f64, f64)) -> Option<(f64, f64)> {
-        let (mut x, mut y) = target;
+        self.undistort_from(target, target)
+    }
+
+    /// [`Self::undistort`], Newton's method starting from `start` (a neighbour's solution, for
+    /// a whole image of points).
+    pub fn undistort_from(&self, target: (f64, f64), start: (f64, f64)) -> Option<(f64, f64)> {
+        let (mut x, mut y) = start;
         for _ in 0..50 {
             let (fx, fy) = self.distort((x, y));
             let (ex, ey) = (fx - target.0, fy - target.1);
-            if ex.abs() < 1e-12 && ey.abs() < 1e-12 {
-                return Some((x, y));
-            }
+            let converged = ex.abs() < 1e-12 && ey.abs() < 1e-12;
             // The Jacobian by central differences: the models are smooth where they are used.
             let h = 1e-7;
             let (ax, ay) = self.distort((x + h, y));
@@ -79,6 +176,9 @@ impl Distortion {
             let (j00, j10, j01, j11) =
                 ((ax - bx) / (2.0 * h), (ay - by) / (2.0 * h), (cx - dx) / (2.0 * h), (cy - dy) / (2.0 * h));
             let det = j00 * j11 - j01 * j10;
+            if converged {
+                return (det > 0.0).then_some((x, y));
+            }
             if det.abs() < 1e-15 {
                 return None;
             }
@@ -119,6 +219,27 @@ mod tests {
         let d = Distortion::Fisheye { k1: -0.013, k2: 0.004, k3: -0.0006, k4: 0.0001 };
         let (x, y) = d.distort((0.3, -0.2));
         assert!((x - 0.28749645).abs() < 1e-8 && (y - -0.1916643).abs() < 1e-7, "{x} {y}");
+    }
+
+    #[test]
+    fn named_coefficients_make_the_models_and_zeros_make_a_pinhole() {
+        let some = |v: f64| Some(v);
+        let rt = Distortion::from_coefficients(None, [some(-0.2), None, some(0.01), None], [None, some(0.002)]);
+        assert_eq!(rt, Ok(Some(Distortion::RadialTangential { k1: -0.2, k2: 0.0, p1: 0.0, p2: 0.002, k3: 0.01 })));
+        let zeros =
+            Distortion::from_coefficients(Some(OPENCV), [some(0.0), some(0.0), some(0.0), None], [some(0.0); 2]);
+        assert_eq!(zeros, Ok(None));
+        // A fisheye of no coefficients is the equidistant lens, not a pinhole.
+        let fisheye = Distortion::from_coefficients(Some(OPENCV_FISHEYE), [None; 4], [None; 2]);
+        assert_eq!(fisheye, Ok(Some(Distortion::Fisheye { k1: 0.0, k2: 0.0, k3: 0.0, k4: 0.0 })));
+        let e = Distortion::from_coefficients(Some(OPENCV_FISHEYE), [None; 4], [some(0.1), None]).unwrap_err();
+        assert!(e.to_string().starts_with("p1 is not a coefficient of camera_model \"OPENCV_FISHEYE\""), "{e}");
+        let e = Distortion::from_coefficients(None, [None, None, None, some(0.1)], [None; 2]).unwrap_err();
+        assert!(e.to_string().starts_with("k4 is not a coefficient of camera_model \"OPENCV\""), "{e}");
+        let e = Distortion::from_coefficients(Some("PINHOLE"), [None; 4], [None; 2]).unwrap_err();
+        assert!(e.to_string().starts_with("camera_model \"PINHOLE\""), "{e}");
+        let e = Distortion::from_coefficients(None, [some(f64::NAN), None, None, None], [None; 2]).unwrap_err();
+        assert!(e.to_string().contains("k1"), "{e}");
     }
 
     #[test]

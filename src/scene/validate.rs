@@ -323,7 +323,11 @@ fn check_camera(c: &Camera) -> Result<(), String> {
                 return Err(format!("zfar {f} must be finite and > znear {znear}"));
             }
         }
-        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar } => {
+        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar, distortion } => {
+            let bad = distortion.and_then(|lens| lens.coefficients().into_iter().find(|(_, v)| !v.is_finite()));
+            if let Some((name, value)) = bad {
+                return Err(format!("distortion coefficient {name} = {value} must be finite"));
+            }
             if width == 0 || height == 0 {
                 return Err(format!("intrinsics stated for an empty {width}x{height} image"));
             }

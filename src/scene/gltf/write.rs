@@ -157,13 +157,20 @@ fn perspective_json(yfov: f32, aspect_ratio: Option<f32>, znear: f32, zfar: Opti
 
 /// Camera `i` as glTF states it. Intrinsics are written as the perspective they are where glTF
 /// can say it (a centered principal point and fx = fy: yfov = 2 atan(h / 2fy), aspectRatio =
-/// w / h); any other K is refused, since glTF has no off-center or anamorphic pinhole.
+/// w / h); any other K is refused, since glTF has no off-center or anamorphic pinhole, and so is
+/// a lens's distortion.
 fn camera_json(i: usize, cam: &crate::scene::Camera) -> Result<Value, WriteError> {
     let mut c = match cam.projection {
         Projection::Perspective { yfov, aspect_ratio, znear, zfar } => {
             perspective_json(yfov, aspect_ratio, znear, zfar)
         }
-        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar } => {
+        Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar, distortion } => {
+            if let Some(lens) = distortion {
+                return Err(WriteError::Unrepresentable(format!(
+                    "camera {i}: lens distortion ({}): glTF's cameras are pinholes",
+                    lens.model()
+                )));
+            }
             let (w, h) = (width as f32, height as f32);
             if fx != fy || cx != 0.5 * w || cy != 0.5 * h {
                 return Err(WriteError::Unrepresentable(format!(
