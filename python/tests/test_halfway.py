@@ -1106,3 +1106,41 @@ def test_class_and_amodal_arrays_follow_the_labels(backend):
     assert floor and out.amodal[floor[0]].sum() > (out.instance == out.amodal_objects[floor[0]]).sum()
     with pytest.raises(ValueError, match="labels= is for aovs"):
         renderer.render(scene, size=(8, 6), camera=camera, labels=labels)
+
+
+def test_a_lens_from_opencvs_arrays_puts_a_point_where_cv2_projects_it(gpu):
+    # A small emissive square (about 6 px) seen through OpenCV's radial-tangential lens and its
+    # fisheye: the picture's alpha-weighted centroid (4 samples, so that the edges' coverage is
+    # not all or nothing) is where cv2.projectPoints puts the square's center, to a fifth of a
+    # pixel (0.08 measured); zero coefficients are a pinhole's.
+    import pickle
+
+    cv2 = import_or_skip("cv2", "OpenCV (opencv-python-headless) is what the lens is held to")
+    k = np.array([[110, 0, 81], [0, 110, 58.5], [0, 0, 1]], dtype=np.float32)
+    opencv = np.diag([1, -1, -1, 1]).astype(np.float32)
+    center = np.array([0.55, -0.4, 1.8])  # OpenCV camera coordinates, toward the top-right corner
+    s = 0.05
+    scene = halfway.Scene()
+    m = scene.add_material(halfway.Material(k_d=(0, 0, 0), k_e=(1, 1, 1)))
+    x, y, z = center[0], -center[1], -center[2]  # glTF's camera axes
+    positions = np.array([[x - s, y - s, z], [x + s, y - s, z], [x + s, y + s, z], [x - s, y + s, z]], dtype=np.float32)
+    normals = np.tile(np.array([0, 0, 1], dtype=np.float32), (4, 1))
+    scene.add_instance(scene.add_mesh(positions, np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32), m, normals=normals))
+    cpu = halfway.Renderer("cpu")
+    for dist, fisheye in [([-0.28, 0.07, 0.0012, -0.0007, 0.0], False), ([-0.013, 0.004, -0.0006, 0.0001], True)]:
+        camera = halfway.Camera.from_intrinsics(opencv, k, 160, 120, convention="opencv", dist=dist, fisheye=fisheye)
+        project = cv2.fisheye.projectPoints if fisheye else cv2.projectPoints
+        points = center.reshape(1, 1, 3) if fisheye else center.reshape(1, 3)
+        want = project(points, np.zeros(3), np.zeros(3), k.astype(np.float64), np.array(dist))[0].reshape(2)
+        for r in [gpu, cpu]:
+            a = r.render(scene, size=(160, 120), camera=camera, samples=4, float=True).color[..., 3].astype(np.float64)
+            js, is_ = np.mgrid[0:120, 0:160]
+            got = np.array([(a * (is_ + 0.5)).sum() / a.sum(), (a * (js + 0.5)).sum() / a.sum()])
+            assert np.hypot(*(got - want)) < 0.2, (dist, got, want)
+        # The camera pickles with its lens.
+        assert pickle.loads(pickle.dumps(camera)) == camera
+    pinhole = halfway.Camera.from_intrinsics(opencv, k, 160, 120, convention="opencv")
+    zeros = halfway.Camera.from_intrinsics(opencv, k, 160, 120, convention="opencv", dist=[0, 0, 0, 0])
+    assert zeros == pinhole
+    with pytest.raises(ValueError, match="4 or 5"):
+        halfway.Camera.from_intrinsics(opencv, k, 160, 120, convention="opencv", dist=[0.1, 0.2, 0.3])
