@@ -346,6 +346,15 @@ fn shadowed(sample: LightSample, v_j: f32) -> LightSample {
     return LightSample(sample.l, sample.s * v_j);
 }
 
+// shadowed(sample, V_j) where light j reaches the side n faces (s_j > 0 and N.L_j > 0), the
+// sample as it is elsewhere: there the term is 0 whatever V_j, so its maps are not read.
+fn shadowed_where_lit(j: u32, sample: LightSample, n: vec3<f32>, p: vec3<f32>, n_g: vec3<f32>) -> LightSample {
+    if sample.s > 0.0 && dot(n, sample.l) > 0.0 {
+        return shadowed(sample, visibility(j, p, n_g, sample.l));
+    }
+    return sample;
+}
+
 // P' = P + texel * (b_c L + b_n sin theta N_g), cos theta = clamp(N_g.L, 0, 1)
 fn shadow_biased(p: vec3<f32>, n_g: vec3<f32>, l: vec3<f32>, texel: f32) -> vec3<f32> {
     let cos_theta = clamp(dot(n_g, l), 0.0, 1.0);
@@ -516,17 +525,17 @@ fn clearcoat_sum(cc: ClearcoatCoefficients, n: vec3<f32>, n_g: vec3<f32>, v: vec
     for (var j = 0u; j < points; j++) {
         let light = lights[j];
         let sample = directional_sample(light);
-        sum += clearcoat_term(cc, n, v, light.intensity, shadowed(sample, visibility(j, p, n_g, sample.l)));
+        sum += clearcoat_term(cc, n, v, light.intensity, shadowed_where_lit(j, sample, n, p, n_g));
     }
     for (var j = points; j < spots; j++) {
         let light = lights[j];
         let sample = point_sample(light, p);
-        sum += clearcoat_term(cc, n, v, light.intensity, shadowed(sample, visibility(j, p, n_g, sample.l)));
+        sum += clearcoat_term(cc, n, v, light.intensity, shadowed_where_lit(j, sample, n, p, n_g));
     }
     for (var j = spots; j < end; j++) {
         let light = lights[j];
         let sample = spot_sample(light, p);
-        sum += clearcoat_term(cc, n, v, light.intensity, shadowed(sample, visibility(j, p, n_g, sample.l)));
+        sum += clearcoat_term(cc, n, v, light.intensity, shadowed_where_lit(j, sample, n, p, n_g));
     }
     return sum;
 }
@@ -560,17 +569,17 @@ fn shade(c: Coefficients, model: u32, n: vec3<f32>, n_g: vec3<f32>, v: vec3<f32>
     for (var j = 0u; j < points; j++) {
         let light = lights[j];
         let sample = directional_sample(light);
-        color += light_term(c, model, n, v, light.intensity, shadowed(sample, visibility(j, p, n_g, sample.l)));
+        color += light_term(c, model, n, v, light.intensity, shadowed_where_lit(j, sample, n, p, n_g));
     }
     for (var j = points; j < spots; j++) {
         let light = lights[j];
         let sample = point_sample(light, p);
-        color += light_term(c, model, n, v, light.intensity, shadowed(sample, visibility(j, p, n_g, sample.l)));
+        color += light_term(c, model, n, v, light.intensity, shadowed_where_lit(j, sample, n, p, n_g));
     }
     for (var j = spots; j < end; j++) {
         let light = lights[j];
         let sample = spot_sample(light, p);
-        color += light_term(c, model, n, v, light.intensity, shadowed(sample, visibility(j, p, n_g, sample.l)));
+        color += light_term(c, model, n, v, light.intensity, shadowed_where_lit(j, sample, n, p, n_g));
     }
     return color;
 }

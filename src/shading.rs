@@ -388,6 +388,16 @@ pub fn shadowed(sample: LightSample, v_j: f32) -> LightSample {
     LightSample { l: sample.l, s: sample.s * v_j }
 }
 
+/// [`shadowed`]`(sample, V_j)` where the light reaches the side `n` faces (s_j > 0 and
+/// N·L_j > 0), the sample as it is elsewhere: there the term is 0 whatever V_j, so `v_j` (the
+/// maps' lookup) is not called.
+pub fn shadowed_where_lit(sample: LightSample, n: Vec3, v_j: impl FnOnce() -> f32) -> LightSample {
+    if sample.s > 0.0 && n.dot(sample.l) > 0.0 {
+        return shadowed(sample, v_j());
+    }
+    sample
+}
+
 /// The receiving point P as a shadow map compares it: moved towards the light by the
 /// constant bias and along its normal N_g by the normal bias, in texels of the map at P
 /// (`texel`, their world size there):
@@ -646,7 +656,7 @@ pub fn clearcoat_sum(
     let mut sum = Vec3::ZERO;
     for (j, light) in lights.iter().enumerate() {
         let sample = light_sample(light, p);
-        sum += clearcoat_term(cc, n, v, light.intensity, shadowed(sample, v_j(j, sample.l)), keep);
+        sum += clearcoat_term(cc, n, v, light.intensity, shadowed_where_lit(sample, n, || v_j(j, sample.l)), keep);
     }
     sum
 }
@@ -678,7 +688,7 @@ pub fn shade(
     }
     for (j, light) in lights.iter().enumerate() {
         let sample = light_sample(light, p);
-        color += light_term(c, model, n, v, light.intensity, shadowed(sample, v_j(j, sample.l)), keep);
+        color += light_term(c, model, n, v, light.intensity, shadowed_where_lit(sample, n, || v_j(j, sample.l)), keep);
     }
     color
 }

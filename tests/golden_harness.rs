@@ -253,8 +253,12 @@ fn manifests_with_mistakes_say_which_case_and_key() {
         (json!({"cases": [{"name": "a", "scene": "x", "color": 1}]}), "case \"a\": unknown field `color`"),
         // The intrinsics' keys are flattened into the entry; a key neither knows is still refused.
         (
-            json!({"cases": [{"name": "a", "scene": "x", "intrinsics": {"fx": 5, "fy": 5, "cx": 8, "cy": 8, "k1": 0.1}}]}),
-            "case \"a\": unknown field `k1`",
+            json!({"cases": [{"name": "a", "scene": "x", "intrinsics": {"fx": 5, "fy": 5, "cx": 8, "cy": 8, "k5": 0.1}}]}),
+            "case \"a\": unknown field `k5`",
+        ),
+        (
+            json!({"cases": [{"name": "a", "scene": "x", "intrinsics": {"fx": 5, "fy": 5, "cx": 8, "cy": 8, "camera_model": "OPENCV_FISHEYE", "p1": 0.1}}]}),
+            "case \"a\": \"intrinsics\": p1 is not a coefficient of camera_model \"OPENCV_FISHEYE\"",
         ),
         (
             json!({"cases": [{"name": "a", "scene": "x", "tolerance": {"neighbourhood": 4000000000u32}}]}),

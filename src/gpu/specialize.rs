@@ -104,7 +104,7 @@ impl BakedLights<'_> {
         };
         format!(
             "    let light_{i} = baked_light_{i}();\n    let sample_{i} = {sample};\n    \
-             sum += {term}({arguments}, light_{i}.intensity, shadowed(sample_{i}, visibility({j}u, p, n_g, sample_{i}.l)));\n"
+             sum += {term}({arguments}, light_{i}.intensity, shadowed_where_lit({j}u, sample_{i}, n, p, n_g));\n"
         )
     }
 }

@@ -34,7 +34,7 @@
 //! assert_eq!(manifest.cases[1].size, (160, 160));
 //! assert_eq!(manifest.cases[1].tolerance.threshold, 2.0);
 //! let k = halfway::Projection::Intrinsics {
-//!     fx: 200.0, fy: 180.0, cx: 60.0, cy: 70.0, width: 160, height: 160, znear: 0.01, zfar: None,
+//!     fx: 200.0, fy: 180.0, cx: 60.0, cy: 70.0, width: 160, height: 160, znear: 0.01, zfar: None, distortion: None,
 //! };
 //! assert_eq!(manifest.cases[2].intrinsics, Some(k));
 //! # Ok::<(), halfway::harness::HarnessError>(())
