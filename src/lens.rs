@@ -6,8 +6,8 @@
 //! undistortion of ((u − cx) / fx, (v − cy) / fy).
 //!
 //! The resampling filter is stated per output (docs/datasets.md, "Lens distortion"):
-//! - the picture and the four term AOVs: bilinear, in linear light, alpha-weighted (so that a
-//!   transparent background does not darken an object's edge);
+//! - the picture and the four term AOVs: bilinear, in linear light (a picture's edge pixels
+//!   already average the surface with the background, as the resolve of its samples does);
 //! - everything else (depth, distance, normals, positions, shadow, and the ids, whose values
 //!   must never blend): the nearest wide pixel;
 //! - flows: the flow of the point seen at the nearest wide pixel, taken from its distorted
@@ -19,6 +19,7 @@ use std::sync::{Arc, Mutex};
 
 use crate::aov::{AovData, AovFrame, Moment};
 use crate::color::{quantize, srgb_decode_u8, srgb_encode_u8};
+use crate::error::Error;
 use crate::frame::{Color, Frame};
 use crate::render::{View, ViewError};
 use crate::scene::{Camera, Distortion, Projection};
@@ -59,11 +60,15 @@ static LAST: Mutex<Option<Arc<Plan>>> = Mutex::new(None);
 impl Lens {
     /// The lens of `view`, `None` for a view without distortion (the renderers draw it as
     /// they always have).
-    pub(crate) fn of(view: &View) -> Result<Option<Lens>, ViewError> {
+    /// The view, its camera and the wide view must all fit the renderer's largest side
+    /// `limit` (`renderer` names it in the error), checked before anything is planned.
+    pub(crate) fn of(view: &View, limit: u32, renderer: &'static str) -> Result<Option<Lens>, Error> {
         let Projection::Intrinsics { distortion: Some(distortion), znear, zfar, .. } = view.camera.projection else {
             return Ok(None);
         };
+        view.check_size(limit, renderer)?;
         view.check_intrinsics_aspect()?;
+        crate::scene::validate_camera(&view.camera)?;
         let key = (view.camera.projection, view.width, view.height);
         let cached = LAST.lock().unwrap_or_else(|e| e.into_inner()).clone().filter(|p| p.key == key);
         let plan = match cached {
@@ -79,6 +84,7 @@ impl Lens {
         let (width, height) = plan.wide_size;
         let projection = Projection::Intrinsics { fx, fy, cx, cy, width, height, znear, zfar, distortion: None };
         let wide = View { camera: Camera { projection, ..view.camera.clone() }, width, height, ..view.clone() };
+        wide.check_size(limit, renderer)?;
         Ok(Some(Lens { wide, plan }))
     }
 
@@ -138,7 +144,7 @@ impl Lens {
             Color::Linear8(b) => b.chunks_exact(4).map(|p| to4(p).map(|c| c / 255.0)).collect(),
             Color::LinearF32(f) => f.chunks_exact(4).map(to4).collect(),
         };
-        let samples: Vec<[f32; 4]> = self.plan.at.iter().map(|&p| self.weighted(&linear, p)).collect();
+        let samples: Vec<[f32; 4]> = self.plan.at.iter().map(|&p| self.bilinear_rgba(&linear, p)).collect();
         let color = match &wide.color {
             Color::Srgb8(_) => Color::Srgb8(
                 samples
@@ -154,20 +160,17 @@ impl Lens {
         Frame { width, height, color, depth }
     }
 
-    /// The bilinear sample at `p` of RGBA texels, the color weighted by alpha (the plain
-    /// average where all four are transparent), alpha by the weights alone.
-    fn weighted(&self, texels: &[[f32; 4]], p: [f32; 2]) -> [f32; 4] {
-        let (mut premultiplied, mut plain, mut alpha) = ([0.0f32; 3], [0.0f32; 3], 0.0);
+    /// The bilinear sample at `p` of RGBA texels. The frame's colors are already coverage-
+    /// weighted (an edge pixel averages its samples with the background's, docs/shading.md,
+    /// "Multisampling"), so the four are averaged as they are, as the resolve averages samples.
+    fn bilinear_rgba(&self, texels: &[[f32; 4]], p: [f32; 2]) -> [f32; 4] {
+        let mut sum = [0.0f32; 4];
         for (i, w) in self.bilinear(p) {
-            let t = texels[i];
-            for c in 0..3 {
-                premultiplied[c] += w * t[3] * t[c];
-                plain[c] += w * t[c];
+            for (s, t) in sum.iter_mut().zip(texels[i]) {
+                *s += w * t;
             }
-            alpha += w * t[3];
         }
-        let rgb = if alpha > 1e-6 { premultiplied.map(|c| c / alpha) } else { plain };
-        [rgb[0], rgb[1], rgb[2], alpha]
+        sum
     }
 
     /// An AOV of the distorted image from the wide one (a flow's is [`Self::flow`]'s).
@@ -236,6 +239,7 @@ impl Plan {
         (width, height): (u32, u32),
     ) -> Result<Plan, ViewError> {
         let [fx, fy, cx, cy] = k;
+        let fold = distortion.fold_radius();
         // Each row from its left end, each pixel's Newton from its neighbour's solution; rows
         // split among the cores.
         let rows: Vec<u32> = (0..height).collect();
@@ -255,6 +259,7 @@ impl Plan {
                                 let p = distortion
                                     .undistort_from(target, start)
                                     .or_else(|| distortion.undistort(target))
+                                    .filter(|p| p.0.hypot(p.1) < fold)
                                     .ok_or(ViewError::LensOutside { x: i, y: j })?;
                                 out.push(p);
                                 start = p;
@@ -266,7 +271,7 @@ impl Plan {
                 .collect();
             handles.into_iter().map(|h| h.join().expect("a plan's thread does not panic")).collect()
         });
-        let mut points = Vec::with_capacity((width * height) as usize);
+        let mut points = Vec::with_capacity(width as usize * height as usize);
         for part in undistorted {
             points.extend(part?);
         }
@@ -325,7 +330,7 @@ mod tests {
 
     #[test]
     fn the_wide_view_holds_every_ray_and_maps_back_onto_the_pixel_centers() {
-        let lens = Lens::of(&view(BARREL, 160, 120)).unwrap().expect("a lens");
+        let lens = Lens::of(&view(BARREL, 160, 120), 4096, "test").unwrap().expect("a lens");
         let (w, h) = (lens.wide.width as f32, lens.wide.height as f32);
         // Barrel distortion squeezes the periphery: the undistorted extent is wider.
         assert!(w > 160.0 && h > 120.0, "{w} {h}");
@@ -341,7 +346,7 @@ mod tests {
     fn the_center_pixel_sees_the_optical_axis() {
         // The principal point is a fixed point of every distortion: pixel center (80.5, 60.5)
         // of cx = 80, cy = 60 is 0.005 off the axis, which the lens barely moves.
-        let lens = Lens::of(&view(BARREL, 160, 120)).unwrap().unwrap();
+        let lens = Lens::of(&view(BARREL, 160, 120), 4096, "test").unwrap().unwrap();
         let [x, y] = lens.plan.at[60 * 160 + 80];
         let [_, _, wcx, wcy] = lens.plan.k_wide;
         assert!((f64::from(x) - wcx - 0.5).abs() < 1e-3 && (f64::from(y) - wcy - 0.5).abs() < 1e-3);
@@ -351,13 +356,13 @@ mod tests {
     fn a_fisheye_too_wide_for_a_pinhole_is_refused() {
         // f = 100 px over 800 px: the corners are θ_d ≈ 2.8 rad off the axis, behind the camera.
         let lens = Distortion::Fisheye { k1: 0.0, k2: 0.0, k3: 0.0, k4: 0.0 };
-        let e = Lens::of(&view(lens, 800, 600)).unwrap_err();
-        assert!(matches!(e, ViewError::LensOutside { .. } | ViewError::LensTooWide { .. }), "{e}");
+        let e = Lens::of(&view(lens, 800, 600), 4096, "test").unwrap_err();
+        assert!(matches!(e, Error::View(ViewError::LensOutside { .. } | ViewError::LensTooWide { .. })), "{e}");
     }
 
     #[test]
     fn ids_are_never_blended_and_terms_are() {
-        let lens = Lens::of(&view(BARREL, 40, 30)).unwrap().unwrap();
+        let lens = Lens::of(&view(BARREL, 40, 30), 4096, "test").unwrap().unwrap();
         let (w, h) = (lens.wide.width as usize, lens.wide.height as usize);
         let ids: Vec<u32> = (0..w * h).map(|i| (i % 7) as u32).collect();
         let out = lens.aov(&AovFrame { aov: Aov::Instance, width: w as u32, height: h as u32, data: AovData::Id(ids) });

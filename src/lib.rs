@@ -233,8 +233,8 @@ pub use scene::{
     AlphaMode, Animation, Attenuation, Bounds, CLEARCOAT_F0, Camera, Clearcoat, Convention, ConventionError,
     Deformation, Dielectric, Distortion, DistortionError, Filter, Instance, Interpolation, IntrinsicsError,
     IntrinsicsInput, Light, LightKind, Material, MaterialTextures, Mesh, MetallicRoughness, Motion, OPENCV,
-    OPENCV_FISHEYE, Preset, Projection, Sampler, Scene, SceneError, SpecularGlossiness, SpecularModel, SpotCone,
-    Stated, Texture, TextureRef, Topology, Wrap, ZNEAR, defaults, shapes, validate_camera,
+    OPENCV_FISHEYE, PINHOLE, Preset, Projection, Sampler, Scene, SceneError, SpecularGlossiness, SpecularModel,
+    SpotCone, Stated, Texture, TextureRef, Topology, Wrap, ZNEAR, defaults, shapes, validate_camera,
 };
 pub use shadow::{ShadowBias, ShadowError, ShadowLights, Shadows};
 

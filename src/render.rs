@@ -228,7 +228,11 @@ impl View {
             return Err(ViewError::FlowMoment { aov }.into());
         }
         crate::scene::validate_camera(to.camera)?;
-        View { camera: to.camera.clone(), ..self.clone() }.check_intrinsics_aspect()?;
+        let moment = View { camera: to.camera.clone(), ..self.clone() };
+        if moment.is_distorted() && !self.is_distorted() {
+            return Err(ViewError::LensFlow.into());
+        }
+        moment.check_intrinsics_aspect()?;
         Ok(to.camera.clip_from_world(self.aspect()))
     }
 
@@ -327,25 +331,47 @@ impl View {
     /// Where the world-space point `world` lands in this view's image, in its pixels (x right,
     /// y down from the top-left corner, centers at half-integers): through the camera's
     /// projection and, for intrinsics with distortion, its lens (OpenCV's `projectPoints`).
-    /// `None` for a point at or behind a pinhole camera's plane, which has no image. Occlusion
-    /// plays no part.
+    /// `None` for a point at or behind a pinhole camera's plane, which has no image, and for
+    /// one beyond its lens's fold ([`crate::Distortion::fold_radius`]). Occlusion plays no
+    /// part. For many points, [`Self::projector`] works out the view's part once.
     pub fn project(&self, world: glam::Vec3) -> Option<[f32; 2]> {
+        self.projector()(world)
+    }
+
+    /// [`Self::project`] as a function, the view's matrices, intrinsics and lens worked out
+    /// once.
+    pub fn projector(&self) -> impl Fn(glam::Vec3) -> Option<[f32; 2]> + '_ {
         let camera = &self.camera;
-        let p = camera.view_from_world().transform_point3(world);
+        let view_from_world = camera.view_from_world();
         let pinhole = !camera.is_orthographic();
-        if pinhole && p.z >= 0.0 {
-            return None;
+        let clip_from_view = camera.clip_from_view(self.aspect());
+        let lens = match camera.projection {
+            Projection::Intrinsics { distortion: Some(lens), .. } => {
+                let k = self.pinhole_intrinsics().expect("intrinsics are a pinhole").map(f64::from);
+                Some((lens, lens.fold_radius(), k))
+            }
+            _ => None,
+        };
+        let (w, h) = (self.width as f32, self.height as f32);
+        move |world| {
+            let p = view_from_world.transform_point3(world);
+            if pinhole && p.z >= 0.0 {
+                return None;
+            }
+            if let Some((lens, fold, [fx, fy, cx, cy])) = lens {
+                // OpenCV's axes: X = x, Y = −y, Z = −z.
+                let (z, x, y) = (-f64::from(p.z), f64::from(p.x), -f64::from(p.y));
+                let (x, y) = (x / z, y / z);
+                if x.hypot(y) >= fold {
+                    return None;
+                }
+                let (xd, yd) = lens.distort((x, y));
+                return Some([(fx * xd + cx) as f32, (fy * yd + cy) as f32]);
+            }
+            let clip = clip_from_view * p.extend(1.0);
+            let (x, y) = (clip.x / clip.w, clip.y / clip.w);
+            Some([(x + 1.0) * 0.5 * w, (1.0 - y) * 0.5 * h])
         }
-        if let Projection::Intrinsics { distortion: Some(lens), .. } = camera.projection {
-            let [fx, fy, cx, cy] = self.pinhole_intrinsics()?.map(f64::from);
-            // OpenCV's axes: X = x, Y = −y, Z = −z.
-            let (z, x, y) = (-f64::from(p.z), f64::from(p.x), -f64::from(p.y));
-            let (xd, yd) = lens.distort((x / z, y / z));
-            return Some([(fx * xd + cx) as f32, (fy * yd + cy) as f32]);
-        }
-        let clip = camera.clip_from_view(self.aspect()) * p.extend(1.0);
-        let (x, y) = (clip.x / clip.w, clip.y / clip.w);
-        Some([(x + 1.0) * 0.5 * self.width as f32, (1.0 - y) * 0.5 * self.height as f32])
     }
 
     /// Whether the camera has lens distortion, so that the renderers draw this view through it.

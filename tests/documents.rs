@@ -377,7 +377,8 @@ fn dataset_labels() -> String {
 /// The `lens.json` of docs/datasets.md: the first ```json block of its "Lens distortion" section.
 fn dataset_lens() -> String {
     let guide = std::fs::read_to_string(root().join("docs/datasets.md")).unwrap();
-    let (_, section) = guide.split_once("\n## Lens distortion").expect("docs/datasets.md has a Lens distortion section");
+    let (_, section) =
+        guide.split_once("\n## Lens distortion").expect("docs/datasets.md has a Lens distortion section");
     let (_, block) = section.split_once("```json\n").expect("the Lens distortion section has a JSON example");
     block.split_once("```").expect("the JSON example ends").0.to_string()
 }

@@ -1,7 +1,8 @@
 //! The house's layers, held by a test: every module of the library imports a name from the
 //! module that defines it (never through lib.rs's re-exports), and no module reaches up to a
 //! layer above its own, in the order the crate docs give. One edge up is allowed and named:
-//! the renderers and the `Renderer` trait return `crate::error::Error`.
+//! the renderers, the lens they draw through and the `Renderer` trait return
+//! `crate::error::Error`.
 //!
 //! The sources are read as tokens, not lines: `use` trees (braces over any number of lines,
 //! `self`, renames, globs) and paths in code (`crate::scene::Light::new()`, `super::x`,
@@ -36,7 +37,7 @@ const LAYERS: &[(&str, u8)] = &[
 ];
 
 /// Upward edges kept on purpose: (from, to).
-const ALLOWED: &[(&str, &str)] = &[("render", "error"), ("cpu", "error"), ("gpu", "error")];
+const ALLOWED: &[(&str, &str)] = &[("render", "error"), ("lens", "error"), ("cpu", "error"), ("gpu", "error")];
 
 fn rank(module: &str) -> Option<u8> {
     LAYERS.iter().find(|(m, _)| *m == module).map(|(_, r)| *r)

@@ -334,3 +334,53 @@ fn zero_coefficients_are_a_pinholes_bytes_and_impossible_lenses_are_refused() {
     let (ok, err, out) = render("wide", wide);
     assert!(!ok && err.contains("lens distortion") && !out.exists(), "{err}");
 }
+
+#[test]
+fn a_view_at_another_size_scales_the_intrinsics_and_keeps_the_lens() {
+    // Half the stated size: K halves with it, the lens (on normalized coordinates) stays, so
+    // each sphere lands at half its full-size pixel.
+    let renderer = CpuRenderer::new();
+    let (scene, centers) = spheres(BARREL);
+    let prepared = renderer.prepare(&scene).unwrap();
+    let full = view(Some(BARREL));
+    let mut half = full.clone();
+    (half.width, half.height) = (W / 2, H / 2);
+    let ids = renderer.render_aov(&prepared, &half, Aov::Instance).unwrap();
+    assert_eq!((ids.width, ids.height), (W / 2, H / 2));
+    for (id, (c, at)) in centers.iter().zip(centroids(&ids, centers.len())).enumerate() {
+        let (want, big) = (half.project(*c).unwrap(), full.project(*c).unwrap());
+        assert!((want[0] - big[0] / 2.0).abs() < 1e-3 && (want[1] - big[1] / 2.0).abs() < 1e-3);
+        let at = at.unwrap_or_else(|| panic!("sphere {id} is not drawn"));
+        let off = (at[0] - f64::from(want[0])).hypot(at[1] - f64::from(want[1]));
+        assert!(off < 0.6, "sphere {id} drawn at {at:?}, projected at {want:?}");
+    }
+}
+
+#[test]
+fn a_lens_that_folds_its_image_over_is_refused_and_projects_nothing_beyond_the_fold() {
+    // k1 = −0.5, k2 = 0.1 folds at r = 1 (scene/distortion.rs): an image reaching past it is
+    // refused, and a point past it has no pixel.
+    let folding = Distortion::RadialTangential { k1: -0.5, k2: 0.1, p1: 0.0, p2: 0.0, k3: 0.0 };
+    let projection = Projection::Intrinsics {
+        fx: 100.0,
+        fy: 100.0,
+        cx: 200.0,
+        cy: 150.0,
+        width: 400,
+        height: 300,
+        znear: 0.1,
+        zfar: None,
+        distortion: Some(folding),
+    };
+    let wide = View::new(Camera { name: None, projection, world_from_view: Mat4::IDENTITY }, 400, 300);
+    let renderer = CpuRenderer::new();
+    let prepared = renderer.prepare(&spheres(BARREL).0).unwrap();
+    let e = renderer.render(&prepared, &wide).unwrap_err();
+    assert!(e.to_string().contains("lens distortion"), "{e}");
+    assert!(wide.project(Vec3::new(0.5, 0.0, -1.0)).is_some());
+    assert!(wide.project(Vec3::new(1.2, 0.0, -1.0)).is_none());
+    // A 0×0 view is refused as any empty view is, not planned.
+    let mut empty = view(Some(BARREL));
+    (empty.width, empty.height) = (0, 0);
+    assert!(renderer.render(&prepared, &empty).unwrap_err().to_string().contains("empty"));
+}

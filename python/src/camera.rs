@@ -116,9 +116,10 @@ impl Camera {
     /// by a 4x4 `world_from_camera` in `convention` "opengl" (glTF's: looking down -Z, +Y up) or
     /// "opencv" (+Z forward, +Y down). A render's size must have the image's aspect (K scales).
     ///
-    /// `dist` is the lens's distortion as OpenCV gives it: `cv2.projectPoints`' `distCoeffs`
-    /// (k1, k2, p1, p2[, k3]), or with `fisheye=True` `cv2.fisheye.projectPoints`' `D` (k1, k2,
-    /// k3, k4). Every output of the camera's views is drawn through it.
+    /// `dist` is the lens's distortion as OpenCV gives it, in any shape (a list, or the arrays
+    /// `cv2.calibrateCamera` and `cv2.fisheye.calibrate` return): `cv2.projectPoints`'
+    /// `distCoeffs` (k1, k2, p1, p2[, k3]), or with `fisheye=True` `cv2.fisheye.projectPoints`'
+    /// `D` (k1, k2, k3, k4). Every output of the camera's views is drawn through it.
     #[staticmethod]
     #[pyo3(signature = (world_from_camera, k, width, height, convention="opengl", znear=None, zfar=None, dist=None, fisheye=false))]
     #[allow(clippy::too_many_arguments)]
@@ -130,9 +131,13 @@ impl Camera {
         convention: &str,
         znear: Option<f32>,
         zfar: Option<f32>,
-        dist: Option<Vec<f64>>,
+        dist: Option<&Bound<'_, PyAny>>,
         fisheye: bool,
     ) -> PyResult<Self> {
+        // Any shape OpenCV hands out: calibrateCamera's (1, 5), fisheye.calibrate's (4, 1).
+        let dist: Option<Vec<f64>> = dist
+            .map(|d| d.py().import("numpy")?.call_method1("ravel", (d,))?.call_method0("tolist")?.extract())
+            .transpose()?;
         let world_from_view = world_from_view(world_from_camera, convention)?;
         let k = arrays::square(k, "K", 3)?;
         if k[1] != 0.0 || k[3] != 0.0 || k[6..] != [0.0, 0.0, 1.0] {

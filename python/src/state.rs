@@ -95,9 +95,10 @@ pub fn camera_from_state(state: &Bound<'_, PyDict>) -> PyResult<RsCamera> {
             height: get(state, WHAT, "height")?,
             znear: f("znear")?,
             zfar: get(state, WHAT, "zfar")?,
+            // A camera pickled before lenses has neither key: a pinhole.
             distortion: crate::camera::distortion(
-                get::<Option<Vec<f64>>>(state, WHAT, "dist")?.as_deref(),
-                get(state, WHAT, "fisheye")?,
+                state.get_item("dist")?.map(|d| d.extract::<Option<Vec<f64>>>()).transpose()?.flatten().as_deref(),
+                state.get_item("fisheye")?.map(|f| f.extract::<bool>()).transpose()?.unwrap_or(false),
             )?,
         },
         other => return Err(bad(WHAT, format!("projection '{other}'"))),

@@ -49,7 +49,7 @@ pub fn objects(ids: &AovFrame, scene: &Scene, view: &View) -> Vec<Object> {
     }
     // The renderers' own projection, through the lens where the camera has one.
     let (w, h) = (view.width as f32, view.height as f32);
-    let project = |world: Vec3| view.project(world);
+    let project = view.projector();
     let outside = |pixel: Option<[f32; 2]>| match pixel {
         None => true,
         Some([u, v]) => !(0.0..=w).contains(&u) || !(0.0..=h).contains(&v),
@@ -61,7 +61,7 @@ pub fn objects(ids: &AovFrame, scene: &Scene, view: &View) -> Vec<Object> {
         .map(|(id, inst)| {
             let mesh = scene.meshes.get(inst.mesh);
             let bounds = mesh.and_then(|m| m.bounds()).map(|b| b.transformed(inst.world_from_model));
-            let corners = bounds.map_or_else(Vec::new, |b| corners(b).map(project).to_vec());
+            let corners = bounds.map_or_else(Vec::new, |b| corners(b).map(&project).to_vec());
             let hidden = inst.is_hidden();
             let model: Mat4 = inst.world_from_model;
             let truncated = !hidden

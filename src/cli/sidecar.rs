@@ -62,19 +62,25 @@ pub fn sidecar(view: &View, scene: &Scene, origin: &Origin, outputs: &[(String, 
         }
         _ => Value::Null,
     };
+    // With a lens, K alone does not place a point: the conventions say how the two combine.
+    let k_convention = if distortion.is_null() {
+        "pixels: x right, y down from the top-left corner, centers at half-integers; (u, v, 1) ~ K (X, Y, Z) for OpenCV camera coordinates"
+    } else {
+        "pixels: x right, y down from the top-left corner, centers at half-integers (OpenCV's remap puts them at integers); with the lens of \"distortion\" (OpenCV's model, on normalized coordinates), (u, v, 1) ~ K (distort(X / Z, Y / Z), 1) for OpenCV camera coordinates, and pixel (u, v) sees undistort(K^-1 (u, v, 1))"
+    };
     let mut out = json!({
         "image": {"width": view.width, "height": view.height},
         "projection": projection,
         "intrinsics": intrinsics,
         "K": k,
         "distortion": distortion,
-        "convention": "glTF: right-handed, meters; the camera looks down its -Z with +Y up and +X right. Matrices are rows of 4; world_from_camera maps camera-space points to world space. Pixels: x right, y down from the top-left corner, centers at half-integers. A perspective pixel (u, v) sees the camera-space direction ((u - cx) / fx, -(v - cy) / fy, -1).",
+        "convention": "glTF: right-handed, meters; the camera looks down its -Z with +Y up and +X right. Matrices are rows of 4; world_from_camera maps camera-space points to world space. Pixels: x right, y down from the top-left corner, centers at half-integers. A perspective pixel (u, v) sees the camera-space direction ((u - cx) / fx, -(v - cy) / fy, -1)",
         "conventions": {
             "world_from_camera": "opengl",
             "camera_from_world": "opengl",
             "world_from_camera_opencv": "opencv",
             "camera_from_world_opencv": "opencv",
-            "K": "pixels: x right, y down from the top-left corner, centers at half-integers; (u, v, 1) ~ K (X, Y, Z) for OpenCV camera coordinates",
+            "K": k_convention,
             "opengl": "the camera looks down its -Z, +Y up, +X right (glTF's)",
             "opencv": "the camera looks down its +Z, +Y down, +X right"
         },

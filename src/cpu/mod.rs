@@ -377,7 +377,7 @@ impl CpuRenderer {
 
     /// Renders `view` of `scene`.
     pub fn render(&self, scene: &CpuScene, view: &View) -> Result<Frame, Error> {
-        if let Some(lens) = Lens::of(view)? {
+        if let Some(lens) = Lens::of(view, MAX_SIDE, "CPU renderer")? {
             return Ok(lens.frame(&self.render(scene, &lens.wide)?));
         }
         self.render_output(scene, view, None, None)
@@ -389,7 +389,7 @@ impl CpuRenderer {
         if aov.is_flow() {
             return Err(crate::render::ViewError::FlowMoment { aov }.into());
         }
-        if let Some(lens) = Lens::of(view)? {
+        if let Some(lens) = Lens::of(view, MAX_SIDE, "CPU renderer")? {
             return Ok(lens.aov(&self.render_aov(scene, &lens.wide, aov)?));
         }
         if aov == Aov::Distance {
@@ -404,7 +404,7 @@ impl CpuRenderer {
     /// the position AOV of the triangles as they are, each carrying where its vertices are at
     /// `to`, projected by `to`'s camera (`aov/flow.rs`).
     pub fn render_flow(&self, scene: &CpuScene, view: &View, aov: Aov, to: Moment<'_>) -> Result<AovFrame, Error> {
-        if let Some(lens) = Lens::of(view)? {
+        if let Some(lens) = Lens::of(view, MAX_SIDE, "CPU renderer")? {
             let camera = lens.moment_camera(view, &to)?;
             let wide = self.render_flow(scene, &lens.wide, aov, Moment { camera: &camera, ..to })?;
             return Ok(lens.flow(&wide));

@@ -109,9 +109,10 @@ impl CpuRenderer {
         }
         view.shadows.check(scene.lights.len()).map_err(ViewError::from)?;
         // A distorted view's pixel looks at the wide view's pixel nearest its ray (`lens.rs`).
-        if let Some(lens) = crate::lens::Lens::of(view)? {
+        if let Some(lens) = crate::lens::Lens::of(view, super::MAX_SIDE, "CPU renderer")? {
             let (wx, wy) = lens.nearest_pixel(x, y, view.width);
-            return self.probe(scene, &lens.wide, wx, wy);
+            let probe = self.probe(scene, &lens.wide, wx, wy)?;
+            return Ok(probe.map(|p| Probe { pixel: (x, y), ..p }));
         }
         let Some((instance, material, surface)) = self.surface_at(scene, view, x, y) else { return Ok(None) };
         let m = &scene.materials[material as usize];

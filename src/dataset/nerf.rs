@@ -6,7 +6,8 @@
 //! `world_from_camera`, as it is), with `depth_file_path` and `mask_path` where written.
 //!
 //! The intrinsics shared by every frame are stated once at the top; where frames differ, each
-//! states its own.
+//! states its own, but for `camera_model`, which nerfstudio reads from the top only: frames of
+//! two models are refused.
 
 use serde_json::{Map, Value, json};
 
@@ -20,12 +21,26 @@ pub enum NerfError {
     /// NeRF's cameras are pinhole cameras stated by focal lengths and a principal point.
     #[error("nerf: view {0} is orthographic; transforms.json states pinhole cameras")]
     Orthographic(usize),
+    /// nerfstudio reads `camera_model` once, for the whole file.
+    #[error(
+        "nerf: view {view}'s camera_model is {model}, the earlier views' {first}; transforms.json states one model for all its frames"
+    )]
+    Models {
+        /// The view.
+        view: usize,
+        /// Its model.
+        model: &'static str,
+        /// The earlier views'.
+        first: &'static str,
+    },
 }
 
 /// A `transforms.json` being built, frame by frame.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Nerf {
     frames: Vec<(Map<String, Value>, Map<String, Value>)>,
+    /// The frames' one camera model, stated at the top: nerfstudio reads it nowhere else.
+    model: Option<&'static str>,
 }
 
 /// A matrix as four rows, each an f32 in its shortest decimal form.
@@ -56,16 +71,16 @@ impl Nerf {
         }
         intrinsics.insert("w".into(), json!(view.width));
         intrinsics.insert("h".into(), json!(view.height));
-        let coefficients = match view.camera.projection {
-            Projection::Intrinsics { distortion: Some(lens), .. } => {
-                intrinsics.insert("camera_model".into(), json!(lens.model()));
-                lens.coefficients()
-            }
-            _ => {
-                intrinsics.insert("camera_model".into(), json!(OPENCV));
-                vec![("k1", 0.0), ("k2", 0.0), ("p1", 0.0), ("p2", 0.0)]
-            }
+        let (model, coefficients) = match view.camera.projection {
+            Projection::Intrinsics { distortion: Some(lens), .. } => (lens.model(), lens.coefficients()),
+            _ => (OPENCV, vec![("k1", 0.0), ("k2", 0.0), ("p1", 0.0), ("p2", 0.0)]),
         };
+        match self.model {
+            Some(first) if first != model => {
+                return Err(NerfError::Models { view: self.frames.len(), model, first });
+            }
+            _ => self.model = Some(model),
+        }
         for (key, value) in coefficients {
             intrinsics.insert(key.into(), json!(value));
         }
@@ -96,6 +111,7 @@ impl Nerf {
     pub fn to_json(&self) -> Value {
         let shared = self.frames.first().map(|(i, _)| i).filter(|first| self.frames.iter().all(|(i, _)| i == *first));
         let mut top = shared.cloned().unwrap_or_default();
+        top.insert("camera_model".into(), json!(self.model.unwrap_or(OPENCV)));
         let frames: Vec<Value> = self
             .frames
             .iter()
@@ -177,5 +193,13 @@ mod tests {
             (nerf.to_json()["camera_model"].clone(), nerf.to_json()["k1"].clone()),
             (json!("OPENCV"), json!(0.0))
         );
+        // The model is the file's: a fisheye after a pinhole is refused, and where frames
+        // differ in their numbers, the model stays at the top.
+        let e = nerf.add_view(&v, "images/1.png", None, None).unwrap_err();
+        assert!(e.to_string().contains("OPENCV_FISHEYE, the earlier views' OPENCV"), "{e}");
+        nerf.add_view(&view(70.0, Vec3::Y), "images/1.png", None, None).unwrap();
+        let j = nerf.to_json();
+        assert_eq!((j["camera_model"].clone(), j["frames"][1]["fl_x"].clone()), (json!("OPENCV"), json!(70.0)));
+        assert!(j["frames"][1].get("camera_model").is_none());
     }
 }

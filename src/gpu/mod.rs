@@ -393,7 +393,7 @@ impl GpuRenderer {
 
     /// Renders `view` of `scene` and reads the frame back.
     pub fn render(&self, scene: &GpuScene, view: &View) -> Result<Frame, Error> {
-        if let Some(lens) = Lens::of(view)? {
+        if let Some(lens) = Lens::of(view, self.context.device.limits().max_texture_dimension_2d, "adapter")? {
             return Ok(lens.frame(&self.render(scene, &lens.wide)?));
         }
         self.render_pass(scene, view, Pass::Draw)
@@ -405,7 +405,7 @@ impl GpuRenderer {
         if aov.is_flow() {
             return Err(crate::render::ViewError::FlowMoment { aov }.into());
         }
-        if let Some(lens) = Lens::of(view)? {
+        if let Some(lens) = Lens::of(view, self.context.device.limits().max_texture_dimension_2d, "adapter")? {
             return Ok(lens.aov(&self.render_aov(scene, &lens.wide, aov)?));
         }
         if aov == Aov::Distance {
@@ -421,7 +421,7 @@ impl GpuRenderer {
     /// where it is at `to` (a vertex buffer per instance, made for the call), projected by
     /// `to`'s camera (`aov/flow.rs`).
     pub fn render_flow(&self, scene: &GpuScene, view: &View, aov: Aov, to: Moment<'_>) -> Result<AovFrame, Error> {
-        if let Some(lens) = Lens::of(view)? {
+        if let Some(lens) = Lens::of(view, self.context.device.limits().max_texture_dimension_2d, "adapter")? {
             let camera = lens.moment_camera(view, &to)?;
             let wide = self.render_flow(scene, &lens.wide, aov, Moment { camera: &camera, ..to })?;
             return Ok(lens.flow(&wide));

@@ -380,7 +380,10 @@ fn a_shader_with_values_baked_in_validates_and_holds_them() {
             // the spot after the point lights' bucket.
             if spot == 1 {
                 let at = buffer[0] + buffer[1];
-                assert!(source.contains(&format!("visibility({at}u, p, n_g, sample_2.l)")), "the spot's shadow record");
+                assert!(
+                    source.contains(&format!("shadowed_where_lit({at}u, sample_2, n, p, n_g)")),
+                    "the spot's shadow record"
+                );
             }
             // No float of a baked light reaches the code as a bare constant.
             for line in source.lines().filter(|l| l.trim_start().starts_with("return Light(")) {

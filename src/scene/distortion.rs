@@ -70,11 +70,14 @@ pub enum DistortionError {
 pub const OPENCV: &str = "OPENCV";
 /// The fisheye model's name ([`OPENCV`]).
 pub const OPENCV_FISHEYE: &str = "OPENCV_FISHEYE";
+/// nerfstudio's name of no lens at all: no coefficients, or zeros.
+pub const PINHOLE: &str = "PINHOLE";
 
 impl Distortion {
     /// The lens that named coefficients state, as nerfstudio's `transforms.json` names them:
     /// `model` [`OPENCV`] (the default) takes k1, k2, p1, p2, k3, [`OPENCV_FISHEYE`] takes
-    /// k1..k4; an absent coefficient is 0. `None` for a radial-tangential lens of zero
+    /// k1..k4, [`PINHOLE`] none; an absent coefficient is 0, and a zero one of the other model
+    /// (the k4 = 0 some exporters write) is taken as absent. `None` for a radial-tangential lens of zero
     /// coefficients (a pinhole, so that its pictures are a pinhole's bytes) or no model and
     /// no coefficients; a fisheye of zero coefficients is still a fisheye (θ_d = θ).
     pub fn from_coefficients(
@@ -91,8 +94,14 @@ impl Distortion {
         let refuse = |coefficient, model, takes| Err(DistortionError::NotOfModel { coefficient, model, takes });
         let z = |c: Option<f64>| c.unwrap_or(0.0);
         match model {
+            Some(PINHOLE) => {
+                if let Some((coefficient, _)) = named.iter().find(|(_, v)| v.is_some_and(|v| v != 0.0)) {
+                    return refuse(coefficient, PINHOLE, "none");
+                }
+                Ok(None)
+            }
             None | Some(OPENCV) => {
-                if k4.is_some() {
+                if k4.is_some_and(|k| k != 0.0) {
                     return refuse("k4", OPENCV, "k1, k2, p1, p2, k3");
                 }
                 let lens = Distortion::RadialTangential { k1: z(k1), k2: z(k2), p1: z(p1), p2: z(p2), k3: z(k3) };
@@ -100,7 +109,9 @@ impl Distortion {
                     .then_some(lens))
             }
             Some(OPENCV_FISHEYE) => {
-                if let Some(coefficient) = [("p1", p1), ("p2", p2)].iter().find_map(|(n, v)| v.map(|_| *n)) {
+                if let Some(coefficient) =
+                    [("p1", p1), ("p2", p2)].iter().find_map(|(n, v)| v.filter(|v| *v != 0.0).map(|_| *n))
+                {
                     return refuse(coefficient, OPENCV_FISHEYE, "k1, k2, k3, k4");
                 }
                 Ok(Some(Distortion::Fisheye { k1: z(k1), k2: z(k2), k3: z(k3), k4: z(k4) }))
@@ -124,6 +135,40 @@ impl Distortion {
                 vec![("k1", k1), ("k2", k2), ("p1", p1), ("p2", p2), ("k3", k3)]
             }
             Distortion::Fisheye { k1, k2, k3, k4 } => vec![("k1", k1), ("k2", k2), ("k3", k3), ("k4", k4)],
+        }
+    }
+
+    /// The undistorted radius r = √(x² + y²) up to which the lens's radial mapping keeps
+    /// increasing (r (1 + k1 r² + k2 r⁴ + k3 r⁶), or the fisheye's θ_d(atan r)); beyond it the
+    /// image folds back over itself, so points there have no image of their own. Infinite for
+    /// a lens that never folds (the tangential terms, small by nature, are left out).
+    pub fn fold_radius(&self) -> f64 {
+        // The radial mapping's derivative, as a polynomial in t = r² (θ² for the fisheye), and
+        // the range of t it is defined over.
+        let (slope, end): (Box<dyn Fn(f64) -> f64>, f64) = match *self {
+            Distortion::RadialTangential { k1, k2, k3, .. } => {
+                (Box::new(move |t| 1.0 + t * (3.0 * k1 + t * (5.0 * k2 + t * 7.0 * k3))), 1e4)
+            }
+            Distortion::Fisheye { k1, k2, k3, k4 } => (
+                Box::new(move |t| 1.0 + t * (3.0 * k1 + t * (5.0 * k2 + t * (7.0 * k3 + t * 9.0 * k4)))),
+                std::f64::consts::FRAC_PI_2.powi(2),
+            ),
+        };
+        // The first sign change on a fine grid (geometric, so that small radii are resolved),
+        // then bisection.
+        let steps = 4000;
+        let at = |i: u32| end * (f64::from(i) / f64::from(steps)).powi(3);
+        let Some(i) = (1..=steps).find(|&i| slope(at(i)) <= 0.0) else {
+            return f64::INFINITY;
+        };
+        let (mut lo, mut hi) = (at(i - 1), at(i));
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if slope(mid) > 0.0 { lo = mid } else { hi = mid }
+        }
+        match self {
+            Distortion::RadialTangential { .. } => lo.sqrt(),
+            Distortion::Fisheye { .. } => lo.sqrt().tan(),
         }
     }
 
@@ -236,10 +281,34 @@ mod tests {
         assert!(e.to_string().starts_with("p1 is not a coefficient of camera_model \"OPENCV_FISHEYE\""), "{e}");
         let e = Distortion::from_coefficients(None, [None, None, None, some(0.1)], [None; 2]).unwrap_err();
         assert!(e.to_string().starts_with("k4 is not a coefficient of camera_model \"OPENCV\""), "{e}");
-        let e = Distortion::from_coefficients(Some("PINHOLE"), [None; 4], [None; 2]).unwrap_err();
-        assert!(e.to_string().starts_with("camera_model \"PINHOLE\""), "{e}");
+        let e = Distortion::from_coefficients(Some("KANNALA"), [None; 4], [None; 2]).unwrap_err();
+        assert!(e.to_string().starts_with("camera_model \"KANNALA\""), "{e}");
+        assert_eq!(Distortion::from_coefficients(Some(PINHOLE), [None; 4], [None; 2]), Ok(None));
+        assert!(Distortion::from_coefficients(Some(PINHOLE), [some(0.1), None, None, None], [None; 2]).is_err());
+        // A zero of the other model is taken as absent.
+        let k4 = Distortion::from_coefficients(None, [some(-0.2), None, None, some(0.0)], [None; 2]);
+        assert!(matches!(k4, Ok(Some(Distortion::RadialTangential { .. }))));
         let e = Distortion::from_coefficients(None, [some(f64::NAN), None, None, None], [None; 2]).unwrap_err();
         assert!(e.to_string().contains("k1"), "{e}");
+    }
+
+    #[test]
+    fn the_fold_radius_is_where_the_radial_mapping_stops_increasing() {
+        // k1 = −0.5, k2 = 0.1: d/dr r (1 − 0.5 r² + 0.1 r⁴) = 1 − 1.5 t + 0.5 t² (t = r²), zero
+        // first at t = 1.
+        let d = Distortion::RadialTangential { k1: -0.5, k2: 0.1, p1: 0.0, p2: 0.0, k3: 0.0 };
+        assert!((d.fold_radius() - 1.0).abs() < 1e-9, "{}", d.fold_radius());
+        // k1 = −0.1 alone: 1 − 0.3 t = 0 at t = 10/3.
+        let d = Distortion::RadialTangential { k1: -0.1, k2: 0.0, p1: 0.0, p2: 0.0, k3: 0.0 };
+        assert!((d.fold_radius() - (10.0f64 / 3.0).sqrt()).abs() < 1e-9);
+        let d = Distortion::RadialTangential { k1: 0.1, k2: 0.0, p1: 0.0, p2: 0.0, k3: 0.0 };
+        assert!(d.fold_radius().is_infinite());
+        // A fisheye with k1 = −0.1: 1 − 0.3 θ² = 0 at θ² = 10/3, beyond (π/2)²: it never folds.
+        let d = Distortion::Fisheye { k1: -0.1, k2: 0.0, k3: 0.0, k4: 0.0 };
+        assert!(d.fold_radius().is_infinite());
+        // k1 = −0.5: θ² = 2/3.
+        let d = Distortion::Fisheye { k1: -0.5, k2: 0.0, k3: 0.0, k4: 0.0 };
+        assert!((d.fold_radius() - (2.0f64 / 3.0).sqrt().tan()).abs() < 1e-9);
     }
 
     #[test]

@@ -21,7 +21,7 @@ mod texture;
 mod validate;
 
 pub use camera::{Camera, Convention, ConventionError, IntrinsicsError, IntrinsicsInput, Projection, ZNEAR};
-pub use distortion::{Distortion, DistortionError, OPENCV, OPENCV_FISHEYE};
+pub use distortion::{Distortion, DistortionError, OPENCV, OPENCV_FISHEYE, PINHOLE};
 pub use light::{Attenuation, Light, LightKind, SpotCone, shading_order, shading_order_indices};
 #[cfg(test)]
 pub(crate) use material::N_S_RANGE;
