@@ -281,6 +281,8 @@ const MAX_RECEIVER_SLOPE: f32 = 0.01;
 // The lights' shadow maps (src/shadow.rs): every face a layer, depth reversed (0: no caster).
 @group(0) @binding(3) var shadow_maps: texture_depth_2d_array;
 @group(0) @binding(4) var<uniform> shadows: Shadows;
+// Nearest, clamped to the edge: shading.wgsl's pcf gathers the maps' texels four at a time.
+@group(0) @binding(5) var shadow_sampler: sampler;
 
 // A baked value as the code computes with it: its bits xor the view's zero word, which the
 // compiler cannot know. With a constant, the driver's compiler folds and reassociates (it moves

@@ -388,27 +388,45 @@ fn pcf_weight(i: u32, f: f32) -> f32 {
     return 1.0;
 }
 
+// The row sum of texel i of a row: wx_i where d_ij >= the stored depth, 0 past the filter.
+fn pcf_tap(i: u32, f: f32, d_ij: f32, stored: f32) -> f32 {
+    return select(0.0, pcf_weight(i, f), i <= SHADOW_FILTER && d_ij >= stored);
+}
+
 // V = sum_ij wx_i wy_j [d_ij >= stored(x0 + i, y0 + j)] / filter^2 about map point uv (texels),
 // d_ij = d + s_u (x0 + i + 1/2 - u) + s_v (y0 + j + 1/2 - v) + b_s (|s_u| + |s_v|)
+//
+// The texels are read four at a time: textureGather at the shared corner of the 2x2 block whose
+// top-left texel is (x, y) gives (x, y + 1), (x + 1, y + 1), (x + 1, y), (x, y) in .xyzw (the
+// corner is half a texel from every boundary, so no rounding picks another block; the sampler
+// clamps to the edge as the indices are clamped). Rows j and j + 1 are summed side by side,
+// each in the order of i, as one row at a time would be.
 fn pcf(uv: vec2<f32>, d: f32, slope: vec2<f32>, layer: u32) -> f32 {
     let t = uv - vec2<f32>(f32(SHADOW_FILTER) * 0.5);
     let origin = floor(t);
     let f = t - origin;
-    let last = shadows.map_size - 1.0;
     let nearer = d + shadows.bias_slope * (abs(slope.x) + abs(slope.y));
     var lit = 0.0;
-    for (var j = 0u; j <= SHADOW_FILTER; j++) {
+    for (var j = 0u; j <= SHADOW_FILTER; j += 2u) {
         var row = 0.0;
+        var next = 0.0;
         let dv = origin.y + f32(j) + 0.5 - uv.y;
-        let y = i32(clamp(origin.y + f32(j), 0.0, last));
-        for (var i = 0u; i <= SHADOW_FILTER; i++) {
+        let dv_next = origin.y + f32(j + 1u) + 0.5 - uv.y;
+        for (var i = 0u; i <= SHADOW_FILTER; i += 2u) {
             let du = origin.x + f32(i) + 0.5 - uv.x;
-            let x = i32(clamp(origin.x + f32(i), 0.0, last));
-            if nearer + slope.x * du + slope.y * dv >= textureLoad(shadow_maps, vec2<i32>(x, y), layer, 0) {
-                row += pcf_weight(i, f.x);
-            }
+            let du_next = origin.x + f32(i + 1u) + 0.5 - uv.x;
+            // Clamped to [-1, size - 1]: the same texels, and a corner the sampler can hold.
+            let corner = clamp(origin + vec2<f32>(f32(i), f32(j)), vec2<f32>(-1.0), vec2<f32>(shadows.map_size - 1.0));
+            let texels = textureGather(shadow_maps, shadow_sampler, (corner + 1.0) / shadows.map_size, layer);
+            row += pcf_tap(i, f.x, nearer + slope.x * du + slope.y * dv, texels.w);
+            row += pcf_tap(i + 1u, f.x, nearer + slope.x * du_next + slope.y * dv, texels.z);
+            next += pcf_tap(i, f.x, nearer + slope.x * du + slope.y * dv_next, texels.x);
+            next += pcf_tap(i + 1u, f.x, nearer + slope.x * du_next + slope.y * dv_next, texels.y);
         }
         lit += row * pcf_weight(j, f.y);
+        if j + 1u <= SHADOW_FILTER {
+            lit += next * pcf_weight(j + 1u, f.y);
+        }
     }
     return lit / f32(SHADOW_FILTER * SHADOW_FILTER);
 }

@@ -285,6 +285,8 @@ pub struct Pipelines {
     pub bind_group_layout: wgpu::BindGroupLayout,
     /// Group 1: one material's uniforms, its five textures and their samplers.
     pub material_layout: wgpu::BindGroupLayout,
+    /// Group 0's sampler of the shadow maps: nearest, clamped to the edge.
+    pub shadow_sampler: wgpu::Sampler,
     /// Group 2 of points and lines: the mesh's vertices, indices and a flow's moved positions,
     /// as storage buffers.
     pub pulled_layout: wgpu::BindGroupLayout,
@@ -323,7 +325,8 @@ impl Pipelines {
             count: None,
         };
         let fragment = wgpu::ShaderStages::FRAGMENT;
-        // The lights' shadow maps, read by textureLoad: depth, not filtered.
+        // The lights' shadow maps, read by textureGather with a nearest sampler: depth, not
+        // filtered.
         let shadow_maps = wgpu::BindGroupLayoutEntry {
             binding: 3,
             visibility: fragment,
@@ -342,6 +345,12 @@ impl Pipelines {
                 buffer(2, uniform, fragment),
                 shadow_maps,
                 buffer(4, uniform, fragment),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 5,
+                    visibility: fragment,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
+                    count: None,
+                },
             ],
         });
         let texture = |binding| wgpu::BindGroupLayoutEntry {
@@ -402,12 +411,21 @@ impl Pipelines {
             bind_group_layouts: &[Some(&bind_group_layout), Some(&material_layout), Some(&pulled_layout)],
             immediate_size: 0,
         });
+        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("halfway shadow maps"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Nearest,
+            min_filter: wgpu::FilterMode::Nearest,
+            ..Default::default()
+        });
         Pipelines {
             generic: Mutex::new(Generic::default()),
             cache,
             dump: None,
             bind_group_layout,
             material_layout,
+            shadow_sampler,
             pulled_layout,
             layout,
             pulling_layout,

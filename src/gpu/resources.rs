@@ -99,6 +99,7 @@ pub(super) fn bind_group(
             entry(2, lights),
             wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(maps) },
             entry(4, records),
+            wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::Sampler(&pipelines.shadow_sampler) },
         ],
     })
 }
