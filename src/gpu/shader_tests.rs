@@ -437,7 +437,7 @@ fn declared<'a>(text: &'a str, prefix: &str) -> Vec<&'a str> {
 #[test]
 fn the_equation_room_and_shading_rs_are_twins_in_order() {
     // Functions of the equation room with no twin in src/shading.rs, each for its reason.
-    const GPU_ONLY: [&str; 10] = [
+    const GPU_ONLY: [&str; 11] = [
         // The glTF conversions: their twins are scene/material.rs's, where the CPU converts a
         // material once; the GPU converts per fragment, its factors times the textures.
         "n_s_from_roughness",
@@ -449,9 +449,11 @@ fn the_equation_room_and_shading_rs_are_twins_in_order() {
         // The distance falloff with the overrides' shortcuts (no range, glTF's attenuation);
         // Rust's point_sample and spot_sample write attenuation * range_window in line.
         "falloff",
-        // receiver_slope's and pcf's closures in Rust (`rate`, `weight`).
+        // receiver_slope's and pcf's closures in Rust (`rate`, `weight`), and pcf's comparison
+        // of one texel, which Rust writes in its loop.
         "slope_rate",
         "pcf_weight",
+        "pcf_tap",
         // The cube's faces are the shadow maps' own: src/shadow.rs on the CPU.
         "cube_face",
         // I_La baked or the view's; the CPU reads the scene's.
