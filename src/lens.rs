@@ -60,6 +60,7 @@ static LAST: Mutex<Option<Arc<Plan>>> = Mutex::new(None);
 impl Lens {
     /// The lens of `view`, `None` for a view without distortion (the renderers draw it as
     /// they always have).
+    ///
     /// The view, its camera and the wide view must all fit the renderer's largest side
     /// `limit` (`renderer` names it in the error), checked before anything is planned.
     pub(crate) fn of(view: &View, limit: u32, renderer: &'static str) -> Result<Option<Lens>, Error> {
@@ -74,8 +75,8 @@ impl Lens {
         let plan = match cached {
             Some(plan) => plan,
             None => {
-                let [fx, fy, cx, cy] = view.pinhole_intrinsics().expect("intrinsics are a pinhole").map(f64::from);
-                let plan = Arc::new(Plan::new(key, distortion, [fx, fy, cx, cy], (view.width, view.height))?);
+                let k = view.pinhole_intrinsics().expect("intrinsics are a pinhole").map(f64::from);
+                let plan = Arc::new(Plan::new(key, distortion, k)?);
                 *LAST.lock().unwrap_or_else(|e| e.into_inner()) = Some(plan.clone());
                 plan
             }
@@ -112,8 +113,8 @@ impl Lens {
 
     /// The wide image's pixel nearest to the ray of the distorted image's pixel (x, y): what a
     /// probe of that pixel looks at.
-    pub(crate) fn nearest_pixel(&self, x: u32, y: u32, width: u32) -> (u32, u32) {
-        let i = self.nearest(self.plan.at[(y * width + x) as usize]);
+    pub(crate) fn nearest_pixel(&self, x: u32, y: u32) -> (u32, u32) {
+        let i = self.nearest(self.plan.at[y as usize * self.plan.key.1 as usize + x as usize]);
         ((i % self.size().0) as u32, (i / self.size().0) as u32)
     }
 
@@ -156,7 +157,7 @@ impl Lens {
             Color::LinearF32(_) => Color::LinearF32(samples.into_iter().flatten().collect()),
         };
         let depth = wide.depth.as_ref().map(|d| self.plan.at.iter().map(|&p| d[self.nearest(p)]).collect());
-        let (width, height) = (self.plan.key.1, self.plan.key.2);
+        let (_, width, height) = self.plan.key;
         Frame { width, height, color, depth }
     }
 
@@ -175,7 +176,7 @@ impl Lens {
 
     /// An AOV of the distorted image from the wide one (a flow's is [`Self::flow`]'s).
     pub(crate) fn aov(&self, wide: &AovFrame) -> AovFrame {
-        let (width, height) = (self.plan.key.1, self.plan.key.2);
+        let (_, width, height) = self.plan.key;
         let at = &self.plan.at;
         let data = match &wide.data {
             AovData::Id(ids) => AovData::Id(at.iter().map(|&p| ids[self.nearest(p)]).collect()),
@@ -208,7 +209,7 @@ impl Lens {
     /// [`Self::moment_camera`]): at each pixel, the point seen at the nearest wide pixel c moves
     /// from D(c) to D(c + flow(c)), D taking wide pixels to distorted ones.
     pub(crate) fn flow(&self, wide: &AovFrame) -> AovFrame {
-        let (width, height) = (self.plan.key.1, self.plan.key.2);
+        let (_, width, height) = self.plan.key;
         let AovData::Float(values) = &wide.data else { unreachable!("a flow is float") };
         let w = self.size().0;
         let mut data = Vec::with_capacity(self.plan.at.len() * 2);
@@ -232,12 +233,10 @@ fn to4<T: Copy + Into<f32>>(p: &[T]) -> [f32; 4] {
 }
 
 impl Plan {
-    fn new(
-        key: (Projection, u32, u32),
-        distortion: Distortion,
-        k: [f64; 4],
-        (width, height): (u32, u32),
-    ) -> Result<Plan, ViewError> {
+    /// The plan of the view of projection and size `key`, whose intrinsics in its pixels are
+    /// `k` (fx, fy, cx, cy).
+    fn new(key: (Projection, u32, u32), distortion: Distortion, k: [f64; 4]) -> Result<Plan, ViewError> {
+        let (_, width, height) = key;
         let [fx, fy, cx, cy] = k;
         let fold = distortion.fold_radius();
         // Each row from its left end, each pixel's Newton from its neighbour's solution; rows

@@ -988,9 +988,11 @@ fn check_dataset(dir: &Path, dataset: &str, plan: &Plan, written: &BTreeSet<Path
             let frames = t["frames"].as_array().unwrap();
             assert_eq!(frames.len(), views, "{what}: transforms.json's frames");
             // Each frame's lens (its own, or the file's shared one) is its cameras entry's.
-            let entries: Option<serde_json::Value> = plan.options.get("--cameras").map(|file| json(Path::new(file)));
-            for (f, job) in frames.iter().zip(&plan.jobs).filter(|_| entries.is_some()) {
-                let entries = entries.as_ref().unwrap().as_array().unwrap();
+            let entries: Vec<serde_json::Value> = plan
+                .options
+                .get("--cameras")
+                .map_or_else(Vec::new, |file| json(Path::new(file)).as_array().expect("a list of cameras").clone());
+            for (f, job) in frames.iter().zip(&plan.jobs).filter(|_| !entries.is_empty()) {
                 let entry = entries.iter().find(|c| c["name"] == job.camera.as_str()).expect("the entry");
                 let stated = |k: &str| f.get(k).or_else(|| t.get(k)).cloned().unwrap_or_default();
                 let model = entry.get("camera_model").and_then(|m| m.as_str()).unwrap_or("OPENCV");

@@ -23,19 +23,16 @@ const CY: f32 = 58.5;
 const BARREL: Distortion = Distortion::RadialTangential { k1: -0.28, k2: 0.07, p1: 0.0012, p2: -0.0007, k3: 0.0 };
 const FISHEYE: Distortion = Distortion::Fisheye { k1: -0.013, k2: 0.004, k3: -0.0006, k4: 0.0001 };
 
+/// A view at the origin looking down −Z, of focal length `f` and principal point `(cx, cy)` for a
+/// `width × height` image, through `lens`.
+fn lens_view(f: f32, (cx, cy): (f32, f32), (width, height): (u32, u32), lens: Option<Distortion>) -> View {
+    let projection =
+        Projection::Intrinsics { fx: f, fy: f, cx, cy, width, height, znear: 0.1, zfar: None, distortion: lens };
+    View::new(Camera { name: None, projection, world_from_view: Mat4::IDENTITY }, width, height)
+}
+
 fn view(lens: Option<Distortion>) -> View {
-    let projection = Projection::Intrinsics {
-        fx: F,
-        fy: F,
-        cx: CX,
-        cy: CY,
-        width: W,
-        height: H,
-        znear: 0.1,
-        zfar: None,
-        distortion: lens,
-    };
-    View::new(Camera { name: None, projection, world_from_view: Mat4::IDENTITY }, W, H)
+    lens_view(F, (CX, CY), (W, H), lens)
 }
 
 /// The camera-space point (glTF's axes) at depth `z` whose image through `lens` is pixel (u, v).
@@ -361,18 +358,7 @@ fn a_lens_that_folds_its_image_over_is_refused_and_projects_nothing_beyond_the_f
     // k1 = −0.5, k2 = 0.1 folds at r = 1 (scene/distortion.rs): an image reaching past it is
     // refused, and a point past it has no pixel.
     let folding = Distortion::RadialTangential { k1: -0.5, k2: 0.1, p1: 0.0, p2: 0.0, k3: 0.0 };
-    let projection = Projection::Intrinsics {
-        fx: 100.0,
-        fy: 100.0,
-        cx: 200.0,
-        cy: 150.0,
-        width: 400,
-        height: 300,
-        znear: 0.1,
-        zfar: None,
-        distortion: Some(folding),
-    };
-    let wide = View::new(Camera { name: None, projection, world_from_view: Mat4::IDENTITY }, 400, 300);
+    let wide = lens_view(100.0, (200.0, 150.0), (400, 300), Some(folding));
     let renderer = CpuRenderer::new();
     let prepared = renderer.prepare(&spheres(BARREL).0).unwrap();
     let e = renderer.render(&prepared, &wide).unwrap_err();

@@ -110,7 +110,7 @@ impl CpuRenderer {
         view.shadows.check(scene.lights.len()).map_err(ViewError::from)?;
         // A distorted view's pixel looks at the wide view's pixel nearest its ray (`lens.rs`).
         if let Some(lens) = crate::lens::Lens::of(view, super::MAX_SIDE, "CPU renderer")? {
-            let (wx, wy) = lens.nearest_pixel(x, y, view.width);
+            let (wx, wy) = lens.nearest_pixel(x, y);
             let probe = self.probe(scene, &lens.wide, wx, wy)?;
             return Ok(probe.map(|p| Probe { pixel: (x, y), ..p }));
         }

@@ -143,17 +143,15 @@ impl Distortion {
     /// image folds back over itself, so points there have no image of their own. Infinite for
     /// a lens that never folds (the tangential terms, small by nature, are left out).
     pub fn fold_radius(&self) -> f64 {
-        // The radial mapping's derivative, as a polynomial in t = r² (θ² for the fisheye), and
-        // the range of t it is defined over.
-        let (slope, end): (Box<dyn Fn(f64) -> f64>, f64) = match *self {
-            Distortion::RadialTangential { k1, k2, k3, .. } => {
-                (Box::new(move |t| 1.0 + t * (3.0 * k1 + t * (5.0 * k2 + t * 7.0 * k3))), 1e4)
+        // The radial mapping's derivative, 1 + c0 t + c1 t² + c2 t³ + c3 t⁴ in t = r² (θ² for
+        // the fisheye), and the range of t it is defined over.
+        let (c, end) = match *self {
+            Distortion::RadialTangential { k1, k2, k3, .. } => ([3.0 * k1, 5.0 * k2, 7.0 * k3, 0.0], 1e4),
+            Distortion::Fisheye { k1, k2, k3, k4 } => {
+                ([3.0 * k1, 5.0 * k2, 7.0 * k3, 9.0 * k4], std::f64::consts::FRAC_PI_2.powi(2))
             }
-            Distortion::Fisheye { k1, k2, k3, k4 } => (
-                Box::new(move |t| 1.0 + t * (3.0 * k1 + t * (5.0 * k2 + t * (7.0 * k3 + t * 9.0 * k4)))),
-                std::f64::consts::FRAC_PI_2.powi(2),
-            ),
         };
+        let slope = |t: f64| 1.0 + t * (c[0] + t * (c[1] + t * (c[2] + t * c[3])));
         // The first sign change on a fine grid (geometric, so that small radii are resolved),
         // then bisection.
         let steps = 4000;
