@@ -78,11 +78,13 @@ struct ShadowFace {
 struct ShadowLight {
     // The light's position (a cube's center).
     eye: vec3<f32>,
+    // Its first face, which is its first layer.
     first_face: u32,
+    // A cube's depth, (a, b): ndc.z = (b - a m) / m at distance m along a face's axis.
+    cube_depth: vec2<f32>,
+    // A cube's texel at distance 1 (its faces are 90 degrees).
+    cube_texel: f32,
     faces: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
 }
 
 // A pass's shadows: the bias in texels, the maps' side, each light's maps (in shading order)

@@ -346,11 +346,18 @@ fn shadowed(sample: LightSample, v_j: f32) -> LightSample {
     return LightSample(sample.l, sample.s * v_j);
 }
 
+// Which maps visibility may find for a light of a kind: a directional light's are one face, a
+// point light's a cube, a spot light's either (a cube past MAX_SPOT_MAP_HALF_ANGLE). Every call
+// names its kind, so the compiler drops the other way's code, which llvmpipe would run masked.
+const MAPS_ONE_FACE: u32 = 1u;
+const MAPS_CUBE: u32 = 6u;
+const MAPS_EITHER: u32 = 0u;
+
 // shadowed(sample, V_j) where light j reaches the side n faces (s_j > 0 and N.L_j > 0), the
 // sample as it is elsewhere: there the term is 0 whatever V_j, so its maps are not read.
-fn shadowed_where_lit(j: u32, sample: LightSample, n: vec3<f32>, p: vec3<f32>, n_g: vec3<f32>) -> LightSample {
+fn shadowed_where_lit(j: u32, maps: u32, sample: LightSample, n: vec3<f32>, p: vec3<f32>, n_g: vec3<f32>) -> LightSample {
     if sample.s > 0.0 && dot(n, sample.l) > 0.0 {
-        return shadowed(sample, visibility(j, p, n_g, sample.l));
+        return shadowed(sample, visibility(j, maps, p, n_g, sample.l));
     }
     return sample;
 }
@@ -368,12 +375,14 @@ fn slope_rate(k: f32, c: f32, per_texel: f32) -> f32 {
     return select(0.0, clamp(k / c * per_texel, -MAX_RECEIVER_SLOPE, MAX_RECEIVER_SLOPE), c != 0.0);
 }
 
-// (a, b, c, d) = world_from_clip^T (N_g, -N_g.P'); dz/du = -(a / c) 2 / size, dz/dv = (b / c) 2 / size
+// (a, b, c, d) = world_from_clip^T (N_g, -N_g.P'): the receiver's plane in the map's clip space
 fn receiver_slope(world_from_clip: mat4x4<f32>, p: vec3<f32>, n_g: vec3<f32>, size: f32) -> vec2<f32> {
     let plane = vec4<f32>(n_g, -dot(n_g, p));
-    let a = dot(world_from_clip[0], plane);
-    let b = dot(world_from_clip[1], plane);
-    let c = dot(world_from_clip[2], plane);
+    return plane_slope(dot(world_from_clip[0], plane), dot(world_from_clip[1], plane), dot(world_from_clip[2], plane), size);
+}
+
+// dz/du = -(a / c) 2 / size, dz/dv = (b / c) 2 / size of the plane a x + b y + c z + d = 0 in clip space
+fn plane_slope(a: f32, b: f32, c: f32, size: f32) -> vec2<f32> {
     let per_texel = 2.0 / size;
     return vec2<f32>(-slope_rate(a, c, per_texel), slope_rate(b, c, per_texel));
 }
@@ -442,8 +451,65 @@ fn cube_face(d: vec3<f32>) -> u32 {
     return select(4u, 5u, d.z < 0.0);
 }
 
+// The coordinates of v along cube face `face`'s right, up and axis (v.r, v.u, v.a): the face's
+// view, whose axes are signed unit vectors (Rust's cube_coordinates, src/shadow.rs, holds them
+// to the faces' matrices).
+fn cube_coordinates(face: u32, v: vec3<f32>) -> vec3<f32> {
+    let s = select(1.0, -1.0, (face & 1u) == 1u);
+    if face < 2u {
+        return vec3<f32>(s * v.z, v.y, s * v.x);
+    } else if face < 4u {
+        return vec3<f32>(s * v.x, v.z, s * v.y);
+    }
+    return vec3<f32>(-s * v.x, v.y, s * v.z);
+}
+
+// Where a receiver falls on a map: (u, v) in texels, its depth there, the depth's slope per
+// texel, the layer, and w (<= 0 behind a perspective map, where nothing is shadowed).
+struct MapPoint {
+    uv: vec2<f32>,
+    depth: f32,
+    slope: vec2<f32>,
+    layer: u32,
+    w: f32,
+}
+
+// (u, v) = ((x / 2 + 1/2) size, (1/2 - y / 2) size): NDC to texels, their rows top to bottom
+fn map_texels(ndc: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>((ndc.x * 0.5 + 0.5) * shadows.map_size, (0.5 - ndc.y * 0.5) * shadows.map_size);
+}
+
+// P on one face `map` of a light at `eye`: P' (shadow_biased, the face's texel at P) through the
+// face's projection, and the receiver's slope through its inverse.
+fn on_face(map: ShadowFace, eye: vec3<f32>, p: vec3<f32>, n_g: vec3<f32>, l: vec3<f32>) -> MapPoint {
+    var texel = map.texel;
+    if map.perspective != 0u {
+        texel = map.texel * max(dot(p - eye, map.axis), 0.0);
+    }
+    let biased = shadow_biased(p, n_g, l, texel);
+    let clip = map.clip_from_world * vec4<f32>(biased, 1.0);
+    let ndc = clip.xyz / clip.w;
+    let slope = receiver_slope(map.world_from_clip, biased, n_g, shadows.map_size);
+    return MapPoint(map_texels(ndc.xy), ndc.z, slope, map.layer, clip.w);
+}
+
+// P on the face of a cube that P - eye looks through, with no matrix: d = P' - eye along the
+// face's axes (cube_coordinates) is (x, y, m), so ndc = (x / m, y / m, (b - a m) / m), and the
+// receiver's plane in its clip space has (a, b, c) = (N_g.r, N_g.u, -N_g.d / b).
+fn on_cube(light: ShadowLight, p: vec3<f32>, n_g: vec3<f32>, l: vec3<f32>) -> MapPoint {
+    let face = cube_face(p - light.eye);
+    let texel = light.cube_texel * max(cube_coordinates(face, p - light.eye).z, 0.0);
+    let biased = shadow_biased(p, n_g, l, texel);
+    let d = cube_coordinates(face, biased - light.eye);
+    let ndc = vec3<f32>(d.x / d.z, d.y / d.z, (light.cube_depth.y - light.cube_depth.x * d.z) / d.z);
+    let plane = cube_coordinates(face, n_g);
+    let slope = plane_slope(plane.x, plane.y, -dot(n_g, biased - light.eye) / light.cube_depth.y, shadows.map_size);
+    return MapPoint(map_texels(ndc.xy), ndc.z, slope, light.first_face + face, d.z);
+}
+
 // V_j of light j (in shading order) at p, normal n_g, towards the light l; 1 without maps.
-fn visibility(j: u32, p: vec3<f32>, n_g: vec3<f32>, l: vec3<f32>) -> f32 {
+// `maps` is the light kind's (MAPS_ONE_FACE, MAPS_CUBE or MAPS_EITHER).
+fn visibility(j: u32, maps: u32, p: vec3<f32>, n_g: vec3<f32>, l: vec3<f32>) -> f32 {
     if SHADOW_FILTER == 0u {
         return 1.0;
     }
@@ -451,24 +517,16 @@ fn visibility(j: u32, p: vec3<f32>, n_g: vec3<f32>, l: vec3<f32>) -> f32 {
     if light.faces == 0u {
         return 1.0;
     }
-    var face = 0u;
-    if light.faces == 6u {
-        face = cube_face(p - light.eye);
+    var at: MapPoint;
+    if maps == MAPS_CUBE || (maps == MAPS_EITHER && light.faces == 6u) {
+        at = on_cube(light, p, n_g, l);
+    } else {
+        at = on_face(shadows.faces[light.first_face], light.eye, p, n_g, l);
     }
-    let map = shadows.faces[light.first_face + face];
-    var texel = map.texel;
-    if map.perspective != 0u {
-        texel = map.texel * max(dot(p - light.eye, map.axis), 0.0);
-    }
-    let biased = shadow_biased(p, n_g, l, texel);
-    let clip = map.clip_from_world * vec4<f32>(biased, 1.0);
-    if clip.w <= 0.0 {
+    if at.w <= 0.0 {
         return 1.0;
     }
-    let ndc = clip.xyz / clip.w;
-    let uv = vec2<f32>((ndc.x * 0.5 + 0.5) * shadows.map_size, (0.5 - ndc.y * 0.5) * shadows.map_size);
-    let slope = receiver_slope(map.world_from_clip, biased, n_g, shadows.map_size);
-    return pcf(uv, clamp(ndc.z, 0.0, 1.0), slope, map.layer);
+    return pcf(at.uv, clamp(at.depth, 0.0, 1.0), at.slope, at.layer);
 }
 
 // sum_j V_j w_j / sum_j w_j over casting lights, w_j = s_j (I_L,j.r + .g + .b) (N.L_j)_+; 1 where none reaches
@@ -491,7 +549,7 @@ fn shadow_share(n: vec3<f32>, n_g: vec3<f32>, p: vec3<f32>) -> f32 {
         let w = sample.s * (light.intensity.x + light.intensity.y + light.intensity.z) * max(dot(n, sample.l), 0.0);
         if shadows.lights[j].faces != 0u {
             total += w;
-            arrives += w * visibility(j, p, n_g, sample.l);
+            arrives += w * visibility(j, MAPS_EITHER, p, n_g, sample.l);
         }
     }
     return select(1.0, arrives / total, total > 0.0);
@@ -543,17 +601,17 @@ fn clearcoat_sum(cc: ClearcoatCoefficients, n: vec3<f32>, n_g: vec3<f32>, v: vec
     for (var j = 0u; j < points; j++) {
         let light = lights[j];
         let sample = directional_sample(light);
-        sum += clearcoat_term(cc, n, v, light.intensity, shadowed_where_lit(j, sample, n, p, n_g));
+        sum += clearcoat_term(cc, n, v, light.intensity, shadowed_where_lit(j, MAPS_ONE_FACE, sample, n, p, n_g));
     }
     for (var j = points; j < spots; j++) {
         let light = lights[j];
         let sample = point_sample(light, p);
-        sum += clearcoat_term(cc, n, v, light.intensity, shadowed_where_lit(j, sample, n, p, n_g));
+        sum += clearcoat_term(cc, n, v, light.intensity, shadowed_where_lit(j, MAPS_CUBE, sample, n, p, n_g));
     }
     for (var j = spots; j < end; j++) {
         let light = lights[j];
         let sample = spot_sample(light, p);
-        sum += clearcoat_term(cc, n, v, light.intensity, shadowed_where_lit(j, sample, n, p, n_g));
+        sum += clearcoat_term(cc, n, v, light.intensity, shadowed_where_lit(j, MAPS_EITHER, sample, n, p, n_g));
     }
     return sum;
 }
@@ -587,17 +645,17 @@ fn shade(c: Coefficients, model: u32, n: vec3<f32>, n_g: vec3<f32>, v: vec3<f32>
     for (var j = 0u; j < points; j++) {
         let light = lights[j];
         let sample = directional_sample(light);
-        color += light_term(c, model, n, v, light.intensity, shadowed_where_lit(j, sample, n, p, n_g));
+        color += light_term(c, model, n, v, light.intensity, shadowed_where_lit(j, MAPS_ONE_FACE, sample, n, p, n_g));
     }
     for (var j = points; j < spots; j++) {
         let light = lights[j];
         let sample = point_sample(light, p);
-        color += light_term(c, model, n, v, light.intensity, shadowed_where_lit(j, sample, n, p, n_g));
+        color += light_term(c, model, n, v, light.intensity, shadowed_where_lit(j, MAPS_CUBE, sample, n, p, n_g));
     }
     for (var j = spots; j < end; j++) {
         let light = lights[j];
         let sample = spot_sample(light, p);
-        color += light_term(c, model, n, v, light.intensity, shadowed_where_lit(j, sample, n, p, n_g));
+        color += light_term(c, model, n, v, light.intensity, shadowed_where_lit(j, MAPS_EITHER, sample, n, p, n_g));
     }
     return color;
 }

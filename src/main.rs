@@ -12,6 +12,10 @@ use cli::args::{Cli, Command};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if cli.command.draws_shadow_maps() {
+        // SAFETY: first thing in main, before any thread exists.
+        unsafe { cli::huge_pages::ask_for_huge_pages() };
+    }
     let gpu = cli.command.adapter().map(|a| a.options()).unwrap_or_default();
     // SAFETY: first thing in main, before any thread exists. A quiet Vulkan loader, and with
     // --no-cache nothing compiled on disk, the driver's cache included; undone when dropped.

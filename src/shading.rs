@@ -17,7 +17,9 @@ use glam::{Vec2, Vec3, Vec4};
 
 use crate::aov::Aov;
 use crate::render::Tonemap;
-use crate::shadow::{LightShadow, MAX_RECEIVER_SLOPE, ShadowBias, Shadows, cube_face};
+use crate::shadow::{
+    CubeDepth, LightShadow, MAX_RECEIVER_SLOPE, ShadowBias, ShadowFace, Shadows, cube_coordinates, cube_face,
+};
 
 use crate::scene::{
     Attenuation, CLEARCOAT_F0, Camera, Clearcoat, GLTF_DIELECTRIC, Light, LightKind, Material, SpecularModel, SpotCone,
@@ -424,8 +426,20 @@ pub fn shadow_biased(p: Vec3, n_g: Vec3, l: Vec3, texel: f32, bias: &ShadowBias)
 /// ```
 pub fn receiver_slope(world_from_clip: glam::Mat4, p: Vec3, n_g: Vec3, size: f32) -> (f32, f32) {
     let plane = n_g.extend(-n_g.dot(p));
-    let (a, b, c) =
-        (world_from_clip.x_axis.dot(plane), world_from_clip.y_axis.dot(plane), world_from_clip.z_axis.dot(plane));
+    plane_slope(
+        world_from_clip.x_axis.dot(plane),
+        world_from_clip.y_axis.dot(plane),
+        world_from_clip.z_axis.dot(plane),
+        size,
+    )
+}
+
+/// The rates of [`receiver_slope`] of the plane `a x + b y + c z + d = 0` of a map's clip space.
+///
+/// ```text
+/// ∂z/∂u = −(a / c) · 2 / size,   ∂z/∂v = (b / c) · 2 / size
+/// ```
+pub fn plane_slope(a: f32, b: f32, c: f32, size: f32) -> (f32, f32) {
     let per_texel = 2.0 / size;
     let rate = |k: f32| if c != 0.0 { (k / c * per_texel).clamp(-MAX_RECEIVER_SLOPE, MAX_RECEIVER_SLOPE) } else { 0.0 };
     (-rate(a), rate(b))
@@ -483,33 +497,90 @@ pub fn pcf(
     lit / (filter * filter) as f32
 }
 
+/// Where a receiver falls on a light's map ([`on_face`], [`on_cube`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapPoint {
+    /// (u, v) in texels, x right and y down.
+    pub uv: (f32, f32),
+    /// Its depth there (reversed: 1 at the near plane, 0 at the far one).
+    pub depth: f32,
+    /// The depth's rates per texel along u and v ([`receiver_slope`]).
+    pub slope: (f32, f32),
+    /// The face, of the light's.
+    pub face: usize,
+    /// The clip w: 0 or less behind a perspective map's eye, where nothing is shadowed.
+    pub w: f32,
+}
+
+/// NDC x and y to texels of a map of `size`, their rows top to bottom.
+///
+/// ```text
+/// (u, v) = ((x / 2 + ½) · size, (½ − y / 2) · size)
+/// ```
+pub fn map_texels((x, y): (f32, f32), size: f32) -> (f32, f32) {
+    ((x * 0.5 + 0.5) * size, (0.5 - y * 0.5) * size)
+}
+
+/// P on face `face` of a light at `eye`: P' ([`shadow_biased`], with the face's texel at P)
+/// through the face's projection, and the receiver's plane ([`receiver_slope`]) through its
+/// inverse.
+pub fn on_face(
+    map: &ShadowFace,
+    face: usize,
+    eye: Vec3,
+    (p, n_g, l): (Vec3, Vec3, Vec3),
+    shadows: &Shadows,
+) -> MapPoint {
+    let biased = shadow_biased(p, n_g, l, map.texel_at(p, eye), &shadows.bias);
+    let clip = map.clip_from_world * biased.extend(1.0);
+    let ndc = clip.truncate() / clip.w;
+    let size = shadows.map_size as f32;
+    let slope = receiver_slope(map.world_from_clip, biased, n_g, size);
+    MapPoint { uv: map_texels((ndc.x, ndc.y), size), depth: ndc.z, slope, face, w: clip.w }
+}
+
+/// P on the face of the cube `shadow` (of `depth`) that P's direction from the light looks through
+/// ([`cube_face`]), by the face's axes rather than its matrices: with d = P' − eye along them
+/// ([`cube_coordinates`]) = (x, y, m) and the cube's [`CubeDepth`] (a, b),
+///
+/// ```text
+/// ndc = (x / m, y / m, (b − a·m) / m),   the plane's (a, b, c) = (N_g·r, N_g·u, −N_g·d / b)
+/// ```
+pub fn on_cube(shadow: &LightShadow, depth: CubeDepth, (p, n_g, l): (Vec3, Vec3, Vec3), shadows: &Shadows) -> MapPoint {
+    let face = cube_face(p - shadow.eye);
+    let texel = shadow.faces[0].texel * cube_coordinates(face, p - shadow.eye).z.max(0.0);
+    let biased = shadow_biased(p, n_g, l, texel, &shadows.bias);
+    let d = cube_coordinates(face, biased - shadow.eye);
+    let ndc = Vec3::new(d.x / d.z, d.y / d.z, (depth.b - depth.a * d.z) / d.z);
+    let plane = cube_coordinates(face, n_g);
+    let size = shadows.map_size as f32;
+    let slope = plane_slope(plane.x, plane.y, -n_g.dot(biased - shadow.eye) / depth.b, size);
+    MapPoint { uv: map_texels((ndc.x, ndc.y), size), depth: ndc.z, slope, face, w: d.z }
+}
+
 /// V_j of a light with the maps `shadow` (of `shadows`' size, filter and bias), at the point
 /// `p` with normal `n_g` and direction to the light `l`; `stored(face, x, y)` reads a map.
 ///
-/// The face is the one P's direction from the light points at ([`cube_face`], for a cube), and
-/// the biased P' ([`shadow_biased`], with the face's texel at P) is projected by it: (u, v) on
-/// the map, x right and y down, and its depth, clamped to [0, 1] (a point beyond the far plane,
-/// farther than every caster, compares as the far plane); the comparisons are [`pcf`]'s, with
-/// the receiver's plane ([`receiver_slope`]). Behind a perspective map's eye: 1.
+/// P falls on the map by [`on_face`], or [`on_cube`] for a cube: (u, v) on the map and its
+/// depth, clamped to [0, 1] (a point beyond the far plane, farther than every caster, compares
+/// as the far plane); the comparisons are [`pcf`]'s, with the receiver's plane. Behind a
+/// perspective map's eye: 1. (The shader is told each light's kind, so that llvmpipe, which
+/// runs both ways of a branch, runs one.)
 pub fn visibility(
     shadow: &LightShadow,
     shadows: &Shadows,
     (p, n_g, l): (Vec3, Vec3, Vec3),
     stored: impl Fn(usize, u32, u32) -> f32,
 ) -> f32 {
-    let face = if shadow.is_cube() { cube_face(p - shadow.eye) } else { 0 };
-    let map = &shadow.faces[face];
-    let biased = shadow_biased(p, n_g, l, map.texel_at(p, shadow.eye), &shadows.bias);
-    let clip = map.clip_from_world * biased.extend(1.0);
-    if clip.w <= 0.0 {
+    let at = match shadow.cube {
+        Some(depth) => on_cube(shadow, depth, (p, n_g, l), shadows),
+        None => on_face(&shadow.faces[0], 0, shadow.eye, (p, n_g, l), shadows),
+    };
+    if at.w <= 0.0 {
         return 1.0;
     }
-    let ndc = clip.truncate() / clip.w;
-    let size = shadows.map_size as f32;
-    let uv = ((ndc.x * 0.5 + 0.5) * size, (0.5 - ndc.y * 0.5) * size);
-    let slope = receiver_slope(map.world_from_clip, biased, n_g, size);
-    let depth = (ndc.z.clamp(0.0, 1.0), slope, shadows.bias.slope);
-    pcf((shadows.filter, shadows.map_size), uv, depth, |x, y| stored(face, x, y))
+    let depth = (at.depth.clamp(0.0, 1.0), at.slope, shadows.bias.slope);
+    pcf((shadows.filter, shadows.map_size), at.uv, depth, |x, y| stored(at.face, x, y))
 }
 
 /// The [`Aov::Shadow`] of a surface point: the share of the casting lights' direct light that

@@ -202,6 +202,99 @@ pub fn casters_bounds(scene: &Scene) -> Option<Bounds> {
         .reduce(Bounds::union)
 }
 
+/// What the maps are made from of a scene: the bounds of what casts, which every map is fitted
+/// to ([`casters_bounds`]), and what finds the casters that can shadow nothing a light reaches
+/// (a floor under everything, [`Casters::idle`]): every visible instance's world bounds and each
+/// flat caster's plane.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Casters {
+    /// The bounds of what casts; `None` where nothing does.
+    pub bounds: Option<Bounds>,
+    /// Every visible instance's world bounds, with its index in the scene.
+    seen: Vec<(usize, Bounds)>,
+    /// The casters whose triangles lie in one plane: the instance and its plane, `(n, c)` with
+    /// `n·x + c = 0` for a unit `n`, and the plane's tolerance (a hundred-thousandth of the
+    /// instance's extent).
+    flat: Vec<(usize, Vec4, f32)>,
+}
+
+/// The most flat casters [`Casters::idle`] considers (each is held against every instance): a
+/// scene of many flat parts keeps them all in its maps.
+const MOST_FLAT_CASTERS: usize = 16;
+
+impl Casters {
+    /// What the maps of `scene` are made from.
+    pub fn of(scene: &Scene) -> Self {
+        let mut seen = Vec::new();
+        let mut flat = Vec::new();
+        for (i, inst) in scene.instances.iter().enumerate().filter(|(_, inst)| !inst.is_hidden()) {
+            let Some(mesh) = scene.meshes.get(inst.mesh) else { continue };
+            let Some(bounds) = mesh.bounds().map(|b| b.transformed(inst.world_from_model)) else { continue };
+            seen.push((i, bounds));
+            let casts = mesh.topology == Topology::Triangles
+                && scene.materials.get(mesh.material).is_some_and(|m| m.alpha_mode != AlphaMode::Blend);
+            if casts && flat.len() < MOST_FLAT_CASTERS {
+                let world = mesh.positions.iter().map(|p| inst.world_from_model.transform_point3(*p));
+                let tolerance = 1e-5 * (bounds.max - bounds.min).length();
+                if let Some(plane) = plane_of(world, &mesh.indices, tolerance) {
+                    flat.push((i, plane, tolerance));
+                }
+            }
+        }
+        Casters { bounds: casters_bounds(scene), seen, flat }
+    }
+
+    /// The instances that draw into none of `light`'s maps: flat casters that can shadow
+    /// nothing it lights. A flat caster shadows a point only where the point lies beyond its
+    /// plane from the light (a plane cannot shadow itself); where the light is off the plane and
+    /// every other instance lies on the light's side of it (or on it), it shadows nothing, and
+    /// its texels would only ever pass their comparisons.
+    pub fn idle(&self, light: &Light) -> Vec<usize> {
+        let mut idle = Vec::new();
+        for &(instance, plane, tolerance) in &self.flat {
+            let n = plane.truncate();
+            let side = match light.kind {
+                // The light arrives from −direction.
+                LightKind::Directional { direction } => -n.dot(direction.normalize()),
+                LightKind::Point { position, .. } | LightKind::Spot { position, .. } => n.dot(position) + plane.w,
+            };
+            let side = if side > tolerance {
+                1.0
+            } else if side < -tolerance {
+                -1.0
+            } else {
+                continue;
+            };
+            let behind = |b: &Bounds| corners(*b).iter().any(|c| side * (n.dot(*c) + plane.w) < -tolerance);
+            if !self.seen.iter().any(|(i, b)| *i != instance && behind(b)) {
+                idle.push(instance);
+            }
+        }
+        idle
+    }
+}
+
+/// The plane `(n, c)` of `positions` where every one of them is within `tolerance` of it: the
+/// plane of the first triangle of `indices` (or of the first three positions) whose normal is
+/// clear.
+fn plane_of(positions: impl Iterator<Item = Vec3>, indices: &[u32], tolerance: f32) -> Option<Vec4> {
+    let points: Vec<Vec3> = positions.collect();
+    let triangle = |t: &[u32]| -> Option<[Vec3; 3]> {
+        Some([*points.get(t[0] as usize)?, *points.get(t[1] as usize)?, *points.get(t[2] as usize)?])
+    };
+    let triangles: Box<dyn Iterator<Item = [Vec3; 3]>> = if indices.is_empty() {
+        Box::new(points.chunks_exact(3).map(|t| [t[0], t[1], t[2]]))
+    } else {
+        Box::new(indices.chunks_exact(3).filter_map(triangle))
+    };
+    let (n, origin) = triangles.take(64).find_map(|[a, b, c]| {
+        let n = (b - a).cross(c - a);
+        (n.length() > 1e-12).then(|| (n.normalize(), a))
+    })?;
+    let c = -n.dot(origin);
+    points.iter().all(|p| (n.dot(*p) + c).abs() <= tolerance).then_some(n.extend(c))
+}
+
 /// One square map of a light: its projection of the world.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShadowFace {
@@ -232,14 +325,34 @@ impl ShadowFace {
 pub struct LightShadow {
     /// The faces.
     pub faces: Vec<ShadowFace>,
+    /// The instances (by their index in the scene) that draw into none of the faces
+    /// ([`Casters::idle`]).
+    pub idle: Vec<usize>,
     /// Where the light is (a point or spot light's position; unused for a directional one).
     pub eye: Vec3,
+    /// A cube's projection, the same on its six faces; `None` for one face.
+    pub cube: Option<CubeDepth>,
 }
 
-impl LightShadow {
-    /// Whether the maps are a cube.
-    pub fn is_cube(&self) -> bool {
-        self.faces.len() == 6
+/// The depth of a cube's faces, which are 90° (x and y are `d·r / m` and `d·u / m` at distance
+/// `m` along a face's axis, [`cube_coordinates`]): reversed, from the near distance (1) to the
+/// far one (0), as the faces' matrices have it,
+///
+/// ```text
+/// ndc.z = (b − a·m) / m,   a = near / (far − near),   b = near·far / (far − near)
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CubeDepth {
+    /// near / (far − near).
+    pub a: f32,
+    /// near · far / (far − near).
+    pub b: f32,
+}
+
+impl CubeDepth {
+    /// The depth of distances `near` to `far`.
+    fn new(near: f32, far: f32) -> Self {
+        CubeDepth { a: near / (far - near), b: near * far / (far - near) }
     }
 }
 
@@ -256,14 +369,27 @@ pub fn cube_face(d: Vec3) -> usize {
     }
 }
 
+/// The coordinates of `v` along cube face `face`'s right, up and axis, `(v·r, v·u, v·a)`: the
+/// face's view (its camera looks along a, −Z), whose axes are signed unit vectors, so each is a
+/// component of `v`, signed. The shader finds a point on a cube's face by them rather than by the
+/// face's matrices, which are these and [`CubeDepth`].
+pub fn cube_coordinates(face: usize, v: Vec3) -> Vec3 {
+    let s = if face & 1 == 1 { -1.0 } else { 1.0 };
+    match face {
+        0 | 1 => Vec3::new(s * v.z, v.y, s * v.x),
+        2 | 3 => Vec3::new(s * v.x, v.z, s * v.y),
+        _ => Vec3::new(-s * v.x, v.y, s * v.z),
+    }
+}
+
 /// The axes of a cube's faces, in [`cube_face`]'s order.
 const CUBE_AXES: [Vec3; 6] = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z];
 
 /// The maps of each light of `lights` (in the renderer's order) that casts, `casts[i]`, fitted
-/// to `casters` (from [`casters_bounds`]), for maps of `shadows.map_size` texels. `None` for a
+/// to `casters`' bounds (leaving out its idle casters), for maps of `shadows.map_size` texels. `None` for a
 /// light that does not cast, or that nothing can shadow (nothing casts, or every caster is
 /// behind a spot light).
-pub fn plan(lights: &[Light], casts: &[bool], casters: Option<Bounds>, shadows: &Shadows) -> Vec<Option<LightShadow>> {
+pub fn plan(lights: &[Light], casts: &[bool], casters: &Casters, shadows: &Shadows) -> Vec<Option<LightShadow>> {
     let size = shadows.map_size as f32;
     // Empty texels around the casters, so that the filter's footprint of a receiver at their
     // edge never reaches beyond the map.
@@ -272,23 +398,25 @@ pub fn plan(lights: &[Light], casts: &[bool], casters: Option<Bounds>, shadows: 
         .iter()
         .zip(casts)
         .map(|(light, &casts)| {
-            let casters = casters.filter(|_| casts)?;
+            let bounds = casters.bounds.filter(|_| casts)?;
             match light.kind {
                 LightKind::Directional { direction } => Some(LightShadow {
-                    faces: vec![orthographic_face(direction.normalize(), casters, size, margin)],
+                    faces: vec![orthographic_face(direction.normalize(), bounds, size, margin)],
+                    idle: casters.idle(light),
                     eye: Vec3::ZERO,
+                    cube: None,
                 }),
-                LightKind::Point { position, .. } => cube(position, casters, size),
+                LightKind::Point { position, .. } => cube(position, bounds, size, casters.idle(light)),
                 LightKind::Spot { position, direction, cone, .. } => {
                     let half = match cone {
                         SpotCone::Lecture { cutoff, .. } => cutoff,
                         SpotCone::Smooth { outer, .. } => outer,
                     };
                     if half > MAX_SPOT_MAP_HALF_ANGLE {
-                        return cube(position, casters, size);
+                        return cube(position, bounds, size, casters.idle(light));
                     }
-                    let face = spot_face(position, direction.normalize(), half, casters, size, margin)?;
-                    Some(LightShadow { faces: vec![face], eye: position })
+                    let face = spot_face(position, direction.normalize(), half, bounds, size, margin)?;
+                    Some(LightShadow { faces: vec![face], idle: casters.idle(light), eye: position, cube: None })
                 }
             }
         })
@@ -388,7 +516,7 @@ fn spot_face(eye: Vec3, axis: Vec3, half: f32, casters: Bounds, size: f32, margi
 
 /// A cube of six 90° maps about `eye`, reaching from the casters' nearest point to their
 /// farthest corner (the same range on every face, so a point's depth is comparable on any).
-fn cube(eye: Vec3, casters: Bounds, size: f32) -> Option<LightShadow> {
+fn cube(eye: Vec3, casters: Bounds, size: f32, idle: Vec<usize>) -> Option<LightShadow> {
     let far_corner = corners(casters).iter().map(|c| (*c - eye).length()).fold(0.0, f32::max);
     if far_corner <= 0.0 {
         return None;
@@ -396,15 +524,101 @@ fn cube(eye: Vec3, casters: Bounds, size: f32) -> Option<LightShadow> {
     let far = far_corner * (1.0 + 1e-3);
     let nearest = (eye.clamp(casters.min, casters.max) - eye).length();
     let near = nearest.max(far * 1e-3);
-    // A cube's faces meet at their edges: no margin (the filter clamps at a face's edge).
+    // A cube's faces meet at their edges: no margin (the filter clamps at a face's edge). The
+    // tangent of the half-angle is 1 exactly in f32, as cube_coordinates' projection takes it.
     let quarter = std::f32::consts::FRAC_PI_4;
     let faces = CUBE_AXES.iter().map(|&axis| perspective_face(eye, axis, quarter, near, far, size, 0.0)).collect();
-    Some(LightShadow { faces, eye })
+    Some(LightShadow { faces, idle, eye, cube: Some(CubeDepth::new(near, far)) })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::{Attenuation, Material, shapes};
+
+    /// A floor (a 4 m square at y = `floor_y`, turned to face up) and a unit sphere at the
+    /// origin, or a cube of half 0.5 at `below` where given.
+    fn floor_scene(floor_y: f32, below: Option<Vec3>) -> Scene {
+        let mut scene = Scene::new();
+        let material = scene.add_material(Material::default());
+        let floor = scene.add_mesh(shapes::quad(2.0, 0.0, material));
+        let turned =
+            Mat4::from_translation(Vec3::new(0.0, floor_y, 0.0)) * Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2);
+        scene.add_instance(floor, turned);
+        let sphere = scene.add_mesh(shapes::uv_sphere(1.0, 16, 8, material));
+        scene.add_instance(sphere, Mat4::IDENTITY);
+        if let Some(at) = below {
+            let cube = scene.add_mesh(shapes::cuboid(at, Vec3::splat(0.5), material));
+            scene.add_instance(cube, Mat4::IDENTITY);
+        }
+        scene
+    }
+
+    #[test]
+    fn a_floor_under_everything_casts_into_no_map_of_a_light_above_it() {
+        let point = |y: f32| Light::point(Vec3::new(0.5, y, 0.3), Vec3::ONE, Attenuation::new(1.0, 0.0, 0.0));
+        let casters = Casters::of(&floor_scene(-1.0, None));
+        assert!((casters.bounds.unwrap().min.y + 1.0).abs() < 1e-6);
+        // From above: the floor (instance 0) shadows nothing; the sphere stays.
+        assert_eq!(casters.idle(&point(3.0)), [0]);
+        assert_eq!(casters.idle(&Light::directional(Vec3::new(0.3, -1.0, 0.2), Vec3::ONE)), [0]);
+        // From below, or in its plane, it shadows (or may): kept.
+        assert!(casters.idle(&point(-3.0)).is_empty());
+        assert!(casters.idle(&point(-1.0)).is_empty());
+        assert!(casters.idle(&Light::directional(Vec3::new(0.3, 1.0, 0.2), Vec3::ONE)).is_empty());
+        assert!(casters.idle(&Light::directional(Vec3::X, Vec3::ONE)).is_empty());
+        // A cube reaching below the floor can be shadowed by it.
+        let casters = Casters::of(&floor_scene(-1.0, Some(Vec3::new(1.5, -1.2, 0.0))));
+        assert!(casters.idle(&point(3.0)).is_empty());
+        // One resting on it cannot.
+        let casters = Casters::of(&floor_scene(-1.0, Some(Vec3::new(1.5, -0.5, 0.0))));
+        assert_eq!(casters.idle(&point(3.0)), [0]);
+        // The sphere is not flat, so it is never idle, whatever the light.
+        let casters = Casters::of(&floor_scene(-5.0, None));
+        assert_eq!(casters.flat.len(), 1);
+        assert_eq!(casters.flat[0].0, 0);
+    }
+
+    #[test]
+    fn a_tilted_plane_is_flat_and_a_bent_one_is_not() {
+        let tilt = Mat4::from_rotation_z(0.4) * Mat4::from_rotation_x(0.9);
+        let quad = shapes::quad(1.0, 0.0, 0);
+        let world: Vec<Vec3> = quad.positions.iter().map(|p| tilt.transform_point3(*p)).collect();
+        let plane = plane_of(world.iter().copied(), &quad.indices, 1e-5).unwrap();
+        let n = tilt.transform_vector3(Vec3::Z);
+        assert!(plane.truncate().dot(n).abs() > 0.99999, "{plane}");
+        let mut bent = world.clone();
+        bent[0] += n * 0.01;
+        assert_eq!(plane_of(bent.into_iter(), &quad.indices, 1e-5), None);
+    }
+
+    #[test]
+    #[test]
+    fn a_cube_face_projects_by_its_coordinates_as_by_its_matrix() {
+        let eye = Vec3::new(0.3, 2.0, -0.7);
+        let casters = Bounds { min: Vec3::splat(-1.5), max: Vec3::splat(1.5) };
+        let shadows = Shadows::default();
+        let cube = cube(eye, casters, shadows.map_size as f32, Vec::new()).unwrap();
+        let depth = cube.cube.unwrap();
+        assert_eq!(std::f32::consts::FRAC_PI_4.tan(), 1.0, "the faces' tangent");
+        for (face, map) in cube.faces.iter().enumerate() {
+            // The axes are the view's rows.
+            let view = view_along(eye, CUBE_AXES[face]);
+            let v = Vec3::new(0.25, -0.5, 2.0);
+            assert_eq!(
+                cube_coordinates(face, v),
+                (view.transform_vector3(v) * Vec3::new(1.0, 1.0, -1.0)),
+                "face {face}"
+            );
+            // A point through the face: its NDC by the matrix and by the coordinates.
+            let d = 1.2 * CUBE_AXES[face] + 0.4 * view.row(0).truncate() - 0.3 * view.row(1).truncate();
+            let clip = map.clip_from_world * (eye + d).extend(1.0);
+            let c = cube_coordinates(face, d);
+            let ndc = Vec3::new(c.x / c.z, c.y / c.z, (depth.b - depth.a * c.z) / c.z);
+            assert!((clip.truncate() / clip.w - ndc).abs().max_element() < 1e-6, "face {face}: {clip} {ndc}");
+            assert_eq!(cube_face(d), face);
+        }
+    }
 
     #[test]
     fn a_cube_face_is_the_largest_component_with_ties_to_x_then_y() {

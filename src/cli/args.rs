@@ -188,6 +188,16 @@ impl Command {
             Command::Adapters(_) | Command::Info(_) | Command::Compare(_) => None,
         }
     }
+
+    /// Whether the command draws shadow maps: `render` and `probe` with `--shadows`. (A golden
+    /// manifest's cases may ask too; a suite is not started again for them.)
+    pub fn draws_shadow_maps(&self) -> bool {
+        match self {
+            Command::Render(args) => args.options.shadows.is_some(),
+            Command::Probe(args) => args.options.shadows.is_some(),
+            _ => false,
+        }
+    }
 }
 
 #[derive(Debug, Args)]

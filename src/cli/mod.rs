@@ -6,6 +6,7 @@ pub mod cameras;
 pub mod dataset;
 pub mod flow;
 pub mod golden;
+pub mod huge_pages;
 pub mod info;
 pub mod objects;
 pub mod probe;

@@ -43,7 +43,7 @@ use crate::error::Error;
 use crate::frame::{Color, ColorFormat, Frame};
 use crate::lens::Lens;
 use crate::render::{Renderer, View, back_to_front};
-use crate::scene::{AlphaMode, Bounds, Light, Material, Scene, Texture, TextureRef, Topology};
+use crate::scene::{AlphaMode, Light, Material, Scene, Texture, TextureRef, Topology};
 use crate::shading::{self, ClearcoatCoefficients, Coefficients, SurfaceSamples, Terms};
 use clip::{ClipVertex, clip_triangle};
 use rules::Rules;
@@ -114,8 +114,8 @@ pub struct CpuScene {
     /// The index in the scene's lights of each of `lights` (the order a view's shadow options
     /// name them in).
     light_indices: Vec<usize>,
-    /// The bounds of what casts shadows (`shadow::casters_bounds`).
-    casters: Option<Bounds>,
+    /// What the shadow maps are made from (`shadow::Casters`).
+    casters: crate::shadow::Casters,
     pub(crate) ambient: Vec3,
 }
 
@@ -206,7 +206,7 @@ impl CpuRenderer {
             textures: scene.textures.clone(),
             lights: crate::scene::shading_order(&scene.lights),
             light_indices: crate::scene::shading_order_indices(&scene.lights),
-            casters: crate::shadow::casters_bounds(&scene),
+            casters: crate::shadow::Casters::of(&scene),
             ambient: scene.ambient,
         })
     }
@@ -356,7 +356,7 @@ impl CpuRenderer {
         }
         prepared.meshes = world_meshes(&self.rules.scene(scene));
         prepared.instances = scene.instances.len();
-        prepared.casters = crate::shadow::casters_bounds(scene);
+        prepared.casters = crate::shadow::Casters::of(scene);
         Ok(())
     }
 

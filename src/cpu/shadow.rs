@@ -29,13 +29,16 @@ impl ShadowMaps {
             .zip(&scene.lights)
             .map(|(&index, light)| shadows.lights.casts(index, light))
             .collect();
-        let plans = plan(&scene.lights, &casts, scene.casters, shadows);
+        let plans = plan(&scene.lights, &casts, &scene.casters, shadows);
         let lights: Vec<_> = plans
             .into_iter()
             .map(|p| {
                 p.map(|shadow| {
-                    let depths =
-                        shadow.faces.iter().map(|f| face_depth(renderer, scene, f, shadows.map_size)).collect();
+                    let depths = shadow
+                        .faces
+                        .iter()
+                        .map(|f| face_depth(renderer, scene, f, &shadow.idle, shadows.map_size))
+                        .collect();
                     (shadow, depths)
                 })
             })
@@ -59,16 +62,17 @@ impl ShadowMaps {
     }
 }
 
-/// One face's depth per texel: the casters rasterized as a view of `size × size` pixels through
-/// the face's projection, unculled.
-fn face_depth(renderer: &CpuRenderer, scene: &CpuScene, face: &ShadowFace, size: u32) -> Vec<f32> {
+/// One face's depth per texel: the casters (but the `idle` instances) rasterized as a view of
+/// `size × size` pixels through the face's projection, unculled.
+fn face_depth(renderer: &CpuRenderer, scene: &CpuScene, face: &ShadowFace, idle: &[usize], size: u32) -> Vec<f32> {
     // The view only sizes the raster (points and lines, which use its sizes, do not cast).
     let camera = Camera::look_at(Vec3::Z, Vec3::ZERO, Vec3::Y, Camera::perspective(1.0, 0.1));
     let view = View::new(camera, size, size);
     let mut opaque = Vec::new();
     for mesh in &scene.meshes {
         let material = &scene.materials[mesh.material];
-        if mesh.topology == Topology::Triangles && material.alpha_mode != AlphaMode::Blend {
+        let idle = idle.contains(&(mesh.instance as usize));
+        if mesh.topology == Topology::Triangles && material.alpha_mode != AlphaMode::Blend && !idle {
             renderer.mesh_triangles(mesh, None, (face.clip_from_world, &view), false, &mut opaque);
         }
     }

@@ -533,8 +533,7 @@ impl GpuScene {
         ctx: &GpuContext,
         pipelines: &Pipelines,
         view: wgpu::BufferBinding<'_>,
-        maps: &wgpu::TextureView,
-        records: &wgpu::Buffer,
+        (maps, records): (&wgpu::TextureView, &wgpu::Buffer),
     ) -> wgpu::BindGroup {
         bind_group(ctx, pipelines, view, (&self.instances, &self.lights), (maps, records))
     }

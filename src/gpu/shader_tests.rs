@@ -148,17 +148,7 @@ fn shadow_records_match_the_shader() {
         ShadowFaceRaw,
         [clip_from_world, world_from_clip, axis, texel, perspective, layer, _pad0, _pad1]
     );
-    let (size, members) = wgsl_layout("ShadowLight");
-    assert_eq!(size as usize, size_of::<ShadowLightRaw>());
-    let names: Vec<(&str, u32)> = members.iter().map(|(n, o)| (n.as_str(), *o)).take(3).collect();
-    assert_eq!(
-        names,
-        [
-            ("eye", offset_of!(ShadowLightRaw, eye) as u32),
-            ("first_face", offset_of!(ShadowLightRaw, first_face) as u32),
-            ("faces", offset_of!(ShadowLightRaw, faces) as u32)
-        ]
-    );
+    assert_layout!("ShadowLight", ShadowLightRaw, [eye, first_face, cube_depth, cube_texel, faces]);
     assert_layout!("Shadows", ShadowsRaw, [bias_constant, bias_slope, bias_normal, map_size, lights, faces]);
 }
 
@@ -381,7 +371,7 @@ fn a_shader_with_values_baked_in_validates_and_holds_them() {
             if spot == 1 {
                 let at = buffer[0] + buffer[1];
                 assert!(
-                    source.contains(&format!("shadowed_where_lit({at}u, sample_2, n, p, n_g)")),
+                    source.contains(&format!("shadowed_where_lit({at}u, MAPS_EITHER, sample_2, n, p, n_g)")),
                     "the spot's shadow record"
                 );
             }
@@ -437,7 +427,7 @@ fn declared<'a>(text: &'a str, prefix: &str) -> Vec<&'a str> {
 #[test]
 fn the_equation_room_and_shading_rs_are_twins_in_order() {
     // Functions of the equation room with no twin in src/shading.rs, each for its reason.
-    const GPU_ONLY: [&str; 11] = [
+    const GPU_ONLY: [&str; 12] = [
         // The glTF conversions: their twins are scene/material.rs's, where the CPU converts a
         // material once; the GPU converts per fragment, its factors times the textures.
         "n_s_from_roughness",
@@ -456,6 +446,7 @@ fn the_equation_room_and_shading_rs_are_twins_in_order() {
         "pcf_tap",
         // The cube's faces are the shadow maps' own: src/shadow.rs on the CPU.
         "cube_face",
+        "cube_coordinates",
         // I_La baked or the view's; the CPU reads the scene's.
         "ambient_light",
     ];

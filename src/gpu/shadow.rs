@@ -18,8 +18,8 @@ use super::scene::{Draw, GpuScene};
 use super::specialize::{LightKey, Specialization, ViewKey};
 use super::uniforms::{MAX_SHADOW_FACES, ShadowFaceRaw, ShadowLightRaw, ShadowsRaw, ViewUniforms};
 use crate::render::View;
-use crate::scene::{Bounds, Light};
-use crate::shadow::{LightShadow, Shadows, casters_bounds, plan};
+use crate::scene::Light;
+use crate::shadow::{Casters, LightShadow, Shadows, plan};
 
 /// The most bytes a pass's maps may take (every face's depth, 4 bytes a texel): 2 GiB, which
 /// the peers' benchmark (five lights, four of them cubes, 25 faces of 2048²: 400 MiB) stays well
@@ -32,8 +32,8 @@ pub(crate) struct SceneShadows {
     lights: Vec<Light>,
     /// Each of `lights`' index in the scene's lights (what a view's options name).
     light_indices: Vec<usize>,
-    /// The bounds of what casts.
-    casters: Option<Bounds>,
+    /// What the maps are made from.
+    casters: Casters,
     /// Bumped by each new pose: maps drawn before it show what was.
     pose: u64,
     /// A 1×1 map with no caster, and records of no shadows: what a pass without shadows binds,
@@ -85,7 +85,7 @@ impl SceneShadows {
         SceneShadows {
             lights: crate::scene::shading_order(&scene.lights),
             light_indices: crate::scene::shading_order_indices(&scene.lights),
-            casters: casters_bounds(scene),
+            casters: Casters::of(scene),
             pose: 0,
             blank_maps,
             blank_records: records_buffer(ctx),
@@ -95,7 +95,7 @@ impl SceneShadows {
 
     /// A new pose: the casters' bounds anew, and every map drawn before out of date.
     pub fn posed(&mut self, scene: &crate::scene::Scene) {
-        self.casters = casters_bounds(scene);
+        self.casters = Casters::of(scene);
         self.pose += 1;
     }
 
@@ -112,7 +112,7 @@ impl SceneShadows {
         }
         let casts: Vec<bool> =
             self.light_indices.iter().zip(&self.lights).map(|(&i, light)| shadows.lights.casts(i, light)).collect();
-        let plan = plan(&self.lights, &casts, self.casters, shadows);
+        let plan = plan(&self.lights, &casts, &self.casters, shadows);
         plan.iter().any(Option::is_some).then_some(plan)
     }
 
@@ -165,8 +165,14 @@ fn records(plan: &[Option<LightShadow>], shadows: &Shadows, buffer_index: impl F
     let mut layer = 0u32;
     for (i, light) in plan.iter().enumerate() {
         let Some(light) = light else { continue };
-        raw.lights[buffer_index(i)] =
-            ShadowLightRaw { eye: light.eye.into(), first_face: layer, faces: light.faces.len() as u32, _pad: [0; 3] };
+        let (cube_depth, cube_texel) = light.cube.map_or(([0.0; 2], 0.0), |c| ([c.a, c.b], light.faces[0].texel));
+        raw.lights[buffer_index(i)] = ShadowLightRaw {
+            eye: light.eye.into(),
+            first_face: layer,
+            cube_depth,
+            cube_texel,
+            faces: light.faces.len() as u32,
+        };
         for face in &light.faces {
             raw.faces[layer as usize] = ShadowFaceRaw::new(face, layer);
             layer += 1;
@@ -261,10 +267,13 @@ impl SceneShadows {
                     offset: k * stride,
                     size: wgpu::BufferSize::new(size_of::<ViewUniforms>() as u64),
                 };
-                scene.scene_group(ctx, pipelines, view, &self.blank_maps, &self.blank_records)
+                scene.scene_group(ctx, pipelines, view, (&self.blank_maps, &self.blank_records))
             })
             .collect();
-        for (layer, group) in layers.iter().zip(&face_groups) {
+        // Each face's light's idle casters, which its pass leaves out.
+        let idle: Vec<&[usize]> =
+            plan.iter().flatten().flat_map(|l| l.faces.iter().map(|_| l.idle.as_slice())).collect();
+        for ((layer, group), idle) in layers.iter().zip(&face_groups).zip(idle) {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("halfway shadow map"),
                 color_attachments: &[],
@@ -278,10 +287,10 @@ impl SceneShadows {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            draw_casters(scene, ctx, pipelines, &mut pass, group);
+            draw_casters(scene, ctx, pipelines, &mut pass, group, idle);
         }
         let records = records_buffer(ctx);
-        let group = scene.scene_group(ctx, pipelines, scene.view_binding(), &array, &records);
+        let group = scene.scene_group(ctx, pipelines, scene.view_binding(), (&array, &records));
         Maps {
             plan,
             size,
@@ -298,15 +307,18 @@ impl SceneShadows {
 }
 
 /// Records the casters of `scene` into a map's pass: every draw of triangles that is not
-/// blended, both faces, depth only (MASK ones with their cutoff), with generic pipelines.
+/// blended, both faces, depth only (MASK ones with their cutoff), with generic pipelines; but
+/// draws whose instances are all `idle`.
 fn draw_casters(
     scene: &GpuScene,
     ctx: &GpuContext,
     pipelines: &Pipelines,
     pass: &mut wgpu::RenderPass<'_>,
     group: &wgpu::BindGroup,
+    idle: &[usize],
 ) {
-    let casters = scene.casters();
+    let busy = |draw: &&Draw| (draw.instance..draw.instance + draw.count as usize).any(|i| !idle.contains(&i));
+    let casters: Vec<&Draw> = scene.casters().into_iter().filter(busy).collect();
     let keys: Vec<_> = casters.iter().map(|draw| caster_key(draw)).collect();
     let built = pipelines.generics(&ctx.device, &keys);
     for (draw, pipeline) in casters.into_iter().zip(&built) {

@@ -90,21 +90,22 @@ pub struct BakedLights<'a> {
 impl BakedLights<'_> {
     /// The WGSL lines of baked light `i` in a sum: the light as the code sees it, its sample,
     /// then `term`'s line for it (`light_term` or `clearcoat_term`, whose first arguments are
-    /// `arguments`), with its visibility as the generic loop takes it, by its place in the light
-    /// buffer.
+    /// `arguments`), with its visibility as the generic loop takes it: by its place in the light
+    /// buffer, and its kind's maps.
     fn term(&self, i: usize, term: &str, arguments: &str) -> String {
         let [directional, point, _] = self.counts.map(|c| c as usize);
         let [buffer_directional, buffer_point, _] = self.buffer.map(|c| c as usize);
-        let (sample, j) = if i < directional {
-            (format!("directional_sample(light_{i})"), i)
+        let (sample, j, maps) = if i < directional {
+            (format!("directional_sample(light_{i})"), i, "MAPS_ONE_FACE")
         } else if i < directional + point {
-            (format!("point_sample(light_{i}, p)"), buffer_directional + i - directional)
+            (format!("point_sample(light_{i}, p)"), buffer_directional + i - directional, "MAPS_CUBE")
         } else {
-            (format!("spot_sample(light_{i}, p)"), buffer_directional + buffer_point + i - directional - point)
+            let j = buffer_directional + buffer_point + i - directional - point;
+            (format!("spot_sample(light_{i}, p)"), j, "MAPS_EITHER")
         };
         format!(
             "    let light_{i} = baked_light_{i}();\n    let sample_{i} = {sample};\n    \
-             sum += {term}({arguments}, light_{i}.intensity, shadowed_where_lit({j}u, sample_{i}, n, p, n_g));\n"
+             sum += {term}({arguments}, light_{i}.intensity, shadowed_where_lit({j}u, {maps}, sample_{i}, n, p, n_g));\n"
         )
     }
 }

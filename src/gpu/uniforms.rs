@@ -477,18 +477,21 @@ pub struct ShadowFaceRaw {
     pub _pad1: u32,
 }
 
-/// WGSL `ShadowLight`: a light's maps, `faces` of them from `first_face` (0: none).
+/// WGSL `ShadowLight`: a light's maps, `faces` of them from `first_face` (0: none), and a
+/// cube's projection (`shadow::CubeDepth`), which the shader computes without the faces.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct ShadowLightRaw {
     /// The light's position.
     pub eye: [f32; 3],
-    /// Its first face in [`ShadowsRaw::faces`].
+    /// Its first face in [`ShadowsRaw::faces`], which is its first layer.
     pub first_face: u32,
+    /// A cube's depth, `(a, b)` of [`crate::shadow::CubeDepth`]; 0 for one face.
+    pub cube_depth: [f32; 2],
+    /// A cube's texel at distance 1; 0 for one face.
+    pub cube_texel: f32,
     /// 0, 1 or 6.
     pub faces: u32,
-    /// Padding.
-    pub _pad: [u32; 3],
 }
 
 /// WGSL `Shadows`: a pass's bias, map size, each light's maps (by its place in the light

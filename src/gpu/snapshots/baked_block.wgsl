@@ -14,10 +14,10 @@ fn baked_light_sum(color: vec3<f32>, c: Coefficients, model: u32, n: vec3<f32>, 
     var sum = color;
     let light_0 = baked_light_0();
     let sample_0 = directional_sample(light_0);
-    sum += light_term(c, model, n, v, light_0.intensity, shadowed_where_lit(0u, sample_0, n, p, n_g));
+    sum += light_term(c, model, n, v, light_0.intensity, shadowed_where_lit(0u, MAPS_ONE_FACE, sample_0, n, p, n_g));
     let light_1 = baked_light_1();
     let sample_1 = point_sample(light_1, p);
-    sum += light_term(c, model, n, v, light_1.intensity, shadowed_where_lit(1u, sample_1, n, p, n_g));
+    sum += light_term(c, model, n, v, light_1.intensity, shadowed_where_lit(1u, MAPS_CUBE, sample_1, n, p, n_g));
     return sum;
 }
 const BAKED_AMBIENT: bool = true;
