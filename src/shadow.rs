@@ -593,7 +593,6 @@ mod tests {
     }
 
     #[test]
-    #[test]
     fn a_cube_face_projects_by_its_coordinates_as_by_its_matrix() {
         let eye = Vec3::new(0.3, 2.0, -0.7);
         let casters = Bounds { min: Vec3::splat(-1.5), max: Vec3::splat(1.5) };

@@ -232,7 +232,7 @@ impl Renderer {
         };
         let prepared = py.detach(|| match backend {
             Backend::Gpu(r) => r.prepare(&inner).map(|p| Prepared::Gpu(Box::new(p))),
-            Backend::Cpu(r) => r.prepare(&inner).map(Prepared::Cpu),
+            Backend::Cpu(r) => r.prepare(&inner).map(|p| Prepared::Cpu(Box::new(p))),
         });
         let lights = inner.lights.clone();
         let prepared = prepared.map_err(error)?;
@@ -463,7 +463,7 @@ pub(crate) fn adapters<'py>(py: Python<'py>, api: Option<&str>) -> PyResult<Vec<
 
 pub(crate) enum Prepared {
     Gpu(Box<GpuScene>),
-    Cpu(CpuScene),
+    Cpu(Box<CpuScene>),
 }
 
 /// What an uploaded scene holds between renders.
