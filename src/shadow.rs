@@ -203,96 +203,128 @@ pub fn casters_bounds(scene: &Scene) -> Option<Bounds> {
 }
 
 /// What the maps are made from of a scene: the bounds of what casts, which every map is fitted
-/// to ([`casters_bounds`]), and what finds the casters that can shadow nothing a light reaches
-/// (a floor under everything, [`Casters::idle`]): every visible instance's world bounds and each
-/// flat caster's plane.
+/// to ([`casters_bounds`]), and the flat casters that may be left out of a light's maps (a floor
+/// under everything, [`Casters::idle`]).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Casters {
     /// The bounds of what casts; `None` where nothing does.
     pub bounds: Option<Bounds>,
-    /// Every visible instance's world bounds, with its index in the scene.
-    seen: Vec<(usize, Bounds)>,
-    /// The casters whose triangles lie in one plane: the instance and its plane, `(n, c)` with
-    /// `n·x + c = 0` for a unit `n`, and the plane's tolerance (a hundred-thousandth of the
-    /// instance's extent).
-    flat: Vec<(usize, Vec4, f32)>,
+    /// The flat casters that qualify ([`flat_caster`]).
+    flat: Vec<FlatCaster>,
 }
 
-/// The most flat casters [`Casters::idle`] considers (each is held against every instance): a
-/// scene of many flat parts keeps them all in its maps.
+/// A caster whose triangles lie in one plane, and where the rest of the scene lies from it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct FlatCaster {
+    /// Its index in the scene.
+    instance: usize,
+    /// Its plane `(n, c)`, `n·x + c = 0` for a unit `n`.
+    plane: Vec4,
+    /// How far from the plane still counts as on it: a hundred-thousandth of its extent.
+    tolerance: f32,
+    /// The least and the greatest `n·x + c` over the corners of every other visible instance's
+    /// world bounds (0 and 0 where there is none).
+    others: (f32, f32),
+}
+
+/// The most flat casters [`Casters::of`] keeps: a scene of many flat parts draws the rest into
+/// its maps as ever.
 const MOST_FLAT_CASTERS: usize = 16;
 
 impl Casters {
     /// What the maps of `scene` are made from.
     pub fn of(scene: &Scene) -> Self {
-        let mut seen = Vec::new();
+        let visible: Vec<(usize, Bounds)> = scene
+            .instances
+            .iter()
+            .enumerate()
+            .filter(|(_, inst)| !inst.is_hidden())
+            .filter_map(|(i, inst)| {
+                Some((i, scene.meshes.get(inst.mesh)?.bounds()?.transformed(inst.world_from_model)))
+            })
+            .collect();
         let mut flat = Vec::new();
-        for (i, inst) in scene.instances.iter().enumerate().filter(|(_, inst)| !inst.is_hidden()) {
-            let Some(mesh) = scene.meshes.get(inst.mesh) else { continue };
-            let Some(bounds) = mesh.bounds().map(|b| b.transformed(inst.world_from_model)) else { continue };
-            seen.push((i, bounds));
-            let casts = mesh.topology == Topology::Triangles
-                && scene.materials.get(mesh.material).is_some_and(|m| m.alpha_mode != AlphaMode::Blend);
-            if casts && flat.len() < MOST_FLAT_CASTERS {
-                let world = mesh.positions.iter().map(|p| inst.world_from_model.transform_point3(*p));
-                let tolerance = 1e-5 * (bounds.max - bounds.min).length();
-                if let Some(plane) = plane_of(world, &mesh.indices, tolerance) {
-                    flat.push((i, plane, tolerance));
-                }
+        for &(instance, bounds) in &visible {
+            if flat.len() == MOST_FLAT_CASTERS {
+                break;
             }
+            let tolerance = 1e-5 * (bounds.max - bounds.min).length();
+            let Some(plane) = flat_caster(scene, instance, tolerance) else { continue };
+            let n = plane.truncate();
+            let others = visible
+                .iter()
+                .filter(|(i, _)| *i != instance)
+                .flat_map(|(_, b)| corners(*b))
+                .map(|c| n.dot(c) + plane.w)
+                .fold(None, |range: Option<(f32, f32)>, d| {
+                    Some(range.map_or((d, d), |(lo, hi)| (lo.min(d), hi.max(d))))
+                })
+                .unwrap_or((0.0, 0.0));
+            flat.push(FlatCaster { instance, plane, tolerance, others });
         }
-        Casters { bounds: casters_bounds(scene), seen, flat }
+        Casters { bounds: casters_bounds(scene), flat }
     }
 
     /// The instances that draw into none of `light`'s maps: flat casters that can shadow
     /// nothing it lights. A flat caster shadows a point only where the point lies beyond its
-    /// plane from the light (a plane cannot shadow itself); where the light is off the plane and
-    /// every other instance lies on the light's side of it (or on it), it shadows nothing, and
-    /// its texels would only ever pass their comparisons.
+    /// plane from the light (its own lit side lies before it, and its other side receives no
+    /// light from there: [`flat_caster`]). Where the light is off the plane and every other
+    /// instance lies on the light's side of it (or on it), it shadows nothing, and its texels
+    /// would only ever pass their comparisons.
     pub fn idle(&self, light: &Light) -> Vec<usize> {
-        let mut idle = Vec::new();
-        for &(instance, plane, tolerance) in &self.flat {
-            let n = plane.truncate();
-            let side = match light.kind {
-                // The light arrives from −direction.
-                LightKind::Directional { direction } => -n.dot(direction.normalize()),
-                LightKind::Point { position, .. } | LightKind::Spot { position, .. } => n.dot(position) + plane.w,
-            };
-            let side = if side > tolerance {
-                1.0
-            } else if side < -tolerance {
-                -1.0
-            } else {
-                continue;
-            };
-            let behind = |b: &Bounds| corners(*b).iter().any(|c| side * (n.dot(*c) + plane.w) < -tolerance);
-            if !self.seen.iter().any(|(i, b)| *i != instance && behind(b)) {
-                idle.push(instance);
-            }
-        }
-        idle
+        self.flat
+            .iter()
+            .filter(|f| {
+                let n = f.plane.truncate();
+                let side = match light.kind {
+                    // The light travels along `direction`, so it arrives from −direction.
+                    LightKind::Directional { direction } => -n.dot(direction.normalize()),
+                    LightKind::Point { position, .. } | LightKind::Spot { position, .. } => n.dot(position) + f.plane.w,
+                };
+                let (lo, hi) = f.others;
+                (side > f.tolerance && lo >= -f.tolerance) || (side < -f.tolerance && hi <= f.tolerance)
+            })
+            .map(|f| f.instance)
+            .collect()
     }
 }
 
-/// The plane `(n, c)` of `positions` where every one of them is within `tolerance` of it: the
-/// plane of the first triangle of `indices` (or of the first three positions) whose normal is
-/// clear.
-fn plane_of(positions: impl Iterator<Item = Vec3>, indices: &[u32], tolerance: f32) -> Option<Vec4> {
-    let points: Vec<Vec3> = positions.collect();
-    let triangle = |t: &[u32]| -> Option<[Vec3; 3]> {
-        Some([*points.get(t[0] as usize)?, *points.get(t[1] as usize)?, *points.get(t[2] as usize)?])
-    };
-    let triangles: Box<dyn Iterator<Item = [Vec3; 3]>> = if indices.is_empty() {
-        Box::new(points.chunks_exact(3).map(|t| [t[0], t[1], t[2]]))
+/// The plane of instance `instance` of `scene` where it is a flat caster that [`Casters::idle`]
+/// may leave out: triangles, not BLEND, every vertex within `tolerance` of the plane of its
+/// first clear triangle; and either one-sided (its far side is never drawn) or shaded by its
+/// plane's own normal (no normal texture, every vertex normal along the plane's), so that its
+/// far side, turned to a viewer there, faces away from a light before it and receives nothing
+/// of it whatever its visibility.
+fn flat_caster(scene: &Scene, instance: usize, tolerance: f32) -> Option<Vec4> {
+    let inst = scene.instances.get(instance)?;
+    let mesh = scene.meshes.get(inst.mesh)?;
+    let material = scene.materials.get(mesh.material)?;
+    if mesh.topology != Topology::Triangles || material.alpha_mode == AlphaMode::Blend {
+        return None;
+    }
+    let world = |i: usize| mesh.positions.get(i).map(|p| inst.world_from_model.transform_point3(*p));
+    let corners: Box<dyn Iterator<Item = [usize; 3]>> = if mesh.indices.is_empty() {
+        Box::new((0..mesh.positions.len() / 3).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]))
     } else {
-        Box::new(indices.chunks_exact(3).filter_map(triangle))
+        Box::new(mesh.indices.chunks_exact(3).map(|t| [t[0] as usize, t[1] as usize, t[2] as usize]))
     };
-    let (n, origin) = triangles.take(64).find_map(|[a, b, c]| {
+    let (n, origin) = corners.take(64).find_map(|[a, b, c]| {
+        let (a, b, c) = (world(a)?, world(b)?, world(c)?);
         let n = (b - a).cross(c - a);
         (n.length() > 1e-12).then(|| (n.normalize(), a))
     })?;
-    let c = -n.dot(origin);
-    points.iter().all(|p| (n.dot(*p) + c).abs() <= tolerance).then_some(n.extend(c))
+    let plane = n.extend(-n.dot(origin));
+    let on_plane =
+        |p: &Vec3| (plane.truncate().dot(inst.world_from_model.transform_point3(*p)) + plane.w).abs() <= tolerance;
+    if !mesh.positions.iter().all(on_plane) {
+        return None;
+    }
+    let normal_matrix = inst.world_from_model.inverse().transpose();
+    let along_plane = |v: &Vec3| normal_matrix.transform_vector3(*v).normalize_or_zero().dot(n).abs() >= 0.9999;
+    let plain = material.textures.normal.is_none()
+        && material.textures.clearcoat_normal.is_none()
+        && mesh.normals.iter().all(along_plane);
+    (!material.double_sided || plain).then_some(plane)
 }
 
 /// One square map of a light: its projection of the world.
@@ -386,7 +418,7 @@ pub fn cube_coordinates(face: usize, v: Vec3) -> Vec3 {
 const CUBE_AXES: [Vec3; 6] = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z];
 
 /// The maps of each light of `lights` (in the renderer's order) that casts, `casts[i]`, fitted
-/// to `casters`' bounds (leaving out its idle casters), for maps of `shadows.map_size` texels. `None` for a
+/// to `casters`' bounds (the idle casters' among them), for maps of `shadows.map_size` texels. `None` for a
 /// light that does not cast, or that nothing can shadow (nothing casts, or every caster is
 /// behind a spot light).
 pub fn plan(lights: &[Light], casts: &[bool], casters: &Casters, shadows: &Shadows) -> Vec<Option<LightShadow>> {
@@ -576,20 +608,36 @@ mod tests {
         // The sphere is not flat, so it is never idle, whatever the light.
         let casters = Casters::of(&floor_scene(-5.0, None));
         assert_eq!(casters.flat.len(), 1);
-        assert_eq!(casters.flat[0].0, 0);
+        assert_eq!(casters.flat[0].instance, 0);
     }
 
     #[test]
     fn a_tilted_plane_is_flat_and_a_bent_one_is_not() {
+        let mut scene = Scene::new();
+        let material = scene.add_material(Material::default());
         let tilt = Mat4::from_rotation_z(0.4) * Mat4::from_rotation_x(0.9);
-        let quad = shapes::quad(1.0, 0.0, 0);
-        let world: Vec<Vec3> = quad.positions.iter().map(|p| tilt.transform_point3(*p)).collect();
-        let plane = plane_of(world.iter().copied(), &quad.indices, 1e-5).unwrap();
+        let quad = scene.add_mesh(shapes::quad(1.0, 0.0, material));
+        scene.add_instance(quad, tilt);
+        let plane = flat_caster(&scene, 0, 1e-5).unwrap();
         let n = tilt.transform_vector3(Vec3::Z);
         assert!(plane.truncate().dot(n).abs() > 0.99999, "{plane}");
-        let mut bent = world.clone();
-        bent[0] += n * 0.01;
-        assert_eq!(plane_of(bent.into_iter(), &quad.indices, 1e-5), None);
+        scene.meshes[quad].positions[0].z += 0.01;
+        assert_eq!(flat_caster(&scene, 0, 1e-5), None);
+    }
+
+    #[test]
+    fn a_two_sided_flat_caster_qualifies_only_shaded_by_its_own_normal() {
+        let mut scene = Scene::new();
+        let two_sided = scene.add_material(Material { double_sided: true, ..Material::default() });
+        let quad = scene.add_mesh(shapes::quad(1.0, 0.0, two_sided));
+        scene.add_instance(quad, Mat4::IDENTITY);
+        assert!(flat_caster(&scene, 0, 1e-5).is_some(), "normals along its plane");
+        // A bent vertex normal could turn its far side to a light before it: kept in the maps.
+        scene.meshes[quad].normals[0] = Vec3::new(0.3, 0.0, 1.0).normalize();
+        assert_eq!(flat_caster(&scene, 0, 1e-5), None);
+        // One-sided, its far side is never drawn.
+        scene.materials[two_sided].double_sided = false;
+        assert!(flat_caster(&scene, 0, 1e-5).is_some());
     }
 
     #[test]

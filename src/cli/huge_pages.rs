@@ -8,7 +8,9 @@
 //! command that draws shadow maps starts itself again, once, with the tunable added.
 //!
 //! A user's own `GLIBC_TUNABLES` is kept, and one that names `glibc.malloc.hugetlb` (`=0`
-//! turns this off) is left as it is. Where the kernel gives huge pages only to memory that
+//! turns this off) is left as it is. The process started again has
+//! `HALFWAY_STARTED_WITH_HUGE_PAGES=1` in its environment and never starts again; its children
+//! (a shadowed command's own) inherit both. Where the kernel gives huge pages only to memory that
 //! asks (`madvise`, as here) or to all, this takes 0.52 s to 0.40 s (`docs/performance.md`);
 //! where it gives none, nothing changes.
 
@@ -41,13 +43,32 @@ pub fn tunables_with_huge_pages(now: Option<&OsStr>) -> Option<OsString> {
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 pub unsafe fn ask_for_huge_pages() {
     use std::os::unix::process::CommandExt;
+    // Once at most: glibc erases tunables from a privileged (setuid) process's environment, so
+    // the tunable alone would not stop a second start.
+    if std::env::var_os(STARTED_AGAIN).is_some() {
+        return;
+    }
     let Some(tunables) = tunables_with_huge_pages(std::env::var_os("GLIBC_TUNABLES").as_deref()) else { return };
     let Ok(exe) = std::env::current_exe() else { return };
     let mut args = std::env::args_os();
-    let arg0 = args.next().unwrap_or_else(|| exe.clone().into_os_string());
+    let Some(arg0) = args.next() else { return };
+    // Only where this executable is the one the command named (not, say, the dynamic loader
+    // running it, which would take the first argument for the program).
+    if std::path::Path::new(&arg0).file_name() != exe.file_name() {
+        return;
+    }
     // exec only returns on failure, and then this process goes on as it would have.
-    let _ = std::process::Command::new(exe).arg0(arg0).args(args).env("GLIBC_TUNABLES", tunables).exec();
+    let _ = std::process::Command::new(exe)
+        .arg0(arg0)
+        .args(args)
+        .env("GLIBC_TUNABLES", tunables)
+        .env(STARTED_AGAIN, "1")
+        .exec();
 }
+
+/// Set in the environment of the process started again, which then does not start again.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+const STARTED_AGAIN: &str = "HALFWAY_STARTED_WITH_HUGE_PAGES";
 
 /// Elsewhere there is no such tunable.
 #[cfg(not(all(target_os = "linux", target_env = "gnu")))]

@@ -354,9 +354,10 @@ impl CpuRenderer {
         if scene.materials.len() != prepared.materials.len() {
             return Err(crate::render::PoseError { what: "materials" }.into());
         }
-        prepared.meshes = world_meshes(&self.rules.scene(scene));
+        let ruled = self.rules.scene(scene);
+        prepared.meshes = world_meshes(&ruled);
         prepared.instances = scene.instances.len();
-        prepared.casters = crate::shadow::Casters::of(scene);
+        prepared.casters = crate::shadow::Casters::of(&ruled);
         Ok(())
     }
 

@@ -93,7 +93,7 @@ impl SceneShadows {
         }
     }
 
-    /// A new pose: the casters' bounds anew, and every map drawn before out of date.
+    /// A new pose: what the maps are made from anew, and every map drawn before out of date.
     pub fn posed(&mut self, scene: &crate::scene::Scene) {
         self.casters = Casters::of(scene);
         self.pose += 1;
