@@ -78,12 +78,14 @@ struct ShadowFace {
 struct ShadowLight {
     // The light's position (a cube's center).
     eye: vec3<f32>,
-    // Its first face, which is its first layer.
+    // Its first map's layer (its record's index in Shadows.faces).
     first_face: u32,
     // A cube's depth, (a, b): ndc.z = (b - a m) / m at distance m along a face's axis.
     cube_depth: vec2<f32>,
     // A cube's texel at distance 1 (its faces are 90 degrees).
     cube_texel: f32,
+    // Which maps it has: 0 none; ONE_FACE_MAP one; else a cube's faces that have one, bit k
+    // for face k (the others no caster reaches: they read as the far plane, 0).
     faces: u32,
 }
 
@@ -271,6 +273,8 @@ const CLEARCOAT_F0: f32 = 0.04;
 const MAX_LIGHTS: u32 = 512u;
 // The most shadow map faces a pass reads (MAX_SHADOW_FACES in Rust): a cube is six.
 const MAX_SHADOW_FACES: u32 = 256u;
+// ShadowLight.faces of a light with one map (ONE_FACE_MAP in Rust); a cube's are bits 0 to 5.
+const ONE_FACE_MAP: u32 = 64u;
 // The largest change of a receiver plane's map depth per texel (MAX_RECEIVER_SLOPE in Rust).
 const MAX_RECEIVER_SLOPE: f32 = 0.01;
 

@@ -411,6 +411,8 @@ fn pcf_tap(i: u32, f: f32, d_ij: f32, stored: f32) -> f32 {
 // clamps to the edge as the indices are clamped). Rows j and j + 1 are summed side by side,
 // each in the order of i, as one row at a time would be.
 fn pcf(uv: vec2<f32>, d: f32, slope: vec2<f32>, layer: u32) -> f32 {
+    // A face with no map (NO_LAYER) reads as the far plane, 0, as its cleared map would.
+    let drawn = layer != NO_LAYER;
     let t = uv - vec2<f32>(f32(SHADOW_FILTER) * 0.5);
     let origin = floor(t);
     let f = t - origin;
@@ -426,7 +428,8 @@ fn pcf(uv: vec2<f32>, d: f32, slope: vec2<f32>, layer: u32) -> f32 {
             let du_next = origin.x + f32(i + 1u) + 0.5 - uv.x;
             // Clamped to [-1, size - 1]: the same texels, and a corner the sampler can hold.
             let corner = clamp(origin + vec2<f32>(f32(i), f32(j)), vec2<f32>(-1.0), vec2<f32>(shadows.map_size - 1.0));
-            let texels = textureGather(shadow_maps, shadow_sampler, (corner + 1.0) / shadows.map_size, layer);
+            let gathered = textureGather(shadow_maps, shadow_sampler, (corner + 1.0) / shadows.map_size, select(0u, layer, drawn));
+            let texels = select(vec4<f32>(0.0), gathered, drawn);
             row += pcf_tap(i, f.x, nearer + slope.x * du + slope.y * dv, texels.w);
             row += pcf_tap(i + 1u, f.x, nearer + slope.x * du_next + slope.y * dv, texels.z);
             next += pcf_tap(i, f.x, nearer + slope.x * du + slope.y * dv_next, texels.x);
@@ -464,8 +467,19 @@ fn cube_coordinates(face: u32, v: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(-s * v.x, v.y, s * v.z);
 }
 
+// The layer of a face that has no map (a cube's face that no caster reaches).
+const NO_LAYER: u32 = 0xffffffffu;
+
+// The layer of face `face` of a cube: the light's first plus its drawn faces before it;
+// NO_LAYER where the face itself has no map.
+fn cube_layer(light: ShadowLight, face: u32) -> u32 {
+    let drawn_before = countOneBits(light.faces & ((1u << face) - 1u));
+    return select(NO_LAYER, light.first_face + drawn_before, (light.faces & (1u << face)) != 0u);
+}
+
 // Where a receiver falls on a map: (u, v) in texels, its depth there, the depth's slope per
-// texel, the layer, and w (<= 0 behind a perspective map, where nothing is shadowed).
+// texel, the layer (NO_LAYER: none), and w (<= 0 behind a perspective map, where nothing is
+// shadowed).
 struct MapPoint {
     uv: vec2<f32>,
     depth: f32,
@@ -504,7 +518,7 @@ fn on_cube(light: ShadowLight, p: vec3<f32>, n_g: vec3<f32>, l: vec3<f32>) -> Ma
     let ndc = vec3<f32>(d.x / d.z, d.y / d.z, (light.cube_depth.y - light.cube_depth.x * d.z) / d.z);
     let plane = cube_coordinates(face, n_g);
     let slope = plane_slope(plane.x, plane.y, -dot(n_g, biased - light.eye) / light.cube_depth.y, shadows.map_size);
-    return MapPoint(map_texels(ndc.xy), ndc.z, slope, light.first_face + face, d.z);
+    return MapPoint(map_texels(ndc.xy), ndc.z, slope, cube_layer(light, face), d.z);
 }
 
 // V_j of light j (in shading order) at p, normal n_g, towards the light l; 1 without maps.
@@ -518,7 +532,7 @@ fn visibility(j: u32, maps: u32, p: vec3<f32>, n_g: vec3<f32>, l: vec3<f32>) -> 
         return 1.0;
     }
     var at: MapPoint;
-    if maps == MAPS_CUBE || (maps == MAPS_EITHER && light.faces == 6u) {
+    if maps == MAPS_CUBE || (maps == MAPS_EITHER && light.faces != ONE_FACE_MAP) {
         at = on_cube(light, p, n_g, l);
     } else {
         at = on_face(shadows.faces[light.first_face], light.eye, p, n_g, l);

@@ -186,29 +186,28 @@ pub struct ShadowError {
     pub problem: String,
 }
 
-/// The world-space bounds of everything that casts: every visible instance of triangles whose
-/// material is not BLEND. `None` where nothing casts.
-pub fn casters_bounds(scene: &Scene) -> Option<Bounds> {
-    scene
-        .instances
-        .iter()
-        .filter(|inst| !inst.is_hidden())
-        .filter_map(|inst| {
-            let mesh = scene.meshes.get(inst.mesh)?;
-            let material = scene.materials.get(mesh.material)?;
-            let casts = mesh.topology == Topology::Triangles && material.alpha_mode != AlphaMode::Blend;
-            casts.then(|| mesh.bounds().map(|b| b.transformed(inst.world_from_model))).flatten()
-        })
-        .reduce(Bounds::union)
+/// Each instance of `scene` that casts (every visible instance of triangles whose material is
+/// not BLEND), with its world bounds.
+fn each_caster(scene: &Scene) -> impl Iterator<Item = (usize, Bounds)> + '_ {
+    scene.instances.iter().enumerate().filter(|(_, inst)| !inst.is_hidden()).filter_map(|(i, inst)| {
+        let mesh = scene.meshes.get(inst.mesh)?;
+        let material = scene.materials.get(mesh.material)?;
+        let casts = mesh.topology == Topology::Triangles && material.alpha_mode != AlphaMode::Blend;
+        casts.then(|| mesh.bounds().map(|b| (i, b.transformed(inst.world_from_model)))).flatten()
+    })
 }
 
 /// What the maps are made from of a scene: the bounds of what casts, which every map is fitted
-/// to ([`casters_bounds`]), and the flat casters that may be left out of a light's maps (a floor
-/// under everything, [`Casters::idle`]).
+/// to, each caster's own, which say what a cube's faces see ([`Casters::unreached`]), and the
+/// flat casters that may be left out of a light's maps (a floor under everything,
+/// [`Casters::idle`]).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Casters {
     /// The bounds of what casts; `None` where nothing does.
     pub bounds: Option<Bounds>,
+    /// Each instance that casts, with its world bounds: what a cube's face may see
+    /// ([`Casters::unreached`]).
+    each: Vec<(usize, Bounds)>,
     /// The flat casters that qualify ([`flat_caster`]).
     flat: Vec<FlatCaster>,
 }
@@ -262,7 +261,40 @@ impl Casters {
                 .unwrap_or((0.0, 0.0));
             flat.push(FlatCaster { instance, plane, tolerance, others });
         }
-        Casters { bounds: casters_bounds(scene), flat }
+        let each: Vec<(usize, Bounds)> = each_caster(scene).collect();
+        let bounds = each.iter().map(|(_, b)| *b).reduce(Bounds::union);
+        Casters { bounds, each, flat }
+    }
+
+    /// The faces of a cube at `eye` (bit k for face k, [`cube_face`]'s order) that none of the
+    /// casters but the `idle` ones reaches: their maps would hold nothing (the cleared far
+    /// plane, 0), so they are not drawn and read as 0. A caster reaches a face unless its
+    /// bounds lie wholly outside one of the four planes through the eye that bound the face's
+    /// 90° view, widened by a thousandth of each corner's distance, so that no triangle a
+    /// rasterizer draws onto a face's texels is missed for a rounding.
+    pub fn unreached(&self, eye: Vec3, idle: &[usize]) -> u8 {
+        let mut reached = 0u8;
+        for (_, bounds) in self.each.iter().filter(|(i, _)| !idle.contains(i)) {
+            let corners = corners(*bounds);
+            for face in 0..6 {
+                let mut outside = [true; 4];
+                for c in &corners {
+                    let v = *c - eye;
+                    let d = cube_coordinates(face, v);
+                    let m = d.z + 1e-3 * v.length();
+                    for (out, side) in outside.iter_mut().zip([m - d.x, m + d.x, m - d.y, m + d.y]) {
+                        *out &= side < 0.0;
+                    }
+                }
+                if !outside.contains(&true) {
+                    reached |= 1 << face;
+                }
+            }
+            if reached == 0b11_1111 {
+                break;
+            }
+        }
+        !reached & 0b11_1111
     }
 
     /// The instances that draw into none of `light`'s maps: flat casters that can shadow
@@ -364,6 +396,16 @@ pub struct LightShadow {
     pub eye: Vec3,
     /// A cube's projection, the same on its six faces; `None` for one face.
     pub cube: Option<CubeDepth>,
+    /// A cube's faces that no caster reaches (bit k for face k, [`Casters::unreached`]): they
+    /// have no map and read as the far plane, 0, everywhere. 0 for one face.
+    pub unreached: u8,
+}
+
+impl LightShadow {
+    /// The faces that have a map, with their index among the light's faces.
+    pub fn drawn(&self) -> impl Iterator<Item = (usize, &ShadowFace)> {
+        self.faces.iter().enumerate().filter(|(k, _)| self.unreached & (1 << k) == 0)
+    }
 }
 
 /// The depth of a cube's faces, which are 90° (x and y are `d·r / m` and `d·u / m` at distance
@@ -419,8 +461,8 @@ const CUBE_AXES: [Vec3; 6] = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::
 
 /// The maps of each light of `lights` (in the renderer's order) that casts, `casts[i]`, fitted
 /// to `casters`' bounds (the idle casters' among them), for maps of `shadows.map_size` texels. `None` for a
-/// light that does not cast, or that nothing can shadow (nothing casts, or every caster is
-/// behind a spot light).
+/// light that does not cast, or that nothing can shadow (nothing casts, every caster is
+/// behind a spot light, or no caster reaches any face of a cube).
 pub fn plan(lights: &[Light], casts: &[bool], casters: &Casters, shadows: &Shadows) -> Vec<Option<LightShadow>> {
     let size = shadows.map_size as f32;
     // Empty texels around the casters, so that the filter's footprint of a receiver at their
@@ -437,18 +479,25 @@ pub fn plan(lights: &[Light], casts: &[bool], casters: &Casters, shadows: &Shado
                     idle: casters.idle(light),
                     eye: Vec3::ZERO,
                     cube: None,
+                    unreached: 0,
                 }),
-                LightKind::Point { position, .. } => cube(position, bounds, size, casters.idle(light)),
+                LightKind::Point { position, .. } => cube(position, casters, bounds, size, casters.idle(light)),
                 LightKind::Spot { position, direction, cone, .. } => {
                     let half = match cone {
                         SpotCone::Lecture { cutoff, .. } => cutoff,
                         SpotCone::Smooth { outer, .. } => outer,
                     };
                     if half > MAX_SPOT_MAP_HALF_ANGLE {
-                        return cube(position, bounds, size, casters.idle(light));
+                        return cube(position, casters, bounds, size, casters.idle(light));
                     }
                     let face = spot_face(position, direction.normalize(), half, bounds, size, margin)?;
-                    Some(LightShadow { faces: vec![face], idle: casters.idle(light), eye: position, cube: None })
+                    Some(LightShadow {
+                        faces: vec![face],
+                        idle: casters.idle(light),
+                        eye: position,
+                        cube: None,
+                        unreached: 0,
+                    })
                 }
             }
         })
@@ -548,7 +597,7 @@ fn spot_face(eye: Vec3, axis: Vec3, half: f32, casters: Bounds, size: f32, margi
 
 /// A cube of six 90° maps about `eye`, reaching from the casters' nearest point to their
 /// farthest corner (the same range on every face, so a point's depth is comparable on any).
-fn cube(eye: Vec3, casters: Bounds, size: f32, idle: Vec<usize>) -> Option<LightShadow> {
+fn cube(eye: Vec3, each: &Casters, casters: Bounds, size: f32, idle: Vec<usize>) -> Option<LightShadow> {
     let far_corner = corners(casters).iter().map(|c| (*c - eye).length()).fold(0.0, f32::max);
     if far_corner <= 0.0 {
         return None;
@@ -560,7 +609,9 @@ fn cube(eye: Vec3, casters: Bounds, size: f32, idle: Vec<usize>) -> Option<Light
     // tangent of the half-angle is 1 exactly in f32, as cube_coordinates' projection takes it.
     let quarter = std::f32::consts::FRAC_PI_4;
     let faces = CUBE_AXES.iter().map(|&axis| perspective_face(eye, axis, quarter, near, far, size, 0.0)).collect();
-    Some(LightShadow { faces, idle, eye, cube: Some(CubeDepth::new(near, far)) })
+    // No caster reaches any face: nothing is shadowed, no map (V = 1).
+    let unreached = Some(each.unreached(eye, &idle)).filter(|&u| u != 0b11_1111)?;
+    Some(LightShadow { faces, idle, eye, cube: Some(CubeDepth::new(near, far)), unreached })
 }
 
 #[cfg(test)]
@@ -612,6 +663,35 @@ mod tests {
     }
 
     #[test]
+    fn a_cube_draws_only_the_faces_a_caster_reaches() {
+        let scene = floor_scene(-1.0, None);
+        let casters = Casters::of(&scene);
+        // Above the sphere and the floor: only −Y (face 3) sees either.
+        let above = Vec3::new(0.5, 3.0, 0.3);
+        assert_eq!(casters.unreached(above, &[]), 0b11_0111);
+        assert_eq!(casters.unreached(above, &[0]), 0b11_0111);
+        // Beside the sphere, level with it, the floor idle: −X alone; with the floor, −Y too.
+        let beside = Vec3::new(3.0, 0.0, 0.0);
+        assert_eq!(casters.unreached(beside, &[0]), 0b11_1101);
+        assert_eq!(casters.unreached(beside, &[0, 1]), 0b11_1111, "no caster at all");
+        assert_eq!(casters.unreached(beside, &[]) & 0b1010, 0);
+        // Inside a caster's bounds: every face.
+        assert_eq!(casters.unreached(Vec3::new(0.1, 0.2, 0.0), &[0]), 0);
+        // Every vertex of every caster falls on a face that is drawn, wherever the light.
+        for k in 0..200 {
+            let t = k as f32;
+            let eye = Vec3::new(3.0 * (0.37 * t).sin(), 2.5 * (0.23 * t).cos(), 3.0 * (0.71 * t).sin());
+            let unreached = casters.unreached(eye, &[]);
+            for inst in &scene.instances {
+                for p in &scene.meshes[inst.mesh].positions {
+                    let face = cube_face(inst.world_from_model.transform_point3(*p) - eye);
+                    assert_eq!(unreached & (1 << face), 0, "eye {eye}, vertex {p}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn a_tilted_plane_is_flat_and_a_bent_one_is_not() {
         let mut scene = Scene::new();
         let material = scene.add_material(Material::default());
@@ -645,7 +725,9 @@ mod tests {
         let eye = Vec3::new(0.3, 2.0, -0.7);
         let casters = Bounds { min: Vec3::splat(-1.5), max: Vec3::splat(1.5) };
         let shadows = Shadows::default();
-        let cube = cube(eye, casters, shadows.map_size as f32, Vec::new()).unwrap();
+        let each = Casters { bounds: Some(casters), each: vec![(0, casters)], flat: Vec::new() };
+        let cube = cube(eye, &each, casters, shadows.map_size as f32, Vec::new()).unwrap();
+        assert_eq!(cube.unreached, 0, "the eye is inside the bounds");
         let depth = cube.cube.unwrap();
         assert_eq!(std::f32::consts::FRAC_PI_4.tan(), 1.0, "the faces' tangent");
         for (face, map) in cube.faces.iter().enumerate() {

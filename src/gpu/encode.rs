@@ -128,12 +128,28 @@ impl PassEncoder<'_> {
         // light is read: no shadow).
         let surface = aov.is_some_and(|a| !a.is_term());
         let reads_light = (!surface || aov == Some(Aov::Shadow)) && moved.is_none();
-        let shadowed = scene.shadowed_group(self.context, self.pipelines, encoder, view, reads_light);
-        let view_key = ViewKey::of(view, aov, shadowed.is_some());
         // A run draws its instances at once, but for a pass that tells instances apart (the
         // instance AOV reads each one's index, a flow its own moved vertices): one draw each.
         let one_by_one = moved.is_some() || aov == Some(Aov::Instance);
         let draws = scene.pass_draws(view, one_by_one);
+        let style = |shadowed: bool| Style {
+            format: targets.format,
+            view: ViewKey::of(view, aov, shadowed),
+            samples: targets.samples,
+            surface,
+            moved: moved.is_some(),
+        };
+        let maps_pipelines = scene.first_maps_pipelines(view, reads_light);
+        if !maps_pipelines.is_empty() {
+            // The scene's first shadowed pass: the maps' pipelines and its own (generic, as a
+            // scene's first frames are) built side by side, as draw() and the maps would build
+            // each their own one after the other.
+            let style = style(true);
+            let keys: Vec<PipelineKey> =
+                maps_pipelines.into_iter().chain(draws.iter().map(|d| style.key(scene, d))).collect();
+            self.pipelines.generics(&self.context.device, &keys);
+        }
+        let shadowed = scene.shadowed_group(self.context, self.pipelines, encoder, view, reads_light);
         let mut culled = scene.culled_indices();
         let indices = self.cull(encoder, scene, view, &draws, &mut culled);
         let mut pass = self.begin(encoder, view, &targets);
@@ -145,8 +161,7 @@ impl PassEncoder<'_> {
             }
             Indices::Nothing => None,
         });
-        let style =
-            Style { format: targets.format, view: view_key, samples: targets.samples, surface, moved: moved.is_some() };
+        let style = style(shadowed.is_some());
         let group = shadowed.as_ref().unwrap_or(scene.bind_group());
         self.draw(&mut pass, scene, group, &style, moved, draws);
     }

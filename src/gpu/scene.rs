@@ -643,6 +643,12 @@ impl GpuScene {
         self.shadows.group(self, ctx, pipelines, encoder, view, reads_light)
     }
 
+    /// The pipelines of the maps that a pass of `view` draws first where it is the scene's
+    /// first shadowed pass (`shadow.rs`).
+    pub(super) fn first_maps_pipelines(&self, view: &View, reads_light: bool) -> Vec<super::pipeline::PipelineKey> {
+        self.shadows.first_maps_pipelines(self, view, reads_light)
+    }
+
     /// Records `draw` into `pass`, whose pipeline is set: group 0 (`group`) at its instance's
     /// offset, its material and its mesh's buffers where they change since `bound`, then the
     /// draw, of its `culled` indices (a slice and their count) where some clusters are left

@@ -242,9 +242,10 @@ fn wgsl_constant(name: &str) -> f64 {
 
 #[test]
 fn every_mirrored_constant_has_the_shaders_value() {
-    let twins: [(&str, f64); 18] = [
+    let twins: [(&str, f64); 19] = [
         ("MAX_LIGHTS", MAX_LIGHTS as f64),
         ("MAX_SHADOW_FACES", uniforms::MAX_SHADOW_FACES as f64),
+        ("ONE_FACE_MAP", uniforms::ONE_FACE_MAP as f64),
         ("MAX_RECEIVER_SLOPE", crate::shadow::MAX_RECEIVER_SLOPE as f64),
         ("SPECULAR_BLINN_PHONG", uniforms::SPECULAR_BLINN_PHONG as f64),
         ("SPECULAR_PHONG", uniforms::SPECULAR_PHONG as f64),
@@ -427,7 +428,7 @@ fn declared<'a>(text: &'a str, prefix: &str) -> Vec<&'a str> {
 #[test]
 fn the_equation_room_and_shading_rs_are_twins_in_order() {
     // Functions of the equation room with no twin in src/shading.rs, each for its reason.
-    const GPU_ONLY: [&str; 12] = [
+    const GPU_ONLY: [&str; 13] = [
         // The glTF conversions: their twins are scene/material.rs's, where the CPU converts a
         // material once; the GPU converts per fragment, its factors times the textures.
         "n_s_from_roughness",
@@ -447,6 +448,8 @@ fn the_equation_room_and_shading_rs_are_twins_in_order() {
         // The cube's faces are the shadow maps' own: src/shadow.rs on the CPU.
         "cube_face",
         "cube_coordinates",
+        // Which layer holds a cube's face: the GPU's array; the CPU keeps a map per face.
+        "cube_layer",
         // I_La baked or the view's; the CPU reads the scene's.
         "ambient_light",
     ];

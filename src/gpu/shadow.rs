@@ -16,7 +16,7 @@ use super::GpuError;
 use super::pipeline::{self, Fragment, Pipelines, Variant};
 use super::scene::{Draw, GpuScene};
 use super::specialize::{LightKey, Specialization, ViewKey};
-use super::uniforms::{MAX_SHADOW_FACES, ShadowFaceRaw, ShadowLightRaw, ShadowsRaw, ViewUniforms};
+use super::uniforms::{MAX_SHADOW_FACES, ONE_FACE_MAP, ShadowFaceRaw, ShadowLightRaw, ShadowsRaw, ViewUniforms};
 use crate::render::View;
 use crate::scene::Light;
 use crate::shadow::{Casters, LightShadow, Shadows, plan};
@@ -120,7 +120,7 @@ impl SceneShadows {
     /// [`MAX_SHADOW_BYTES`].
     pub fn check(&self, ctx: &GpuContext, view: &View) -> Result<(), GpuError> {
         let Some(plan) = self.plan(&view.shadows) else { return Ok(()) };
-        let faces: usize = plan.iter().flatten().map(|l| l.faces.len()).sum();
+        let faces: usize = plan.iter().flatten().map(|l| l.drawn().count()).sum();
         let limit = (ctx.device.limits().max_texture_array_layers as usize).min(MAX_SHADOW_FACES);
         if faces > limit {
             return Err(GpuError::OverLimit {
@@ -155,7 +155,7 @@ fn records_buffer(ctx: &GpuContext) -> wgpu::Buffer {
 }
 
 /// The records of `plan` for `shadows`, each light at its place in the light buffer
-/// (`buffer_index` of its place in shading order), faces in order, layers in order.
+/// (`buffer_index` of its place in shading order), its drawn faces in order, layers in order.
 fn records(plan: &[Option<LightShadow>], shadows: &Shadows, buffer_index: impl Fn(usize) -> usize) -> Box<ShadowsRaw> {
     let mut raw: Box<ShadowsRaw> = bytemuck::allocation::zeroed_box();
     raw.bias_constant = shadows.bias.constant;
@@ -171,9 +171,9 @@ fn records(plan: &[Option<LightShadow>], shadows: &Shadows, buffer_index: impl F
             first_face: layer,
             cube_depth,
             cube_texel,
-            faces: light.faces.len() as u32,
+            faces: if light.cube.is_some() { u32::from(!light.unreached & 0b11_1111) } else { ONE_FACE_MAP },
         };
-        for face in &light.faces {
+        for (_, face) in light.drawn() {
             raw.faces[layer as usize] = ShadowFaceRaw::new(face, layer);
             layer += 1;
         }
@@ -209,6 +209,15 @@ impl SceneShadows {
         Some(m.group.clone())
     }
 
+    /// The pipelines of the maps that a pass of `view` of `scene` draws first, where it is the
+    /// scene's first shadowed pass (none where it is not, none casts, or the pass `reads_light`
+    /// not), so that they are built beside the pass's own: alone, one pipeline keeps one core.
+    pub fn first_maps_pipelines(&self, scene: &GpuScene, view: &View, reads_light: bool) -> Vec<pipeline::PipelineKey> {
+        let drawn_before = self.maps.lock().unwrap_or_else(|e| e.into_inner()).is_some();
+        let Some(plan) = self.plan(&view.shadows).filter(|_| reads_light && !drawn_before) else { return Vec::new() };
+        plan.iter().flatten().flat_map(|light| caster_draws(scene, &light.idle)).map(caster_key).collect()
+    }
+
     /// Makes the maps of `plan` (`size` texels a side) and records their passes into `encoder`.
     fn draw_maps(
         &self,
@@ -220,7 +229,9 @@ impl SceneShadows {
         size: u32,
     ) -> Maps {
         let device = &ctx.device;
-        let faces: Vec<&crate::shadow::ShadowFace> = plan.iter().flatten().flat_map(|l| &l.faces).collect();
+        // The drawn faces, each light's in order: layer k is the k-th.
+        let faces: Vec<&crate::shadow::ShadowFace> =
+            plan.iter().flatten().flat_map(|l| l.drawn().map(|(_, face)| face)).collect();
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("shadow maps"),
             size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: faces.len() as u32 },
@@ -271,8 +282,7 @@ impl SceneShadows {
             })
             .collect();
         // Each face's light's idle casters, which its pass leaves out.
-        let idle: Vec<&[usize]> =
-            plan.iter().flatten().flat_map(|l| l.faces.iter().map(|_| l.idle.as_slice())).collect();
+        let idle: Vec<&[usize]> = plan.iter().flatten().flat_map(|l| l.drawn().map(|_| l.idle.as_slice())).collect();
         for ((layer, group), idle) in layers.iter().zip(&face_groups).zip(idle) {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("halfway shadow map"),
@@ -317,14 +327,20 @@ fn draw_casters(
     group: &wgpu::BindGroup,
     idle: &[usize],
 ) {
-    let busy = |draw: &&Draw| (draw.instance..draw.instance + draw.count as usize).any(|i| !idle.contains(&i));
-    let casters: Vec<&Draw> = scene.casters().into_iter().filter(busy).collect();
+    let casters = caster_draws(scene, idle);
     let keys: Vec<_> = casters.iter().map(|draw| caster_key(draw)).collect();
     let built = pipelines.generics(&ctx.device, &keys);
     for (draw, pipeline) in casters.into_iter().zip(&built) {
         pass.set_pipeline(pipeline);
         scene.record_caster(pass, group, draw);
     }
+}
+
+/// The draws of `scene` that a map's pass records: its casters' but those whose instances are
+/// all `idle`.
+fn caster_draws<'s>(scene: &'s GpuScene, idle: &[usize]) -> Vec<&'s Draw> {
+    let busy = |draw: &&Draw| (draw.instance..draw.instance + draw.count as usize).any(|i| !idle.contains(&i));
+    scene.casters().into_iter().filter(busy).collect()
 }
 
 /// The pipeline a caster `draw` takes in a map's pass: its vertex stage, depth only, unculled;

@@ -477,8 +477,8 @@ pub struct ShadowFaceRaw {
     pub _pad1: u32,
 }
 
-/// WGSL `ShadowLight`: a light's maps, `faces` of them from `first_face` (0: none), and a
-/// cube's projection (`shadow::CubeDepth`), which the shader computes without the faces.
+/// WGSL `ShadowLight`: a light's maps (`faces`), which take the layers from `first_face` on,
+/// and a cube's projection (`shadow::CubeDepth`), which the shader computes without the faces.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct ShadowLightRaw {
@@ -490,9 +490,13 @@ pub struct ShadowLightRaw {
     pub cube_depth: [f32; 2],
     /// A cube's texel at distance 1; 0 for one face.
     pub cube_texel: f32,
-    /// 0, 1 or 6.
+    /// Which maps it has: 0 none; [`ONE_FACE_MAP`] one; else a cube's faces that have one,
+    /// bit k for face k (the others, `LightShadow::unreached`, read as the far plane).
     pub faces: u32,
 }
+
+/// [`ShadowLightRaw::faces`] of a light with one map (WGSL `ONE_FACE_MAP`).
+pub const ONE_FACE_MAP: u32 = 1 << 6;
 
 /// WGSL `Shadows`: a pass's bias, map size, each light's maps (by its place in the light
 /// buffer) and the faces.
