@@ -35,8 +35,8 @@ fn timed(exe: &Path, args: &[&str], env: &[(&str, &Path)]) -> Result<f64> {
 
 /// `halfway render` at `side`², of a scene with fresh material values each run, against the
 /// same file rendered again, against `--backend cpu` on it, and against `--shadows all` on
-/// another file of fresh values (every light casting: spheres.gltf's sun, point and spot, eight
-/// 2048² maps).
+/// another file of fresh values (every light casting: spheres.gltf's sun, point and spot, five
+/// 2048² maps: the point light's cube draws three faces).
 pub fn first_picture(exe: &Path, tmp: &Path, side: u32, runs: usize) -> Result<Value> {
     println!(
         "\nfirst picture: halfway render of assets/spheres.gltf with material colors never rendered before, \

@@ -1,8 +1,9 @@
 //! Transparent huge pages for the driver's memory, where a command allocates much of it.
 //!
 //! llvmpipe's textures and targets are the driver's `malloc`s, and a shadowed picture's maps are
-//! large (eight faces of 2048² for `assets/spheres.gltf`'s three lights: 128 MiB). Touching them
-//! the first time, 4 KiB page by page, cost a third of such a render's CPU time in page faults.
+//! large (five faces of 2048² for `assets/spheres.gltf`'s three lights: 80 MiB). Touching them
+//! the first time, 4 KiB page by page, cost a third of such a render's CPU time in page faults
+//! (with eight faces, before a cube's unreached faces went undrawn); it still saves about 100 ms.
 //! glibc gives its large, mapped chunks 2 MiB pages (`madvise`) when its tunable
 //! `glibc.malloc.hugetlb=1` asks, but it reads its tunables only as a process starts; so a
 //! command that draws shadow maps starts itself again, once, with the tunable added.
