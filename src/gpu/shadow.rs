@@ -214,7 +214,10 @@ impl SceneShadows {
     /// not), so that they are built beside the pass's own: alone, one pipeline keeps one core.
     pub fn first_maps_pipelines(&self, scene: &GpuScene, view: &View, reads_light: bool) -> Vec<pipeline::PipelineKey> {
         let drawn_before = self.maps.lock().unwrap_or_else(|e| e.into_inner()).is_some();
-        let Some(plan) = self.plan(&view.shadows).filter(|_| reads_light && !drawn_before) else { return Vec::new() };
+        if drawn_before || !reads_light {
+            return Vec::new();
+        }
+        let Some(plan) = self.plan(&view.shadows) else { return Vec::new() };
         plan.iter().flatten().flat_map(|light| caster_draws(scene, &light.idle)).map(caster_key).collect()
     }
 
