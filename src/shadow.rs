@@ -186,14 +186,13 @@ pub struct ShadowError {
     pub problem: String,
 }
 
-/// Each instance of `scene` that casts (every visible instance of triangles whose material is
-/// not BLEND), with its world bounds.
-fn each_caster(scene: &Scene) -> impl Iterator<Item = (usize, Bounds)> + '_ {
-    scene.instances.iter().enumerate().filter(|(_, inst)| !inst.is_hidden()).filter_map(|(i, inst)| {
-        let mesh = scene.meshes.get(inst.mesh)?;
-        let material = scene.materials.get(mesh.material)?;
-        let casts = mesh.topology == Topology::Triangles && material.alpha_mode != AlphaMode::Blend;
-        casts.then(|| mesh.bounds().map(|b| (i, b.transformed(inst.world_from_model)))).flatten()
+/// Whether instance `instance` of `scene`, where visible, casts: its mesh is triangles and its
+/// material is not BLEND.
+fn casts(scene: &Scene, instance: usize) -> bool {
+    let mesh = scene.instances.get(instance).and_then(|inst| scene.meshes.get(inst.mesh));
+    mesh.is_some_and(|mesh| {
+        mesh.topology == Topology::Triangles
+            && scene.materials.get(mesh.material).is_some_and(|m| m.alpha_mode != AlphaMode::Blend)
     })
 }
 
@@ -261,7 +260,7 @@ impl Casters {
                 .unwrap_or((0.0, 0.0));
             flat.push(FlatCaster { instance, plane, tolerance, others });
         }
-        let each: Vec<(usize, Bounds)> = each_caster(scene).collect();
+        let each: Vec<(usize, Bounds)> = visible.into_iter().filter(|(i, _)| casts(scene, *i)).collect();
         let bounds = each.iter().map(|(_, b)| *b).reduce(Bounds::union);
         Casters { bounds, each, flat }
     }
@@ -328,12 +327,12 @@ impl Casters {
 /// far side, turned to a viewer there, faces away from a light before it and receives nothing
 /// of it whatever its visibility.
 fn flat_caster(scene: &Scene, instance: usize, tolerance: f32) -> Option<Vec4> {
+    if !casts(scene, instance) {
+        return None;
+    }
     let inst = scene.instances.get(instance)?;
     let mesh = scene.meshes.get(inst.mesh)?;
     let material = scene.materials.get(mesh.material)?;
-    if mesh.topology != Topology::Triangles || material.alpha_mode == AlphaMode::Blend {
-        return None;
-    }
     let world = |i: usize| mesh.positions.get(i).map(|p| inst.world_from_model.transform_point3(*p));
     let corners: Box<dyn Iterator<Item = [usize; 3]>> = if mesh.indices.is_empty() {
         Box::new((0..mesh.positions.len() / 3).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]))
@@ -597,20 +596,20 @@ fn spot_face(eye: Vec3, axis: Vec3, half: f32, casters: Bounds, size: f32, margi
 
 /// A cube of six 90° maps about `eye`, reaching from the casters' nearest point to their
 /// farthest corner (the same range on every face, so a point's depth is comparable on any).
-fn cube(eye: Vec3, each: &Casters, casters: Bounds, size: f32, idle: Vec<usize>) -> Option<LightShadow> {
-    let far_corner = corners(casters).iter().map(|c| (*c - eye).length()).fold(0.0, f32::max);
+fn cube(eye: Vec3, casters: &Casters, bounds: Bounds, size: f32, idle: Vec<usize>) -> Option<LightShadow> {
+    let far_corner = corners(bounds).iter().map(|c| (*c - eye).length()).fold(0.0, f32::max);
     if far_corner <= 0.0 {
         return None;
     }
     let far = far_corner * (1.0 + 1e-3);
-    let nearest = (eye.clamp(casters.min, casters.max) - eye).length();
+    let nearest = (eye.clamp(bounds.min, bounds.max) - eye).length();
     let near = nearest.max(far * 1e-3);
     // A cube's faces meet at their edges: no margin (the filter clamps at a face's edge). The
     // tangent of the half-angle is 1 exactly in f32, as cube_coordinates' projection takes it.
     let quarter = std::f32::consts::FRAC_PI_4;
     let faces = CUBE_AXES.iter().map(|&axis| perspective_face(eye, axis, quarter, near, far, size, 0.0)).collect();
     // No caster reaches any face: nothing is shadowed, no map (V = 1).
-    let unreached = Some(each.unreached(eye, &idle)).filter(|&u| u != 0b11_1111)?;
+    let unreached = Some(casters.unreached(eye, &idle)).filter(|&u| u != 0b11_1111)?;
     Some(LightShadow { faces, idle, eye, cube: Some(CubeDepth::new(near, far)), unreached })
 }
 
