@@ -32,6 +32,7 @@ mod shader;
 mod shader_tests;
 mod shadow;
 mod specialize;
+mod specialized;
 mod target;
 mod tier;
 mod uniforms;

@@ -6,7 +6,9 @@
 //! back faces), the front face per instance (a mirroring transform turns counter-clockwise into
 //! clockwise), blending and samples per draw and view, the entry points per path (full or
 //! plain). The specialization is the shader's override constants (`specialize.rs`): what the
-//! draw's code needs to know of its structure, never a value it reads.
+//! draw's code needs to know of its structure, never a value it reads. Their values are put in
+//! the code before the driver sees it, and the code they rule out taken away (`specialized.rs`):
+//! each stage of a pipeline is a module of its own.
 //!
 //! Two tiers (see `tier.rs`): the generic pipelines, of the shader as written (every value read
 //! from buffers), are built here on first use and kept for every scene of the same structure, so
@@ -16,13 +18,14 @@
 //! compiled from one process to the next.
 
 use std::collections::HashMap;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use wgpu::{FrontFace, TextureFormat};
 
 use super::dump::WgslDump;
 use super::shader::SHADER_SOURCE;
 use super::specialize::Specialization;
+use super::specialized::Code;
 use super::uniforms::InstanceRaw;
 
 /// The name the generic module is dumped under (`dump.rs`).
@@ -269,7 +272,7 @@ pub type PipelineKey = (TextureFormat, Variant, Specialization);
 /// The generic pipelines built so far, each with when it was last used.
 #[derive(Default)]
 struct Generic {
-    module: Option<wgpu::ShaderModule>,
+    code: Option<Arc<Code>>,
     built: HashMap<PipelineKey, (wgpu::RenderPipeline, u64)>,
     clock: u64,
 }
@@ -438,18 +441,16 @@ impl Pipelines {
         self
     }
 
-    /// The shader module of `source` (the rooms of `shaders/` joined, `shader.rs`, perhaps with
-    /// a scene's baked room), labelled and dumped as `label` where the pipelines dump. wgpu
-    /// reports an error of its text through the caller's error scopes, where `check` names the
-    /// rooms' positions (`shader::located`).
-    pub fn module(&self, device: &wgpu::Device, label: &str, source: String) -> wgpu::ShaderModule {
+    /// The code of `source` (the rooms of `shaders/` joined, `shader.rs`, perhaps with a
+    /// scene's baked room), labelled and dumped as `label` where the pipelines dump, from which
+    /// each pipeline's stages are made (`specialized.rs`). wgpu reports an error of its text
+    /// through the caller's error scopes, where `check` names the rooms' positions
+    /// (`shader::located`).
+    pub fn module(&self, device: &wgpu::Device, label: &str, source: String) -> Code {
         if let Some(dump) = &self.dump {
             dump.write(label, &source);
         }
-        device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(label),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        })
+        Code::new(device, label, source)
     }
 
     /// The generic pipelines of `keys`, in their order, those not built yet built side by side
@@ -467,11 +468,11 @@ impl Pipelines {
             }
         }
         if !missing.is_empty() {
-            let module = generic
-                .module
-                .get_or_insert_with(|| self.module(device, GENERIC_LABEL, SHADER_SOURCE.to_string()))
+            let code = generic
+                .code
+                .get_or_insert_with(|| Arc::new(self.module(device, GENERIC_LABEL, SHADER_SOURCE.to_string())))
                 .clone();
-            for (key, pipeline) in missing.iter().zip(self.build_all(device, &missing, &module)) {
+            for (key, pipeline) in missing.iter().zip(self.build_all(device, &missing, &code)) {
                 // Built, not yet used: the oldest of all until a frame draws with it below.
                 generic.built.insert(*key, (pipeline, 0));
             }
@@ -492,22 +493,16 @@ impl Pipelines {
         out
     }
 
-    /// The pipelines of `keys` with `module`'s code, in their order, built on up to one thread
-    /// per core.
+    /// The pipelines of `keys` with `code`, in their order, built on up to one thread per core.
     ///
     /// wgpu's error scopes are the calling thread's: a build that fails on another thread is
     /// built again on this one, inside the caller's scopes, so that its error reaches the caller
     /// as a build on this thread's would (and never a device's uncaptured-error handler).
-    pub fn build_all(
-        &self,
-        device: &wgpu::Device,
-        keys: &[PipelineKey],
-        module: &wgpu::ShaderModule,
-    ) -> Vec<wgpu::RenderPipeline> {
+    pub fn build_all(&self, device: &wgpu::Device, keys: &[PipelineKey], code: &Code) -> Vec<wgpu::RenderPipeline> {
         let cores = std::thread::available_parallelism().map_or(1, usize::from);
         let threads = cores.min(keys.len());
         if threads <= 1 {
-            return keys.iter().map(|&key| self.build(device, key, module)).collect();
+            return keys.iter().map(|&key| self.build(device, key, code)).collect();
         }
         // Each thread takes the next key not taken: the builds differ in cost by a few times.
         let next = std::sync::atomic::AtomicUsize::new(0);
@@ -519,7 +514,7 @@ impl Pipelines {
                         let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                         let Some(&key) = keys.get(i) else { break };
                         let scopes = super::scopes(device);
-                        let pipeline = self.build(device, key, module);
+                        let pipeline = self.build(device, key, code);
                         if super::check(scopes).is_ok() {
                             built.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(pipeline);
                         }
@@ -528,7 +523,7 @@ impl Pipelines {
             }
         });
         let built = built.into_inner().unwrap_or_else(|e| e.into_inner());
-        keys.iter().zip(built).map(|(&key, p)| p.unwrap_or_else(|| self.build(device, key, module))).collect()
+        keys.iter().zip(built).map(|(&key, p)| p.unwrap_or_else(|| self.build(device, key, code))).collect()
     }
 
     /// How many generic pipelines are kept now.
@@ -541,12 +536,21 @@ impl Pipelines {
         self.cache.as_ref()?.get_data()
     }
 
-    /// The pipeline of `key` with `module`'s code (the generic module, or a scene's baked one).
-    pub fn build(&self, device: &wgpu::Device, key: PipelineKey, module: &wgpu::ShaderModule) -> wgpu::RenderPipeline {
+    /// The pipeline of `key` with `code` (the generic shader, or a scene's baked one): each
+    /// stage a module of its entry point with the key's constants in it.
+    pub fn build(&self, device: &wgpu::Device, key: PipelineKey, code: &Code) -> wgpu::RenderPipeline {
         let (format, variant, specialization) = key;
         let constants = specialization.constants();
-        let compilation_options =
-            || wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
+        let vertex = code.stage(device, wgpu::naga::ShaderStage::Vertex, variant.vertex.entry_point(), &constants);
+        let fragment = variant
+            .fragment
+            .entry_point()
+            .map(|entry| (entry, code.stage(device, wgpu::naga::ShaderStage::Fragment, entry, &constants)));
+        // A stage whose module has its constants in its code is given none.
+        let compilation_options = |stage: &super::specialized::Stage| wgpu::PipelineCompilationOptions {
+            constants: if stage.resolved { &[] } else { &constants },
+            zero_initialize_workgroup_memory: false,
+        };
         let buffers = variant.vertex.buffers();
         let color_target = [Some(wgpu::ColorTargetState {
             format,
@@ -557,9 +561,9 @@ impl Pipelines {
             label: Some("halfway blinn-phong"),
             layout: Some(if variant.vertex.pulls() { &self.pulling_layout } else { &self.layout }),
             vertex: wgpu::VertexState {
-                module,
+                module: &vertex.module,
                 entry_point: Some(variant.vertex.entry_point()),
-                compilation_options: compilation_options(),
+                compilation_options: compilation_options(&vertex),
                 buffers: &buffers,
             },
             primitive: wgpu::PrimitiveState {
@@ -578,10 +582,10 @@ impl Pipelines {
             multisample: wgpu::MultisampleState { count: variant.samples, ..Default::default() },
             // BLEND: color = src · a + dst · (1 − a), alpha = a + dst.a · (1 − a). A shadow map
             // has no color target.
-            fragment: variant.fragment.entry_point().map(|entry_point| wgpu::FragmentState {
-                module,
+            fragment: fragment.as_ref().map(|(entry_point, stage)| wgpu::FragmentState {
+                module: &stage.module,
                 entry_point: Some(entry_point),
-                compilation_options: compilation_options(),
+                compilation_options: compilation_options(stage),
                 targets: if variant.fragment.is_shadow() { &[] } else { &color_target },
             }),
             multiview_mask: None,

@@ -31,6 +31,7 @@ use wgpu::util::DeviceExt;
 
 use super::GpuContext;
 use super::pipeline::{self, PipelineKey, Pipelines, PlacementRaw, PlainVertexRaw, Variant, Vertex, VertexRaw};
+use super::specialized::Code;
 use super::uniforms::{InstanceRaw, LightRaw, MAX_LIGHTS, MaterialRaw, ViewUniforms};
 use crate::scene::{Sampler, TEXTURE_SLOTS};
 
@@ -315,7 +316,7 @@ fn bake(
     stop: &AtomicBool,
 ) -> Vec<(BakedKey, wgpu::RenderPipeline)> {
     let device = &context.device;
-    let mut modules: HashMap<Arc<str>, wgpu::ShaderModule> = HashMap::new();
+    let mut modules: HashMap<Arc<str>, Code> = HashMap::new();
     let mut baked = Vec::new();
     for ((key, block), _) in &job.wanted {
         if stop.load(Ordering::Relaxed) {
@@ -404,7 +405,7 @@ fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<Slots>)]) {
         let group = super::resources::material_group(twin, &pipelines, None, &material, 0, &pairs);
         groups.insert(*slots, group);
     }
-    let mut modules: HashMap<&Arc<str>, wgpu::ShaderModule> = HashMap::new();
+    let mut modules: HashMap<&Arc<str>, Code> = HashMap::new();
     let mut passes: HashMap<(wgpu::TextureFormat, u32), Vec<WarmDraw>> = HashMap::new();
     for ((key, block), slots) in wanted {
         let module = modules
