@@ -12,8 +12,9 @@
 //! So a [`Code`] parses its WGSL once, and for each stage of a pipeline makes a module of that
 //! entry point alone: naga puts the values in (`process_overrides`, which also folds every
 //! expression they decide), then [`prune`] replaces each `if` whose condition is now known by
-//! the branch taken, drops what follows a `return`, `discard`, `break` or `continue`, and naga's
-//! compaction drops the functions and bindings nothing calls any more. Only code that cannot run
+//! the branch taken, drops what follows a `return`, `discard`, `break` or `continue` and the
+//! loops that end before their first turn (the lights of a kind the pipeline has none of), and
+//! naga's compaction drops the functions and bindings nothing calls any more. Only code that cannot run
 //! goes: every operation that runs is the one the driver would have kept, in the same order, so
 //! the pixels are those of the whole shader with its constants (`tests/verify.rs` holds the
 //! tiers to each other and to the reference; the golden suite holds every byte).
@@ -123,7 +124,7 @@ fn parse(source: &str) -> Option<(Module, ModuleInfo)> {
 }
 
 /// The naga module of `entry` alone, its overrides replaced by `constants` and the code they
-/// rule out removed; `None` where naga refuses the values.
+/// rule out removed; `None` where naga refuses the values or the result does not validate.
 fn specialize(
     (module, info): &(Module, ModuleInfo),
     stage: ShaderStage,
@@ -144,6 +145,9 @@ fn specialize(
     let mut resolved = resolved.into_owned();
     prune(&mut resolved);
     naga::compact::compact(&mut resolved, naga::compact::KeepUnused::No);
+    // A module that would not validate is not handed on (the text's takes its place): about
+    // 0.2 ms against the 2 ms of the above.
+    Validator::new(ValidationFlags::all(), Capabilities::all()).validate(&resolved).ok()?;
     Some(resolved)
 }
 
@@ -253,6 +257,40 @@ pub fn prune(module: &mut Module) {
     }
 }
 
+/// Whether a loop of `body`, following the statements `before`, leaves before its first
+/// iteration: a `for (var j = a; j < b; j++)` whose `a` and `b` are known and whose test fails
+/// at `a` (the shader's loop over the lights of a kind the scene has none of). It is known only
+/// where `j` was set to `a` by the statement just before the loop, and the body's first
+/// statement is the test, with a `break` for one branch and nothing in the other; such a loop
+/// runs neither its body nor its `continuing` block.
+fn never_enters(known: &Known, before: &Block, body: &Block) -> bool {
+    let last = before.iter().rev().find(|s| !matches!(s, Statement::Emit(_)));
+    let Some(&Statement::Store { pointer, value }) = last else { return false };
+    let local = |pointer: Handle<Expression>| match known.expressions[pointer] {
+        Expression::LocalVariable(v) => Some(v),
+        _ => None,
+    };
+    let (Some(counter), Some(start)) = (local(pointer), known.value(value)) else { return false };
+    let Some(&Statement::If { condition, ref accept, ref reject }) =
+        body.iter().find(|s| !matches!(s, Statement::Emit(_)))
+    else {
+        return false;
+    };
+    let is_break = |b: &Block| b.len() == 1 && matches!(b[0], Statement::Break);
+    let breaks_when = match (accept.is_empty(), reject.is_empty()) {
+        (true, false) if is_break(reject) => false,
+        (false, true) if is_break(accept) => true,
+        _ => return false,
+    };
+    let Expression::Binary { op, left, right } = known.expressions[condition] else { return false };
+    let Expression::Load { pointer: loaded } = known.expressions[left] else { return false };
+    if local(loaded) != Some(counter) {
+        return false;
+    }
+    let Some(bound) = known.value(right) else { return false };
+    binary(op, start, bound) == Some(Value::Bool(breaks_when))
+}
+
 /// Gives `function` its pruned `body`, and forgets the names of the expressions that only the
 /// removed code evaluated: naga's compaction keeps every named expression, and one that is the
 /// result of a call no longer made would name a function no longer there.
@@ -333,6 +371,9 @@ fn prune_block(
                 }
             }
             Statement::Loop { body, continuing, break_if } => {
+                if never_enters(known, &out, &body) {
+                    continue;
+                }
                 let (body, _) = prune_block(known, returns, body);
                 let (continuing, _) = prune_block(known, returns, continuing);
                 out.push(Statement::Loop { body, continuing, break_if }, span);
@@ -376,7 +417,10 @@ mod tests {
     const SMALL: &str = r#"
 override FLAGS: u32;
 override DONE: bool;
+override FIRST: u32;
+override END: u32;
 fn has(bit: u32) -> bool { return (FLAGS & bit) != 0u; }
+fn in_loop(x: f32, j: u32) -> f32 { return x + f32(j); }
 fn with_one(x: f32) -> f32 { return x + 1.0; }
 fn with_two(x: f32) -> f32 { return x * 2.0; }
 fn not_done(x: f32) -> f32 { return x * 3.0; }
@@ -386,6 +430,8 @@ fn unknown(x: f32) -> f32 { return x * 4.0; }
     if has(1u) { c = with_one(c); }
     if has(2u) { let twice = with_two(c); c = twice; }
     if x > 0.5 { c = unknown(c); }
+    let first = FIRST;
+    for (var j = first; j < END; j++) { c = in_loop(c, j); }
     if DONE { return vec4<f32>(c); }
     return vec4<f32>(not_done(c));
 }
@@ -394,20 +440,24 @@ fn unknown(x: f32) -> f32 { return x * 4.0; }
     #[test]
     fn known_branches_go_with_what_only_they_call_and_what_follows_a_return() {
         let parsed = parse(SMALL).expect("the test shader is valid");
-        let made = |flags: f64, done: f64| {
-            let module = specialize(&parsed, ShaderStage::Fragment, "fs", &[("FLAGS", flags), ("DONE", done)])
-                .expect("specializes");
-            assert!(valid(&module), "flags {flags}, done {done}: the module validates");
+        let made = |flags: f64, done: f64, (first, end): (f64, f64)| {
+            let values = [("FLAGS", flags), ("DONE", done), ("FIRST", first), ("END", end)];
+            let module = specialize(&parsed, ShaderStage::Fragment, "fs", &values).expect("specializes");
+            assert!(valid(&module), "{values:?}: the module validates");
             functions(&module)
         };
-        // `unknown`'s condition depends on the fragment: kept under every value.
-        assert_eq!(made(1.0, 1.0), ["has", "unknown", "with_one"]);
-        assert_eq!(made(2.0, 0.0), ["has", "not_done", "unknown", "with_two"]);
-        assert_eq!(made(3.0, 0.0), ["has", "not_done", "unknown", "with_one", "with_two"]);
-        assert_eq!(made(0.0, 1.0), ["has", "unknown"]);
+        // `unknown`'s condition depends on the fragment: kept under every value. The loop runs
+        // where FIRST < END.
+        let never = (2.0, 2.0);
+        assert_eq!(made(1.0, 1.0, never), ["has", "unknown", "with_one"]);
+        assert_eq!(made(2.0, 0.0, never), ["has", "not_done", "unknown", "with_two"]);
+        assert_eq!(made(3.0, 0.0, (3.0, 1.0)), ["has", "not_done", "unknown", "with_one", "with_two"]);
+        assert_eq!(made(0.0, 1.0, (1.0, 2.0)), ["has", "in_loop", "unknown"]);
+        assert_eq!(made(0.0, 1.0, (0.0, 2.0)), ["has", "in_loop", "unknown"]);
         // Without values for its overrides nothing is made (the driver's constants then apply).
-        assert!(specialize(&parsed, ShaderStage::Fragment, "fs", &[("FLAGS", 1.0)]).is_none());
-        assert!(specialize(&parsed, ShaderStage::Vertex, "fs", &[("FLAGS", 1.0), ("DONE", 1.0)]).is_none());
+        let all = [("FLAGS", 1.0), ("DONE", 1.0), ("FIRST", 0.0), ("END", 0.0)];
+        assert!(specialize(&parsed, ShaderStage::Fragment, "fs", &all[..2]).is_none());
+        assert!(specialize(&parsed, ShaderStage::Vertex, "fs", &all).is_none());
     }
 
     /// The first sphere of assets/spheres.gltf's constants, with `changes` made by name.
@@ -441,7 +491,14 @@ fn unknown(x: f32) -> f32 { return x * 4.0; }
             ("CLEARCOAT", 1.0),
             ("SHADOW_FILTER", 3.0),
         ]);
-        let plain = constants(&[("TEXTURES", 0.0), ("CLEARCOAT", 0.0), ("SHADOW_FILTER", 0.0)]);
+        let plain = constants(&[
+            ("DIRECTIONAL_LIGHTS", 1.0),
+            ("POINT_LIGHTS", 0.0),
+            ("SPOT_LIGHTS", 0.0),
+            ("TEXTURES", 0.0),
+            ("CLEARCOAT", 0.0),
+            ("SHADOW_FILTER", 0.0),
+        ]);
         for ep in &parsed.0.entry_points {
             let (stage, entry) = (ep.stage, ep.name.as_str());
             for (what, values) in [("everything", &everything), ("plain", &plain)] {
@@ -464,11 +521,15 @@ fn unknown(x: f32) -> f32 { return x * 4.0; }
             assert!(pruned.functions.len() <= whole(&plain).functions.len(), "{entry}");
             if entry == "fs_main" {
                 let (before, after) = (functions(&whole(&plain)), functions(&pruned));
-                for gone in ["clearcoated_color", "clearcoat_sum", "pcf", "shadow_share"] {
+                for gone in ["clearcoated_color", "clearcoat_sum", "pcf", "shadow_share", "point_sample", "spot_sample"]
+                {
                     assert!(before.iter().any(|f| f == gone), "{gone} is in the whole code");
                     assert!(!after.iter().any(|f| f == gone), "{gone} is gone from a plain fs_main");
                 }
-                assert!(functions(&specialize(&parsed, stage, entry, &everything).unwrap()).iter().any(|f| f == "pcf"));
+                let all = functions(&specialize(&parsed, stage, entry, &everything).unwrap());
+                for kept in ["pcf", "point_sample", "spot_sample", "directional_sample", "clearcoat_sum"] {
+                    assert!(all.iter().any(|f| f == kept), "{kept} is in fs_main with everything on");
+                }
             }
         }
     }
