@@ -245,14 +245,14 @@ pub fn prune(module: &mut Module) {
         let body = std::mem::take(&mut module.functions[handle].body);
         let function = &module.functions[handle];
         let mut known = Known { module, expressions: &function.expressions, arguments: &[], calls: HashMap::new() };
-        let (body, _) = prune_block(&mut known, &returns, body);
+        let (body, _) = prune_block(&mut known, &returns, body, true);
         settle(&mut module.functions[handle], body);
     }
     for i in 0..module.entry_points.len() {
         let body = std::mem::take(&mut module.entry_points[i].function.body);
         let function = &module.entry_points[i].function;
         let mut known = Known { module, expressions: &function.expressions, arguments: &[], calls: HashMap::new() };
-        let (body, _) = prune_block(&mut known, &returns, body);
+        let (body, _) = prune_block(&mut known, &returns, body, true);
         settle(&mut module.entry_points[i].function, body);
     }
 }
@@ -271,10 +271,12 @@ fn never_enters(known: &Known, before: &Block, body: &Block) -> bool {
         _ => None,
     };
     let (Some(counter), Some(start)) = (local(pointer), known.value(value)) else { return false };
-    let Some(&Statement::If { condition, ref accept, ref reject }) =
-        body.iter().find(|s| !matches!(s, Statement::Emit(_)))
-    else {
-        return false;
+    let Some(test) = body.iter().position(|s| !matches!(s, Statement::Emit(_))) else { return false };
+    let Statement::If { condition, ref accept, ref reject } = body[test] else { return false };
+    // The test and its load are evaluated in the loop, after the store (an expression evaluated
+    // before the store would hold the variable's older value).
+    let evaluated_here = |e: Handle<Expression>| {
+        body[..test].iter().any(|s| matches!(s, Statement::Emit(range) if range.clone().any(|h| h == e)))
     };
     let is_break = |b: &Block| b.len() == 1 && matches!(b[0], Statement::Break);
     let breaks_when = match (accept.is_empty(), reject.is_empty()) {
@@ -284,7 +286,7 @@ fn never_enters(known: &Known, before: &Block, body: &Block) -> bool {
     };
     let Expression::Binary { op, left, right } = known.expressions[condition] else { return false };
     let Expression::Load { pointer: loaded } = known.expressions[left] else { return false };
-    if local(loaded) != Some(counter) {
+    if local(loaded) != Some(counter) || !evaluated_here(condition) || !evaluated_here(left) {
         return false;
     }
     let Some(bound) = known.value(right) else { return false };
@@ -323,14 +325,21 @@ fn settle(function: &mut Function, body: Block) {
 }
 
 /// `block` pruned, and whether it ends by leaving (a `return`, `discard`, `break` or
-/// `continue`), so that what follows it cannot run.
+/// `continue`), so that what follows it cannot run. With `cut`, what follows such a statement
+/// goes; without it (the body of a loop with a `continuing` block or a `break if`, which may read
+/// what the body evaluates, and would then name a call no longer made) it stays.
 fn prune_block(
     known: &mut Known,
     returns: &HashMap<Handle<Function>, Handle<Expression>>,
     block: Block,
+    cut: bool,
 ) -> (Block, bool) {
     let mut out = Block::with_capacity(block.len());
+    let mut left = false;
     for (statement, span) in block.span_into_iter() {
+        if left && cut {
+            break;
+        }
         match statement {
             Statement::Call { function, ref arguments, result: Some(result) } => {
                 if let Some(&value) = returns.get(&function) {
@@ -349,40 +358,37 @@ fn prune_block(
             }
             Statement::If { condition, accept, reject } => match known.value(condition) {
                 Some(Value::Bool(taken)) => {
-                    let (taken, leaves) = prune_block(known, returns, if taken { accept } else { reject });
+                    let (taken, leaves) = prune_block(known, returns, if taken { accept } else { reject }, true);
                     if !taken.is_empty() {
                         out.push(Statement::Block(taken), span);
                     }
-                    if leaves {
-                        return (out, true);
-                    }
+                    left |= leaves;
                 }
                 _ => {
-                    let (accept, _) = prune_block(known, returns, accept);
-                    let (reject, _) = prune_block(known, returns, reject);
+                    let (accept, _) = prune_block(known, returns, accept, true);
+                    let (reject, _) = prune_block(known, returns, reject, true);
                     out.push(Statement::If { condition, accept, reject }, span);
                 }
             },
             Statement::Block(inner) => {
-                let (inner, leaves) = prune_block(known, returns, inner);
+                let (inner, leaves) = prune_block(known, returns, inner, true);
                 out.push(Statement::Block(inner), span);
-                if leaves {
-                    return (out, true);
-                }
+                left |= leaves;
             }
             Statement::Loop { body, continuing, break_if } => {
                 if never_enters(known, &out, &body) {
                     continue;
                 }
-                let (body, _) = prune_block(known, returns, body);
-                let (continuing, _) = prune_block(known, returns, continuing);
+                let cut = continuing.is_empty() && break_if.is_none();
+                let (body, _) = prune_block(known, returns, body, cut);
+                let (continuing, _) = prune_block(known, returns, continuing, true);
                 out.push(Statement::Loop { body, continuing, break_if }, span);
             }
             Statement::Switch { selector, cases } => {
                 let cases = cases
                     .into_iter()
                     .map(|mut case| {
-                        case.body = prune_block(known, returns, std::mem::take(&mut case.body)).0;
+                        case.body = prune_block(known, returns, std::mem::take(&mut case.body), true).0;
                         case
                     })
                     .collect();
@@ -390,12 +396,12 @@ fn prune_block(
             }
             Statement::Return { .. } | Statement::Kill | Statement::Break | Statement::Continue => {
                 out.push(statement, span);
-                return (out, true);
+                left = true;
             }
             other => out.push(other, span),
         }
     }
-    (out, false)
+    (out, left)
 }
 
 #[cfg(test)]
@@ -421,6 +427,7 @@ override FIRST: u32;
 override END: u32;
 fn has(bit: u32) -> bool { return (FLAGS & bit) != 0u; }
 fn in_loop(x: f32, j: u32) -> f32 { return x + f32(j); }
+fn in_while(x: f32) -> f32 { return x - 1.0; }
 fn with_one(x: f32) -> f32 { return x + 1.0; }
 fn with_two(x: f32) -> f32 { return x * 2.0; }
 fn not_done(x: f32) -> f32 { return x * 3.0; }
@@ -432,6 +439,11 @@ fn unknown(x: f32) -> f32 { return x * 4.0; }
     if x > 0.5 { c = unknown(c); }
     let first = FIRST;
     for (var j = first; j < END; j++) { c = in_loop(c, j); }
+    // The test is evaluated before the store: it reads FIRST, not END.
+    var k = first;
+    let go = k < END;
+    k = END;
+    while go { c = in_while(c); break; }
     if DONE { return vec4<f32>(c); }
     return vec4<f32>(not_done(c));
 }
@@ -449,15 +461,41 @@ fn unknown(x: f32) -> f32 { return x * 4.0; }
         // `unknown`'s condition depends on the fragment: kept under every value. The loop runs
         // where FIRST < END.
         let never = (2.0, 2.0);
-        assert_eq!(made(1.0, 1.0, never), ["has", "unknown", "with_one"]);
-        assert_eq!(made(2.0, 0.0, never), ["has", "not_done", "unknown", "with_two"]);
-        assert_eq!(made(3.0, 0.0, (3.0, 1.0)), ["has", "not_done", "unknown", "with_one", "with_two"]);
-        assert_eq!(made(0.0, 1.0, (1.0, 2.0)), ["has", "in_loop", "unknown"]);
-        assert_eq!(made(0.0, 1.0, (0.0, 2.0)), ["has", "in_loop", "unknown"]);
+        // The `while`, whose test was evaluated before its variable's last store, is never known.
+        assert_eq!(made(1.0, 1.0, never), ["has", "in_while", "unknown", "with_one"]);
+        assert_eq!(made(2.0, 0.0, never), ["has", "in_while", "not_done", "unknown", "with_two"]);
+        assert_eq!(made(3.0, 0.0, (3.0, 1.0)), ["has", "in_while", "not_done", "unknown", "with_one", "with_two"]);
+        assert_eq!(made(0.0, 1.0, (1.0, 2.0)), ["has", "in_loop", "in_while", "unknown"]);
+        assert_eq!(made(0.0, 1.0, (0.0, 2.0)), ["has", "in_loop", "in_while", "unknown"]);
         // Without values for its overrides nothing is made (the driver's constants then apply).
         let all = [("FLAGS", 1.0), ("DONE", 1.0), ("FIRST", 0.0), ("END", 0.0)];
         assert!(specialize(&parsed, ShaderStage::Fragment, "fs", &all[..2]).is_none());
         assert!(specialize(&parsed, ShaderStage::Vertex, "fs", &all).is_none());
+    }
+
+    #[test]
+    fn a_loop_whose_continuing_block_reads_its_body_keeps_the_body_whole() {
+        // Its `continuing` reads `x`, a call's result: cutting the body after the known `break`
+        // would leave `x` naming a call no longer made (and naga's compaction panicking).
+        let shader = r#"
+override DONE: bool;
+fn g(x: f32) -> f32 { return x * 5.0; }
+@fragment fn fs(@location(0) x0: f32) -> @location(0) vec4<f32> {
+    var c = x0;
+    loop {
+        if DONE { break; }
+        let x = g(c);
+        continuing { c = c + x; break if c > 10.0; }
+    }
+    return vec4<f32>(c);
+}
+"#;
+        let parsed = parse(shader).expect("the test shader is valid");
+        for done in [0.0, 1.0] {
+            let module = specialize(&parsed, ShaderStage::Fragment, "fs", &[("DONE", done)]).expect("specializes");
+            assert!(valid(&module));
+            assert_eq!(functions(&module), ["g"]);
+        }
     }
 
     /// The first sphere of assets/spheres.gltf's constants, with `changes` made by name.
