@@ -25,7 +25,7 @@ use wgpu::{FrontFace, TextureFormat};
 use super::dump::WgslDump;
 use super::shader::SHADER_SOURCE;
 use super::specialize::Specialization;
-use super::specialized::Code;
+use super::specialized::{Code, Stage};
 use super::uniforms::InstanceRaw;
 
 /// The name the generic module is dumped under (`dump.rs`).
@@ -446,7 +446,7 @@ impl Pipelines {
     /// each pipeline's stages are made (`specialized.rs`). wgpu reports an error of its text
     /// through the caller's error scopes, where `check` names the rooms' positions
     /// (`shader::located`).
-    pub fn module(&self, device: &wgpu::Device, label: &str, source: String) -> Code {
+    pub fn code(&self, device: &wgpu::Device, label: &str, source: String) -> Code {
         if let Some(dump) = &self.dump {
             dump.write(label, &source);
         }
@@ -470,7 +470,7 @@ impl Pipelines {
         if !missing.is_empty() {
             let code = generic
                 .code
-                .get_or_insert_with(|| Arc::new(self.module(device, GENERIC_LABEL, SHADER_SOURCE.to_string())))
+                .get_or_insert_with(|| Arc::new(self.code(device, GENERIC_LABEL, SHADER_SOURCE.to_string())))
                 .clone();
             for (key, pipeline) in missing.iter().zip(self.build_all(device, &missing, &code)) {
                 // Built, not yet used: the oldest of all until a frame draws with it below.
@@ -547,7 +547,7 @@ impl Pipelines {
             .entry_point()
             .map(|entry| (entry, code.stage(device, wgpu::naga::ShaderStage::Fragment, entry, &constants)));
         // A stage whose module has its constants in its code is given none.
-        let compilation_options = |stage: &super::specialized::Stage| wgpu::PipelineCompilationOptions {
+        let compilation_options = |stage: &Stage| wgpu::PipelineCompilationOptions {
             constants: if stage.resolved { &[] } else { &constants },
             zero_initialize_workgroup_memory: false,
         };
@@ -701,9 +701,9 @@ mod tests {
 
         // 3 samples per pixel is a validation error of the build: caught by this thread's scope,
         // as a build on this thread's own would be, while the good key beside it builds.
-        let module = pipelines.module(device, GENERIC_LABEL, SHADER_SOURCE.to_string());
+        let code = pipelines.code(device, GENERIC_LABEL, SHADER_SOURCE.to_string());
         let scopes = super::super::scopes(device);
-        let built = pipelines.build_all(device, &[key(3, true), key(4, true)], &module);
+        let built = pipelines.build_all(device, &[key(3, true), key(4, true)], &code);
         assert_eq!(built.len(), 2);
         assert!(super::super::check(scopes).is_err(), "the bad build's error reached the caller");
         assert_eq!(escaped.load(Ordering::Relaxed), 0, "an error escaped to the uncaptured-error handler");
@@ -727,7 +727,7 @@ mod tests {
             let at = room.text.lines().position(|l| l == line).expect("the line to break") + 1;
             let column = bad.find(if file == "shading.wgsl" { "no_such_value" } else { "surface(" }).unwrap() + 1;
             let scopes = super::super::scopes(device);
-            pipelines.module(device, label, joined_with(file, &room.text.replacen(line, bad, 1)));
+            pipelines.code(device, label, joined_with(file, &room.text.replacen(line, bad, 1)));
             let error = super::super::check(scopes).expect_err("the bad copy is an error").to_string();
             assert!(error.contains(&format!("shaders/{file}:{at}:{column}")), "{file}:{at}:{column}:\n{error}");
             // The quoted line too, by its number in the room.

@@ -225,9 +225,10 @@ fn binary(op: BinaryOperator, a: Value, b: Value) -> Option<Value> {
     })
 }
 
-/// Replaces in every function of `module` each `if` whose condition is known by the branch it
-/// takes, and drops the statements that follow one that leaves the block.
-pub fn prune(module: &mut Module) {
+/// Prunes every function of `module`: each `if` whose condition is known replaced by the branch
+/// it takes, what follows a statement that leaves its block dropped, and each loop that ends
+/// before its first turn ([`never_enters`]) dropped.
+fn prune(module: &mut Module) {
     // Functions whose result is known from their arguments: a body of one `return`.
     let returns: HashMap<Handle<Function>, Handle<Expression>> = module
         .functions
@@ -240,19 +241,20 @@ pub fn prune(module: &mut Module) {
             }
         })
         .collect();
+    // Each body is taken out to be pruned against the module it belongs to, then put back.
+    let pruned = |module: &Module, function: &Function, body: Block| {
+        let mut known = Known { module, expressions: &function.expressions, arguments: &[], calls: HashMap::new() };
+        prune_block(&mut known, &returns, body, true).0
+    };
     let handles: Vec<Handle<Function>> = module.functions.iter().map(|(h, _)| h).collect();
     for handle in handles {
         let body = std::mem::take(&mut module.functions[handle].body);
-        let function = &module.functions[handle];
-        let mut known = Known { module, expressions: &function.expressions, arguments: &[], calls: HashMap::new() };
-        let (body, _) = prune_block(&mut known, &returns, body, true);
+        let body = pruned(module, &module.functions[handle], body);
         settle(&mut module.functions[handle], body);
     }
     for i in 0..module.entry_points.len() {
         let body = std::mem::take(&mut module.entry_points[i].function.body);
-        let function = &module.entry_points[i].function;
-        let mut known = Known { module, expressions: &function.expressions, arguments: &[], calls: HashMap::new() };
-        let (body, _) = prune_block(&mut known, &returns, body, true);
+        let body = pruned(module, &module.entry_points[i].function, body);
         settle(&mut module.entry_points[i].function, body);
     }
 }

@@ -316,7 +316,7 @@ fn bake(
     stop: &AtomicBool,
 ) -> Vec<(BakedKey, wgpu::RenderPipeline)> {
     let device = &context.device;
-    let mut modules: HashMap<Arc<str>, Code> = HashMap::new();
+    let mut codes: HashMap<Arc<str>, Code> = HashMap::new();
     let mut baked = Vec::new();
     for ((key, block), _) in &job.wanted {
         if stop.load(Ordering::Relaxed) {
@@ -325,10 +325,10 @@ fn bake(
         // Every kind of error caught here, on the bake's own thread: an embedder's device
         // must not hear of halfway's pipelines through its uncaptured-error handler.
         let scope = super::scopes(device);
-        let module = modules
+        let code = codes
             .entry(block.clone())
-            .or_insert_with(|| pipelines.module(device, pipeline::BAKED_LABEL, baked_source(block)));
-        let built = pipelines.build(device, *key, module);
+            .or_insert_with(|| pipelines.code(device, pipeline::BAKED_LABEL, baked_source(block)));
+        let built = pipelines.build(device, *key, code);
         if super::check(scope).is_ok() {
             baked.push(((*key, block.clone()), built));
         }
@@ -405,13 +405,12 @@ fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<Slots>)]) {
         let group = super::resources::material_group(twin, &pipelines, None, &material, 0, &pairs);
         groups.insert(*slots, group);
     }
-    let mut modules: HashMap<&Arc<str>, Code> = HashMap::new();
+    let mut codes: HashMap<&Arc<str>, Code> = HashMap::new();
     let mut passes: HashMap<(wgpu::TextureFormat, u32), Vec<WarmDraw>> = HashMap::new();
     for ((key, block), slots) in wanted {
-        let module = modules
-            .entry(block)
-            .or_insert_with(|| pipelines.module(device, pipeline::BAKED_LABEL, baked_source(block)));
-        let built = pipelines.build(device, *key, module);
+        let code =
+            codes.entry(block).or_insert_with(|| pipelines.code(device, pipeline::BAKED_LABEL, baked_source(block)));
+        let built = pipelines.build(device, *key, code);
         let (format, variant, _) = *key;
         passes.entry((format, variant.samples)).or_default().push((built, variant, slots));
     }
