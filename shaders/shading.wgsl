@@ -347,8 +347,9 @@ fn shadowed(sample: LightSample, v_j: f32) -> LightSample {
 }
 
 // Which maps visibility may find for a light of a kind: a directional light's are one face, a
-// point light's a cube, a spot light's either (a cube past MAX_SPOT_MAP_HALF_ANGLE). Every call
-// names its kind, so the compiler drops the other way's code, which llvmpipe would run masked.
+// point light's a cube, a spot light's either (a cube past MAX_SPOT_MAP_HALF_ANGLE), or the
+// scene's SPOT_MAPS where its spots are all of one way. Every call names its kind, so the
+// compiler drops the other way's code, which llvmpipe would run masked.
 const MAPS_ONE_FACE: u32 = 1u;
 const MAPS_CUBE: u32 = 6u;
 const MAPS_EITHER: u32 = 0u;
@@ -625,7 +626,7 @@ fn clearcoat_sum(cc: ClearcoatCoefficients, n: vec3<f32>, n_g: vec3<f32>, v: vec
     for (var j = spots; j < end; j++) {
         let light = lights[j];
         let sample = spot_sample(light, p);
-        sum += clearcoat_term(cc, n, v, light.intensity, shadowed_where_lit(j, MAPS_EITHER, sample, n, p, n_g));
+        sum += clearcoat_term(cc, n, v, light.intensity, shadowed_where_lit(j, SPOT_MAPS, sample, n, p, n_g));
     }
     return sum;
 }
@@ -669,7 +670,7 @@ fn shade(c: Coefficients, model: u32, n: vec3<f32>, n_g: vec3<f32>, v: vec3<f32>
     for (var j = spots; j < end; j++) {
         let light = lights[j];
         let sample = spot_sample(light, p);
-        color += light_term(c, model, n, v, light.intensity, shadowed_where_lit(j, MAPS_EITHER, sample, n, p, n_g));
+        color += light_term(c, model, n, v, light.intensity, shadowed_where_lit(j, SPOT_MAPS, sample, n, p, n_g));
     }
     return color;
 }

@@ -41,6 +41,16 @@ pub const MAX_FILTER: u32 = 8;
 /// of its texels near its edges.
 pub const MAX_SPOT_MAP_HALF_ANGLE: f32 = std::f32::consts::FRAC_PI_3;
 
+/// Whether a spot light of `cone` casts through a cube (wider than [`MAX_SPOT_MAP_HALF_ANGLE`])
+/// rather than one perspective map: what its plan draws and its pipelines read.
+pub fn spot_casts_through_cube(cone: &SpotCone) -> bool {
+    let half = match cone {
+        SpotCone::Lecture { cutoff, .. } => cutoff,
+        SpotCone::Smooth { outer, .. } => outer,
+    };
+    *half > MAX_SPOT_MAP_HALF_ANGLE
+}
+
 /// Which of a scene's lights cast shadows.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
@@ -482,13 +492,13 @@ pub fn plan(lights: &[Light], casts: &[bool], casters: &Casters, shadows: &Shado
                 }),
                 LightKind::Point { position, .. } => cube(position, casters, bounds, size, casters.idle(light)),
                 LightKind::Spot { position, direction, cone, .. } => {
+                    if spot_casts_through_cube(&cone) {
+                        return cube(position, casters, bounds, size, casters.idle(light));
+                    }
                     let half = match cone {
                         SpotCone::Lecture { cutoff, .. } => cutoff,
                         SpotCone::Smooth { outer, .. } => outer,
                     };
-                    if half > MAX_SPOT_MAP_HALF_ANGLE {
-                        return cube(position, casters, bounds, size, casters.idle(light));
-                    }
                     let face = spot_face(position, direction.normalize(), half, bounds, size, margin)?;
                     Some(LightShadow {
                         faces: vec![face],

@@ -216,7 +216,20 @@ fn a_sphere_under_a_point_or_spot_light_casts_the_circle_of_its_cone() {
     let point = Light::point(at, Vec3::ONE, Attenuation::INVERSE_SQUARE);
     let cone = SpotCone::Smooth { inner: 55f32.to_radians(), outer: 60f32.to_radians() };
     let spot = Light::spot(at, Vec3::NEG_Y, Vec3::ONE, Attenuation::INVERSE_SQUARE, cone);
-    run(&[above_case("point", point, 6.0, 2.0), above_case("spot", spot, 6.0, 2.0)]);
+    // Wider than 60°, a spot casts through a cube, as the point light does.
+    let wide = SpotCone::Smooth { inner: 70f32.to_radians(), outer: 75f32.to_radians() };
+    let wide_spot =
+        |intensity: f32| Light::spot(at, Vec3::NEG_Y, Vec3::splat(intensity), Attenuation::INVERSE_SQUARE, wide);
+    // A spot of each way in one scene, each half as bright: the pipelines then take each
+    // spot's way from its record (the others know it from the scene: overrides.rs, SpotMaps).
+    let mut both = above_case("narrow and a wide spot", wide_spot(0.5), 6.0, 2.0);
+    both.scene.lights.push(Light::spot(at, Vec3::NEG_Y, Vec3::splat(0.5), Attenuation::INVERSE_SQUARE, cone));
+    run(&[
+        above_case("point", point, 6.0, 2.0),
+        above_case("spot", spot, 6.0, 2.0),
+        above_case("wide spot", wide_spot(1.0), 6.0, 2.0),
+        both,
+    ]);
 }
 
 #[test]

@@ -650,6 +650,39 @@ fn every_khronos_sample_agrees_on_both_renderers() {
 }
 
 #[test]
+fn spots_that_cast_through_cubes_agree_on_both_renderers() {
+    // assets/spheres.gltf's spot widened past 60°, so that it casts through a cube whose faces
+    // its casters' shadows cross: alone (its pipelines know the way from the scene's lights) and
+    // beside the narrow spot it was (they take each spot's way from its record).
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/spheres.gltf");
+    let narrow = halfway::load_gltf(path, &halfway::ImportOptions::default()).unwrap().scene;
+    let at = narrow.lights.iter().position(|l| matches!(l.kind, LightKind::Spot { .. })).expect("a spot light");
+    let mut wide = narrow.clone();
+    if let LightKind::Spot { cone, .. } = &mut wide.lights[at].kind {
+        *cone = SpotCone::Smooth { inner: 65f32.to_radians(), outer: 75f32.to_radians() };
+    }
+    let mut both = wide.clone();
+    both.lights.push(narrow.lights[at].clone());
+    let mut failures = Vec::new();
+    for (name, scene) in [("a wide spot", wide), ("a wide and a narrow spot", both)] {
+        let mut view = View::resolve(&scene, &ViewSpec::default().with_size(Some((160, 160)))).unwrap();
+        let mut shadows = halfway::Shadows::of(halfway::ShadowLights::All);
+        shadows.map_size = 512;
+        view.shadows = shadows;
+        let (generic, baked) = render_gpu_tiers(&scene, std::slice::from_ref(&view));
+        let tolerance = halfway::golden::gpu_vs_reference_sampled(view.format, false, 1);
+        let report = compare(&generic[0], &render_cpu(&scene, &view), &tolerance).unwrap();
+        if !report.passed() {
+            failures.push(format!("{name}: {report}"));
+        }
+        if let Some(difference) = bytes_differ(&baked[0], &generic[0]) {
+            failures.push(format!("{name}: the tiers differ: {difference}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
 fn every_khronos_sample_agrees_on_both_renderers_with_shadows() {
     // Every light casting, 512² maps (the reference draws each map on the CPU), one sample, at
     // 160²: GPU against the reference with the same tolerance, and the tiers byte for byte.

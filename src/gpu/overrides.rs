@@ -83,6 +83,49 @@ impl Cones {
     }
 }
 
+/// `SPOT_MAPS`: the maps that a scene's spot lights cast (WGSL `MAPS_*`), by their cones
+/// ([`spot_casts_through_cube`](crate::shadow::spot_casts_through_cube)), so that a pipeline
+/// whose spots are all of one way has the other way's code dropped (llvmpipe would run both,
+/// masked, and build both into every pipeline). A scene of no spot light is
+/// [`SpotMaps::OneFace`], whose loop then runs no times.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum SpotMaps {
+    /// `MAPS_EITHER`: some of each, chosen per light by its record.
+    Either = 0,
+    /// `MAPS_ONE_FACE`: one perspective map each.
+    #[default]
+    OneFace = 1,
+    /// `MAPS_CUBE`: a cube each.
+    Cube = 6,
+}
+
+impl SpotMaps {
+    /// Every value.
+    #[cfg(test)] // what `shader_tests.rs` walks
+    pub const ALL: [SpotMaps; 3] = [SpotMaps::Either, SpotMaps::OneFace, SpotMaps::Cube];
+
+    /// The value for spot lights of which some cast through one map (`one_face`) and some
+    /// through a cube (`cube`).
+    pub fn of(one_face: bool, cube: bool) -> Self {
+        match (one_face, cube) {
+            (true, true) => SpotMaps::Either,
+            (false, true) => SpotMaps::Cube,
+            _ => SpotMaps::OneFace,
+        }
+    }
+
+    /// The WGSL constant it is.
+    #[cfg(test)] // what `shader_tests.rs` walks
+    pub fn wgsl_name(self) -> &'static str {
+        match self {
+            SpotMaps::Either => "MAPS_EITHER",
+            SpotMaps::OneFace => "MAPS_ONE_FACE",
+            SpotMaps::Cube => "MAPS_CUBE",
+        }
+    }
+}
+
 /// `AOV`: what a pass writes, the picture, one of its terms or a surface AOV (WGSL `AOV_*`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 #[repr(u32)]

@@ -273,10 +273,11 @@ fn every_mirrored_constant_has_the_shaders_value() {
 fn every_value_of_the_keys_is_the_number_of_its_wgsl_constant() {
     // The keys' enums and flags (`overrides.rs`) against the shader's constants of the same
     // names: a variant renumbered, or a bit moved, on one side only fails here.
-    use super::overrides::{Cones, MaterialKind, Output, Textures, tonemap_constant, tonemap_wgsl_name};
+    use super::overrides::{Cones, MaterialKind, Output, SpotMaps, Textures, tonemap_constant, tonemap_wgsl_name};
     let mut twins: Vec<(&str, u32)> = Vec::new();
     twins.extend(MaterialKind::ALL.map(|k| (k.wgsl_name(), k as u32)));
     twins.extend(Cones::ALL.map(|c| (c.wgsl_name(), c as u32)));
+    twins.extend(SpotMaps::ALL.map(|m| (m.wgsl_name(), m as u32)));
     twins.extend(Output::ALL.map(|o| (o.wgsl_name(), o as u32)));
     twins.extend(Textures::ALL.map(|(bit, name)| (name, bit.bits())));
     use crate::render::Tonemap;
@@ -288,21 +289,21 @@ fn every_value_of_the_keys_is_the_number_of_its_wgsl_constant() {
         ("SPECULAR_BLINN_PHONG", uniforms::specular_constant(SpecularModel::BlinnPhong)),
         ("SPECULAR_PHONG", uniforms::specular_constant(SpecularModel::Phong)),
     ]);
-    assert_eq!(twins.len(), 4 + 3 + 11 + 10 + 3 + 2);
+    assert_eq!(twins.len(), 4 + 3 + 3 + 11 + 10 + 3 + 2);
     for (name, rust) in twins {
         assert_eq!(wgsl_constant(name), f64::from(rust), "{name}: WGSL against Rust");
     }
     // And every such constant of the shader has its value here (a WGSL constant added to a
     // family without its Rust value fails).
     let module = module();
-    let families = ["KIND_", "CONES_", "AOV_", "TEXTURE_", "TONEMAP_", "SPECULAR_"];
+    let families = ["KIND_", "CONES_", "MAPS_", "AOV_", "TEXTURE_", "TONEMAP_", "SPECULAR_"];
     let in_wgsl = module
         .constants
         .iter()
         .filter_map(|(_, c)| c.name.as_deref())
         .filter(|n| families.iter().any(|f| n.starts_with(f)))
         .count();
-    assert_eq!(in_wgsl, 33, "the shader's KIND_, CONES_, AOV_, TEXTURE_, TONEMAP_ and SPECULAR_ constants");
+    assert_eq!(in_wgsl, 36, "the shader's KIND_, CONES_, MAPS_, AOV_, TEXTURE_, TONEMAP_ and SPECULAR_ constants");
 }
 
 #[test]
@@ -372,7 +373,7 @@ fn a_shader_with_values_baked_in_validates_and_holds_them() {
             if spot == 1 {
                 let at = buffer[0] + buffer[1];
                 assert!(
-                    source.contains(&format!("shadowed_where_lit({at}u, MAPS_EITHER, sample_2, n, p, n_g)")),
+                    source.contains(&format!("shadowed_where_lit({at}u, SPOT_MAPS, sample_2, n, p, n_g)")),
                     "the spot's shadow record"
                 );
             }

@@ -50,7 +50,7 @@ use crate::scene::{Attenuation, Light, LightKind, Material, Mesh, SpotCone};
 use bytemuck::Zeroable;
 
 use super::fields::{opaque_constructor, vec3_literal};
-use super::overrides::{Cones, MaterialKind, Output, Textures, tonemap_constant};
+use super::overrides::{Cones, MaterialKind, Output, SpotMaps, Textures, tonemap_constant};
 use super::uniforms::{LightRaw, PlainMaterialRaw, specular_constant};
 use crate::render::Tonemap;
 use crate::scene::SpecularModel;
@@ -101,7 +101,7 @@ impl BakedLights<'_> {
             (format!("point_sample(light_{i}, p)"), buffer_directional + i - directional, "MAPS_CUBE")
         } else {
             let j = buffer_directional + buffer_point + i - directional - point;
-            (format!("spot_sample(light_{i}, p)"), j, "MAPS_EITHER")
+            (format!("spot_sample(light_{i}, p)"), j, "SPOT_MAPS")
         };
         format!(
             "    let light_{i} = baked_light_{i}();\n    let sample_{i} = {sample};\n    \
@@ -218,6 +218,8 @@ pub struct LightKey {
     pub general_attenuation: bool,
     /// The spot lights' cones.
     pub cones: Cones,
+    /// The spot lights' maps, where they cast.
+    pub spot_maps: SpotMaps,
 }
 
 impl LightKey {
@@ -225,6 +227,7 @@ impl LightKey {
     pub fn of(lights: &[Light]) -> Self {
         let mut key = LightKey::default();
         let (mut lecture, mut smooth) = (false, false);
+        let (mut one_face, mut cube) = (false, false);
         let falloff = |key: &mut LightKey, attenuation: &Attenuation, range: &Option<f32>| {
             key.ranged |= range.is_some();
             key.general_attenuation |= *attenuation != Attenuation::INVERSE_SQUARE;
@@ -240,10 +243,16 @@ impl LightKey {
                         SpotCone::Lecture { .. } => lecture = true,
                         SpotCone::Smooth { .. } => smooth = true,
                     }
+                    if crate::shadow::spot_casts_through_cube(cone) {
+                        cube = true;
+                    } else {
+                        one_face = true;
+                    }
                 }
             }
         }
         key.cones = Cones::of(lecture, smooth);
+        key.spot_maps = SpotMaps::of(one_face, cube);
         key
     }
 }
@@ -363,7 +372,7 @@ pub struct Specialization {
 
 impl Specialization {
     /// The constants, by their WGSL names: the one place the keys become numbers.
-    pub fn constants(&self) -> [(&'static str, f64); 16] {
+    pub fn constants(&self) -> [(&'static str, f64); 17] {
         let (l, m, v) = (&self.lights, &self.material, &self.view);
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         [
@@ -373,6 +382,7 @@ impl Specialization {
             ("RANGED_LIGHTS", flag(l.ranged)),
             ("GENERAL_ATTENUATION", flag(l.general_attenuation)),
             ("SPOT_CONES", (l.cones as u32).into()),
+            ("SPOT_MAPS", (l.spot_maps as u32).into()),
             ("TEXTURES", m.textures.bits().into()),
             ("KIND", (m.kind as u32).into()),
             ("SPECULAR_MODEL", specular_constant(m.specular).into()),
@@ -479,5 +489,27 @@ mod tests {
         assert!(!LightKey::of(&a).general_attenuation && !LightKey::of(&a).ranged);
         let lecture = Light::point(Vec3::Y, Vec3::ONE, Attenuation::new(1.0, 0.0, 0.0));
         assert!(LightKey::of(&[lecture]).general_attenuation);
+    }
+
+    #[test]
+    fn the_spot_maps_of_a_key_are_those_its_spots_cones_cast_through() {
+        // The plan's rule (shadow.rs): a half-angle past 60° casts through a cube.
+        let spot = |half: f32| {
+            let cone = SpotCone::Smooth { inner: 0.0, outer: half.to_radians() };
+            Light::spot(Vec3::Y, Vec3::NEG_Y, Vec3::ONE, Attenuation::INVERSE_SQUARE, cone)
+        };
+        let lecture = Light::spot(
+            Vec3::Y,
+            Vec3::NEG_Y,
+            Vec3::ONE,
+            Attenuation::INVERSE_SQUARE,
+            SpotCone::Lecture { cutoff: 75f32.to_radians(), exponent: 1.0 },
+        );
+        let maps = |lights: &[Light]| LightKey::of(lights).spot_maps;
+        assert_eq!(maps(&[]), SpotMaps::OneFace);
+        assert_eq!(maps(&[spot(30.0), spot(59.0)]), SpotMaps::OneFace);
+        assert_eq!(maps(&[spot(61.0), lecture.clone()]), SpotMaps::Cube);
+        assert_eq!(maps(&[spot(30.0), lecture]), SpotMaps::Either);
+        assert!(!crate::shadow::spot_casts_through_cube(&SpotCone::Smooth { inner: 0.0, outer: 1.0 }));
     }
 }

@@ -529,6 +529,7 @@ fn g(x: f32) -> f32 { return x * 5.0; }
             ("TEXTURES", f64::from(u32::MAX >> 22)),
             ("VERTEX_COLOR", 1.0),
             ("CLEARCOAT", 1.0),
+            ("SPOT_MAPS", 0.0),
             ("SHADOW_FILTER", 3.0),
         ]);
         let plain = constants(&[
