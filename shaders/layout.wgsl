@@ -20,7 +20,7 @@ override RANGED_LIGHTS: bool;
 override GENERAL_ATTENUATION: bool;
 // CONES_LECTURE, CONES_SMOOTH or CONES_BOTH.
 override SPOT_CONES: u32;
-// The spot lights' maps where they cast: MAPS_ONE_FACE, MAPS_CUBE or MAPS_EITHER (specialize.rs).
+// The spot lights' maps where they cast: MAPS_ONE_FACE, MAPS_CUBE or MAPS_EITHER (overrides.rs, SpotMaps).
 override SPOT_MAPS: u32;
 // The material: which textures it has (TEXTURE_* bits), how its coefficients come about
 // (KIND_*), its specular model (SPECULAR_*), whether the mesh has vertex colors, and whether it

@@ -523,7 +523,7 @@ fn on_cube(light: ShadowLight, p: vec3<f32>, n_g: vec3<f32>, l: vec3<f32>) -> Ma
 }
 
 // V_j of light j (in shading order) at p, normal n_g, towards the light l; 1 without maps.
-// `maps` is the light kind's (MAPS_ONE_FACE, MAPS_CUBE or MAPS_EITHER).
+// `maps` is the light kind's (MAPS_ONE_FACE, MAPS_CUBE or MAPS_EITHER; a spot's, the scene's SPOT_MAPS).
 fn visibility(j: u32, maps: u32, p: vec3<f32>, n_g: vec3<f32>, l: vec3<f32>) -> f32 {
     if SHADOW_FILTER == 0u {
         return 1.0;

@@ -44,11 +44,7 @@ pub const MAX_SPOT_MAP_HALF_ANGLE: f32 = std::f32::consts::FRAC_PI_3;
 /// Whether a spot light of `cone` casts through a cube (wider than [`MAX_SPOT_MAP_HALF_ANGLE`])
 /// rather than one perspective map: what its plan draws and its pipelines read.
 pub fn spot_casts_through_cube(cone: &SpotCone) -> bool {
-    let half = match cone {
-        SpotCone::Lecture { cutoff, .. } => cutoff,
-        SpotCone::Smooth { outer, .. } => outer,
-    };
-    *half > MAX_SPOT_MAP_HALF_ANGLE
+    cone.half_angle() > MAX_SPOT_MAP_HALF_ANGLE
 }
 
 /// Which of a scene's lights cast shadows.
@@ -495,11 +491,7 @@ pub fn plan(lights: &[Light], casts: &[bool], casters: &Casters, shadows: &Shado
                     if spot_casts_through_cube(&cone) {
                         return cube(position, casters, bounds, size, casters.idle(light));
                     }
-                    let half = match cone {
-                        SpotCone::Lecture { cutoff, .. } => cutoff,
-                        SpotCone::Smooth { outer, .. } => outer,
-                    };
-                    let face = spot_face(position, direction.normalize(), half, bounds, size, margin)?;
+                    let face = spot_face(position, direction.normalize(), cone.half_angle(), bounds, size, margin)?;
                     Some(LightShadow {
                         faces: vec![face],
                         idle: casters.idle(light),

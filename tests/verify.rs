@@ -651,9 +651,11 @@ fn every_khronos_sample_agrees_on_both_renderers() {
 
 #[test]
 fn spots_that_cast_through_cubes_agree_on_both_renderers() {
-    // assets/spheres.gltf's spot widened past 60°, so that it casts through a cube whose faces
-    // its casters' shadows cross: alone (its pipelines know the way from the scene's lights) and
-    // beside the narrow spot it was (they take each spot's way from its record).
+    // assets/spheres.gltf's narrow spot (one map), and widened past 60°, so that it casts
+    // through a cube whose faces its casters' shadows cross: alone (its pipelines know the way
+    // from the scene's lights), beside the narrow spot it was (they take each spot's way from
+    // its record), and set on a scene prepared and drawn with the narrow one (set_lights: new
+    // pipelines and new maps).
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/spheres.gltf");
     let narrow = halfway::load_gltf(path, &halfway::ImportOptions::default()).unwrap().scene;
     let at = narrow.lights.iter().position(|l| matches!(l.kind, LightKind::Spot { .. })).expect("a spot light");
@@ -663,22 +665,36 @@ fn spots_that_cast_through_cubes_agree_on_both_renderers() {
     }
     let mut both = wide.clone();
     both.lights.push(narrow.lights[at].clone());
-    let mut failures = Vec::new();
-    for (name, scene) in [("a wide spot", wide), ("a wide and a narrow spot", both)] {
-        let mut view = View::resolve(&scene, &ViewSpec::default().with_size(Some((160, 160)))).unwrap();
+    let view_of = |scene: &Scene| {
+        let mut view = View::resolve(scene, &ViewSpec::default().with_size(Some((160, 160)))).unwrap();
         let mut shadows = halfway::Shadows::of(halfway::ShadowLights::All);
         shadows.map_size = 512;
         view.shadows = shadows;
-        let (generic, baked) = render_gpu_tiers(&scene, std::slice::from_ref(&view));
-        let tolerance = halfway::golden::gpu_vs_reference_sampled(view.format, false, 1);
-        let report = compare(&generic[0], &render_cpu(&scene, &view), &tolerance).unwrap();
-        if !report.passed() {
-            failures.push(format!("{name}: {report}"));
-        }
+        view
+    };
+    let tolerance = halfway::golden::gpu_vs_reference_sampled(ColorFormat::Srgb8, false, 1);
+    let against_reference = |name: &str, gpu: &Frame, scene: &Scene, view: &View| {
+        let report = compare(gpu, &render_cpu(scene, view), &tolerance).unwrap();
+        (!report.passed()).then(|| format!("{name}: {report}"))
+    };
+    let mut failures = Vec::new();
+    let cases = [("a narrow spot", &narrow), ("a wide spot", &wide), ("a wide and a narrow spot", &both)];
+    for (name, scene) in cases {
+        let view = view_of(scene);
+        assert_eq!(view.format, ColorFormat::Srgb8);
+        let (generic, baked) = render_gpu_tiers(scene, std::slice::from_ref(&view));
+        failures.extend(against_reference(name, &generic[0], scene, &view));
         if let Some(difference) = bytes_differ(&baked[0], &generic[0]) {
             failures.push(format!("{name}: the tiers differ: {difference}"));
         }
     }
+    let renderer = renderer();
+    let view = view_of(&narrow);
+    let mut prepared = renderer.prepare(&narrow).unwrap();
+    renderer.render(&prepared, &view).unwrap();
+    renderer.set_lights(&mut prepared, &wide.lights).unwrap();
+    let relit = renderer.render(&prepared, &view).unwrap();
+    failures.extend(against_reference("the narrow spot set wide", &relit, &wide, &view));
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 

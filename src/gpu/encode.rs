@@ -64,7 +64,8 @@ impl Style {
     fn key(&self, scene: &GpuScene, draw: &Draw) -> PipelineKey {
         // Points and lines neither cast nor receive shadows.
         let view = if draw.variant.vertex.pulls() { self.view.unshadowed() } else { self.view };
-        let specialization = Specialization { lights: scene.light_key(), material: draw.key, view };
+        let lights = scene.light_key().for_view(&view);
+        let specialization = Specialization { lights, material: draw.key, view };
         (self.format, self.variant(draw.variant), specialization)
     }
 

@@ -91,7 +91,7 @@ impl BakedLights<'_> {
     /// The WGSL lines of baked light `i` in a sum: the light as the code sees it, its sample,
     /// then `term`'s line for it (`light_term` or `clearcoat_term`, whose first arguments are
     /// `arguments`), with its visibility as the generic loop takes it: by its place in the light
-    /// buffer, and its kind's maps.
+    /// buffer, and its kind's maps (a spot's, the scene's `SPOT_MAPS`).
     fn term(&self, i: usize, term: &str, arguments: &str) -> String {
         let [directional, point, _] = self.counts.map(|c| c as usize);
         let [buffer_directional, buffer_point, _] = self.buffer.map(|c| c as usize);
@@ -218,7 +218,8 @@ pub struct LightKey {
     pub general_attenuation: bool,
     /// The spot lights' cones.
     pub cones: Cones,
-    /// The spot lights' maps, where they cast.
+    /// The spot lights' maps, where they cast: so that a pipeline builds only the lookup its
+    /// spots' maps need ([`SpotMaps`]).
     pub spot_maps: SpotMaps,
 }
 
@@ -254,6 +255,13 @@ impl LightKey {
         key.cones = Cones::of(lecture, smooth);
         key.spot_maps = SpotMaps::of(one_face, cube);
         key
+    }
+
+    /// This key for a pass of `view`: without shadows no map is read, so the spots' maps are
+    /// left at their default (a cone crossing 60° then builds no pipeline of the same code).
+    pub fn for_view(self, view: &ViewKey) -> Self {
+        let spot_maps = if view.shadow_filter.is_some() { self.spot_maps } else { SpotMaps::default() };
+        LightKey { spot_maps, ..self }
     }
 }
 
@@ -510,6 +518,14 @@ mod tests {
         assert_eq!(maps(&[spot(30.0), spot(59.0)]), SpotMaps::OneFace);
         assert_eq!(maps(&[spot(61.0), lecture.clone()]), SpotMaps::Cube);
         assert_eq!(maps(&[spot(30.0), lecture]), SpotMaps::Either);
-        assert!(!crate::shadow::spot_casts_through_cube(&SpotCone::Smooth { inner: 0.0, outer: 1.0 }));
+        // 60° itself is one map; the next angle up, a cube.
+        assert_eq!(maps(&[spot(60.0)]), SpotMaps::OneFace);
+        let past = crate::shadow::MAX_SPOT_MAP_HALF_ANGLE.next_up();
+        assert!(crate::shadow::spot_casts_through_cube(&SpotCone::Smooth { inner: 0.0, outer: past }));
+        // A pass without shadows reads no map: its key leaves them at the default.
+        let wide = LightKey::of(&[spot(75.0)]);
+        assert_eq!(wide.for_view(&ViewKey::default()).spot_maps, SpotMaps::OneFace);
+        let shadowed = ViewKey { shadow_filter: NonZeroU32::new(3), ..ViewKey::default() };
+        assert_eq!(wide.for_view(&shadowed).spot_maps, SpotMaps::Cube);
     }
 }

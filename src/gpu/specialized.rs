@@ -540,9 +540,22 @@ fn g(x: f32) -> f32 { return x * 5.0; }
             ("CLEARCOAT", 0.0),
             ("SHADOW_FILTER", 0.0),
         ]);
+        // Everything on but the spots' maps known: one face each, a cube each.
+        let with = |name: &str, value: f64| {
+            let mut values = everything.clone();
+            values.iter_mut().find(|(n, _)| *n == name).expect("a constant").1 = value;
+            values
+        };
+        let (one_face, cubes) = (with("SPOT_MAPS", 1.0), with("SPOT_MAPS", 6.0));
         for ep in &parsed.0.entry_points {
             let (stage, entry) = (ep.stage, ep.name.as_str());
-            for (what, values) in [("everything", &everything), ("plain", &plain)] {
+            let sets = [
+                ("everything", &everything),
+                ("plain", &plain),
+                ("spots of one face", &one_face),
+                ("spot cubes", &cubes),
+            ];
+            for (what, values) in sets {
                 let module =
                     specialize(&parsed, stage, entry, values).unwrap_or_else(|| panic!("{entry} ({what}) specializes"));
                 assert!(valid(&module), "{entry} ({what}): the specialized module validates");

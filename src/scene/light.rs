@@ -95,6 +95,17 @@ pub enum SpotCone {
     },
 }
 
+impl SpotCone {
+    /// The angle from the axis past which the spot gives no light: the lecture's cutoff, glTF's
+    /// outer angle. What its shadow map must cover.
+    pub(crate) fn half_angle(&self) -> f32 {
+        match *self {
+            SpotCone::Lecture { cutoff, .. } => cutoff,
+            SpotCone::Smooth { outer, .. } => outer,
+        }
+    }
+}
+
 impl Light {
     /// A white-or-colored directional light travelling along `direction` (normalized here).
     pub fn directional(direction: Vec3, intensity: Vec3) -> Self {
