@@ -520,7 +520,7 @@ fn g(x: f32) -> f32 { return x * 5.0; }
     #[test]
     fn every_entry_point_of_the_shader_specializes_to_a_valid_smaller_module() {
         let parsed = parse(SHADER_SOURCE).expect("the shader is valid");
-        let everything = constants(&[
+        let everything_on = [
             ("DIRECTIONAL_LIGHTS", 2.0),
             ("POINT_LIGHTS", 2.0),
             ("SPOT_LIGHTS", 2.0),
@@ -531,7 +531,8 @@ fn g(x: f32) -> f32 { return x * 5.0; }
             ("CLEARCOAT", 1.0),
             ("SPOT_MAPS", 0.0),
             ("SHADOW_FILTER", 3.0),
-        ]);
+        ];
+        let everything = constants(&everything_on);
         let plain = constants(&[
             ("DIRECTIONAL_LIGHTS", 1.0),
             ("POINT_LIGHTS", 0.0),
@@ -540,13 +541,10 @@ fn g(x: f32) -> f32 { return x * 5.0; }
             ("CLEARCOAT", 0.0),
             ("SHADOW_FILTER", 0.0),
         ]);
-        // Everything on but the spots' maps known: one face each, a cube each.
-        let with = |name: &str, value: f64| {
-            let mut values = everything.clone();
-            values.iter_mut().find(|(n, _)| *n == name).expect("a constant").1 = value;
-            values
-        };
-        let (one_face, cubes) = (with("SPOT_MAPS", 1.0), with("SPOT_MAPS", 6.0));
+        // Everything on but the spots' maps known: one face each, a cube each (the last value
+        // of a name is the one `constants` keeps).
+        let one_face = constants(&[&everything_on[..], &[("SPOT_MAPS", 1.0)]].concat());
+        let cubes = constants(&[&everything_on[..], &[("SPOT_MAPS", 6.0)]].concat());
         for ep in &parsed.0.entry_points {
             let (stage, entry) = (ep.stage, ep.name.as_str());
             let sets = [
