@@ -232,7 +232,7 @@ pub use scene::gltf::{
 pub use scene::{
     AlphaMode, Animation, Attenuation, Bounds, CLEARCOAT_F0, Camera, Clearcoat, Convention, ConventionError,
     Deformation, Dielectric, Distortion, DistortionError, Filter, Instance, Interpolation, IntrinsicsError,
-    IntrinsicsInput, Light, LightKind, Material, MaterialTextures, Mesh, MetallicRoughness, Motion, OPENCV,
+    IntrinsicsInput, Levels, Light, LightKind, Material, MaterialTextures, Mesh, MetallicRoughness, Motion, OPENCV,
     OPENCV_FISHEYE, PINHOLE, Preset, Projection, Sampler, Scene, SceneError, SpecularGlossiness, SpecularModel,
     SpotCone, Stated, Texture, TextureRef, Topology, Wrap, ZNEAR, defaults, shapes, validate_camera,
 };

@@ -157,7 +157,7 @@ fn a_decode_of_many_images_in_parallel_gives_the_same_texels_as_one_by_one() {
                     .with_mips()
                     .levels
             }
-            None => vec![texture.levels[0].clone()],
+            None => vec![texture.levels[0].clone()].into(),
         };
         assert!(texture.levels == expected, "texture {t}: its levels are not level 0's mip chain");
         seen |= 1 << image;

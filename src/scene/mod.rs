@@ -36,7 +36,7 @@ pub(crate) use material::{
 pub use mesh::{Bounds, Instance, Mesh, Topology};
 pub use motion::{Animation, Deformation, Interpolation, Motion};
 pub(crate) use texture::halve_rgba8;
-pub use texture::{Filter, Sampler, Texture, TextureRef, Wrap, level_size, texture_transform};
+pub use texture::{Filter, Levels, Sampler, Texture, TextureRef, Wrap, level_size, texture_transform};
 pub use validate::{SceneError, validate_ambient, validate_camera, validate_lights};
 
 use glam::Vec3;

@@ -5,6 +5,9 @@
 //! color, emissive) holds encoded bytes and is decoded to linear before filtering, as Vulkan
 //! does; a linear one (metallic-roughness) is read as it is.
 
+use std::ops::{Deref, DerefMut};
+use std::sync::Arc;
+
 use glam::{Mat3, Vec2};
 
 use super::mips;
@@ -56,11 +59,57 @@ pub struct Texture {
     /// Level 0 height.
     pub height: u32,
     /// RGBA8 texels per level, rows top to bottom (glTF's UV origin is the top-left corner).
-    pub levels: Vec<Vec<u8>>,
+    pub levels: Levels,
     /// The bytes are sRGB-encoded (decode to linear before filtering).
     pub srgb: bool,
     /// How to sample it.
     pub sampler: Sampler,
+}
+
+/// A texture's levels (`Vec<Vec<u8>>` to read and to change), shared by the copies of a texture
+/// until one of them changes: copy on write.
+///
+/// Why: a scene is copied whole where a use must not change the caller's (the reference's
+/// prepared scene, each golden case of a file read once), and a scanned model's textures with
+/// their mips are most of its bytes (about 107 MB for DamagedHelmet). Copying them was a fresh
+/// page to fault in for every texel, per copy.
+///
+/// ```
+/// use halfway::Levels;
+///
+/// let a = Levels::from(vec![vec![1u8, 2, 3, 4]]);
+/// let mut b = a.clone(); // shares a's bytes
+/// b[0][0] = 9; // b's own bytes from here on
+/// assert_eq!((a[0][0], b[0][0]), (1, 9));
+/// ```
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Levels(Arc<Vec<Vec<u8>>>);
+
+impl Deref for Levels {
+    type Target = Vec<Vec<u8>>;
+
+    fn deref(&self) -> &Vec<Vec<u8>> {
+        &self.0
+    }
+}
+
+impl DerefMut for Levels {
+    /// The levels to change: this copy's own, copied first where other copies share them.
+    fn deref_mut(&mut self) -> &mut Vec<Vec<u8>> {
+        Arc::make_mut(&mut self.0)
+    }
+}
+
+impl From<Vec<Vec<u8>>> for Levels {
+    fn from(levels: Vec<Vec<u8>>) -> Self {
+        Levels(Arc::new(levels))
+    }
+}
+
+impl FromIterator<Vec<u8>> for Levels {
+    fn from_iter<I: IntoIterator<Item = Vec<u8>>>(levels: I) -> Self {
+        Levels::from(levels.into_iter().collect::<Vec<_>>())
+    }
 }
 
 /// The size of mip level `level` of a `width × height` texture.
@@ -71,7 +120,7 @@ pub fn level_size(width: u32, height: u32, level: usize) -> (u32, u32) {
 impl Texture {
     /// A texture of one level.
     pub fn new(width: u32, height: u32, rgba8: Vec<u8>, srgb: bool, sampler: Sampler) -> Self {
-        Texture { name: None, width, height, levels: vec![rgba8], srgb, sampler }
+        Texture { name: None, width, height, levels: Levels::from(vec![rgba8]), srgb, sampler }
     }
 
     /// Adds the full mip chain below level 0: each level the 2×2 box average of the one above,
