@@ -237,7 +237,7 @@ impl CpuRenderer {
                 tangent: mesh.tangents[i],
             }
         };
-        let size = (view.width as f64, view.height as f64);
+        let size = (view.width as f64, view.height as f64, self.rules.sample_offsets(view.samples));
         let viewport = glam::Vec2::new(view.width as f32, view.height as f32);
         match mesh.topology {
             Topology::Triangles => {
@@ -274,7 +274,7 @@ impl CpuRenderer {
         tri: [ClipVertex; 3],
         mesh: &WorldMesh,
         (faces, cull_back): (bool, bool),
-        (w, h): (f64, f64),
+        (w, h, offsets): (f64, f64, &[[i64; 2]]),
         out: &mut Vec<ScreenTriangle>,
     ) {
         let polygon = clip_triangle(tri);
@@ -294,6 +294,11 @@ impl CpuRenderer {
                 continue;
             }
             let Some(setup) = raster::setup(fb, self.rules.reversed_fill_rule) else { continue };
+            // A triangle that covers no sample of the target is kept by nothing: most of a
+            // million-triangle model's at 128² (432 MB of triangles, to page in, otherwise).
+            if !setup.may_cover((w as i64, h as i64), offsets) {
+                continue;
+            }
             // The setup's vertex order, which may have swapped the last two.
             let order = if setup.swapped { [0, 2, 1] } else { [0, 1, 2] };
             out.push(ScreenTriangle {

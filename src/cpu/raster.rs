@@ -83,7 +83,29 @@ pub const CENTER: [[i64; 2]; 1] = [[HALF, HALF]];
 /// edges crossing a pixel at 0.4, 0.5 and 0.7 of its width).
 pub const FOUR_SAMPLES: [[i64; 2]; 4] = [[96, 32], [224, 96], [32, 160], [160, 224]];
 
+/// The most pixels [`Setup::may_cover`] tests one by one; a triangle over more is kept untested.
+const MAY_COVER_PIXELS: i64 = 16;
+
 impl Setup {
+    /// Whether the triangle may cover a pixel center or one of `offsets` in a `w × h` target:
+    /// false only where it covers none (off the target, or small and between them), so that a
+    /// renderer need not keep it. A triangle of more than a few pixels' bounds is taken to.
+    pub fn may_cover(&self, (w, h): (i64, i64), offsets: &[[i64; 2]]) -> bool {
+        // The bounds hold the pixel centers; a sample off the center may lie one pixel further.
+        let margin = i64::from(offsets.iter().any(|&o| o != [HALF, HALF]));
+        let [x0, y0, x1, y1] = self.bounds;
+        let (xs, xe) = ((x0 - margin).max(0), (x1 + margin).min(w - 1));
+        let (ys, ye) = ((y0 - margin).max(0), (y1 + margin).min(h - 1));
+        if xs > xe || ys > ye {
+            return false;
+        }
+        if (xe - xs + 1) * (ye - ys + 1) > MAY_COVER_PIXELS {
+            return true;
+        }
+        let points = || CENTER.iter().chain(offsets);
+        (ys..=ye).any(|y| (xs..=xe).any(|x| points().any(|&o| self.covers_at(x, y, o))))
+    }
+
     /// Whether the triangle covers the center of pixel (x, y).
     #[cfg(test)]
     pub fn covers(&self, x: i64, y: i64) -> bool {
@@ -158,5 +180,52 @@ mod tests {
         // signed area with y down: that is the front face, counter-clockwise in NDC.
         assert!(signed_area([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]]) < 0);
         assert!(setup([[0.0, 0.0], [0.0, 4.0], [4.0, 0.0]], false).unwrap().swapped);
+    }
+    #[test]
+    fn a_triangle_is_dropped_only_where_it_covers_no_center_and_no_sample() {
+        let four = &FOUR_SAMPLES[..];
+        // Inside pixel (3, 3), short of its center (3.5, 3.5) and of every standard sample:
+        // x + y ≤ 6.35 there, and the nearest sample, (3.375, 3.125), sums to 6.5.
+        let corner = setup([[3.05, 3.05], [3.3, 3.05], [3.05, 3.3]], false).unwrap();
+        assert!(!corner.may_cover((8, 8), &CENTER));
+        assert!(!corner.may_cover((8, 8), four));
+        // Reaching to x + y = 6.6: over sample 0 at (3.375, 3.125), still short of the center.
+        let over_sample = setup([[3.3, 3.0], [3.6, 3.0], [3.3, 3.3]], false).unwrap();
+        assert!(!over_sample.may_cover((8, 8), &CENTER));
+        assert!(over_sample.may_cover((8, 8), four));
+        assert!(over_sample.covers_at(3, 3, FOUR_SAMPLES[0]));
+        // Off the target: left of it, and below an 8 × 3 one.
+        let left = setup([[-10.0, 1.0], [-5.0, 1.0], [-5.0, 6.0]], false).unwrap();
+        assert!(!left.may_cover((8, 8), four));
+        assert!(!over_sample.may_cover((8, 3), four));
+    }
+
+    #[test]
+    fn a_dropped_triangle_covers_nothing_anywhere() {
+        // Small triangles at a grid of sub-pixel places and shapes: every one that may_cover
+        // drops covers no center and none of the offsets it was asked of, in any pixel near it.
+        let (mut dropped, mut kept) = (0, 0);
+        for i in 0..40 {
+            for j in 0..40 {
+                let (x, y) = (2.0 + i as f64 * 0.037, 2.0 + j as f64 * 0.043);
+                let (a, b) = (0.05 + (i % 7) as f64 * 0.09, 0.05 + (j % 5) as f64 * 0.11);
+                let Some(s) = setup([[x, y], [x + a, y + b * 0.3], [x + a * 0.2, y + b]], false) else { continue };
+                for offsets in [&CENTER[..], &FOUR_SAMPLES[..]] {
+                    if s.may_cover((16, 16), offsets) {
+                        kept += 1;
+                        continue;
+                    }
+                    dropped += 1;
+                    let points: Vec<[i64; 2]> = CENTER.iter().chain(offsets).copied().collect();
+                    for (py, px) in (0..8).flat_map(|py| (0..8).map(move |px| (py, px))) {
+                        assert!(
+                            !points.iter().any(|&o| s.covers_at(px, py, o)),
+                            "({x}, {y}) {a} {b}: pixel ({px}, {py})"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(dropped > 100 && kept > 100, "{dropped} dropped, {kept} kept");
     }
 }
