@@ -506,7 +506,9 @@ pub struct MapPoint {
     pub depth: f32,
     /// The depth's rates per texel along u and v ([`receiver_slope`]).
     pub slope: (f32, f32),
-    /// The face, of the light's.
+    /// The face, of the light's own: 0 for a one-face map, else the cube's face. (The WGSL's
+    /// `MapPoint` holds `layer` here instead, the same face's layer in the one array of every
+    /// light's maps, which is what the GPU reads; the reference keeps each light's maps apart.)
     pub face: usize,
     /// The clip w: 0 or less behind a perspective map's eye, where nothing is shadowed.
     pub w: f32,
