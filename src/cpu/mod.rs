@@ -834,3 +834,21 @@ impl Renderer for CpuRenderer {
         CpuRenderer::render_flow(self, prepared, view, aov, to)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Material, Sampler, Texture, shapes};
+
+    #[test]
+    fn a_prepared_scene_reads_the_scenes_own_texels() {
+        let mut scene = Scene::new();
+        scene.textures.push(Texture::new(4, 4, vec![200; 64], true, Sampler::default()).with_mips());
+        let material = scene.add_material(Material::default());
+        let mesh = scene.add_mesh(shapes::quad(1.0, 0.0, material));
+        scene.add_instance(mesh, glam::Mat4::IDENTITY);
+        let prepared = CpuRenderer::new().prepare(&scene).unwrap();
+        // Shared, not copied: a textured model's mips are most of its bytes.
+        assert_eq!(prepared.textures[0].levels[0].as_ptr(), scene.textures[0].levels[0].as_ptr());
+    }
+}

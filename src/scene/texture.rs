@@ -198,6 +198,22 @@ mod tests {
     use super::*;
 
     #[test]
+    fn copies_of_a_texture_share_its_texels_until_one_changes_them() {
+        let t = Texture::new(2, 2, vec![7; 16], false, Sampler::default()).with_mips();
+        let copy = t.clone();
+        // The same bytes, not equal ones: a copy of a scene copies no texels.
+        assert_eq!(copy.levels[0].as_ptr(), t.levels[0].as_ptr());
+        assert_eq!(copy.levels[1].as_ptr(), t.levels[1].as_ptr());
+        let mut changed = t.clone();
+        changed.levels[1][0] = 0;
+        // Changed, the copy has its own; the original and the other copy are as they were.
+        assert_ne!(changed.levels[0].as_ptr(), t.levels[0].as_ptr());
+        assert_eq!((t.levels[1][0], copy.levels[1][0], changed.levels[1][0]), (7, 7, 0));
+        assert_ne!(changed, t);
+        assert_eq!(copy, t);
+    }
+
+    #[test]
     fn mips_halve_down_to_one_texel_and_average_in_linear_light() {
         // A 4×2 sRGB texture of black and white columns: level 1 (2×1) averages to linear 0.5,
         // which encodes as sRGB 188, not 128.
