@@ -181,6 +181,7 @@ mod tests {
         assert!(signed_area([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]]) < 0);
         assert!(setup([[0.0, 0.0], [0.0, 4.0], [4.0, 0.0]], false).unwrap().swapped);
     }
+
     #[test]
     fn a_triangle_is_dropped_only_where_it_covers_no_center_and_no_sample() {
         let four = &FOUR_SAMPLES[..];
