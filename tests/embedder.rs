@@ -169,6 +169,38 @@ fn render_views_gives_what_render_gives_view_by_view() {
     assert_ne!(frames[0], frames[3]);
 }
 
+/// Every adapter listed either renders float frames (a float picture, an AOV) or refuses them
+/// with `GpuError::NoFloatTargets`, as its context's `can_render` says: never with a wgpu
+/// validation error from deep inside. GL's llvmpipe here cannot; lavapipe can. An 8-bit
+/// picture renders on each.
+#[test]
+fn an_adapter_without_float_targets_refuses_float_frames_by_name() {
+    let (scene, view) = sphere_and_view(16, 16);
+    let mut float = view.clone();
+    float.format = ColorFormat::LinearF32;
+    let (mut rendered, mut refused) = (0, 0);
+    for (i, adapter) in halfway::list_adapters(None).iter().enumerate() {
+        let options = halfway::GpuOptions::default().with_adapter_index(Some(i));
+        let renderer = GpuRenderer::new(&options).expect("a renderer on a listed adapter");
+        let prepared = renderer.prepare(&scene).expect("prepare");
+        let name = &adapter.name;
+        renderer.render(&prepared, &view).unwrap_or_else(|e| panic!("{name}: an 8-bit picture: {e}"));
+        let can = renderer.context().can_render(ColorFormat::LinearF32);
+        let float_picture = renderer.render(&prepared, &float).map(|_| ());
+        let aov = renderer.render_aov(&prepared, &view, halfway::Aov::Depth).map(|_| ());
+        for result in [float_picture, aov] {
+            match result {
+                Ok(()) if can => rendered += 1,
+                Err(Error::Gpu(GpuError::NoFloatTargets)) if !can => refused += 1,
+                other => panic!("{name} (float targets: {can}): {other:?}"),
+            }
+        }
+    }
+    // Lavapipe renders them; where GL is listed too (here), it refuses.
+    assert!(rendered >= 2, "{rendered} float frames rendered, {refused} refused");
+    eprintln!("{rendered} float frames rendered, {refused} refused by name");
+}
+
 /// `GpuOptions::adapter_index` takes the adapter `list_adapters` lists at that index (the
 /// numbering `halfway adapters` prints), is refused past the end and beside a name.
 #[test]

@@ -422,6 +422,8 @@ pub struct GpuContext {
     pub adapter: Option<AdapterInfo>,
     /// Which color formats (Srgb8, Linear8, LinearF32) the device renders with 4 samples.
     multisample: [bool; 3],
+    /// Whether the device renders into float (Rgba32Float) targets.
+    float_targets: bool,
 }
 
 impl GpuContext {
@@ -498,6 +500,12 @@ impl GpuContext {
             let four = adapter.get_texture_format_features(format).flags.sample_count_supported(4);
             four && (adapter_specific || f != ColorFormat::LinearF32)
         });
+        // WebGPU guarantees it, but a downlevel adapter (GL's llvmpipe here) may not have it.
+        let float_format = super::target::texture_format(ColorFormat::LinearF32);
+        let float_targets = adapter
+            .get_texture_format_features(float_format)
+            .allowed_usages
+            .contains(wgpu::TextureUsages::RENDER_ATTACHMENT);
         let desc = wgpu::DeviceDescriptor {
             label: Some("halfway"),
             required_features: features,
@@ -511,7 +519,7 @@ impl GpuContext {
         // rather than turned into wgpu's default panic.
         device.on_uncaptured_error(Arc::new(|e| eprintln!("halfway: uncaptured wgpu error: {e}")));
         let mut context = GpuContext::from_device(device, queue, Some(info));
-        context.multisample = multisample;
+        (context.multisample, context.float_targets) = (multisample, float_targets);
         Ok(context)
     }
 
@@ -525,7 +533,7 @@ impl GpuContext {
     pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, adapter: Option<AdapterInfo>) -> Self {
         // WebGPU guarantees 4 samples for the 8-bit formats; a borrowed device's float support
         // is not known.
-        GpuContext { device, queue, adapter, multisample: [true, true, false] }
+        GpuContext { device, queue, adapter, multisample: [true, true, false], float_targets: true }
     }
 
     /// Whether frames of `format` can be rendered with 4 samples.
@@ -535,6 +543,13 @@ impl GpuContext {
             ColorFormat::Linear8 => 1,
             ColorFormat::LinearF32 => 2,
         }]
+    }
+
+    /// Whether frames of `format` can be rendered at all: the float format needs the adapter's
+    /// support for float render targets, which WebGPU guarantees and a downlevel adapter (GL)
+    /// may lack. (A borrowed device's is taken as there.)
+    pub fn can_render(&self, format: ColorFormat) -> bool {
+        format != ColorFormat::LinearF32 || self.float_targets
     }
 
     /// The adapter in use, as `halfway adapters` would print it.

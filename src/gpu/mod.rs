@@ -135,6 +135,12 @@ pub enum GpuError {
         /// The view's samples.
         samples: u32,
     },
+    /// The view is a float frame (a float picture, or any AOV), and the adapter cannot render
+    /// into one.
+    #[error(
+        "this adapter cannot render into float (Rgba32Float) frames, which float pictures and every AOV need; render an 8-bit frame, or use the CPU reference"
+    )]
+    NoFloatTargets,
     /// The scene blends, the view is a float frame, and the adapter cannot blend into one.
     #[error(
         "the scene has BLEND materials, and this adapter cannot blend into float frames (FLOAT32_BLENDABLE); render an 8-bit frame"
@@ -381,6 +387,9 @@ impl GpuRenderer {
         view.shadows.check(scene.light_count()).map_err(crate::render::ViewError::from)?;
         scene.check_shadows(&self.context, view)?;
         crate::scene::validate_camera(&view.camera)?;
+        if !self.context.can_render(view.format) {
+            return Err(GpuError::NoFloatTargets.into());
+        }
         if view.samples > 1 && !self.context.can_multisample(view.format) {
             return Err(GpuError::NoMultisampling { format: view.format, samples: view.samples }.into());
         }
