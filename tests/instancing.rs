@@ -13,7 +13,10 @@ use serde_json::{Value, json};
 
 fn import(name: &str, doc: Value) -> Result<Imported, String> {
     let dir = temp_dir(&format!("instancing-{name}"));
-    load_gltf(write(&dir, &format!("{name}.gltf"), &doc), &ImportOptions::default()).map_err(|e| e.to_string())
+    let imported = load_gltf(write(&dir, &format!("{name}.gltf"), &doc), &ImportOptions::default());
+    // Read whole on import: the folder is not needed after it.
+    let _ = std::fs::remove_dir_all(&dir);
+    imported.map_err(|e| e.to_string())
 }
 
 /// A 1 × 0.2 rectangle in z = 0 (x in [−0.5, 0.5], y in [−0.1, 0.1]), unlit white, drawn by
@@ -197,6 +200,7 @@ fn simple_instancing_renders_as_its_instances_written_out() {
     )
     .unwrap();
     let expanded = load_gltf(&twin_file, &ImportOptions::default()).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(expanded.instanced, 0);
     let view = View::resolve(&instanced.scene, &halfway::ViewSpec::default().with_size(Some((128, 128)))).unwrap();
     let both = |scene: &Scene| (render_gpu(scene, &view), render_cpu(scene, &view));
