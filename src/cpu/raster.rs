@@ -102,7 +102,9 @@ impl Setup {
         if (xe - xs + 1) * (ye - ys + 1) > MAY_COVER_PIXELS {
             return true;
         }
-        let points = || CENTER.iter().chain(offsets);
+        // The center too, unless it is the one offset already.
+        let center: &[[i64; 2]] = if offsets == CENTER { &[] } else { &CENTER };
+        let points = || center.iter().chain(offsets);
         (ys..=ye).any(|y| (xs..=xe).any(|x| points().any(|&o| self.covers_at(x, y, o))))
     }
 
