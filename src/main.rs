@@ -20,10 +20,11 @@ fn main() -> ExitCode {
     // SAFETY: first thing in main, before any thread exists. A quiet Vulkan loader, and with
     // --no-cache nothing compiled on disk, the driver's cache included; undone when dropped.
     let _driver = unsafe { halfway::DriverEnvironment::prepare(&gpu) };
-    if matches!(cli.command, Command::Golden(_)) && std::env::var_os("GALLIVM_PERF").is_none() {
-        // SAFETY: as above. A suite renders each case once, so llvmpipe's compile is most of its
-        // GPU time: without LLVM's optimization passes it is a quarter of the suite faster, and
-        // the frames are bit for bit the same (tests/golden_suite.rs checks that).
+    if cli.command.few_samples_per_shader() && std::env::var_os("GALLIVM_PERF").is_none() {
+        // SAFETY: as above. A suite renders each case once, a batch each file once: llvmpipe's
+        // compile is then most of the GPU time. Without LLVM's optimization passes a suite is a
+        // quarter faster and a never-seen model's picture half; the frames are bit for bit the
+        // same (tests/golden_suite.rs checks that).
         unsafe { std::env::set_var("GALLIVM_PERF", "no_aos_sampling,nopt") };
     }
     // While there is one thread: `render` imports its first scene on a thread of its own while

@@ -154,6 +154,27 @@ pub fn adapter_flags() -> &'static [String] {
     FLAGS.get().map_or(&[], Vec::as_slice)
 }
 
+/// Whether `GALLIVM_PERF` was unset as the bench started ([`record_start_environment`]).
+static NO_USER_GALLIVM_PERF: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+
+/// Notes what of the environment the bench's own use of the library will change: llvmpipe's
+/// `GALLIVM_PERF`, which the library sets where it is unset. First thing in `main`.
+pub fn record_start_environment() {
+    let _ = NO_USER_GALLIVM_PERF.set(std::env::var_os("GALLIVM_PERF").is_none());
+}
+
+/// A command to time (`halfway`'s, or a peer's), in the environment the bench was started with
+/// as far as llvmpipe goes: where the user set no `GALLIVM_PERF`, the command chooses its own
+/// (`halfway render` of one view compiles without LLVM's optimizations), not the value the
+/// bench's own use of the library set.
+pub fn measured_command(program: &std::path::Path) -> std::process::Command {
+    let mut cmd = std::process::Command::new(program);
+    if NO_USER_GALLIVM_PERF.get().copied().unwrap_or(false) {
+        cmd.env_remove("GALLIVM_PERF");
+    }
+    cmd
+}
+
 /// A graphics API, as the command line names it.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum ApiArg {

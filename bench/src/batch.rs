@@ -2,18 +2,17 @@
 //! separate `halfway render --orbit` processes of the same views, each writing its PNG.
 
 use std::path::Path;
-use std::process::Command;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
 use serde_json::{Value, json};
 
-use crate::args::adapter_flags;
+use crate::args::{adapter_flags, measured_command};
 use crate::paths::spheres;
 use crate::variants;
 
 fn run(exe: &Path, args: &[String]) -> Result<()> {
-    let out = Command::new(exe).args(args).args(adapter_flags()).output()?;
+    let out = measured_command(exe).args(args).args(adapter_flags()).output()?;
     if !out.status.success() {
         bail!("halfway {}: {}", args.join(" "), String::from_utf8_lossy(&out.stderr));
     }
@@ -51,7 +50,7 @@ pub fn batch(exe: &Path, tmp: &Path, views: u32, side: u32) -> Result<Value> {
 /// Runs `exe` with `args` to its end, polling its peak resident memory (VmHWM, Linux); the
 /// wall time in seconds and the peak in KiB (0 where /proc has none).
 pub fn run_with_peak(exe: &Path, args: &[String], env: &[(&str, &Path)]) -> Result<(f64, u64)> {
-    let mut cmd = Command::new(exe);
+    let mut cmd = measured_command(exe);
     cmd.args(args).args(adapter_flags()).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped());
     for (k, v) in env {
         cmd.env(k, v);

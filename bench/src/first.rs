@@ -12,14 +12,14 @@ use halfway::wgpu;
 use halfway::{GpuContext, GpuOptions, GpuRenderer, ImportOptions, View, ViewSpec, defaults, load_gltf, write_png};
 use serde_json::{Value, json};
 
-use crate::args::adapter_flags;
+use crate::args::{adapter_flags, measured_command};
 use crate::measure::median;
 use crate::paths::{repository, spheres};
 use crate::variants::{gltf_variant, salt};
 
 /// Runs `exe` with `args` (and `env`), the wall time in ms; an error with its stderr if it fails.
 fn timed(exe: &Path, args: &[&str], env: &[(&str, &Path)]) -> Result<f64> {
-    let mut cmd = Command::new(exe);
+    let mut cmd = measured_command(exe);
     cmd.args(args).args(adapter_flags());
     for (k, v) in env {
         cmd.env(k, v);

@@ -43,6 +43,7 @@ use args::BenchArgs;
 use sections::{Bench, plan};
 
 fn main() -> ExitCode {
+    args::record_start_environment();
     let args = BenchArgs::parse();
     // SAFETY: first thing in main, before any thread exists. A quiet Vulkan loader, and with
     // --no-cache nothing compiled on disk, the driver's cache included; undone when dropped.

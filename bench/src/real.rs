@@ -12,7 +12,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use serde_json::{Value, json};
 
-use crate::args::adapter_flags;
+use crate::args::{adapter_flags, measured_command};
 use crate::batch::run_with_peak;
 use crate::measure::median;
 use crate::paths::{repository, spheres};
@@ -161,7 +161,8 @@ pub fn real_models(
 /// Runs `program` with `args` to its end; its wall time in ms.
 fn timed(program: &Path, args: &[&str]) -> Result<f64> {
     let t = Instant::now();
-    let out = Command::new(program).args(args).output().with_context(|| format!("running {}", program.display()))?;
+    let out =
+        measured_command(program).args(args).output().with_context(|| format!("running {}", program.display()))?;
     let ms = t.elapsed().as_secs_f64() * 1e3;
     if !out.status.success() {
         bail!("{} {}: {}", program.display(), args.join(" "), String::from_utf8_lossy(&out.stderr).trim());

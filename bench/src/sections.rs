@@ -10,7 +10,7 @@ use anyhow::{Result, bail};
 use halfway::{CpuRenderer, GpuRenderer, ImportOptions, Scene, defaults, load_gltf, write_gltf};
 use serde_json::{Value, json};
 
-use crate::args::adapter_flags;
+use crate::args::{adapter_flags, measured_command};
 use crate::floors;
 use crate::measure::{median, per_frame, scene, turntable_view};
 use crate::paths::{largest_sample, spheres};
@@ -102,7 +102,7 @@ impl Bench {
             for _ in 0..plan.cold_runs {
                 let png = tmp.join("cold.png");
                 let t = Instant::now();
-                let run = Command::new(exe)
+                let run = measured_command(exe)
                     .args([
                         "render",
                         asset.to_str().unwrap(),

@@ -178,6 +178,10 @@ impl AdapterChoice {
     }
 }
 
+/// The most samples a `render` draws of one scene and still compiles its shaders for speed of
+/// compiling ([`Command::few_samples_per_shader`]): four 1024² views at 4 samples.
+pub const FEW_SAMPLES: u64 = 1 << 24;
+
 impl Command {
     /// The adapter options of a command that renders on the GPU.
     pub fn adapter(&self) -> Option<&AdapterChoice> {
@@ -186,6 +190,36 @@ impl Command {
             Command::Probe(args) => Some(&args.options.adapter),
             Command::Golden(args) => Some(&args.adapter),
             Command::Adapters(_) | Command::Info(_) | Command::Compare(_) => None,
+        }
+    }
+
+    /// Whether the command draws so few samples with each compiled shader that compiling it
+    /// fast matters more than running it fast: llvmpipe then compiles without LLVM's
+    /// optimization passes (`main` sets `GALLIVM_PERF=nopt`), which draws the same bits.
+    ///
+    /// - `golden` and `probe`: one frame of each scene.
+    /// - `render`: where each scene's views hold at most [`FEW_SAMPLES`] samples together
+    ///   (`--views` times the size times `--samples`: one view of 2048² at 4 samples, or four
+    ///   of the default 1024²). A batch of files, one view each, is the case this is for: each new model's
+    ///   textures are new shader variants to compile.
+    /// - Not a `--cameras` file (its views are counted only once it is read) and not
+    ///   `adapters`, `info` or `compare`, which start no driver.
+    ///
+    /// Measured on lavapipe, 2 cores (`docs/performance.md`): a never-compiled one-view render of
+    /// DamagedHelmet at 1024² takes 0.53–0.61 s this way against 0.72–0.83, and 25 textured
+    /// models at 512² without caches 112 ms each against 222–244; with every shader already in
+    /// the driver's disk cache the two are the same. Each frame drawn costs more (a 1024²
+    /// 4-sample frame of DamagedHelmet 85 ms against 74), so many views keep the optimizations.
+    pub fn few_samples_per_shader(&self) -> bool {
+        match self {
+            Command::Golden(_) | Command::Probe(_) => true,
+            Command::Render(args) if args.cameras.is_some() => false,
+            Command::Render(args) => {
+                let (w, h) = args.options.size.unwrap_or((1024, 1024));
+                let views = u64::from(args.views.unwrap_or(1));
+                views * u64::from(w) * u64::from(h) * u64::from(args.options.samples) <= FEW_SAMPLES
+            }
+            Command::Adapters(_) | Command::Info(_) | Command::Compare(_) => false,
         }
     }
 
@@ -512,4 +546,37 @@ pub struct SceneOptions {
     /// Print nothing but errors (no software-adapter note, no import warnings, no progress).
     #[arg(short, long)]
     pub quiet: bool,
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::*;
+
+    fn few(args: &[&str]) -> bool {
+        let cli = Cli::try_parse_from([&["halfway"], args].concat()).expect("the arguments parse");
+        cli.command.few_samples_per_shader()
+    }
+
+    #[test]
+    fn one_off_pictures_compile_fast_and_many_views_compile_well() {
+        // One view: any size up to 2048² at 4 samples, or 4096² at 1.
+        assert!(few(&["render", "a.gltf", "-o", "a.png"]));
+        assert!(few(&["render", "a.gltf", "b.glb", "c.gltf", "-o", "{scene}.png", "--size", "512x512"]));
+        assert!(few(&["render", "a.gltf", "-o", "a.png", "--size", "2048x2048"]));
+        assert!(few(&["render", "a.gltf", "-o", "a.png", "--size", "4096x4096", "--samples", "1"]));
+        assert!(!few(&["render", "a.gltf", "-o", "a.png", "--size", "4096x2048"]));
+        // Views: four of the default size, sixteen of 512² are few; five and seventeen are not.
+        assert!(few(&["render", "a.gltf", "-o", "{view}.png", "--views", "4"]));
+        assert!(!few(&["render", "a.gltf", "-o", "{view}.png", "--views", "5"]));
+        assert!(few(&["render", "a.gltf", "-o", "{view}.png", "--views", "16", "--size", "512x512"]));
+        assert!(!few(&["render", "a.gltf", "-o", "{view}.png", "--views", "17", "--size", "512x512"]));
+        // A cameras file's views are not counted before it is read.
+        assert!(!few(&["render", "a.gltf", "-o", "{view}.png", "--cameras", "c.json"]));
+        assert!(few(&["probe", "a.gltf", "--pixel", "3,4"]));
+        assert!(few(&["golden", "m.json"]));
+        assert!(!few(&["info", "a.gltf"]));
+        assert!(!few(&["adapters"]));
+    }
 }
