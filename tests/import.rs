@@ -483,13 +483,19 @@ fn bad_input_is_a_clear_error() {
     assert!(repaired.warnings.iter().any(|w| w.contains("1 zero-length")), "{:?}", repaired.warnings);
     assert_eq!(repaired.scene.meshes[0].normals[0], Vec3::Z);
     // With permission, a URI may reach outside the folder.
-    std::fs::write(dir.parent().unwrap().join(format!("halfway-outside-{}.bin", std::process::id())), quad_bytes())
-        .unwrap();
+    let outside = dir.parent().unwrap().join(format!("halfway-outside-{}.bin", std::process::id()));
+    std::fs::write(&outside, quad_bytes()).unwrap();
     let mut d = quad.clone();
     d["buffers"] = json!([{"byteLength": 108, "uri": format!("../halfway-outside-{}.bin", std::process::id())}]);
     let path = write(&dir, "allowed.gltf", &d);
-    assert!(load_gltf(&path, &ImportOptions::default().with_allow_outside(true)).is_ok());
-    assert!(load_gltf(&path, &ImportOptions::default()).is_err());
+    let (allowed, confined) = (
+        load_gltf(&path, &ImportOptions::default().with_allow_outside(true)),
+        load_gltf(&path, &ImportOptions::default()),
+    );
+    // Beside the temporary folders, not in one: removed here, before the assertions.
+    std::fs::remove_file(&outside).unwrap();
+    assert!(allowed.is_ok());
+    assert!(confined.is_err());
 }
 
 #[test]

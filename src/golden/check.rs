@@ -201,6 +201,7 @@ mod tests {
         let c = check(&golden, &gray(20), &t, Bless::WhereWrong).unwrap();
         assert!(matches!(c.outcome, Outcome::Blessed { was: Wrong::Unusable(_), .. }));
         assert_eq!(c.outcome.status(), Status::Blessed);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
@@ -212,5 +213,6 @@ mod tests {
         assert!(!a.expected.exists() && !a.diff.exists());
         assert_eq!(a.write(&gray(1), Some(&gray(2))).unwrap().len(), 3);
         assert!(a.expected.exists() && a.diff.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

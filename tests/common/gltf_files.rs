@@ -7,12 +7,43 @@ use base64::Engine;
 use glam::{Mat4, Vec3};
 use serde_json::{Value, json};
 
+/// The prefix of every folder [`temp_dir`] makes; the process's id and the test's name follow.
+const TEMP_PREFIX: &str = "halfway-test-";
+
 /// A fresh, empty folder for one test's files.
+///
+/// The folders stay when the test ends, so that a failing test's inputs can be read; the first
+/// call in a process removes those of test processes that have ended ([`remove_stale_folders`]),
+/// so that they do not pile up run after run.
 pub fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("halfway-test-{}-{name}", std::process::id()));
+    static SWEPT: std::sync::Once = std::sync::Once::new();
+    SWEPT.call_once(remove_stale_folders);
+    let dir = std::env::temp_dir().join(format!("{TEMP_PREFIX}{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
+}
+
+/// Removes the [`temp_dir`] folders of processes that no longer run (Linux, where `/proc` says
+/// which run; elsewhere nothing). A folder whose process still runs, another test binary's of
+/// the same `cargo test`, is left alone.
+fn remove_stale_folders() {
+    let (Ok(entries), true) = (std::fs::read_dir(std::env::temp_dir()), Path::new("/proc/self").exists()) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = stale_pid(&name.to_string_lossy()) else { continue };
+        if !Path::new("/proc").join(pid.to_string()).exists() {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
+/// The process id in a [`temp_dir`] folder's name, `None` for any other name.
+fn stale_pid(name: &str) -> Option<u32> {
+    let (pid, _test) = name.strip_prefix(TEMP_PREFIX)?.split_once('-')?;
+    pid.parse().ok()
 }
 
 /// The bytes of a 4×4 quad in z = 0 facing +Z: 4 positions (48 bytes), 4 normals (48 bytes),
