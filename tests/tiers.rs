@@ -296,3 +296,81 @@ fn a_warm_up_changes_no_frame_and_takes_any_format_and_sample_count() {
         assert!(x.color == y.color, "{format:?}: the warmed renderer drew another frame");
     }
 }
+
+/// The files of Mesa's shader cache under `cache_home` (its entries; not its index).
+fn mesa_cache_entries(cache_home: &Path) -> usize {
+    fn count(dir: &Path) -> usize {
+        std::fs::read_dir(dir).map_or(0, |entries| {
+            entries
+                .flatten()
+                .map(|e| match e.file_type() {
+                    Ok(t) if t.is_dir() => count(&e.path()),
+                    Ok(t) if t.is_file() && e.file_name() != "index" => 1,
+                    _ => 0,
+                })
+                .sum()
+        })
+    }
+    std::fs::read_dir(cache_home).map_or(0, |entries| {
+        entries
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with("mesa_shader_cache"))
+            .map(|e| count(&e.path()))
+            .sum()
+    })
+}
+
+/// The worker of the test below, in a process of its own (the driver reads `XDG_CACHE_HOME`
+/// once): shadowed frames of spheres.gltf until its bake is ready, and with `baked_frame` one
+/// frame more, which the baked tier draws.
+fn shadowed_bake_worker(baked_frame: bool) {
+    let renderer = own_renderer(Some(2));
+    let scene = spheres();
+    let prepared = renderer.prepare(&scene).unwrap();
+    let mut view = View::new(scene.cameras[0].clone(), 64, 36);
+    view.shadows = halfway::Shadows::of(halfway::ShadowLights::All);
+    for _ in 0..2 {
+        renderer.render(&prepared, &view).unwrap();
+    }
+    prepared.wait_for_bake();
+    assert!(prepared.baked_pipelines() > 0, "nothing was baked");
+    if baked_frame {
+        renderer.render(&prepared, &view).unwrap();
+        assert_eq!(prepared.tier(), Tier::Baked);
+    }
+}
+
+#[test]
+fn a_shadowed_scenes_first_baked_frame_finds_its_code_compiled_by_the_bake() {
+    // On llvmpipe a draw compiles at its first use, so the bake draws each baked pipeline once
+    // on a device of its own and the driver's disk cache hands the code on. Its warm-up draws
+    // must bind resources of the kinds the frame's draws bind: with the blank one-layer map in
+    // place of a shadowed pass's five, llvmpipe compiled another variant, and the first baked
+    // frame compiled on the render thread (up to 1.4 s, once per new shader). Here the first
+    // process bakes and draws no baked frame; the second, with the same caches, bakes (all of
+    // it found on disk) and draws one: no new entry in Mesa's cache means it compiled nothing.
+    if let Ok(which) = std::env::var("HALFWAY_TEST_BAKE_WORKER") {
+        return shadowed_bake_worker(which == "baked");
+    }
+    if !halfway::list_adapters(None).first().is_some_and(|a| a.name.contains("llvmpipe")) {
+        common::skip("the default adapter is not llvmpipe, whose compiles the bake's warm-up is for");
+        return;
+    }
+    let dir = temp_dir("bake-warm-up");
+    let worker = |which: &str| {
+        let run = Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "a_shadowed_scenes_first_baked_frame_finds_its_code_compiled_by_the_bake", "--nocapture"])
+            .env("HALFWAY_TEST_BAKE_WORKER", which)
+            .env("XDG_CACHE_HOME", &dir)
+            .env_remove("MESA_SHADER_CACHE_DISABLE")
+            .output()
+            .unwrap();
+        assert!(run.status.success(), "the {which} worker failed: {}", stderr(&run));
+        mesa_cache_entries(&dir)
+    };
+    let baked = worker("bakes");
+    assert!(baked > 0, "Mesa's shader cache under {} holds nothing: is it on?", dir.display());
+    let after_a_baked_frame = worker("baked");
+    assert_eq!(after_a_baked_frame, baked, "the first baked frame compiled code its bake's warm-up did not");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

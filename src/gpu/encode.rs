@@ -97,7 +97,7 @@ pub(super) fn want_baked(scene: &GpuScene, view: &View) {
         surface: false,
         moved: false,
     };
-    scene.want_baked(|draw| style.key(scene, draw));
+    scene.want_baked(scene.map_layers(view), |draw| style.key(scene, draw));
 }
 
 /// The renderer's device and pipelines, as a pass records with them.
@@ -163,8 +163,8 @@ impl PassEncoder<'_> {
             Indices::Nothing => None,
         });
         let style = style(shadowed.is_some());
-        let group = shadowed.as_ref().unwrap_or(scene.bind_group());
-        self.draw(&mut pass, scene, group, &style, moved, draws);
+        let (group, map_layers) = shadowed.as_ref().map_or((scene.bind_group(), 1), |(g, layers)| (g, *layers));
+        self.draw(&mut pass, scene, (group, map_layers), &style, moved, draws);
     }
 
     /// Where each of `draws` takes its indices from in a pass of `view`: for a draw that culls
@@ -261,8 +261,9 @@ impl PassEncoder<'_> {
         })
     }
 
-    /// Records `draws` into `pass`, each with the variant `style` makes of its own, switching
-    /// pipelines only where they change (and the scene binds only what changes, [`Bound`]); a
+    /// Records `draws` into `pass` with `group` (and the layers of the shadow maps it binds),
+    /// each with the variant `style` makes of its own, switching pipelines only where they
+    /// change (and the scene binds only what changes, [`Bound`]); a
     /// draw with culled indices (a slice and their count) draws those instead of its mesh's. A
     /// flow's pass binds each draw's `moved` positions as the second vertex buffer, with the
     /// generic pipelines only (a flow is not a frame of the scene's to bake for).
@@ -271,14 +272,14 @@ impl PassEncoder<'_> {
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         scene: &GpuScene,
-        group: &wgpu::BindGroup,
+        (group, map_layers): (&wgpu::BindGroup, u32),
         style: &Style,
         moved: Option<&[Option<wgpu::Buffer>]>,
         draws: impl Iterator<Item = (&'d Draw, Option<(wgpu::BufferSlice<'b>, u32)>)>,
     ) {
         let device = &self.context.device;
         let draws: Vec<_> = draws.collect();
-        let mut tiers = scene.tiers().frame();
+        let mut tiers = scene.tiers().frame(map_layers);
         // Each draw that switches pipelines, with the scene's own where it is baked, else the key
         // of its structure's generic one: those are fetched at once, the missing ones built
         // side by side (a new structure's first frame needs several).

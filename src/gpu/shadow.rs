@@ -67,21 +67,7 @@ struct Maps {
 impl SceneShadows {
     /// A scene's shadow state, before any map is drawn.
     pub fn new(ctx: &GpuContext, scene: &crate::scene::Scene) -> Self {
-        let device = &ctx.device;
-        let blank = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("no shadow maps"),
-            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: pipeline::DEPTH_FORMAT,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
-        let blank_maps = blank.create_view(&wgpu::TextureViewDescriptor {
-            dimension: Some(wgpu::TextureViewDimension::D2Array),
-            ..Default::default()
-        });
+        let blank_maps = blank_maps(ctx, 1);
         SceneShadows {
             lights: crate::scene::shading_order(&scene.lights),
             light_indices: crate::scene::shading_order_indices(&scene.lights),
@@ -144,6 +130,31 @@ impl SceneShadows {
     }
 }
 
+/// An array of `layers` 1×1 maps with no caster: what a pass without shadows binds (one
+/// layer), and what a bake's warm-up draw binds for a shadowed pass's draw (as many layers as
+/// its maps: `tier::DrawResources`).
+pub(super) fn blank_maps(ctx: &GpuContext, layers: u32) -> wgpu::TextureView {
+    let blank = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("no shadow maps"),
+        size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: layers },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: pipeline::DEPTH_FORMAT,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    blank.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        ..Default::default()
+    })
+}
+
+/// How many faces of `plan` are drawn: the layers of its maps.
+fn drawn_faces(plan: &[Option<LightShadow>]) -> u32 {
+    plan.iter().flatten().map(|l| l.drawn().count() as u32).sum()
+}
+
 /// A buffer of [`ShadowsRaw`], zero: no light has maps.
 fn records_buffer(ctx: &GpuContext) -> wgpu::Buffer {
     let zero: ShadowsRaw = bytemuck::Zeroable::zeroed();
@@ -182,9 +193,16 @@ fn records(plan: &[Option<LightShadow>], shadows: &Shadows, buffer_index: impl F
 }
 
 impl SceneShadows {
-    /// Group 0 for a pass of `view` of `scene` (whose shadows these are): with its lights'
-    /// maps, drawn first into `encoder` where they are out of date; `None` (the scene's own
-    /// group, no shadows) where none casts or the pass `reads_light` not (a surface AOV).
+    /// The layers of the maps a pass of `view` that reads light binds: its drawn faces, or 1
+    /// (the blank map) where no light casts.
+    pub fn map_layers(&self, view: &View) -> u32 {
+        self.plan(&view.shadows).map_or(1, |plan| drawn_faces(&plan))
+    }
+
+    /// Group 0 for a pass of `view` of `scene` (whose shadows these are), with the layers of
+    /// the maps it binds: its lights' maps, drawn first into `encoder` where they are out of
+    /// date; `None` (the scene's own group, no shadows) where none casts or the pass
+    /// `reads_light` not (a surface AOV).
     pub fn group(
         &self,
         scene: &GpuScene,
@@ -193,7 +211,7 @@ impl SceneShadows {
         encoder: &mut wgpu::CommandEncoder,
         view: &View,
         reads_light: bool,
-    ) -> Option<wgpu::BindGroup> {
+    ) -> Option<(wgpu::BindGroup, u32)> {
         let plan = self.plan(&view.shadows).filter(|_| reads_light)?;
         let mut maps = self.maps.lock().unwrap_or_else(|e| e.into_inner());
         let size = view.shadows.map_size;
@@ -206,7 +224,7 @@ impl SceneShadows {
         let m = maps.as_ref().expect("set above");
         let raw = records(&m.plan, &view.shadows, |i| scene.buffer_index(i));
         ctx.queue.write_buffer(&m.records, 0, bytemuck::bytes_of(&*raw));
-        Some(m.group.clone())
+        Some((m.group.clone(), drawn_faces(&m.plan)))
     }
 
     /// The pipelines of the maps that a pass of `view` of `scene` draws first, where it is the

@@ -16,7 +16,8 @@
 //! where a compile would hold up every frame behind it; so on a software adapter the thread
 //! also draws each baked pipeline once on a device of its own (the same adapter, through an
 //! instance of its own), with the same fixed-function state and resources of the same kinds (the
-//! size, levels, format and sampler of each texture: llvmpipe compiles a variant per such set).
+//! size, levels, format and sampler of each texture, and the layers of the shadow maps, one or
+//! several: llvmpipe compiles a variant per such set; [`DrawResources`]).
 //! The driver writes what it compiled to its disk cache (Mesa's), flushed when that instance
 //! goes, and the renderer's own first draw with the pipeline finds it there instead of
 //! compiling. Without Mesa's disk cache (`MESA_SHADER_CACHE_DISABLE`) that first draw would
@@ -50,6 +51,18 @@ pub(crate) struct SlotState {
 /// [`SlotState`]s; `None` where the slot holds the white stand-in.
 pub(crate) type Slots = [Option<SlotState>; TEXTURE_SLOTS];
 
+/// What the driver's compiled code depends on of one draw's resources: its material's texture
+/// slots, and how many layers the array of shadow maps its pass binds has (1 where the pass
+/// binds the blank map: no shadows). llvmpipe compiles an array of one layer apart from one of
+/// several, so a warm-up that bound the blank map for a shadowed pass's draw (five maps for
+/// `assets/spheres.gltf`) compiled a variant that the pass never finds: its first baked frame
+/// compiled on the render thread, 0.9–1.4 s of a 24-view render with every shader new.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct DrawResources {
+    pub slots: Slots,
+    pub map_layers: u32,
+}
+
 /// Which slots are sRGB: base color, emissive and specular color.
 pub(crate) const SRGB_SLOTS: [bool; TEXTURE_SLOTS] =
     [true, false, true, false, false, false, false, false, false, true];
@@ -73,8 +86,8 @@ pub enum Tier {
 struct State {
     /// Frames rendered of the scene.
     frames: u32,
-    /// Drawn generic where a baked pipeline would do, with the texture slots of each draw.
-    wanted: HashMap<BakedKey, HashSet<Slots>>,
+    /// Drawn generic where a baked pipeline would do, with the resources of each draw.
+    wanted: HashMap<BakedKey, HashSet<DrawResources>>,
     ready: HashMap<BakedKey, wgpu::RenderPipeline>,
     baking: bool,
     /// A bake was asked for: what is wanted meanwhile is baked right after.
@@ -95,6 +108,8 @@ pub(crate) struct Tiers {
 pub(crate) struct Frame<'t> {
     state: MutexGuard<'t, State>,
     counts: (usize, usize),
+    /// The layers of the shadow maps the pass binds ([`DrawResources::map_layers`]).
+    map_layers: u32,
 }
 
 impl Frame<'_> {
@@ -107,7 +122,8 @@ impl Frame<'_> {
             return Some(p.clone());
         }
         self.counts.0 += 1;
-        self.state.wanted.entry(baked_key).or_default().insert(*slots);
+        let resources = DrawResources { slots: *slots, map_layers: self.map_layers };
+        self.state.wanted.entry(baked_key).or_default().insert(resources);
         None
     }
 
@@ -123,9 +139,10 @@ impl Tiers {
         self.shared.0.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    /// The scene's tiers for one pass.
-    pub fn frame(&self) -> Frame<'_> {
-        Frame { state: self.lock(), counts: (0, 0) }
+    /// The scene's tiers for one pass, which binds shadow maps of `map_layers` layers (1: the
+    /// blank map).
+    pub fn frame(&self, map_layers: u32) -> Frame<'_> {
+        Frame { state: self.lock(), counts: (0, 0), map_layers }
     }
 
     /// The scene's baked blocks changed (new lights, a new I_La): what was baked is dropped, and
@@ -206,10 +223,10 @@ impl State {
     }
 }
 
-/// The pipelines one bake builds, and the texture slots each is drawn with.
+/// The pipelines one bake builds, and the resources each is drawn with.
 struct Job {
     generation: u64,
-    wanted: Vec<(BakedKey, HashSet<Slots>)>,
+    wanted: Vec<(BakedKey, HashSet<DrawResources>)>,
 }
 
 /// How baked pipelines are made ready on this adapter.
@@ -342,14 +359,14 @@ fn bake(
     baked
 }
 
-/// One warm-up draw: a pipeline, its vertex stage, the texture slots it is drawn with.
-type WarmDraw<'a> = (wgpu::RenderPipeline, Variant, &'a HashSet<Slots>);
+/// One warm-up draw: a pipeline, its vertex stage, the resources it is drawn with.
+type WarmDraw<'a> = (wgpu::RenderPipeline, Variant, &'a HashSet<DrawResources>);
 
-/// Draws each of `wanted` once, with each of its texture slots, on `twin` (a device of the
-/// bake's own), so that its driver compiles them and keeps the code in its disk cache. The
-/// draws are degenerate (every uniform zero): what the driver compiles depends on the
+/// Draws each of `wanted` once, with each of its resources, on `twin` (a device of the bake's
+/// own), so that its driver compiles them and keeps the code in its disk cache. The draws are
+/// degenerate (every uniform zero, every map blank): what the driver compiles depends on the
 /// pipeline's state and the resources' kinds, not on what is drawn.
-fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<Slots>)]) {
+fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<DrawResources>)]) {
     let device = &twin.device;
     // Not dumped: the modules are the bake's own, dumped where it made them.
     let pipelines = Pipelines::new(device, None);
@@ -367,9 +384,15 @@ fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<Slots>)]) {
     let lights = buffer("lights", size_of::<LightRaw>() * MAX_LIGHTS, uniform);
     let material = buffer("material", size_of::<MaterialRaw>(), uniform);
     let blank = super::shadow::SceneShadows::new(twin, &crate::scene::Scene::new());
-    let maps = (&blank.blank_maps, &blank.blank_records);
-    let scene_group =
-        super::resources::bind_group(twin, &pipelines, view.as_entire_buffer_binding(), (&instances, &lights), maps);
+    // Group 0 for each number of map layers drawn with: blank maps of as many layers.
+    let mut scene_groups: HashMap<u32, wgpu::BindGroup> = HashMap::new();
+    for layers in wanted.iter().flat_map(|(_, r)| r).map(|r| r.map_layers) {
+        scene_groups.entry(layers).or_insert_with(|| {
+            let maps = super::shadow::blank_maps(twin, layers);
+            let view = view.as_entire_buffer_binding();
+            super::resources::bind_group(twin, &pipelines, view, (&instances, &lights), (&maps, &blank.blank_records))
+        });
+    }
     let vertices = |stride: u64| {
         device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("warm-up"),
@@ -387,7 +410,7 @@ fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<Slots>)]) {
     // Textures of each kind a slot holds, made once.
     let mut textures: HashMap<(Option<SlotState>, bool), (wgpu::TextureView, wgpu::Sampler)> = HashMap::new();
     let mut groups: HashMap<Slots, wgpu::BindGroup> = HashMap::new();
-    for slots in wanted.iter().flat_map(|(_, s)| s) {
+    for slots in wanted.iter().flat_map(|(_, r)| r).map(|r| &r.slots) {
         if groups.contains_key(slots) {
             continue;
         }
@@ -407,12 +430,12 @@ fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<Slots>)]) {
     }
     let mut codes: HashMap<&Arc<str>, Code> = HashMap::new();
     let mut passes: HashMap<(wgpu::TextureFormat, u32), Vec<WarmDraw>> = HashMap::new();
-    for ((key, block), slots) in wanted {
+    for ((key, block), resources) in wanted {
         let code =
             codes.entry(block).or_insert_with(|| pipelines.code(device, pipeline::BAKED_LABEL, baked_source(block)));
         let built = pipelines.build(device, *key, code);
         let (format, variant, _) = *key;
-        passes.entry((format, variant.samples)).or_default().push((built, variant, slots));
+        passes.entry((format, variant.samples)).or_default().push((built, variant, resources));
     }
     let mut encoder = device.create_command_encoder(&Default::default());
     for ((format, samples), draws) in &passes {
@@ -449,17 +472,17 @@ fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<Slots>)]) {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        for (built, variant, slots) in draws {
+        for (built, variant, resources) in draws {
             pass.set_pipeline(built);
-            pass.set_bind_group(0, &scene_group, &[0]);
             let main = matches!(variant.vertex, Vertex::Main(_));
             pass.set_vertex_buffer(0, if main { full.slice(..) } else { plain.slice(..) });
             if variant.vertex.is_run() {
                 pass.set_vertex_buffer(1, placement.slice(..));
             }
             pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint16);
-            for slots in slots.iter() {
-                pass.set_bind_group(1, &groups[slots], &[]);
+            for r in resources.iter() {
+                pass.set_bind_group(0, &scene_groups[&r.map_layers], &[0]);
+                pass.set_bind_group(1, &groups[&r.slots], &[]);
                 pass.draw_indexed(0..3, 0, 0..1);
             }
         }
