@@ -320,15 +320,16 @@ fn mesa_cache_entries(cache_home: &Path) -> usize {
     })
 }
 
-/// The worker of the test below, in a process of its own (the driver reads `XDG_CACHE_HOME`
-/// once): shadowed frames of spheres.gltf until its bake is ready, and with `baked_frame` one
-/// frame more, which the baked tier draws.
-fn shadowed_bake_worker(baked_frame: bool) {
+/// The worker of the test below, in a process of its own (the driver reads its cache's place
+/// once): shadowed frames of spheres.gltf with maps of `map_size` texels until its bake is
+/// ready, and with `baked_frame` one frame more, which the baked tier draws.
+fn shadowed_bake_worker(map_size: u32, baked_frame: bool) {
     let renderer = own_renderer(Some(2));
     let scene = spheres();
     let prepared = renderer.prepare(&scene).unwrap();
     let mut view = View::new(scene.cameras[0].clone(), 64, 36);
     view.shadows = halfway::Shadows::of(halfway::ShadowLights::All);
+    view.shadows.map_size = map_size;
     for _ in 0..2 {
         renderer.render(&prepared, &view).unwrap();
     }
@@ -349,28 +350,38 @@ fn a_shadowed_scenes_first_baked_frame_finds_its_code_compiled_by_the_bake() {
     // frame compiled on the render thread (up to 1.4 s, once per new shader). Here the first
     // process bakes and draws no baked frame; the second, with the same caches, bakes (all of
     // it found on disk) and draws one: no new entry in Mesa's cache means it compiled nothing.
-    if let Ok(which) = std::env::var("HALFWAY_TEST_BAKE_WORKER") {
-        return shadowed_bake_worker(which == "baked");
+    if let (Ok(which), Ok(size)) = (std::env::var("HALFWAY_TEST_BAKE_WORKER"), std::env::var("HALFWAY_TEST_MAP_SIZE")) {
+        return shadowed_bake_worker(size.parse().unwrap(), which == "baked");
     }
     if !halfway::list_adapters(None).first().is_some_and(|a| a.name.contains("llvmpipe")) {
         common::skip("the default adapter is not llvmpipe, whose compiles the bake's warm-up is for");
         return;
     }
-    let dir = temp_dir("bake-warm-up");
-    let worker = |which: &str| {
-        let run = Command::new(std::env::current_exe().unwrap())
-            .args(["--exact", "a_shadowed_scenes_first_baked_frame_finds_its_code_compiled_by_the_bake", "--nocapture"])
-            .env("HALFWAY_TEST_BAKE_WORKER", which)
-            .env("XDG_CACHE_HOME", &dir)
-            .env_remove("MESA_SHADER_CACHE_DISABLE")
-            .output()
-            .unwrap();
-        assert!(run.status.success(), "the {which} worker failed: {}", stderr(&run));
-        mesa_cache_entries(&dir)
-    };
-    let baked = worker("bakes");
-    assert!(baked > 0, "Mesa's shader cache under {} holds nothing: is it on?", dir.display());
-    let after_a_baked_frame = worker("baked");
-    assert_eq!(after_a_baked_frame, baked, "the first baked frame compiled code its bake's warm-up did not");
-    std::fs::remove_dir_all(&dir).unwrap();
+    // The default size, and one whose side is not a power of two (llvmpipe tells them apart).
+    for map_size in [2048, 1000] {
+        let dir = temp_dir(&format!("bake-warm-up-{map_size}"));
+        let worker = |which: &str| {
+            let mut run = Command::new(std::env::current_exe().unwrap());
+            run.args(["--exact", "a_shadowed_scenes_first_baked_frame_finds_its_code_compiled_by_the_bake"])
+                .env("HALFWAY_TEST_BAKE_WORKER", which)
+                .env("HALFWAY_TEST_MAP_SIZE", map_size.to_string())
+                .env("XDG_CACHE_HOME", &dir)
+                .env("MESA_SHADER_CACHE_DIR", dir.join("mesa_shader_cache"));
+            // Mesa's cache on, one file per entry (what the count below reads).
+            for off in ["MESA_SHADER_CACHE_DISABLE", "MESA_GLSL_CACHE_DISABLE", "MESA_DISK_CACHE_SINGLE_FILE"] {
+                run.env_remove(off);
+            }
+            let run = run.env_remove("MESA_DISK_CACHE_DATABASE").output().unwrap();
+            assert!(run.status.success(), "the {which} worker failed: {}", stderr(&run));
+            mesa_cache_entries(&dir)
+        };
+        let baked = worker("bakes");
+        assert!(baked > 0, "Mesa's shader cache under {} holds nothing: is it on?", dir.display());
+        let after_a_baked_frame = worker("baked");
+        assert_eq!(
+            after_a_baked_frame, baked,
+            "maps of {map_size}: the first baked frame compiled code its bake's warm-up did not"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -15,6 +15,7 @@ use super::pipeline::{PipelineKey, Pipelines, Variant};
 use super::scene::{Bound, Draw, GpuScene};
 use super::specialize::{Specialization, ViewKey};
 use super::target::texture_format;
+use super::tier::MapsKind;
 
 /// What a pass draws: every draw with its own fragment stage, every draw writing an AOV, or
 /// the position AOV of a flow, each instance's vertices carrying where they are at the other
@@ -97,7 +98,7 @@ pub(super) fn want_baked(scene: &GpuScene, view: &View) {
         surface: false,
         moved: false,
     };
-    scene.want_baked(scene.map_layers(view), |draw| style.key(scene, draw));
+    scene.want_baked(scene.maps_kind(view), |draw| style.key(scene, draw));
 }
 
 /// The renderer's device and pipelines, as a pass records with them.
@@ -163,8 +164,8 @@ impl PassEncoder<'_> {
             Indices::Nothing => None,
         });
         let style = style(shadowed.is_some());
-        let (group, map_layers) = shadowed.as_ref().map_or((scene.bind_group(), 1), |(g, layers)| (g, *layers));
-        self.draw(&mut pass, scene, (group, map_layers), &style, moved, draws);
+        let (group, maps) = shadowed.as_ref().map_or((scene.bind_group(), MapsKind::BLANK), |(g, kind)| (g, *kind));
+        self.draw(&mut pass, scene, (group, maps), &style, moved, draws);
     }
 
     /// Where each of `draws` takes its indices from in a pass of `view`: for a draw that culls
@@ -261,7 +262,7 @@ impl PassEncoder<'_> {
         })
     }
 
-    /// Records `draws` into `pass` with `group` (and the layers of the shadow maps it binds),
+    /// Records `draws` into `pass` with `group` (and the kind of the shadow maps it binds),
     /// each with the variant `style` makes of its own, switching pipelines only where they
     /// change (and the scene binds only what changes, [`Bound`]); a
     /// draw with culled indices (a slice and their count) draws those instead of its mesh's. A
@@ -272,14 +273,14 @@ impl PassEncoder<'_> {
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         scene: &GpuScene,
-        (group, map_layers): (&wgpu::BindGroup, u32),
+        (group, maps): (&wgpu::BindGroup, MapsKind),
         style: &Style,
         moved: Option<&[Option<wgpu::Buffer>]>,
         draws: impl Iterator<Item = (&'d Draw, Option<(wgpu::BufferSlice<'b>, u32)>)>,
     ) {
         let device = &self.context.device;
         let draws: Vec<_> = draws.collect();
-        let mut tiers = scene.tiers().frame(map_layers);
+        let mut tiers = scene.tiers().frame(maps);
         // Each draw that switches pipelines, with the scene's own where it is baked, else the key
         // of its structure's generic one: those are fetched at once, the missing ones built
         // side by side (a new structure's first frame needs several).

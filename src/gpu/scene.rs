@@ -609,9 +609,9 @@ impl GpuScene {
     }
 
     /// Marks the baked pipeline of each draw that has one as wanted by the next bake, `key`
-    /// giving each draw's pipeline, in a pass that binds shadow maps of `map_layers` layers.
-    pub(super) fn want_baked(&self, map_layers: u32, key: impl Fn(&Draw) -> PipelineKey) {
-        let mut frame = self.tiers.frame(map_layers);
+    /// giving each draw's pipeline, in a pass that binds shadow maps of the kind `maps`.
+    pub(super) fn want_baked(&self, maps: super::tier::MapsKind, key: impl Fn(&Draw) -> PipelineKey) {
+        let mut frame = self.tiers.frame(maps);
         for draw in self.draws.iter().chain(self.blended.iter().map(|(d, _)| d)) {
             if let Some(b) = draw.block {
                 frame.baked(key(draw), &self.blocks[b as usize], &self.material_slots[draw.material]);
@@ -639,13 +639,13 @@ impl GpuScene {
         encoder: &mut wgpu::CommandEncoder,
         view: &View,
         reads_light: bool,
-    ) -> Option<(wgpu::BindGroup, u32)> {
+    ) -> Option<(wgpu::BindGroup, super::tier::MapsKind)> {
         self.shadows.group(self, ctx, pipelines, encoder, view, reads_light)
     }
 
-    /// The layers of the shadow maps a color pass of `view` binds (`shadow.rs`).
-    pub(super) fn map_layers(&self, view: &View) -> u32 {
-        self.shadows.map_layers(view)
+    /// The kind of shadow maps a color pass of `view` binds (`shadow.rs`).
+    pub(super) fn maps_kind(&self, view: &View) -> super::tier::MapsKind {
+        self.shadows.maps_kind(view)
     }
 
     /// The pipelines of the maps that a pass of `view` draws first where it is the scene's

@@ -16,6 +16,7 @@ use super::GpuError;
 use super::pipeline::{self, Fragment, Pipelines, Variant};
 use super::scene::{Draw, GpuScene};
 use super::specialize::{LightKey, Specialization, ViewKey};
+use super::tier::MapsKind;
 use super::uniforms::{MAX_SHADOW_FACES, ONE_FACE_MAP, ShadowFaceRaw, ShadowLightRaw, ShadowsRaw, ViewUniforms};
 use crate::render::View;
 use crate::scene::Light;
@@ -67,7 +68,7 @@ struct Maps {
 impl SceneShadows {
     /// A scene's shadow state, before any map is drawn.
     pub fn new(ctx: &GpuContext, scene: &crate::scene::Scene) -> Self {
-        let blank_maps = blank_maps(ctx, 1);
+        let blank_maps = blank_maps(ctx, MapsKind::BLANK);
         SceneShadows {
             lights: crate::scene::shading_order(&scene.lights),
             light_indices: crate::scene::shading_order_indices(&scene.lights),
@@ -130,13 +131,17 @@ impl SceneShadows {
     }
 }
 
-/// An array of `layers` 1×1 maps with no caster: what a pass without shadows binds (one
-/// layer), and what a bake's warm-up draw binds for a shadowed pass's draw (as many layers as
-/// its maps: `tier::DrawResources`).
-pub(super) fn blank_maps(ctx: &GpuContext, layers: u32) -> wgpu::TextureView {
+/// An array of maps of the kind `kind` with no caster: what a pass without shadows binds
+/// ([`MapsKind::BLANK`]), and what a bake's warm-up draw binds for a shadowed pass's draw (the
+/// kind of its maps: `tier::DrawResources`).
+pub(super) fn blank_maps(ctx: &GpuContext, kind: MapsKind) -> wgpu::TextureView {
     let blank = ctx.device.create_texture(&wgpu::TextureDescriptor {
         label: Some("no shadow maps"),
-        size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: layers },
+        size: wgpu::Extent3d {
+            width: kind.blank_side(),
+            height: kind.blank_side(),
+            depth_or_array_layers: kind.layers,
+        },
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
@@ -150,9 +155,9 @@ pub(super) fn blank_maps(ctx: &GpuContext, layers: u32) -> wgpu::TextureView {
     })
 }
 
-/// How many faces of `plan` are drawn: the layers of its maps.
-fn drawn_faces(plan: &[Option<LightShadow>]) -> u32 {
-    plan.iter().flatten().map(|l| l.drawn().count() as u32).sum()
+/// The kind of the maps of `plan`, `size` texels a side: a layer per drawn face.
+fn maps_kind(plan: &[Option<LightShadow>], size: u32) -> MapsKind {
+    MapsKind::of(size, plan.iter().flatten().map(|l| l.drawn().count() as u32).sum())
 }
 
 /// A buffer of [`ShadowsRaw`], zero: no light has maps.
@@ -193,14 +198,14 @@ fn records(plan: &[Option<LightShadow>], shadows: &Shadows, buffer_index: impl F
 }
 
 impl SceneShadows {
-    /// The layers of the maps a pass of `view` that reads light binds: its drawn faces, or 1
-    /// (the blank map) where no light casts.
-    pub fn map_layers(&self, view: &View) -> u32 {
-        self.plan(&view.shadows).map_or(1, |plan| drawn_faces(&plan))
+    /// The kind of maps a pass of `view` that reads light binds: the blank map where no light
+    /// casts.
+    pub fn maps_kind(&self, view: &View) -> MapsKind {
+        self.plan(&view.shadows).map_or(MapsKind::BLANK, |plan| maps_kind(&plan, view.shadows.map_size))
     }
 
-    /// Group 0 for a pass of `view` of `scene` (whose shadows these are), with the layers of
-    /// the maps it binds: its lights' maps, drawn first into `encoder` where they are out of
+    /// Group 0 for a pass of `view` of `scene` (whose shadows these are), with the kind of the
+    /// maps it binds: its lights' maps, drawn first into `encoder` where they are out of
     /// date; `None` (the scene's own group, no shadows) where none casts or the pass
     /// `reads_light` not (a surface AOV).
     pub fn group(
@@ -211,7 +216,7 @@ impl SceneShadows {
         encoder: &mut wgpu::CommandEncoder,
         view: &View,
         reads_light: bool,
-    ) -> Option<(wgpu::BindGroup, u32)> {
+    ) -> Option<(wgpu::BindGroup, MapsKind)> {
         let plan = self.plan(&view.shadows).filter(|_| reads_light)?;
         let mut maps = self.maps.lock().unwrap_or_else(|e| e.into_inner());
         let size = view.shadows.map_size;
@@ -224,7 +229,7 @@ impl SceneShadows {
         let m = maps.as_ref().expect("set above");
         let raw = records(&m.plan, &view.shadows, |i| scene.buffer_index(i));
         ctx.queue.write_buffer(&m.records, 0, bytemuck::bytes_of(&*raw));
-        Some((m.group.clone(), drawn_faces(&m.plan)))
+        Some((m.group.clone(), maps_kind(&m.plan, m.size)))
     }
 
     /// The pipelines of the maps that a pass of `view` of `scene` draws first, where it is the

@@ -16,8 +16,8 @@
 //! where a compile would hold up every frame behind it; so on a software adapter the thread
 //! also draws each baked pipeline once on a device of its own (the same adapter, through an
 //! instance of its own), with the same fixed-function state and resources of the same kinds (the
-//! size, levels, format and sampler of each texture, and the layers of the shadow maps, one or
-//! several: llvmpipe compiles a variant per such set; [`DrawResources`]).
+//! size, levels, format and sampler of each texture, and the kind of array of shadow maps:
+//! llvmpipe compiles a variant per such set; [`DrawResources`]).
 //! The driver writes what it compiled to its disk cache (Mesa's), flushed when that instance
 //! goes, and the renderer's own first draw with the pipeline finds it there instead of
 //! compiling. Without Mesa's disk cache (`MESA_SHADER_CACHE_DISABLE`) that first draw would
@@ -51,16 +51,40 @@ pub(crate) struct SlotState {
 /// [`SlotState`]s; `None` where the slot holds the white stand-in.
 pub(crate) type Slots = [Option<SlotState>; TEXTURE_SLOTS];
 
+/// The kind of array of shadow maps a pass binds: whether its side is a power of two, and its
+/// layers. llvmpipe compiles a variant per kind (an array of one layer apart from one of
+/// several, a side that is a power of two apart from one that is not; not per side), so the
+/// bake's warm-up binds blank maps of the same kind: with the blank one-layer map in place of a
+/// shadowed pass's five maps (`assets/spheres.gltf`), the first baked frame compiled on the
+/// render thread, 0.9–1.4 s of a 24-view render with every shader new.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct MapsKind {
+    pub power_of_two: bool,
+    pub layers: u32,
+}
+
+impl MapsKind {
+    /// The blank 1×1 map of one layer that a pass without shadows binds.
+    pub const BLANK: MapsKind = MapsKind { power_of_two: true, layers: 1 };
+
+    /// The kind of `layers` maps of `side` texels.
+    pub fn of(side: u32, layers: u32) -> MapsKind {
+        MapsKind { power_of_two: side.is_power_of_two(), layers }
+    }
+
+    /// The side of the blank maps of this kind: the smallest of the kind (maps of 2048² for the
+    /// warm-up held 80 MB more for nothing).
+    pub fn blank_side(self) -> u32 {
+        if self.power_of_two { 1 } else { 3 }
+    }
+}
+
 /// What the driver's compiled code depends on of one draw's resources: its material's texture
-/// slots, and how many layers the array of shadow maps its pass binds has (1 where the pass
-/// binds the blank map: no shadows). llvmpipe compiles an array of one layer apart from one of
-/// several, so a warm-up that bound the blank map for a shadowed pass's draw (five maps for
-/// `assets/spheres.gltf`) compiled a variant that the pass never finds: its first baked frame
-/// compiled on the render thread, 0.9–1.4 s of a 24-view render with every shader new.
+/// slots and the kind of shadow maps its pass binds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct DrawResources {
     pub slots: Slots,
-    pub map_layers: u32,
+    pub maps: MapsKind,
 }
 
 /// Which slots are sRGB: base color, emissive and specular color.
@@ -108,8 +132,8 @@ pub(crate) struct Tiers {
 pub(crate) struct Frame<'t> {
     state: MutexGuard<'t, State>,
     counts: (usize, usize),
-    /// The layers of the shadow maps the pass binds ([`DrawResources::map_layers`]).
-    map_layers: u32,
+    /// The shadow maps the pass binds.
+    maps: MapsKind,
 }
 
 impl Frame<'_> {
@@ -122,7 +146,7 @@ impl Frame<'_> {
             return Some(p.clone());
         }
         self.counts.0 += 1;
-        let resources = DrawResources { slots: *slots, map_layers: self.map_layers };
+        let resources = DrawResources { slots: *slots, maps: self.maps };
         self.state.wanted.entry(baked_key).or_default().insert(resources);
         None
     }
@@ -139,10 +163,9 @@ impl Tiers {
         self.shared.0.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    /// The scene's tiers for one pass, which binds shadow maps of `map_layers` layers (1: the
-    /// blank map).
-    pub fn frame(&self, map_layers: u32) -> Frame<'_> {
-        Frame { state: self.lock(), counts: (0, 0), map_layers }
+    /// The scene's tiers for one pass, which binds shadow maps of the kind `maps`.
+    pub fn frame(&self, maps: MapsKind) -> Frame<'_> {
+        Frame { state: self.lock(), counts: (0, 0), maps }
     }
 
     /// The scene's baked blocks changed (new lights, a new I_La): what was baked is dropped, and
@@ -384,11 +407,11 @@ fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<DrawResources>)]) {
     let lights = buffer("lights", size_of::<LightRaw>() * MAX_LIGHTS, uniform);
     let material = buffer("material", size_of::<MaterialRaw>(), uniform);
     let blank = super::shadow::SceneShadows::new(twin, &crate::scene::Scene::new());
-    // Group 0 for each number of map layers drawn with: blank maps of as many layers.
-    let mut scene_groups: HashMap<u32, wgpu::BindGroup> = HashMap::new();
-    for layers in wanted.iter().flat_map(|(_, r)| r).map(|r| r.map_layers) {
-        scene_groups.entry(layers).or_insert_with(|| {
-            let maps = super::shadow::blank_maps(twin, layers);
+    // Group 0 for each kind of maps drawn with: blank maps of that kind.
+    let mut scene_groups: HashMap<MapsKind, wgpu::BindGroup> = HashMap::new();
+    for kind in wanted.iter().flat_map(|(_, r)| r).map(|r| r.maps) {
+        scene_groups.entry(kind).or_insert_with(|| {
+            let maps = super::shadow::blank_maps(twin, kind);
             let view = view.as_entire_buffer_binding();
             super::resources::bind_group(twin, &pipelines, view, (&instances, &lights), (&maps, &blank.blank_records))
         });
@@ -481,7 +504,7 @@ fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<DrawResources>)]) {
             }
             pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint16);
             for r in resources.iter() {
-                pass.set_bind_group(0, &scene_groups[&r.map_layers], &[0]);
+                pass.set_bind_group(0, &scene_groups[&r.maps], &[0]);
                 pass.set_bind_group(1, &groups[&r.slots], &[]);
                 pass.draw_indexed(0..3, 0, 0..1);
             }
