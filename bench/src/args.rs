@@ -163,10 +163,11 @@ pub fn record_start_environment() {
     let _ = NO_USER_GALLIVM_PERF.set(std::env::var_os("GALLIVM_PERF").is_none());
 }
 
-/// A command to time (`halfway`'s, or a peer's), in the environment the bench was started with
-/// as far as llvmpipe goes: where the user set no `GALLIVM_PERF`, the command chooses its own
-/// (`halfway render` of one view compiles without LLVM's optimizations), not the value the
-/// bench's own use of the library set.
+/// A command to time (`halfway`'s, or a peer's: three.js's Chromium and VTK draw on llvmpipe
+/// too), in the environment the bench was started with as far as llvmpipe goes: where the user
+/// set no `GALLIVM_PERF`, the command chooses its own (`halfway render` of one view compiles
+/// without LLVM's optimizations; a peer samples textures by llvmpipe's default path), not the
+/// value the bench's own use of the library set.
 pub fn measured_command(program: &std::path::Path) -> std::process::Command {
     let mut cmd = std::process::Command::new(program);
     if NO_USER_GALLIVM_PERF.get().copied().unwrap_or(false) {

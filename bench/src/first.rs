@@ -158,8 +158,9 @@ pub fn cold_breakdown(exe: &Path, tmp: &Path, side: u32, runs: usize, shadows: b
         let mut cmd = Command::new(exe);
         cmd.args(["--cold-worker", &spec]).args(adapter_flags());
         if std::env::var_os("GALLIVM_PERF").is_none() {
-            // What halfway's own instance sets (this worker makes its instance itself).
-            cmd.env("GALLIVM_PERF", "no_aos_sampling");
+            // What `halfway render` of one such view sets (this worker makes its instance
+            // itself): the exact sampling path, compiled without LLVM's optimization passes.
+            cmd.env("GALLIVM_PERF", "no_aos_sampling,nopt");
         }
         if let Some(home) = cache_home {
             cmd.env("XDG_CACHE_HOME", home);

@@ -17,7 +17,6 @@
 //! measured without shadows on the same scene, floor included, so the shading's share shows.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -27,6 +26,7 @@ use halfway::{
 };
 use serde_json::{Value, json};
 
+use crate::args::measured_command;
 use crate::floors;
 use crate::measure::median;
 use crate::variants;
@@ -252,7 +252,7 @@ pub fn peer_turntable_shadowed(
 /// the JSON line it prints.
 fn run_three(peers: &Path, mode: &str, args: &[String], shadows: bool) -> Result<Value> {
     let script = peers.join("threejs/bench_three.mjs");
-    let mut command = Command::new("node");
+    let mut command = measured_command(Path::new("node"));
     if shadows {
         command.env("BENCH_SHADOWS", "1");
     }

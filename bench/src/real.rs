@@ -6,7 +6,6 @@
 //! cold render of it (`../shared/peers/VTK.md`).
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -70,7 +69,7 @@ pub fn textured_models(root: &Path) -> Result<Vec<PathBuf>> {
 /// and how many models failed.
 fn three_models(peers: &Path, root: &Path, files: &[PathBuf], (w, h): (u32, u32)) -> Result<(f64, u64)> {
     let script = peers.join("threejs/models.mjs");
-    let run = Command::new("node")
+    let run = measured_command(Path::new("node"))
         .arg(&script)
         .arg(root)
         .args([w.to_string(), h.to_string()])

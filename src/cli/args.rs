@@ -205,6 +205,12 @@ impl Command {
     /// - Not a `--cameras` file (its views are counted only once it is read) and not
     ///   `adapters`, `info` or `compare`, which start no driver.
     ///
+    /// Not counted: the per-object passes of amodal masks (`--aov amodal`, BOP), which draw the
+    /// instance id, the cheapest shader; and files of one structure in a batch, which share
+    /// generic pipelines (the 25 textured samples' batch, caches warm, took the same time either
+    /// way). llvmpipe keeps the two ways' compiled code apart in its disk cache (its cache's name
+    /// hashes `GALLIVM_PERF`), so neither finds what the other compiled.
+    ///
     /// Measured on lavapipe, 2 cores (`docs/performance.md`): a never-compiled one-view render of
     /// DamagedHelmet at 1024² takes 0.53–0.61 s this way against 0.72–0.83, and 25 textured
     /// models at 512² without caches 112 ms each against 222–244; with every shader already in
@@ -217,7 +223,9 @@ impl Command {
             Command::Render(args) => {
                 let (w, h) = args.options.size.unwrap_or((1024, 1024));
                 let views = u64::from(args.views.unwrap_or(1));
-                views * u64::from(w) * u64::from(h) * u64::from(args.options.samples) <= FEW_SAMPLES
+                let samples =
+                    [w, h, args.options.samples].into_iter().fold(views, |n, k| n.saturating_mul(u64::from(k)));
+                samples <= FEW_SAMPLES
             }
             Command::Adapters(_) | Command::Info(_) | Command::Compare(_) => false,
         }
@@ -578,5 +586,8 @@ mod tests {
         assert!(few(&["golden", "m.json"]));
         assert!(!few(&["info", "a.gltf"]));
         assert!(!few(&["adapters"]));
+        // No overflow: a size too large to render is many samples.
+        let huge = ["render", "a.gltf", "-o", "{view}.png", "--views", "100000", "--size", "4000000000x4000000000"];
+        assert!(!few(&huge));
     }
 }
