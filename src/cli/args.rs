@@ -200,8 +200,8 @@ impl Command {
     /// - `golden` and `probe`: one frame of each scene.
     /// - `render`: where each scene's views hold at most [`FEW_SAMPLES`] samples together
     ///   (`--views` times the size times `--samples`: one view of 2048² at 4 samples, or four
-    ///   of the default 1024²). A batch of files, one view each, is the case this is for: each new model's
-    ///   textures are new shader variants to compile.
+    ///   of the default 1024²). A batch of files, one view each, is the case this is for: each
+    ///   new model's textures are new shader variants to compile.
     /// - Not a `--cameras` file (its views are counted only once it is read) and not
     ///   `adapters`, `info` or `compare`, which start no driver.
     ///

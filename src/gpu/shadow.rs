@@ -161,7 +161,7 @@ fn maps_kind(plan: &[Option<LightShadow>], size: u32) -> MapsKind {
 }
 
 /// A buffer of [`ShadowsRaw`], zero: no light has maps.
-fn records_buffer(ctx: &GpuContext) -> wgpu::Buffer {
+pub(super) fn records_buffer(ctx: &GpuContext) -> wgpu::Buffer {
     let zero: ShadowsRaw = bytemuck::Zeroable::zeroed();
     ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("shadow records"),

@@ -406,14 +406,14 @@ fn warm(twin: &GpuContext, wanted: &[(BakedKey, HashSet<DrawResources>)]) {
     let instances = buffer("instances", size_of::<InstanceRaw>(), uniform);
     let lights = buffer("lights", size_of::<LightRaw>() * MAX_LIGHTS, uniform);
     let material = buffer("material", size_of::<MaterialRaw>(), uniform);
-    let blank = super::shadow::SceneShadows::new(twin, &crate::scene::Scene::new());
+    let no_records = super::shadow::records_buffer(twin);
     // Group 0 for each kind of maps drawn with: blank maps of that kind.
     let mut scene_groups: HashMap<MapsKind, wgpu::BindGroup> = HashMap::new();
     for kind in wanted.iter().flat_map(|(_, r)| r).map(|r| r.maps) {
         scene_groups.entry(kind).or_insert_with(|| {
             let maps = super::shadow::blank_maps(twin, kind);
             let view = view.as_entire_buffer_binding();
-            super::resources::bind_group(twin, &pipelines, view, (&instances, &lights), (&maps, &blank.blank_records))
+            super::resources::bind_group(twin, &pipelines, view, (&instances, &lights), (&maps, &no_records))
         });
     }
     let vertices = |stride: u64| {
