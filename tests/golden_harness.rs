@@ -211,6 +211,59 @@ fn a_suite_of_cpu_cases_makes_no_gpu_renderer() {
 }
 
 #[test]
+fn cases_rendered_side_by_side_are_judged_each_with_its_own_frame_in_manifest_order() {
+    // A slow case first: the quick ones after it finish on the other render worker before it
+    // does, and each must still meet its own golden, in its own place in the report.
+    let (dir, _) = suite_folder("side-by-side");
+    let sizes = [[640, 480], [8, 8], [9, 7], [7, 9], [10, 6], [6, 10]];
+    let cases: Vec<_> =
+        sizes.iter().enumerate().map(|(i, size)| json!({"name": format!("c{i}"), "size": size})).collect();
+    let manifest = json!({
+        "defaults": {"scene": "quad.gltf", "backend": "cpu", "samples": 4, "tolerance": "exact"},
+        "cases": cases,
+    });
+    let path = write(&dir, "sizes.json", &manifest);
+    let manifest = load_manifest(&path).unwrap();
+    assert_eq!(run_suite(&manifest, &options(&dir, true)).unwrap().exit_code(), 0);
+    let summary = run_suite(&manifest, &options(&dir, false)).unwrap();
+    assert_eq!(summary.exit_code(), 0, "{:?}", summary.cases);
+    let reported: Vec<(String, String)> =
+        summary.cases.iter().map(|c| (c.name.clone(), c.settings.split(" · ").nth(1).unwrap().to_string())).collect();
+    let expected: Vec<(String, String)> =
+        sizes.iter().enumerate().map(|(i, [w, h])| (format!("c{i}"), format!("{w}×{h}"))).collect();
+    assert_eq!(reported, expected);
+    for (i, [w, h]) in sizes.iter().enumerate() {
+        let golden = read_golden(&dir.join(format!("c{i}.png")), ColorFormat::Srgb8).unwrap();
+        assert_eq!((golden.width, golden.height), (*w, *h), "case c{i} was blessed with another case's frame");
+    }
+}
+
+#[test]
+fn a_gpu_renderer_that_cannot_be_made_fails_every_gpu_case_and_no_other() {
+    let (dir, _) = suite_folder("no-gpu");
+    let cases: Vec<_> =
+        (0..6).map(|i| json!({"name": format!("c{i}"), "backend": if i % 2 == 0 { "gpu" } else { "cpu" }})).collect();
+    let manifest = json!({
+        "defaults": {"scene": "quad.gltf", "size": [16, 16], "tolerance": "gpu-vs-reference"},
+        "cases": cases,
+    });
+    let path = write(&dir, "mixed.json", &manifest);
+    let manifest = load_manifest(&path).unwrap();
+    let gpu = halfway::GpuOptions::default().with_adapter(Some("no adapter is named this".into()));
+    let summary = run_suite(&manifest, &options(&dir, false).with_gpu(gpu)).unwrap();
+    assert_eq!(summary.exit_code(), 2);
+    for (i, case) in summary.cases.iter().enumerate() {
+        assert_eq!(case.name, format!("c{i}"));
+        if i % 2 == 0 {
+            assert_eq!(case.status, Status::Error, "{case:?}");
+            assert!(case.verdict.contains("no adapter is named this"), "{}", case.verdict);
+        } else {
+            assert_eq!(case.status, Status::Missing, "{case:?}");
+        }
+    }
+}
+
+#[test]
 fn broken_goldens_are_errors_not_crashes() {
     let (dir, manifest_path) = suite_folder("broken");
     let manifest = load_manifest(&manifest_path).unwrap();

@@ -3,7 +3,7 @@
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, mpsc};
+use std::sync::{Arc, Mutex, mpsc};
 
 use crate::cpu::CpuRenderer;
 use crate::error::Error;
@@ -213,10 +213,20 @@ fn render_with<R: Renderer>(renderer: &R, scene: &Scene, view: &View) -> Result<
     renderer.render(&prepared, view).map_err(CaseError::Render)
 }
 
-/// Renderers made on first use, shared by every case.
-struct Renderers {
-    gpu_options: GpuOptions,
-    gpu: Option<Result<GpuRenderer, Arc<GpuError>>>,
+/// How many cases render at once, each on renderers of its own. llvmpipe compiles a shader at
+/// its first draw, on its device's one queue thread, so a suite whose shaders are new is bound
+/// by that thread: on a second device two compile side by side (`tests/golden` with caches
+/// empty, 2 cores: 3.5–4.2 s on one device, 2.4–2.9 on two, with a peak of 1.0 GB against 0.77;
+/// with caches warm the same time; docs/performance.md).
+const RENDER_WORKERS: usize = 2;
+
+/// A render worker's renderers, made on first use and kept for each case it renders.
+struct Renderers<'s> {
+    gpu_options: &'s GpuOptions,
+    /// Why a worker could not make its GPU renderer, once one could not: no other tries again,
+    /// and every GPU case has that error.
+    gpu_failed: &'s Mutex<Option<Arc<GpuError>>>,
+    gpu: Option<GpuRenderer>,
     cpu: CpuRenderer,
 }
 
@@ -227,18 +237,25 @@ struct Ready<'r> {
     cpu: &'r CpuRenderer,
 }
 
-impl Renderers {
+impl Renderers<'_> {
     /// The renderers for `backends`, the GPU's made on first use (its error is the case's).
     fn ready(&mut self, backends: &[Backend]) -> Result<Ready<'_>, CaseError> {
-        let gpu = if backends.contains(&Backend::Gpu) {
-            let options = &self.gpu_options;
-            match self.gpu.get_or_insert_with(|| GpuRenderer::new(options).map_err(Arc::new)) {
-                Ok(r) => Some(&*r),
-                Err(e) => return Err(CaseError::Gpu(Arc::clone(e))),
+        if backends.contains(&Backend::Gpu) && self.gpu.is_none() {
+            // Held while the renderer is made: a worker after one that failed sees why.
+            let mut failed = self.gpu_failed.lock().unwrap_or_else(|e| e.into_inner());
+            if let Some(e) = &*failed {
+                return Err(CaseError::Gpu(Arc::clone(e)));
             }
-        } else {
-            None
-        };
+            match GpuRenderer::new(self.gpu_options) {
+                Ok(r) => self.gpu = Some(r),
+                Err(e) => {
+                    let e = Arc::new(e);
+                    *failed = Some(Arc::clone(&e));
+                    return Err(CaseError::Gpu(e));
+                }
+            }
+        }
+        let gpu = if backends.contains(&Backend::Gpu) { self.gpu.as_ref() } else { None };
         Ok(Ready { gpu, cpu: &self.cpu })
     }
 }
@@ -253,10 +270,10 @@ impl Ready<'_> {
     }
 }
 
-impl Renderers {
+impl Renderers<'_> {
     /// llvmpipe's texture sampling path, once the GPU renderer exists and where it is llvmpipe.
     fn llvmpipe_sampling(&self) -> Option<crate::gpu::LlvmpipeSampling> {
-        self.gpu.as_ref()?.as_ref().ok()?.context().llvmpipe_sampling()
+        self.gpu.as_ref()?.context().llvmpipe_sampling()
     }
 }
 
@@ -459,41 +476,70 @@ fn judge_frames(
 pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSummary, HarnessError> {
     std::fs::create_dir_all(&options.report_dir)
         .map_err(|source| OutputError::Folder { path: options.report_dir.clone(), source })?;
-    let mut renderers = Renderers { gpu_options: options.gpu.clone(), gpu: None, cpu: CpuRenderer::new() };
     let progress = options.progress && std::io::stderr().is_terminal();
-    // Three stages on three threads, each in the manifest's order: the next case is imported
-    // while this one renders, and the last one is judged (its artifacts encoded and written).
-    // The import stage holds one case ahead and the judging stage one behind, no more.
-    let cases = std::thread::scope(|s| {
-        let (ahead, imported) = mpsc::sync_channel::<Imported>(0);
+    let gpu_failed = Mutex::new(None);
+    let workers = RENDER_WORKERS.min(std::thread::available_parallelism().map_or(1, usize::from));
+    // Three stages, each case through them in the manifest's order: the import stage imports
+    // the next case while the render workers render the ones before, each worker taking the
+    // next case imported, and the judging stage judges each case (its artifacts encoded and
+    // written) in order as soon as those before it are judged. The import stage holds one case
+    // ahead, each worker one, and the judging stage those rendered ahead of one still
+    // rendering.
+    let (ahead, imported) = mpsc::sync_channel::<(usize, Imported)>(0);
+    let imported = Mutex::new(imported);
+    let (cases, sampling) = std::thread::scope(|s| {
         s.spawn(move || {
             let mut imports = Imports::new(&manifest.cases);
-            for case in &manifest.cases {
-                if ahead.send(import_case(case, &mut imports)).is_err() {
+            for (i, case) in manifest.cases.iter().enumerate() {
+                if ahead.send((i, import_case(case, &mut imports))).is_err() {
                     break;
                 }
             }
         });
-        let (behind, rendered) = mpsc::sync_channel::<Option<Rendered>>(1);
+        let (behind, rendered) = mpsc::sync_channel::<(usize, Option<Rendered>)>(workers);
         let judging = s.spawn(move || {
-            manifest.cases.iter().zip(rendered).map(|(case, r)| judge(case, r, options)).collect::<Vec<_>>()
+            let mut waiting = std::collections::BTreeMap::new();
+            let mut judged = Vec::with_capacity(manifest.cases.len());
+            for (i, r) in rendered {
+                waiting.insert(i, r);
+                while let Some(r) = waiting.remove(&judged.len()) {
+                    judged.push(judge(&manifest.cases[judged.len()], r, options));
+                }
+            }
+            judged
         });
-        for (i, (case, imported)) in manifest.cases.iter().zip(imported).enumerate() {
-            if progress {
-                eprint!("\r\x1b[2K[{}/{}] {}", i + 1, manifest.cases.len(), case.name);
-                let _ = std::io::stderr().flush();
+        let worker = |behind: mpsc::SyncSender<(usize, Option<Rendered>)>| {
+            let (imported, gpu_failed) = (&imported, &gpu_failed);
+            move || {
+                let mut renderers =
+                    Renderers { gpu_options: &options.gpu, gpu_failed, gpu: None, cpu: CpuRenderer::new() };
+                loop {
+                    let next = {
+                        let imported = imported.lock().unwrap_or_else(|e| e.into_inner());
+                        let next = imported.recv();
+                        if let (true, Ok((i, _))) = (progress, &next) {
+                            eprint!("\r\x1b[2K[{}/{}] {}", i + 1, manifest.cases.len(), manifest.cases[*i].name);
+                            let _ = std::io::stderr().flush();
+                        }
+                        next
+                    };
+                    let Ok((i, case)) = next else { break };
+                    if behind.send((i, render_case(&manifest.cases[i], case, &mut renderers))).is_err() {
+                        break;
+                    }
+                }
+                renderers.llvmpipe_sampling()
             }
-            if behind.send(render_case(case, imported, &mut renderers)).is_err() {
-                break;
-            }
-        }
+        };
+        let workers: Vec<_> = (0..workers).map(|_| s.spawn(worker(behind.clone()))).collect();
         drop(behind);
-        judging.join().expect("the judging thread does not panic")
+        let sampling = workers.into_iter().filter_map(|w| w.join().expect("a render worker does not panic")).next();
+        (judging.join().expect("the judging thread does not panic"), sampling)
     });
     if progress {
         eprintln!();
     }
     let title = format!("halfway golden suite: {}", manifest.path.display());
     let report = golden::write_report(&options.report_dir, &title, &cases)?;
-    Ok(SuiteSummary { cases, report, llvmpipe_sampling: renderers.llvmpipe_sampling() })
+    Ok(SuiteSummary { cases, report, llvmpipe_sampling: sampling })
 }
