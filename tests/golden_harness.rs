@@ -224,8 +224,9 @@ fn cases_rendered_side_by_side_are_judged_each_with_its_own_frame_in_manifest_or
     });
     let path = write(&dir, "sizes.json", &manifest);
     let manifest = load_manifest(&path).unwrap();
-    assert_eq!(run_suite(&manifest, &options(&dir, true)).unwrap().exit_code(), 0);
-    let summary = run_suite(&manifest, &options(&dir, false)).unwrap();
+    // Blessed one case at a time, then held to those goldens with as many at once as cases.
+    assert_eq!(run_suite(&manifest, &options(&dir, true).with_render_workers(1)).unwrap().exit_code(), 0);
+    let summary = run_suite(&manifest, &options(&dir, false).with_render_workers(sizes.len())).unwrap();
     assert_eq!(summary.exit_code(), 0, "{:?}", summary.cases);
     let reported: Vec<(String, String)> =
         summary.cases.iter().map(|c| (c.name.clone(), c.settings.split(" · ").nth(1).unwrap().to_string())).collect();
@@ -583,6 +584,15 @@ fn halfway_golden_exits_1_on_failures_and_blesses_on_request() {
     assert!(report.join("index.html").exists());
     assert_eq!(halfway_cli(&["golden", m, "--report", r, "--bless", "-q"]).status.code(), Some(0));
     assert_eq!(halfway_cli(&["golden", m, "--report", r, "-q"]).status.code(), Some(0));
+    // One case at a time, or more than there are cases: the same verdicts.
+    for jobs in ["1", "5"] {
+        let run = halfway_cli(&["golden", m, "--report", r, "--jobs", jobs]);
+        assert_eq!(run.status.code(), Some(0), "--jobs {jobs}: {}", String::from_utf8_lossy(&run.stderr));
+        assert!(String::from_utf8_lossy(&run.stdout).contains("3 cases: 3 passed"));
+    }
+    let run = halfway_cli(&["golden", m, "--report", r, "--jobs", "0"]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("--jobs"), "{}", String::from_utf8_lossy(&run.stderr));
     let missing = dir.join("nope.json");
     let run = halfway_cli(&["golden", missing.to_str().unwrap()]);
     assert_eq!(run.status.code(), Some(2));

@@ -68,6 +68,9 @@ pub struct GoldenArgs {
     /// No progress line and no per-case lines, only the summary.
     #[arg(short, long)]
     pub quiet: bool,
+    /// How many cases render at once, each on a GPU device of its own [default: 2, or 1 on one core].
+    #[arg(short, long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub jobs: Option<u32>,
 }
 
 /// The metrics and their tolerances (the same as a manifest's `tolerance`).

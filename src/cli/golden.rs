@@ -48,10 +48,13 @@ pub fn golden(args: GoldenArgs) -> Result<ExitCode> {
     let manifest = load_manifest(&args.manifest)?;
     let stem = args.manifest.file_stem().map_or_else(|| "suite".into(), |s| s.to_string_lossy().into_owned());
     let report_dir = args.report.unwrap_or_else(|| PathBuf::from("target/halfway-golden").join(stem));
-    let options = SuiteOptions::new(report_dir)
+    let mut options = SuiteOptions::new(report_dir)
         .with_bless(Bless::requested(args.bless))
         .with_progress(!args.quiet)
         .with_gpu(args.adapter.options());
+    if let Some(jobs) = args.jobs {
+        options = options.with_render_workers(jobs as usize);
+    }
     let summary = run_suite(&manifest, &options).context("the suite could not run")?;
     if !args.quiet {
         for c in &summary.cases {

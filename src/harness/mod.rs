@@ -101,7 +101,7 @@ mod manifest;
 mod suite;
 
 pub use manifest::{Backend, Case, Manifest, load_manifest, parse_manifest};
-pub use suite::{CaseError, SuiteOptions, SuiteSummary, run_suite};
+pub use suite::{CaseError, DEFAULT_RENDER_WORKERS, SuiteOptions, SuiteSummary, run_suite};
 
 use std::path::{Path, PathBuf};
 

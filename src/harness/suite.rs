@@ -69,12 +69,22 @@ pub struct SuiteOptions {
     pub progress: bool,
     /// The GPU adapter, for GPU cases.
     pub gpu: GpuOptions,
+    /// How many cases render at once, each on a GPU device (and a CPU reference) of its own: at
+    /// least one. The report is in the manifest's order whatever the number.
+    pub render_workers: usize,
 }
 
 impl SuiteOptions {
     /// Artifacts and the report in `report_dir`; no blessing, no progress, the default adapter.
     pub fn new(report_dir: impl Into<PathBuf>) -> Self {
-        SuiteOptions { bless: Bless::Never, report_dir: report_dir.into(), progress: false, gpu: GpuOptions::default() }
+        let cores = std::thread::available_parallelism().map_or(1, usize::from);
+        SuiteOptions {
+            bless: Bless::Never,
+            report_dir: report_dir.into(),
+            progress: false,
+            gpu: GpuOptions::default(),
+            render_workers: DEFAULT_RENDER_WORKERS.min(cores),
+        }
     }
 
     /// The same, blessing as `bless` says.
@@ -92,6 +102,13 @@ impl SuiteOptions {
     /// The same, on the adapter `gpu` chooses.
     pub fn with_gpu(mut self, gpu: GpuOptions) -> Self {
         self.gpu = gpu;
+        self
+    }
+
+    /// The same, rendering `workers` cases at once (at least one; by default
+    /// [`DEFAULT_RENDER_WORKERS`], or fewer on fewer cores).
+    pub fn with_render_workers(mut self, workers: usize) -> Self {
+        self.render_workers = workers.max(1);
         self
     }
 }
@@ -213,12 +230,12 @@ fn render_with<R: Renderer>(renderer: &R, scene: &Scene, view: &View) -> Result<
     renderer.render(&prepared, view).map_err(CaseError::Render)
 }
 
-/// How many cases render at once, each on renderers of its own. llvmpipe compiles a shader at
-/// its first draw, on its device's one queue thread, so a suite whose shaders are new is bound
-/// by that thread: on a second device two compile side by side (`tests/golden` with caches
-/// empty, 2 cores: 3.5–4.2 s on one device, 2.4–2.9 on two, with a peak of 1.0 GB against 0.77;
-/// with caches warm the same time; docs/performance.md).
-const RENDER_WORKERS: usize = 2;
+/// How many cases render at once by default (fewer on fewer cores), each on renderers of its
+/// own. llvmpipe compiles a shader at its first draw, on its device's one queue thread, so a
+/// suite whose shaders are new is bound by that thread: on a second device two compile side by
+/// side (`tests/golden` with caches empty, 2 cores: 3.5–4.2 s on one device, 2.4–2.9 on two,
+/// with a peak of 1.0 GB against 0.77; with caches warm the same time; docs/performance.md).
+pub const DEFAULT_RENDER_WORKERS: usize = 2;
 
 /// A render worker's renderers, made on first use and kept for each case it renders.
 struct Renderers<'s> {
@@ -478,7 +495,7 @@ pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSum
         .map_err(|source| OutputError::Folder { path: options.report_dir.clone(), source })?;
     let progress = options.progress && std::io::stderr().is_terminal();
     let gpu_failed = Mutex::new(None);
-    let workers = RENDER_WORKERS.min(std::thread::available_parallelism().map_or(1, usize::from));
+    let workers = options.render_workers.max(1);
     // Three stages, each case through them in the manifest's order: the import stage imports
     // the next case while the render workers render the ones before, each worker taking the
     // next case imported, and the judging stage judges each case (its artifacts encoded and
