@@ -46,6 +46,10 @@ pub struct BenchArgs {
     /// render, at 256x256 or --size).
     #[arg(long, conflicts_with_all = ["peer_turntable", "peer_new_objects"])]
     pub instances: bool,
+    /// Instead of the sections: only the golden suite (tests/golden), caches empty then warm, one
+    /// render worker (`--jobs 1`) alternating with the default, --rounds times each.
+    #[arg(long, conflicts_with_all = ["peer_turntable", "peer_new_objects", "instances", "shadows"])]
+    pub golden: bool,
     /// Instead of the sections: only the imports section, on FILE... (by default the largest
     /// textured Khronos samples), each imported --rounds times after one unmeasured import.
     #[arg(long, value_name = "FILE", num_args = 0.., conflicts_with_all = ["peer_turntable", "peer_new_objects", "instances"])]
@@ -69,8 +73,8 @@ pub struct BenchArgs {
     /// chromium), alternating with halfway's.
     #[arg(long, value_name = "PEERS")]
     pub three: Option<PathBuf>,
-    /// With --peer-turntable, --peer-new-objects, --real-models or --vtk: how many times each side
-    /// measures each case; with --imports, how many times each file is imported.
+    /// With --peer-turntable, --peer-new-objects, --real-models, --vtk or --golden: how many times
+    /// each side measures each case; with --imports, how many times each file is imported.
     #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
     pub rounds: u32,
     /// With --peer-turntable, --peer-new-objects, --instances, --real-models or --vtk: the image

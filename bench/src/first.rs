@@ -13,6 +13,7 @@ use halfway::{GpuContext, GpuOptions, GpuRenderer, ImportOptions, View, ViewSpec
 use serde_json::{Value, json};
 
 use crate::args::{adapter_flags, measured_command};
+use crate::batch::run_with_peak;
 use crate::measure::median;
 use crate::paths::{repository, spheres};
 use crate::variants::{gltf_variant, salt};
@@ -210,17 +211,43 @@ pub fn cold_breakdown(exe: &Path, tmp: &Path, side: u32, runs: usize, shadows: b
     Ok(json!({"size": side, "runs": runs, "phases": rows, "wall_warm_ms": w_wall, "wall_cache_empty_ms": c_wall}))
 }
 
-/// `halfway golden tests/golden/manifest.json`: with the driver's and halfway's caches empty,
-/// then again with what that run left in them.
-pub fn golden_suite(exe: &Path, tmp: &Path) -> Result<Value> {
+/// The golden suite, caches empty then warm, rendered one case at a time (`--jobs 1`) and by
+/// the default number of render workers, alternating, `rounds` times: the medians, their ratio
+/// and each way's peak resident memory.
+pub fn golden_suite(exe: &Path, tmp: &Path, rounds: usize) -> Result<Value> {
     let manifest = repository().join("tests/golden/manifest.json");
-    println!("\ngolden suite: halfway golden tests/golden/manifest.json, caches empty, then warm");
-    let home = tmp.join("golden-cache");
-    let _ = std::fs::remove_dir_all(&home);
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    let default = halfway::harness::DEFAULT_RENDER_WORKERS.min(cores);
+    println!(
+        "\ngolden suite: halfway golden tests/golden/manifest.json, caches empty then warm, --jobs 1 \
+         alternating with the default ({default} render workers), {rounds} rounds (medians)"
+    );
     let report = tmp.join("golden-report");
-    let args = ["golden", manifest.to_str().context("a path")?, "--report", report.to_str().context("a path")?, "-q"];
-    let cold = timed(exe, &args, &[("XDG_CACHE_HOME", &home)])?;
-    let warm = timed(exe, &args, &[("XDG_CACHE_HOME", &home)])?;
-    println!("  caches empty: {:.2} s; warm: {:.2} s", cold / 1e3, warm / 1e3);
-    Ok(json!({"cold_ms": cold, "warm_ms": warm}))
+    let (manifest, report) = (manifest.to_str().context("a path")?, report.to_str().context("a path")?);
+    // Per way: (caches empty s, warm s, peak KiB), one per round.
+    let mut ways: Vec<(usize, Vec<(f64, f64, u64)>)> = vec![(1, Vec::new()), (default, Vec::new())];
+    for _ in 0..rounds {
+        for (jobs, runs) in &mut ways {
+            let home = tmp.join(format!("golden-cache-{jobs}"));
+            let _ = std::fs::remove_dir_all(&home);
+            let args: Vec<String> =
+                ["golden", manifest, "--report", report, "-q", "--jobs", &jobs.to_string()].map(String::from).into();
+            let (cold, cold_peak) = run_with_peak(exe, &args, &[("XDG_CACHE_HOME", &home)])?;
+            let (warm, warm_peak) = run_with_peak(exe, &args, &[("XDG_CACHE_HOME", &home)])?;
+            runs.push((cold, warm, cold_peak.max(warm_peak)));
+        }
+    }
+    let mut rows = Vec::new();
+    for (jobs, runs) in &ways {
+        let cold = median(runs.iter().map(|r| r.0).collect());
+        let warm = median(runs.iter().map(|r| r.1).collect());
+        let peak = runs.iter().map(|r| r.2).max().unwrap_or(0);
+        println!("  --jobs {jobs}: caches empty {cold:.2} s, warm {warm:.2} s, peak {:.0} MiB", peak as f64 / 1024.0);
+        rows.push((*jobs, cold, warm, peak));
+    }
+    let (one, many) = (rows[0], rows[1]);
+    println!("  {default} workers ÷ 1: caches empty {:.2}, warm {:.2}", many.1 / one.1, many.2 / one.2);
+    let row = |(jobs, cold, warm, peak): (usize, f64, f64, u64)| json!({"jobs": jobs, "cold_s": cold, "warm_s": warm, "peak_kib": peak});
+    Ok(json!({"rounds": rounds, "ways": [row(one), row(many)],
+              "cold_ratio": many.1 / one.1, "warm_ratio": many.2 / one.2}))
 }

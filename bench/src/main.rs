@@ -10,7 +10,7 @@
 //! upload, the import of the largest textured samples by phase, animated models posed at a
 //! changing time against the same at rest, peak memory per mesh size (child processes), and
 //! batches of views and of new scenes. `--smoke` runs the smallest of each in seconds, for CI;
-//! `--peer-turntable`, `--peer-new-objects`, `--imports`, `--real-models`, `--vtk`, `--shadows`
+//! `--peer-turntable`, `--peer-new-objects`, `--imports`, `--real-models`, `--vtk`, `--shadows`, `--golden`
 //! and `--soak` run instead of the sections.
 //!
 //! Exit codes: 0 success, 2 error (with one line on stderr saying what is wrong).
@@ -123,6 +123,13 @@ fn run(args: &BenchArgs) -> Result<()> {
     }
     // Found before the first section, so that a missing `halfway` fails at once.
     let halfway = paths::halfway_exe()?;
+    if args.golden {
+        let tmp = std::env::temp_dir().join(format!("halfway-bench-{}", std::process::id()));
+        std::fs::create_dir_all(&tmp)?;
+        out["golden_suite"] = first::golden_suite(&halfway, &tmp, args.rounds as usize)?;
+        let _ = std::fs::remove_dir_all(&tmp);
+        return write_json(args, &out);
+    }
     if args.real_models.is_some() || args.vtk.is_some() {
         let tmp = std::env::temp_dir().join(format!("halfway-bench-{}", std::process::id()));
         std::fs::create_dir_all(&tmp)?;
@@ -147,7 +154,7 @@ fn run(args: &BenchArgs) -> Result<()> {
     out["first_picture"] = first::first_picture(&b.halfway, &b.tmp, side, runs)?;
     out["cold_breakdown"] = first::cold_breakdown(&b.this, &b.tmp, side, runs, false)?;
     if !args.smoke {
-        out["golden_suite"] = first::golden_suite(&b.halfway, &b.tmp)?;
+        out["golden_suite"] = first::golden_suite(&b.halfway, &b.tmp, 1)?;
     }
     let (meshes, size, frames) =
         if args.smoke { (vec![2_000], (64, 64), 2) } else { (vec![2_000, 100_000, 1_000_000], (1024, 1024), 20) };

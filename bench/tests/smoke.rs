@@ -132,3 +132,32 @@ fn the_bench_takes_the_command_lines_adapter_flags_word_for_word() {
     let render = entries(&help(&halfway, &["render", "--help"]), &flags);
     assert_eq!(entries(&help(bench, &["--help"]), &flags), render);
 }
+
+#[test]
+fn the_golden_section_times_the_suite_one_case_at_a_time_and_by_the_default() {
+    let bench = Path::new(env!("CARGO_BIN_EXE_halfway-bench"));
+    halfway_beside(bench);
+    let dir = std::env::temp_dir().join(format!("halfway-bench-golden-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let json_path = dir.join("golden.json");
+    let run = Command::new(bench)
+        .args(["--golden", "--rounds", "1", "--json", json_path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&json_path).unwrap()).unwrap();
+    let suite = &json["golden_suite"];
+    let ways = suite["ways"].as_array().expect("the two ways");
+    let jobs: Vec<u64> = ways.iter().map(|w| w["jobs"].as_u64().unwrap()).collect();
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    assert_eq!(jobs, [1, halfway::harness::DEFAULT_RENDER_WORKERS.min(cores) as u64]);
+    for way in ways {
+        for key in ["cold_s", "warm_s"] {
+            assert!(way[key].as_f64().is_some_and(|s| s.is_finite() && s > 0.0), "{key} in {way}");
+        }
+        assert!(way["peak_kib"].as_u64().is_some_and(|k| k > 0), "{way}");
+    }
+    assert!(suite["cold_ratio"].as_f64().is_some_and(f64::is_finite));
+    let _ = std::fs::remove_dir_all(&dir);
+}
