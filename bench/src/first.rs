@@ -211,6 +211,9 @@ pub fn cold_breakdown(exe: &Path, tmp: &Path, side: u32, runs: usize, shadows: b
     Ok(json!({"size": side, "runs": runs, "phases": rows, "wall_warm_ms": w_wall, "wall_cache_empty_ms": c_wall}))
 }
 
+/// One round of the golden suite: caches empty (s), warm (s), the peak of the two (KiB).
+type SuiteRun = (f64, f64, u64);
+
 /// The golden suite, caches empty then warm, rendered one case at a time (`--jobs 1`) and by
 /// the default number of render workers, alternating, `rounds` times: the medians, their ratio
 /// and each way's peak resident memory.
@@ -224,8 +227,7 @@ pub fn golden_suite(exe: &Path, tmp: &Path, rounds: usize) -> Result<Value> {
     );
     let report = tmp.join("golden-report");
     let (manifest, report) = (manifest.to_str().context("a path")?, report.to_str().context("a path")?);
-    // Per way: (caches empty s, warm s, peak KiB), one per round.
-    let mut ways: Vec<(usize, Vec<(f64, f64, u64)>)> = vec![(1, Vec::new()), (default, Vec::new())];
+    let mut ways: Vec<(usize, Vec<SuiteRun>)> = vec![(1, Vec::new()), (default, Vec::new())];
     for _ in 0..rounds {
         for (jobs, runs) in &mut ways {
             let home = tmp.join(format!("golden-cache-{jobs}"));
