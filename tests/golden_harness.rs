@@ -224,8 +224,11 @@ fn cases_rendered_side_by_side_are_judged_each_with_its_own_frame_in_manifest_or
     });
     let path = write(&dir, "sizes.json", &manifest);
     let manifest = load_manifest(&path).unwrap();
-    // Blessed one case at a time, then held to those goldens with as many at once as cases.
-    assert_eq!(run_suite(&manifest, &options(&dir, true).with_render_workers(1)).unwrap().exit_code(), 0);
+    // Blessed with as many at once as cases, checked one case at a time, then with as many
+    // again: a frame judged as another case's would be blessed or compared at the wrong size.
+    assert_eq!(run_suite(&manifest, &options(&dir, true).with_render_workers(sizes.len())).unwrap().exit_code(), 0);
+    let serial = run_suite(&manifest, &options(&dir, false).with_render_workers(1)).unwrap();
+    assert_eq!(serial.exit_code(), 0, "{:?}", serial.cases);
     let summary = run_suite(&manifest, &options(&dir, false).with_render_workers(sizes.len())).unwrap();
     assert_eq!(summary.exit_code(), 0, "{:?}", summary.cases);
     let reported: Vec<(String, String)> =
@@ -251,7 +254,7 @@ fn a_gpu_renderer_that_cannot_be_made_fails_every_gpu_case_and_no_other() {
     let path = write(&dir, "mixed.json", &manifest);
     let manifest = load_manifest(&path).unwrap();
     let gpu = halfway::GpuOptions::default().with_adapter(Some("no adapter is named this".into()));
-    let summary = run_suite(&manifest, &options(&dir, false).with_gpu(gpu)).unwrap();
+    let summary = run_suite(&manifest, &options(&dir, false).with_gpu(gpu).with_render_workers(3)).unwrap();
     assert_eq!(summary.exit_code(), 2);
     for (i, case) in summary.cases.iter().enumerate() {
         assert_eq!(case.name, format!("c{i}"));

@@ -48,7 +48,7 @@ pub struct BenchArgs {
     pub instances: bool,
     /// Instead of the sections: only the golden suite (tests/golden), caches empty then warm, one
     /// render worker (`--jobs 1`) alternating with the default, --rounds times each.
-    #[arg(long, conflicts_with_all = ["peer_turntable", "peer_new_objects", "instances", "shadows"])]
+    #[arg(long, conflicts_with_all = ["peer_turntable", "peer_new_objects", "instances", "shadows", "soak", "imports", "real_models", "vtk"])]
     pub golden: bool,
     /// Instead of the sections: only the imports section, on FILE... (by default the largest
     /// textured Khronos samples), each imported --rounds times after one unmeasured import.

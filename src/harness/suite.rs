@@ -3,7 +3,7 @@
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex, mpsc};
+use std::sync::{Arc, Condvar, Mutex, mpsc};
 
 use crate::cpu::CpuRenderer;
 use crate::error::Error;
@@ -105,7 +105,7 @@ impl SuiteOptions {
         self
     }
 
-    /// The same, rendering `workers` cases at once (at least one; by default
+    /// The same, rendering `workers` cases at once (0 is taken as 1; by default
     /// [`DEFAULT_RENDER_WORKERS`], or fewer on fewer cores).
     pub fn with_render_workers(mut self, workers: usize) -> Self {
         self.render_workers = workers.max(1);
@@ -230,21 +230,111 @@ fn render_with<R: Renderer>(renderer: &R, scene: &Scene, view: &View) -> Result<
     renderer.render(&prepared, view).map_err(CaseError::Render)
 }
 
-/// How many cases render at once by default (fewer on fewer cores), each on renderers of its
+/// How many cases render at once by default (fewer on fewer cores), each on a GPU device of its
 /// own. llvmpipe compiles a shader at its first draw, on its device's one queue thread, so a
-/// suite whose shaders are new is bound by that thread: on a second device two compile side by
-/// side (`tests/golden` with caches empty, 2 cores: 3.5–4.2 s on one device, 2.4–2.9 on two,
-/// with a peak of 1.0 GB against 0.77; with caches warm the same time; docs/performance.md).
+/// suite whose shaders are new is bound by that thread; on two devices two compile side by side
+/// (`tests/golden` with caches empty, 2 cores: about three quarters of the time on one device,
+/// warm about the same, at a peak about a third higher; docs/performance.md).
 pub const DEFAULT_RENDER_WORKERS: usize = 2;
 
-/// A render worker's renderers, made on first use and kept for each case it renders.
-struct Renderers<'s> {
-    gpu_options: &'s GpuOptions,
-    /// Why a worker could not make its GPU renderer, once one could not: no other tries again,
-    /// and every GPU case has that error.
-    gpu_failed: &'s Mutex<Option<Arc<GpuError>>>,
-    gpu: Option<GpuRenderer>,
-    cpu: CpuRenderer,
+/// The GPU renderers the render workers share, made on demand, up to one per worker: a case
+/// takes one that is idle or makes one, and gives it back once rendered. Where none can be made,
+/// every GPU case has the error of the try that found it (none tries again); where a further one
+/// cannot, cases wait for those there are. So a case's verdict never depends on which worker
+/// took it.
+struct GpuPool<'s> {
+    options: &'s GpuOptions,
+    state: Mutex<PoolState>,
+    given_back: Condvar,
+}
+
+struct PoolState {
+    idle: Vec<GpuRenderer>,
+    /// Renderers made, or being made.
+    made: usize,
+    /// How many may be: one per worker, or those made once a further one could not be.
+    most: usize,
+    /// Why none could be made.
+    failed: Option<Arc<GpuError>>,
+    /// llvmpipe's texture sampling path, once a renderer exists and where it is llvmpipe.
+    sampling: Option<crate::gpu::LlvmpipeSampling>,
+}
+
+/// A renderer taken from the pool, given back when dropped (by a worker that panics too, so
+/// that the others do not wait for it).
+struct Taken<'p> {
+    pool: &'p GpuPool<'p>,
+    renderer: Option<GpuRenderer>,
+}
+
+impl std::ops::Deref for Taken<'_> {
+    type Target = GpuRenderer;
+
+    fn deref(&self) -> &GpuRenderer {
+        self.renderer.as_ref().expect("held until dropped")
+    }
+}
+
+impl Drop for Taken<'_> {
+    fn drop(&mut self) {
+        if let Some(renderer) = self.renderer.take() {
+            self.pool.lock().idle.push(renderer);
+            self.pool.given_back.notify_one();
+        }
+    }
+}
+
+impl<'s> GpuPool<'s> {
+    fn new(options: &'s GpuOptions, workers: usize) -> Self {
+        let state = PoolState { idle: Vec::new(), made: 0, most: workers, failed: None, sampling: None };
+        GpuPool { options, state: Mutex::new(state), given_back: Condvar::new() }
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, PoolState> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// An idle renderer, or a new one where fewer than the most are made, or the next given
+    /// back; the error where none can be made.
+    fn take(&'s self) -> Result<Taken<'s>, Arc<GpuError>> {
+        let mut state = self.lock();
+        loop {
+            if let Some(renderer) = state.idle.pop() {
+                return Ok(Taken { pool: self, renderer: Some(renderer) });
+            }
+            if let Some(e) = &state.failed {
+                return Err(Arc::clone(e));
+            }
+            if state.made < state.most {
+                // Made unlocked: another worker may take a renderer given back meanwhile.
+                state.made += 1;
+                drop(state);
+                let made = GpuRenderer::new(self.options);
+                state = self.lock();
+                match made {
+                    Ok(renderer) => {
+                        state.sampling = state.sampling.or_else(|| renderer.context().llvmpipe_sampling());
+                        return Ok(Taken { pool: self, renderer: Some(renderer) });
+                    }
+                    Err(e) if state.made == 1 => {
+                        state.made = 0;
+                        state.failed = Some(Arc::new(e));
+                        self.given_back.notify_all();
+                    }
+                    Err(_) => {
+                        state.made -= 1;
+                        state.most = state.made;
+                    }
+                }
+                continue;
+            }
+            state = self.given_back.wait(state).unwrap_or_else(|e| e.into_inner());
+        }
+    }
+
+    fn sampling(&self) -> Option<crate::gpu::LlvmpipeSampling> {
+        self.lock().sampling
+    }
 }
 
 /// The renderers a case uses, made.
@@ -254,43 +344,13 @@ struct Ready<'r> {
     cpu: &'r CpuRenderer,
 }
 
-impl Renderers<'_> {
-    /// The renderers for `backends`, the GPU's made on first use (its error is the case's).
-    fn ready(&mut self, backends: &[Backend]) -> Result<Ready<'_>, CaseError> {
-        if backends.contains(&Backend::Gpu) && self.gpu.is_none() {
-            // Held while the renderer is made: a worker after one that failed sees why.
-            let mut failed = self.gpu_failed.lock().unwrap_or_else(|e| e.into_inner());
-            if let Some(e) = &*failed {
-                return Err(CaseError::Gpu(Arc::clone(e)));
-            }
-            match GpuRenderer::new(self.gpu_options) {
-                Ok(r) => self.gpu = Some(r),
-                Err(e) => {
-                    let e = Arc::new(e);
-                    *failed = Some(Arc::clone(&e));
-                    return Err(CaseError::Gpu(e));
-                }
-            }
-        }
-        let gpu = if backends.contains(&Backend::Gpu) { self.gpu.as_ref() } else { None };
-        Ok(Ready { gpu, cpu: &self.cpu })
-    }
-}
-
 impl Ready<'_> {
     fn render(&self, backend: Backend, scene: &Scene, view: &View) -> Result<Frame, CaseError> {
         match (backend, self.gpu) {
             (Backend::Cpu, _) => render_with(self.cpu, scene, view),
             (Backend::Gpu, Some(gpu)) => render_with(gpu, scene, view),
-            (Backend::Gpu, None) => unreachable!("ready() makes the GPU renderer for every backend asked"),
+            (Backend::Gpu, None) => unreachable!("render_case takes a GPU renderer for every backend asked"),
         }
-    }
-}
-
-impl Renderers<'_> {
-    /// llvmpipe's texture sampling path, once the GPU renderer exists and where it is llvmpipe.
-    fn llvmpipe_sampling(&self) -> Option<crate::gpu::LlvmpipeSampling> {
-        self.gpu.as_ref()?.context().llvmpipe_sampling()
     }
 }
 
@@ -368,15 +428,17 @@ struct Rendered {
     sampling: Option<crate::gpu::LlvmpipeSampling>,
 }
 
-/// Renders a case imported ahead (`None`: skipped).
-fn render_case(case: &Case, imported: Imported, renderers: &mut Renderers) -> Option<Rendered> {
+/// Renders a case imported ahead (`None`: skipped) with a GPU renderer of `gpus` where it needs
+/// one, and `cpu`.
+fn render_case<'s>(case: &Case, imported: Imported, gpus: &'s GpuPool<'s>, cpu: &CpuRenderer) -> Option<Rendered> {
     let imported = imported?;
     let other = if case.backend == Backend::Gpu { Backend::Cpu } else { Backend::Gpu };
+    // The other renderer only for a second opinion: a CPU case needs no GPU, nor its driver.
+    let needs_gpu = case.backend == Backend::Gpu || case.second_opinion;
     let frames = (|| {
         let (scene, view) = imported?;
-        // The other renderer only for a second opinion: a CPU case needs no GPU, nor its driver.
-        let (both, one) = ([case.backend, other], [case.backend]);
-        let ready = renderers.ready(if case.second_opinion { &both } else { &one })?;
+        let gpu = needs_gpu.then(|| gpus.take()).transpose().map_err(CaseError::Gpu)?;
+        let ready = Ready { gpu: gpu.as_deref(), cpu };
         // The second opinion renders beside the case's own frame: its renderer and the other's
         // compile and import steps keep both cores busy.
         let (frame, second) = std::thread::scope(|s| {
@@ -388,8 +450,7 @@ fn render_case(case: &Case, imported: Imported, renderers: &mut Renderers) -> Op
         Ok(Frames { frame: frame?, second, textured: !scene.textures.is_empty() })
     })();
     // Which of llvmpipe's sampling paths drew it: goldens made on one fail on the other.
-    let sampling =
-        (case.backend == Backend::Gpu || case.second_opinion).then(|| renderers.llvmpipe_sampling()).flatten();
+    let sampling = needs_gpu.then(|| gpus.sampling()).flatten();
     Some(Rendered { frames, sampling })
 }
 
@@ -494,21 +555,26 @@ pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSum
     std::fs::create_dir_all(&options.report_dir)
         .map_err(|source| OutputError::Folder { path: options.report_dir.clone(), source })?;
     let progress = options.progress && std::io::stderr().is_terminal();
-    let gpu_failed = Mutex::new(None);
     let workers = options.render_workers.max(1);
+    let gpus = GpuPool::new(&options.gpu, workers);
     // Three stages, each case through them in the manifest's order: the import stage imports
-    // the next case while the render workers render the ones before, each worker taking the
+    // the next case while the render workers render the ones before it, each worker taking the
     // next case imported, and the judging stage judges each case (its artifacts encoded and
-    // written) in order as soon as those before it are judged. The import stage holds one case
-    // ahead, each worker one, and the judging stage those rendered ahead of one still
-    // rendering.
-    let (ahead, imported) = mpsc::sync_channel::<(usize, Imported)>(0);
-    let imported = Mutex::new(imported);
-    let (cases, sampling) = std::thread::scope(|s| {
+    // written) as soon as it and those before it have rendered. A case holds one of
+    // `in_flight` credits from its import to its judging, so that however long one case takes,
+    // no more cases than that are held meanwhile; the one the judging stage waits for always
+    // holds one.
+    let in_flight = 2 * workers;
+    let cases = std::thread::scope(|s| {
+        let (credit, credits) = mpsc::sync_channel::<()>(in_flight);
+        for _ in 0..in_flight {
+            credit.send(()).expect("room for every credit");
+        }
+        let (ahead, imported) = mpsc::sync_channel::<(usize, Imported)>(0);
         s.spawn(move || {
             let mut imports = Imports::new(&manifest.cases);
             for (i, case) in manifest.cases.iter().enumerate() {
-                if ahead.send((i, import_case(case, &mut imports))).is_err() {
+                if credits.recv().is_err() || ahead.send((i, import_case(case, &mut imports))).is_err() {
                     break;
                 }
             }
@@ -521,42 +587,72 @@ pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSum
                 waiting.insert(i, r);
                 while let Some(r) = waiting.remove(&judged.len()) {
                     judged.push(judge(&manifest.cases[judged.len()], r, options));
+                    let _ = credit.send(());
                 }
             }
             judged
         });
-        let worker = |behind: mpsc::SyncSender<(usize, Option<Rendered>)>| {
-            let (imported, gpu_failed) = (&imported, &gpu_failed);
-            move || {
-                let mut renderers =
-                    Renderers { gpu_options: &options.gpu, gpu_failed, gpu: None, cpu: CpuRenderer::new() };
-                loop {
-                    let next = {
-                        let imported = imported.lock().unwrap_or_else(|e| e.into_inner());
-                        let next = imported.recv();
-                        if let (true, Ok((i, _))) = (progress, &next) {
-                            eprint!("\r\x1b[2K[{}/{}] {}", i + 1, manifest.cases.len(), manifest.cases[*i].name);
-                            let _ = std::io::stderr().flush();
+        // Each worker holds the import stage's receiver: when the last one ends, even by a
+        // panic, the import stage's next send fails and it ends too.
+        let imported = Arc::new(Mutex::new(imported));
+        let workers: Vec<_> = (0..workers)
+            .map(|_| {
+                let (imported, behind, gpus) = (Arc::clone(&imported), behind.clone(), &gpus);
+                s.spawn(move || {
+                    let cpu = CpuRenderer::new();
+                    loop {
+                        let next = {
+                            let imported = imported.lock().unwrap_or_else(|e| e.into_inner());
+                            let next = imported.recv();
+                            if let (true, Ok((i, _))) = (progress, &next) {
+                                eprint!("\r\x1b[2K[{}/{}] {}", i + 1, manifest.cases.len(), manifest.cases[*i].name);
+                                let _ = std::io::stderr().flush();
+                            }
+                            next
+                        };
+                        let Ok((i, case)) = next else { break };
+                        if behind.send((i, render_case(&manifest.cases[i], case, gpus, &cpu))).is_err() {
+                            break;
                         }
-                        next
-                    };
-                    let Ok((i, case)) = next else { break };
-                    if behind.send((i, render_case(&manifest.cases[i], case, &mut renderers))).is_err() {
-                        break;
                     }
-                }
-                renderers.llvmpipe_sampling()
+                })
+            })
+            .collect();
+        drop((imported, behind));
+        let ended: Vec<_> = workers.into_iter().map(|w| w.join()).collect();
+        for end in ended {
+            if let Err(panic) = end {
+                std::panic::resume_unwind(panic);
             }
-        };
-        let workers: Vec<_> = (0..workers).map(|_| s.spawn(worker(behind.clone()))).collect();
-        drop(behind);
-        let sampling = workers.into_iter().filter_map(|w| w.join().expect("a render worker does not panic")).next();
-        (judging.join().expect("the judging thread does not panic"), sampling)
+        }
+        judging.join().expect("the judging thread does not panic")
     });
     if progress {
         eprintln!();
     }
     let title = format!("halfway golden suite: {}", manifest.path.display());
     let report = golden::write_report(&options.report_dir, &title, &cases)?;
-    Ok(SuiteSummary { cases, report, llvmpipe_sampling: sampling })
+    Ok(SuiteSummary { cases, report, llvmpipe_sampling: gpus.sampling() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_gpu_that_cannot_be_made_gives_every_take_the_error_of_the_try_that_found_it() {
+        // An adapter no machine has: takes at once may each try, but once one try has found
+        // that none can be made, every take, on any thread, has that one error rather than a
+        // try of its own.
+        let options = GpuOptions::default().with_adapter(Some("no adapter is named this".into()));
+        let pool = GpuPool::new(&options, 3);
+        let errors: Vec<Arc<GpuError>> = std::thread::scope(|s| {
+            let takes: Vec<_> = (0..3).map(|_| s.spawn(|| pool.take().err().expect("no adapter"))).collect();
+            takes.into_iter().map(|t| t.join().unwrap()).collect()
+        });
+        let again = pool.take().err().expect("no adapter");
+        assert!(errors.iter().all(|e| Arc::ptr_eq(e, &again)), "a take tried to make a renderer again: {again}");
+        assert!(again.to_string().contains("no adapter is named this"), "{again}");
+        assert_eq!(pool.sampling(), None);
+    }
 }
