@@ -98,6 +98,7 @@
 //! checks a file and resolves each case, with the defaults, into a [`Case`].
 
 mod manifest;
+mod stages;
 mod suite;
 
 pub use manifest::{Backend, Case, Manifest, load_manifest, parse_manifest};

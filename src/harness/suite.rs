@@ -3,7 +3,7 @@
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Condvar, Mutex, mpsc};
+use std::sync::{Arc, Condvar, Mutex};
 
 use crate::cpu::CpuRenderer;
 use crate::error::Error;
@@ -17,6 +17,7 @@ use crate::scene::{Scene, defaults};
 
 use super::HarnessError;
 use super::manifest::{Backend, Case, Manifest};
+use super::stages;
 
 /// Why a case could not be run, as its report's verdict says (a case's failure is its own, not
 /// the suite's: [`HarnessError`] is for the suite as a whole).
@@ -557,82 +558,30 @@ pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSum
     let progress = options.progress && std::io::stderr().is_terminal();
     let workers = options.render_workers.max(1);
     let gpus = GpuPool::new(&options.gpu, workers);
-    // Three stages, each case through them in the manifest's order: the import stage imports
-    // the next case while the render workers render the ones before it, each worker taking the
-    // next case imported, and the judging stage judges each case (its artifacts encoded and
-    // written) as soon as it and those before it have rendered. A case holds one of
-    // `in_flight` credits from its import to its judging, so that however long one case takes,
-    // no more cases than that are held meanwhile; the one the judging stage waits for always
-    // holds one.
-    let in_flight = 2 * workers;
-    let cases = std::thread::scope(|s| {
-        let (credit, credits) = mpsc::sync_channel::<()>(in_flight);
-        for _ in 0..in_flight {
-            credit.send(()).expect("room for every credit");
-        }
-        let (ahead, imported) = mpsc::sync_channel::<(usize, Imported)>(0);
-        s.spawn(move || {
-            let mut imports = Imports::new(&manifest.cases);
-            for (i, case) in manifest.cases.iter().enumerate() {
-                if credits.recv().is_err() || ahead.send((i, import_case(case, &mut imports))).is_err() {
-                    break;
-                }
+    let mut imports = Imports::new(&manifest.cases);
+    let cases = &manifest.cases;
+    // The next case is imported while the workers render the ones before it, each case judged
+    // (its artifacts encoded and written) as soon as it and those before it have rendered; no
+    // more than twice as many cases as workers are held at once.
+    let reports = stages::in_stages(
+        cases.len(),
+        (workers, 2 * workers),
+        |i| import_case(&cases[i], &mut imports),
+        |i, imported| render_case(&cases[i], imported, &gpus, &CpuRenderer::new()),
+        |i, rendered| judge(&cases[i], rendered, options),
+        |i| {
+            if progress {
+                eprint!("\r\x1b[2K[{}/{}] {}", i + 1, cases.len(), cases[i].name);
+                let _ = std::io::stderr().flush();
             }
-        });
-        let (behind, rendered) = mpsc::sync_channel::<(usize, Option<Rendered>)>(workers);
-        let judging = s.spawn(move || {
-            let mut waiting = std::collections::BTreeMap::new();
-            let mut judged = Vec::with_capacity(manifest.cases.len());
-            for (i, r) in rendered {
-                waiting.insert(i, r);
-                while let Some(r) = waiting.remove(&judged.len()) {
-                    judged.push(judge(&manifest.cases[judged.len()], r, options));
-                    let _ = credit.send(());
-                }
-            }
-            judged
-        });
-        // Each worker holds the import stage's receiver: when the last one ends, even by a
-        // panic, the import stage's next send fails and it ends too.
-        let imported = Arc::new(Mutex::new(imported));
-        let workers: Vec<_> = (0..workers)
-            .map(|_| {
-                let (imported, behind, gpus) = (Arc::clone(&imported), behind.clone(), &gpus);
-                s.spawn(move || {
-                    let cpu = CpuRenderer::new();
-                    loop {
-                        let next = {
-                            let imported = imported.lock().unwrap_or_else(|e| e.into_inner());
-                            let next = imported.recv();
-                            if let (true, Ok((i, _))) = (progress, &next) {
-                                eprint!("\r\x1b[2K[{}/{}] {}", i + 1, manifest.cases.len(), manifest.cases[*i].name);
-                                let _ = std::io::stderr().flush();
-                            }
-                            next
-                        };
-                        let Ok((i, case)) = next else { break };
-                        if behind.send((i, render_case(&manifest.cases[i], case, gpus, &cpu))).is_err() {
-                            break;
-                        }
-                    }
-                })
-            })
-            .collect();
-        drop((imported, behind));
-        let ended: Vec<_> = workers.into_iter().map(|w| w.join()).collect();
-        for end in ended {
-            if let Err(panic) = end {
-                std::panic::resume_unwind(panic);
-            }
-        }
-        judging.join().expect("the judging thread does not panic")
-    });
+        },
+    );
     if progress {
         eprintln!();
     }
     let title = format!("halfway golden suite: {}", manifest.path.display());
-    let report = golden::write_report(&options.report_dir, &title, &cases)?;
-    Ok(SuiteSummary { cases, report, llvmpipe_sampling: gpus.sampling() })
+    let report = golden::write_report(&options.report_dir, &title, &reports)?;
+    Ok(SuiteSummary { cases: reports, report, llvmpipe_sampling: gpus.sampling() })
 }
 
 #[cfg(test)]
