@@ -561,11 +561,13 @@ pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSum
     let mut imports = Imports::new(&manifest.cases);
     let cases = &manifest.cases;
     // The next case is imported while the workers render the ones before it, each case judged
-    // (its artifacts encoded and written) as soon as it and those before it have rendered; no
-    // more than twice as many cases as workers are held at once.
+    // (its artifacts encoded and written) as soon as it and those before it have rendered. Two
+    // cases per worker and two more are held at most: with one worker, one imported ahead, one
+    // rendering, one waiting and one being judged, as the stages did on one thread each (with
+    // two cases in all, one worker's suite took 1.56–1.97 s against 1.37–1.68).
     let reports = stages::in_stages(
         cases.len(),
-        (workers, 2 * workers),
+        (workers, 2 * workers + 2),
         |i| import_case(&cases[i], &mut imports),
         |i, imported| render_case(&cases[i], imported, &gpus, &CpuRenderer::new()),
         |i, rendered| judge(&cases[i], rendered, options),
