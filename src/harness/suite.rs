@@ -564,7 +564,7 @@ pub fn run_suite(manifest: &Manifest, options: &SuiteOptions) -> Result<SuiteSum
     // (its artifacts encoded and written) as soon as it and those before it have rendered. Two
     // cases per worker and two more are held at most: with one worker, one imported ahead, one
     // rendering, one waiting and one being judged, as the stages did on one thread each (with
-    // two cases in all, one worker's suite took 1.56–1.97 s against 1.37–1.68).
+    // two in all the import stage waited on the judging one).
     let reports = stages::in_stages(
         cases.len(),
         (workers, 2 * workers + 2),
