@@ -70,8 +70,8 @@ pub struct SuiteOptions {
     pub progress: bool,
     /// The GPU adapter, for GPU cases.
     pub gpu: GpuOptions,
-    /// How many cases render at once, each on a GPU device (and a CPU reference) of its own: at
-    /// least one. The report is in the manifest's order whatever the number.
+    /// How many cases render at once, on as many GPU devices at most (made as cases need them):
+    /// at least one. The report is in the manifest's order whatever the number.
     pub render_workers: usize,
 }
 
