@@ -219,8 +219,7 @@ type SuiteRun = (f64, f64, u64);
 /// and each way's peak resident memory.
 pub fn golden_suite(exe: &Path, tmp: &Path, rounds: usize) -> Result<Value> {
     let manifest = repository().join("tests/golden/manifest.json");
-    let cores = std::thread::available_parallelism().map_or(1, usize::from);
-    let default = halfway::harness::DEFAULT_RENDER_WORKERS.min(cores);
+    let default = halfway::harness::SuiteOptions::new(tmp).render_workers;
     println!(
         "\ngolden suite: halfway golden tests/golden/manifest.json, caches empty then warm, --jobs 1 \
          alternating with the default ({default} render workers), {rounds} rounds (medians)"

@@ -30,18 +30,26 @@ fn in_ci() -> bool {
     std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"))
 }
 
-#[test]
-fn the_benchmark_smoke_run_produces_every_figure() {
-    // The smallest case of each section; the full run is `halfway-bench` from a release build.
+/// Runs `halfway-bench` with `args` and `--json` into a fresh folder named for `name`: the JSON
+/// it wrote (the folder is removed after).
+fn bench_json(name: &str, args: &[&str]) -> serde_json::Value {
     let bench = Path::new(env!("CARGO_BIN_EXE_halfway-bench"));
     halfway_beside(bench);
-    let dir = std::env::temp_dir().join(format!("halfway-bench-test-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("halfway-bench-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let json_path = dir.join("bench.json");
-    let run = Command::new(bench).args(["--smoke", "--json", json_path.to_str().unwrap()]).output().unwrap();
+    let run = Command::new(bench).args(args).arg("--json").arg(&json_path).output().unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&json_path).unwrap()).unwrap();
+    let json = serde_json::from_slice(&std::fs::read(&json_path).unwrap()).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    json
+}
+
+#[test]
+fn the_benchmark_smoke_run_produces_every_figure() {
+    // The smallest case of each section; the full run is `halfway-bench` from a release build.
+    let json = bench_json("smoke", &["--smoke"]);
     let finite = |v: &serde_json::Value, key: &str| v[key].as_f64().is_some_and(|x| x.is_finite() && x > 0.0);
     assert!(json["adapter"].is_string() && json["cores"].as_u64().is_some_and(|c| c >= 1));
     // The posed section measures Fox and CesiumMan from the Khronos samples, the imports
@@ -95,7 +103,6 @@ fn the_benchmark_smoke_run_produces_every_figure() {
     for key in ["ms_per_light_1_to_8", "ms_per_light_8_to_64", "growth"] {
         assert!(scaling.iter().all(|row| row[key].as_f64().is_some_and(f64::is_finite)), "light_scaling: {key}");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The `--help` entry of each of `flags` in `help`: its line and the description under it.
@@ -135,23 +142,12 @@ fn the_bench_takes_the_command_lines_adapter_flags_word_for_word() {
 
 #[test]
 fn the_golden_section_times_the_suite_one_case_at_a_time_and_by_the_default() {
-    let bench = Path::new(env!("CARGO_BIN_EXE_halfway-bench"));
-    halfway_beside(bench);
-    let dir = std::env::temp_dir().join(format!("halfway-bench-golden-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let json_path = dir.join("golden.json");
-    let run = Command::new(bench)
-        .args(["--golden", "--rounds", "1", "--json", json_path.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&json_path).unwrap()).unwrap();
+    let json = bench_json("golden", &["--golden", "--rounds", "1"]);
     let suite = &json["golden_suite"];
     let ways = suite["ways"].as_array().expect("the two ways");
     let jobs: Vec<u64> = ways.iter().map(|w| w["jobs"].as_u64().unwrap()).collect();
-    let cores = std::thread::available_parallelism().map_or(1, usize::from);
-    assert_eq!(jobs, [1, halfway::harness::DEFAULT_RENDER_WORKERS.min(cores) as u64]);
+    let default = halfway::harness::SuiteOptions::new("unused").render_workers;
+    assert_eq!(jobs, [1, default as u64]);
     for way in ways {
         for key in ["cold_s", "warm_s"] {
             assert!(way[key].as_f64().is_some_and(|s| s.is_finite() && s > 0.0), "{key} in {way}");
@@ -159,5 +155,4 @@ fn the_golden_section_times_the_suite_one_case_at_a_time_and_by_the_default() {
         assert!(way["peak_kib"].as_u64().is_some_and(|k| k > 0), "{way}");
     }
     assert!(suite["cold_ratio"].as_f64().is_some_and(f64::is_finite));
-    let _ = std::fs::remove_dir_all(&dir);
 }
